@@ -1,0 +1,73 @@
+#pragma once
+// Calibrated pinhole camera (K, distortion, R, t, image size) and multi-view geometry.
+// World-to-camera convention as OpenCV: x_cam = R * X_world + t. Files are OpenCV
+// FileStorage YAML: `camera_matrix`, `distortion_coefficients`, `image_width`,
+// `image_height`, `rotation_matrix` (or `R`), `translation` (or `T`); a stereo file from
+// OpenCV's stereo_calib sample (`M1 D1 M2 D2 R T`) loads as two cameras. Pure computation.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace roomcast {
+
+struct CameraModel {
+  std::string id;
+  cv::Size image_size{640, 480};
+  cv::Matx33d K = cv::Matx33d::eye();
+  std::vector<double> distortion;        // OpenCV order k1 k2 p1 p2 [k3 ...]; empty = none
+  cv::Matx33d R = cv::Matx33d::eye();    // world -> camera rotation
+  cv::Vec3d t{0, 0, 0};                  // world -> camera translation (m)
+
+  cv::Vec3d centre() const;              // camera centre in world coordinates
+  cv::Matx34d projection() const;        // P = K [R | t]
+  // Projects a world point through the full model (with distortion). nullopt when the
+  // point is behind the camera.
+  std::optional<cv::Point2d> project(const cv::Vec3d& world) const;
+  // Removes lens distortion from a pixel: the ideal pinhole pixel (same K).
+  cv::Point2d undistortPixel(const cv::Point2d& pixel) const;
+  // Adds lens distortion to an ideal pinhole pixel.
+  cv::Point2d distortPixel(const cv::Point2d& ideal) const;
+  // Unit ray direction in world coordinates through a (distorted) pixel.
+  cv::Vec3d rayDirection(const cv::Point2d& pixel) const;
+};
+
+// A line a x + b y + c = 0 in pixels, normalised so a^2 + b^2 = 1.
+struct Line2d {
+  double a = 0, b = 0, c = 0;
+};
+
+// Camera from an OpenCV FileStorage YAML file or text. Throws std::runtime_error naming
+// the file and the missing key.
+CameraModel loadCamera(const std::string& path, const std::string& id = "");
+CameraModel parseCamera(const std::string& yaml_text, const std::string& id = "",
+                        const std::string& origin = "<memory>");
+void saveCamera(const CameraModel& camera, const std::string& path);
+std::string cameraToYaml(const CameraModel& camera);
+// Stereo file (M1 D1 M2 D2 R T [, image_width, image_height]): left at the origin.
+std::pair<CameraModel, CameraModel> loadStereo(const std::string& path);
+
+// Fundamental matrix F with x_b^T F x_a = 0 for ideal (undistorted) pixels.
+cv::Matx33d fundamentalMatrix(const CameraModel& a, const CameraModel& b);
+// Epipolar line in image b of ideal pixel x_a.
+Line2d epipolarLine(const cv::Matx33d& F, const cv::Point2d& x_a);
+// Epipolar line in camera b's ideal image of a (distorted) pixel of camera a.
+Line2d epipolarLine(const CameraModel& a, const CameraModel& b, const cv::Point2d& pixel_a);
+double pointLineDistance(const Line2d& line, const cv::Point2d& p);
+// Intersection of two lines; nullopt when (nearly) parallel.
+std::optional<cv::Point2d> intersectLines(const Line2d& l1, const Line2d& l2);
+// N-view linear triangulation (DLT, Eigen SVD) from distorted pixels. Needs >= 2 views.
+std::optional<cv::Vec3d> triangulate(const std::vector<CameraModel>& cameras,
+                                      const std::vector<cv::Point2d>& pixels);
+// RMS reprojection error (px) of a world point over the given views.
+double reprojectionRms(const std::vector<CameraModel>& cameras,
+                       const std::vector<cv::Point2d>& pixels, const cv::Vec3d& world);
+
+// A camera looking from `position` towards `target` with `up` roughly up (world z-up),
+// horizontal field of view `hfov_deg`, image `size`.
+CameraModel lookAtCamera(const std::string& id, const cv::Vec3d& position, const cv::Vec3d& target,
+                         double hfov_deg, cv::Size size, const cv::Vec3d& up = {0, 0, 1});
+
+}  // namespace roomcast

@@ -1,0 +1,142 @@
+#pragma once
+// The room file: one YAML file that describes the cameras, the editor, the director, the
+// tracker, the epipolar coordinator, the outputs, the mouse service and the synthetic
+// classroom. Every value a user may want to change lives here with a default and a unit in
+// its name. Relative paths are resolved against the room file's folder. loadRoomConfig()
+// throws ConfigError (file, line, key); programs print it and exit 2.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/common/yaml_reader.hpp"
+
+namespace roomcast {
+
+struct EditorSection {
+  std::string listen_host = "0.0.0.0";  // workers and handhelds connect here
+  int listen_port = 7700;
+  std::string http_host = "127.0.0.1";  // dashboard, API, streams
+  int http_port = 8080;
+  std::size_t max_message_bytes = 8u * 1024u * 1024u;
+  double handshake_timeout_s = 5.0;
+  double idle_timeout_s = 10.0;         // a silent connection is closed after this
+  std::string secret_file;              // room secret (HMAC key); empty = no authentication
+  std::string http_token_file;          // token required on non-loopback HTTP addresses
+};
+
+struct SyntheticPose {
+  cv::Vec3d position_m{0, 0, 0};
+  cv::Vec3d look_at_m{0, 0, 1};
+  double hfov_deg = 60.0;
+};
+
+struct CameraSection {
+  std::string id;
+  std::string calibration;              // resolved path of the OpenCV YAML calibration
+  std::string source;                   // source hint for the worker, e.g. "v4l2:/dev/video0"
+  bool wide = false;                    // the establishing shot when nobody tracks
+  std::optional<SyntheticPose> pose;    // for the synthetic classroom
+  cv::Vec3d color_gain{1, 1, 1};        // synthetic per-camera B, G, R gain
+};
+
+struct DirectorSection {
+  double min_shot_s = 2.0;              // no shot shorter than this
+  double switch_margin = 0.03;          // a challenger's rho must exceed the on-air one by this
+  double switch_hold_s = 0.4;           // ... continuously for this long
+  std::string wide_camera;              // default: the first camera marked wide, else first
+  double lost_grace_s = 0.5;            // on-air camera may lose the target this long
+};
+
+struct TrackerSection {
+  int num_particles = 200;
+  double weight_sigma = 0.1;
+  double noise_position_px = 4.0;
+  double noise_velocity_px = 1.5;
+  double noise_axes_px = 0.8;
+  double noise_scale_rate = 0.01;
+  double kickoff_fraction = 0.1;
+  double appearance_k_sigma = 2.0;
+  int bins_per_channel = 8;
+  double adapt_alpha = 0.0;
+  double adapt_min_rho = 0.8;
+  bool adapt_front = false;
+  double similarity_smoothing = 0.7;
+  std::string color_space = "bgr";
+  std::string models;                   // resolved path of the target-model file
+};
+
+struct EpipolarSection {
+  bool enabled = true;
+  double hint_rate_hz = 10.0;           // per lost camera
+  double line_sigma_px = 6.0;
+  double hint_fraction = 0.3;           // fraction of samples placed on the hint
+  double pair_window_ms = 34.0;         // reports within this are "the same moment"
+};
+
+struct OutputSection {
+  double programme_fps = 30.0;
+  int jpeg_quality = 80;
+  int thumbnail_width_px = 320;
+  double thumbnail_fps = 4.0;
+  bool reframe = false;                 // digital pan/zoom around the head
+  double reframe_zoom = 2.0;
+  double reframe_smoothing_s = 0.5;
+  int max_viewers = 64;
+};
+
+struct RecordingSection {
+  bool enabled = false;
+  std::string dir = "recordings";       // resolved against the room file
+  double segment_s = 60.0;
+};
+
+struct MouseSection {
+  double gain = 4.0;                    // pointer px per handheld camera px
+  double accel_exponent = 1.3;          // speed curve: v_out = gain * v^exp
+  double max_speed_px_s = 4000.0;
+  double max_accel_px_s2 = 40000.0;
+  double watchdog_ms = 500.0;           // no vector this long: stop and release buttons
+  std::string injector = "auto";        // auto, uinput, xtest, none
+  bool invert_x = true;                 // camera moves right -> image moves left
+  bool invert_y = true;
+};
+
+struct SceneSection {
+  int width_px = 640;
+  int height_px = 480;
+  double fps = 30.0;
+  double duration_s = 20.0;
+  double noise_sigma = 3.0;             // sensor noise, 8-bit levels
+  bool distractor = true;
+  bool occluder = true;
+  cv::Vec3d room_size_m{8, 6, 3};       // x, y, z extent, origin at a floor corner
+};
+
+struct RoomConfig {
+  std::string file;                     // the room file this came from
+  std::string name = "room";
+  EditorSection editor;
+  std::vector<CameraSection> cameras;
+  DirectorSection director;
+  TrackerSection tracker;
+  EpipolarSection epipolar;
+  OutputSection output;
+  RecordingSection recording;
+  MouseSection mouse;
+  SceneSection scene;
+
+  const CameraSection* camera(const std::string& id) const;
+};
+
+RoomConfig loadRoomConfig(const std::string& path);
+// The calibrated model of a camera: its calibration file when one is given, else the
+// synthetic pose (with the scene's image size). Throws std::runtime_error naming the file.
+CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera);
+RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& origin,
+                           const std::string& base_dir = ".");
+
+}  // namespace roomcast

@@ -1,0 +1,212 @@
+#include "roomcast/common/room_config.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace roomcast {
+
+namespace {
+
+std::string resolve(const std::string& base, const std::string& p) {
+  if (p.empty()) return p;
+  std::filesystem::path path(p);
+  if (path.is_absolute()) return p;
+  return (std::filesystem::path(base) / path).lexically_normal().string();
+}
+
+cv::Vec3d vec3(const YamlSection& s, const std::string& key, cv::Vec3d def) {
+  auto v = s.getDoubles(key, {def[0], def[1], def[2]}, 3);
+  return {v[0], v[1], v[2]};
+}
+
+void readEditor(const YamlSection& s, EditorSection& e, const std::string& base) {
+  auto [lh, lp] = s.getEndpoint("listen", e.listen_host + ":" + std::to_string(e.listen_port));
+  e.listen_host = lh;
+  e.listen_port = lp;
+  auto [hh, hp] = s.getEndpoint("http", e.http_host + ":" + std::to_string(e.http_port));
+  e.http_host = hh;
+  e.http_port = hp;
+  e.max_message_bytes = static_cast<std::size_t>(
+      s.getInt("max_message_bytes", static_cast<long>(e.max_message_bytes), 1024, 256L << 20));
+  e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
+  e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
+  e.secret_file = resolve(base, s.getString("secret_file", ""));
+  e.http_token_file = resolve(base, s.getString("http_token_file", ""));
+  s.finish();
+}
+
+CameraSection readCamera(const YamlSection& s, const std::string& base) {
+  CameraSection c;
+  c.id = s.requireString("id");
+  for (char ch : c.id) {
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_'))
+      s.fail("id", "'" + c.id + "' may contain only letters, digits, '-' and '_'");
+  }
+  c.calibration = resolve(base, s.getString("calibration", ""));
+  c.source = s.getString("source", "");
+  c.wide = s.getBool("wide", false);
+  if (s.has("pose")) {
+    YamlSection p = s.child("pose");
+    SyntheticPose pose;
+    pose.position_m = vec3(p, "position_m", pose.position_m);
+    pose.look_at_m = vec3(p, "look_at_m", pose.look_at_m);
+    pose.hfov_deg = p.getDouble("hfov_deg", pose.hfov_deg, 10, 170);
+    if (cv::norm(pose.position_m - pose.look_at_m) < 1e-6)
+      p.fail("look_at_m", "must differ from position_m");
+    p.finish();
+    c.pose = pose;
+  }
+  auto g = s.getDoubles("color_gain", {1, 1, 1}, 3);
+  for (double v : g)
+    if (v <= 0 || v > 4) s.fail("color_gain", "gains must be in (0, 4]");
+  c.color_gain = {g[0], g[1], g[2]};
+  s.finish();
+  return c;
+}
+
+void readDirector(const YamlSection& s, DirectorSection& d) {
+  d.min_shot_s = s.getDouble("min_shot_s", d.min_shot_s, 0, 3600);
+  d.switch_margin = s.getDouble("switch_margin", d.switch_margin, 0, 1);
+  d.switch_hold_s = s.getDouble("switch_hold_s", d.switch_hold_s, 0, 60);
+  d.wide_camera = s.getString("wide_camera", d.wide_camera);
+  d.lost_grace_s = s.getDouble("lost_grace_s", d.lost_grace_s, 0, 60);
+  s.finish();
+}
+
+void readTracker(const YamlSection& s, TrackerSection& t, const std::string& base) {
+  t.num_particles = static_cast<int>(s.getInt("num_particles", t.num_particles, 10, 100000));
+  t.weight_sigma = s.getDouble("weight_sigma", t.weight_sigma, 1e-3, 10);
+  t.noise_position_px = s.getDouble("noise_position_px", t.noise_position_px, 0, 1000);
+  t.noise_velocity_px = s.getDouble("noise_velocity_px", t.noise_velocity_px, 0, 1000);
+  t.noise_axes_px = s.getDouble("noise_axes_px", t.noise_axes_px, 0, 1000);
+  t.noise_scale_rate = s.getDouble("noise_scale_rate", t.noise_scale_rate, 0, 1);
+  t.kickoff_fraction = s.getDouble("kickoff_fraction", t.kickoff_fraction, 0.001, 1);
+  t.appearance_k_sigma = s.getDouble("appearance_k_sigma", t.appearance_k_sigma, 0, 20);
+  t.bins_per_channel = static_cast<int>(s.getInt("bins_per_channel", t.bins_per_channel, 2, 64));
+  t.adapt_alpha = s.getDouble("adapt_alpha", t.adapt_alpha, 0, 1);
+  t.adapt_min_rho = s.getDouble("adapt_min_rho", t.adapt_min_rho, 0, 1);
+  t.adapt_front = s.getBool("adapt_front", t.adapt_front);
+  t.similarity_smoothing = s.getDouble("similarity_smoothing", t.similarity_smoothing, 0, 0.999);
+  t.color_space = s.getChoice("color_space", t.color_space, {"bgr", "hsv"});
+  t.models = resolve(base, s.getString("models", ""));
+  s.finish();
+}
+
+void readEpipolar(const YamlSection& s, EpipolarSection& e) {
+  e.enabled = s.getBool("enabled", e.enabled);
+  e.hint_rate_hz = s.getDouble("hint_rate_hz", e.hint_rate_hz, 0.1, 1000);
+  e.line_sigma_px = s.getDouble("line_sigma_px", e.line_sigma_px, 0.1, 1000);
+  e.hint_fraction = s.getDouble("hint_fraction", e.hint_fraction, 0.01, 1);
+  e.pair_window_ms = s.getDouble("pair_window_ms", e.pair_window_ms, 0, 10000);
+  s.finish();
+}
+
+void readOutput(const YamlSection& s, OutputSection& o) {
+  o.programme_fps = s.getDouble("programme_fps", o.programme_fps, 1, 240);
+  o.jpeg_quality = static_cast<int>(s.getInt("jpeg_quality", o.jpeg_quality, 1, 100));
+  o.thumbnail_width_px = static_cast<int>(s.getInt("thumbnail_width_px", o.thumbnail_width_px, 16, 4096));
+  o.thumbnail_fps = s.getDouble("thumbnail_fps", o.thumbnail_fps, 0.1, 60);
+  o.reframe = s.getBool("reframe", o.reframe);
+  o.reframe_zoom = s.getDouble("reframe_zoom", o.reframe_zoom, 1, 8);
+  o.reframe_smoothing_s = s.getDouble("reframe_smoothing_s", o.reframe_smoothing_s, 0, 10);
+  o.max_viewers = static_cast<int>(s.getInt("max_viewers", o.max_viewers, 1, 10000));
+  s.finish();
+}
+
+void readRecording(const YamlSection& s, RecordingSection& r, const std::string& base) {
+  r.enabled = s.getBool("enabled", r.enabled);
+  r.dir = resolve(base, s.getString("dir", r.dir));
+  r.segment_s = s.getDouble("segment_s", r.segment_s, 1, 86400);
+  s.finish();
+}
+
+void readMouse(const YamlSection& s, MouseSection& m) {
+  m.gain = s.getDouble("gain", m.gain, 0.01, 1000);
+  m.accel_exponent = s.getDouble("accel_exponent", m.accel_exponent, 0.5, 3);
+  m.max_speed_px_s = s.getDouble("max_speed_px_s", m.max_speed_px_s, 1, 1e6);
+  m.max_accel_px_s2 = s.getDouble("max_accel_px_s2", m.max_accel_px_s2, 1, 1e8);
+  m.watchdog_ms = s.getDouble("watchdog_ms", m.watchdog_ms, 10, 60000);
+  m.injector = s.getChoice("injector", m.injector, {"auto", "uinput", "xtest", "none"});
+  m.invert_x = s.getBool("invert_x", m.invert_x);
+  m.invert_y = s.getBool("invert_y", m.invert_y);
+  s.finish();
+}
+
+void readScene(const YamlSection& s, SceneSection& sc) {
+  sc.width_px = static_cast<int>(s.getInt("width_px", sc.width_px, 32, 7680));
+  sc.height_px = static_cast<int>(s.getInt("height_px", sc.height_px, 32, 4320));
+  sc.fps = s.getDouble("fps", sc.fps, 1, 240);
+  sc.duration_s = s.getDouble("duration_s", sc.duration_s, 0.1, 36000);
+  sc.noise_sigma = s.getDouble("noise_sigma", sc.noise_sigma, 0, 64);
+  sc.distractor = s.getBool("distractor", sc.distractor);
+  sc.occluder = s.getBool("occluder", sc.occluder);
+  sc.room_size_m = vec3(s, "room_size_m", sc.room_size_m);
+  s.finish();
+}
+
+}  // namespace
+
+const CameraSection* RoomConfig::camera(const std::string& id) const {
+  for (const auto& c : cameras)
+    if (c.id == id) return &c;
+  return nullptr;
+}
+
+RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& origin,
+                           const std::string& base_dir) {
+  YamlSection root = YamlSection::loadString(yaml_text, origin);
+  RoomConfig cfg;
+  cfg.file = origin;
+  cfg.name = root.getString("name", cfg.name);
+  readEditor(root.child("editor"), cfg.editor, base_dir);
+  std::set<std::string> ids;
+  if (!root.has("cameras")) root.fail("cameras", "required key is missing (a list of cameras)");
+  for (const YamlSection& cs : root.list("cameras")) {
+    CameraSection c = readCamera(cs, base_dir);
+    if (!ids.insert(c.id).second) cs.fail("id", "duplicate camera id '" + c.id + "'");
+    cfg.cameras.push_back(std::move(c));
+  }
+  if (cfg.cameras.empty()) root.fail("cameras", "at least one camera is required");
+  readDirector(root.child("director"), cfg.director);
+  readTracker(root.child("tracker"), cfg.tracker, base_dir);
+  readEpipolar(root.child("epipolar"), cfg.epipolar);
+  readOutput(root.child("output"), cfg.output);
+  readRecording(root.child("recording"), cfg.recording, base_dir);
+  readMouse(root.child("mouse"), cfg.mouse);
+  readScene(root.child("scene"), cfg.scene);
+  root.finish();
+  if (cfg.director.wide_camera.empty()) {
+    cfg.director.wide_camera = cfg.cameras.front().id;
+    for (const auto& c : cfg.cameras)
+      if (c.wide) {
+        cfg.director.wide_camera = c.id;
+        break;
+      }
+  } else if (!cfg.camera(cfg.director.wide_camera)) {
+    YamlSection d = root.child("director");
+    d.fail("wide_camera", "no camera with id '" + cfg.director.wide_camera + "'");
+  }
+  return cfg;
+}
+
+CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera) {
+  if (!camera.calibration.empty()) return loadCamera(camera.calibration, camera.id);
+  if (!camera.pose)
+    throw std::runtime_error(room.file + ": camera '" + camera.id +
+                             "' has neither a calibration file nor a synthetic pose");
+  return lookAtCamera(camera.id, camera.pose->position_m, camera.pose->look_at_m, camera.pose->hfov_deg,
+                      {room.scene.width_px, room.scene.height_px});
+}
+
+RoomConfig loadRoomConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, 0, "", "cannot open room file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const auto base = std::filesystem::path(path).parent_path().string();
+  return parseRoomConfig(ss.str(), path, base.empty() ? "." : base);
+}
+
+}  // namespace roomcast

@@ -1,0 +1,68 @@
+# Tests may use everything. Layout:
+#   unit/<area>/test_*.cpp   one GoogleTest program per file, linked to roomcast_<area>
+#   integration/*.sh         shell tests (get ROOMCAST_BIN_DIR, ROOMCAST_SOURCE_DIR)
+#   eval/*.cpp               the roomcast-eval program (one subcommand per file)
+#   bench/*.cpp              Google Benchmark programs (measure, never assert a time)
+# Every test may exit 77 to report a skip (missing hardware or data).
+
+set(ROOMCAST_ALL_LIBS roomcast_common)
+foreach(lib IN ITEMS roomcast_tracking roomcast_headpose roomcast_face roomcast_worker
+                     roomcast_editor roomcast_motion roomcast_handheld)
+  if(TARGET ${lib})
+    list(APPEND ROOMCAST_ALL_LIBS ${lib})
+  endif()
+endforeach()
+
+set(ROOMCAST_TEST_ENV
+  "ROOMCAST_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
+  "ROOMCAST_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+  "ROOMCAST_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared")
+
+file(GLOB ROOMCAST_UNIT_AREAS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
+  if(NOT IS_DIRECTORY ${area_dir})
+    continue()
+  endif()
+  get_filename_component(area ${area_dir} NAME)
+  if(NOT TARGET roomcast_${area})
+    message(STATUS "tests/unit/${area}: library roomcast_${area} not built, tests skipped")
+    continue()
+  endif()
+  file(GLOB area_tests CONFIGURE_DEPENDS ${area_dir}/test_*.cpp)
+  foreach(test_src IN LISTS area_tests)
+    get_filename_component(test_name ${test_src} NAME_WE)
+    set(exe unit_${area}_${test_name})
+    add_executable(${exe} ${test_src})
+    target_link_libraries(${exe} PRIVATE roomcast_${area} roomcast_common GTest::gtest GTest::gtest_main
+                                         GTest::gmock)
+    target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
+    set_tests_properties(unit.${area}.${test_name} PROPERTIES
+      SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS unit)
+  endforeach()
+endforeach()
+
+# roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
+file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
+add_executable(roomcast-eval ${ROOMCAST_EVAL_SOURCES})
+target_include_directories(roomcast-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/eval)
+target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11)
+install(TARGETS roomcast-eval RUNTIME DESTINATION bin)
+
+if(ROOMCAST_BUILD_BENCH)
+  file(GLOB ROOMCAST_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  foreach(bench_src IN LISTS ROOMCAST_BENCH_SOURCES)
+    get_filename_component(bench ${bench_src} NAME_WE)
+    add_executable(${bench} ${bench_src})
+    target_link_libraries(${bench} PRIVATE ${ROOMCAST_ALL_LIBS} benchmark::benchmark)
+    target_compile_definitions(${bench} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endforeach()
+endif()
+
+file(GLOB ROOMCAST_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.sh)
+foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
+  get_filename_component(test_name ${test_sh} NAME_WE)
+  add_test(NAME integration.${test_name} COMMAND bash ${test_sh})
+  set_tests_properties(integration.${test_name} PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
+endforeach()

@@ -1,0 +1,76 @@
+#include <gtest/gtest.h>
+
+#include "roomcast/common/room_config.hpp"
+
+using roomcast::ConfigError;
+using roomcast::parseRoomConfig;
+
+namespace {
+const char* kMinimal = R"(name: lab
+cameras:
+  - id: cam1
+    calibration: calib/cam1.yml
+  - id: cam2
+    wide: true
+director:
+  min_shot_s: 3
+)";
+
+// Returns the error message of parsing `text`, or "" when it parses.
+std::string errorOf(const std::string& text) {
+  try {
+    parseRoomConfig(text, "room.yaml", "/etc/roomcast");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(RoomConfig, DefaultsAndResolvedPaths) {
+  auto cfg = parseRoomConfig(kMinimal, "room.yaml", "/etc/roomcast");
+  ASSERT_EQ(cfg.cameras.size(), 2u);
+  EXPECT_EQ(cfg.cameras[0].calibration, "/etc/roomcast/calib/cam1.yml");
+  EXPECT_DOUBLE_EQ(cfg.director.min_shot_s, 3.0);
+  EXPECT_EQ(cfg.director.wide_camera, "cam2");
+  EXPECT_EQ(cfg.tracker.num_particles, 200);
+  EXPECT_EQ(cfg.editor.listen_port, 7700);
+}
+
+TEST(RoomConfig, UnknownKeyNamesFileLineAndKey) {
+  std::string text = kMinimal;
+  text += "  min_shot: 2\n";  // line 9
+  EXPECT_EQ(errorOf(text), "room.yaml:9: director.min_shot: unknown key");
+}
+
+TEST(RoomConfig, WrongTypeNamesKey) {
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\ndirector:\n  min_shot_s: two\n"),
+            "room.yaml:4: director.min_shot_s: expected a number, got 'two'");
+}
+
+TEST(RoomConfig, MissingRequiredKey) {
+  EXPECT_EQ(errorOf("cameras:\n  - calibration: x.yml\n"),
+            "room.yaml:2: cameras[0].id: required key is missing");
+  EXPECT_NE(errorOf("name: x\n").find("cameras: required key is missing"), std::string::npos);
+}
+
+TEST(RoomConfig, BadValues) {
+  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  num_particles: 0\n").find("room.yaml:4: tracker.num_particles: value 0 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\n  - id: a\n").find("duplicate camera id"), std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\neditor:\n  listen: nowhere\n").find("editor.listen: expected HOST:PORT"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  color_space: lab\n").find("not one of"), std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\ndirector:\n  wide_camera: zz\n").find("no camera with id 'zz'"),
+            std::string::npos);
+}
+
+TEST(RoomConfig, SyntaxErrorHasLine) {
+  EXPECT_NE(errorOf("cameras:\n  - id: [a\n").find("room.yaml:"), std::string::npos);
+}
+
+TEST(RoomConfig, ExampleClassroomLoads) {
+  auto cfg = roomcast::loadRoomConfig(ROOMCAST_SOURCE_DIR "/config/classroom.yaml");
+  EXPECT_GE(cfg.cameras.size(), 3u);
+  for (const auto& c : cfg.cameras) EXPECT_TRUE(c.pose.has_value()) << c.id;
+}
