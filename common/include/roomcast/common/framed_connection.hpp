@@ -1,0 +1,94 @@
+#pragma once
+// One framed TCP connection (Asio) carrying roomcast.v1.Envelope messages both ways.
+// Used by the worker (client side) and the editor (server side). Reading: a FrameDecoder
+// turns the byte stream into envelopes; a malformed or oversized frame closes this one
+// connection (with an Error sent first when possible) and nothing else. Writing: a queue with
+// one write in flight; when a slow peer lets the queue grow past its cap, the oldest
+// droppable entries (frames) are dropped and counted; if non-droppable data alone exceeds
+// the cap, the connection is closed. An optional idle timeout closes a silent peer.
+//
+// Lifecycle: construct with a connected socket (make_shared), start() once, close() any
+// number of times (also from the handlers). Handlers run on the socket's executor. send()
+// may be called from any thread. The close handler runs exactly once.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>  // Boost 1.74 asio/awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
+
+#include "roomcast/common/framing.hpp"
+
+namespace roomcast {
+
+class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
+public:
+  struct Options {
+    std::size_t max_message_bytes = kDefaultMaxFrameBytes;
+    std::size_t max_queue_bytes = 16u * 1024u * 1024u;
+    std::chrono::milliseconds idle_timeout{0};  // 0 = none; reset by every byte received
+  };
+  struct Stats {
+    std::uint64_t bytes_in = 0, bytes_out = 0, messages_in = 0, messages_out = 0;
+    std::uint64_t dropped_out = 0;  // droppable messages dropped for a slow peer
+  };
+  using MessageHandler = std::function<void(const roomcast::v1::Envelope&)>;
+  using CloseHandler = std::function<void(const std::string& reason)>;
+
+  FramedConnection(boost::asio::ip::tcp::socket socket, Options options);
+  ~FramedConnection();
+  FramedConnection(const FramedConnection&) = delete;
+  FramedConnection& operator=(const FramedConnection&) = delete;
+
+  void start(MessageHandler on_message, CloseHandler on_close);
+  // Queues an envelope. droppable: may be dropped for a slow peer (frames, thumbnails).
+  // Returns false when the connection is closed or the envelope is over the maximum size.
+  bool send(const roomcast::v1::Envelope& envelope, bool droppable = false);
+  void close(const std::string& reason);
+
+  bool isOpen() const { return open_.load(); }
+  const std::string& peer() const { return peer_; }
+  Stats stats() const;
+  std::size_t queuedBytes() const;
+  boost::asio::any_io_executor executor() { return socket_.get_executor(); }
+
+private:
+  struct Entry {
+    std::string bytes;
+    bool droppable;
+  };
+  void doRead();
+  void doWrite();
+  void armIdleTimer();
+  void closeNow(const std::string& reason);
+  void sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message);
+
+  boost::asio::ip::tcp::socket socket_;
+  boost::asio::steady_timer idle_timer_;
+  Options options_;
+  FrameDecoder decoder_;
+  std::array<std::uint8_t, 64 * 1024> read_buf_{};
+  std::string peer_;
+  MessageHandler on_message_;
+  CloseHandler on_close_;
+  std::atomic<bool> open_{true};
+  bool closing_after_flush_ = false;
+  std::string close_reason_pending_;
+
+  mutable std::mutex mutex_;  // guards queue_, queued_bytes_, writing_, stats_
+  std::deque<Entry> queue_;
+  std::size_t queued_bytes_ = 0;
+  bool writing_ = false;
+  Stats stats_;
+};
+
+// Splits "host:port" ("[::1]:7700" allowed). Returns false when malformed.
+bool parseHostPort(const std::string& text, std::string& host, std::uint16_t& port);
+
+}  // namespace roomcast

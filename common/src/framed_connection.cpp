@@ -1,0 +1,213 @@
+#include "roomcast/common/framed_connection.hpp"
+
+#include <spdlog/spdlog.h>
+
+namespace roomcast {
+
+namespace asio = boost::asio;
+using boost::system::error_code;
+
+FramedConnection::FramedConnection(asio::ip::tcp::socket socket, Options options)
+    : socket_(std::move(socket)),
+      idle_timer_(socket_.get_executor()),
+      options_(options),
+      decoder_(options.max_message_bytes) {
+  error_code ec;
+  auto ep = socket_.remote_endpoint(ec);
+  peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  socket_.set_option(asio::ip::tcp::no_delay(true), ec);
+}
+
+FramedConnection::~FramedConnection() {
+  error_code ec;
+  socket_.close(ec);
+}
+
+void FramedConnection::start(MessageHandler on_message, CloseHandler on_close) {
+  on_message_ = std::move(on_message);
+  on_close_ = std::move(on_close);
+  armIdleTimer();
+  doRead();
+}
+
+void FramedConnection::armIdleTimer() {
+  if (options_.idle_timeout.count() <= 0) return;
+  idle_timer_.expires_after(options_.idle_timeout);
+  idle_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
+    if (ec == asio::error::operation_aborted || !self->isOpen()) return;
+    self->closeNow("idle timeout");
+  });
+}
+
+void FramedConnection::doRead() {
+  socket_.async_read_some(
+      asio::buffer(read_buf_), [self = shared_from_this()](const error_code& ec, std::size_t n) {
+        if (!self->isOpen()) return;
+        if (ec) {
+          self->closeNow(ec == asio::error::eof ? "peer closed the connection" : ec.message());
+          return;
+        }
+        {
+          std::lock_guard lock(self->mutex_);
+          self->stats_.bytes_in += n;
+        }
+        self->armIdleTimer();
+        if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
+          self->sendErrorAndClose(roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
+                                  "frame longer than " + std::to_string(self->options_.max_message_bytes) +
+                                      " bytes");
+          return;
+        }
+        roomcast::v1::Envelope env;
+        for (;;) {
+          auto st = self->decoder_.next(env);
+          if (st == FrameDecoder::Status::NeedMore) break;
+          if (st == FrameDecoder::Status::Error) {
+            self->sendErrorAndClose(roomcast::v1::Error::ERROR_MALFORMED, "unparsable envelope");
+            return;
+          }
+          {
+            std::lock_guard lock(self->mutex_);
+            ++self->stats_.messages_in;
+          }
+          if (self->on_message_) self->on_message_(env);
+          if (!self->isOpen()) return;
+        }
+        self->doRead();
+      });
+}
+
+bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppable) {
+  if (!isOpen()) return false;
+  Entry entry{std::string(), droppable};
+  if (!appendFrame(envelope, entry.bytes, options_.max_message_bytes)) return false;
+  bool start_write = false;
+  bool overflow = false;
+  {
+    std::lock_guard lock(mutex_);
+    queued_bytes_ += entry.bytes.size();
+    queue_.push_back(std::move(entry));
+    // Slow peer: drop the oldest droppable entries that are not being written.
+    for (std::size_t i = writing_ ? 1 : 0; queued_bytes_ > options_.max_queue_bytes && i < queue_.size();) {
+      if (queue_[i].droppable) {
+        queued_bytes_ -= queue_[i].bytes.size();
+        queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
+        ++stats_.dropped_out;
+      } else {
+        ++i;
+      }
+    }
+    overflow = queued_bytes_ > options_.max_queue_bytes;
+    if (!writing_ && !overflow) {
+      writing_ = true;
+      start_write = true;
+    }
+  }
+  if (overflow) {
+    asio::post(socket_.get_executor(),
+               [self = shared_from_this()] { self->closeNow("peer too slow: send queue full"); });
+    return false;
+  }
+  if (start_write) asio::post(socket_.get_executor(), [self = shared_from_this()] { self->doWrite(); });
+  return true;
+}
+
+void FramedConnection::doWrite() {
+  const std::string* front = nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    if (queue_.empty() || !isOpen()) {
+      writing_ = false;
+      if (closing_after_flush_) {
+        asio::post(socket_.get_executor(), [self = shared_from_this()] { self->closeNow("closed after error"); });
+      }
+      return;
+    }
+    front = &queue_.front().bytes;
+  }
+  asio::async_write(socket_, asio::buffer(*front),
+                    [self = shared_from_this()](const error_code& ec, std::size_t n) {
+                      if (ec) {
+                        self->closeNow(ec.message());
+                        return;
+                      }
+                      {
+                        std::lock_guard lock(self->mutex_);
+                        self->stats_.bytes_out += n;
+                        ++self->stats_.messages_out;
+                        self->queued_bytes_ -= self->queue_.front().bytes.size();
+                        self->queue_.pop_front();
+                      }
+                      self->doWrite();
+                    });
+}
+
+void FramedConnection::sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message) {
+  roomcast::v1::Envelope env;
+  env.mutable_error()->set_code(code);
+  env.mutable_error()->set_message(message);
+  spdlog::warn("Closing connection from {}: {}", peer_, message);
+  // Stop reading at once; flush the error, then close (bounded by the write completing).
+  closing_after_flush_ = true;
+  const std::string reason = message;
+  if (!send(env)) {
+    closeNow(reason);
+    return;
+  }
+  // Do not wait forever for a peer that does not read.
+  idle_timer_.expires_after(std::chrono::seconds(1));
+  idle_timer_.async_wait([self = shared_from_this(), reason](const error_code& ec) {
+    if (ec == asio::error::operation_aborted) return;
+    self->closeNow(reason);
+  });
+  close_reason_pending_ = reason;
+}
+
+void FramedConnection::close(const std::string& reason) {
+  asio::post(socket_.get_executor(), [self = shared_from_this(), reason] { self->closeNow(reason); });
+}
+
+void FramedConnection::closeNow(const std::string& reason) {
+  bool expected = true;
+  if (!open_.compare_exchange_strong(expected, false)) return;
+  error_code ec;
+  idle_timer_.cancel();
+  socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ec);
+  socket_.close(ec);
+  {
+    std::lock_guard lock(mutex_);
+    queue_.clear();
+    queued_bytes_ = 0;
+  }
+  const std::string why = close_reason_pending_.empty() ? reason : close_reason_pending_;
+  if (auto handler = std::move(on_close_)) handler(why);
+  on_message_ = nullptr;
+}
+
+FramedConnection::Stats FramedConnection::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+std::size_t FramedConnection::queuedBytes() const {
+  std::lock_guard lock(mutex_);
+  return queued_bytes_;
+}
+
+bool parseHostPort(const std::string& text, std::string& host, std::uint16_t& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 >= text.size()) return false;
+  host = text.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  unsigned long p = 0;
+  for (std::size_t i = colon + 1; i < text.size(); ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+    p = p * 10 + static_cast<unsigned long>(text[i] - '0');
+    if (p > 65535) return false;
+  }
+  if (p == 0) return false;
+  port = static_cast<std::uint16_t>(p);
+  return true;
+}
+
+}  // namespace roomcast

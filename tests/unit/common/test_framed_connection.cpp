@@ -1,0 +1,145 @@
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "roomcast/common/framed_connection.hpp"
+
+namespace asio = boost::asio;
+using roomcast::FramedConnection;
+namespace v1 = roomcast::v1;
+
+namespace {
+
+// A loopback acceptor that wraps every accepted socket in a FramedConnection.
+struct Loopback {
+  asio::io_context io;
+  asio::ip::tcp::acceptor acceptor{io, {asio::ip::make_address("127.0.0.1"), 0}};
+  std::vector<std::shared_ptr<FramedConnection>> server_side;
+  std::vector<v1::Envelope> received;
+  std::vector<std::string> closed;
+  FramedConnection::Options options;
+
+  void acceptOne() {
+    acceptor.async_accept([this](boost::system::error_code ec, asio::ip::tcp::socket s) {
+      if (ec) return;
+      auto c = std::make_shared<FramedConnection>(std::move(s), options);
+      server_side.push_back(c);
+      c->start([this](const v1::Envelope& e) { received.push_back(e); },
+               [this](const std::string& why) { closed.push_back(why); });
+    });
+  }
+  asio::ip::tcp::socket connectRaw() {
+    asio::ip::tcp::socket s(io);
+    s.connect(acceptor.local_endpoint());
+    return s;
+  }
+  void runFor(std::chrono::milliseconds d) {
+    io.restart();
+    io.run_for(d);
+  }
+};
+
+v1::Envelope ping(std::uint64_t id) {
+  v1::Envelope e;
+  e.mutable_clock_ping()->set_id(id);
+  return e;
+}
+
+}  // namespace
+
+TEST(FramedConnection, MessagesArriveInOrder) {
+  Loopback lb;
+  lb.acceptOne();
+  auto client = std::make_shared<FramedConnection>(lb.connectRaw(), FramedConnection::Options{});
+  client->start([](const v1::Envelope&) {}, [](const std::string&) {});
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(client->send(ping(i)));
+  for (int i = 0; i < 50 && lb.received.size() < 100; ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.received.size(), 100u);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(lb.received[i].clock_ping().id(), static_cast<std::uint64_t>(i));
+}
+
+TEST(FramedConnection, OversizedFrameClosesOnlyThatConnection) {
+  Loopback lb;
+  lb.options.max_message_bytes = 1024;
+  lb.acceptOne();
+  auto bad = lb.connectRaw();
+  lb.runFor(std::chrono::milliseconds(20));
+  lb.acceptOne();
+  auto good = std::make_shared<FramedConnection>(lb.connectRaw(), FramedConnection::Options{});
+  good->start([](const v1::Envelope&) {}, [](const std::string&) {});
+  lb.runFor(std::chrono::milliseconds(20));
+  ASSERT_EQ(lb.server_side.size(), 2u);
+  const char header[4] = {0x7f, 0, 0, 0};  // ~2 GiB
+  asio::write(bad, asio::buffer(header, 4));
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_NE(lb.closed[0].find("frame longer than"), std::string::npos);
+  EXPECT_FALSE(lb.server_side[0]->isOpen());
+  EXPECT_TRUE(lb.server_side[1]->isOpen());
+  good->send(ping(9));
+  for (int i = 0; i < 50 && lb.received.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.received.size(), 1u);
+  // The bad peer was told why.
+  std::array<char, 256> buf{};
+  boost::system::error_code ec;
+  std::size_t n = bad.read_some(asio::buffer(buf), ec);
+  ASSERT_GT(n, 4u);
+  roomcast::FrameDecoder dec;
+  dec.feed(std::string_view(buf.data(), n));
+  v1::Envelope e;
+  ASSERT_EQ(dec.next(e), roomcast::FrameDecoder::Status::Message);
+  EXPECT_EQ(e.error().code(), v1::Error::ERROR_FRAME_TOO_LARGE);
+}
+
+TEST(FramedConnection, GarbageClosesConnection) {
+  Loopback lb;
+  lb.acceptOne();
+  auto bad = lb.connectRaw();
+  const char junk[] = {0, 0, 0, 8, 0x1a, 0x64, 'g', 'a', 'r', 'b', 'a', 'g'};
+  asio::write(bad, asio::buffer(junk, sizeof junk));
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_EQ(lb.closed[0], "unparsable envelope");
+}
+
+TEST(FramedConnection, IdleTimeoutClosesSilentPeer) {
+  Loopback lb;
+  lb.options.idle_timeout = std::chrono::milliseconds(50);
+  lb.acceptOne();
+  auto quiet = lb.connectRaw();
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_EQ(lb.closed[0], "idle timeout");
+}
+
+TEST(FramedConnection, SlowPeerDropsOldestDroppableAndKeepsMemoryBounded) {
+  Loopback lb;
+  lb.acceptOne();
+  auto raw_client = lb.connectRaw();  // never reads
+  lb.runFor(std::chrono::milliseconds(20));
+  ASSERT_EQ(lb.server_side.size(), 1u);
+  auto& conn = lb.server_side[0];
+  v1::Envelope frame;
+  frame.mutable_frame()->set_jpeg(std::string(256 * 1024, 'j'));
+  for (int i = 0; i < 400; ++i) {
+    conn->send(frame, /*droppable=*/true);
+    lb.runFor(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(conn->isOpen());
+  EXPECT_LE(conn->queuedBytes(), 16u * 1024u * 1024u + 300u * 1024u);
+  EXPECT_GT(conn->stats().dropped_out, 0u);
+}
+
+TEST(HostPort, Parses) {
+  std::string h;
+  std::uint16_t p = 0;
+  EXPECT_TRUE(roomcast::parseHostPort("127.0.0.1:7700", h, p));
+  EXPECT_EQ(h, "127.0.0.1");
+  EXPECT_EQ(p, 7700);
+  EXPECT_TRUE(roomcast::parseHostPort("[::1]:80", h, p));
+  EXPECT_EQ(h, "::1");
+  EXPECT_FALSE(roomcast::parseHostPort("nohost", h, p));
+  EXPECT_FALSE(roomcast::parseHostPort("h:99999", h, p));
+  EXPECT_FALSE(roomcast::parseHostPort("h:", h, p));
+  EXPECT_FALSE(roomcast::parseHostPort("h:12a", h, p));
+}
