@@ -131,6 +131,10 @@ void readMouse(const YamlSection& s, MouseSection& m) {
   m.injector = s.getChoice("injector", m.injector, {"auto", "uinput", "xtest", "none"});
   m.invert_x = s.getBool("invert_x", m.invert_x);
   m.invert_y = s.getBool("invert_y", m.invert_y);
+  m.accel_ref_speed_px_s = s.getDouble("accel_ref_speed_px_s", m.accel_ref_speed_px_s, 1, 1e5);
+  m.reject_vector_px = s.getDouble("reject_vector_px", m.reject_vector_px, 1, 1e5);
+  m.reject_wheel_steps = s.getDouble("reject_wheel_steps", m.reject_wheel_steps, 1, 1e4);
+  m.min_confidence = s.getDouble("min_confidence", m.min_confidence, 0, 1);
   s.finish();
 }
 
@@ -143,6 +147,9 @@ void readScene(const YamlSection& s, SceneSection& sc) {
   sc.distractor = s.getBool("distractor", sc.distractor);
   sc.occluder = s.getBool("occluder", sc.occluder);
   sc.room_size_m = vec3(s, "room_size_m", sc.room_size_m);
+  auto pillar = s.getDoubles("pillar_xy_m", {sc.pillar_xy_m[0], sc.pillar_xy_m[1]}, 2);
+  sc.pillar_xy_m = {pillar[0], pillar[1]};
+  sc.pillar_radius_m = s.getDouble("pillar_radius_m", sc.pillar_radius_m, 0.02, 2.0);
   s.finish();
 }
 

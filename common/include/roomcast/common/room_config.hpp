@@ -103,6 +103,10 @@ struct MouseSection {
   std::string injector = "auto";        // auto, uinput, xtest, none
   bool invert_x = true;                 // camera moves right -> image moves left
   bool invert_y = true;
+  double accel_ref_speed_px_s = 100.0;  // handheld speed at which the curve's gain is `gain`
+  double reject_vector_px = 500.0;      // a vector longer than this (camera px) is rejected
+  double reject_wheel_steps = 50.0;     // a wheel value larger than this is rejected
+  double min_confidence = 0.0;          // vectors below this move nothing (buttons still apply)
 };
 
 struct SceneSection {
@@ -114,6 +118,8 @@ struct SceneSection {
   bool distractor = true;
   bool occluder = true;
   cv::Vec3d room_size_m{8, 6, 3};       // x, y, z extent, origin at a floor corner
+  cv::Vec2d pillar_xy_m{1.85, 2.3};     // floor position of the occluding pillar (room frame)
+  double pillar_radius_m = 0.17;        // the pillar runs from floor to ceiling
 };
 
 struct RoomConfig {

@@ -71,5 +71,8 @@ private:
 
 // One ground-truth frame as a JSON line (field names documented in the README).
 std::string truthToJson(const SceneTruth& truth);
+// Parses one line written by truthToJson (e.g. from groundtruth.jsonl). Throws
+// nlohmann::json::exception on malformed input; unprojectable face points come back as NaN.
+SceneTruth truthFromJson(const std::string& line);
 
 }  // namespace roomcast
