@@ -1,6 +1,9 @@
 #include "roomcast/common/camera.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -8,7 +11,9 @@
 
 namespace roomcast {
 
-cv::Vec3d CameraModel::centre() const { return -(R.t() * t); }
+cv::Vec3d CameraModel::centre() const {
+  return -(R.t() * t);
+}
 
 cv::Matx34d CameraModel::projection() const {
   cv::Matx34d Rt;
@@ -22,29 +27,79 @@ cv::Matx34d CameraModel::projection() const {
 std::optional<cv::Point2d> CameraModel::project(const cv::Vec3d& world) const {
   const cv::Vec3d pc = R * world + t;
   if (pc[2] <= 1e-9) return std::nullopt;
-  const cv::Point2d ideal(K(0, 0) * pc[0] / pc[2] + K(0, 1) * pc[1] / pc[2] + K(0, 2),
-                          K(1, 1) * pc[1] / pc[2] + K(1, 2));
-  return distortPixel(ideal);
+  const cv::Vec3d ideal = K * cv::Vec3d(pc[0] / pc[2], pc[1] / pc[2], 1.0);
+  return distortPixel({ideal[0], ideal[1]});
 }
+
+namespace {
+
+// OpenCV's distortion model on normalised coordinates, for 4, 5, 8, 12 or 14 coefficients
+// (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tau_x tau_y]]]]), as cv::projectPoints applies it.
+cv::Point2d distortNormalised(const std::vector<double>& dist, const cv::Point2d& p) {
+  auto d = [&](std::size_t i) { return i < dist.size() ? dist[i] : 0.0; };
+  const double x = p.x, y = p.y;
+  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const double radial =
+      (1 + d(0) * r2 + d(1) * r4 + d(4) * r6) / (1 + d(5) * r2 + d(6) * r4 + d(7) * r6);
+  double xd = x * radial + 2 * d(2) * x * y + d(3) * (r2 + 2 * x * x) + d(8) * r2 + d(9) * r4;
+  double yd = y * radial + d(2) * (r2 + 2 * y * y) + 2 * d(3) * x * y + d(10) * r2 + d(11) * r4;
+  const double tau_x = d(12), tau_y = d(13);
+  if (tau_x != 0 || tau_y != 0) {
+    // Tilted sensor (Scheimpflug): same matrix as cv::detail::computeTiltProjectionMatrix.
+    const double cx = std::cos(tau_x), sx = std::sin(tau_x);
+    const double cy = std::cos(tau_y), sy = std::sin(tau_y);
+    const cv::Matx33d rot_x(1, 0, 0, 0, cx, sx, 0, -sx, cx);
+    const cv::Matx33d rot_y(cy, 0, -sy, 0, 1, 0, sy, 0, cy);
+    const cv::Matx33d rot_xy = rot_y * rot_x;
+    const cv::Matx33d proj_z(rot_xy(2, 2), 0, -rot_xy(0, 2), 0, rot_xy(2, 2), -rot_xy(1, 2), 0, 0,
+                             1);
+    const cv::Vec3d v = (proj_z * rot_xy) * cv::Vec3d(xd, yd, 1);
+    const double inv = v[2] != 0 ? 1.0 / v[2] : 1.0;
+    xd = v[0] * inv;
+    yd = v[1] * inv;
+  }
+  return {xd, yd};
+}
+
+}  // namespace
 
 cv::Point2d CameraModel::distortPixel(const cv::Point2d& ideal) const {
   if (distortion.empty()) return ideal;
-  const double fx = K(0, 0), fy = K(1, 1), cx = K(0, 2), cy = K(1, 2);
-  const double x = (ideal.x - cx) / fx, y = (ideal.y - cy) / fy;
-  auto d = [&](std::size_t i) { return i < distortion.size() ? distortion[i] : 0.0; };
-  const double k1 = d(0), k2 = d(1), p1 = d(2), p2 = d(3), k3 = d(4);
-  const double r2 = x * x + y * y;
-  const double radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2;
-  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-  return {xd * fx + cx, yd * fy + cy};
+  // Normalise through K^-1 so a (rare) skew term round-trips too.
+  const cv::Vec3d n = K.inv() * cv::Vec3d(ideal.x, ideal.y, 1.0);
+  const cv::Point2d d = distortNormalised(distortion, {n[0] / n[2], n[1] / n[2]});
+  const cv::Vec3d px = K * cv::Vec3d(d.x, d.y, 1.0);
+  return {px[0], px[1]};
 }
 
 cv::Point2d CameraModel::undistortPixel(const cv::Point2d& pixel) const {
   if (distortion.empty()) return pixel;
-  std::vector<cv::Point2d> in{pixel}, out;
-  cv::undistortPoints(in, out, cv::Mat(K), cv::Mat(distortion), cv::noArray(), cv::Mat(K));
-  return out[0];
+  const cv::Vec3d nd = K.inv() * cv::Vec3d(pixel.x, pixel.y, 1.0);
+  const cv::Point2d target(nd[0] / nd[2], nd[1] / nd[2]);
+  // OpenCV's fixed-point iteration gives a close start; its accuracy is limited by the
+  // iteration count, so a few Newton steps on the forward model make the inverse exact.
+  std::vector<cv::Point2d> in{target}, out;
+  cv::undistortPoints(in, out, cv::Matx33d::eye(), cv::Mat(distortion), cv::noArray(),
+                      cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-12));
+  cv::Point2d u = out[0];
+  auto residual = [&](const cv::Point2d& q) { return distortNormalised(distortion, q) - target; };
+  cv::Point2d r = residual(u);
+  for (int iter = 0; iter < 10 && std::hypot(r.x, r.y) > 1e-15; ++iter) {
+    const double h = 1e-7;
+    const cv::Point2d jx = (residual({u.x + h, u.y}) - residual({u.x - h, u.y})) * (0.5 / h);
+    const cv::Point2d jy = (residual({u.x, u.y + h}) - residual({u.x, u.y - h})) * (0.5 / h);
+    const double det = jx.x * jy.y - jy.x * jx.y;
+    if (std::abs(det) < 1e-12) break;
+    const cv::Point2d step((jy.y * r.x - jy.x * r.y) / det, (-jx.y * r.x + jx.x * r.y) / det);
+    const cv::Point2d next = u - step;
+    const cv::Point2d r_next = residual(next);
+    if (std::hypot(r_next.x, r_next.y) >= std::hypot(r.x, r.y)) break;  // no progress: stop
+    u = next;
+    r = r_next;
+  }
+  const cv::Vec3d px = K * cv::Vec3d(u.x, u.y, 1.0);
+  return {px[0], px[1]};
 }
 
 cv::Vec3d CameraModel::rayDirection(const cv::Point2d& pixel) const {
@@ -55,6 +110,13 @@ cv::Vec3d CameraModel::rayDirection(const cv::Point2d& pixel) const {
 }
 
 namespace {
+
+// An even image size whose centre is the principal point, for files that omit the size;
+// both pixel-centre conventions (cx = w/2 and cx = (w-1)/2) give the same answer.
+cv::Size sizeFromPrincipalPoint(const cv::Matx33d& K) {
+  return {2 * static_cast<int>(std::lround(K(0, 2) + 0.25)),
+          2 * static_cast<int>(std::lround(K(1, 2) + 0.25))};
+}
 
 cv::Mat readMat(const cv::FileStorage& fs, std::initializer_list<const char*> keys) {
   for (const char* key : keys) {
@@ -89,11 +151,16 @@ cv::Matx33d toMatx33(const cv::Mat& m, const std::string& what, const std::strin
   return out;
 }
 
-CameraModel fromStorage(const cv::FileStorage& fs, const std::string& id, const std::string& origin) {
+CameraModel fromStorage(const cv::FileStorage& fs, const std::string& id,
+                        const std::string& origin) {
   CameraModel cam;
   cam.id = id;
   cv::Mat K = readMat(fs, {"camera_matrix", "K", "M"});
-  if (K.empty()) throw std::runtime_error(origin + ": missing key camera_matrix");
+  if (K.empty()) {
+    const bool stereo = !fs["M1"].empty() && !fs["M2"].empty();
+    throw std::runtime_error(origin + ": missing key camera_matrix" +
+                             (stereo ? " (this is a stereo file: load it with loadStereo)" : ""));
+  }
   cam.K = toMatx33(K, "camera_matrix", origin);
   cv::Mat D = readMat(fs, {"distortion_coefficients", "D", "dist_coeffs"});
   if (!D.empty()) cam.distortion.assign(D.begin<double>(), D.end<double>());
@@ -108,25 +175,34 @@ CameraModel fromStorage(const cv::FileStorage& fs, const std::string& id, const 
   if (!fs["image_width"].empty()) fs["image_width"] >> w;
   if (!fs["image_height"].empty()) fs["image_height"] >> h;
   if (w <= 0 || h <= 0) {
-    // Older OpenCV samples omit the size: take it from the principal point.
-    w = static_cast<int>(std::lround(cam.K(0, 2) * 2));
-    h = static_cast<int>(std::lround(cam.K(1, 2) * 2));
+    // Older OpenCV samples omit the size: guess it from the principal point.
+    const cv::Size guess = sizeFromPrincipalPoint(cam.K);
+    w = guess.width;
+    h = guess.height;
   }
   cam.image_size = {w, h};
   if (!fs["camera_id"].empty() && id.empty()) fs["camera_id"] >> cam.id;
   return cam;
 }
 
-}  // namespace
-
-CameraModel loadCamera(const std::string& path, const std::string& id) {
+cv::FileStorage openStorage(const std::string& path, const char* what) {
+  // Checked first so a missing file gives one clear message (OpenCV would also log its own).
+  if (!std::ifstream(path).good())
+    throw std::runtime_error(path + ": cannot open " + what + ": " + std::strerror(errno));
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": not a valid OpenCV FileStorage file: " + e.what());
+    throw std::runtime_error(path + ": not a valid OpenCV FileStorage file: " + e.err);
   }
-  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open calibration file");
+  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open " + what);
+  return fs;
+}
+
+}  // namespace
+
+CameraModel loadCamera(const std::string& path, const std::string& id) {
+  cv::FileStorage fs = openStorage(path, "calibration file");
   return fromStorage(fs, id, path);
 }
 
@@ -136,7 +212,7 @@ CameraModel parseCamera(const std::string& yaml_text, const std::string& id,
   try {
     fs.open(yaml_text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(origin + ": not a valid OpenCV FileStorage text: " + e.what());
+    throw std::runtime_error(origin + ": not a valid OpenCV FileStorage text: " + e.err);
   }
   if (!fs.isOpened()) throw std::runtime_error(origin + ": cannot parse calibration");
   return fromStorage(fs, id, origin);
@@ -166,10 +242,15 @@ std::string cameraToYaml(const CameraModel& camera) {
   return fs.releaseAndGetString();
 }
 
-std::pair<CameraModel, CameraModel> loadStereo(const std::string& path) {
-  cv::FileStorage fs(path, cv::FileStorage::READ);
-  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open stereo calibration file");
-  auto need = [&](const char* key) {
+namespace {
+
+// Reads M1 D1 M2 D2 (+ image size) from `intr` and R T from `extr` (the same file or the
+// intrinsics.yml / extrinsics.yml pair that OpenCV's stereo_calib sample writes).
+std::pair<CameraModel, CameraModel> readStereo(const cv::FileStorage& intr,
+                                               const std::string& intr_path,
+                                               const cv::FileStorage& extr,
+                                               const std::string& extr_path) {
+  auto need = [](const cv::FileStorage& fs, const std::string& path, const char* key) {
     cv::Mat m = readMat(fs, {key});
     if (m.empty()) throw std::runtime_error(path + ": missing key " + key);
     return m;
@@ -177,23 +258,40 @@ std::pair<CameraModel, CameraModel> loadStereo(const std::string& path) {
   CameraModel left, right;
   left.id = "left";
   right.id = "right";
-  left.K = toMatx33(need("M1"), "M1", path);
-  right.K = toMatx33(need("M2"), "M2", path);
-  cv::Mat D1 = need("D1"), D2 = need("D2");
+  left.K = toMatx33(need(intr, intr_path, "M1"), "M1", intr_path);
+  right.K = toMatx33(need(intr, intr_path, "M2"), "M2", intr_path);
+  cv::Mat D1 = need(intr, intr_path, "D1"), D2 = need(intr, intr_path, "D2");
   left.distortion.assign(D1.begin<double>(), D1.end<double>());
   right.distortion.assign(D2.begin<double>(), D2.end<double>());
-  right.R = toMatx33(need("R"), "R", path);
-  cv::Mat T = need("T");
+  right.R = toMatx33(need(extr, extr_path, "R"), "R", extr_path);
+  cv::Mat T = need(extr, extr_path, "T");
+  if (T.total() != 3) throw std::runtime_error(extr_path + ": T is not 3x1");
   right.t = {T.at<double>(0), T.at<double>(1), T.at<double>(2)};
   int w = 0, h = 0;
-  if (!fs["image_width"].empty()) fs["image_width"] >> w;
-  if (!fs["image_height"].empty()) fs["image_height"] >> h;
+  if (!intr["image_width"].empty()) intr["image_width"] >> w;
+  if (!intr["image_height"].empty()) intr["image_height"] >> h;
   if (w <= 0 || h <= 0) {
-    w = static_cast<int>(std::lround(left.K(0, 2) * 2));
-    h = static_cast<int>(std::lround(left.K(1, 2) * 2));
+    // The sample does not store the size: guess it from the principal point.
+    const cv::Size guess = sizeFromPrincipalPoint(left.K);
+    w = guess.width;
+    h = guess.height;
   }
   left.image_size = right.image_size = {w, h};
   return {left, right};
+}
+
+}  // namespace
+
+std::pair<CameraModel, CameraModel> loadStereo(const std::string& path) {
+  cv::FileStorage fs = openStorage(path, "stereo calibration file");
+  return readStereo(fs, path, fs, path);
+}
+
+std::pair<CameraModel, CameraModel> loadStereo(const std::string& intrinsics_path,
+                                               const std::string& extrinsics_path) {
+  cv::FileStorage intr = openStorage(intrinsics_path, "stereo intrinsics file");
+  cv::FileStorage extr = openStorage(extrinsics_path, "stereo extrinsics file");
+  return readStereo(intr, intrinsics_path, extr, extrinsics_path);
 }
 
 namespace {
@@ -235,7 +333,7 @@ std::optional<cv::Point2d> intersectLines(const Line2d& l1, const Line2d& l2) {
 }
 
 std::optional<cv::Vec3d> triangulate(const std::vector<CameraModel>& cameras,
-                                      const std::vector<cv::Point2d>& pixels) {
+                                     const std::vector<cv::Point2d>& pixels) {
   if (cameras.size() < 2 || cameras.size() != pixels.size()) return std::nullopt;
   Eigen::MatrixXd A(2 * cameras.size(), 4);
   for (std::size_t i = 0; i < cameras.size(); ++i) {

@@ -17,16 +17,19 @@ struct CameraModel {
   std::string id;
   cv::Size image_size{640, 480};
   cv::Matx33d K = cv::Matx33d::eye();
-  std::vector<double> distortion;        // OpenCV order k1 k2 p1 p2 [k3 ...]; empty = none
-  cv::Matx33d R = cv::Matx33d::eye();    // world -> camera rotation
-  cv::Vec3d t{0, 0, 0};                  // world -> camera translation (m)
+  // OpenCV order k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tau_x tau_y]]]] (4, 5, 8, 12 or 14
+  // numbers, as cv::projectPoints takes them); empty = none.
+  std::vector<double> distortion;
+  cv::Matx33d R = cv::Matx33d::eye();  // world -> camera rotation
+  cv::Vec3d t{0, 0, 0};                // world -> camera translation (m)
 
-  cv::Vec3d centre() const;              // camera centre in world coordinates
-  cv::Matx34d projection() const;        // P = K [R | t]
+  cv::Vec3d centre() const;        // camera centre in world coordinates
+  cv::Matx34d projection() const;  // P = K [R | t]
   // Projects a world point through the full model (with distortion). nullopt when the
   // point is behind the camera.
   std::optional<cv::Point2d> project(const cv::Vec3d& world) const;
-  // Removes lens distortion from a pixel: the ideal pinhole pixel (same K).
+  // Removes lens distortion from a pixel: the ideal pinhole pixel (same K). Exact inverse of
+  // distortPixel (Newton-refined) within the region where the distortion is monotonic.
   cv::Point2d undistortPixel(const cv::Point2d& pixel) const;
   // Adds lens distortion to an ideal pinhole pixel.
   cv::Point2d distortPixel(const cv::Point2d& ideal) const;
@@ -46,10 +49,16 @@ CameraModel parseCamera(const std::string& yaml_text, const std::string& id = ""
                         const std::string& origin = "<memory>");
 void saveCamera(const CameraModel& camera, const std::string& path);
 std::string cameraToYaml(const CameraModel& camera);
-// Stereo file (M1 D1 M2 D2 R T [, image_width, image_height]): left at the origin.
+// Stereo file (M1 D1 M2 D2 R T [, image_width, image_height]): left at the origin, ids
+// "left" and "right". Throws std::runtime_error naming the file and the missing key.
 std::pair<CameraModel, CameraModel> loadStereo(const std::string& path);
+// The same from the two files OpenCV's stereo_calib sample writes: intrinsics.yml (M1 D1 M2
+// D2) and extrinsics.yml (R T ...).
+std::pair<CameraModel, CameraModel> loadStereo(const std::string& intrinsics_path,
+                                               const std::string& extrinsics_path);
 
-// Fundamental matrix F with x_b^T F x_a = 0 for ideal (undistorted) pixels.
+// Fundamental matrix F with x_b^T F x_a = 0 for ideal (undistorted) pixels, scaled to unit
+// Frobenius norm. All zeros when the two centres coincide (no epipolar geometry).
 cv::Matx33d fundamentalMatrix(const CameraModel& a, const CameraModel& b);
 // Epipolar line in image b of ideal pixel x_a.
 Line2d epipolarLine(const cv::Matx33d& F, const cv::Point2d& x_a);
@@ -60,7 +69,7 @@ double pointLineDistance(const Line2d& line, const cv::Point2d& p);
 std::optional<cv::Point2d> intersectLines(const Line2d& l1, const Line2d& l2);
 // N-view linear triangulation (DLT, Eigen SVD) from distorted pixels. Needs >= 2 views.
 std::optional<cv::Vec3d> triangulate(const std::vector<CameraModel>& cameras,
-                                      const std::vector<cv::Point2d>& pixels);
+                                     const std::vector<cv::Point2d>& pixels);
 // RMS reprojection error (px) of a world point over the given views.
 double reprojectionRms(const std::vector<CameraModel>& cameras,
                        const std::vector<cv::Point2d>& pixels, const cv::Vec3d& world);

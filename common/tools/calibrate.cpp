@@ -1,0 +1,568 @@
+// roomcast-calibrate: makes the calibration files the rest of roomcast loads.
+//
+//   roomcast-calibrate --left 'left*.jpg' --right 'right*.jpg' --board 9x6 --square-m 0.025
+//                      -o stereo.yml [--out-dir DIR]
+//       stereo calibration from chessboard image pairs (OpenCV: corners refined with
+//       cornerSubPix, calibrateCamera per camera, then stereoCalibrate). Prints the RMS
+//       reprojection error and the epipolar distances of the undistorted corners.
+//   roomcast-calibrate check --stereo stereo.yml --left ... --right ... --board 9x6
+//                      (or --stereo intrinsics.yml extrinsics.yml, or --cameras L.yml R.yml)
+//       measures the epipolar distances of an existing calibration on image pairs.
+//   roomcast-calibrate import --toml Calib_scene.toml --out-dir DIR
+//       one camera file per camera from a Pose2Sim / Anipose TOML calibration.
+//   roomcast-calibrate project --camera cam.yml --point X,Y,Z ...
+//       prints where world points land in a camera's image (to check a calibration).
+//
+// Figures go to stdout, progress to the log (stderr). Exit 0 on success, 2 on misuse or an
+// unreadable input, 1 when the calibration itself fails (too few boards found).
+#include <glob.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+#include <CLI/CLI.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/common/log.hpp"
+
+namespace {
+
+constexpr const char* kProgram = "roomcast-calibrate";
+
+// Bad input from the user (arguments, files): exit code 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// ---------------------------------------------------------------------------------------
+// Image pairs and chessboard corners
+
+std::vector<std::string> expandGlob(const std::string& pattern, const char* option) {
+  glob_t g{};
+  const int rc = ::glob(pattern.c_str(), 0, nullptr, &g);
+  std::vector<std::string> paths;
+  if (rc == 0)
+    for (std::size_t i = 0; i < g.gl_pathc; ++i) paths.emplace_back(g.gl_pathv[i]);
+  globfree(&g);
+  if (paths.empty()) throw UsageError(std::string(option) + " '" + pattern + "' matches no file");
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+// The part of `path` that the wildcards of `pattern` matched ("01" for left01.jpg and
+// 'left*.jpg'): left and right images pair up by it.
+std::string wildcardPart(const std::string& pattern, const std::string& path) {
+  const std::size_t first = pattern.find_first_of("*?[");
+  if (first == std::string::npos) return "";
+  const std::size_t last = pattern.find_last_of("*?]");
+  const std::string prefix = pattern.substr(0, first), suffix = pattern.substr(last + 1);
+  if (path.size() < prefix.size() + suffix.size() || path.compare(0, prefix.size(), prefix) != 0 ||
+      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return path;
+  return path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+}
+
+struct ImagePair {
+  std::string left, right;
+};
+
+std::vector<ImagePair> pairImages(const std::string& left_glob, const std::string& right_glob) {
+  const auto lefts = expandGlob(left_glob, "--left");
+  const auto rights = expandGlob(right_glob, "--right");
+  std::map<std::string, std::string> right_by_key;
+  for (const auto& r : rights) right_by_key[wildcardPart(right_glob, r)] = r;
+  std::vector<ImagePair> pairs;
+  for (const auto& l : lefts) {
+    auto it = right_by_key.find(wildcardPart(left_glob, l));
+    if (it == right_by_key.end()) {
+      spdlog::warn("Left image {} has no right image with the same name part, skipping it", l);
+      continue;
+    }
+    pairs.push_back({l, it->second});
+  }
+  if (pairs.empty() && lefts.size() == rights.size()) {
+    spdlog::info("No names pair up; pairing the {} images by sorted order", lefts.size());
+    for (std::size_t i = 0; i < lefts.size(); ++i) pairs.push_back({lefts[i], rights[i]});
+  }
+  if (pairs.empty()) throw UsageError("no left image has a matching right image");
+  return pairs;
+}
+
+cv::Size parseBoard(const std::string& spec) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(spec.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
+      w < 2 || h < 2)
+    throw UsageError("--board '" + spec +
+                     "' is not COLSxROWS of inner corners with both >= 2 (e.g. 9x6)");
+  return {w, h};
+}
+
+// Corners of one image, refined to sub-pixel; empty when the board is not found. Small
+// boards are searched again at twice the size, as OpenCV's stereo_calib sample does.
+std::vector<cv::Point2f> findCorners(const cv::Mat& gray, cv::Size board) {
+  std::vector<cv::Point2f> corners;
+  for (int scale = 1; scale <= 2; ++scale) {
+    cv::Mat img = gray;
+    if (scale > 1) cv::resize(gray, img, cv::Size(), scale, scale, cv::INTER_LINEAR_EXACT);
+    if (cv::findChessboardCorners(img, board, corners,
+                                  cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      for (auto& c : corners) c *= 1.0f / static_cast<float>(scale);
+      cv::cornerSubPix(gray, corners, cv::Size(11, 11), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01));
+      return corners;
+    }
+  }
+  return {};
+}
+
+struct Detections {
+  cv::Size image_size;
+  std::vector<ImagePair> pairs;  // the pairs with a board in both images
+  std::vector<std::vector<cv::Point2f>> left, right;
+};
+
+Detections detectBoards(const std::vector<ImagePair>& pairs, cv::Size board) {
+  struct Loaded {
+    ImagePair pair;
+    cv::Mat left, right;
+  };
+  std::vector<Loaded> loaded;
+  std::map<std::pair<int, int>, int> size_votes;
+  for (const auto& p : pairs) {
+    Loaded l{p, cv::imread(p.left, cv::IMREAD_GRAYSCALE),
+             cv::imread(p.right, cv::IMREAD_GRAYSCALE)};
+    if (l.left.empty()) throw UsageError(p.left + ": cannot read image");
+    if (l.right.empty()) throw UsageError(p.right + ": cannot read image");
+    if (l.left.size() != l.right.size()) {
+      spdlog::warn("Pair {} / {} has two image sizes, skipping it", p.left, p.right);
+      continue;
+    }
+    ++size_votes[{l.left.cols, l.left.rows}];
+    loaded.push_back(std::move(l));
+  }
+  Detections d;
+  if (loaded.empty()) return d;
+  // The most common size is the camera's; a stray image of another size (Debian's
+  // opencv-doc has left.jpg beside left01..14.jpg) is skipped rather than breaking the run.
+  const auto best = std::max_element(size_votes.begin(), size_votes.end(),
+                                     [](auto& a, auto& b) { return a.second < b.second; });
+  d.image_size = {best->first.first, best->first.second};
+  for (const auto& l : loaded) {
+    if (l.left.size() != d.image_size) {
+      spdlog::warn("Pair {} / {} is {}x{}, not {}x{} like the others, skipping it", l.pair.left,
+                   l.pair.right, l.left.cols, l.left.rows, d.image_size.width, d.image_size.height);
+      continue;
+    }
+    auto cl = findCorners(l.left, board);
+    auto cr = cl.empty() ? std::vector<cv::Point2f>{} : findCorners(l.right, board);
+    if (cl.empty() || cr.empty()) {
+      spdlog::warn("No {}x{} board in {}, skipping the pair", board.width, board.height,
+                   cl.empty() ? l.pair.left : l.pair.right);
+      continue;
+    }
+    spdlog::debug("Board found in {} and {}", l.pair.left, l.pair.right);
+    d.pairs.push_back(l.pair);
+    d.left.push_back(std::move(cl));
+    d.right.push_back(std::move(cr));
+  }
+  spdlog::info("Board found in {} of {} image pairs ({}x{} px)", d.pairs.size(), pairs.size(),
+               d.image_size.width, d.image_size.height);
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------
+// Figures
+
+struct EpipolarStats {
+  double mean_px = 0, p95_px = 0, max_px = 0;
+  std::size_t lines = 0;
+};
+
+// Distances of the undistorted corners to the epipolar lines of the other image's
+// undistorted corners, both ways (two distances per corner pair).
+EpipolarStats epipolarStats(const roomcast::CameraModel& left, const roomcast::CameraModel& right,
+                            const Detections& d) {
+  const cv::Matx33d F = roomcast::fundamentalMatrix(left, right);
+  std::vector<double> dist;
+  for (std::size_t v = 0; v < d.left.size(); ++v) {
+    for (std::size_t i = 0; i < d.left[v].size(); ++i) {
+      const cv::Point2d ul = left.undistortPixel(d.left[v][i]);
+      const cv::Point2d ur = right.undistortPixel(d.right[v][i]);
+      dist.push_back(roomcast::pointLineDistance(roomcast::epipolarLine(F, ul), ur));
+      dist.push_back(roomcast::pointLineDistance(roomcast::epipolarLine(F.t(), ur), ul));
+    }
+  }
+  EpipolarStats s;
+  if (dist.empty()) return s;
+  s.lines = dist.size();
+  for (double x : dist) s.mean_px += x;
+  s.mean_px /= static_cast<double>(dist.size());
+  std::sort(dist.begin(), dist.end());
+  s.p95_px =
+      dist[std::min(dist.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * dist.size())) - 1)];
+  s.max_px = dist.back();
+  return s;
+}
+
+void printEpipolar(const EpipolarStats& s) {
+  std::printf(
+      "epipolar distance (undistorted corners to the lines of F, %zu lines): mean %.4f px,"
+      " p95 %.4f px, max %.4f px\n",
+      s.lines, s.mean_px, s.p95_px, s.max_px);
+  // OpenCV's stereo_calib sample prints the sum of both directions per corner pair.
+  std::printf(
+      "epipolar error as OpenCV's stereo_calib sample prints it (both directions summed):"
+      " %.4f px\n",
+      2 * s.mean_px);
+}
+
+// ---------------------------------------------------------------------------------------
+// Commands
+
+struct BoardOptions {
+  std::string left_glob, right_glob, board = "9x6";
+};
+
+void addBoardOptions(CLI::App& app, BoardOptions& o) {
+  app.add_option("--left", o.left_glob, "left images, a quoted glob ('left*.jpg')")->required();
+  app.add_option("--right", o.right_glob, "right images, a quoted glob ('right*.jpg')")->required();
+  app.add_option("--board", o.board, "inner corners of the chessboard, COLSxROWS")
+      ->capture_default_str();
+}
+
+Detections detectOrFail(const BoardOptions& o, cv::Size board) {
+  const auto pairs = pairImages(o.left_glob, o.right_glob);
+  Detections d = detectBoards(pairs, board);
+  if (d.pairs.size() < 3)
+    throw std::runtime_error("the board was found in only " + std::to_string(d.pairs.size()) +
+                             " image pairs; at least 3 are needed");
+  return d;
+}
+
+struct StereoOptions {
+  BoardOptions board;
+  double square_m = 0.025;
+  std::string output, out_dir, left_id = "left", right_id = "right";
+};
+
+int runStereo(const StereoOptions& o) {
+  const cv::Size board = parseBoard(o.board.board);
+  if (!(o.square_m > 0)) throw UsageError("--square-m must be > 0");
+  Detections d = detectOrFail(o.board, board);
+
+  std::vector<cv::Point3f> grid;
+  for (int r = 0; r < board.height; ++r)
+    for (int c = 0; c < board.width; ++c)
+      grid.emplace_back(static_cast<float>(c * o.square_m), static_cast<float>(r * o.square_m),
+                        0.f);
+  const std::vector<std::vector<cv::Point3f>> object(d.pairs.size(), grid);
+
+  // Each camera alone first (5-coefficient model), then both together starting from there.
+  cv::Mat K[2], D[2];
+  double mono_rms[2];
+  for (int k = 0; k < 2; ++k) {
+    std::vector<cv::Mat> rvecs, tvecs;
+    mono_rms[k] = cv::calibrateCamera(object, k == 0 ? d.left : d.right, d.image_size, K[k], D[k],
+                                      rvecs, tvecs);
+    spdlog::info("Calibrated the {} camera alone: RMS {:.4f} px, fx {:.1f} px",
+                 k ? "right" : "left", mono_rms[k], K[k].at<double>(0, 0));
+  }
+  cv::Mat R, T, E, F;
+  const double rms = cv::stereoCalibrate(
+      object, d.left, d.right, K[0], D[0], K[1], D[1], d.image_size, R, T, E, F,
+      cv::CALIB_USE_INTRINSIC_GUESS,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-5));
+
+  roomcast::CameraModel left, right;
+  left.id = o.left_id;
+  right.id = o.right_id;
+  left.image_size = right.image_size = d.image_size;
+  left.K = cv::Matx33d(K[0]);
+  right.K = cv::Matx33d(K[1]);
+  left.distortion.assign(D[0].begin<double>(), D[0].end<double>());
+  right.distortion.assign(D[1].begin<double>(), D[1].end<double>());
+  right.R = cv::Matx33d(R);
+  right.t = cv::Vec3d(T);
+  const EpipolarStats s = epipolarStats(left, right, d);
+
+  std::printf("pairs used: %zu, image %dx%d, board %dx%d, square %.4f m\n", d.pairs.size(),
+              d.image_size.width, d.image_size.height, board.width, board.height, o.square_m);
+  std::printf("RMS reprojection error: %.4f px (left alone %.4f px, right alone %.4f px)\n", rms,
+              mono_rms[0], mono_rms[1]);
+  printEpipolar(s);
+  std::printf("baseline: %.4f m\n", cv::norm(right.centre()));
+
+  if (!o.output.empty()) {
+    // The stereo_calib sample's intrinsics.yml + extrinsics.yml in one file, plus the size.
+    cv::Mat R1, R2, P1, P2, Q;
+    cv::stereoRectify(K[0], D[0], K[1], D[1], d.image_size, R, T, R1, R2, P1, P2, Q,
+                      cv::CALIB_ZERO_DISPARITY, 1, d.image_size);
+    cv::FileStorage fs(o.output, cv::FileStorage::WRITE);
+    if (!fs.isOpened()) throw UsageError(o.output + ": cannot write");
+    fs << "image_width" << d.image_size.width << "image_height" << d.image_size.height;
+    fs << "M1" << K[0] << "D1" << D[0] << "M2" << K[1] << "D2" << D[1];
+    fs << "R" << R << "T" << T << "E" << E << "F" << F;
+    fs << "R1" << R1 << "R2" << R2 << "P1" << P1 << "P2" << P2 << "Q" << Q;
+    fs << "board_width" << board.width << "board_height" << board.height << "square_size_m"
+       << o.square_m << "pairs" << static_cast<int>(d.pairs.size());
+    fs << "rms_px" << rms << "epipolar_mean_px" << s.mean_px << "epipolar_p95_px" << s.p95_px;
+    fs.release();
+    spdlog::info("Wrote the stereo calibration to {}", o.output);
+  }
+  if (!o.out_dir.empty()) {
+    std::filesystem::create_directories(o.out_dir);
+    for (const auto* cam : {&left, &right}) {
+      const std::string path = (std::filesystem::path(o.out_dir) / (cam->id + ".yml")).string();
+      roomcast::saveCamera(*cam, path);
+      spdlog::info("Wrote camera {} to {}", cam->id, path);
+    }
+  }
+  return 0;
+}
+
+struct CheckOptions {
+  BoardOptions board;
+  std::vector<std::string> stereo;  // one stereo file, or intrinsics.yml + extrinsics.yml
+  std::vector<std::string> cameras;
+};
+
+int runCheck(const CheckOptions& o) {
+  const cv::Size board = parseBoard(o.board.board);
+  roomcast::CameraModel left, right;
+  try {
+    if (!o.stereo.empty()) {
+      std::tie(left, right) = o.stereo.size() == 1 ? roomcast::loadStereo(o.stereo[0])
+                                                   : roomcast::loadStereo(o.stereo[0], o.stereo[1]);
+    } else {
+      left = roomcast::loadCamera(o.cameras.at(0));
+      right = roomcast::loadCamera(o.cameras.at(1));
+    }
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  Detections d = detectOrFail(o.board, board);
+  if (d.image_size != left.image_size)
+    spdlog::warn("The images are {}x{} but the calibration is for {}x{}", d.image_size.width,
+                 d.image_size.height, left.image_size.width, left.image_size.height);
+  std::printf("pairs used: %zu\n", d.pairs.size());
+  printEpipolar(epipolarStats(left, right, d));
+  return 0;
+}
+
+// Pose2Sim / Anipose TOML: one table per camera with size, matrix, distortions, rotation
+// (Rodrigues, world to camera), translation (m, world to camera), fisheye.
+struct ImportOptions {
+  std::string toml, out_dir;
+};
+
+std::vector<double> numbers(const toml::node* node, const std::string& where, const char* key) {
+  const toml::array* arr = node ? node->as_array() : nullptr;
+  if (!arr) throw UsageError(where + ": missing or non-array key '" + key + "'");
+  std::vector<double> out;
+  for (const auto& v : *arr) {
+    if (const toml::array* row = v.as_array()) {  // nested rows (a matrix)
+      for (const auto& x : *row) {
+        auto d = x.value<double>();
+        if (!d) throw UsageError(where + ": key '" + key + "' holds a non-number");
+        out.push_back(*d);
+      }
+    } else {
+      auto d = v.value<double>();
+      if (!d) throw UsageError(where + ": key '" + key + "' holds a non-number");
+      out.push_back(*d);
+    }
+  }
+  return out;
+}
+
+// "int_cam01_img" (Pose2Sim) -> "cam01"; "A" (Anipose) stays "A".
+std::string cameraIdFromName(std::string name) {
+  if (name.rfind("int_", 0) == 0) name = name.substr(4);
+  if (name.size() > 4 && name.compare(name.size() - 4, 4, "_img") == 0)
+    name = name.substr(0, name.size() - 4);
+  std::replace_if(
+      name.begin(), name.end(), [](char c) { return c == '/' || c == ' '; }, '_');
+  return name;
+}
+
+int runImport(const ImportOptions& o) {
+  toml::table root;
+  try {
+    root = toml::parse_file(o.toml);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw UsageError(o.toml + ":" + std::to_string(where.line) + ": " +
+                     std::string(e.description()));
+  }
+  std::vector<roomcast::CameraModel> cams;
+  for (const auto& [key, node] : root) {
+    const toml::table* t = node.as_table();
+    if (!t || !t->contains("matrix")) continue;  // [metadata] and the like
+    const std::string where = o.toml + ": [" + std::string(key.str()) + "]";
+    if (t->get("fisheye") && t->get("fisheye")->value_or(false))
+      throw UsageError(where + ": fisheye calibrations are not supported");
+    roomcast::CameraModel cam;
+    cam.id = cameraIdFromName(t->get("name") ? t->get("name")->value_or(std::string(key.str()))
+                                             : std::string(key.str()));
+    const auto size = numbers(t->get("size"), where, "size");
+    const auto K = numbers(t->get("matrix"), where, "matrix");
+    const auto dist = numbers(t->get("distortions"), where, "distortions");
+    const auto rot = numbers(t->get("rotation"), where, "rotation");
+    const auto tr = numbers(t->get("translation"), where, "translation");
+    if (size.size() != 2 || size[0] < 1 || size[1] < 1)
+      throw UsageError(where + ": 'size' is not [width, height]");
+    if (K.size() != 9) throw UsageError(where + ": 'matrix' is not 3x3");
+    if (dist.size() != 4 && dist.size() != 5 && dist.size() != 8 && dist.size() != 12 &&
+        dist.size() != 14)
+      throw UsageError(where + ": 'distortions' must have 4, 5, 8, 12 or 14 numbers");
+    if (rot.size() != 3 && rot.size() != 9)
+      throw UsageError(where + ": 'rotation' is neither a Rodrigues vector nor 3x3");
+    if (tr.size() != 3) throw UsageError(where + ": 'translation' is not 3 numbers");
+    cam.image_size = {static_cast<int>(std::lround(size[0])),
+                      static_cast<int>(std::lround(size[1]))};
+    cam.K = cv::Matx33d(K.data());
+    cam.distortion = dist;
+    if (rot.size() == 3) {
+      cv::Rodrigues(cv::Vec3d(rot[0], rot[1], rot[2]), cam.R);
+    } else {
+      cam.R = cv::Matx33d(rot.data());
+    }
+    cam.t = {tr[0], tr[1], tr[2]};
+    cams.push_back(std::move(cam));
+  }
+  if (cams.empty()) throw UsageError(o.toml + ": no camera table (with a 'matrix' key) found");
+  std::filesystem::create_directories(o.out_dir);
+  for (const auto& cam : cams) {
+    const std::string path = (std::filesystem::path(o.out_dir) / (cam.id + ".yml")).string();
+    roomcast::saveCamera(cam, path);
+    const cv::Vec3d c = cam.centre();
+    spdlog::info("Imported camera {} ({}x{}, centre {:.3f} {:.3f} {:.3f} m) to {}", cam.id,
+                 cam.image_size.width, cam.image_size.height, c[0], c[1], c[2], path);
+    std::printf("%s\n", path.c_str());
+  }
+  return 0;
+}
+
+struct ProjectOptions {
+  std::string camera;
+  std::vector<std::vector<double>> points;
+};
+
+int runProject(const ProjectOptions& o) {
+  roomcast::CameraModel cam;
+  try {
+    cam = roomcast::loadCamera(o.camera);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  for (const auto& p : o.points) {
+    if (p.size() != 3) throw UsageError("--point needs X,Y,Z");
+    auto px = cam.project({p[0], p[1], p[2]});
+    if (px)
+      std::printf("%g %g %g %.3f %.3f\n", p[0], p[1], p[2], px->x, px->y);
+    else
+      std::printf("%g %g %g behind\n", p[0], p[1], p[2]);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "roomcast-calibrate: stereo calibration from chessboard pairs, checks, and import of "
+      "calibrations made by other tools. Writes OpenCV FileStorage YAML."};
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->capture_default_str();
+
+  StereoOptions stereo;
+  addBoardOptions(app, stereo.board);
+  // --left/--right belong to the stereo run only: required unless a subcommand runs.
+  for (const char* name : {"--left", "--right"}) app.get_option(name)->required(false);
+  app.add_option("--square-m", stereo.square_m, "side of one chessboard square (m)")
+      ->capture_default_str();
+  app.add_option("-o,--output", stereo.output,
+                 "stereo file to write (M1 D1 M2 D2 R T ..., as OpenCV's stereo_calib sample)");
+  app.add_option("--out-dir", stereo.out_dir, "also write one camera file per camera here");
+  app.add_option("--left-id", stereo.left_id, "camera id of the left camera")
+      ->capture_default_str();
+  app.add_option("--right-id", stereo.right_id, "camera id of the right camera")
+      ->capture_default_str();
+
+  CheckOptions check;
+  CLI::App* check_cmd = app.add_subcommand(
+      "check", "epipolar distances of an existing stereo calibration on image pairs");
+  addBoardOptions(*check_cmd, check.board);
+  auto* stereo_opt =
+      check_cmd
+          ->add_option(
+              "--stereo", check.stereo,
+              "stereo file (M1 D1 M2 D2 R T), or the sample's intrinsics.yml extrinsics.yml")
+          ->expected(1, 2);
+  check_cmd->add_option("--cameras", check.cameras, "two camera files, left then right")
+      ->expected(2)
+      ->excludes(stereo_opt);
+
+  ImportOptions import;
+  CLI::App* import_cmd =
+      app.add_subcommand("import", "one camera file per camera from another tool's calibration");
+  import_cmd->add_option("--toml", import.toml, "Pose2Sim / Anipose calibration (Calib_*.toml)")
+      ->required();
+  import_cmd->add_option("--out-dir", import.out_dir, "folder for the camera files (<id>.yml)")
+      ->required();
+
+  ProjectOptions project;
+  CLI::App* project_cmd =
+      app.add_subcommand("project", "print where world points land in a camera's image");
+  project_cmd->add_option("--camera", project.camera, "camera file")->required();
+  project_cmd->add_option("--point", project.points, "world point X,Y,Z in metres (repeatable)")
+      ->required()
+      ->delimiter(',')
+      ->expected(3);
+  app.require_subcommand(0, 1);
+
+  try {
+    app.parse(argc, argv);
+    if (check_cmd->parsed() && check.stereo.empty() && check.cameras.empty())
+      throw UsageError("check needs --stereo FILE or --cameras LEFT RIGHT");
+    if (app.get_subcommands().empty() &&
+        (stereo.board.left_glob.empty() || stereo.board.right_glob.empty()))
+      throw UsageError("--left and --right are required (or a subcommand; see --help)");
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << kProgram << ": " << e.what() << " (see --help)\n";
+    return 2;
+  } catch (const UsageError& e) {
+    std::cerr << kProgram << ": " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  roomcast::initLogging(kProgram, log_level);
+  try {
+    if (import_cmd->parsed()) return runImport(import);
+    if (project_cmd->parsed()) return runProject(project);
+    if (check_cmd->parsed()) return runCheck(check);
+    return runStereo(stereo);
+  } catch (const UsageError& e) {
+    std::cerr << kProgram << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << kProgram << ": " << e.what() << "\n";
+    return 1;
+  }
+}
