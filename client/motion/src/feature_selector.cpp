@@ -1,0 +1,108 @@
+#include "roomcast/motion/feature_selector.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include <opencv2/imgproc.hpp>
+
+namespace roomcast::motion {
+
+FeatureSelector::FeatureSelector(FeatureParams params) : params_(params) {
+  const int g = std::max(1, params_.grid);
+  const double step = g > 1 ? static_cast<double>(params_.window_px) / g : 0.0;
+  const double mid = (g - 1) / 2.0;
+  for (int i = 0; i < g; ++i) offsets_.push_back(static_cast<int>(std::lround((i - mid) * step)));
+  // Spiral from the centre: square rings of growing size, then nearer first inside a ring,
+  // then a fixed angular order so the visiting order is fully defined.
+  for (int j = 0; j < g; ++j)
+    for (int i = 0; i < g; ++i) spiral_.emplace_back(i, j);
+  auto key = [mid](cv::Point p) {
+    const double ox = p.x - mid, oy = p.y - mid;
+    return std::make_tuple(std::max(std::abs(ox), std::abs(oy)), ox * ox + oy * oy,
+                           std::atan2(oy, ox));
+  };
+  std::stable_sort(spiral_.begin(), spiral_.end(),
+                   [&](cv::Point a, cv::Point b) { return key(a) < key(b); });
+}
+
+bool FeatureSelector::edgeMeasure(const cv::Mat& gray, cv::Point c, double& min_per_px,
+                                  double& max_per_px) const {
+  const int b = params_.block_px, h = b / 2, s = params_.edge_shift_px;
+  const cv::Rect inner(c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s);
+  if ((inner & cv::Rect(0, 0, gray.cols, gray.rows)) != inner) return false;
+  const cv::Point shifts[4] = {{s, 0}, {-s, 0}, {0, s}, {0, -s}};
+  double lo = 1e300, hi = 0.0;
+  for (const cv::Point d : shifts) {
+    std::uint32_t ssd = 0;
+    for (int r = 0; r < b; ++r) {
+      const std::uint8_t* a = gray.ptr<std::uint8_t>(c.y - h + r) + (c.x - h);
+      const std::uint8_t* o = gray.ptr<std::uint8_t>(c.y - h + r + d.y) + (c.x - h + d.x);
+      for (int x = 0; x < b; ++x) {
+        const int e = int{a[x]} - int{o[x]};
+        ssd += static_cast<std::uint32_t>(e * e);
+      }
+    }
+    lo = std::min(lo, static_cast<double>(ssd));
+    hi = std::max(hi, static_cast<double>(ssd));
+  }
+  min_per_px = lo / (b * b);
+  max_per_px = hi / (b * b);
+  return true;
+}
+
+Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect allowed) {
+  Feature best;
+  const int b = params_.block_px, h = b / 2;
+  allowed &= cv::Rect(h, h, gray.cols - b + 1, gray.rows - b + 1);
+  if (allowed.empty() || offsets_.empty()) return best;
+  // Integral images of the area every candidate block covers (clipped to the frame).
+  const cv::Rect area =
+      cv::Rect(around.x + offsets_.front() - h, around.y + offsets_.front() - h,
+               offsets_.back() - offsets_.front() + b, offsets_.back() - offsets_.front() + b) &
+      cv::Rect(0, 0, gray.cols, gray.rows);
+  if (area.empty()) return best;
+  cv::integral(gray(area), sum_, sqsum_, CV_32S, CV_64F);
+  const double n = static_cast<double>(b) * b;
+  auto variance = [&](cv::Point c) {
+    const int x0 = c.x - h - area.x, y0 = c.y - h - area.y;
+    const double s = sum_.at<int>(y0 + b, x0 + b) - sum_.at<int>(y0, x0 + b) -
+                     sum_.at<int>(y0 + b, x0) + sum_.at<int>(y0, x0);
+    const double q = sqsum_.at<double>(y0 + b, x0 + b) - sqsum_.at<double>(y0, x0 + b) -
+                     sqsum_.at<double>(y0 + b, x0) + sqsum_.at<double>(y0, x0);
+    return std::max(0.0, (q - s * s / n) / n);
+  };
+
+  double fallback_variance = -1.0;
+  cv::Point fallback;
+  for (const cv::Point g : spiral_) {
+    const cv::Point c(around.x + offsets_[g.x], around.y + offsets_[g.y]);
+    if (!allowed.contains(c)) continue;
+    const cv::Rect blk(c.x - h, c.y - h, b, b);
+    if ((blk & area) != blk) continue;
+    ++best.visited;
+    const double var = variance(c);
+    if (var > fallback_variance) {
+      fallback_variance = var;
+      fallback = c;
+    }
+    if (var < params_.min_variance) continue;
+    double lo = 0.0, hi = 0.0;
+    if (!edgeMeasure(gray, c, lo, hi)) continue;
+    if (lo < params_.edge_min_ssd_per_px || lo < params_.edge_min_ratio * hi) continue;
+    best = {true, true, c, var, lo, best.visited};
+    return best;
+  }
+  if (fallback_variance >= 0.0) {
+    double lo = 0.0, hi = 0.0;
+    edgeMeasure(gray, fallback, lo, hi);
+    best.found = true;
+    best.strong = false;
+    best.centre = fallback;
+    best.variance = fallback_variance;
+    best.edge_ssd_per_px = lo;
+  }
+  return best;
+}
+
+}  // namespace roomcast::motion

@@ -1,0 +1,207 @@
+#include "roomcast/motion/motion_engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace roomcast::motion {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+MotionEngine::MotionEngine(MotionParams params)
+    : params_(params), selector_(params.feature), quantiser_(params.levels) {
+  params_.block_px = std::max(3, params_.block_px | 1);  // odd, so a block has a centre pixel
+  params_.search_px = std::max(1, params_.search_px);
+}
+
+void MotionEngine::reset() {
+  blocks_.clear();
+  theta_ = 0.0;
+  last_dtheta_ = 0.0;
+  quantiser_.reset();
+  reselect_ = false;
+}
+
+void MotionEngine::cut(const cv::Mat& gray, TrackedBlock& block, cv::Point origin) const {
+  block.origin = origin;
+  gray(cv::Rect(origin.x, origin.y, params_.block_px, params_.block_px)).copyTo(block.tmpl);
+}
+
+bool MotionEngine::nearBorder(const cv::Mat& gray, cv::Point origin) const {
+  const int h = params_.block_px / 2, m = params_.border_margin_px;
+  const cv::Point c = origin + cv::Point(h, h);
+  return c.x < h + m || c.y < h + m || c.x > gray.cols - 1 - h - m || c.y > gray.rows - 1 - h - m;
+}
+
+bool MotionEngine::select(const cv::Mat& gray) {
+  const int h = params_.block_px / 2, m = params_.border_margin_px;
+  cv::Rect allowed(h + m, h + m, gray.cols - 2 * (h + m), gray.rows - 2 * (h + m));
+  if (allowed.width <= 0 || allowed.height <= 0)
+    allowed = cv::Rect(h, h, gray.cols - 2 * h, gray.rows - 2 * h);
+  const cv::Point centre(gray.cols / 2, gray.rows / 2);
+  std::vector<cv::Point> around;
+  if (params_.mode == MotionMode::Rotation) {
+    const int half = params_.rotation_baseline_px / 2;
+    around = {centre - cv::Point(half, 0), centre + cv::Point(half, 0)};
+  } else {
+    around = {centre};
+  }
+  // The camera keeps moving while the blocks change: new blocks inherit the last motion so
+  // the prediction (and an adaptive window) stays right.
+  const cv::Point last_v = blocks_.empty() ? cv::Point() : blocks_.front().last_v;
+  const cv::Point prev_v = blocks_.empty() ? cv::Point() : blocks_.front().prev_v;
+  const cv::Point2d last_motion = blocks_.empty() ? cv::Point2d() : blocks_.front().last_motion;
+  std::vector<TrackedBlock> chosen(around.size());
+  for (std::size_t k = 0; k < around.size(); ++k) {
+    const Feature f = selector_.select(gray, around[k], allowed);
+    if (!f.found) {
+      blocks_.clear();
+      return false;
+    }
+    cut(gray, chosen[k], f.centre - cv::Point(h, h));
+    chosen[k].strong = f.strong;
+    chosen[k].last_v = last_v;
+    chosen[k].prev_v = prev_v;
+    chosen[k].last_motion = last_motion;
+  }
+  blocks_ = std::move(chosen);
+  reselect_ = false;
+  return true;
+}
+
+cv::Point2d MotionEngine::subpixel(const TrackedBlock& block, const cv::Mat& gray, cv::Point v,
+                                   std::uint32_t ssd0) const {
+  cv::Point2d out(v.x, v.y);
+  if (!params_.subpixel) return out;
+  const cv::Point at = block.origin + v;
+  const int b = params_.block_px;
+  if (at.x >= 1 && at.x + b + 1 <= gray.cols) {
+    const double sm = blockSsd(block.tmpl, gray, at - cv::Point(1, 0));
+    const double sp = blockSsd(block.tmpl, gray, at + cv::Point(1, 0));
+    out.x += parabolaOffset(sm, ssd0, sp);
+  }
+  if (at.y >= 1 && at.y + b + 1 <= gray.rows) {
+    const double sm = blockSsd(block.tmpl, gray, at - cv::Point(0, 1));
+    const double sp = blockSsd(block.tmpl, gray, at + cv::Point(0, 1));
+    out.y += parabolaOffset(sm, ssd0, sp);
+  }
+  return out;
+}
+
+MotionResult MotionEngine::step(const cv::Mat& frame) {
+  MotionResult res;
+  const cv::Mat* g = &frame;
+  if (frame.type() == CV_8UC3) {
+    cv::cvtColor(frame, converted_, cv::COLOR_BGR2GRAY);
+    g = &converted_;
+  } else if (frame.type() != CV_8UC1 || frame.empty()) {
+    return res;
+  }
+  const cv::Mat& gray = *g;
+  const int b = params_.block_px, h = b / 2;
+  if (gray.cols < b + 2 || gray.rows < b + 2) return res;
+  if (gray.size() != frame_size_) {
+    frame_size_ = gray.size();
+    blocks_.clear();
+  }
+  res.theta = theta_;
+  res.rotation_level = quantiser_.level();
+  if (blocks_.empty()) {
+    res.reselected = select(gray);
+    return res;
+  }
+
+  // Predicted vector per block.
+  const std::size_t n = blocks_.size();
+  std::vector<cv::Point> pred(n);
+  if (params_.mode == MotionMode::Rotation && n == 2) {
+    const cv::Point2d c0 = cv::Point2d(blocks_[0].origin) + cv::Point2d(h, h);
+    const cv::Point2d c1 = cv::Point2d(blocks_[1].origin) + cv::Point2d(h, h);
+    const cv::Point2d mid = 0.5 * (c0 + c1);
+    const cv::Point2d t = 0.5 * (blocks_[0].last_motion + blocks_[1].last_motion);
+    const double cs = std::cos(last_dtheta_), sn = std::sin(last_dtheta_);
+    const cv::Point2d cur[2] = {c0, c1};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const cv::Point2d r = cur[k] - mid;
+      const cv::Point2d q(cs * r.x - sn * r.y + mid.x + t.x, sn * r.x + cs * r.y + mid.y + t.y);
+      pred[k] = cv::Point(static_cast<int>(std::lround(q.x - cur[k].x)),
+                          static_cast<int>(std::lround(q.y - cur[k].y)));
+    }
+  } else {
+    for (std::size_t k = 0; k < n; ++k) pred[k] = blocks_[k].last_v;
+  }
+
+  std::vector<BlockMatch> match(n);
+  std::vector<cv::Point2d> motion(n);
+  double confidence = 1.0;
+  bool degraded = false;
+  const double px = static_cast<double>(b) * b;
+  for (std::size_t k = 0; k < n; ++k) {
+    TrackedBlock& blk = blocks_[k];
+    SearchWindow window = SearchWindow::around({0, 0}, params_.search_px);
+    if (params_.adaptive_window) {
+      const cv::Point dv = blk.last_v - blk.prev_v;
+      const int change = std::max(std::abs(dv.x), std::abs(dv.y));
+      const int radius = std::min(params_.search_px,
+                                  params_.adaptive_min_radius_px +
+                                      static_cast<int>(std::ceil(params_.adaptive_gain * change)));
+      const int lim = 2 * params_.search_px;
+      const cv::Point c(std::clamp(pred[k].x, -lim + radius, lim - radius),
+                        std::clamp(pred[k].y, -lim + radius, lim - radius));
+      window = SearchWindow::around(c, radius);
+    }
+    match[k] = matcher_.search(blk.tmpl, gray, blk.origin, window, pred[k], &stats_);
+    if (!match[k].valid) {
+      blocks_.clear();
+      res.reselected = select(gray);
+      return res;
+    }
+    const cv::Point v = match[k].v;
+    motion[k] = subpixel(blk, gray, v, match[k].ssd);
+    const double ssd_px = match[k].ssd / px;
+    double c = 1.0 / (1.0 + ssd_px / params_.confidence_ssd_per_px);
+    if (!blk.strong) c *= 0.5;
+    // A minimum on the window's edge may be the edge of a larger motion.
+    if (v.x == window.min_dx || v.x == window.max_dx || v.y == window.min_dy ||
+        v.y == window.max_dy)
+      c *= 0.5;
+    confidence = std::min(confidence, c);
+    if (ssd_px > params_.reselect_ssd_per_px) degraded = true;
+  }
+
+  res.valid = true;
+  res.integer = match[0].v;
+  res.ssd = match[0].ssd;
+  res.confidence = confidence;
+  if (params_.mode == MotionMode::Rotation && n == 2) {
+    const cv::Point2d a = cv::Point2d(blocks_[1].origin - blocks_[0].origin);
+    const cv::Point2d e = a + motion[1] - motion[0];
+    res.dtheta = std::atan2(a.x * e.y - a.y * e.x, a.x * e.x + a.y * e.y);
+    res.dx = 0.5 * (motion[0].x + motion[1].x);
+    res.dy = 0.5 * (motion[0].y + motion[1].y);
+    theta_ += res.dtheta;
+    last_dtheta_ = res.dtheta;
+  } else {
+    res.dx = motion[0].x;
+    res.dy = motion[0].y;
+  }
+  res.theta = theta_;
+  res.rotation_level = quantiser_.update(theta_ * 180.0 / kPi);
+
+  bool border = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    TrackedBlock& blk = blocks_[k];
+    blk.prev_v = blk.last_v;
+    blk.last_v = match[k].v;
+    blk.last_motion = motion[k];
+    cut(gray, blk, blk.origin + match[k].v);
+    border = border || nearBorder(gray, blk.origin);
+  }
+  if (reselect_ || border || degraded) res.reselected = select(gray);
+  return res;
+}
+
+}  // namespace roomcast::motion
