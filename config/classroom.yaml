@@ -85,6 +85,10 @@ mouse:
   injector: auto                # auto: uinput, else XTest
   invert_x: true
   invert_y: true
+  accel_ref_speed_px_s: 100     # handheld speed (camera px/s) at which the speed gain is `gain`
+  reject_vector_px: 500         # longer vectors (camera px) are rejected as absurd
+  reject_wheel_steps: 50
+  min_confidence: 0.0           # vectors below this confidence move nothing
 
 scene:                          # the synthetic classroom
   width_px: 640
