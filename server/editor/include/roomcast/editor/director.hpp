@@ -1,0 +1,86 @@
+#pragma once
+// The best-view director: decides which camera is on air from what the workers report.
+// The seed's rule (Nummiaro et al. 2003, §5): on air is the camera whose mean state E[S]
+// has the highest Bhattacharyya coefficient against the *front* model, among cameras that
+// track the person. The seed's own future work, done here: a challenger must beat the
+// on-air camera by `switch_margin` continuously for `switch_hold_s` (hysteresis), no shot
+// is shorter than `min_shot_s`, the on-air camera may lose the target for `lost_grace_s`
+// before it stops counting as tracking, and a configured wide camera is on air when nobody
+// tracks. Every cut is kept with its reason.
+//
+// Pure computation on a timeline given by the caller (editor-time microseconds, usually
+// the newest capture time), so scripted report sequences test it exactly. Lifecycle:
+// construct with the camera ids, call update() whenever observations change. Not
+// thread-safe: one owner (the editor's network thread).
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace roomcast::editor {
+
+struct DirectorParams {
+  double min_shot_s = 2.0;
+  double switch_margin = 0.03;
+  double switch_hold_s = 0.4;
+  double lost_grace_s = 0.5;
+  std::string wide_camera;  // empty: the first camera
+};
+
+// What the director knows of one camera at one moment.
+struct CameraView {
+  std::string camera_id;
+  bool online = false;    // connected and delivering reports
+  bool tracking = false;  // its tracker reports TRACKING
+  double rho_front = 0;   // rho of E[S] against the front model, [0, 1]
+};
+
+struct Cut {
+  std::int64_t time_us = 0;
+  std::string from;  // empty for the first shot
+  std::string to;
+  std::string reason;
+  double rho_from = 0;
+  double rho_to = 0;
+};
+
+class Director {
+ public:
+  Director(DirectorParams params, std::vector<std::string> camera_ids);
+
+  // Feeds the state of the cameras at `now_us` (cameras missing from `views` count as
+  // offline). Returns the cut made at this moment, if any.
+  std::optional<Cut> update(std::int64_t now_us, const std::vector<CameraView>& views);
+
+  const std::string& onAir() const { return on_air_; }
+  std::int64_t shotStartUs() const { return shot_start_us_; }
+  const std::vector<Cut>& cuts() const { return cuts_; }
+  const DirectorParams& params() const { return params_; }
+  const std::string& wideCamera() const { return wide_; }
+  // Shortest completed shot so far in seconds (the running shot excluded); -1 when none.
+  double shortestShotS() const;
+
+ private:
+  struct Track {
+    bool online = false;
+    bool tracking = false;
+    double rho = 0;
+    std::optional<std::int64_t> last_tracking_us;
+    std::optional<std::int64_t> beating_since_us;  // continuously beating the on-air camera
+  };
+  bool onAirUsable(std::int64_t now_us) const;
+  Cut makeCut(std::int64_t now_us, const std::string& to, std::string reason);
+
+  DirectorParams params_;
+  std::vector<std::string> ids_;
+  std::string wide_;
+  std::map<std::string, Track> tracks_;
+  std::string on_air_;
+  std::int64_t shot_start_us_ = 0;
+  std::optional<std::int64_t> nobody_since_us_;  // no camera tracking since
+  std::vector<Cut> cuts_;
+};
+
+}  // namespace roomcast::editor

@@ -1,0 +1,141 @@
+#include "roomcast/editor/director.hpp"
+
+#include <algorithm>
+#include <utility>
+
+#include <fmt/format.h>
+
+namespace roomcast::editor {
+
+Director::Director(DirectorParams params, std::vector<std::string> camera_ids)
+    : params_(std::move(params)), ids_(std::move(camera_ids)) {
+  wide_ = params_.wide_camera;
+  if (std::find(ids_.begin(), ids_.end(), wide_) == ids_.end())
+    wide_ = ids_.empty() ? std::string() : ids_.front();
+  for (const auto& id : ids_) tracks_[id];
+}
+
+bool Director::onAirUsable(std::int64_t now_us) const {
+  auto it = tracks_.find(on_air_);
+  if (it == tracks_.end() || !it->second.online) return false;
+  const Track& t = it->second;
+  if (t.tracking) return true;
+  return t.last_tracking_us &&
+         static_cast<double>(now_us - *t.last_tracking_us) <= params_.lost_grace_s * 1e6;
+}
+
+Cut Director::makeCut(std::int64_t now_us, const std::string& to, std::string reason) {
+  Cut cut;
+  cut.time_us = now_us;
+  cut.from = on_air_;
+  cut.to = to;
+  cut.reason = std::move(reason);
+  if (auto it = tracks_.find(on_air_); it != tracks_.end()) cut.rho_from = it->second.rho;
+  if (auto it = tracks_.find(to); it != tracks_.end()) cut.rho_to = it->second.rho;
+  on_air_ = to;
+  shot_start_us_ = now_us;
+  for (auto& [id, t] : tracks_) t.beating_since_us.reset();
+  cuts_.push_back(cut);
+  return cut;
+}
+
+std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<CameraView>& views) {
+  if (ids_.empty()) return std::nullopt;
+  for (auto& [id, t] : tracks_) {
+    t.online = false;
+    t.tracking = false;
+  }
+  for (const auto& v : views) {
+    auto it = tracks_.find(v.camera_id);
+    if (it == tracks_.end()) continue;  // not a camera of this room
+    Track& t = it->second;
+    t.online = v.online;
+    t.tracking = v.online && v.tracking;
+    t.rho = std::clamp(v.rho_front, 0.0, 1.0);
+    if (t.tracking) t.last_tracking_us = now_us;
+  }
+
+  // The best tracking camera, by rho against the front model.
+  auto bestTracking = [&](bool exclude_on_air) -> std::string {
+    std::string best;
+    double best_rho = -1;
+    for (const auto& id : ids_) {
+      const Track& t = tracks_.at(id);
+      if (!t.tracking || (exclude_on_air && id == on_air_)) continue;
+      if (t.rho > best_rho) {
+        best_rho = t.rho;
+        best = id;
+      }
+    }
+    return best;
+  };
+
+  if (on_air_.empty()) {
+    const std::string best = bestTracking(false);
+    if (!best.empty())
+      return makeCut(now_us, best,
+                     fmt::format("first shot: {} tracks with the best front rho {:.3f}", best,
+                                 tracks_.at(best).rho));
+    return makeCut(now_us, wide_, fmt::format("first shot: nobody tracks, wide camera {}", wide_));
+  }
+
+  const Track& on = tracks_.at(on_air_);
+  const bool usable = onAirUsable(now_us);
+  for (const auto& id : ids_) {
+    Track& t = tracks_.at(id);
+    const bool beating =
+        id != on_air_ && t.tracking && (!usable || t.rho > on.rho + params_.switch_margin);
+    if (!beating)
+      t.beating_since_us.reset();
+    else if (!t.beating_since_us)
+      t.beating_since_us = now_us;
+  }
+
+  // The on-air camera went away: there is no picture, so this cut ignores the minimum
+  // shot length (the only one that does).
+  if (!on.online) {
+    std::string to = bestTracking(true);
+    if (to.empty() && tracks_.at(wide_).online && wide_ != on_air_) to = wide_;
+    if (to.empty()) return std::nullopt;
+    return makeCut(now_us, to, fmt::format("{} went offline", on_air_));
+  }
+
+  const double shot_s = static_cast<double>(now_us - shot_start_us_) * 1e-6;
+  if (shot_s < params_.min_shot_s) return std::nullopt;
+
+  const auto hold_us = static_cast<std::int64_t>(params_.switch_hold_s * 1e6);
+  std::string best;
+  for (const auto& id : ids_) {
+    const Track& t = tracks_.at(id);
+    if (!t.beating_since_us || now_us - *t.beating_since_us < hold_us) continue;
+    if (best.empty() || t.rho > tracks_.at(best).rho) best = id;
+  }
+  if (!best.empty()) {
+    const Track& t = tracks_.at(best);
+    const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;
+    if (usable)
+      return makeCut(now_us, best,
+                     fmt::format("{} front rho {:.3f} beat {} ({:.3f}) by more than {:.3f} for "
+                                 "{:.2f} s",
+                                 best, t.rho, on_air_, on.rho, params_.switch_margin, held_s));
+    return makeCut(now_us, best,
+                   fmt::format("{} lost the target; {} tracks (front rho {:.3f}) for {:.2f} s",
+                               on_air_, best, t.rho, held_s));
+  }
+  if (!usable && on_air_ != wide_ && tracks_.at(wide_).online && bestTracking(false).empty())
+    return makeCut(
+        now_us, wide_,
+        fmt::format("nobody tracks ({} lost the target): wide camera {}", on_air_, wide_));
+  return std::nullopt;
+}
+
+double Director::shortestShotS() const {
+  double shortest = -1;
+  for (std::size_t i = 1; i < cuts_.size(); ++i) {
+    const double s = static_cast<double>(cuts_[i].time_us - cuts_[i - 1].time_us) * 1e-6;
+    if (shortest < 0 || s < shortest) shortest = s;
+  }
+  return shortest;
+}
+
+}  // namespace roomcast::editor
