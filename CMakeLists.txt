@@ -53,11 +53,10 @@ enable_testing()
 # A folder is added when it exists, so the tree builds while subsystems land.
 add_subdirectory(proto)
 add_subdirectory(common)
-# server/editor/input is added here unless server/editor already added it.
+# server/editor adds its http/ and input/ subfolders itself.
 foreach(dir IN ITEMS server/tracking server/headpose server/worker server/editor
-                     server/editor/input client/motion client/handheld tests)
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt"
-     AND NOT (dir STREQUAL "server/editor/input" AND TARGET roomcast_input))
+                     client/motion client/handheld tests)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()
 endforeach()
