@@ -12,14 +12,19 @@
 //       one camera file per camera from a Pose2Sim / Anipose TOML calibration.
 //   roomcast-calibrate project --camera cam.yml --point X,Y,Z ...
 //       prints where world points land in a camera's image (to check a calibration).
+//   roomcast-calibrate triangulate --camera a.yml --pixel U,V --camera b.yml --pixel U,V ...
+//       the world point seen at those pixels (N-view DLT) and its reprojection error.
 //
 // Figures go to stdout, progress to the log (stderr). Exit 0 on success, 2 on misuse or an
 // unreadable input, 1 when the calibration itself fails (too few boards found).
 #include <glob.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -60,36 +65,66 @@ std::vector<std::string> expandGlob(const std::string& pattern, const char* opti
   return paths;
 }
 
-// The part of `path` that the wildcards of `pattern` matched ("01" for left01.jpg and
-// 'left*.jpg'): left and right images pair up by it.
-std::string wildcardPart(const std::string& pattern, const std::string& path) {
-  const std::size_t first = pattern.find_first_of("*?[");
-  if (first == std::string::npos) return "";
-  const std::size_t last = pattern.find_last_of("*?]");
-  const std::string prefix = pattern.substr(0, first), suffix = pattern.substr(last + 1);
-  if (path.size() < prefix.size() + suffix.size() || path.compare(0, prefix.size(), prefix) != 0 ||
-      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
-    return path;
-  return path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+// Image files named by --left or --right: quoted globs or the shell's expansion of one.
+std::vector<std::string> expandImages(const std::vector<std::string>& args, const char* option) {
+  std::vector<std::string> paths;
+  for (const auto& a : args) {
+    if (a.find_first_of("*?[") == std::string::npos) {
+      if (!std::filesystem::is_regular_file(a))
+        throw UsageError(std::string(option) + " " + a + ": no such file");
+      paths.push_back(a);
+    } else {
+      const auto more = expandGlob(a, option);
+      paths.insert(paths.end(), more.begin(), more.end());
+    }
+  }
+  std::sort(paths.begin(), paths.end());
+  paths.erase(std::unique(paths.begin(), paths.end()), paths.end());
+  return paths;
+}
+
+// What tells the images of one camera apart: each path without the prefix and suffix that
+// all of them share ("01" for .../left01.jpg among left*.jpg). Left and right images pair up
+// by it, so left07.jpg goes with right07.jpg even when some numbers are missing.
+std::vector<std::string> distinctParts(const std::vector<std::string>& paths) {
+  std::size_t prefix = paths.front().size(), shortest = paths.front().size();
+  for (const auto& p : paths) {
+    shortest = std::min(shortest, p.size());
+    std::size_t i = 0;
+    while (i < prefix && i < p.size() && p[i] == paths.front()[i]) ++i;
+    prefix = i;
+  }
+  std::size_t suffix = shortest - prefix;  // never overlapping the prefix
+  for (const auto& p : paths) {
+    const std::string& f = paths.front();
+    std::size_t i = 0;
+    while (i < suffix && p[p.size() - 1 - i] == f[f.size() - 1 - i]) ++i;
+    suffix = i;
+  }
+  std::vector<std::string> parts;
+  for (const auto& p : paths) parts.push_back(p.substr(prefix, p.size() - prefix - suffix));
+  return parts;
 }
 
 struct ImagePair {
   std::string left, right;
 };
 
-std::vector<ImagePair> pairImages(const std::string& left_glob, const std::string& right_glob) {
-  const auto lefts = expandGlob(left_glob, "--left");
-  const auto rights = expandGlob(right_glob, "--right");
-  std::map<std::string, std::string> right_by_key;
-  for (const auto& r : rights) right_by_key[wildcardPart(right_glob, r)] = r;
+std::vector<ImagePair> pairImages(const std::vector<std::string>& left_args,
+                                  const std::vector<std::string>& right_args) {
+  const auto lefts = expandImages(left_args, "--left");
+  const auto rights = expandImages(right_args, "--right");
+  const auto left_parts = distinctParts(lefts), right_parts = distinctParts(rights);
+  std::map<std::string, std::string> right_by_part;
+  for (std::size_t i = 0; i < rights.size(); ++i) right_by_part[right_parts[i]] = rights[i];
   std::vector<ImagePair> pairs;
-  for (const auto& l : lefts) {
-    auto it = right_by_key.find(wildcardPart(left_glob, l));
-    if (it == right_by_key.end()) {
-      spdlog::warn("Left image {} has no right image with the same name part, skipping it", l);
+  for (std::size_t i = 0; i < lefts.size(); ++i) {
+    auto it = right_by_part.find(left_parts[i]);
+    if (it == right_by_part.end()) {
+      spdlog::warn("Left image {} has no right image named alike, skipping it", lefts[i]);
       continue;
     }
-    pairs.push_back({l, it->second});
+    pairs.push_back({lefts[i], it->second});
   }
   if (pairs.empty() && lefts.size() == rights.size()) {
     spdlog::info("No names pair up; pairing the {} images by sorted order", lefts.size());
@@ -232,22 +267,27 @@ void printEpipolar(const EpipolarStats& s) {
 // Commands
 
 struct BoardOptions {
-  std::string left_glob, right_glob, board = "9x6";
+  std::vector<std::string> left_images, right_images;  // globs or files
+  std::string board = "9x6";
 };
 
 void addBoardOptions(CLI::App& app, BoardOptions& o) {
-  app.add_option("--left", o.left_glob, "left images, a quoted glob ('left*.jpg')")->required();
-  app.add_option("--right", o.right_glob, "right images, a quoted glob ('right*.jpg')")->required();
+  app.add_option("--left", o.left_images, "left images: a quoted glob ('left*.jpg') or files")
+      ->required();
+  app.add_option("--right", o.right_images, "right images: a quoted glob ('right*.jpg') or files")
+      ->required();
   app.add_option("--board", o.board, "inner corners of the chessboard, COLSxROWS")
       ->capture_default_str();
 }
 
 Detections detectOrFail(const BoardOptions& o, cv::Size board) {
-  const auto pairs = pairImages(o.left_glob, o.right_glob);
+  const auto pairs = pairImages(o.left_images, o.right_images);
   Detections d = detectBoards(pairs, board);
   if (d.pairs.size() < 3)
-    throw std::runtime_error("the board was found in only " + std::to_string(d.pairs.size()) +
-                             " image pairs; at least 3 are needed");
+    throw std::runtime_error(
+        "the board was found in only " + std::to_string(d.pairs.size()) +
+        " image pairs; at least 3 are needed" +
+        (d.pairs.empty() ? " (is --board COLSxROWS of inner corners right?)" : ""));
   return d;
 }
 
@@ -353,9 +393,13 @@ int runCheck(const CheckOptions& o) {
     throw UsageError(e.what());
   }
   Detections d = detectOrFail(o.board, board);
-  if (d.image_size != left.image_size)
-    spdlog::warn("The images are {}x{} but the calibration is for {}x{}", d.image_size.width,
-                 d.image_size.height, left.image_size.width, left.image_size.height);
+  // Files without image_width/height get a size guessed from the principal point, a few
+  // percent off: only a clearly different size is worth a warning.
+  if (std::abs(d.image_size.width - left.image_size.width) > d.image_size.width / 10 ||
+      std::abs(d.image_size.height - left.image_size.height) > d.image_size.height / 10)
+    spdlog::warn("The images are {}x{} but the calibration is for {}x{}; checking anyway",
+                 d.image_size.width, d.image_size.height, left.image_size.width,
+                 left.image_size.height);
   std::printf("pairs used: %zu\n", d.pairs.size());
   printEpipolar(epipolarStats(left, right, d));
   return 0;
@@ -398,6 +442,8 @@ std::string cameraIdFromName(std::string name) {
 }
 
 int runImport(const ImportOptions& o) {
+  if (!std::ifstream(o.toml).good())
+    throw UsageError(o.toml + ": cannot open: " + std::strerror(errno));
   toml::table root;
   try {
     root = toml::parse_file(o.toml);
@@ -478,6 +524,34 @@ int runProject(const ProjectOptions& o) {
   return 0;
 }
 
+struct TriangulateOptions {
+  std::vector<std::string> cameras;
+  std::vector<std::vector<double>> pixels;
+};
+
+int runTriangulate(const TriangulateOptions& o) {
+  if (o.cameras.size() != o.pixels.size())
+    throw UsageError("give one --pixel per --camera (" + std::to_string(o.cameras.size()) +
+                     " cameras, " + std::to_string(o.pixels.size()) + " pixels)");
+  if (o.cameras.size() < 2) throw UsageError("triangulation needs at least two views");
+  std::vector<roomcast::CameraModel> cams;
+  std::vector<cv::Point2d> pixels;
+  for (std::size_t i = 0; i < o.cameras.size(); ++i) {
+    try {
+      cams.push_back(roomcast::loadCamera(o.cameras[i]));
+    } catch (const std::runtime_error& e) {
+      throw UsageError(e.what());
+    }
+    if (o.pixels[i].size() != 2) throw UsageError("--pixel needs U,V");
+    pixels.emplace_back(o.pixels[i][0], o.pixels[i][1]);
+  }
+  auto X = roomcast::triangulate(cams, pixels);
+  if (!X) throw std::runtime_error("the views do not determine a point (point at infinity)");
+  std::printf("%.4f %.4f %.4f reprojection RMS %.3f px\n", (*X)[0], (*X)[1], (*X)[2],
+              roomcast::reprojectionRms(cams, pixels, *X));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -532,6 +606,16 @@ int main(int argc, char** argv) {
       ->required()
       ->delimiter(',')
       ->expected(3);
+
+  TriangulateOptions tri;
+  CLI::App* tri_cmd = app.add_subcommand(
+      "triangulate", "the world point seen at the given pixels (N-view DLT), and its error");
+  tri_cmd->add_option("--camera", tri.cameras, "camera file (repeatable, one per --pixel)")
+      ->required();
+  tri_cmd->add_option("--pixel", tri.pixels, "pixel U,V in that camera's image (repeatable)")
+      ->required()
+      ->delimiter(',')
+      ->expected(2);
   app.require_subcommand(0, 1);
 
   try {
@@ -539,8 +623,8 @@ int main(int argc, char** argv) {
     if (check_cmd->parsed() && check.stereo.empty() && check.cameras.empty())
       throw UsageError("check needs --stereo FILE or --cameras LEFT RIGHT");
     if (app.get_subcommands().empty() &&
-        (stereo.board.left_glob.empty() || stereo.board.right_glob.empty()))
-      throw UsageError("--left and --right are required (or a subcommand; see --help)");
+        (stereo.board.left_images.empty() || stereo.board.right_images.empty()))
+      throw UsageError("--left and --right are required (or a subcommand)");
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -556,6 +640,7 @@ int main(int argc, char** argv) {
   try {
     if (import_cmd->parsed()) return runImport(import);
     if (project_cmd->parsed()) return runProject(project);
+    if (tri_cmd->parsed()) return runTriangulate(tri);
     if (check_cmd->parsed()) return runCheck(check);
     return runStereo(stereo);
   } catch (const UsageError& e) {
