@@ -1,7 +1,12 @@
 #include "roomcast/motion/block_matcher.hpp"
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
+#include <type_traits>
 
 namespace roomcast::motion {
 
@@ -44,6 +49,45 @@ BlockMatch exhaustiveSearch(const cv::Mat& tmpl, const cv::Mat& image, cv::Point
   return best;
 }
 
+namespace {
+
+// SSD of one row of the block. With a compile-time width of 16 + k, the first 16 pixels go
+// through OpenCV's universal intrinsics (SSE2 / NEON): |t - c| in 8 bits, widened to 16 bits,
+// squared and summed pairwise into 32 bits; the exact same integer as the scalar loop.
+template <int kB>
+inline std::int32_t rowSsd(const std::uint8_t* t, const std::uint8_t* c, int b) {
+  int x = 0;
+  std::int32_t sum = 0;
+#if CV_SIMD128
+  if constexpr (kB >= 16) {
+    const cv::v_uint8x16 d = cv::v_absdiff(cv::v_load(t), cv::v_load(c));
+    cv::v_uint16x8 lo, hi;
+    cv::v_expand(d, lo, hi);
+    const cv::v_int16x8 l = cv::v_reinterpret_as_s16(lo), h = cv::v_reinterpret_as_s16(hi);
+    sum = cv::v_reduce_sum(cv::v_dotprod(l, l) + cv::v_dotprod(h, h));
+    x = 16;
+  }
+#endif
+  for (; x < (kB > 0 ? kB : b); ++x) {
+    const std::int32_t e = std::int32_t{t[x]} - std::int32_t{c[x]};
+    sum += e * e;
+  }
+  return sum;
+}
+
+}  // namespace
+
+std::uint32_t FastBlockMatcher::ssd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at) {
+  const int b = tmpl.rows;
+  std::uint32_t sum = 0;
+  for (int r = 0; r < b; ++r) {
+    const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
+    const std::uint8_t* c = image.ptr<std::uint8_t>(at.y + r) + at.x;
+    sum += static_cast<std::uint32_t>(b == 17 ? rowSsd<17>(t, c, b) : rowSsd<0>(t, c, b));
+  }
+  return sum;
+}
+
 double parabolaOffset(double sm, double s0, double sp) {
   const double curvature = sm - 2.0 * s0 + sp;
   if (!(curvature > 0.0)) return 0.0;
@@ -70,6 +114,7 @@ void FastBlockMatcher::prepareTemplate(const cv::Mat& tmpl) {
 // every B-pixel row segment, every B-pixel column segment and every B x B block, each as a
 // difference of two entries of a prefix sum (a one-dimensional integral image along rows,
 // along columns, and of the row segments down the columns: together a summed-area table).
+// Row segments are stored column-major so the B row sums of one candidate are contiguous.
 void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
   nx_ = area.width - b + 1;
   ny_ = area.height - b + 1;
@@ -77,16 +122,22 @@ void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
   row_seg_.resize(static_cast<std::size_t>(ah) * nx_);
   col_seg_.resize(static_cast<std::size_t>(ny_) * aw);
   blk_sum_.resize(static_cast<std::size_t>(ny_) * nx_);
-  prefix_.resize(static_cast<std::size_t>(std::max(aw, ah) + 1) * std::max(aw, 1));
+  prefix_.resize(static_cast<std::size_t>(ah + 1) * aw + 1);
 
-  // Row prefix sums -> row segments.
+  // Row prefix sums -> row segments, transposed: row_seg_[x * ah + y].
   std::int32_t* p = prefix_.data();
   for (int y = 0; y < ah; ++y) {
     const std::uint8_t* src = image.ptr<std::uint8_t>(area.y + y) + area.x;
     p[0] = 0;
     for (int x = 0; x < aw; ++x) p[x + 1] = p[x] + src[x];
-    std::int32_t* seg = row_seg_.data() + static_cast<std::size_t>(y) * nx_;
-    for (int x = 0; x < nx_; ++x) seg[x] = p[x + b] - p[x];
+    for (int x = 0; x < nx_; ++x) row_seg_[static_cast<std::size_t>(x) * ah + y] = p[x + b] - p[x];
+  }
+  // Block sums: prefix of the row segments down each column (contiguous after transposing).
+  for (int x = 0; x < nx_; ++x) {
+    const std::int32_t* seg = row_seg_.data() + static_cast<std::size_t>(x) * ah;
+    p[0] = 0;
+    for (int y = 0; y < ah; ++y) p[y + 1] = p[y] + seg[y];
+    for (int y = 0; y < ny_; ++y) blk_sum_[static_cast<std::size_t>(y) * nx_ + x] = p[y + b] - p[y];
   }
   // Column prefix sums (all columns at once, one row of the prefix per image row).
   std::int32_t* cp = prefix_.data();  // (ah + 1) x aw
@@ -103,26 +154,28 @@ void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
     std::int32_t* seg = col_seg_.data() + static_cast<std::size_t>(y) * aw;
     for (int x = 0; x < aw; ++x) seg[x] = bottom[x] - top[x];
   }
-  // Block sums: column prefix of the row segments (reuses the prefix buffer, nx wide).
-  std::int32_t* bp = prefix_.data();  // (ah + 1) x nx
-  std::fill(bp, bp + nx_, 0);
-  for (int y = 0; y < ah; ++y) {
-    const std::int32_t* seg = row_seg_.data() + static_cast<std::size_t>(y) * nx_;
-    const std::int32_t* above = bp + static_cast<std::size_t>(y) * nx_;
-    std::int32_t* cur = bp + static_cast<std::size_t>(y + 1) * nx_;
-    for (int x = 0; x < nx_; ++x) cur[x] = above[x] + seg[x];
-  }
-  for (int y = 0; y < ny_; ++y) {
-    const std::int32_t* top = bp + static_cast<std::size_t>(y) * nx_;
-    const std::int32_t* bottom = bp + static_cast<std::size_t>(y + b) * nx_;
-    std::int32_t* out = blk_sum_.data() + static_cast<std::size_t>(y) * nx_;
-    for (int x = 0; x < nx_; ++x) out[x] = bottom[x] - top[x];
-  }
 }
 
 BlockMatch FastBlockMatcher::search(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
                                     SearchWindow window, cv::Point predicted, SearchStats* stats) {
-  const int b = tmpl.rows;
+  // The default block size gets loops with a compile-time trip count (unrolled, vectorised).
+  switch (tmpl.rows) {
+    case 17:
+      return searchImpl<17>(tmpl, image, origin, window, predicted, stats);
+    case 15:
+      return searchImpl<15>(tmpl, image, origin, window, predicted, stats);
+    default:
+      return searchImpl<0>(tmpl, image, origin, window, predicted, stats);
+  }
+}
+
+template <int kB>
+BlockMatch FastBlockMatcher::searchImpl(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
+                                        SearchWindow window, cv::Point predicted,
+                                        SearchStats* stats) {
+  const int b = kB > 0 ? kB : tmpl.rows;
+  // Sums of squared row/column-sum differences: at most B * (255 B)^2, below 2^31 for B <= 19.
+  using Acc = std::conditional_t<(kB > 0 && kB <= 19), std::int32_t, std::int64_t>;
   const SearchWindow w = clipWindow(window, image.size(), origin, b);
   BlockMatch best;
   if (w.empty()) return best;
@@ -134,79 +187,83 @@ BlockMatch FastBlockMatcher::search(const cv::Mat& tmpl, const cv::Mat& image, c
   SearchStats local;
   local.candidates = static_cast<std::uint64_t>(w.candidates());
   const std::int64_t n = std::int64_t{b} * b;
-  const int aw = area.width;
+  const int aw = area.width, ah = area.height;
+  const std::size_t step = image.step;
+  const std::size_t tstep = tmpl.step;
+  const std::uint8_t* t0 = tmpl.ptr<std::uint8_t>(0);
+  const std::uint8_t* base = image.ptr<std::uint8_t>(origin.y) + origin.x;
 
-  auto consider = [&](int dx, int dy) {
-    const cv::Point v{dx, dy};
+  // SSD of the candidate at `cand`, stopping (returning a value > limit) as soon as the
+  // partial sum exceeds limit: partial distortion elimination, one row at a time.
+  auto ssdUpTo = [&](const std::uint8_t* cand, std::int64_t limit) {
+    std::int64_t ssd = 0;
+    for (int r = 0; r < b; ++r) {
+      ssd += rowSsd<kB>(t0 + r * tstep, cand + r * step, b);
+      if (ssd > limit) return ssd;
+    }
+    return ssd;
+  };
+
+  // best.ssd * n and * b, kept with the best so the common rejection is one multiply-free
+  // compare. The rejections below first assume the candidate wins ties (limit = best SSD);
+  // only a candidate that survives is checked against its tie order.
+  std::int64_t best_n = 0, best_b = 0;
+  auto consider = [&](int dx, int dy) __attribute__((always_inline)) {
     const int i = dx - w.min_dx;
     const int j = dy - w.min_dy;
-    const std::uint8_t* cand = image.ptr<std::uint8_t>(origin.y + dy) + origin.x + dx;
-    const std::size_t step = image.step;
+    const std::uint8_t* cand = base + static_cast<std::ptrdiff_t>(dy) * step + dx;
+    const cv::Point v{dx, dy};
     if (!best.valid) {
-      std::uint32_t ssd = 0;
-      for (int r = 0; r < b; ++r) {
-        const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
-        const std::uint8_t* c = cand + r * step;
-        for (int x = 0; x < b; ++x) {
-          const int d = int{t[x]} - int{c[x]};
-          ssd += static_cast<std::uint32_t>(d * d);
-        }
-      }
+      const std::int64_t ssd = ssdUpTo(cand, INT64_MAX);
       ++local.full_ssd;
-      best = {true, v, ssd};
+      best = {true, v, static_cast<std::uint32_t>(ssd)};
+      best_n = std::int64_t{best.ssd} * n;
+      best_b = std::int64_t{best.ssd} * b;
+      return;
+    }
+    const std::int64_t ds = t_sum_ - blk_sum_[static_cast<std::size_t>(j) * nx_ + i];
+    if (ds * ds > best_n) {
+      ++local.sea_pruned;
       return;
     }
     // The candidate wins only with SSD <= limit: a smaller SSD, or the same SSD and a better
     // (|v|^2, dy, dx). SSD is an integer, so "bound / k > limit" proves it cannot win.
     const bool loses_ties = !isBetter(best.ssd, v, best.ssd, best.v);
     const std::int64_t limit = std::int64_t{best.ssd} - (loses_ties ? 1 : 0);
-    if (limit < 0) {
+    if (limit < 0 || ds * ds > limit * n) {
       ++local.sea_pruned;
       return;
     }
-    const std::int64_t ds = t_sum_ - blk_sum_[static_cast<std::size_t>(j) * nx_ + i];
-    if (ds * ds > limit * n) {
-      ++local.sea_pruned;
-      return;
-    }
-    const std::int64_t limit_b = limit * b;
-    std::int64_t acc = 0;
-    const std::int32_t* rs = row_seg_.data() + static_cast<std::size_t>(j) * nx_ + i;
+    const std::int64_t limit_b = loses_ties ? limit * b : best_b;
+    const std::int32_t* rs = row_seg_.data() + static_cast<std::size_t>(i) * ah + j;
+    Acc acc = 0;
     for (int r = 0; r < b; ++r) {
-      const std::int64_t d = t_rows_[r] - rs[static_cast<std::size_t>(r) * nx_];
+      const Acc d = t_rows_[r] - rs[r];
       acc += d * d;
     }
     if (acc > limit_b) {
       ++local.ppnm_pruned;
       return;
     }
-    acc = 0;
     const std::int32_t* cs = col_seg_.data() + static_cast<std::size_t>(j) * aw + i;
+    acc = 0;
     for (int c = 0; c < b; ++c) {
-      const std::int64_t d = t_cols_[c] - cs[c];
+      const Acc d = t_cols_[c] - cs[c];
       acc += d * d;
     }
     if (acc > limit_b) {
       ++local.ppnm_pruned;
       return;
     }
-    std::int64_t ssd = 0;
-    for (int r = 0; r < b; ++r) {
-      const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
-      const std::uint8_t* c = cand + r * step;
-      std::int32_t row = 0;
-      for (int x = 0; x < b; ++x) {
-        const int d = int{t[x]} - int{c[x]};
-        row += d * d;
-      }
-      ssd += row;
-      if (ssd > limit) {
-        ++local.pde_pruned;
-        return;
-      }
+    const std::int64_t ssd = ssdUpTo(cand, limit);
+    if (ssd > limit) {
+      ++local.pde_pruned;
+      return;
     }
     ++local.full_ssd;
     best = {true, v, static_cast<std::uint32_t>(ssd)};
+    best_n = std::int64_t{best.ssd} * n;
+    best_b = std::int64_t{best.ssd} * b;
   };
 
   // Spiral of square rings around the (clamped) prediction.

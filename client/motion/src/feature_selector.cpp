@@ -51,6 +51,39 @@ bool FeatureSelector::edgeMeasure(const cv::Mat& gray, cv::Point c, double& min_
   return true;
 }
 
+// The edge test of select(): like edgeMeasure, but the shifts along +x and +y come first and
+// a block whose smaller SSD already fails is rejected without computing the other two (an
+// edge along x or y makes one of them small; the opposite shifts see the same edge).
+bool FeatureSelector::passesEdgeTest(const cv::Mat& gray, cv::Point c, double& min_per_px) const {
+  const int b = params_.block_px, h = b / 2, s = params_.edge_shift_px;
+  const cv::Rect inner(c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s);
+  if ((inner & cv::Rect(0, 0, gray.cols, gray.rows)) != inner) return false;
+  const double n = static_cast<double>(b) * b;
+  auto ssd = [&](cv::Point d) {
+    std::uint32_t sum = 0;
+    for (int r = 0; r < b; ++r) {
+      const std::uint8_t* a = gray.ptr<std::uint8_t>(c.y - h + r) + (c.x - h);
+      const std::uint8_t* o = gray.ptr<std::uint8_t>(c.y - h + r + d.y) + (c.x - h + d.x);
+      for (int x = 0; x < b; ++x) {
+        const int e = int{a[x]} - int{o[x]};
+        sum += static_cast<std::uint32_t>(e * e);
+      }
+    }
+    return sum / n;
+  };
+  auto fails = [&](double lo, double hi) {
+    return lo < params_.edge_min_ssd_per_px || lo < params_.edge_min_ratio * hi;
+  };
+  const double xp = ssd({s, 0}), yp = ssd({0, s});
+  double lo = std::min(xp, yp), hi = std::max(xp, yp);
+  if (fails(lo, hi)) return false;
+  const double xm = ssd({-s, 0}), ym = ssd({0, -s});
+  lo = std::min({lo, xm, ym});
+  hi = std::max({hi, xm, ym});
+  min_per_px = lo;
+  return !fails(lo, hi);
+}
+
 Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect allowed) {
   Feature best;
   const int b = params_.block_px, h = b / 2;
@@ -62,14 +95,30 @@ Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect 
                offsets_.back() - offsets_.front() + b, offsets_.back() - offsets_.front() + b) &
       cv::Rect(0, 0, gray.cols, gray.rows);
   if (area.empty()) return best;
-  cv::integral(gray(area), sum_, sqsum_, CV_32S, CV_64F);
+  // Integral images of I and I^2 (64-bit, so any window size is exact).
+  const int iw = area.width + 1;
+  sum_.assign(static_cast<std::size_t>(area.height + 1) * iw, 0);
+  sqsum_.assign(sum_.size(), 0);
+  for (int y = 0; y < area.height; ++y) {
+    const std::uint8_t* src = gray.ptr<std::uint8_t>(area.y + y) + area.x;
+    std::int64_t row = 0, row_sq = 0;
+    const std::size_t above = static_cast<std::size_t>(y) * iw, cur = above + iw;
+    for (int x = 0; x < area.width; ++x) {
+      row += src[x];
+      row_sq += src[x] * src[x];
+      sum_[cur + x + 1] = sum_[above + x + 1] + row;
+      sqsum_[cur + x + 1] = sqsum_[above + x + 1] + row_sq;
+    }
+  }
   const double n = static_cast<double>(b) * b;
   auto variance = [&](cv::Point c) {
-    const int x0 = c.x - h - area.x, y0 = c.y - h - area.y;
-    const double s = sum_.at<int>(y0 + b, x0 + b) - sum_.at<int>(y0, x0 + b) -
-                     sum_.at<int>(y0 + b, x0) + sum_.at<int>(y0, x0);
-    const double q = sqsum_.at<double>(y0 + b, x0 + b) - sqsum_.at<double>(y0, x0 + b) -
-                     sqsum_.at<double>(y0 + b, x0) + sqsum_.at<double>(y0, x0);
+    const std::size_t x0 = c.x - h - area.x, y0 = c.y - h - area.y;
+    auto rect = [&](const std::vector<std::int64_t>& t) {
+      return t[(y0 + b) * iw + x0 + b] - t[y0 * iw + x0 + b] - t[(y0 + b) * iw + x0] +
+             t[y0 * iw + x0];
+    };
+    const double s = static_cast<double>(rect(sum_));
+    const double q = static_cast<double>(rect(sqsum_));
     return std::max(0.0, (q - s * s / n) / n);
   };
 
@@ -87,15 +136,14 @@ Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect 
       fallback = c;
     }
     if (var < params_.min_variance) continue;
-    double lo = 0.0, hi = 0.0;
-    if (!edgeMeasure(gray, c, lo, hi)) continue;
-    if (lo < params_.edge_min_ssd_per_px || lo < params_.edge_min_ratio * hi) continue;
+    double lo = 0.0;
+    if (!passesEdgeTest(gray, c, lo)) continue;
     best = {true, true, c, var, lo, best.visited};
     return best;
   }
   if (fallback_variance >= 0.0) {
     double lo = 0.0, hi = 0.0;
-    edgeMeasure(gray, fallback, lo, hi);
+    edgeMeasure(gray, fallback, lo, hi);  // reported only; the fallback failed a criterion
     best.found = true;
     best.strong = false;
     best.centre = fallback;

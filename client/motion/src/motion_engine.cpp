@@ -79,13 +79,13 @@ cv::Point2d MotionEngine::subpixel(const TrackedBlock& block, const cv::Mat& gra
   const cv::Point at = block.origin + v;
   const int b = params_.block_px;
   if (at.x >= 1 && at.x + b + 1 <= gray.cols) {
-    const double sm = blockSsd(block.tmpl, gray, at - cv::Point(1, 0));
-    const double sp = blockSsd(block.tmpl, gray, at + cv::Point(1, 0));
+    const double sm = FastBlockMatcher::ssd(block.tmpl, gray, at - cv::Point(1, 0));
+    const double sp = FastBlockMatcher::ssd(block.tmpl, gray, at + cv::Point(1, 0));
     out.x += parabolaOffset(sm, ssd0, sp);
   }
   if (at.y >= 1 && at.y + b + 1 <= gray.rows) {
-    const double sm = blockSsd(block.tmpl, gray, at - cv::Point(0, 1));
-    const double sp = blockSsd(block.tmpl, gray, at + cv::Point(0, 1));
+    const double sm = FastBlockMatcher::ssd(block.tmpl, gray, at - cv::Point(0, 1));
+    const double sp = FastBlockMatcher::ssd(block.tmpl, gray, at + cv::Point(0, 1));
     out.y += parabolaOffset(sm, ssd0, sp);
   }
   return out;

@@ -96,7 +96,13 @@ class FastBlockMatcher {
   BlockMatch search(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
                     SearchWindow window, cv::Point predicted, SearchStats* stats = nullptr);
 
+  // blockSsd() with the search's vectorised row kernel (the same integer).
+  static std::uint32_t ssd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at);
+
  private:
+  template <int kB>
+  BlockMatch searchImpl(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
+                        SearchWindow window, cv::Point predicted, SearchStats* stats);
   void prepareTemplate(const cv::Mat& tmpl);
   void prepareArea(const cv::Mat& image, cv::Rect area, int block_px);
 

@@ -12,6 +12,7 @@
 //
 // Lifecycle: construct with Params (the spiral order is built once), then select() per use.
 // select() keeps scratch images: not thread-safe, one selector per thread.
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -56,7 +57,9 @@ class FeatureSelector {
   FeatureParams params_;
   std::vector<int> offsets_;       // centre offsets along one axis, grid entries
   std::vector<cv::Point> spiral_;  // grid indices in visiting order
-  cv::Mat sum_, sqsum_;            // integral images of the candidate area
+  bool passesEdgeTest(const cv::Mat& gray, cv::Point centre, double& min_per_px) const;
+
+  std::vector<std::int64_t> sum_, sqsum_;  // integral images of the candidate area
 };
 
 }  // namespace roomcast::motion
