@@ -108,10 +108,11 @@ cv::Vec3d headToWorld(const PersonPose& p, const cv::Vec3d& local) {
 cv::Vec3d headAlbedo(const PersonLook& look, double az, double el) {
   const double aa = std::abs(az);
   // Hair: the back and sides down to the nape, and above a hairline that drops at the temples.
-  if (aa > 1.32 && el > -0.75) return look.hair;
-  const double hairline = 0.50 - 0.24 * (aa / 1.32) * (aa / 1.32);
+  if (aa > 1.7 && el > -0.75) return look.hair;
+  if (aa > 1.2 && el > -0.3 + 0.6 * (1.7 - aa)) return look.hair;
+  const double hairline = 0.50 - 0.28 * (aa / 1.2) * (aa / 1.2);
   if (el > hairline) return look.hair;
-  if (aa > 1.32) return look.skin * 0.9;  // neck at the back
+  if (aa > 1.2) return look.skin * 0.9;  // ears and the nape
   cv::Vec3d c = look.skin;
   const double ea = (aa - kEyeAz) / kEyeHalfAz, ee = (el - kEyeEl) / kEyeHalfEl;
   // Eyebrows: a dark arc above each eye.
@@ -719,14 +720,14 @@ struct SyntheticScene::Impl {
     };
     // The head comes first: truth() relies on it.
     ellipsoid(p.head_centre, p.right, p.facing, p.up, kHeadSemiAxes, Material::kHead);
-    capsule(base + z * (1.40 * s), p.head_centre - p.up * 0.06, 0.048, Material::kSkin);
-    ellipsoid(base + z * (1.15 * s), br, bf, z, {0.185, 0.115, 0.30 * s}, Material::kShirt);
-    capsule(base + z * (1.36 * s) - br * 0.15, base + z * (1.36 * s) + br * 0.15, 0.075,
+    capsule(base + z * (1.42 * s), p.head_centre - p.up * 0.07, 0.052, Material::kSkin);
+    ellipsoid(base + z * (1.19 * s), br, bf, z, {0.185, 0.115, 0.32 * s}, Material::kShirt);
+    capsule(base + z * (1.40 * s) - br * 0.15, base + z * (1.40 * s) + br * 0.15, 0.075,
             Material::kShirt);
     ellipsoid(base + z * (0.90 * s), br, bf, z, {0.17, 0.11, 0.12}, Material::kTrousers);
     const double swing = std::sin(p.walk_phase) * p.walk_amount;
     for (int side : {-1, 1}) {
-      const cv::Vec3d shoulder = base + z * (1.35 * s) + br * (0.2 * side);
+      const cv::Vec3d shoulder = base + z * (1.39 * s) + br * (0.2 * side);
       const cv::Vec3d hand =
           base + z * (0.86 * s) + br * (0.23 * side) + bf * (-0.12 * side * swing);
       capsule(shoulder, hand, 0.05, Material::kShirt);
@@ -937,8 +938,11 @@ struct SyntheticScene::Impl {
         if (!inside || th >= depths[ci](v, u)) continue;
         bool hidden = false;
         const cv::Point px(u, v);
+        // Only other people hide the head: the lecturer's own neck in front of the chin
+        // is part of what a camera sees of the head.
         for (std::size_t k = 1; k < prep.prims.size() && !hidden; ++k)
-          hidden = prep.prims[k].rect.contains(px) && intersect(prep.prims[k], d) < th;
+          hidden = prep.prims[k].prim->person != 0 && prep.prims[k].rect.contains(px) &&
+                   intersect(prep.prims[k], d) < th;
         if (!hidden) ++visible;
       }
     }
