@@ -1,0 +1,50 @@
+#pragma once
+// The synthetic classroom as a capture source: `synthetic:ROOM.yaml?camera=ID[&seed=S
+// &realtime=1&frames=N]`. Renders roomcast::SyntheticScene's view of one camera in real time
+// at the scene's frame rate (realtime=0: as fast as consumed, losslessly); frames=N ends the
+// source after N frames (0 = endless; the scene's path loops). Rendering is the "sensor"
+// here, so it runs on the capture thread. Lifecycle and threads: as CaptureSource.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/worker/capture_source.hpp"
+
+namespace roomcast::worker {
+
+class SyntheticSource final : public CaptureSource {
+ public:
+  struct Params {
+    std::string room_file;
+    std::string camera_id;
+    std::uint64_t seed = 1;
+    bool realtime = true;
+    std::int64_t frames = 0;
+  };
+  static std::optional<Params> parseParams(SourceUri& uri, std::string& error);
+
+  explicit SyntheticSource(Params params);
+  ~SyntheticSource() override;
+
+  int open() override;
+  void close() override;
+  std::shared_ptr<Frame> grab(std::chrono::milliseconds timeout) override;
+  SourceState state() const override { return state_; }
+  std::string offlineReason() const override { return reason_; }
+  SourceInfo info() const override { return info_; }
+
+ private:
+  Params params_;
+  std::unique_ptr<SyntheticScene> scene_;
+  int camera_index_ = -1;
+  SourceState state_ = SourceState::Closed;
+  std::string reason_;
+  SourceInfo info_;
+  std::int64_t next_frame_ = 0;
+  std::int64_t start_mono_us_ = 0;
+};
+
+}  // namespace roomcast::worker

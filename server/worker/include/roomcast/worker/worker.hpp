@@ -1,0 +1,129 @@
+#pragma once
+// The camera worker's pipeline, one per camera. Threads:
+//  - capture: grabs from the CaptureSource, stamps, and hands the frame to the tracking
+//    slot and (only while the editor asks for full frames) the encoder slot; nothing slow
+//    runs there. The freshest frame wins: a frame the tracker has not taken is replaced and
+//    counted as dropped (a non-live file source instead waits, so analysis is lossless).
+//    An offline source is retried every source_retry_s, logged once per outage and reported
+//    in CameraStatus.
+//  - tracking: owns the Tracker; per frame one TrackReport (to the editor when a session is
+//    up, and to --report-file always), a JPEG thumbnail a few times a second while an
+//    editor listens; applies WorkerConfig and ReinitHint between frames.
+//  - encoder: full-resolution frames at up to StreamControl's rate, only while asked (the
+//    camera's own JPEG bytes for MJPEG sources, no re-encoding).
+//  - network: the Uplink's io_context thread (absent with --no-editor).
+// Lifecycle: construct with an opened source, start(), then wait() returns when the source
+// ended (every frame processed), duration_s elapsed or requestStop() was called; stop()
+// joins everything (the destructor calls it). requestStop() may be called from any thread.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "roomcast/tracking/tracker.hpp"
+#include "roomcast/worker/capture_source.hpp"
+#include "roomcast/worker/frame_slot.hpp"
+#include "roomcast/worker/latency_stats.hpp"
+#include "roomcast/worker/uplink.hpp"
+
+namespace roomcast::worker {
+
+struct WorkerOptions {
+  std::string camera_id = "cam";
+  std::optional<Uplink::Params> uplink;  // nullopt: standalone (--no-editor)
+  std::string report_file;               // JSON lines, one per frame; empty = none
+  tracking::Tracker::Params tracker_params;
+  std::vector<tracking::TargetModel> local_models;  // --model; the editor's replace them
+  double source_retry_s = 1.0;
+  double duration_s = 0;        // 0 = until the source ends or requestStop()
+  std::int64_t max_frames = 0;  // 0 = no limit
+  // Used until the editor's WorkerConfig says otherwise.
+  int thumbnail_width_px = 320;
+  double thumbnail_fps = 4.0;
+  int jpeg_quality = 80;
+  int report_hypotheses = 5;
+};
+
+class Worker {
+ public:
+  Worker(WorkerOptions options, std::unique_ptr<CaptureSource> source);
+  ~Worker();
+  Worker(const Worker&) = delete;
+  Worker& operator=(const Worker&) = delete;
+
+  void start();
+  void requestStop();
+  void wait();
+  void stop();
+
+  // What the run did: counts, CPU per thread, latencies (JSON object).
+  std::string summaryJson() const;
+  std::uint64_t framesCaptured() const { return frames_captured_.load(); }
+  std::uint64_t framesProcessed() const { return frames_processed_.load(); }
+  std::uint64_t framesDropped() const { return track_slot_.dropped(); }
+  const Uplink* uplink() const { return uplink_.get(); }
+
+ private:
+  void captureLoop();
+  void trackingLoop();
+  void encoderLoop();
+  void processFrame(const Frame& frame);
+  void applyPending();
+  void rebuildTracker(const tracking::Tracker::Params& params,
+                      std::vector<tracking::TargetModel> models, const std::string& origin);
+  void sendThumbnail(const Frame& frame, std::int64_t editor_capture_us);
+  v1::CameraStatus cameraStatus() const;
+  void noteSourceChange();
+  v1::WorkerHello hello() const;
+
+  WorkerOptions options_;
+  std::unique_ptr<CaptureSource> source_;
+  SourceInfo info_;
+  std::unique_ptr<Uplink> uplink_;
+  LatestFrameSlot track_slot_, full_slot_;
+  std::thread capture_thread_, tracking_thread_, encoder_thread_;
+  std::atomic<bool> stop_{false}, started_{false}, finished_{false};
+  std::mutex wait_mutex_;
+  std::condition_variable wait_cv_;
+  std::mutex stop_mutex_;  // the capture thread's retry sleep
+  std::condition_variable stop_cv_;
+  std::int64_t start_mono_us_ = 0;
+  double start_cpu_s_ = 0;
+  std::atomic<std::int64_t> end_mono_us_{0};
+  std::atomic<double> end_cpu_s_{0};
+
+  // Capture thread state shared with the status snapshot.
+  std::atomic<std::uint64_t> frames_captured_{0}, frames_processed_{0};
+  std::atomic<double> measured_fps_{0};
+  mutable std::mutex status_mutex_;
+  SourceState source_state_ = SourceState::Online;
+  std::string source_reason_;
+
+  // Editor requests, handed from the network thread to the tracking/encoder threads.
+  std::mutex pending_mutex_;
+  std::optional<v1::WorkerConfig> pending_config_;
+  std::optional<v1::ReinitHint> pending_hint_;
+  std::atomic<bool> full_frames_{false};
+  std::atomic<double> full_max_fps_{0};
+  std::atomic<int> full_quality_{0};
+
+  // Tracking thread state.
+  std::unique_ptr<tracking::Tracker> tracker_;
+  int thumbnail_width_px_, jpeg_quality_, report_hypotheses_;
+  double thumbnail_fps_;
+  std::int64_t next_thumbnail_us_ = 0;
+  std::ofstream report_out_;
+  std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0};
+
+  LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
+  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0};
+};
+
+}  // namespace roomcast::worker

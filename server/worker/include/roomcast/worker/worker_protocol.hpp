@@ -1,0 +1,43 @@
+#pragma once
+// The worker's side of the wire contract (proto/roomcast.proto), without sockets: checks of
+// what the editor sends (a message that fails them is "malformed": the connection is
+// dropped and the worker reconnects), the authentication MACs, and the JSON line of one
+// report for --report-file. Pure functions, callable from any thread.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "roomcast/proto/roomcast.pb.h"
+#include "roomcast/tracking/tracker.hpp"
+
+namespace roomcast::worker {
+
+// "" when the config can drive this worker's tracker, else the reason (another camera's
+// config, NaN or out-of-range values, models the tracker would reject).
+std::string checkWorkerConfig(const v1::WorkerConfig& config, const std::string& camera_id);
+// "" for a usable hint for this camera; NaN/inf, a degenerate line, a bad covariance or a
+// fraction outside (0, 1] are malformed.
+std::string checkReinitHint(const v1::ReinitHint& hint);
+std::string checkStreamControl(const v1::StreamControl& control);
+
+// The tracker the config asks for; `error` when the models cannot be converted.
+bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::Params& params,
+                            std::vector<tracking::TargetModel>& models, std::string& error);
+
+// HMAC-SHA256 proofs of the authentication handshake (see the proto header).
+std::string workerAuthMac(const std::string& key, const std::string& role,
+                          const std::string& identity, const std::string& nonce,
+                          const std::string& counter_nonce);
+std::string editorAuthMac(const std::string& key, const std::string& identity,
+                          const std::string& counter_nonce, const std::string& nonce);
+std::string randomBytes(std::size_t count);
+
+// One --report-file line. `editor_time_us` is absent before the clock is synchronised.
+std::string reportJson(const v1::TrackReport& report, std::int64_t local_capture_us,
+                       std::optional<std::int64_t> editor_time_us, bool tracking_active);
+
+const char* statusName(v1::TrackStatus status, bool tracking_active);
+
+}  // namespace roomcast::worker

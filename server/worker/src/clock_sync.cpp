@@ -1,0 +1,26 @@
+#include "roomcast/worker/clock_sync.hpp"
+
+namespace roomcast::worker {
+
+bool ClockSync::addRound(std::int64_t t0, std::int64_t t1, std::int64_t t2, std::int64_t t3) {
+  if (t3 < t0 || t2 < t1) return false;
+  const std::int64_t rtt = (t3 - t0) - (t2 - t1);
+  if (rtt < 0 || rtt > params_.max_rtt_us) return false;
+  // Halve each difference before adding: wall-clock stamps near 2^51 us cannot overflow.
+  const std::int64_t offset = (t1 - t0) / 2 + (t2 - t3) / 2;
+  rounds_.push_back({offset, rtt});
+  while (rounds_.size() > params_.window) rounds_.pop_front();
+  return true;
+}
+
+ClockSync::Round ClockSync::best() const {
+  Round best;
+  bool first = true;
+  for (const auto& r : rounds_) {
+    if (first || r.rtt_us < best.rtt_us) best = r;
+    first = false;
+  }
+  return best;
+}
+
+}  // namespace roomcast::worker

@@ -1,0 +1,460 @@
+#include "roomcast/worker/uplink.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/clock.hpp"
+#include "roomcast/worker/latency_stats.hpp"
+#include "roomcast/worker/worker_protocol.hpp"
+
+namespace roomcast::worker {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+using boost::system::error_code;
+
+namespace {
+
+std::chrono::microseconds seconds(double s) {
+  return std::chrono::microseconds(static_cast<std::int64_t>(std::max(0.0, s) * 1e6));
+}
+
+const char* bodyName(const v1::Envelope& e) {
+  const auto* field =
+      v1::Envelope::descriptor()->FindFieldByNumber(static_cast<int>(e.body_case()));
+  return field ? field->name().c_str() : "empty";
+}
+
+}  // namespace
+
+Uplink::Uplink(Params params, Handlers handlers)
+    : params_(std::move(params)),
+      handlers_(std::move(handlers)),
+      work_(asio::make_work_guard(io_)),
+      connect_timer_(io_),
+      reconnect_timer_(io_),
+      handshake_timer_(io_),
+      ping_timer_(io_),
+      status_timer_(io_),
+      resolver_(io_),
+      backoff_(params_.backoff) {}
+
+Uplink::~Uplink() {
+  stop();
+}
+
+void Uplink::setHello(v1::WorkerHello hello) {
+  std::lock_guard lock(mutex_);
+  hello_ = std::move(hello);
+}
+
+void Uplink::start() {
+  if (thread_.joinable()) return;
+  thread_ = std::thread([this] {
+    io_.run();
+    io_cpu_s_.store(threadCpuSeconds());
+  });
+  asio::post(io_, [this] { connect(); });
+}
+
+void Uplink::stop() {
+  if (!thread_.joinable()) return;
+  asio::post(io_, [this] {
+    stopping_ = true;
+    for (auto* t :
+         {&connect_timer_, &reconnect_timer_, &handshake_timer_, &ping_timer_, &status_timer_})
+      t->cancel();
+    resolver_.cancel();
+    std::shared_ptr<FramedConnection> c;
+    {
+      std::lock_guard lock(mutex_);
+      c = conn_;
+    }
+    if (c) c->close("worker stopping");
+    work_.reset();
+    // A peer that never acknowledges must not hold the shutdown.
+    auto guard = std::make_shared<asio::steady_timer>(io_, std::chrono::seconds(1));
+    guard->async_wait([this, guard](const error_code& ec) {
+      if (!ec) io_.stop();
+    });
+  });
+  thread_.join();
+}
+
+std::optional<std::int64_t> Uplink::editorOffsetUs() const {
+  std::lock_guard lock(mutex_);
+  if (!clock_.hasEstimate()) return std::nullopt;
+  return clock_.offsetUs();
+}
+
+Uplink::Stats Uplink::stats() const {
+  std::lock_guard lock(mutex_);
+  Stats s = stats_;
+  s.clock_rounds = clock_.rounds();
+  s.clock_offset_us = clock_.best().offset_us;
+  s.clock_rtt_us = clock_.best().rtt_us;
+  if (conn_) s.connection = conn_->stats();
+  return s;
+}
+
+// ---------------------------------------------------------------- connecting
+
+void Uplink::connect() {
+  if (stopping_) return;
+  {
+    std::lock_guard lock(mutex_);
+    ++stats_.connect_attempts;
+  }
+  ++attempts_in_outage_;
+  auto socket = std::make_shared<tcp::socket>(io_);
+  auto on_connect = [this, socket](const error_code& ec) {
+    connect_timer_.cancel();
+    if (stopping_) return;
+    if (ec) {
+      connectFailed(ec == asio::error::operation_aborted ? "connection timed out" : ec.message());
+      return;
+    }
+    onConnected(std::move(*socket));
+  };
+  connect_timer_.expires_after(seconds(params_.connect_timeout_s));
+  connect_timer_.async_wait([socket](const error_code& ec) {
+    if (!ec) {
+      error_code ignored;
+      socket->close(ignored);  // the pending connect completes with operation_aborted
+    }
+  });
+  error_code ec;
+  const auto address = asio::ip::make_address(params_.host, ec);
+  if (!ec) {
+    socket->async_connect(tcp::endpoint(address, params_.port), on_connect);
+    return;
+  }
+  resolver_.async_resolve(
+      params_.host, std::to_string(params_.port),
+      [this, socket, on_connect](const error_code& rec, tcp::resolver::results_type results) {
+        if (stopping_) return;
+        if (rec) {
+          connect_timer_.cancel();
+          connectFailed("cannot resolve " + params_.host + ": " + rec.message());
+          return;
+        }
+        asio::async_connect(
+            *socket, results,
+            [on_connect](const error_code& cec, const tcp::endpoint&) { on_connect(cec); });
+      });
+}
+
+void Uplink::connectFailed(const std::string& reason) {
+  scheduleReconnect(reason, false);
+}
+
+void Uplink::onConnected(tcp::socket socket) {
+  FramedConnection::Options options;
+  options.max_message_bytes = params_.max_message_bytes;
+  options.max_queue_bytes = params_.max_queue_bytes;
+  options.idle_timeout =
+      std::chrono::milliseconds(static_cast<std::int64_t>(params_.idle_timeout_s * 1000));
+  auto conn = std::make_shared<FramedConnection>(std::move(socket), options);
+  const std::uint64_t gen = ++session_gen_;
+  {
+    std::lock_guard lock(mutex_);
+    conn_ = conn;
+    clock_.reset();
+  }
+  pings_.clear();
+  pings_sent_ = 0;
+  updateReady();
+  spdlog::info("Connected to editor {}:{}; {}", params_.host, params_.port,
+               params_.secret.empty() ? "sending hello" : "authenticating");
+  conn->start([this, gen](const v1::Envelope& e) { onMessage(gen, e); },
+              [this, gen](const std::string& why) { onClosed(gen, why); });
+  if (params_.secret.empty()) {
+    phase_ = Phase::AwaitConfig;
+    sendHello();
+  } else {
+    phase_ = Phase::Auth;
+    counter_nonce_ = randomBytes(32);
+    v1::Envelope env;
+    auto* auth = env.mutable_auth_response();
+    auth->set_role("worker");
+    auth->set_identity(params_.camera_id);
+    auth->set_counter_nonce(counter_nonce_);
+    sendRaw(env, false);
+  }
+  handshake_timer_.expires_after(seconds(params_.handshake_timeout_s));
+  handshake_timer_.async_wait([this, gen](const error_code& ec) {
+    if (ec || gen != session_gen_ || phase_ == Phase::Streaming) return;
+    protocolError(v1::Error::ERROR_UNEXPECTED, "no WorkerConfig within " +
+                                                   std::to_string(params_.handshake_timeout_s) +
+                                                   " s of connecting");
+  });
+  schedulePing(gen, 0);
+}
+
+void Uplink::sendHello() {
+  v1::Envelope env;
+  {
+    std::lock_guard lock(mutex_);
+    *env.mutable_worker_hello() = hello_;
+  }
+  env.mutable_worker_hello()->set_protocol_version(1);
+  env.mutable_worker_hello()->set_camera_id(params_.camera_id);
+  sendRaw(env, false);
+}
+
+// ---------------------------------------------------------------- clock and status
+
+void Uplink::sendPing() {
+  v1::Envelope env;
+  const std::uint64_t id = ++ping_id_;
+  const std::int64_t t0 = wallTimeUs();
+  env.mutable_clock_ping()->set_id(id);
+  env.mutable_clock_ping()->set_t0_us(t0);
+  pings_[id] = t0;
+  while (pings_.size() > 16) pings_.erase(pings_.begin());  // never answered: forget
+  ++pings_sent_;
+  sendRaw(env, false);
+}
+
+void Uplink::schedulePing(std::uint64_t gen, double delay_s) {
+  ping_timer_.expires_after(seconds(delay_s));
+  ping_timer_.async_wait([this, gen](const error_code& ec) {
+    if (ec || gen != session_gen_ || stopping_) return;
+    sendPing();
+    schedulePing(gen, pings_sent_ < params_.clock_burst ? 0.1 : params_.clock_interval_s);
+  });
+}
+
+void Uplink::scheduleStatus(std::uint64_t gen) {
+  status_timer_.expires_after(seconds(params_.status_interval_s));
+  status_timer_.async_wait([this, gen](const error_code& ec) {
+    if (ec || gen != session_gen_ || stopping_) return;
+    if (handlers_.camera_status) sendStatus(handlers_.camera_status());
+    scheduleStatus(gen);
+  });
+}
+
+void Uplink::updateReady() {
+  std::lock_guard lock(mutex_);
+  const bool streaming = conn_ && phase_ == Phase::Streaming;
+  streaming_.store(streaming);
+  ready_.store(streaming && clock_.hasEstimate());
+}
+
+// ---------------------------------------------------------------- messages
+
+void Uplink::onMessage(std::uint64_t gen, const v1::Envelope& e) {
+  if (gen != session_gen_ || stopping_) return;
+  switch (e.body_case()) {
+    case v1::Envelope::BODY_NOT_SET:
+      return;  // keep-alive
+    case v1::Envelope::kClockPing: {
+      const std::int64_t t1 = wallTimeUs();
+      v1::Envelope pong;
+      pong.mutable_clock_pong()->set_id(e.clock_ping().id());
+      pong.mutable_clock_pong()->set_t0_us(e.clock_ping().t0_us());
+      pong.mutable_clock_pong()->set_t1_us(t1);
+      pong.mutable_clock_pong()->set_t2_us(wallTimeUs());
+      sendRaw(pong, false);
+      return;
+    }
+    case v1::Envelope::kClockPong: {
+      const std::int64_t t3 = wallTimeUs();
+      const auto& p = e.clock_pong();
+      const auto it = pings_.find(p.id());
+      // Only pongs to our own pings count; the echoed t0 must match what we sent.
+      if (it == pings_.end() || it->second != p.t0_us()) return;
+      const std::int64_t t0 = it->second;
+      pings_.erase(it);
+      bool first = false;
+      {
+        std::lock_guard lock(mutex_);
+        first = !clock_.hasEstimate();
+        clock_.addRound(t0, p.t1_us(), p.t2_us(), t3);
+        if (first && clock_.hasEstimate()) {
+          spdlog::info("Clock offset to editor {}:{} is {} us (round trip {} us)", params_.host,
+                       params_.port, clock_.offsetUs(), clock_.best().rtt_us);
+        }
+      }
+      updateReady();
+      return;
+    }
+    case v1::Envelope::kAuthChallenge: {
+      if (phase_ != Phase::Auth)
+        return protocolError(v1::Error::ERROR_UNEXPECTED, "AuthChallenge outside authentication");
+      const auto& ch = e.auth_challenge();
+      if (ch.mac() !=
+          editorAuthMac(params_.secret, params_.camera_id, counter_nonce_, ch.nonce())) {
+        return protocolError(v1::Error::ERROR_AUTH, "the editor did not prove the room secret");
+      }
+      v1::Envelope env;
+      auto* auth = env.mutable_auth_response();
+      auth->set_role("worker");
+      auth->set_identity(params_.camera_id);
+      auth->set_mac(
+          workerAuthMac(params_.secret, "worker", params_.camera_id, ch.nonce(), counter_nonce_));
+      sendRaw(env, false);
+      phase_ = Phase::AwaitConfig;
+      sendHello();
+      return;
+    }
+    case v1::Envelope::kWorkerConfig: {
+      if (phase_ == Phase::Auth)
+        return protocolError(v1::Error::ERROR_UNEXPECTED, "WorkerConfig before authentication");
+      const std::string problem = checkWorkerConfig(e.worker_config(), params_.camera_id);
+      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
+      if (handlers_.on_config) handlers_.on_config(e.worker_config());
+      if (phase_ != Phase::Streaming) {
+        phase_ = Phase::Streaming;
+        handshake_timer_.cancel();
+        backoff_.reset();
+        {
+          std::lock_guard lock(mutex_);
+          ++stats_.sessions;
+        }
+        if (outage_logged_) {
+          spdlog::info("Session with editor {}:{} resumed after {} attempts; streaming reports",
+                       params_.host, params_.port, attempts_in_outage_);
+        } else {
+          spdlog::info("Session with editor {}:{} started; streaming reports", params_.host,
+                       params_.port);
+        }
+        outage_logged_ = false;
+        attempts_in_outage_ = 0;
+        updateReady();
+        if (handlers_.on_session) handlers_.on_session(true);
+        if (handlers_.camera_status) sendStatus(handlers_.camera_status());
+        scheduleStatus(gen);
+      }
+      return;
+    }
+    case v1::Envelope::kReinitHint: {
+      if (phase_ != Phase::Streaming)
+        return protocolError(v1::Error::ERROR_UNEXPECTED, "ReinitHint before WorkerConfig");
+      const std::string problem = checkReinitHint(e.reinit_hint());
+      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
+      if (!e.reinit_hint().camera_id().empty() &&
+          e.reinit_hint().camera_id() != params_.camera_id) {
+        spdlog::debug("Ignoring a ReinitHint for camera {}", e.reinit_hint().camera_id());
+        return;
+      }
+      if (handlers_.on_hint) handlers_.on_hint(e.reinit_hint());
+      return;
+    }
+    case v1::Envelope::kStreamControl: {
+      if (phase_ != Phase::Streaming)
+        return protocolError(v1::Error::ERROR_UNEXPECTED, "StreamControl before WorkerConfig");
+      const std::string problem = checkStreamControl(e.stream_control());
+      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
+      if (handlers_.on_stream_control) handlers_.on_stream_control(e.stream_control());
+      return;
+    }
+    case v1::Envelope::kError:
+      spdlog::warn("Editor {}:{} reported an error: {} ({})", params_.host, params_.port,
+                   e.error().message(), v1::Error::Code_Name(e.error().code()));
+      return;  // the editor closes the connection; we reconnect then
+    default:
+      return protocolError(v1::Error::ERROR_UNEXPECTED,
+                           std::string("unexpected ") + bodyName(e) + " from the editor");
+  }
+}
+
+void Uplink::protocolError(v1::Error::Code code, const std::string& message) {
+  std::shared_ptr<FramedConnection> c;
+  {
+    std::lock_guard lock(mutex_);
+    ++stats_.protocol_errors;
+    c = conn_;
+  }
+  spdlog::warn("Bad message from editor {}:{}: {}; dropping the connection and reconnecting",
+               params_.host, params_.port, message);
+  if (!c) return;
+  v1::Envelope env;
+  env.mutable_error()->set_code(code);
+  env.mutable_error()->set_message(message);
+  c->send(env);
+  c->close(message);
+}
+
+void Uplink::onClosed(std::uint64_t gen, const std::string& reason) {
+  if (gen != session_gen_) return;
+  const bool was_streaming = phase_ == Phase::Streaming;
+  phase_ = Phase::Idle;
+  ++session_gen_;  // stale timers of this connection do nothing
+  handshake_timer_.cancel();
+  ping_timer_.cancel();
+  status_timer_.cancel();
+  {
+    std::lock_guard lock(mutex_);
+    if (conn_) {
+      const auto s = conn_->stats();
+      stats_.connection = s;
+    }
+    conn_.reset();
+  }
+  updateReady();
+  if (was_streaming && handlers_.on_session) handlers_.on_session(false);
+  if (stopping_) return;
+  scheduleReconnect(reason, was_streaming);
+}
+
+void Uplink::scheduleReconnect(const std::string& reason, bool was_streaming) {
+  if (stopping_) return;
+  const double delay = backoff_.nextDelayS();
+  if (was_streaming) {
+    spdlog::warn("Lost editor {}:{}: {}; capture and tracking go on, reconnecting in {:.2f} s",
+                 params_.host, params_.port, reason, delay);
+    outage_logged_ = true;
+  } else if (!outage_logged_) {
+    spdlog::warn(
+        "Cannot reach editor {}:{}: {}; retrying with backoff (at most every {:.0f} s), logging "
+        "again "
+        "when it answers",
+        params_.host, params_.port, reason, params_.backoff.max_s);
+    outage_logged_ = true;
+  } else {
+    spdlog::debug("Editor {}:{} still unreachable: {}; next try in {:.2f} s", params_.host,
+                  params_.port, reason, delay);
+  }
+  reconnect_timer_.expires_after(seconds(delay));
+  reconnect_timer_.async_wait([this](const error_code& ec) {
+    if (!ec) connect();
+  });
+}
+
+// ---------------------------------------------------------------- sending
+
+bool Uplink::sendRaw(const v1::Envelope& envelope, bool droppable) {
+  std::shared_ptr<FramedConnection> c;
+  {
+    std::lock_guard lock(mutex_);
+    c = conn_;
+  }
+  return c && c->send(envelope, droppable);
+}
+
+bool Uplink::sendReport(const v1::Envelope& envelope) {
+  const bool ok = ready_.load() && sendRaw(envelope, false);
+  std::lock_guard lock(mutex_);
+  ok ? ++stats_.reports_sent : ++stats_.not_sent;
+  return ok;
+}
+
+bool Uplink::sendFrame(const v1::Envelope& envelope) {
+  const bool ok = ready_.load() && sendRaw(envelope, true);
+  if (ok) {
+    std::lock_guard lock(mutex_);
+    envelope.frame().kind() == v1::FRAME_KIND_FULL ? ++stats_.full_frames_sent
+                                                   : ++stats_.thumbnails_sent;
+  }
+  return ok;
+}
+
+bool Uplink::sendStatus(const v1::CameraStatus& status) {
+  if (!streaming_.load()) return false;
+  v1::Envelope env;
+  *env.mutable_camera_status() = status;
+  env.mutable_camera_status()->set_camera_id(params_.camera_id);
+  return sendRaw(env, false);
+}
+
+}  // namespace roomcast::worker

@@ -1,0 +1,496 @@
+#include "roomcast/worker/worker.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
+
+#include "roomcast/common/clock.hpp"
+#include "roomcast/common/image_codec.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/worker/worker_protocol.hpp"
+
+namespace roomcast::worker {
+
+namespace {
+
+std::string viewsOf(const std::vector<tracking::TargetModel>& models) {
+  std::string s;
+  for (const auto& m : models) s += (s.empty() ? "" : ", ") + m.view;
+  return s;
+}
+
+bool sameParams(const tracking::Tracker::Params& a, const tracking::Tracker::Params& b) {
+  return tracking::toProto(a).SerializeAsString() == tracking::toProto(b).SerializeAsString() &&
+         a.num_particles == b.num_particles;
+}
+
+}  // namespace
+
+Worker::Worker(WorkerOptions options, std::unique_ptr<CaptureSource> source)
+    : options_(std::move(options)),
+      source_(std::move(source)),
+      thumbnail_width_px_(options_.thumbnail_width_px),
+      jpeg_quality_(options_.jpeg_quality),
+      report_hypotheses_(options_.report_hypotheses),
+      thumbnail_fps_(options_.thumbnail_fps) {
+  info_ = source_->info();
+  if (options_.uplink) {
+    Uplink::Handlers h;
+    h.on_config = [this](const v1::WorkerConfig& c) {
+      std::lock_guard lock(pending_mutex_);
+      pending_config_ = c;
+    };
+    h.on_hint = [this](const v1::ReinitHint& hint) {
+      std::lock_guard lock(pending_mutex_);
+      pending_hint_ = hint;  // the newest hint wins
+    };
+    h.on_stream_control = [this](const v1::StreamControl& c) {
+      full_max_fps_.store(c.max_fps());
+      if (c.jpeg_quality() > 0) full_quality_.store(static_cast<int>(c.jpeg_quality()));
+      if (c.full_frames() != full_frames_.load()) {
+        spdlog::info(
+            "Editor {} full frames ({}){}", c.full_frames() ? "wants" : "no longer wants",
+            c.reason().empty() ? "no reason given" : c.reason(),
+            c.full_frames() && info_.jpeg_passthrough ? ": forwarding the camera's JPEG" : "");
+      }
+      full_frames_.store(c.full_frames());
+      if (!c.full_frames()) full_slot_.clear();
+    };
+    h.on_session = [this](bool up) {
+      if (!up) {
+        // No consumer any more: stop encoding until a new session asks again.
+        full_frames_.store(false);
+        full_slot_.clear();
+      }
+    };
+    h.camera_status = [this] { return cameraStatus(); };
+    uplink_ = std::make_unique<Uplink>(*options_.uplink, std::move(h));
+    uplink_->setHello(hello());
+  }
+}
+
+Worker::~Worker() {
+  stop();
+}
+
+v1::WorkerHello Worker::hello() const {
+  v1::WorkerHello hello;
+  hello.set_protocol_version(1);
+  hello.set_camera_id(options_.camera_id);
+  char host[256] = {};
+  gethostname(host, sizeof(host) - 1);
+  hello.set_hostname(host);
+  hello.set_software_version("roomcast-worker 0.1.0");
+  hello.set_source_uri(info_.uri);
+  hello.set_width_px(static_cast<std::uint32_t>(info_.width_px));
+  hello.set_height_px(static_cast<std::uint32_t>(info_.height_px));
+  hello.set_fps(static_cast<float>(info_.fps));
+  hello.set_jpeg_passthrough(info_.jpeg_passthrough);
+  hello.set_has_pan_tilt(info_.has_pan_tilt);
+  return hello;
+}
+
+void Worker::start() {
+  if (started_.exchange(true)) return;
+  if (!options_.report_file.empty()) {
+    report_out_.open(options_.report_file, std::ios::out | std::ios::trunc);
+    if (!report_out_) throw std::runtime_error("cannot write report file " + options_.report_file);
+  }
+  if (!options_.local_models.empty())
+    rebuildTracker(options_.tracker_params, options_.local_models, "--model");
+  start_mono_us_ = monotonicUs();
+  start_cpu_s_ = processCpuSeconds();
+  if (uplink_) uplink_->start();
+  tracking_thread_ = std::thread([this] { trackingLoop(); });
+  if (uplink_) encoder_thread_ = std::thread([this] { encoderLoop(); });
+  capture_thread_ = std::thread([this] { captureLoop(); });
+}
+
+void Worker::requestStop() {
+  stop_.store(true);
+  // Taking each mutex once orders the store before a waiter's predicate check.
+  { std::lock_guard lock(wait_mutex_); }
+  { std::lock_guard lock(stop_mutex_); }
+  wait_cv_.notify_all();
+  stop_cv_.notify_all();
+}
+
+void Worker::wait() {
+  std::unique_lock lock(wait_mutex_);
+  const auto done = [&] { return finished_.load() || stop_.load(); };
+  if (options_.duration_s > 0) {
+    wait_cv_.wait_for(lock, std::chrono::duration<double>(options_.duration_s), done);
+  } else {
+    wait_cv_.wait(lock, done);
+  }
+}
+
+void Worker::stop() {
+  if (!started_.load()) return;
+  requestStop();
+  if (capture_thread_.joinable()) capture_thread_.join();
+  if (tracking_thread_.joinable()) tracking_thread_.join();
+  if (encoder_thread_.joinable()) encoder_thread_.join();
+  if (end_mono_us_.load() == 0) {
+    end_mono_us_.store(monotonicUs());
+    end_cpu_s_.store(processCpuSeconds());
+  }
+  if (uplink_) uplink_->stop();
+  if (report_out_.is_open()) report_out_.flush();
+  source_->close();
+}
+
+// ---------------------------------------------------------------- capture thread
+
+void Worker::noteSourceChange() {
+  if (uplink_) uplink_->sendStatus(cameraStatus());
+}
+
+void Worker::captureLoop() {
+  bool offline_logged = false;
+  std::int64_t offline_since_us = 0;
+  std::uint64_t window_frames = 0;
+  std::int64_t window_start_us = monotonicUs();
+  const auto interruptible_sleep = [&](double s) {
+    std::unique_lock lock(stop_mutex_);
+    stop_cv_.wait_for(lock, std::chrono::duration<double>(s), [&] { return stop_.load(); });
+  };
+
+  while (!stop_.load()) {
+    const SourceState state = source_->state();
+    if (state == SourceState::Ended) {
+      spdlog::info("Source {} ended ({}); finishing the frames in flight", info_.uri,
+                   source_->offlineReason());
+      break;
+    }
+    if (state != SourceState::Online) {
+      if (!offline_logged) {
+        {
+          std::lock_guard lock(status_mutex_);
+          source_state_ = SourceState::Offline;
+          source_reason_ = source_->offlineReason();
+        }
+        spdlog::warn("Camera source {} is offline: {}; retrying every {:.1f} s, tracking pauses",
+                     info_.uri, source_->offlineReason(), options_.source_retry_s);
+        offline_logged = true;
+        offline_since_us = monotonicUs();
+        measured_fps_.store(0);
+        noteSourceChange();
+      }
+      interruptible_sleep(options_.source_retry_s);
+      if (stop_.load()) break;
+      if (source_->open() == 0) {
+        spdlog::info("Camera source {} is back online after {:.1f} s", info_.uri,
+                     (monotonicUs() - offline_since_us) * 1e-6);
+        offline_logged = false;
+        {
+          std::lock_guard lock(status_mutex_);
+          source_state_ = SourceState::Online;
+          source_reason_.clear();
+        }
+        window_frames = 0;
+        window_start_us = monotonicUs();
+        noteSourceChange();
+      } else {
+        spdlog::debug("Camera source {} still offline: {}", info_.uri, source_->offlineReason());
+        std::lock_guard lock(status_mutex_);
+        source_reason_ = source_->offlineReason();
+      }
+      continue;
+    }
+    std::shared_ptr<Frame> frame = source_->grab(std::chrono::milliseconds(100));
+    if (!frame) continue;
+    frame->seq = frames_captured_.fetch_add(1);
+    ++window_frames;
+    const std::int64_t now = monotonicUs();
+    if (now - window_start_us >= 1000000) {
+      measured_fps_.store(window_frames * 1e6 / static_cast<double>(now - window_start_us));
+      window_frames = 0;
+      window_start_us = now;
+    }
+    const bool last = options_.max_frames > 0 &&
+                      frame->seq + 1 >= static_cast<std::uint64_t>(options_.max_frames);
+    std::shared_ptr<const Frame> shared = std::move(frame);
+    if (full_frames_.load() && uplink_ && uplink_->ready()) full_slot_.put(shared);
+    if (!track_slot_.put(std::move(shared), !info_.live)) break;
+    if (last) {
+      spdlog::info("Captured {} frames (--max-frames); finishing", options_.max_frames);
+      break;
+    }
+  }
+  track_slot_.close();
+  full_slot_.close();
+  cpu_capture_s_.store(threadCpuSeconds());
+}
+
+v1::CameraStatus Worker::cameraStatus() const {
+  v1::CameraStatus s;
+  s.set_camera_id(options_.camera_id);
+  {
+    std::lock_guard lock(status_mutex_);
+    const double fps = measured_fps_.load();
+    if (source_state_ != SourceState::Online) {
+      s.set_state(v1::SOURCE_STATE_OFFLINE);
+      s.set_reason(source_reason_);
+    } else if (info_.live && info_.fps > 0 && fps > 0 && fps < 0.5 * info_.fps) {
+      s.set_state(v1::SOURCE_STATE_DEGRADED);
+      s.set_reason("delivering " + std::to_string(static_cast<int>(fps + 0.5)) + " of " +
+                   std::to_string(static_cast<int>(info_.fps + 0.5)) + " fps");
+    } else {
+      s.set_state(v1::SOURCE_STATE_ONLINE);
+    }
+  }
+  s.set_frames_captured(frames_captured_.load());
+  s.set_frames_dropped(track_slot_.dropped());
+  s.set_fps(static_cast<float>(measured_fps_.load()));
+  return s;
+}
+
+// ---------------------------------------------------------------- tracking thread
+
+void Worker::rebuildTracker(const tracking::Tracker::Params& params,
+                            std::vector<tracking::TargetModel> models, const std::string& origin) {
+  if (tracker_ && sameParams(params, tracker_->params())) {
+    const std::string error = tracker_->setModels(models);
+    if (error.empty()) {
+      spdlog::info("Tracker of {} now uses {} target models from {} ({}); samples kept",
+                   options_.camera_id, models.size(), origin, viewsOf(models));
+      return;
+    }
+    spdlog::error("Target models from {} rejected: {}; keeping the previous models", origin, error);
+    return;
+  }
+  const std::string error = tracking::Tracker::validate(params, models);
+  if (!error.empty()) {
+    spdlog::error("Tracker setup from {} rejected: {}; {}", origin, error,
+                  tracker_ ? "keeping the previous tracker" : "not tracking");
+    return;
+  }
+  tracker_ = tracking::Tracker::create(params, std::move(models));
+  spdlog::info("Tracking on {} with {} particles and {} target models from {} ({})",
+               options_.camera_id, params.num_particles, tracker_->models().size(), origin,
+               viewsOf(tracker_->models()));
+}
+
+void Worker::applyPending() {
+  std::optional<v1::WorkerConfig> config;
+  std::optional<v1::ReinitHint> hint;
+  {
+    std::lock_guard lock(pending_mutex_);
+    config.swap(pending_config_);
+    hint.swap(pending_hint_);
+  }
+  if (config) {
+    if (config->thumbnail_width_px() > 0)
+      thumbnail_width_px_ = static_cast<int>(config->thumbnail_width_px());
+    if (config->thumbnail_fps() > 0) thumbnail_fps_ = config->thumbnail_fps();
+    if (config->jpeg_quality() > 0) jpeg_quality_ = static_cast<int>(config->jpeg_quality());
+    if (config->report_hypotheses() > 0)
+      report_hypotheses_ = static_cast<int>(config->report_hypotheses());
+    tracking::Tracker::Params params = options_.tracker_params;
+    std::vector<tracking::TargetModel> models;
+    std::string error;
+    if (!trackerSetupFromConfig(*config, params, models, error)) {
+      spdlog::error("WorkerConfig models unusable: {}", error);  // checked on receipt; defensive
+    } else if (!models.empty()) {
+      rebuildTracker(config->has_tracker() ? params : options_.tracker_params, std::move(models),
+                     "the editor");
+    } else if (!options_.local_models.empty() && config->has_tracker()) {
+      rebuildTracker(params, options_.local_models, "--model (editor parameters)");
+    } else if (!tracker_) {
+      spdlog::info("Editor sent no target models; waiting for them before tracking");
+    }
+  }
+  if (hint && tracker_) {
+    const auto& h = *hint;
+    const cv::Size2d axes(h.hx_px(), h.hy_px());
+    bool ok = false;
+    if (h.kind() == v1::ReinitHint::KIND_LINE) {
+      ok = tracker_->hintLine(h.line_a(), h.line_b(), h.line_c(), h.line_sigma_px(), h.fraction(),
+                              axes);
+    } else {
+      ok = tracker_->hintPoint(cv::Point2d(h.x_px(), h.y_px()),
+                               cv::Matx22d(h.cov_xx(), h.cov_xy(), h.cov_xy(), h.cov_yy()),
+                               h.fraction(), axes);
+    }
+    if (ok) {
+      ++hints_applied_;
+    } else {
+      spdlog::debug("Tracker refused a reinit hint for {}", options_.camera_id);
+    }
+  }
+}
+
+void Worker::trackingLoop() {
+  for (;;) {
+    std::shared_ptr<const Frame> frame = track_slot_.take(std::chrono::milliseconds(100));
+    applyPending();
+    if (!frame) {
+      if (track_slot_.closed()) break;
+      continue;
+    }
+    processFrame(*frame);
+  }
+  end_mono_us_.store(monotonicUs());
+  end_cpu_s_.store(processCpuSeconds());
+  cpu_tracking_s_.store(threadCpuSeconds());
+  {
+    std::lock_guard lock(wait_mutex_);
+    finished_.store(true);
+  }
+  wait_cv_.notify_all();
+}
+
+void Worker::processFrame(const Frame& frame) {
+  v1::Envelope env;
+  v1::TrackReport* r = env.mutable_track_report();
+  const bool active = tracker_ != nullptr;
+  if (active) {
+    const tracking::TrackResult result = tracker_->update(frame.bgr());
+    tracking::fillReport(result, *r);
+    while (r->hypotheses_size() > report_hypotheses_) r->mutable_hypotheses()->RemoveLast();
+    update_ms_x1000_.add(static_cast<std::int64_t>(std::lround(result.update_ms * 1000.0)));
+  } else {
+    r->set_status(v1::TRACK_STATUS_UNSPECIFIED);
+  }
+  r->set_camera_id(options_.camera_id);
+  r->set_seq(frame.seq);
+  r->set_frames_dropped(track_slot_.dropped());
+  r->set_width_px(static_cast<std::uint32_t>(frame.width()));
+  r->set_height_px(static_cast<std::uint32_t>(frame.height()));
+  const std::optional<std::int64_t> offset = uplink_ ? uplink_->editorOffsetUs() : std::nullopt;
+  const std::int64_t editor_us = frame.capture_wall_us + offset.value_or(0);
+  r->set_capture_time_us(editor_us);
+
+  if (uplink_ && uplink_->ready()) {
+    if (uplink_->sendReport(env)) latency_sent_.add(monotonicUs() - frame.capture_mono_us);
+    if (thumbnail_fps_ > 0 && frame.capture_mono_us >= next_thumbnail_us_) {
+      next_thumbnail_us_ = frame.capture_mono_us + static_cast<std::int64_t>(1e6 / thumbnail_fps_);
+      sendThumbnail(frame, editor_us);
+    }
+  }
+  if (report_out_.is_open()) {
+    report_out_ << reportJson(*r, frame.capture_wall_us,
+                              offset ? std::optional<std::int64_t>(editor_us) : std::nullopt,
+                              active)
+                << '\n';
+    latency_written_.add(monotonicUs() - frame.capture_mono_us);
+  }
+  ++frames_processed_;
+}
+
+void Worker::sendThumbnail(const Frame& frame, std::int64_t editor_capture_us) {
+  const cv::Mat& bgr = frame.bgr();
+  if (bgr.empty()) return;
+  const cv::Mat small = resizeToWidth(bgr, thumbnail_width_px_);
+  v1::Envelope env;
+  v1::Frame* f = env.mutable_frame();
+  f->set_jpeg(encodeJpeg(small, jpeg_quality_));
+  if (f->jpeg().empty()) return;
+  ++thumbnails_encoded_;
+  f->set_camera_id(options_.camera_id);
+  f->set_seq(frame.seq);
+  f->set_capture_time_us(editor_capture_us);
+  f->set_kind(v1::FRAME_KIND_THUMBNAIL);
+  f->set_width_px(static_cast<std::uint32_t>(small.cols));
+  f->set_height_px(static_cast<std::uint32_t>(small.rows));
+  uplink_->sendFrame(env);
+}
+
+// ---------------------------------------------------------------- encoder thread
+
+void Worker::encoderLoop() {
+  std::int64_t next_due_us = 0;
+  for (;;) {
+    std::shared_ptr<const Frame> frame = full_slot_.take(std::chrono::milliseconds(100));
+    if (!frame) {
+      if (full_slot_.closed()) break;
+      continue;
+    }
+    if (!full_frames_.load() || !uplink_->ready()) continue;
+    const double max_fps = full_max_fps_.load();
+    if (max_fps > 0) {
+      if (frame->capture_mono_us < next_due_us) continue;  // over the asked rate: skip
+      next_due_us = frame->capture_mono_us + static_cast<std::int64_t>(1e6 / max_fps) - 2000;
+    }
+    v1::Envelope env;
+    v1::Frame* f = env.mutable_frame();
+    if (frame->format() == PixelFormat::Mjpeg) {
+      f->set_jpeg(std::string(frame->jpegBytes()));  // the camera's own bytes
+    } else {
+      const int q = full_quality_.load();
+      f->set_jpeg(encodeJpeg(frame->bgr(), q > 0 ? q : jpeg_quality_));
+      if (f->jpeg().empty()) continue;
+    }
+    ++full_frames_encoded_;
+    const auto offset = uplink_->editorOffsetUs();
+    f->set_camera_id(options_.camera_id);
+    f->set_seq(frame->seq);
+    f->set_capture_time_us(frame->capture_wall_us + offset.value_or(0));
+    f->set_kind(v1::FRAME_KIND_FULL);
+    f->set_width_px(static_cast<std::uint32_t>(frame->width()));
+    f->set_height_px(static_cast<std::uint32_t>(frame->height()));
+    uplink_->sendFrame(env);
+  }
+  cpu_encoder_s_.store(threadCpuSeconds());
+}
+
+// ---------------------------------------------------------------- summary
+
+std::string Worker::summaryJson() const {
+  using nlohmann::json;
+  const std::int64_t end_us = end_mono_us_.load() ? end_mono_us_.load() : monotonicUs();
+  const double wall_s = std::max(1e-6, (end_us - start_mono_us_) * 1e-6);
+  const double cpu_s =
+      (end_mono_us_.load() ? end_cpu_s_.load() : processCpuSeconds()) - start_cpu_s_;
+  auto lat = [](const LatencyStats& l) {
+    return json{{"count", l.count()},
+                {"p50_us", l.percentileUs(50)},
+                {"p99_us", l.percentileUs(99)},
+                {"mean_us", l.meanUs()}};
+  };
+  json j;
+  j["camera_id"] = options_.camera_id;
+  j["source"] = info_.uri;
+  j["width_px"] = info_.width_px;
+  j["height_px"] = info_.height_px;
+  j["nominal_fps"] = info_.fps;
+  j["editor"] = uplink_ != nullptr;
+  j["wall_s"] = wall_s;
+  j["frames_captured"] = frames_captured_.load();
+  j["frames_processed"] = frames_processed_.load();
+  j["frames_dropped"] = track_slot_.dropped();
+  j["fps_processed"] = frames_processed_.load() / wall_s;
+  j["thumbnails_encoded"] = thumbnails_encoded_.load();
+  j["full_frames_encoded"] = full_frames_encoded_.load();
+  j["hints_applied"] = hints_applied_.load();
+  j["cpu"] = {{"process_s", cpu_s},
+              {"process_percent_of_one_core", 100.0 * cpu_s / wall_s},
+              {"capture_thread_s", cpu_capture_s_.load()},
+              {"tracking_thread_s", cpu_tracking_s_.load()},
+              {"encoder_thread_s", cpu_encoder_s_.load()},
+              {"network_thread_s", uplink_ ? uplink_->ioThreadCpuSeconds() : 0.0}};
+  j["latency_capture_to_report_sent"] = lat(latency_sent_);
+  j["latency_capture_to_report_written"] = lat(latency_written_);
+  j["tracker_update_ms"] = {{"p50", update_ms_x1000_.percentileUs(50) / 1000.0},
+                            {"p99", update_ms_x1000_.percentileUs(99) / 1000.0}};
+  if (uplink_) {
+    const auto s = uplink_->stats();
+    j["uplink"] = {{"connect_attempts", s.connect_attempts},
+                   {"sessions", s.sessions},
+                   {"protocol_errors", s.protocol_errors},
+                   {"reports_sent", s.reports_sent},
+                   {"reports_not_sent", s.not_sent},
+                   {"thumbnails_sent", s.thumbnails_sent},
+                   {"full_frames_sent", s.full_frames_sent},
+                   {"clock_offset_us", s.clock_offset_us},
+                   {"clock_rtt_us", s.clock_rtt_us},
+                   {"dropped_for_slow_editor", s.connection.dropped_out}};
+  }
+  return j.dump(2);
+}
+
+}  // namespace roomcast::worker

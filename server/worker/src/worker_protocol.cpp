@@ -1,0 +1,202 @@
+#include "roomcast/worker/worker_protocol.hpp"
+
+#include <openssl/hmac.h>
+#include <openssl/rand.h>
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/tracking/model_io.hpp"
+
+namespace roomcast::worker {
+
+namespace {
+
+bool finite(double v) {
+  return std::isfinite(v);
+}
+
+// Wire values are floats; print them with the digits they carry, not a float's binary tail.
+double digits(float v, double scale) {
+  return std::isfinite(v) ? std::round(v * scale) / scale : 0.0;
+}
+double px(float v) {
+  return digits(v, 100.0);
+}
+double unit(float v) {
+  return digits(v, 10000.0);
+}
+
+std::string hmac(const std::string& key, const std::string& data) {
+  unsigned char out[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()),
+       reinterpret_cast<const unsigned char*>(data.data()), data.size(), out, &len);
+  return std::string(reinterpret_cast<const char*>(out), len);
+}
+
+}  // namespace
+
+std::string checkWorkerConfig(const v1::WorkerConfig& c, const std::string& camera_id) {
+  if (!c.camera_id().empty() && c.camera_id() != camera_id) {
+    return "WorkerConfig is for camera '" + c.camera_id() + "', this worker is '" + camera_id + "'";
+  }
+  if (!finite(c.thumbnail_fps()) || c.thumbnail_fps() < 0 || c.thumbnail_fps() > 120) {
+    return "WorkerConfig.thumbnail_fps " + std::to_string(c.thumbnail_fps()) +
+           " is outside [0, 120]";
+  }
+  if (c.thumbnail_width_px() > 8192) return "WorkerConfig.thumbnail_width_px is over 8192";
+  if (c.jpeg_quality() > 100) return "WorkerConfig.jpeg_quality is over 100";
+  if (c.report_hypotheses() > 1000) return "WorkerConfig.report_hypotheses is over 1000";
+  if (!c.calibration_yaml().empty()) {
+    try {
+      parseCamera(c.calibration_yaml(), camera_id, "WorkerConfig.calibration_yaml");
+    } catch (const std::exception& e) {
+      return std::string("WorkerConfig calibration does not parse: ") + e.what();
+    }
+  }
+  const auto& t = c.tracker();
+  for (float v : {t.weight_sigma(), t.noise_position_px(), t.noise_velocity_px(), t.noise_axes_px(),
+                  t.noise_scale_rate(), t.kickoff_fraction(), t.appearance_k_sigma(),
+                  t.adapt_alpha(), t.adapt_min_rho(), t.similarity_smoothing()}) {
+    if (!finite(v)) return "WorkerConfig.tracker has a NaN or infinite value";
+  }
+  if (c.models_size() == 0) return "";  // models may come later (or from --model)
+  tracking::Tracker::Params params;
+  std::vector<tracking::TargetModel> models;
+  std::string error;
+  if (!trackerSetupFromConfig(c, params, models, error)) return error;
+  return tracking::Tracker::validate(params, models);
+}
+
+bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::Params& params,
+                            std::vector<tracking::TargetModel>& models, std::string& error) {
+  params = tracking::paramsFromProto(config.tracker());
+  models.clear();
+  for (const auto& m : config.models()) {
+    tracking::TargetModel model;
+    if (!tracking::fromProto(m, model, &error)) return false;
+    models.push_back(std::move(model));
+  }
+  return true;
+}
+
+std::string checkReinitHint(const v1::ReinitHint& h) {
+  if (!finite(h.fraction()) || h.fraction() <= 0 || h.fraction() > 1) {
+    return "ReinitHint.fraction " + std::to_string(h.fraction()) + " is outside (0, 1]";
+  }
+  if (!finite(h.hx_px()) || !finite(h.hy_px()) || h.hx_px() < 0 || h.hy_px() < 0) {
+    return "ReinitHint half axes are negative or not finite";
+  }
+  switch (h.kind()) {
+    case v1::ReinitHint::KIND_LINE: {
+      if (!finite(h.line_a()) || !finite(h.line_b()) || !finite(h.line_c()) ||
+          !finite(h.line_sigma_px())) {
+        return "ReinitHint line has a NaN or infinite coefficient";
+      }
+      if (std::hypot(h.line_a(), h.line_b()) < 1e-9)
+        return "ReinitHint line is degenerate (a = b = 0)";
+      if (h.line_sigma_px() < 0) return "ReinitHint.line_sigma_px is negative";
+      return "";
+    }
+    case v1::ReinitHint::KIND_POINT: {
+      for (double v : {static_cast<double>(h.x_px()), static_cast<double>(h.y_px()),
+                       static_cast<double>(h.cov_xx()), static_cast<double>(h.cov_xy()),
+                       static_cast<double>(h.cov_yy())}) {
+        if (!finite(v)) return "ReinitHint point has a NaN or infinite value";
+      }
+      const double det = static_cast<double>(h.cov_xx()) * h.cov_yy() -
+                         static_cast<double>(h.cov_xy()) * h.cov_xy();
+      if (h.cov_xx() < 0 || h.cov_yy() < 0 || det < -1e-6) {
+        return "ReinitHint covariance is not positive semi-definite";
+      }
+      return "";
+    }
+    default:
+      return "ReinitHint.kind is unspecified";
+  }
+}
+
+std::string checkStreamControl(const v1::StreamControl& c) {
+  if (!finite(c.max_fps()) || c.max_fps() < 0)
+    return "StreamControl.max_fps is negative or not finite";
+  if (c.jpeg_quality() > 100) return "StreamControl.jpeg_quality is over 100";
+  return "";
+}
+
+std::string workerAuthMac(const std::string& key, const std::string& role,
+                          const std::string& identity, const std::string& nonce,
+                          const std::string& counter_nonce) {
+  return hmac(key, "roomcast-v1" + role + identity + nonce + counter_nonce);
+}
+
+std::string editorAuthMac(const std::string& key, const std::string& identity,
+                          const std::string& counter_nonce, const std::string& nonce) {
+  return hmac(key, "roomcast-v1-editor" + identity + counter_nonce + nonce);
+}
+
+std::string randomBytes(std::size_t count) {
+  std::string out(count, '\0');
+  RAND_bytes(reinterpret_cast<unsigned char*>(out.data()), static_cast<int>(count));
+  return out;
+}
+
+const char* statusName(v1::TrackStatus status, bool tracking_active) {
+  if (!tracking_active) return "idle";  // no target models yet
+  switch (status) {
+    case v1::TRACK_STATUS_SEARCHING:
+      return "searching";
+    case v1::TRACK_STATUS_TRACKING:
+      return "tracking";
+    case v1::TRACK_STATUS_LOST:
+      return "lost";
+    default:
+      return "unknown";
+  }
+}
+
+std::string reportJson(const v1::TrackReport& r, std::int64_t local_capture_us,
+                       std::optional<std::int64_t> editor_time_us, bool tracking_active) {
+  nlohmann::json j;
+  j["seq"] = r.seq();
+  j["capture_time_us"] = local_capture_us;
+  if (editor_time_us) j["editor_time_us"] = *editor_time_us;
+  j["status"] = statusName(r.status(), tracking_active);
+  const auto& e = r.estimate();
+  j["x"] = px(e.x_px());
+  j["y"] = px(e.y_px());
+  j["hx"] = px(e.hx_px());
+  j["hy"] = px(e.hy_px());
+  j["vx"] = px(e.vx_px());
+  j["vy"] = px(e.vy_px());
+  nlohmann::json rho = nlohmann::json::object(), smoothed = nlohmann::json::object();
+  for (const auto& s : r.scores()) {
+    rho[s.view()] = unit(s.rho());
+    smoothed[s.view()] = unit(s.rho_smoothed());
+  }
+  j["rho"] = rho;
+  j["rho_smoothed"] = smoothed;
+  j["best_view"] = r.best_view();
+  j["threshold"] = unit(r.appearance_threshold());
+  j["found_fraction"] = unit(r.found_fraction());
+  j["update_ms"] = digits(r.processing_ms(), 1000.0);
+  j["hint_applied"] = r.hint_applied();
+  j["frames_dropped"] = r.frames_dropped();
+  j["width"] = r.width_px();
+  j["height"] = r.height_px();
+  nlohmann::json hyps = nlohmann::json::array();
+  for (const auto& h : r.hypotheses()) {
+    hyps.push_back({{"x", px(h.x_px())},
+                    {"y", px(h.y_px())},
+                    {"hx", px(h.hx_px())},
+                    {"hy", px(h.hy_px())},
+                    {"weight", unit(h.weight())},
+                    {"rho", unit(h.rho())}});
+  }
+  j["hypotheses"] = hyps;
+  return j.dump();
+}
+
+}  // namespace roomcast::worker

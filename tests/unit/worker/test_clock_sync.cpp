@@ -1,0 +1,96 @@
+// ClockSync: NTP-style offset from ping/pong rounds, the smallest round trip wins.
+#include <gtest/gtest.h>
+
+#include "roomcast/worker/backoff.hpp"
+#include "roomcast/worker/clock_sync.hpp"
+
+using roomcast::worker::Backoff;
+using roomcast::worker::ClockSync;
+
+namespace {
+
+// One round against an editor whose clock is `offset` ahead, with one-way delays `up` and
+// `down` and `hold` spent in the editor between receipt and reply; local send time t0.
+void round(ClockSync& c, std::int64_t t0, std::int64_t offset, std::int64_t up, std::int64_t down,
+           std::int64_t hold = 20) {
+  const std::int64_t t1 = t0 + up + offset;
+  const std::int64_t t2 = t1 + hold;
+  const std::int64_t t3 = t0 + up + hold + down;
+  c.addRound(t0, t1, t2, t3);
+}
+
+}  // namespace
+
+TEST(ClockSync, NoEstimateBeforeTheFirstRound) {
+  ClockSync c;
+  EXPECT_FALSE(c.hasEstimate());
+  EXPECT_EQ(c.toEditorTime(1000), 1000);
+}
+
+TEST(ClockSync, SymmetricDelaysGiveTheExactOffset) {
+  ClockSync c;
+  round(c, 1'000'000, 5'000'000, 300, 300);
+  ASSERT_TRUE(c.hasEstimate());
+  EXPECT_EQ(c.offsetUs(), 5'000'000);
+  EXPECT_EQ(c.best().rtt_us, 600);
+  EXPECT_EQ(c.toEditorTime(2'000'000), 7'000'000);
+  round(c, 2'000'000, -3'000'000, 300, 300);  // negative offsets too
+}
+
+TEST(ClockSync, KeepsTheRoundWithTheSmallestRoundTrip) {
+  ClockSync c;
+  const std::int64_t offset = 123'456;
+  round(c, 0, offset, 5'000, 200);      // queued on the way up: skewed by +2.4 ms
+  round(c, 100'000, offset, 150, 150);  // fast and symmetric
+  round(c, 200'000, offset, 200, 9'000);  // queued on the way down
+  EXPECT_EQ(c.offsetUs(), offset);
+  EXPECT_EQ(c.best().rtt_us, 300);
+}
+
+TEST(ClockSync, OldRoundsLeaveTheWindow) {
+  ClockSync c(ClockSync::Params{3, 2'000'000});
+  round(c, 0, 1000, 50, 50);  // the best round, but it will age out
+  for (int i = 1; i <= 3; ++i) round(c, i * 1'000'000, 2000, 400, 400);
+  EXPECT_EQ(c.rounds(), 3u);
+  EXPECT_EQ(c.offsetUs(), 2000);  // follows a clock that moved
+}
+
+TEST(ClockSync, RejectsInconsistentAndSlowRounds) {
+  ClockSync c(ClockSync::Params{8, 10'000});
+  EXPECT_FALSE(c.addRound(100, 50, 40, 200));    // reply before receipt
+  EXPECT_FALSE(c.addRound(100, 150, 160, 90));   // pong before ping
+  EXPECT_FALSE(c.addRound(0, 10, 20'000, 100));  // editor hold longer than the round trip
+  EXPECT_FALSE(c.addRound(0, 10, 20, 50'000));   // slower than max_rtt_us
+  EXPECT_FALSE(c.hasEstimate());
+  EXPECT_TRUE(c.addRound(0, 10, 20, 40));
+}
+
+TEST(ClockSync, WallClockMicrosecondsDoNotOverflow) {
+  ClockSync c;
+  const std::int64_t now = 1'800'000'000'000'000;  // 2027 in microseconds
+  round(c, now, 4'000'000'000'000, 250, 250);
+  EXPECT_EQ(c.offsetUs(), 4'000'000'000'000);
+}
+
+TEST(Backoff, GrowsExponentiallyUpToTheCapWithJitter) {
+  Backoff b(Backoff::Params{0.1, 2.0, 2.0, 0.5}, 7);
+  double previous_base = 0;
+  for (int i = 0; i < 12; ++i) {
+    const double base = std::min(2.0, 0.1 * std::pow(2.0, i));
+    const double d = b.nextDelayS();
+    EXPECT_LE(d, base + 1e-12) << i;
+    EXPECT_GE(d, base * 0.5 - 1e-12) << i;
+    EXPECT_GE(base, previous_base);
+    previous_base = base;
+  }
+  EXPECT_EQ(b.attempts(), 12);
+  b.reset();
+  EXPECT_LE(b.nextDelayS(), 0.1);
+}
+
+TEST(Backoff, JitterSpreadsWorkersApart) {
+  Backoff a(Backoff::Params{}, 1), b(Backoff::Params{}, 2);
+  int differ = 0;
+  for (int i = 0; i < 5; ++i) differ += a.nextDelayS() != b.nextDelayS();
+  EXPECT_GE(differ, 4);
+}
