@@ -1,0 +1,64 @@
+#pragma once
+// Ego-motion compensated face detection (seed: Scheuermann et al., ECVW 2011). Viola-Jones
+// cascades are not rotation invariant; given the device roll (from the IMU's gravity, see
+// imu.hpp) the frame is rotated to a virtual upright image on an enlarged canvas (nothing
+// is cropped), the frontal cascade runs on it, and detections are mapped back to the
+// original frame as rotated rectangles. Also the two baselines the seed compares against:
+// the standard detector and brute force over several rotations.
+//
+// Lifecycle: construct (loads the cascade; throws std::runtime_error naming the file when
+// it cannot), then detect*() any number of times. Not thread-safe (OpenCV's cascade keeps
+// scratch buffers): one detector per thread.
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/objdetect.hpp>
+
+namespace roomcast {
+
+struct FaceDetection {
+  cv::RotatedRect box;  // in the original frame; angle in OpenCV's convention (clockwise)
+  double roll_deg = 0;  // roll that was compensated
+};
+
+class UprightFaceDetector {
+public:
+  struct Params {
+    std::string cascade_path = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+    double scale_factor = 1.1;
+    int min_neighbors = 3;
+    int min_face_px = 24;
+    // The rotated canvas holds at most this many times the frame's pixels; a larger canvas
+    // (oblique rolls) is scaled down to it, which bounds the cost at ~this ratio at the
+    // price of faces close to min_face_px at oblique rolls.
+    double max_canvas_area_ratio = 1.15;
+    // Rolls smaller than this are not compensated (the cascade tolerates them).
+    double skip_below_deg = 3.0;
+  };
+
+  UprightFaceDetector();
+  explicit UprightFaceDetector(Params params);
+
+  // Compensated: rotate by -roll_deg to upright, detect, map back.
+  std::vector<FaceDetection> detect(const cv::Mat& frame, double roll_deg);
+  // The unmodified cascade on the frame as it is.
+  std::vector<cv::Rect> detectStandard(const cv::Mat& frame);
+  // Brute force: the compensated path at `rotations` evenly spaced rolls, merged.
+  std::vector<FaceDetection> detectBruteForce(const cv::Mat& frame, int rotations = 12);
+
+  const Params& params() const { return params_; }
+
+private:
+  std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px);
+  Params params_;
+  cv::CascadeClassifier cascade_;
+  cv::Mat gray_, canvas_;
+};
+
+// Warp that takes the frame to an upright canvas: rotation by -roll_deg about the frame
+// centre, scaled by `scale`, translated so the whole frame fits; `canvas` gets its size.
+cv::Matx23d uprightWarp(cv::Size frame, double roll_deg, double scale, cv::Size& canvas);
+
+}  // namespace roomcast
