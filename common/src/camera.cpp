@@ -72,31 +72,55 @@ cv::Point2d CameraModel::distortPixel(const cv::Point2d& ideal) const {
   return {px[0], px[1]};
 }
 
-cv::Point2d CameraModel::undistortPixel(const cv::Point2d& pixel) const {
-  if (distortion.empty()) return pixel;
-  const cv::Vec3d nd = K.inv() * cv::Vec3d(pixel.x, pixel.y, 1.0);
-  const cv::Point2d target(nd[0] / nd[2], nd[1] / nd[2]);
-  // OpenCV's fixed-point iteration gives a close start; its accuracy is limited by the
-  // iteration count, so a few Newton steps on the forward model make the inverse exact.
-  std::vector<cv::Point2d> in{target}, out;
-  cv::undistortPoints(in, out, cv::Matx33d::eye(), cv::Mat(distortion), cv::noArray(),
-                      cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-12));
-  cv::Point2d u = out[0];
-  auto residual = [&](const cv::Point2d& q) { return distortNormalised(distortion, q) - target; };
+namespace {
+
+// Newton's method on the forward model from `start`: the undistorted normalised point
+// whose distortion is `target`. Returns the squared residual left.
+double refineUndistorted(const std::vector<double>& dist, const cv::Point2d& target,
+                         cv::Point2d& u) {
+  auto residual = [&](const cv::Point2d& q) { return distortNormalised(dist, q) - target; };
   cv::Point2d r = residual(u);
-  for (int iter = 0; iter < 10 && std::hypot(r.x, r.y) > 1e-15; ++iter) {
+  double r2 = r.dot(r);
+  for (int iter = 0; iter < 20 && r2 > 1e-30; ++iter) {
     const double h = 1e-7;
     const cv::Point2d jx = (residual({u.x + h, u.y}) - residual({u.x - h, u.y})) * (0.5 / h);
     const cv::Point2d jy = (residual({u.x, u.y + h}) - residual({u.x, u.y - h})) * (0.5 / h);
     const double det = jx.x * jy.y - jy.x * jx.y;
     if (std::abs(det) < 1e-12) break;
-    const cv::Point2d step((jy.y * r.x - jy.x * r.y) / det, (-jx.y * r.x + jx.x * r.y) / det);
-    const cv::Point2d next = u - step;
+    const cv::Point2d next =
+        u - cv::Point2d((jy.y * r.x - jy.x * r.y) / det, (-jx.y * r.x + jx.x * r.y) / det);
     const cv::Point2d r_next = residual(next);
-    if (std::hypot(r_next.x, r_next.y) >= std::hypot(r.x, r.y)) break;  // no progress: stop
+    const double r2_next = r_next.dot(r_next);
+    if (!(r2_next < r2)) break;  // no progress (or NaN): keep the best so far
     u = next;
     r = r_next;
+    r2 = r2_next;
+  }
+  return r2;
+}
+
+}  // namespace
+
+cv::Point2d CameraModel::undistortPixel(const cv::Point2d& pixel) const {
+  if (distortion.empty()) return pixel;
+  const cv::Matx33d Kinv = K.inv();
+  const cv::Vec3d nd = Kinv * cv::Vec3d(pixel.x, pixel.y, 1.0);
+  const cv::Point2d target(nd[0] / nd[2], nd[1] / nd[2]);
+  // Newton from the distorted point converges in a few steps for ordinary lenses. Where it
+  // does not (strong distortion far off axis), start again from OpenCV's fixed-point
+  // iteration, whose own accuracy is limited by its iteration count.
+  cv::Point2d u = target;
+  if (refineUndistorted(distortion, target, u) > 1e-24) {
+    std::vector<cv::Point2d> in{target}, out;
+    cv::undistortPoints(
+        in, out, cv::Matx33d::eye(), cv::Mat(distortion), cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-14));
+    cv::Point2d v = out[0];
+    cv::Point2d best = u;
+    const double r_best =
+        (distortNormalised(distortion, u) - target).dot(distortNormalised(distortion, u) - target);
+    if (refineUndistorted(distortion, target, v) < r_best) best = v;
+    u = best;
   }
   const cv::Vec3d px = K * cv::Vec3d(u.x, u.y, 1.0);
   return {px[0], px[1]};
