@@ -1,0 +1,63 @@
+#pragma once
+// HttpServer: the editor's HTTP output (Boost.Beast on Asio, laid out like the Asio HTTP
+// server example): an acceptor on editor.http, one session per connection (request/
+// response with keep-alive, or a long-lived MJPEG stream fed from the FrameHub), a session
+// manager that closes them all, and the RequestHandler that holds the protocol logic. The
+// server runs its own io_context on its own thread(s) so that viewers never delay the
+// editor's ingest; a slow viewer only ever holds the frame it is writing and the freshest
+// one waiting (see FrameHub). Connections beyond max_viewers + 64 are closed at once.
+//
+// Lifecycle: construct (stores options), start() binds and starts the threads (returns the
+// error, e.g. address in use, for the caller to log), stop() closes everything and joins;
+// safe to call twice; the destructor calls stop(). start()/stop() from one thread; stats(),
+// port() from any thread. The FrameHub must outlive the server.
+
+#include <memory>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/http/frame_hub.hpp"
+#include "roomcast/http/http_stats.hpp"
+#include "roomcast/http/request_handler.hpp"
+
+namespace roomcast::http {
+
+class HttpServer {
+ public:
+  struct Options {
+    std::string host = "127.0.0.1";
+    int port = 8080;  // 0: any free port (see port())
+    int threads = 1;
+    int max_viewers = 64;             // MJPEG viewers, all streams together; then 503
+    int max_connections = 0;          // 0: max_viewers + 64
+    double idle_timeout_s = 30.0;     // a keep-alive connection silent this long is closed
+    double write_timeout_s = 20.0;    // a viewer that accepts no byte of a part this long
+    double snapshot_timeout_s = 2.0;  // wait for a fresh frame at most this long, then 503
+    RequestHandler::Options handler;
+  };
+  // editor.http_host/http_port, output.max_viewers, the camera ids, the room name and the
+  // token (editor.http_token_file, read here; throws std::runtime_error naming the file).
+  static Options optionsFrom(const RoomConfig& room);
+
+  HttpServer(Options options, FrameHub& hub, HttpCallbacks callbacks);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  std::error_code start();
+  void stop();
+  bool running() const;
+
+  int port() const;  // the bound port (useful with port 0); 0 before start()
+  const std::string& host() const;
+  std::shared_ptr<HttpStats> stats() const;
+  const RequestHandler& handler() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace roomcast::http

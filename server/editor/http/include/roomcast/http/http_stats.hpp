@@ -1,0 +1,79 @@
+#pragma once
+// HttpStats: the HTTP output's own counters (requests by status, open connections, viewers
+// per stream, bytes and frames served, frames skipped for slow viewers, publish-to-served
+// latency) and the viewer places limited by output.max_viewers. Shared (shared_ptr) by the
+// server, its sessions and the request handler; every method is thread-safe.
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "roomcast/http/prometheus_text.hpp"
+
+namespace roomcast::http {
+
+class HttpStats;
+
+// One place among the max_viewers MJPEG viewers; released by the destructor.
+class ViewerSlot {
+ public:
+  ViewerSlot(std::shared_ptr<HttpStats> stats, std::string stream);
+  ~ViewerSlot();
+  ViewerSlot(const ViewerSlot&) = delete;
+  ViewerSlot& operator=(const ViewerSlot&) = delete;
+  const std::string& stream() const { return stream_; }
+
+ private:
+  std::shared_ptr<HttpStats> stats_;
+  std::string stream_;
+};
+
+class HttpStats : public std::enable_shared_from_this<HttpStats> {
+ public:
+  explicit HttpStats(int max_viewers) : max_viewers_(max_viewers) {}
+
+  // A viewer place for `stream`, or null when max_viewers viewers are already watching.
+  std::unique_ptr<ViewerSlot> tryAcquireViewer(const std::string& stream);
+  int viewers() const { return viewers_.load(); }
+  std::map<std::string, int> viewersByStream() const;
+  int maxViewers() const { return max_viewers_; }
+
+  void countRequest(int status);
+  void countConnection(int delta) { connections_.fetch_add(delta); }
+  void countRejectedConnection() { rejected_connections_.fetch_add(1); }
+  int connections() const { return connections_.load(); }
+  void countBytes(std::uint64_t bytes) { bytes_sent_.fetch_add(bytes); }
+  // A frame written to a viewer of `stream`, `latency_s` after it was published.
+  void countFrameSent(const std::string& stream, double latency_s);
+  void countFrameSkipped(const std::string& stream);
+
+  struct StreamCounters {
+    std::uint64_t sent = 0, skipped = 0;
+  };
+  std::map<std::string, StreamCounters> streamCounters() const;
+  std::uint64_t bytesSent() const { return bytes_sent_.load(); }
+  Histogram::Snapshot latency() const { return latency_.snapshot(); }
+
+  // Appends every roomcast_http_* / roomcast_viewers metric.
+  void appendMetrics(PrometheusText& text) const;
+
+ private:
+  friend class ViewerSlot;
+  void releaseViewer(const std::string& stream);
+
+  const int max_viewers_;
+  std::atomic<int> viewers_{0};
+  std::atomic<int> connections_{0};
+  std::atomic<std::uint64_t> rejected_connections_{0};
+  std::atomic<std::uint64_t> bytes_sent_{0};
+  Histogram latency_{Histogram::latencyBoundsS()};
+  mutable std::mutex mutex_;
+  std::map<std::string, int> viewers_by_stream_;
+  std::map<int, std::uint64_t> requests_by_status_;
+  std::map<std::string, StreamCounters> streams_;
+};
+
+}  // namespace roomcast::http

@@ -1,0 +1,103 @@
+#pragma once
+// RequestHandler: the HTTP protocol logic of the output, without sockets (so it is unit
+// tested without a network). It maps a request to a reply: a complete response (dashboard,
+// JSON state, metrics, a JPEG), or an instruction to the session to stream a FrameHub
+// stream as MJPEG, or to wait for the next frame of a stream (a snapshot when the latest
+// frame is stale, e.g. because nobody watched the programme). Routes:
+//   /  /index.html              the dashboard (embedded)
+//   /stream.mjpg  /snapshot.jpg the programme
+//   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
+//   /api/state  /metrics
+// Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503; a
+// non-loopback peer without the token (when one is configured): 401.
+// Lifecycle: built by HttpServer (or a test); handle() may run on several threads at once;
+// the callbacks are called on the HTTP threads.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "roomcast/http/frame_hub.hpp"
+#include "roomcast/http/http_stats.hpp"
+#include "roomcast/http/prometheus_text.hpp"
+
+namespace roomcast::http {
+
+// What the editor provides. Both run on an HTTP thread, so they must be thread-safe (e.g.
+// copy a snapshot taken under the editor's lock); an exception gives a 500.
+struct HttpCallbacks {
+  std::function<nlohmann::json()> state;         // the /api/state document (an object)
+  std::function<void(PrometheusText&)> metrics;  // appends the editor's roomcast_* metrics
+};
+
+struct HttpRequest {
+  std::string method;         // "GET", "HEAD", ...
+  std::string target;         // "/cameras/cam1/stream.mjpg?token=..."
+  std::string authorization;  // the Authorization header, if any
+  bool peer_loopback = true;  // the client connects from 127.0.0.0/8 or ::1
+};
+
+struct HttpReply {
+  enum class Kind {
+    Response,  // send status/headers/body and keep the connection if the client wants
+    Stream,    // send the MJPEG header, then every frame of `stream` (viewer holds a place)
+    Snapshot,  // wait (bounded) for the next frame of `stream`, send it as image/jpeg
+  };
+  Kind kind = Kind::Response;
+  int status = 200;
+  std::string content_type;
+  std::string body;
+  std::shared_ptr<const std::string> jpeg;  // body when serving a frame (not copied)
+  std::vector<std::pair<std::string, std::string>> headers;
+  std::string stream;
+  std::unique_ptr<ViewerSlot> viewer;
+  bool head = false;  // HEAD request: headers only
+
+  std::size_t bodySize() const { return jpeg ? jpeg->size() : body.size(); }
+};
+
+class RequestHandler {
+ public:
+  struct Options {
+    std::string room_name = "room";
+    std::vector<std::string> camera_ids;
+    std::string token;                // empty: no token needed
+    double snapshot_max_age_s = 1.0;  // an older latest frame waits for a fresh one
+  };
+
+  RequestHandler(Options options, FrameHub& hub, std::shared_ptr<HttpStats> stats,
+                 HttpCallbacks callbacks);
+
+  HttpReply handle(const HttpRequest& request) const;
+
+  // The reply a session sends for a Snapshot that got `frame` (or none in time).
+  HttpReply snapshotReply(const std::optional<Frame>& frame, bool head) const;
+  // The JSON document served at /api/state.
+  nlohmann::json stateDocument() const;
+  std::string metricsText() const;
+
+ private:
+  HttpReply route(const std::string& method, const std::string& path) const;
+  HttpReply jpegReply(const std::string& stream, bool head) const;
+  bool knownCamera(const std::string& id) const;
+  bool authorized(const HttpRequest& request) const;
+
+  Options options_;
+  FrameHub& hub_;
+  std::shared_ptr<HttpStats> stats_;
+  HttpCallbacks callbacks_;
+};
+
+// The status line and headers of a Response reply (Content-Length of its body, Connection
+// keep-alive or close), ending with the blank line. `http_minor` is 0 or 1 as requested.
+std::string responseHead(const HttpReply& reply, int http_minor, bool keep_alive);
+
+// A plain response with a text body.
+HttpReply textReply(int status, const std::string& body,
+                    const std::string& content_type = "text/plain; charset=utf-8");
+
+}  // namespace roomcast::http

@@ -1,0 +1,164 @@
+#include "roomcast/http/http_server.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "http_session.hpp"
+
+namespace roomcast::http {
+
+namespace net = boost::asio;
+using tcp = boost::asio::ip::tcp;
+
+namespace {
+
+std::chrono::milliseconds toMs(double seconds) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
+}
+
+std::string readToken(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the HTTP token file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string token = ss.str();
+  while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) {
+    token.pop_back();
+  }
+  if (token.empty()) throw std::runtime_error(path + ": the HTTP token file is empty");
+  return token;
+}
+
+}  // namespace
+
+struct HttpServer::Impl {
+  Impl(Options o, FrameHub& h, HttpCallbacks callbacks)
+      : options(std::move(o)),
+        hub(h),
+        stats(std::make_shared<HttpStats>(options.max_viewers)),
+        handler(options.handler, hub, stats, std::move(callbacks)),
+        io(std::max(1, options.threads)),
+        acceptor(io) {}
+
+  void doAccept() {
+    acceptor.async_accept(
+        net::make_strand(io), [this](boost::system::error_code ec, tcp::socket socket) {
+          if (ec) {
+            if (ec == net::error::operation_aborted || !acceptor.is_open()) return;
+            spdlog::warn("HTTP accept on {}:{} failed: {}; accepting the next", options.host,
+                         bound_port, ec.message());
+          } else {
+            const int max_connections =
+                options.max_connections > 0 ? options.max_connections : options.max_viewers + 64;
+            if (static_cast<int>(manager.size()) >= max_connections) {
+              // Beyond the cap a connection costs only the accept: close it at once.
+              stats->countRejectedConnection();
+              boost::system::error_code ignored;
+              socket.close(ignored);
+            } else {
+              SessionTimeouts timeouts;
+              timeouts.idle = toMs(options.idle_timeout_s);
+              timeouts.write = toMs(options.write_timeout_s);
+              timeouts.snapshot = toMs(options.snapshot_timeout_s);
+              auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
+                                                           stats, timeouts);
+              manager.add(session);
+              session->start();
+            }
+          }
+          doAccept();
+        });
+  }
+
+  Options options;
+  FrameHub& hub;
+  std::shared_ptr<HttpStats> stats;
+  RequestHandler handler;
+  net::io_context io;
+  tcp::acceptor acceptor;
+  SessionManager manager;
+  std::vector<std::thread> threads;
+  int bound_port = 0;
+  bool running = false;
+};
+
+HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
+  Options options;
+  options.host = room.editor.http_host;
+  options.port = room.editor.http_port;
+  options.max_viewers = room.output.max_viewers;
+  options.idle_timeout_s = std::max(room.editor.idle_timeout_s, 30.0);
+  options.handler.room_name = room.name;
+  for (const auto& camera : room.cameras) options.handler.camera_ids.push_back(camera.id);
+  if (!room.editor.http_token_file.empty()) {
+    options.handler.token = readToken(room.editor.http_token_file);
+  }
+  return options;
+}
+
+HttpServer::HttpServer(Options options, FrameHub& hub, HttpCallbacks callbacks)
+    : impl_(std::make_unique<Impl>(std::move(options), hub, std::move(callbacks))) {}
+
+HttpServer::~HttpServer() {
+  stop();
+}
+
+std::error_code HttpServer::start() {
+  if (impl_->running) return {};
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(impl_->options.host, ec);
+  if (ec) return std::make_error_code(std::errc::invalid_argument);
+  const tcp::endpoint endpoint(address, static_cast<unsigned short>(impl_->options.port));
+  auto& acceptor = impl_->acceptor;
+  acceptor.open(endpoint.protocol(), ec);
+  if (!ec) acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) acceptor.bind(endpoint, ec);
+  if (!ec) acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    boost::system::error_code ignored;
+    acceptor.close(ignored);
+    return std::error_code(ec.value(), std::system_category());
+  }
+  impl_->bound_port = acceptor.local_endpoint().port();
+  impl_->running = true;
+  impl_->doAccept();
+  for (int i = 0; i < std::max(1, impl_->options.threads); ++i) {
+    impl_->threads.emplace_back([this] { impl_->io.run(); });
+  }
+  return {};
+}
+
+void HttpServer::stop() {
+  if (!impl_->running) return;
+  impl_->running = false;
+  net::post(impl_->io, [impl = impl_.get()] {
+    boost::system::error_code ignored;
+    impl->acceptor.close(ignored);
+    impl->manager.stopAll();
+  });
+  // Every session ends once its socket is closed; the threads return when no work is left.
+  for (auto& thread : impl_->threads) thread.join();
+  impl_->threads.clear();
+}
+
+bool HttpServer::running() const {
+  return impl_->running;
+}
+int HttpServer::port() const {
+  return impl_->bound_port;
+}
+const std::string& HttpServer::host() const {
+  return impl_->options.host;
+}
+std::shared_ptr<HttpStats> HttpServer::stats() const {
+  return impl_->stats;
+}
+const RequestHandler& HttpServer::handler() const {
+  return impl_->handler;
+}
+
+}  // namespace roomcast::http

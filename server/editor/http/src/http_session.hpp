@@ -1,0 +1,116 @@
+#pragma once
+// HttpSession and SessionManager (private to the HTTP output). A session reads requests
+// with Beast's parser, asks the RequestHandler, and either writes the response (keep-alive:
+// read the next request) or becomes an MJPEG stream / snapshot waiter fed by a FrameHub
+// subscription. A stream keeps one write in flight and one pending frame (the freshest
+// wins); a read stays posted to notice the viewer leaving. All handlers run on the
+// session's strand and keep `self` alive; the hub listener runs on the publisher's thread
+// and only swaps the pending slot and posts (it holds no strong reference, so the session
+// is never destroyed on the publisher's thread). close() may be called several times and
+// from the session's strand only; SessionManager::stopAll() posts it to every strand.
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>  // Boost 1.74 asio with C++20 needs <utility> before it (std::exchange)
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "roomcast/http/frame_hub.hpp"
+#include "roomcast/http/http_stats.hpp"
+#include "roomcast/http/request_handler.hpp"
+
+namespace roomcast::http {
+
+class HttpSession;
+
+class SessionManager {
+ public:
+  void add(const std::shared_ptr<HttpSession>& session);
+  void remove(const std::shared_ptr<HttpSession>& session);
+  void stopAll();
+  std::size_t size() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<std::shared_ptr<HttpSession>> sessions_;
+};
+
+struct SessionTimeouts {
+  std::chrono::milliseconds idle{30000};
+  std::chrono::milliseconds write{20000};
+  std::chrono::milliseconds snapshot{2000};
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(boost::asio::ip::tcp::socket socket, SessionManager& manager,
+              const RequestHandler& handler, FrameHub& hub, std::shared_ptr<HttpStats> stats,
+              SessionTimeouts timeouts);
+  ~HttpSession();
+  HttpSession(const HttpSession&) = delete;
+  HttpSession& operator=(const HttpSession&) = delete;
+
+  void start();
+  void close();  // on the session's strand
+  boost::asio::any_io_executor executor() const { return executor_; }
+
+ private:
+  enum class Mode { Request, Stream, Snapshot, Closed };
+
+  void doRead();
+  void onRead(boost::beast::error_code ec);
+  void sendReply(HttpReply reply);
+  void onReplyWritten(boost::beast::error_code ec, std::size_t bytes);
+  void startStream(HttpReply reply);
+  void startSnapshot(HttpReply reply);
+  void watchForHangUp();
+  // Called by the hub on the publisher's thread.
+  void offer(const Frame& frame);
+  void onFrameAvailable();
+  void writePart(Frame frame);
+  void onPartWritten(boost::beast::error_code ec, std::size_t bytes);
+
+  boost::beast::tcp_stream stream_;
+  const boost::asio::any_io_executor executor_;
+  SessionManager& manager_;
+  const RequestHandler& handler_;
+  FrameHub& hub_;
+  std::shared_ptr<HttpStats> stats_;
+  const SessionTimeouts timeouts_;
+  bool peer_loopback_ = false;
+  std::string peer_;
+
+  Mode mode_ = Mode::Request;
+  boost::beast::flat_buffer buffer_;
+  std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+  int http_minor_ = 1;
+  bool keep_alive_ = false;
+  HttpReply reply_;  // the reply being written (owns body, jpeg, viewer place)
+  std::string reply_head_;
+
+  // Stream / snapshot state.
+  std::string stream_name_;
+  boost::asio::steady_timer timer_;  // write timeout (stream) or wait limit (snapshot)
+  bool writing_ = false;
+  Frame in_flight_;
+  std::string part_head_;
+  std::uint64_t last_sequence_ = 0;
+  std::array<char, 512> discard_{};
+
+  std::mutex slot_mutex_;
+  std::optional<Frame> slot_;  // the freshest frame not yet written
+  std::atomic<bool> notify_posted_{false};
+
+  // Last member: destroyed first, so no listener call can see a half-destroyed session.
+  std::unique_ptr<FrameHub::Subscription> subscription_;
+};
+
+}  // namespace roomcast::http

@@ -1,0 +1,175 @@
+// The HTTP output over real loopback sockets: requests, keep-alive, MJPEG parts as a
+// client parses them, viewer counts, slow viewers that skip frames without holding memory.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include <boost/asio.hpp>
+
+#include "roomcast/http/http_server.hpp"
+
+using namespace roomcast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+namespace {
+
+// Waits (bounded) for a condition that another thread makes true.
+bool eventually(const std::function<bool()>& condition) {
+  for (int i = 0; i < 1000; ++i) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return condition();
+}
+
+struct Client {
+  explicit Client(int port) : socket(io) {
+    socket.connect(
+        tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+  }
+  void send(const std::string& request) { net::write(socket, net::buffer(request)); }
+  // Reads up to and including "\r\n\r\n"; returns the head.
+  std::string readHead() {
+    const std::size_t n = net::read_until(socket, buffer, "\r\n\r\n");
+    std::string head(static_cast<const char*>(buffer.data().data()), n);
+    buffer.consume(n);
+    return head;
+  }
+  std::string readBytes(std::size_t count) {
+    if (buffer.size() < count)
+      net::read(socket, buffer, net::transfer_exactly(count - buffer.size()));
+    std::string out(static_cast<const char*>(buffer.data().data()), count);
+    buffer.consume(count);
+    return out;
+  }
+  static std::size_t contentLength(const std::string& head) {
+    const auto pos = head.find("Content-Length: ");
+    return pos == std::string::npos ? 0 : std::stoul(head.substr(pos + 16));
+  }
+  std::pair<std::string, std::string> get(const std::string& target) {
+    send("GET " + target + " HTTP/1.1\r\nHost: x\r\n\r\n");
+    std::string head = readHead();
+    return {head, readBytes(contentLength(head))};
+  }
+  net::io_context io;
+  tcp::socket socket;
+  net::streambuf buffer;
+};
+
+struct HttpServerTest : ::testing::Test {
+  void SetUp() override {
+    HttpServer::Options options;
+    options.port = 0;
+    options.max_viewers = 60;
+    options.handler.camera_ids = {"cam1"};
+    HttpCallbacks callbacks;
+    callbacks.state = [] { return nlohmann::json{{"on_air", "cam1"}}; };
+    server = std::make_unique<HttpServer>(options, hub, callbacks);
+    ASSERT_FALSE(server->start());
+    port = server->port();
+    ASSERT_GT(port, 0);
+  }
+  void TearDown() override { server->stop(); }
+  FrameHub hub;
+  std::unique_ptr<HttpServer> server;
+  int port = 0;
+};
+
+}  // namespace
+
+TEST_F(HttpServerTest, AnswersRequestsOnOneKeptAliveConnection) {
+  Client c(port);
+  auto [head, body] = c.get("/api/state");
+  EXPECT_EQ(head.rfind("HTTP/1.1 200 OK\r\n", 0), 0u);
+  EXPECT_EQ(nlohmann::json::parse(body)["on_air"], "cam1");
+  auto [head2, body2] = c.get("/does/not/exist");
+  EXPECT_EQ(head2.rfind("HTTP/1.1 404", 0), 0u);
+  c.send("POST /metrics HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\n\r\nhi");
+  auto head3 = c.readHead();
+  EXPECT_EQ(head3.rfind("HTTP/1.1 405", 0), 0u);
+  c.readBytes(Client::contentLength(head3));
+  auto [head4, body4] = c.get("/metrics");
+  EXPECT_NE(body4.find("roomcast_http_requests_total{code=\"404\"} 1"), std::string::npos);
+}
+
+TEST_F(HttpServerTest, StreamsMjpegPartsAndCountsTheViewer) {
+  Client c(port);
+  c.send("GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  const std::string head = c.readHead();
+  EXPECT_NE(head.find("Content-Type: multipart/x-mixed-replace;boundary=roomcastframe"),
+            std::string::npos);
+  ASSERT_TRUE(eventually([&] { return hub.consumers("programme") == 1; }));
+  EXPECT_EQ(server->stats()->viewers(), 1);
+  for (int i = 0; i < 3; ++i) {
+    const std::string jpeg = "\xFF\xD8 frame " + std::to_string(i) + " \xFF\xD9";
+    hub.publish("programme", std::make_shared<const std::string>(jpeg), 1000 + i);
+    const std::string part = c.readHead();
+    EXPECT_EQ(part.rfind("--roomcastframe\r\nContent-Type: image/jpeg\r\n", 0), 0u);
+    EXPECT_EQ(Client::contentLength(part), jpeg.size());
+    EXPECT_EQ(c.readBytes(jpeg.size()), jpeg);
+    EXPECT_EQ(c.readBytes(2), "\r\n");
+  }
+  c.socket.close();  // the viewer hangs up: its place and the subscription go at once
+  EXPECT_TRUE(eventually([&] { return hub.consumers("programme") == 0; }));
+  EXPECT_TRUE(eventually([&] { return server->stats()->viewers() == 0; }));
+}
+
+TEST_F(HttpServerTest, SnapshotWaitsForTheNextFrameWhenNoneIsFresh) {
+  Client c(port);
+  c.send("GET /snapshot.jpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  ASSERT_TRUE(eventually([&] { return hub.consumers("programme") == 1; }));
+  hub.publish("programme", std::make_shared<const std::string>("\xFF\xD8snap\xFF\xD9"), 1);
+  const std::string head = c.readHead();
+  EXPECT_EQ(head.rfind("HTTP/1.1 200", 0), 0u);
+  EXPECT_NE(head.find("Content-Type: image/jpeg"), std::string::npos);
+  EXPECT_EQ(c.readBytes(Client::contentLength(head)), "\xFF\xD8snap\xFF\xD9");
+  EXPECT_TRUE(eventually([&] { return hub.consumers("programme") == 0; }));
+}
+
+TEST_F(HttpServerTest, SlowViewersSkipFramesAndHoldNoBacklog) {
+  // 20 viewers that never read, one that does. 300 frames of 200 kB = 60 MB published:
+  // socket buffers fill, then each stalled viewer holds one frame in flight and the
+  // freshest one waiting, and the reading viewer keeps up.
+  std::vector<std::unique_ptr<Client>> stalled;
+  for (int i = 0; i < 20; ++i) {
+    stalled.push_back(std::make_unique<Client>(port));
+    stalled.back()->send("GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  }
+  Client reader(port);
+  reader.send("GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  reader.readHead();
+  ASSERT_TRUE(eventually([&] { return hub.consumers("programme") == 21; }));
+  std::vector<std::weak_ptr<const std::string>> published;
+  for (int i = 0; i < 300; ++i) {
+    auto jpeg = std::make_shared<const std::string>(200000, static_cast<char>(i));
+    published.push_back(jpeg);
+    hub.publish("programme", jpeg, i);
+    const std::string part = reader.readHead();
+    reader.readBytes(Client::contentLength(part) + 2);
+  }
+  // Frames still referenced: the hub's latest, plus at most two per viewer.
+  std::size_t alive = 0;
+  for (const auto& w : published) alive += w.expired() ? 0 : 1;
+  EXPECT_LE(alive, 1u + 2u * 21u);
+  const auto counters = server->stats()->streamCounters();
+  EXPECT_GT(counters.at("programme").skipped, 1000u);
+  EXPECT_EQ(server->stats()->viewers(), 21);
+}
+
+TEST_F(HttpServerTest, StopClosesEveryViewer) {
+  Client c(port);
+  c.send("GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  c.readHead();
+  ASSERT_TRUE(eventually([&] { return hub.consumers("programme") == 1; }));
+  server->stop();
+  EXPECT_EQ(hub.consumers("programme"), 0);
+  boost::system::error_code ec;
+  char byte;
+  c.socket.read_some(net::buffer(&byte, 1), ec);
+  EXPECT_TRUE(ec);  // closed by the server
+}
