@@ -1,5 +1,6 @@
 #include "roomcast/common/camera.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -175,6 +176,27 @@ cv::Matx33d toMatx33(const cv::Mat& m, const std::string& what, const std::strin
   return out;
 }
 
+// Distortion coefficients of a file: 4, 5, 8, 12 or 14 numbers (what OpenCV accepts); all
+// zeros become "none", the same model without the per-pixel work.
+std::vector<double> distortionFrom(const cv::Mat& m, const std::string& what,
+                                   const std::string& origin) {
+  std::vector<double> d(m.begin<double>(), m.end<double>());
+  const std::size_t n = d.size();
+  if (n != 4 && n != 5 && n != 8 && n != 12 && n != 14)
+    throw std::runtime_error(origin + ": " + what + " has " + std::to_string(n) +
+                             " numbers; expected 4, 5, 8, 12 or 14");
+  if (std::all_of(d.begin(), d.end(), [](double x) { return x == 0.0; })) d.clear();
+  return d;
+}
+
+// A rotation read from a file: orthonormal with determinant +1 (to file precision).
+cv::Matx33d checkedRotation(const cv::Matx33d& R, const std::string& what,
+                            const std::string& origin) {
+  if (cv::norm(R.t() * R - cv::Matx33d::eye()) > 1e-4 || cv::determinant(R) < 0)
+    throw std::runtime_error(origin + ": " + what + " is not a rotation matrix");
+  return R;
+}
+
 CameraModel fromStorage(const cv::FileStorage& fs, const std::string& id,
                         const std::string& origin) {
   CameraModel cam;
@@ -187,9 +209,10 @@ CameraModel fromStorage(const cv::FileStorage& fs, const std::string& id,
   }
   cam.K = toMatx33(K, "camera_matrix", origin);
   cv::Mat D = readMat(fs, {"distortion_coefficients", "D", "dist_coeffs"});
-  if (!D.empty()) cam.distortion.assign(D.begin<double>(), D.end<double>());
+  if (!D.empty()) cam.distortion = distortionFrom(D, "distortion_coefficients", origin);
   cv::Mat R = readMat(fs, {"rotation_matrix", "R", "rvec"});
-  if (!R.empty()) cam.R = toMatx33(R, "rotation_matrix", origin);
+  if (!R.empty())
+    cam.R = checkedRotation(toMatx33(R, "rotation_matrix", origin), "rotation_matrix", origin);
   cv::Mat T = readMat(fs, {"translation", "T", "tvec"});
   if (!T.empty()) {
     if (T.total() != 3) throw std::runtime_error(origin + ": translation is not 3x1");
@@ -285,9 +308,9 @@ std::pair<CameraModel, CameraModel> readStereo(const cv::FileStorage& intr,
   left.K = toMatx33(need(intr, intr_path, "M1"), "M1", intr_path);
   right.K = toMatx33(need(intr, intr_path, "M2"), "M2", intr_path);
   cv::Mat D1 = need(intr, intr_path, "D1"), D2 = need(intr, intr_path, "D2");
-  left.distortion.assign(D1.begin<double>(), D1.end<double>());
-  right.distortion.assign(D2.begin<double>(), D2.end<double>());
-  right.R = toMatx33(need(extr, extr_path, "R"), "R", extr_path);
+  left.distortion = distortionFrom(D1, "D1", intr_path);
+  right.distortion = distortionFrom(D2, "D2", intr_path);
+  right.R = checkedRotation(toMatx33(need(extr, extr_path, "R"), "R", extr_path), "R", extr_path);
   cv::Mat T = need(extr, extr_path, "T");
   if (T.total() != 3) throw std::runtime_error(extr_path + ": T is not 3x1");
   right.t = {T.at<double>(0), T.at<double>(1), T.at<double>(2)};

@@ -268,6 +268,13 @@ TEST(CalibrationFile, SaveLoadRoundTrip) {
   }
 }
 
+TEST(CalibrationFile, CameraWithoutDistortionRoundTripsAsNone) {
+  const auto cam = roomcast::lookAtCamera("c", {1, -3, 2}, {1, 2, 1}, 60, {640, 480});
+  const CameraModel back = roomcast::parseCamera(roomcast::cameraToYaml(cam));
+  EXPECT_TRUE(back.distortion.empty());  // written as five zeros, read back as none
+  expectSameCamera(back, cam);
+}
+
 TEST(CalibrationFile, SingleCameraInOpenCvCalibrationSampleFormat) {
   // What OpenCV's calibration sample writes (plus its extra keys, which are ignored).
   const std::string path = tempPath("single.yml");
@@ -404,6 +411,31 @@ TEST(CalibrationFile, ErrorsNameTheFileAndTheKey) {
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("missing key D1"), std::string::npos) << e.what();
+  }
+  {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE);
+    fs << "camera_matrix" << cv::Mat(cv::Matx33d::eye()) << "distortion_coefficients"
+       << cv::Mat(std::vector<double>{0.1, 0.2, 0.3});
+  }
+  try {
+    roomcast::loadCamera(path);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("distortion_coefficients has 3 numbers"),
+              std::string::npos)
+        << e.what();
+  }
+  {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE);
+    fs << "camera_matrix" << cv::Mat(cv::Matx33d::eye()) << "rotation_matrix"
+       << cv::Mat(cv::Matx33d(1, 0, 0, 0, 2, 0, 0, 0, 1));
+  }
+  try {
+    roomcast::loadCamera(path);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("rotation_matrix is not a rotation"), std::string::npos)
+        << e.what();
   }
   { std::ofstream(path) << "this: is: not: [yaml\n"; }
   EXPECT_THROW(roomcast::loadCamera(path), std::runtime_error);
