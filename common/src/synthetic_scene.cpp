@@ -175,6 +175,9 @@ struct PreparedPrimitive {
   // capsule
   cv::Vec3f ba, oa;
   float baba = 0, baoa = 0, oaoa_rr = 0, obob_rr = 0;
+  // shading: ellipsoid normal = normal * (unit-sphere point); solid colour with camera gain
+  cv::Matx33f normal;
+  cv::Vec3f colour;
 };
 
 PreparedPrimitive prepare(const Primitive& p, const cv::Vec3d& o) {
@@ -188,6 +191,10 @@ PreparedPrimitive prepare(const Primitive& p, const cv::Vec3d& o) {
     const cv::Vec3d ol = m * (o - p.centre);
     q.o_local = cv::Vec3f(ol);
     q.c_term = static_cast<float>(ol.dot(ol) - 1.0);
+    cv::Matx33d n;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) n(r, c) = p.axes(r, c) / p.semi[c];
+    q.normal = cv::Matx33f(n);
   } else {
     const cv::Vec3d ba = p.b - p.a, oa = o - p.a;
     q.ba = cv::Vec3f(ba);
@@ -270,6 +277,67 @@ bool hitBox(const Box& box, const cv::Vec3d& o, const cv::Vec3d& d, double& t, c
 
 // Light from above, towards the room (the same for the room and the people).
 const cv::Vec3d kLight = cv::normalize(cv::Vec3d(0.25, 0.55, 0.8));
+const cv::Vec3f kLightF(kLight);
+
+// The point transform that maps the unit sphere onto an ellipsoid (axes as columns).
+cv::Matx44d ellipsoidTransform(const cv::Vec3d& centre, const cv::Matx33d& axes,
+                               const cv::Vec3d& semi) {
+  cv::Matx44d T = cv::Matx44d::eye();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) T(r, c) = axes(r, c) * semi[c];
+    T(r, 3) = centre[r];
+  }
+  return T;
+}
+
+// Centre and axis-aligned half extents (ideal pixels) of the silhouette of the ellipsoid
+// T(unit sphere): the image of its dual quadric is the dual conic C* = P Q* P^T, whose
+// centre is (C*13, C*23) / C*33 and whose tangents x = const solve C*11 - 2x C*13 + x^2 C*33 = 0.
+// false when the ellipsoid is not entirely in front of the camera.
+bool conicEllipse(const CameraModel& cam, const cv::Matx44d& T, cv::Point2d& centre,
+                  cv::Point2d& half) {
+  const cv::Vec3d c(T(0, 3), T(1, 3), T(2, 3));
+  const double extent = std::max({cv::norm(cv::Vec3d(T(0, 0), T(1, 0), T(2, 0))),
+                                  cv::norm(cv::Vec3d(T(0, 1), T(1, 1), T(2, 1))),
+                                  cv::norm(cv::Vec3d(T(0, 2), T(1, 2), T(2, 2)))});
+  if ((cam.R * c + cam.t)[2] < extent + 0.02) return false;
+  const cv::Matx44d Q = T * cv::Matx44d::diag({1, 1, 1, -1}) * T.t();
+  const cv::Matx34d P = cam.projection();
+  const cv::Matx33d C = P * Q * P.t();
+  if (C(2, 2) > -1e-12) return false;
+  const double wx = C(0, 2) * C(0, 2) - C(0, 0) * C(2, 2),
+               wy = C(1, 2) * C(1, 2) - C(1, 1) * C(2, 2);
+  if (wx <= 0 || wy <= 0) return false;
+  centre = {C(0, 2) / C(2, 2), C(1, 2) / C(2, 2)};
+  half = {std::sqrt(wx) / -C(2, 2), std::sqrt(wy) / -C(2, 2)};
+  return true;
+}
+
+// Bounding box (distorted pixels) of the ellipsoid's silhouette.
+bool conicBox(const CameraModel& cam, const cv::Matx44d& T, cv::Rect2d& box) {
+  cv::Point2d c, h;
+  if (!conicEllipse(cam, T, c, h)) return false;
+  if (cam.distortion.empty()) {
+    box = cv::Rect2d(c.x - h.x, c.y - h.y, 2 * h.x, 2 * h.y);
+    return true;
+  }
+  // With lens distortion: the box of the distorted box outline, with a margin.
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  for (int i = 0; i < 16; ++i) {
+    const double s = (i % 4) / 3.0 * 2 - 1;
+    const cv::Point2d e = i < 4    ? cv::Point2d(s, -1)
+                          : i < 8  ? cv::Point2d(s, 1)
+                          : i < 12 ? cv::Point2d(-1, s)
+                                   : cv::Point2d(1, s);
+    const cv::Point2d d = cam.distortPixel({c.x + e.x * h.x, c.y + e.y * h.y});
+    x0 = std::min(x0, d.x);
+    y0 = std::min(y0, d.y);
+    x1 = std::max(x1, d.x);
+    y1 = std::max(y1, d.y);
+  }
+  box = cv::Rect2d(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6);
+  return true;
+}
 
 cv::Vec3d clampColour(const cv::Vec3d& c) {
   return {std::clamp(c[0], 0.0, 255.0), std::clamp(c[1], 0.0, 255.0), std::clamp(c[2], 0.0, 255.0)};
@@ -547,7 +615,8 @@ struct SyntheticScene::Impl {
   std::vector<cv::Mat3b> backgrounds;        // with the camera's colour gain
   std::vector<cv::Mat1f> depths;             // distance to the nearest static surface (m)
   std::vector<std::vector<cv::Vec3f>> rays;  // unit world ray per pixel
-  std::vector<std::int8_t> noise_pool;       // Gaussian sensor noise, twice a frame's bytes
+  // Gaussian sensor noise, twice a frame's bytes, split into its positive and negative parts.
+  std::vector<std::uint8_t> noise_up, noise_down;
   double distractor_phase = 0;
 
   Impl(const RoomConfig& r, std::uint64_t s) : room(r), seed(s), statics(r.scene, mix64(s + 1)) {
@@ -561,20 +630,23 @@ struct SyntheticScene::Impl {
     std::size_t max_bytes = 0;
     for (const auto& cam : cameras)
       max_bytes = std::max(max_bytes, static_cast<std::size_t>(cam.image_size.area()) * 3);
-    noise_pool.resize(2 * max_bytes);
+    noise_up.resize(2 * max_bytes);
+    noise_down.resize(2 * max_bytes);
     std::mt19937_64 rng(mix64(seed ^ 0x6e6f697365ULL));
     const double sigma = room.scene.noise_sigma;
-    for (std::size_t i = 0; i < noise_pool.size(); i += 2) {
+    auto store = [&](std::size_t i, double value) {
+      const long n = std::clamp(std::lround(value), -255L, 255L);
+      noise_up[i] = static_cast<std::uint8_t>(std::max(0L, n));
+      noise_down[i] = static_cast<std::uint8_t>(std::max(0L, -n));
+    };
+    for (std::size_t i = 0; i < noise_up.size(); i += 2) {
       // Box-Muller from the raw 64-bit stream (bit-exact everywhere, unlike
       // std::normal_distribution).
       const double u1 = (static_cast<double>(rng() >> 11) + 1.0) * (1.0 / 9007199254740993.0);
       const double u2 = static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
       const double r = sigma * std::sqrt(-2.0 * std::log(u1));
-      noise_pool[i] = static_cast<std::int8_t>(
-          std::clamp(std::lround(r * std::cos(2 * kPi * u2)), -127L, 127L));
-      if (i + 1 < noise_pool.size())
-        noise_pool[i + 1] = static_cast<std::int8_t>(
-            std::clamp(std::lround(r * std::sin(2 * kPi * u2)), -127L, 127L));
+      store(i, r * std::cos(2 * kPi * u2));
+      if (i + 1 < noise_up.size()) store(i + 1, r * std::sin(2 * kPi * u2));
     }
   }
 
@@ -739,79 +811,33 @@ struct SyntheticScene::Impl {
     }
   }
 
-  // Pixel rectangle (clipped) that may see the primitive from camera ci.
+  // Pixel rectangle (clipped to the image) that contains the primitive's projection: the
+  // exact bounding box of the silhouette conic of the ellipsoid, or of the two end spheres
+  // of a capsule (whose hull contains the capsule's projection).
   cv::Rect primitiveRect(const Primitive& p, std::size_t ci) const {
     const CameraModel& cam = cameras[ci];
     const cv::Rect image(0, 0, cam.image_size.width, cam.image_size.height);
-    const double f = std::max(cam.K(0, 0), cam.K(1, 1));
-    auto disc = [&](const cv::Vec3d& c, double r, cv::Rect& out) {
-      const cv::Vec3d xc = cam.R * c + cam.t;
-      if (xc[2] < r + 0.05) return false;
-      const auto px = cam.project(c);
-      if (!px) return false;
-      const double rad = 1.2 * f * r / (xc[2] - r) + 2.0;
-      out = cv::Rect(cv::Point(static_cast<int>(std::floor(px->x - rad)),
-                               static_cast<int>(std::floor(px->y - rad))),
-                     cv::Point(static_cast<int>(std::ceil(px->x + rad)) + 1,
-                               static_cast<int>(std::ceil(px->y + rad)) + 1));
-      return true;
-    };
-    cv::Rect r;
+    cv::Rect2d box;
     if (!p.capsule) {
-      if (!disc(p.centre, std::max({p.semi[0], p.semi[1], p.semi[2]}), r)) return image;
+      if (!conicBox(cam, ellipsoidTransform(p.centre, p.axes, p.semi), box)) return image;
     } else {
-      cv::Rect ra, rb;
-      if (!disc(p.a, p.radius, ra) || !disc(p.b, p.radius, rb)) return image;
-      r = ra | rb;
+      const cv::Vec3d r{p.radius, p.radius, p.radius};
+      cv::Rect2d ba, bb;
+      if (!conicBox(cam, ellipsoidTransform(p.a, cv::Matx33d::eye(), r), ba) ||
+          !conicBox(cam, ellipsoidTransform(p.b, cv::Matx33d::eye(), r), bb))
+        return image;
+      box = ba | bb;
     }
+    const cv::Rect r(
+        cv::Point(static_cast<int>(std::floor(box.x)) - 1, static_cast<int>(std::floor(box.y)) - 1),
+        cv::Point(static_cast<int>(std::ceil(box.x + box.width)) + 2,
+                  static_cast<int>(std::ceil(box.y + box.height)) + 2));
     return r & image;
-  }
-
-  cv::Vec3d shade(const Primitive& p, const PersonLook& look, const cv::Vec3d& q,
-                  const cv::Vec3d& d) const {
-    cv::Vec3d n, albedo;
-    if (!p.capsule) {
-      const cv::Vec3d rel = q - p.centre;
-      const cv::Vec3d local{
-          rel.dot(cv::Vec3d(p.axes(0, 0), p.axes(1, 0), p.axes(2, 0))) / p.semi[0],
-          rel.dot(cv::Vec3d(p.axes(0, 1), p.axes(1, 1), p.axes(2, 1))) / p.semi[1],
-          rel.dot(cv::Vec3d(p.axes(0, 2), p.axes(1, 2), p.axes(2, 2))) / p.semi[2]};
-      n = cv::normalize(
-          p.axes * cv::Vec3d(local[0] / p.semi[0], local[1] / p.semi[1], local[2] / p.semi[2]));
-      if (p.material == Material::kHead) {
-        const double az = std::atan2(local[0], local[1]);
-        const double el =
-            std::asin(std::clamp(local[2] / std::max(1e-9, cv::norm(local)), -1.0, 1.0));
-        albedo = headAlbedo(look, az, el);
-      }
-    } else {
-      const cv::Vec3d ba = p.b - p.a;
-      const double h = std::clamp((q - p.a).dot(ba) / ba.dot(ba), 0.0, 1.0);
-      n = cv::normalize(q - (p.a + ba * h));
-    }
-    switch (p.material) {
-      case Material::kHead:
-        break;
-      case Material::kSkin:
-        albedo = look.skin;
-        break;
-      case Material::kShirt:
-        albedo = look.shirt;
-        break;
-      case Material::kTrousers:
-        albedo = look.trousers;
-        break;
-      case Material::kShoes:
-        albedo = look.shoes;
-        break;
-    }
-    const double s = 0.36 + 0.45 * std::max(0.0, n.dot(kLight)) + 0.3 * std::max(0.0, -n.dot(d));
-    return albedo * s;
   }
 
   struct Prepared {
     std::vector<PreparedPrimitive> prims;
-    std::array<cv::Rect, 2> person_rects;
+    cv::Rect all;  // union of the primitives' rectangles
   };
 
   Prepared prepareFor(const std::vector<Primitive>& prims, std::size_t ci) const {
@@ -820,11 +846,59 @@ struct SyntheticScene::Impl {
     for (const auto& p : prims) {
       PreparedPrimitive q = prepare(p, centres[ci]);
       q.rect = primitiveRect(p, ci);
-      out.person_rects[static_cast<std::size_t>(p.person)] |= q.rect;
+      const PersonLook& look = p.person == 0 ? kLecturer : kDistractor;
+      cv::Vec3d albedo = look.skin;
+      switch (p.material) {
+        case Material::kHead:
+        case Material::kSkin:
+          break;
+        case Material::kShirt:
+          albedo = look.shirt;
+          break;
+        case Material::kTrousers:
+          albedo = look.trousers;
+          break;
+        case Material::kShoes:
+          albedo = look.shoes;
+          break;
+      }
+      q.colour = cv::Vec3f(mul(albedo, gains[ci]));
+      out.all |= q.rect;
       out.prims.push_back(q);
     }
     return out;
   }
+
+  // Colour (with the camera's gain) of primitive q where the ray d hits it at distance t.
+  cv::Vec3f shade(const PreparedPrimitive& q, const cv::Vec3f& d, float t, std::size_t ci) const {
+    const Primitive& p = *q.prim;
+    cv::Vec3f n;
+    cv::Vec3f colour = q.colour;
+    if (!p.capsule) {
+      const cv::Vec3f local = q.o_local + (q.m * d) * t;  // on the unit sphere
+      n = q.normal * local;
+      if (p.material == Material::kHead) {
+        const double az = std::atan2(local[0], local[1]);
+        const double el = std::asin(std::clamp(static_cast<double>(local[2]), -1.0, 1.0));
+        colour =
+            cv::Vec3f(mul(headAlbedo(p.person == 0 ? kLecturer : kDistractor, az, el), gains[ci]));
+      }
+    } else {
+      const cv::Vec3f qa = q.oa + d * t;  // hit point relative to the segment start
+      const float h = std::clamp(qa.dot(q.ba) / q.baba, 0.0f, 1.0f);
+      n = qa - q.ba * h;
+    }
+    n *= 1.0f / std::sqrt(n.dot(n));
+    const float s =
+        0.36f + 0.45f * std::max(0.0f, n.dot(kLightF)) + 0.3f * std::max(0.0f, -n.dot(d));
+    return colour * s;
+  }
+
+  // Scratch buffers of the thread that renders (render() may run on several threads at once).
+  struct Scratch {
+    std::vector<float> depth;
+    std::vector<std::uint8_t> index;
+  };
 
   void render(std::int64_t frame, int ci_int, cv::Mat& out) const {
     const auto ci = static_cast<std::size_t>(ci_int);
@@ -833,37 +907,51 @@ struct SyntheticScene::Impl {
     PersonPose lect;
     const std::vector<Primitive> prims = people(pathTime(frame), lect);
     const Prepared prep = prepareFor(prims, ci);
-    const cv::Mat1f& depth = depths[ci];
-    const std::vector<cv::Vec3f>& ray = rays[ci];
-    const int w = bg.cols;
-    const cv::Vec3d o = centres[ci];
-    const cv::Vec3d gain = gains[ci];
-    for (std::size_t pi = 0; pi < prep.person_rects.size(); ++pi) {
-      const cv::Rect& pr = prep.person_rects[pi];
-      for (int v = pr.y; v < pr.y + pr.height; ++v) {
-        auto* row = out.ptr<cv::Vec3b>(v);
-        const float* drow = depth.ptr<float>(v);
-        for (int u = pr.x; u < pr.x + pr.width; ++u) {
-          const cv::Point px(u, v);
-          if (pi > 0 && prep.person_rects[0].contains(px)) continue;  // done with person 0
-          const cv::Vec3f& d = ray[static_cast<std::size_t>(v) * w + u];
-          float best = drow[u];
-          int best_k = -1;
-          for (std::size_t k = 0; k < prep.prims.size(); ++k) {
-            if (!prep.prims[k].rect.contains(px)) continue;
-            const float t = intersect(prep.prims[k], d);
-            if (t < best) {
-              best = t;
-              best_k = static_cast<int>(k);
+    const cv::Rect all = prep.all;
+    if (!all.empty()) {
+      // Pass 1: ray-cast every primitive over its rectangle into a local depth buffer that
+      // starts at the static background's depth. Pass 2: shade the winners.
+      thread_local Scratch scratch;
+      const std::size_t area = static_cast<std::size_t>(all.area());
+      if (scratch.depth.size() < area) {
+        scratch.depth.resize(area);
+        scratch.index.resize(area);
+      }
+      float* zb = scratch.depth.data();
+      std::uint8_t* ib = scratch.index.data();
+      const cv::Mat1f& depth = depths[ci];
+      for (int v = 0; v < all.height; ++v) {
+        std::copy_n(depth.ptr<float>(all.y + v) + all.x, all.width,
+                    zb + static_cast<std::size_t>(v) * all.width);
+        std::fill_n(ib + static_cast<std::size_t>(v) * all.width, all.width, std::uint8_t{255});
+      }
+      const std::vector<cv::Vec3f>& ray = rays[ci];
+      const int w = bg.cols;
+      for (std::size_t k = 0; k < prep.prims.size() && k < 255; ++k) {
+        const PreparedPrimitive& q = prep.prims[k];
+        for (int v = q.rect.y; v < q.rect.y + q.rect.height; ++v) {
+          const cv::Vec3f* rrow = ray.data() + static_cast<std::size_t>(v) * w;
+          float* zrow = zb + static_cast<std::size_t>(v - all.y) * all.width - all.x;
+          std::uint8_t* irow = ib + static_cast<std::size_t>(v - all.y) * all.width - all.x;
+          for (int u = q.rect.x; u < q.rect.x + q.rect.width; ++u) {
+            const float t = intersect(q, rrow[u]);
+            if (t < zrow[u]) {
+              zrow[u] = t;
+              irow[u] = static_cast<std::uint8_t>(k);
             }
           }
-          if (best_k < 0) continue;
-          const Primitive& p = *prep.prims[static_cast<std::size_t>(best_k)].prim;
-          const cv::Vec3d dd(d[0], d[1], d[2]);
-          const cv::Vec3d c = clampColour(
-              mul(shade(p, p.person == 0 ? kLecturer : kDistractor, o + dd * best, dd), gain));
-          row[u] = cv::Vec3b(static_cast<uchar>(c[0] + 0.5), static_cast<uchar>(c[1] + 0.5),
-                             static_cast<uchar>(c[2] + 0.5));
+        }
+      }
+      for (int v = all.y; v < all.y + all.height; ++v) {
+        const cv::Vec3f* rrow = ray.data() + static_cast<std::size_t>(v) * w;
+        const float* zrow = zb + static_cast<std::size_t>(v - all.y) * all.width - all.x;
+        const std::uint8_t* irow = ib + static_cast<std::size_t>(v - all.y) * all.width - all.x;
+        auto* orow = out.ptr<cv::Vec3b>(v);
+        for (int u = all.x; u < all.x + all.width; ++u) {
+          if (irow[u] == 255) continue;
+          const cv::Vec3f c = shade(prep.prims[irow[u]], rrow[u], zrow[u], ci);
+          orow[u] = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]),
+                              cv::saturate_cast<uchar>(c[2]));
         }
       }
     }
@@ -877,40 +965,34 @@ struct SyntheticScene::Impl {
                       static_cast<std::uint32_t>(frame), static_cast<std::uint32_t>(frame >> 32),
                       static_cast<std::uint32_t>(ci)};
     std::mt19937_64 rng(seq);
-    const std::size_t offset = static_cast<std::size_t>(rng() % (noise_pool.size() - bytes + 1));
-    const std::int8_t* n = noise_pool.data() + offset;
-    uchar* p = out.ptr<uchar>();  // continuous: copyTo allocated it
-    for (std::size_t i = 0; i < bytes; ++i) {
-      const int v = p[i] + n[i];
-      p[i] = static_cast<uchar>(v < 0 ? 0 : (v > 255 ? 255 : v));
-    }
+    // A random window into the pool: saturating add of the positive part, subtract of the
+    // negative part (OpenCV's SIMD kernels).
+    const std::size_t offset = static_cast<std::size_t>(rng() % (noise_up.size() - bytes + 1));
+    const cv::Mat up(out.rows, out.cols, CV_8UC3,
+                     const_cast<std::uint8_t*>(noise_up.data() + offset));
+    const cv::Mat down(out.rows, out.cols, CV_8UC3,
+                       const_cast<std::uint8_t*>(noise_down.data() + offset));
+    cv::add(out, up, out);
+    cv::subtract(out, down, out);
   }
 
   // The projected head ellipse (centre, axis-aligned half extents) from the silhouette conic.
   bool headEllipse(const PersonPose& p, std::size_t ci, CameraTruth& ct) const {
     const CameraModel& cam = cameras[ci];
-    const cv::Vec3d xc = cam.R * p.head_centre + cam.t;
-    if (xc[2] < kHeadSemiAxes[2] * 1.5) return false;
-    cv::Matx44d T = cv::Matx44d::eye();
-    const cv::Vec3d cols[3] = {p.right * kHeadSemiAxes[0], p.facing * kHeadSemiAxes[1],
-                               p.up * kHeadSemiAxes[2]};
+    cv::Matx33d axes;
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) T(r, c) = cols[c][r];
-      T(r, 3) = p.head_centre[r];
+      axes(r, 0) = p.right[r];
+      axes(r, 1) = p.facing[r];
+      axes(r, 2) = p.up[r];
     }
-    const cv::Matx44d Q = T * cv::Matx44d::diag({1, 1, 1, -1}) * T.t();
-    const cv::Matx34d P = cam.projection();
-    const cv::Matx33d C = P * Q * P.t();
-    if (std::abs(C(2, 2)) < 1e-12) return false;
-    const double cx = C(0, 2) / C(2, 2), cy = C(1, 2) / C(2, 2);
-    const double wx = C(0, 2) * C(0, 2) - C(0, 0) * C(2, 2),
-                 wy = C(1, 2) * C(1, 2) - C(1, 1) * C(2, 2);
-    if (wx <= 0 || wy <= 0) return false;
-    const cv::Point2d centre = cam.distortPixel({cx, cy});
+    cv::Point2d centre, half;
+    if (!conicEllipse(cam, ellipsoidTransform(p.head_centre, axes, kHeadSemiAxes), centre, half))
+      return false;
+    centre = cam.distortPixel(centre);
     ct.x_px = centre.x;
     ct.y_px = centre.y;
-    ct.hx_px = std::sqrt(wx) / std::abs(C(2, 2));
-    ct.hy_px = std::sqrt(wy) / std::abs(C(2, 2));
+    ct.hx_px = half.x;
+    ct.hy_px = half.y;
     return true;
   }
 
