@@ -136,10 +136,10 @@ int V4l2Source::open() {
                params_.tilt.value_or(tilt->default_value));
   }
 
-  ret = device_->allocateBuffers(static_cast<unsigned>(params_.buffers));
-  if (ret < 0)
-    return fail(ret, "cannot allocate buffers on " + params_.path + ": " + errnoText(ret));
-  for (unsigned i = 0; i < static_cast<unsigned>(ret); ++i) {
+  const int buffers = device_->allocateBuffers(static_cast<unsigned>(params_.buffers));
+  if (buffers < 0)
+    return fail(buffers, "cannot allocate buffers on " + params_.path + ": " + errnoText(buffers));
+  for (unsigned i = 0; i < static_cast<unsigned>(buffers); ++i) {
     const int q = device_->queueBuffer(i);
     if (q < 0) return fail(q, "cannot queue buffer on " + params_.path + ": " + errnoText(q));
   }
@@ -149,7 +149,7 @@ int V4l2Source::open() {
 
   spdlog::info("Opened {} ({}, {}): {} {}x{} at {:.1f} fps, {} buffers{}", params_.path,
                device_->capability().card, device_->capability().driver, fourccName(fourcc),
-               fmt.width, fmt.height, info_.fps, ret, info_.has_pan_tilt ? ", pan/tilt" : "");
+               fmt.width, fmt.height, info_.fps, buffers, info_.has_pan_tilt ? ", pan/tilt" : "");
   frames_ = 0;
   exposure_locked_ = white_balance_locked_ = false;
   lock_pending_ = params_.lock_colour;

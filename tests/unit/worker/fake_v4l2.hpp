@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -92,7 +93,15 @@ class FakeV4l2 : public roomcast::worker::V4l2Io {
     ++munmaps;
     return 0;
   }
-  int poll(int, int, short& revents) override {
+  int poll(int fd, int timeout_ms, short& revents) override {
+    const int ready = pollNow(revents);
+    if (ready == 0 && timeout_ms > 0) {  // nothing will arrive: time out as the kernel would
+      std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    }
+    (void)fd;
+    return ready;
+  }
+  int pollNow(short& revents) {
     std::lock_guard lock(mutex_);
     revents = 0;
     if (!present) {

@@ -40,8 +40,8 @@ TEST(ClockSync, SymmetricDelaysGiveTheExactOffset) {
 TEST(ClockSync, KeepsTheRoundWithTheSmallestRoundTrip) {
   ClockSync c;
   const std::int64_t offset = 123'456;
-  round(c, 0, offset, 5'000, 200);      // queued on the way up: skewed by +2.4 ms
-  round(c, 100'000, offset, 150, 150);  // fast and symmetric
+  round(c, 0, offset, 5'000, 200);        // queued on the way up: skewed by +2.4 ms
+  round(c, 100'000, offset, 150, 150);    // fast and symmetric
   round(c, 200'000, offset, 200, 9'000);  // queued on the way down
   EXPECT_EQ(c.offsetUs(), offset);
   EXPECT_EQ(c.best().rtt_us, 300);

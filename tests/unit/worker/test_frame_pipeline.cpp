@@ -27,7 +27,8 @@ std::string writeClip(const std::string& name, int frames) {
   const auto path = (std::filesystem::temp_directory_path() / name).string();
   cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(160, 120));
   if (!w.isOpened()) return "";
-  for (int i = 0; i < frames; ++i) w.write(cv::Mat(120, 160, CV_8UC3, cv::Scalar(i * 8 % 256, 100, 50)));
+  for (int i = 0; i < frames; ++i)
+    w.write(cv::Mat(120, 160, CV_8UC3, cv::Scalar(i * 8 % 256, 100, 50)));
   return path;
 }
 
@@ -143,9 +144,10 @@ TEST(FileSource, MissingFileIsAClearError) {
 
 TEST(SyntheticSource, RendersTheRoomsCamera) {
   std::string error;
-  auto src = createCaptureSource(std::string("synthetic:") + ROOMCAST_SOURCE_DIR +
-                                     "/config/classroom.yaml?camera=cam2&seed=3&realtime=0&frames=2",
-                                 error);
+  auto src =
+      createCaptureSource(std::string("synthetic:") + ROOMCAST_SOURCE_DIR +
+                              "/config/classroom.yaml?camera=cam2&seed=3&realtime=0&frames=2",
+                          error);
   ASSERT_TRUE(src) << error;
   ASSERT_EQ(src->open(), 0) << src->offlineReason();
   EXPECT_EQ(src->info().width_px, 640);
@@ -157,7 +159,9 @@ TEST(SyntheticSource, RendersTheRoomsCamera) {
   EXPECT_EQ(a->bgr().size(), cv::Size(640, 480));
   EXPECT_FALSE(src->grab(1000ms));
   EXPECT_EQ(src->state(), SourceState::Ended);
-  auto unknown = createCaptureSource(std::string("synthetic:") + ROOMCAST_SOURCE_DIR + "/config/classroom.yaml?camera=cam9", error);
+  auto unknown = createCaptureSource(
+      std::string("synthetic:") + ROOMCAST_SOURCE_DIR + "/config/classroom.yaml?camera=cam9",
+      error);
   ASSERT_TRUE(unknown);
   EXPECT_LT(unknown->open(), 0);
   EXPECT_NE(unknown->offlineReason().find("camera 'cam9' is not in"), std::string::npos);

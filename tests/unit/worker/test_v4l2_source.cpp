@@ -91,7 +91,7 @@ TEST(V4l2Source, RequeuesABufferOnlyWhenItsLastFrameIsDropped) {
     held.push_back(f);
   }
   EXPECT_EQ(dev.queuedNow(), 0u);
-  EXPECT_FALSE(src.grab(5ms));  // every buffer is lent out: nothing to capture into
+  EXPECT_FALSE(src.grab(5ms));                  // every buffer is lent out: nothing to capture into
   EXPECT_EQ(src.state(), SourceState::Online);  // ... which is not an error
   auto copy = held[1];
   held[1].reset();
@@ -120,7 +120,8 @@ TEST(V4l2Source, RejectsANodeThatCannotCapture) {
   dev.capture_capable = false;
   V4l2Source src(params("v4l2:/dev/video0"), dev);
   EXPECT_LT(src.open(), 0);
-  EXPECT_NE(src.offlineReason().find("cannot capture video"), std::string::npos) << src.offlineReason();
+  EXPECT_NE(src.offlineReason().find("cannot capture video"), std::string::npos)
+      << src.offlineReason();
   EXPECT_EQ(dev.open_fds, 0);
 }
 
@@ -134,7 +135,8 @@ TEST(V4l2Source, ExplainsAFormatTheCameraDoesNotOffer) {
   dev.formats = {V4L2_PIX_FMT_NV12};
   V4l2Source any(params("v4l2:/dev/video0"), dev);
   EXPECT_LT(any.open(), 0);
-  EXPECT_NE(any.offlineReason().find("neither MJPEG nor YUYV"), std::string::npos) << any.offlineReason();
+  EXPECT_NE(any.offlineReason().find("neither MJPEG nor YUYV"), std::string::npos)
+      << any.offlineReason();
 }
 
 TEST(V4l2Source, UnplugTurnsOfflineAndFramesInFlightStayValid) {
@@ -183,9 +185,11 @@ TEST(V4l2Source, SkipsAndRequeuesDamagedBuffers) {
 
 TEST(V4l2Source, LocksExposureAndWhiteBalanceAfterSettling) {
   fake::FakeV4l2 dev;
-  dev.addControl(V4L2_CID_EXPOSURE_AUTO, "Auto Exposure", 0, 3, V4L2_EXPOSURE_APERTURE_PRIORITY, V4L2_CTRL_TYPE_MENU);
+  dev.addControl(V4L2_CID_EXPOSURE_AUTO, "Auto Exposure", 0, 3, V4L2_EXPOSURE_APERTURE_PRIORITY,
+                 V4L2_CTRL_TYPE_MENU);
   dev.addControl(V4L2_CID_EXPOSURE_ABSOLUTE, "Exposure", 3, 2047, 250);
-  dev.addControl(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance Auto", 0, 1, 1, V4L2_CTRL_TYPE_BOOLEAN);
+  dev.addControl(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance Auto", 0, 1, 1,
+                 V4L2_CTRL_TYPE_BOOLEAN);
   dev.addControl(V4L2_CID_WHITE_BALANCE_TEMPERATURE, "White Balance Temperature", 2800, 6500, 4600);
   dev.values[V4L2_CID_EXPOSURE_ABSOLUTE] = 333;  // where the auto loop settled
   dev.values[V4L2_CID_WHITE_BALANCE_TEMPERATURE] = 5100;
@@ -211,7 +215,8 @@ TEST(V4l2Source, LockIsSkippedWithoutControlsOrWhenDisabled) {
   grabOne(bare);
   EXPECT_FALSE(bare.exposureLocked());
   bare.close();
-  dev.addControl(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance Auto", 0, 1, 1, V4L2_CTRL_TYPE_BOOLEAN);
+  dev.addControl(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance Auto", 0, 1, 1,
+                 V4L2_CTRL_TYPE_BOOLEAN);
   V4l2Source off(params("v4l2:/dev/video0?lock=0&settle_frames=0"), dev);
   ASSERT_EQ(off.open(), 0);
   grabOne(off);
@@ -282,5 +287,7 @@ TEST(CaptureSourceFactory, RejectsUnknownSchemesAndBadParameters) {
   EXPECT_NE(error.find("camera=ID is required"), std::string::npos) << error;
   EXPECT_FALSE(roomcast::worker::createCaptureSource("file:clip.avi?loop=maybe", error));
   EXPECT_NE(error.find("loop=maybe"), std::string::npos) << error;
-  EXPECT_TRUE(roomcast::worker::createCaptureSource("v4l2:/dev/video0?width=320&height=240&fps=15", error)) << error;
+  EXPECT_TRUE(
+      roomcast::worker::createCaptureSource("v4l2:/dev/video0?width=320&height=240&fps=15", error))
+      << error;
 }

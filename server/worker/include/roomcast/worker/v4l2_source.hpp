@@ -29,8 +29,8 @@ class V4l2Source final : public CaptureSource {
     int height_px = 480;
     double fps = 30;
     std::string format = "auto";  // "auto" (MJPEG when offered, else YUYV), "mjpeg", "yuyv"
-    int buffers = 4;
-    bool lock_colour = true;  // lock exposure and white balance after settling
+    int buffers = 5;              // tracking, encoder and their slots may each hold one
+    bool lock_colour = true;      // lock exposure and white balance after settling
     int settle_frames = 30;
     std::optional<int> pan, tilt;  // V4L2_CID_PAN/TILT_ABSOLUTE (arc seconds)
     int no_data_ms = 2000;
