@@ -133,6 +133,12 @@ void FramedConnection::doWrite() {
                       }
                       {
                         std::lock_guard lock(self->mutex_);
+                        // closeNow() may have cleared the queue after this write completed
+                        // but before its handler ran: nothing left to pop then.
+                        if (self->queue_.empty()) {
+                          self->writing_ = false;
+                          return;
+                        }
                         self->stats_.bytes_out += n;
                         ++self->stats_.messages_out;
                         self->queued_bytes_ -= self->queue_.front().bytes.size();
