@@ -1,0 +1,88 @@
+#pragma once
+// EditorLink: the handheld's TCP connection to the editor, framed as proto/roomcast.proto says
+// (4-byte big-endian length + Envelope, encoded and decoded by roomcast/common/framing.hpp).
+// On every (re)connection it sends the HandheldHello first; then send() queues envelopes
+// (MotionVector) with one write in flight and a small cap that drops the oldest for a slow
+// editor (the freshest vector wins). It reads HandheldStatus (controlling / waiting),
+// Error and ClockPing (answered with ClockPong) and logs status changes. When the editor is
+// unreachable or goes away it retries with exponential backoff, logging once per outage;
+// vectors produced meanwhile are dropped, not queued.
+//
+// Lifecycle: construct on an io_context, start(), send() from any thread, stop() from any
+// thread (idempotent); the io_context's thread runs every handler. Not copyable.
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>  // before Asio: Boost 1.74's awaitable.hpp uses std::exchange
+
+#include <boost/asio.hpp>
+
+#include "roomcast/common/framing.hpp"
+
+namespace roomcast::handheld {
+
+struct EditorLinkParams {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 7700;
+  roomcast::v1::HandheldHello hello;
+  double min_backoff_s = 0.2;
+  double max_backoff_s = 5.0;
+  std::size_t max_queued = 8;  // frames waiting behind the one in flight
+};
+
+class EditorLink : public std::enable_shared_from_this<EditorLink> {
+ public:
+  enum class State { Idle, Connecting, Connected, Stopped };
+
+  EditorLink(boost::asio::io_context& io, EditorLinkParams params);
+  EditorLink(const EditorLink&) = delete;
+  EditorLink& operator=(const EditorLink&) = delete;
+
+  void start();
+  void stop();
+  // Queues one envelope; returns false (dropped) when not connected.
+  bool send(const roomcast::v1::Envelope& envelope);
+
+  State state() const { return state_.load(); }
+  roomcast::v1::HandheldStatus::State lastStatus() const { return status_.load(); }
+  std::uint64_t framesSent() const { return sent_.load(); }
+  std::uint64_t framesDropped() const { return dropped_.load(); }
+  std::uint64_t connections() const { return connections_.load(); }
+  // True when nothing is queued or being written (or the link is down).
+  bool idle() const;
+
+  std::function<void(const roomcast::v1::HandheldStatus&)> on_status;  // set before start()
+
+ private:
+  void connect();
+  void scheduleReconnect();
+  void onConnected();
+  void disconnect(const std::string& why);
+  void enqueue(std::string frame, bool front);
+  void writeNext();
+  void readMore();
+  void handle(const roomcast::v1::Envelope& env);
+
+  boost::asio::io_context& io_;
+  EditorLinkParams params_;
+  boost::asio::ip::tcp::resolver resolver_;
+  boost::asio::ip::tcp::socket socket_;
+  boost::asio::steady_timer retry_timer_;
+  FrameDecoder decoder_;
+  std::array<std::uint8_t, 4096> read_buf_{};
+  std::deque<std::string> queue_;  // io thread only
+  bool writing_ = false;           // io thread only
+  double backoff_s_;
+  bool outage_logged_ = false;
+  std::atomic<State> state_{State::Idle};
+  std::atomic<roomcast::v1::HandheldStatus::State> status_{
+      roomcast::v1::HandheldStatus::STATE_UNSPECIFIED};
+  std::atomic<std::uint64_t> sent_{0}, dropped_{0}, connections_{0};
+  std::atomic<int> pending_{0};  // frames queued or in flight, for idle()
+};
+
+}  // namespace roomcast::handheld

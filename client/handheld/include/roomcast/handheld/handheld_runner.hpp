@@ -1,0 +1,55 @@
+#pragma once
+// HandheldRunner: the handheld's main loop. Frames from a FrameSource go through the
+// MotionEngine; every frame yields one MotionVector (with the held buttons) sent to the
+// editor through an EditorLink, at the camera's frame rate; a frame without a valid vector
+// still sends a zero vector with confidence 0, so the editor's watchdog sees the handheld
+// alive. Optionally writes every vector as a JSON line (with the synthetic ground truth).
+//
+// Lifecycle: construct with options, run() blocks on the calling thread until the source ends,
+// max_frames is reached or `stop` becomes true, and returns the exit code. It owns the
+// io_context thread of the link. Not copyable; one run() at a time.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "roomcast/handheld/button_input.hpp"
+#include "roomcast/motion/motion_engine.hpp"
+
+namespace roomcast::handheld {
+
+struct HandheldOptions {
+  std::string editor_host = "127.0.0.1";
+  std::uint16_t editor_port = 7700;
+  std::string source_uri;
+  std::string mode = "mouse";  // mouse (translation) or rotation
+  std::string device_id = "handheld";
+  std::string name = "roomcast-handheld";
+  std::string dump_vectors;             // JSONL path, empty = none
+  long max_frames = 0;                  // 0 = until the source ends
+  double drain_s = 1.0;                 // at the end, wait this long for queued vectors
+  ButtonScript script;                  // when not empty, buttons follow it (stream time)
+  std::function<std::uint32_t()> keys;  // else buttons from here (may be empty)
+  roomcast::motion::MotionParams motion;
+};
+
+struct HandheldStats {
+  long frames = 0;
+  long valid = 0;
+  std::uint64_t sent = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t connections = 0;
+};
+
+class HandheldRunner {
+ public:
+  explicit HandheldRunner(HandheldOptions options);
+  int run(const std::atomic<bool>& stop);
+  const HandheldStats& stats() const { return stats_; }
+
+ private:
+  HandheldOptions options_;
+  HandheldStats stats_;
+};
+
+}  // namespace roomcast::handheld

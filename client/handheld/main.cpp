@@ -1,0 +1,107 @@
+// roomcast-handheld: turns a camera into a mouse. Measures the camera's motion with the
+// block-matching engine and streams MotionVector (with button state) to the editor.
+#include <unistd.h>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "roomcast/common/log.hpp"
+#include "roomcast/handheld/button_input.hpp"
+#include "roomcast/handheld/handheld_runner.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) {
+  g_stop = true;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"roomcast-handheld: the handheld's camera as the lecture PC's mouse"};
+  roomcast::handheld::HandheldOptions opt;
+  std::string editor, log_level = "info", buttons_script;
+  bool no_keys = false;
+  app.add_option("--editor", editor, "editor address HOST:PORT")->required();
+  app.add_option("--source", opt.source_uri,
+                 "frames: file:PATH, v4l2:/dev/videoN, synthetic:?trajectory=circle&speed_px=4")
+      ->required();
+  app.add_option("--mode", opt.mode, "mouse (translation) or rotation")
+      ->check(CLI::IsMember({"mouse", "rotation"}))
+      ->capture_default_str();
+  app.add_option("--device-id", opt.device_id, "identity sent in the hello")->capture_default_str();
+  app.add_option("--name", opt.name, "name shown on the editor's dashboard")->capture_default_str();
+  app.add_option("--buttons-script", buttons_script,
+                 "file of '<time_s> <buttons>' lines (instead of keys)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--no-keys", no_keys, "do not read l/r/m/q keys from stdin");
+  app.add_option("--dump-vectors", opt.dump_vectors, "write every vector as a JSON line here");
+  app.add_option("--max-frames", opt.max_frames, "stop after this many frames (0 = never)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--block-px", opt.motion.block_px, "tracked block side")
+      ->check(CLI::Range(5, 63))
+      ->capture_default_str();
+  app.add_option("--search-px", opt.motion.search_px, "search range, +- pixels")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_flag("--adaptive-window", opt.motion.adaptive_window,
+               "search around the predicted vector only (faster, not exact)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "roomcast-handheld: " << e.what() << "\n";
+    return 2;
+  }
+  const std::size_t colon = editor.rfind(':');
+  int port = 0;
+  try {
+    port = colon == std::string::npos ? 0 : std::stoi(editor.substr(colon + 1));
+  } catch (const std::exception&) {
+    port = 0;
+  }
+  if (colon == std::string::npos || colon == 0 || port < 1 || port > 65535) {
+    std::cerr << "roomcast-handheld: --editor must be HOST:PORT, got '" << editor << "'\n";
+    return 2;
+  }
+  opt.editor_host = editor.substr(0, colon);
+  opt.editor_port = static_cast<std::uint16_t>(port);
+  roomcast::initLogging("roomcast-handheld", log_level);
+  if (!buttons_script.empty()) {
+    try {
+      opt.script = roomcast::handheld::ButtonScript::load(buttons_script);
+    } catch (const std::exception& e) {
+      std::cerr << "roomcast-handheld: " << e.what() << "\n";
+      return 2;
+    }
+  }
+  roomcast::handheld::KeyButtons keys;
+  if (opt.script.empty() && !no_keys) {
+    keys.start();
+    if (isatty(STDIN_FILENO)) spdlog::info("keys: l/r/m toggle left/right/middle button, q quits");
+    opt.keys = [&keys] { return keys.buttons(); };
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  // 'q' on the keyboard stops like a signal.
+  std::atomic<bool> stop{false};
+  std::thread watcher([&] {
+    while (!stop) {
+      if (g_stop || keys.quitRequested()) stop = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  roomcast::handheld::HandheldRunner runner(opt);
+  const int rc = runner.run(stop);
+  stop = true;
+  watcher.join();
+  keys.stop();
+  return rc;
+}

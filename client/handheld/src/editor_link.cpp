@@ -1,0 +1,238 @@
+#include "roomcast/handheld/editor_link.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/clock.hpp"
+
+namespace roomcast::handheld {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+namespace v1 = roomcast::v1;
+
+namespace {
+const char* statusName(v1::HandheldStatus::State s) {
+  switch (s) {
+    case v1::HandheldStatus::STATE_CONTROLLING:
+      return "controlling the pointer";
+    case v1::HandheldStatus::STATE_WAITING:
+      return "waiting (another handheld has the pointer)";
+    case v1::HandheldStatus::STATE_REFUSED:
+      return "refused";
+    default:
+      return "unspecified";
+  }
+}
+}  // namespace
+
+EditorLink::EditorLink(asio::io_context& io, EditorLinkParams params)
+    : io_(io),
+      params_(std::move(params)),
+      resolver_(io),
+      socket_(io),
+      retry_timer_(io),
+      backoff_s_(params_.min_backoff_s) {}
+
+void EditorLink::start() {
+  asio::post(io_, [self = shared_from_this()] {
+    if (self->state_ == State::Idle) self->connect();
+  });
+}
+
+void EditorLink::stop() {
+  asio::post(io_, [self = shared_from_this()] {
+    if (self->state_ == State::Stopped) return;
+    self->state_ = State::Stopped;
+    boost::system::error_code ec;
+    self->retry_timer_.cancel();
+    self->resolver_.cancel();
+    self->socket_.shutdown(tcp::socket::shutdown_both, ec);
+    self->socket_.close(ec);
+    self->pending_ -= static_cast<int>(self->queue_.size());
+    self->queue_.clear();
+  });
+}
+
+bool EditorLink::idle() const {
+  return pending_.load() == 0 || state_ != State::Connected;
+}
+
+void EditorLink::connect() {
+  if (state_ == State::Stopped) return;
+  state_ = State::Connecting;
+  resolver_.async_resolve(
+      params_.host, std::to_string(params_.port),
+      [self = shared_from_this()](const boost::system::error_code& ec,
+                                  tcp::resolver::results_type results) {
+        if (self->state_ == State::Stopped) return;
+        if (ec) {
+          self->disconnect("cannot resolve " + self->params_.host + ": " + ec.message());
+          return;
+        }
+        asio::async_connect(self->socket_, results,
+                            [self](const boost::system::error_code& ec2, const tcp::endpoint&) {
+                              if (self->state_ == State::Stopped) return;
+                              if (ec2) {
+                                self->disconnect(ec2.message());
+                                return;
+                              }
+                              self->onConnected();
+                            });
+      });
+}
+
+void EditorLink::onConnected() {
+  boost::system::error_code ec;
+  socket_.set_option(tcp::no_delay(true), ec);
+  state_ = State::Connected;
+  ++connections_;
+  backoff_s_ = params_.min_backoff_s;
+  outage_logged_ = false;
+  decoder_ = FrameDecoder();
+  spdlog::info("connected to editor {}:{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
+               params_.host, params_.port, params_.hello.device_id(), params_.hello.mode(),
+               params_.hello.width_px(), params_.hello.height_px(), params_.hello.fps());
+  v1::Envelope env;
+  *env.mutable_handheld_hello() = params_.hello;
+  enqueue(encodeFrame(env), true);
+  readMore();
+}
+
+void EditorLink::disconnect(const std::string& why) {
+  if (state_ == State::Stopped) return;
+  const bool was_connected = state_ == State::Connected;
+  boost::system::error_code ec;
+  socket_.close(ec);
+  pending_ -= static_cast<int>(queue_.size());
+  dropped_ += queue_.size();
+  queue_.clear();
+  writing_ = false;
+  status_ = v1::HandheldStatus::STATE_UNSPECIFIED;
+  if (was_connected) {
+    spdlog::warn("editor {}:{} went away ({}); reconnecting", params_.host, params_.port, why);
+    backoff_s_ = params_.min_backoff_s;
+  } else if (!outage_logged_) {
+    spdlog::warn("editor {}:{} unreachable ({}); retrying with backoff up to {} s", params_.host,
+                 params_.port, why, params_.max_backoff_s);
+    outage_logged_ = true;
+  }
+  scheduleReconnect();
+}
+
+void EditorLink::scheduleReconnect() {
+  state_ = State::Connecting;
+  retry_timer_.expires_after(
+      std::chrono::microseconds(static_cast<std::int64_t>(backoff_s_ * 1e6)));
+  backoff_s_ = std::min(params_.max_backoff_s, backoff_s_ * 2.0);
+  retry_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+    if (ec || self->state_ == State::Stopped) return;  // operation_aborted: stopping
+    self->connect();
+  });
+}
+
+bool EditorLink::send(const v1::Envelope& envelope) {
+  if (state_ != State::Connected) {
+    ++dropped_;
+    return false;
+  }
+  std::string frame = encodeFrame(envelope);
+  ++pending_;
+  asio::post(io_, [self = shared_from_this(), f = std::move(frame)]() mutable {
+    if (self->state_ != State::Connected) {
+      --self->pending_;
+      ++self->dropped_;
+      return;
+    }
+    self->enqueue(std::move(f), false);
+  });
+  return true;
+}
+
+void EditorLink::enqueue(std::string frame, bool front) {
+  if (front) {
+    ++pending_;
+    queue_.push_front(std::move(frame));
+  } else {
+    queue_.push_back(std::move(frame));
+  }
+  // Keep the head (it may be in flight) and drop the oldest waiting vectors beyond the cap.
+  while (queue_.size() > params_.max_queued + 1) {
+    queue_.erase(queue_.begin() + 1);
+    --pending_;
+    ++dropped_;
+  }
+  writeNext();
+}
+
+void EditorLink::writeNext() {
+  if (writing_ || queue_.empty() || state_ != State::Connected) return;
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(queue_.front()),
+                    [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
+                      self->writing_ = false;
+                      if (self->state_ == State::Stopped) return;
+                      if (ec) {
+                        self->disconnect(ec.message());
+                        return;
+                      }
+                      self->queue_.pop_front();
+                      --self->pending_;
+                      ++self->sent_;
+                      self->writeNext();
+                    });
+}
+
+void EditorLink::readMore() {
+  socket_.async_read_some(
+      asio::buffer(read_buf_),
+      [self = shared_from_this()](const boost::system::error_code& ec, std::size_t n) {
+        if (self->state_ != State::Connected) return;
+        if (ec) {
+          self->disconnect(ec == asio::error::eof ? "connection closed" : ec.message());
+          return;
+        }
+        if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
+          self->disconnect("oversized frame from the editor");
+          return;
+        }
+        v1::Envelope env;
+        for (;;) {
+          const auto st = self->decoder_.next(env);
+          if (st == FrameDecoder::Status::NeedMore) break;
+          if (st == FrameDecoder::Status::Error) {
+            self->disconnect(std::string("bad frame from the editor: ") +
+                             std::string(frameErrorName(self->decoder_.error())));
+            return;
+          }
+          self->handle(env);
+        }
+        self->readMore();
+      });
+}
+
+void EditorLink::handle(const v1::Envelope& env) {
+  if (env.has_handheld_status()) {
+    const auto& st = env.handheld_status();
+    if (st.state() != status_.load()) {
+      spdlog::info("editor says: {}{}{} (injector {})", statusName(st.state()),
+                   st.message().empty() ? "" : ": ", st.message(),
+                   st.injector().empty() ? "none" : st.injector());
+    }
+    status_ = st.state();
+    if (on_status) on_status(st);
+  } else if (env.has_error()) {
+    spdlog::warn("editor reports error {}: {}", static_cast<int>(env.error().code()),
+                 env.error().message());
+  } else if (env.has_clock_ping()) {
+    v1::Envelope pong;
+    auto* p = pong.mutable_clock_pong();
+    p->set_id(env.clock_ping().id());
+    p->set_t0_us(env.clock_ping().t0_us());
+    p->set_t1_us(wallTimeUs());
+    p->set_t2_us(wallTimeUs());
+    ++pending_;
+    enqueue(encodeFrame(pong), false);
+  }
+}
+
+}  // namespace roomcast::handheld

@@ -1,0 +1,249 @@
+// The handheld as the editor sees it: a tiny loopback server (127.0.0.1, ephemeral port)
+// receives the hello and the motion vectors of a synthetic trajectory, answers with a
+// HandheldStatus, and later drops the connection to check that the handheld comes back.
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <boost/asio.hpp>
+
+#include "roomcast/common/framing.hpp"
+#include "roomcast/handheld/button_input.hpp"
+#include "roomcast/handheld/frame_source.hpp"
+#include "roomcast/handheld/handheld_runner.hpp"
+#include "roomcast/handheld/synthetic_source.hpp"
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+namespace v1 = roomcast::v1;
+namespace hh = roomcast::handheld;
+
+namespace {
+
+// Accepts sessions one after the other; each session reads frames until the peer closes or
+// `max_vectors` vectors arrived (then it closes, as an editor going away would).
+class LoopbackEditor {
+ public:
+  explicit LoopbackEditor(long max_vectors_per_session)
+      : acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)),
+        max_vectors_(max_vectors_per_session) {
+    thread_ = std::thread([this] { serve(); });
+  }
+  ~LoopbackEditor() {
+    // Closing an acceptor does not wake a thread blocked in accept(): connect once instead.
+    done_ = true;
+    boost::system::error_code ec;
+    tcp::socket wake(io_);
+    wake.connect(acceptor_.local_endpoint(), ec);
+    thread_.join();
+  }
+  std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+
+  struct Session {
+    v1::HandheldHello hello;
+    std::vector<v1::MotionVector> vectors;
+    bool hello_first = false;
+  };
+  std::vector<Session> sessions() {
+    std::lock_guard lock(mutex_);
+    return sessions_;
+  }
+
+ private:
+  void serve() {
+    while (!done_) {
+      tcp::socket sock(io_);
+      boost::system::error_code ec;
+      acceptor_.accept(sock, ec);
+      if (ec || done_) return;
+      {
+        std::lock_guard lock(mutex_);
+        sessions_.emplace_back();
+      }
+      roomcast::FrameDecoder dec;
+      std::array<char, 4096> buf{};
+      long vectors = 0;
+      bool first = true;
+      while (vectors < max_vectors_) {
+        const std::size_t n = sock.read_some(asio::buffer(buf), ec);
+        if (ec) break;
+        dec.feed(std::string_view(buf.data(), n));
+        v1::Envelope env;
+        while (dec.next(env) == roomcast::FrameDecoder::Status::Message) {
+          std::lock_guard lock(mutex_);
+          Session& s = sessions_.back();
+          if (env.has_handheld_hello()) {
+            s.hello = env.handheld_hello();
+            s.hello_first = first;
+            v1::Envelope st;
+            st.mutable_handheld_status()->set_state(v1::HandheldStatus::STATE_CONTROLLING);
+            st.mutable_handheld_status()->set_injector("none");
+            asio::write(sock, asio::buffer(roomcast::encodeFrame(st)), ec);
+          } else if (env.has_motion_vector()) {
+            s.vectors.push_back(env.motion_vector());
+            ++vectors;
+          }
+          first = false;
+        }
+      }
+      sock.close(ec);
+    }
+  }
+
+  asio::io_context io_;
+  tcp::acceptor acceptor_;
+  long max_vectors_;
+  std::atomic<bool> done_{false};
+  std::mutex mutex_;
+  std::vector<Session> sessions_;
+  std::thread thread_;
+};
+
+}  // namespace
+
+TEST(HandheldLoopback, StreamsTheSyntheticTrajectory) {
+  LoopbackEditor editor(1000000);
+  hh::HandheldOptions o;
+  o.editor_port = editor.port();
+  // A steady pan: the line trajectory at 5 px/frame turns only every 2*radius/speed frames.
+  o.source_uri = "synthetic:?trajectory=line&speed_px=5&radius_px=400&fps=200&frames=60&seed=3";
+  o.device_id = "test-handheld";
+  o.script = hh::ButtonScript::fromEntries({{0.1, hh::kButtonLeft}, {0.2, 0}});
+  std::atomic<bool> stop{false};
+  hh::HandheldRunner runner(o);
+  ASSERT_EQ(runner.run(stop), 0);
+  const auto sessions = editor.sessions();
+  ASSERT_GE(sessions.size(), 1u);
+  const auto& s = sessions.front();
+  EXPECT_TRUE(s.hello_first);
+  EXPECT_EQ(s.hello.device_id(), "test-handheld");
+  EXPECT_EQ(s.hello.mode(), "mouse");
+  EXPECT_EQ(s.hello.width_px(), 320u);
+  EXPECT_EQ(s.hello.height_px(), 240u);
+  EXPECT_FLOAT_EQ(s.hello.fps(), 200.0f);
+  // The first vectors may be sent before the connection is up (then dropped, not queued).
+  ASSERT_GE(s.vectors.size(), 40u);
+  int moving = 0, left_held = 0;
+  for (const auto& v : s.vectors) {
+    if (v.confidence() <= 0.0f) continue;  // first frame: no motion yet
+    ++moving;
+    EXPECT_NEAR(v.dx_px(), 5.0, 0.5) << "seq " << v.seq();  // content moves +x
+    EXPECT_NEAR(v.dy_px(), 0.0, 0.5) << "seq " << v.seq();
+    if (v.buttons() & hh::kButtonLeft) {
+      ++left_held;
+      EXPECT_GE(v.seq() / 200.0, 0.1 - 1e-9);
+      EXPECT_LT(v.seq() / 200.0, 0.2);
+    }
+  }
+  EXPECT_GE(moving, 39);
+  EXPECT_GE(left_held, 15);  // seq 20..39 at 200 fps
+  // Sequence numbers increase.
+  for (std::size_t i = 1; i < s.vectors.size(); ++i)
+    EXPECT_GT(s.vectors[i].seq(), s.vectors[i - 1].seq());
+}
+
+TEST(HandheldLoopback, CircleInRotationModeAndReconnect) {
+  // The editor drops each session after 30 vectors; the handheld must reconnect and say hello
+  // again on the new connection.
+  LoopbackEditor editor(30);
+  hh::HandheldOptions o;
+  o.editor_port = editor.port();
+  o.mode = "rotation";
+  o.source_uri = "synthetic:?trajectory=circle&speed_px=4&radius_px=40&fps=100&frames=150&seed=1";
+  o.motion.feature.min_variance = 30.0;
+  std::atomic<bool> stop{false};
+  hh::HandheldRunner runner(o);
+  ASSERT_EQ(runner.run(stop), 0);
+  const auto sessions = editor.sessions();
+  ASSERT_GE(sessions.size(), 2u);
+  for (const auto& s : sessions) {
+    EXPECT_TRUE(s.hello_first);
+    EXPECT_EQ(s.hello.mode(), "rotation");
+  }
+  // Circle: constant speed 4 px/frame, no rotation.
+  int checked = 0;
+  for (const auto& s : sessions) {
+    for (const auto& v : s.vectors) {
+      if (v.confidence() <= 0.0f) continue;
+      ++checked;
+      EXPECT_NEAR(std::hypot(v.dx_px(), v.dy_px()), 4.0, 0.5) << "seq " << v.seq();
+      EXPECT_NEAR(v.dtheta_rad(), 0.0, 0.01) << "seq " << v.seq();
+      EXPECT_EQ(v.rotation_level(), 0);
+    }
+  }
+  EXPECT_GE(checked, 50);
+  EXPECT_GE(runner.stats().connections, 2u);
+}
+
+TEST(HandheldLoopback, KeepsRetryingWhileTheEditorIsAbsent) {
+  // Port of a closed acceptor: nothing listens there.
+  std::uint16_t port = 0;
+  {
+    asio::io_context io;
+    tcp::acceptor a(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+    port = a.local_endpoint().port();
+  }
+  hh::HandheldOptions o;
+  o.editor_port = port;
+  o.source_uri = "synthetic:?fps=100&frames=30";
+  o.drain_s = 0.0;
+  std::atomic<bool> stop{false};
+  hh::HandheldRunner runner(o);
+  EXPECT_EQ(runner.run(stop), 0);
+  EXPECT_EQ(runner.stats().frames, 30);
+  EXPECT_EQ(runner.stats().sent, 0u);
+  EXPECT_EQ(runner.stats().dropped, 30u);
+}
+
+TEST(SyntheticSource, TruthMatchesTheEngine) {
+  std::string error;
+  auto src = hh::makeFrameSource(
+      "synthetic:?trajectory=rotate&rotation_deg=10&speed_px=2&realtime=0&frames=40", error);
+  ASSERT_TRUE(src) << error;
+  ASSERT_TRUE(src->open(error)) << error;
+  roomcast::motion::MotionParams p;
+  p.mode = roomcast::motion::MotionMode::Rotation;
+  roomcast::motion::MotionEngine engine(p);
+  hh::SourceFrame f;
+  int n = 0;
+  while (src->read(f)) {
+    const auto r = engine.step(f.gray);
+    if (!r.valid || !f.has_truth) continue;
+    ++n;
+    EXPECT_NEAR(r.dtheta, f.true_dtheta, 0.3 * 3.14159 / 180) << "frame " << f.index;
+    EXPECT_NEAR(r.dx, f.true_dx, 0.6) << "frame " << f.index;
+    EXPECT_NEAR(r.dy, f.true_dy, 0.6) << "frame " << f.index;
+  }
+  EXPECT_GE(n, 35);
+}
+
+TEST(FrameSource, RejectsBadUris) {
+  std::string error;
+  EXPECT_FALSE(hh::makeFrameSource("nothing", error));
+  EXPECT_FALSE(hh::makeFrameSource("ftp:x", error));
+  EXPECT_FALSE(hh::makeFrameSource("synthetic:?trajectory=zigzag", error));
+  EXPECT_FALSE(hh::makeFrameSource("synthetic:?speed_px=fast", error));
+  EXPECT_FALSE(hh::makeFrameSource("synthetic:?colour=red", error));
+  EXPECT_NE(error.find("colour"), std::string::npos);
+  auto v = hh::makeFrameSource("v4l2:/dev/video-not-there", error);
+  ASSERT_TRUE(v);
+  EXPECT_FALSE(v->open(error));
+  EXPECT_NE(error.find("no such device"), std::string::npos);
+}
+
+TEST(ButtonScript, ParsesNamesAndTimes) {
+  std::uint32_t m = 0;
+  EXPECT_TRUE(hh::parseButtons("left+right", m));
+  EXPECT_EQ(m, 3u);
+  EXPECT_TRUE(hh::parseButtons("none", m));
+  EXPECT_EQ(m, 0u);
+  EXPECT_FALSE(hh::parseButtons("jump", m));
+  const auto s = hh::ButtonScript::fromEntries({{1.0, 1}, {0.5, 4}, {2.0, 0}});
+  EXPECT_EQ(s.at(0.1), 0u);
+  EXPECT_EQ(s.at(0.7), 4u);
+  EXPECT_EQ(s.at(1.5), 1u);
+  EXPECT_EQ(s.at(9.0), 0u);
+}
