@@ -193,6 +193,7 @@ int main(int argc, char** argv) {
   };
   double shot_start_s = 0;
   std::vector<double> last_thumb(room.cameras.size(), -1e9);
+  std::vector<nlohmann::json> thumb_ellipse(room.cameras.size());
   nlohmann::json cuts = nlohmann::json::array();
   SeriesHistory rho_history;
   auto next = std::chrono::steady_clock::now();
@@ -241,6 +242,8 @@ int main(int argc, char** argv) {
         }
         if (thumb) {
           last_thumb[i] = t;
+          const Ellipse te = headIn(i, t, width, height);
+          thumb_ellipse[i] = {{"x_px", te.x}, {"y_px", te.y}, {"hx_px", te.hx}, {"hy_px", te.hy}};
           auto jpeg = std::make_shared<const std::string>(encodeJpeg(
               resizeToWidth(image, room.output.thumbnail_width_px), room.output.jpeg_quality));
           ++frames_encoded;
@@ -263,6 +266,7 @@ int main(int argc, char** argv) {
                           {"wide", camera.wide},
                           {"on_air", camera.id == on_air}};
       c["ellipse"] = {{"x_px", e.x}, {"y_px", e.y}, {"hx_px", e.hx}, {"hy_px", e.hy}};
+      c["thumbnail_ellipse"] = thumb_ellipse[i];
       rho_history.add(camera.id, capture_us, rho);
       c["rho_history"] = rho_history.toJson(camera.id);
       cameras.push_back(std::move(c));
