@@ -90,12 +90,14 @@ mouse:
   reject_wheel_steps: 50
   min_confidence: 0.0           # vectors below this confidence move nothing
 
-scene:                          # the synthetic classroom
+scene:                          # the synthetic classroom (roomcast-scene, the demo, the tests)
   width_px: 640
   height_px: 480
   fps: 30
-  duration_s: 20
-  noise_sigma: 3
-  distractor: true
-  occluder: true
+  duration_s: 20                # one loop of the lecturer's path; later frames repeat it
+  noise_sigma: 3                # Gaussian sensor noise, 8-bit levels
+  distractor: true              # a second, similar-looking person by the board
+  occluder: true                # a pillar, floor to ceiling
   room_size_m: [8, 6, 3]
+  pillar_xy_m: [1.85, 2.3]      # hides the head from cam2 for ~1.6 s early in the loop
+  pillar_radius_m: 0.17
