@@ -153,11 +153,12 @@ void drawPlot(const std::vector<double>& angles, const std::vector<double>& stan
   curve(compensated, cv::Scalar(40, 160, 40));
   cv::putText(img, "Face detection rate vs in-plane rotation (deg)", {L, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  cv::line(img, {W - 260, T + 20}, {W - 230, T + 20}, cv::Scalar(40, 40, 220), 2);
-  cv::putText(img, "standard Viola-Jones", {W - 222, T + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
+  const int lx = int(px(60)), ly = int(py(0.62));
+  cv::line(img, {lx, ly}, {lx + 30, ly}, cv::Scalar(40, 40, 220), 2);
+  cv::putText(img, "standard Viola-Jones", {lx + 38, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
               cv::LINE_AA);
-  cv::line(img, {W - 260, T + 42}, {W - 230, T + 42}, cv::Scalar(40, 160, 40), 2);
-  cv::putText(img, "IMU compensated", {W - 222, T + 47}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
+  cv::line(img, {lx, ly + 22}, {lx + 30, ly + 22}, cv::Scalar(40, 160, 40), 2);
+  cv::putText(img, "IMU compensated", {lx + 38, ly + 27}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
               cv::LINE_AA);
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write plot " + path);
 }
@@ -259,7 +260,7 @@ int run(const Options& o) {
   // --- cost at 320x240, all three in one run on the same frames
   std::vector<double> t_standard, t_compensated, t_brute;
   std::uniform_real_distribution<double> any_roll(-180, 180);
-  for (int rep = 0; rep < 3; ++rep) {
+  for (int rep = 0; rep < 2; ++rep) {
     for (const cv::Mat& f : timing_frames) {
       const double roll = any_roll(rng);
       cv::Matx23d warp;

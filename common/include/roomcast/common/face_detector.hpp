@@ -33,9 +33,10 @@ public:
     // The rotated canvas holds at most this many times the frame's pixels; a larger canvas
     // (oblique rolls) is scaled down to it, which bounds the cost at ~this ratio at the
     // price of faces close to min_face_px at oblique rolls.
-    double max_canvas_area_ratio = 1.15;
-    // Rolls smaller than this are not compensated (the cascade tolerates them).
-    double skip_below_deg = 3.0;
+    double max_canvas_area_ratio = 1.3;
+    // Rolls smaller than this are not compensated: the cascade itself tolerates about
+    // +-15 deg, and IMU noise around 0 must not make the upright case worse.
+    double skip_below_deg = 7.5;
   };
 
   UprightFaceDetector();
