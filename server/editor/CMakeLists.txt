@@ -13,16 +13,8 @@ endif()
 file(GLOB ROOMCAST_EDITOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_editor STATIC ${ROOMCAST_EDITOR_SOURCES})
 target_include_directories(roomcast_editor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(roomcast_editor PUBLIC roomcast_common)
-# The editor uses the tracking library for target-model files and their wire form only.
-if(TARGET roomcast_tracking)
-  target_link_libraries(roomcast_editor PUBLIC roomcast_tracking)
-  target_compile_definitions(roomcast_editor PUBLIC ROOMCAST_HAVE_TRACKING=1)
-endif()
-if(TARGET roomcast_input)
-  target_link_libraries(roomcast_editor PUBLIC roomcast_input)
-  target_compile_definitions(roomcast_editor PUBLIC ROOMCAST_HAVE_INPUT=1)
-endif()
+# Handhelds drive the mouse service; the core knows nothing of HTTP (the app wires it).
+target_link_libraries(roomcast_editor PUBLIC roomcast_common roomcast_input)
 set_target_properties(roomcast_editor PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")

@@ -156,6 +156,7 @@ std::string CameraRegistry::addReport(const std::string& id, const v1::TrackRepo
   }
   ++e->counters.reports;
   e->history.push_back(report);
+  if (e->history.back().camera_id().empty()) e->history.back().set_camera_id(id);
   while (e->history.size() > params_.history) e->history.pop_front();
   e->arrival_delay_us.push_back(now_us - report.capture_time_us());
   while (e->arrival_delay_us.size() > 30) e->arrival_delay_us.pop_front();

@@ -70,13 +70,25 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     return best;
   };
 
+  auto anyOnline = [&] {
+    return std::any_of(ids_.begin(), ids_.end(),
+                       [&](const auto& id) { return tracks_.at(id).online; });
+  };
+
   if (on_air_.empty()) {
     const std::string best = bestTracking(false);
     if (!best.empty())
       return makeCut(now_us, best,
                      fmt::format("first shot: {} tracks with the best front rho {:.3f}", best,
                                  tracks_.at(best).rho));
-    return makeCut(now_us, wide_, fmt::format("first shot: nobody tracks, wide camera {}", wide_));
+    if (tracks_.at(wide_).online || !anyOnline())
+      return makeCut(now_us, wide_,
+                     fmt::format("first shot: nobody tracks, wide camera {}", wide_));
+    const std::string first = *std::find_if(ids_.begin(), ids_.end(),
+                                            [&](const auto& id) { return tracks_.at(id).online; });
+    return makeCut(now_us, first,
+                   fmt::format("first shot: nobody tracks and the wide camera {} is offline: {}",
+                               wide_, first));
   }
 
   const Track& on = tracks_.at(on_air_);

@@ -157,3 +157,9 @@ TEST(Director, IgnoresCamerasNotInTheRoom) {
   d.update(0, {view("cam1", false, 0), view("intruder", true, 1.0)});
   EXPECT_EQ(d.onAir(), "cam1");
 }
+
+TEST(Director, FirstShotAvoidsAnOfflineWideCamera) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  d.update(0, {view("cam2", false, 0.2), view("cam3", false, 0.1)});  // cam1 (wide) offline
+  EXPECT_EQ(d.onAir(), "cam2");
+}

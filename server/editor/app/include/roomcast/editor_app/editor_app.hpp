@@ -1,0 +1,98 @@
+#pragma once
+// EditorApp: the whole editor in one object, as the roomcast-editor program and the
+// in-process evaluation run it. It wires the EditorCore (ingest, director, epipolar
+// coordinator, programme) to its Asio Server on editor.listen, the HTTP output
+// (roomcast_http: FrameHub, HttpServer on editor.http, Recorder when recording.enabled) and
+// the mouse service (roomcast_input). Full frames of a camera are published to its FrameHub
+// stream, thumbnails to its thumbnail stream, the programme to "programme"; the FrameHub's
+// viewer counts turn into StreamControl for the workers.
+//
+// Threads: one io thread for the workers' and handhelds' sessions (the core runs there),
+// the HTTP server's own thread(s), the recorder's thread. Lifecycle: construct (stores the
+// room and options, loads the target models: throws std::runtime_error naming a bad model
+// file), start() binds and starts the threads (returns "" or a one-line error, e.g.
+// "127.0.0.1:7700: Address already in use"), wait() blocks until stop() or a signal,
+// stop() closes every session and joins (safe twice; the destructor calls it).
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>  // Boost 1.74 asio/awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/editor/editor_core.hpp"
+#include "roomcast/editor/server.hpp"
+#include "roomcast/editor_app/target_models.hpp"
+#include "roomcast/http/frame_hub.hpp"
+#include "roomcast/http/http_server.hpp"
+#include "roomcast/http/prometheus_text.hpp"
+#include "roomcast/http/recorder.hpp"
+#include "roomcast/input/mouse_service.hpp"
+
+namespace roomcast::editor_app {
+
+class EditorApp {
+ public:
+  struct Options {
+    std::string models_file;         // overrides tracker.models
+    std::uint64_t enrol_seed = 1;    // synthetic rooms without models
+    bool http = true;                // serve editor.http
+    std::optional<int> listen_port;  // overrides editor.listen's port (0 = any free)
+    std::optional<int> http_port;    // overrides editor.http's port (0 = any free)
+    std::string injector;            // overrides mouse.injector ("" = the room's)
+    std::optional<bool> recording;   // overrides recording.enabled
+    bool handle_signals = false;     // SIGINT/SIGTERM stop the editor
+    // Observers for evaluation tools (called on the io thread with the core's lock held).
+    std::function<void(const editor::ProgrammeFrame&, std::int64_t out_us)> on_programme;
+    std::function<void(const roomcast::v1::TrackReport&)> on_report;
+  };
+
+  EditorApp(RoomConfig room, Options options);
+  ~EditorApp();
+  EditorApp(const EditorApp&) = delete;
+  EditorApp& operator=(const EditorApp&) = delete;
+
+  std::string start();
+  void wait();
+  void stop();
+
+  int port() const;      // the workers' port
+  int httpPort() const;  // 0 without HTTP
+  editor::EditorCore& core() { return *core_; }
+  http::FrameHub& hub() { return hub_; }
+  const http::HttpServer* httpServer() const { return http_.get(); }
+  const ModelsLoaded& models() const { return models_; }
+  const RoomConfig& room() const { return room_; }
+
+  // The editor's roomcast_* metrics (the HTTP output adds its own).
+  void appendMetrics(http::PrometheusText& text) const;
+
+ private:
+  RoomConfig room_;
+  Options options_;
+  ModelsLoaded models_;
+  http::FrameHub hub_;
+  std::unique_ptr<input::MouseService> mouse_;
+  std::unique_ptr<editor::EditorCore> core_;
+  boost::asio::io_context io_;
+  std::unique_ptr<editor::Server> server_;
+  std::unique_ptr<http::HttpServer> http_;
+  std::unique_ptr<http::Recorder> recorder_;
+  http::Histogram latency_{http::Histogram::latencyBoundsS()};
+  std::atomic<std::uint64_t> programme_frames_{0};
+  std::thread io_thread_;
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+  bool stop_requested_ = false;
+  bool started_ = false, stopped_ = false;
+};
+
+}  // namespace roomcast::editor_app

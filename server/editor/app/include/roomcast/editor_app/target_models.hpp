@@ -1,0 +1,39 @@
+#pragma once
+// Where the editor's target models come from. A room file names its model file under
+// tracker.models (written by roomcast-enroll); its models go to every worker. A synthetic
+// room (every camera placed by `pose:`, none calibrated from a file) without a model file is
+// enrolled automatically from the synthetic classroom's ground truth, the way
+// roomcast-enroll would from a ground-truth file: front, side and back views averaged over
+// several frames where the head is fully visible. So `roomcast-editor --config
+// config/classroom.yaml` (and the demo) track without a separate enrolment step.
+// Throws std::runtime_error naming the model file when it cannot be read.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <roomcast/proto/roomcast.pb.h>
+
+#include "roomcast/common/room_config.hpp"
+
+namespace roomcast::editor_app {
+
+struct ModelsLoaded {
+  std::vector<roomcast::v1::TargetModel> models;
+  std::string origin;  // the file, "synthetic ground truth (seed S)", or "none"
+};
+
+// True when every camera is a synthetic one (a pose, no calibration file).
+bool isSyntheticRoom(const RoomConfig& room);
+
+// `override_file` (the --models option) wins over tracker.models.
+ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& override_file = "",
+                              std::uint64_t enrol_seed = 1);
+
+// Enrolment from the synthetic scene's ground truth (front/side/back, each averaged over up
+// to `per_view` frames). Empty when the scene never shows a view.
+std::vector<roomcast::v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room,
+                                                               std::uint64_t seed,
+                                                               int per_view = 6);
+
+}  // namespace roomcast::editor_app

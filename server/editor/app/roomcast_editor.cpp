@@ -1,0 +1,64 @@
+// roomcast-editor: the virtual editor. Serves the room's workers and handhelds on
+// editor.listen and the dashboard, streams and API on editor.http; runs until SIGINT/SIGTERM.
+#include <iostream>
+#include <string>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "roomcast/common/log.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/yaml_reader.hpp"
+#include "roomcast/editor_app/editor_app.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "The roomcast editor: collects every camera worker's tracking, picks the best view, "
+      "helps lost cameras through epipolar geometry, serves the edited programme (MJPEG), "
+      "the dashboard and the API, and moves the pointer for handhelds"};
+  std::string config_path, models_file, injector, log_level = "info";
+  app.add_option("--config", config_path, "room file (YAML)")->required()->check(CLI::ExistingFile);
+  app.add_option("--models", models_file,
+                 "target-model file (roomcast-enroll); default: tracker.models, or for a synthetic "
+                 "room enrolment from the scene's ground truth")
+      ->check(CLI::ExistingFile);
+  app.add_option("--injector", injector,
+                 "pointer injector: auto, uinput, xtest, none (default: mouse.injector)")
+      ->check(CLI::IsMember({"auto", "uinput", "xtest", "none"}));
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "roomcast-editor: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  roomcast::initLogging("roomcast-editor", log_level);
+
+  roomcast::RoomConfig room;
+  try {
+    room = roomcast::loadRoomConfig(config_path);
+  } catch (const roomcast::ConfigError& e) {
+    std::cerr << "roomcast-editor: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    roomcast::editor_app::EditorApp::Options options;
+    options.models_file = models_file;
+    options.injector = injector;
+    options.handle_signals = true;
+    roomcast::editor_app::EditorApp editor(room, options);
+    if (auto err = editor.start(); !err.empty()) {
+      std::cerr << "roomcast-editor: " << err << "\n";
+      return 1;
+    }
+    editor.wait();
+    editor.stop();
+  } catch (const std::exception& e) {
+    // A calibration or model file named in the room file that cannot be read.
+    std::cerr << "roomcast-editor: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}

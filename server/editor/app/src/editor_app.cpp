@@ -1,0 +1,202 @@
+#include "roomcast/editor_app/editor_app.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/clock.hpp"
+#include "roomcast/input/pointer_injector.hpp"
+
+namespace roomcast::editor_app {
+
+namespace asio = boost::asio;
+
+EditorApp::EditorApp(RoomConfig room, Options options)
+    : room_(std::move(room)), options_(std::move(options)) {
+  models_ = loadTargetModels(room_, options_.models_file, options_.enrol_seed);
+  if (models_.models.empty())
+    spdlog::warn(
+        "No target models for room {} ({}): workers will not track until tracker.models "
+        "names a file written by roomcast-enroll",
+        room_.name, models_.origin);
+  else {
+    std::string views;
+    for (const auto& m : models_.models) views += (views.empty() ? "" : ", ") + m.view();
+    spdlog::info("Target models {} from {}", views, models_.origin);
+  }
+  const std::string kind = options_.injector.empty() ? room_.mouse.injector : options_.injector;
+  auto injector = input::makeInjector(kind);
+  if (!injector)
+    throw std::runtime_error("mouse.injector: cannot open the '" + kind + "' pointer injector");
+  mouse_ = std::make_unique<input::MouseService>(
+      input::MouseService::Params::fromConfig(room_.mouse), std::move(injector));
+
+  editor::EditorOutputs out;
+  out.programme = [this](const editor::ProgrammeFrame& f) {
+    hub_.publish(http::kProgrammeStream, f.jpeg, f.capture_time_us);
+    const std::int64_t out_us = wallTimeUs();
+    latency_.observe(static_cast<double>(out_us - f.capture_time_us) * 1e-6);
+    programme_frames_.fetch_add(1);
+    if (options_.on_programme) options_.on_programme(f, out_us);
+  };
+  out.report = options_.on_report;
+  out.camera_full = [this](const std::string& cam, const editor::JpegFrame& f) {
+    hub_.publish(http::cameraStream(cam), f.jpeg, f.capture_time_us);
+  };
+  out.camera_thumbnail = [this](const std::string& cam, const editor::JpegFrame& f) {
+    hub_.publish(http::thumbnailStream(cam), f.jpeg, f.capture_time_us);
+  };
+  out.viewers = [this](const std::string& cam) { return hub_.consumers(http::cameraStream(cam)); };
+  core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get());
+
+  // Viewers come and go on HTTP threads: hand the change to the io thread, where the core
+  // turns it into StreamControl.
+  hub_.setConsumersObserver([this](const std::string& stream, int) {
+    if (stream == http::kProgrammeStream) return;
+    asio::post(io_, [this] { core_->viewersChanged(wallTimeUs()); });
+  });
+}
+
+EditorApp::~EditorApp() {
+  stop();
+}
+
+std::string EditorApp::start() {
+  if (started_) return "already started";
+  editor::Server::Options so = editor::Server::optionsFrom(room_);
+  if (options_.listen_port) so.port = static_cast<std::uint16_t>(*options_.listen_port);
+  so.handle_signals = options_.handle_signals;
+  server_ = std::make_unique<editor::Server>(io_, *core_, so);
+  server_->on_signal = [this](int) {
+    std::lock_guard lock(stop_mutex_);
+    stop_requested_ = true;
+    stop_cv_.notify_all();
+  };
+  if (auto ec = server_->listen())
+    return fmt::format("editor.listen {}:{}: {}", so.host, so.port, ec.message());
+
+  if (options_.http) {
+    http::HttpServer::Options ho = http::HttpServer::optionsFrom(room_);
+    if (options_.http_port) ho.port = *options_.http_port;
+    http::HttpCallbacks callbacks;
+    callbacks.state = [this] {
+      nlohmann::json state = core_->stateJson(wallTimeUs());
+      if (recorder_) {
+        const auto rs = recorder_->stats();
+        state["recording"] = {{"recording", rs.recording},
+                              {"segment", rs.current_segment},
+                              {"last_closed", rs.last_closed_segment},
+                              {"segments_closed", rs.segments_closed}};
+      }
+      return state;
+    };
+    callbacks.metrics = [this](http::PrometheusText& text) {
+      appendMetrics(text);
+      if (recorder_) recorder_->appendMetrics(text);
+    };
+    http_ = std::make_unique<http::HttpServer>(ho, hub_, std::move(callbacks));
+    if (auto ec = http_->start())
+      return fmt::format("editor.http {}:{}: {}", ho.host, ho.port, ec.message());
+  }
+  if (options_.recording.value_or(room_.recording.enabled)) {
+    recorder_ = std::make_unique<http::Recorder>(http::Recorder::optionsFrom(room_), hub_);
+    if (int rc = recorder_->start(); rc < 0)
+      return fmt::format("recording.dir {}: {}", room_.recording.dir, std::strerror(-rc));
+  }
+  server_->start();
+  io_thread_ = std::thread([this] {
+    auto guard = asio::make_work_guard(io_);
+    io_.run();
+  });
+  started_ = true;
+  spdlog::info(
+      "Editor for room {} listening for workers and handhelds on {}:{}{}", room_.name, so.host,
+      server_->port(),
+      http_ ? fmt::format(", dashboard at http://{}:{}/", http_->host(), http_->port()) : "");
+  return {};
+}
+
+void EditorApp::wait() {
+  std::unique_lock lock(stop_mutex_);
+  stop_cv_.wait(lock, [this] { return stop_requested_; });
+}
+
+void EditorApp::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  {
+    std::lock_guard lock(stop_mutex_);
+    stop_requested_ = true;
+    stop_cv_.notify_all();
+  }
+  if (started_) {
+    server_->stop();
+    // Give the sessions a moment to close (their close handlers run on the io thread).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (server_->sessions() > 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    io_.stop();
+    if (io_thread_.joinable()) io_thread_.join();
+  }
+  if (recorder_) recorder_->stop();
+  if (http_) http_->stop();
+  if (started_) spdlog::info("Editor for room {} stopped", room_.name);
+}
+
+int EditorApp::port() const {
+  return server_ ? server_->port() : 0;
+}
+int EditorApp::httpPort() const {
+  return http_ ? http_->port() : 0;
+}
+
+void EditorApp::appendMetrics(http::PrometheusText& text) const {
+  const std::int64_t now = wallTimeUs();
+  const auto counters = core_->counters();
+  for (const auto& m : core_->cameraMetrics(now)) {
+    const http::Labels cam{{"camera", m.id}};
+    text.gauge("roomcast_camera_up", "1 when the camera's worker is online or degraded",
+               m.state == editor::CameraState::Offline ? 0 : 1, cam);
+    text.gauge("roomcast_camera_degraded", "1 when the camera is degraded (late, lossy, slow)",
+               m.state == editor::CameraState::Degraded ? 1 : 0, cam);
+    text.gauge("roomcast_camera_fps", "Measured report rate per camera", m.fps, cam);
+    text.gauge("roomcast_camera_tracking", "1 while the camera's tracker reports tracking",
+               m.status == v1::TRACK_STATUS_TRACKING ? 1 : 0, cam);
+    text.gauge("roomcast_camera_rho_front", "Bhattacharyya coefficient of E[S] vs the front model",
+               m.rho_front, cam);
+    text.gauge("roomcast_camera_full_frames", "1 while the camera is asked for full frames",
+               m.full_frames ? 1 : 0, cam);
+    text.counter("roomcast_reports_total", "Track reports accepted",
+                 static_cast<double>(m.counters.reports), cam);
+    text.counter("roomcast_reports_rejected_total", "Reports and frames rejected for bad values",
+                 static_cast<double>(m.counters.reports_rejected + m.counters.frames_rejected),
+                 cam);
+    text.counter("roomcast_frames_total", "Frames received",
+                 static_cast<double>(m.counters.thumbnails),
+                 {{"camera", m.id}, {"kind", "thumbnail"}});
+    text.counter("roomcast_frames_total", "Frames received",
+                 static_cast<double>(m.counters.full_frames), {{"camera", m.id}, {"kind", "full"}});
+    text.counter("roomcast_hints_total", "Re-initialisation hints sent",
+                 static_cast<double>(m.counters.hints_sent), cam);
+  }
+  text.counter("roomcast_programme_frames_total", "Programme frames published",
+               static_cast<double>(programme_frames_.load()));
+  text.histogram("roomcast_programme_latency_seconds", "Capture to programme frame out",
+                 latency_.snapshot());
+  text.counter("roomcast_cuts_total", "Cuts made by the director",
+               static_cast<double>(core_->cuts().size()));
+  text.counter("roomcast_ingress_bytes_total", "Bytes received from workers and handhelds",
+               static_cast<double>(counters.ingress_bytes));
+  text.gauge("roomcast_ingress_bytes_per_second", "Ingress rate over the last seconds",
+             core_->ingressBytesPerS());
+  text.counter("roomcast_protocol_errors_total", "Connections closed for a protocol error",
+               static_cast<double>(counters.protocol_errors));
+  text.counter("roomcast_handshake_timeouts_total", "Connections closed without a hello",
+               static_cast<double>(counters.handshake_timeouts));
+  text.counter("roomcast_motion_vectors_total", "Motion vectors received from handhelds",
+               static_cast<double>(counters.motion_vectors));
+}
+
+}  // namespace roomcast::editor_app

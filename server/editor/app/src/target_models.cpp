@@ -1,0 +1,90 @@
+#include "roomcast/editor_app/target_models.hpp"
+
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/tracking/model_file.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/target_model.hpp"
+
+namespace roomcast::editor_app {
+
+namespace tracking = roomcast::tracking;
+
+bool isSyntheticRoom(const RoomConfig& room) {
+  if (room.cameras.empty()) return false;
+  for (const auto& c : room.cameras)
+    if (!c.pose || !c.calibration.empty()) return false;
+  return true;
+}
+
+std::vector<v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room, std::uint64_t seed,
+                                                     int per_view) {
+  const SyntheticScene scene(room, seed);
+  const tracking::HistogramLayout layout = tracking::paramsFromSection(room.tracker).layout;
+  // Views by the angle between the face's direction and the camera (0 = frontal).
+  struct View {
+    const char* name;
+    double min_deg, max_deg;
+  };
+  const View views[] = {{"front", 0, 20}, {"side", 75, 105}, {"back", 160, 180}};
+  std::map<std::string, std::vector<tracking::TargetModel>> enrolled;
+  cv::Mat image;
+  const std::int64_t frames = scene.frameCount();
+  const std::int64_t step = std::max<std::int64_t>(1, frames / 200);
+  for (std::int64_t f = 0; f < frames; f += step) {
+    const SceneTruth truth = scene.truth(f);
+    for (std::size_t ci = 0; ci < truth.cameras.size(); ++ci) {
+      const CameraTruth& ct = truth.cameras[ci];
+      if (ct.visible_fraction < 0.98 || ct.hx_px < 6 || ct.hy_px < 6) continue;
+      for (const auto& v : views) {
+        if (ct.face_angle_deg < v.min_deg || ct.face_angle_deg > v.max_deg) continue;
+        if (std::string(v.name) == "front" && !ct.face_visible) continue;
+        auto& list = enrolled[v.name];
+        if (static_cast<int>(list.size()) >= per_view) continue;
+        scene.render(f, static_cast<int>(ci), image);
+        tracking::TargetModel m;
+        if (tracking::makeTargetModel(
+                v.name, image, tracking::Ellipse{ct.x_px, ct.y_px, ct.hx_px, ct.hy_px}, layout, m))
+          list.push_back(std::move(m));
+      }
+    }
+  }
+  std::vector<v1::TargetModel> out;
+  for (const auto& v : views) {
+    auto it = enrolled.find(v.name);
+    if (it == enrolled.end() || it->second.empty()) continue;
+    out.push_back(tracking::toProto(tracking::averageModels(it->second)));
+  }
+  return out;
+}
+
+ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& override_file,
+                              std::uint64_t enrol_seed) {
+  ModelsLoaded loaded;
+  const std::string file = !override_file.empty() ? override_file : room.tracker.models;
+  if (!file.empty()) {
+    std::vector<tracking::TargetModel> models;
+    try {
+      models = tracking::loadModelFile(file);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(e.what());
+    }
+    for (const auto& m : models) loaded.models.push_back(tracking::toProto(m));
+    loaded.origin = file;
+    return loaded;
+  }
+  if (isSyntheticRoom(room)) {
+    loaded.models = enrolFromSyntheticScene(room, enrol_seed);
+    loaded.origin = "synthetic ground truth (seed " + std::to_string(enrol_seed) + ")";
+    return loaded;
+  }
+  loaded.origin = "none";
+  return loaded;
+}
+
+}  // namespace roomcast::editor_app

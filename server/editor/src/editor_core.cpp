@@ -1,0 +1,733 @@
+#include "roomcast/editor/editor_core.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/clock.hpp"
+
+namespace roomcast::editor {
+
+namespace v1 = roomcast::v1;
+
+namespace {
+
+constexpr double kHistoryHz = 4.0;       // rho samples per second for the dashboard plot
+constexpr double kHistoryS = 60.0;       // the plot's time span
+constexpr double kIngressWindowS = 5.0;  // ingress rate averaged over this
+constexpr std::int64_t kHandoverMaxAgeUs = 500'000;  // an older full frame is not "feeding"
+
+DirectorParams directorParams(const RoomConfig& room) {
+  DirectorParams p;
+  p.min_shot_s = room.director.min_shot_s;
+  p.switch_margin = room.director.switch_margin;
+  p.switch_hold_s = room.director.switch_hold_s;
+  p.lost_grace_s = room.director.lost_grace_s;
+  p.wide_camera = room.director.wide_camera;
+  if (p.wide_camera.empty())
+    for (const auto& c : room.cameras)
+      if (c.wide) {
+        p.wide_camera = c.id;
+        break;
+      }
+  return p;
+}
+
+EpipolarParams epipolarParams(const RoomConfig& room) {
+  EpipolarParams p;
+  p.enabled = room.epipolar.enabled;
+  p.hint_rate_hz = room.epipolar.hint_rate_hz;
+  p.line_sigma_px = room.epipolar.line_sigma_px;
+  p.hint_fraction = room.epipolar.hint_fraction;
+  return p;
+}
+
+std::vector<std::string> cameraIds(const RoomConfig& room) {
+  std::vector<std::string> ids;
+  for (const auto& c : room.cameras) ids.push_back(c.id);
+  return ids;
+}
+
+std::vector<CameraModel> cameraModels(const RoomConfig& room) {
+  std::vector<CameraModel> models;
+  for (const auto& c : room.cameras) {
+    CameraModel m = cameraModel(room, c);
+    m.id = c.id;
+    models.push_back(std::move(m));
+  }
+  return models;
+}
+
+// rho of E[S] against the front model ("front"; else the first model).
+double frontRho(const v1::TrackReport& r) {
+  for (const auto& s : r.scores())
+    if (s.view() == "front") return s.rho();
+  return r.scores_size() > 0 ? r.scores(0).rho() : 0.0;
+}
+
+const char* bodyName(v1::Envelope::BodyCase c) {
+  const auto* field = v1::Envelope::descriptor()->FindFieldByNumber(static_cast<int>(c));
+  return field ? field->name().c_str() : "empty";
+}
+
+const char* statusName(v1::TrackStatus s) {
+  switch (s) {
+    case v1::TRACK_STATUS_SEARCHING:
+      return "searching";
+    case v1::TRACK_STATUS_TRACKING:
+      return "tracking";
+    case v1::TRACK_STATUS_LOST:
+      return "lost";
+    default:
+      return "unknown";
+  }
+}
+
+}  // namespace
+
+EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> models,
+                       EditorOutputs outputs, input::MouseService* mouse)
+    : room_(room),
+      models_(std::move(models)),
+      outputs_(std::move(outputs)),
+      mouse_(mouse),
+      registry_(CameraRegistry::Params{}, cameraIds(room)),
+      director_(directorParams(room), cameraIds(room)),
+      coordinator_(epipolarParams(room), cameraModels(room)),
+      programme_(room.output) {
+  for (const auto& c : room_.cameras) {
+    CameraModel m = cameraModel(room_, c);  // throws naming the calibration file
+    m.id = c.id;
+    calibration_yaml_[c.id] = cameraToYaml(m);
+    camera_models_[c.id] = std::move(m);
+  }
+  if (mouse_) {
+    // Called synchronously from inside MouseService calls, which the core makes with its
+    // mutex held on its own thread: queue, and send after the call (flushHandheldStatus).
+    mouse_->setStatusListener([this](input::SessionId id, const v1::HandheldStatus& status) {
+      pending_handheld_status_.emplace_back(id, status);
+    });
+  }
+}
+
+EditorCore::~EditorCore() {
+  if (mouse_) mouse_->setStatusListener({});
+}
+
+void EditorCore::onConnect(PeerId id, PeerLink link, const std::string& address,
+                           std::int64_t now_us) {
+  std::lock_guard lock(mutex_);
+  Peer& peer = peers_[id];
+  peer.link = std::move(link);
+  peer.address = address;
+  peer.connected_us = now_us;
+  ++counters_.peers_accepted;
+  spdlog::debug("Connection {} from {}: waiting for its hello", id, address);
+}
+
+void EditorCore::protocolError(PeerId id, Peer& peer, v1::Error::Code code,
+                               const std::string& message) {
+  ++counters_.protocol_errors;
+  spdlog::warn("Closing connection {} from {}{}: {}", id, peer.address,
+               peer.camera_id.empty() ? "" : " (" + peer.camera_id + ")", message);
+  v1::Envelope env;
+  env.mutable_error()->set_code(code);
+  env.mutable_error()->set_message(message);
+  if (peer.link.send) peer.link.send(env, false);
+  peer.closing = true;
+  if (peer.link.close) peer.link.close(message);
+}
+
+void EditorCore::rejectValue(Peer& peer, const std::string& what, const std::string& why) {
+  ++counters_.rejected_values;
+  // One line for the first rejection, then one per hundred: a broken worker must not
+  // flood the log.
+  if (counters_.rejected_values % 100 == 1)
+    spdlog::warn("Rejected {} from {} ({}): {}; ignored ({} rejected so far)", what,
+                 peer.camera_id.empty() ? peer.address : peer.camera_id, peer.address, why,
+                 counters_.rejected_values);
+}
+
+void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_us) {
+  std::lock_guard lock(mutex_);
+  auto it = peers_.find(id);
+  if (it == peers_.end() || it->second.closing) return;
+  Peer& peer = it->second;
+  using B = v1::Envelope::BodyCase;
+  const B body = env.body_case();
+  const bool worker = peer.role == Role::Worker, handheld = peer.role == Role::Handheld;
+  switch (body) {
+    case B::BODY_NOT_SET:  // keep-alive
+      return;
+    case B::kClockPing: {
+      v1::Envelope pong;
+      auto* p = pong.mutable_clock_pong();
+      p->set_id(env.clock_ping().id());
+      p->set_t0_us(env.clock_ping().t0_us());
+      p->set_t1_us(now_us);
+      p->set_t2_us(now_us);
+      ++counters_.clock_pongs;
+      if (peer.link.send) peer.link.send(pong, false);
+      return;
+    }
+    case B::kClockPong:
+      return;  // the editor sends no pings of its own
+    case B::kError:
+      spdlog::warn("Connection {} from {} reports an error: {} ({})", id, peer.address,
+                   env.error().message(), v1::Error::Code_Name(env.error().code()));
+      return;
+    case B::kWorkerHello:
+      if (peer.role != Role::Unknown)
+        return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                             "second hello on one connection");
+      return handleWorkerHello(id, peer, env.worker_hello(), now_us);
+    case B::kHandheldHello:
+      if (peer.role != Role::Unknown)
+        return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                             "second hello on one connection");
+      return handleHandheldHello(id, peer, env.handheld_hello(), now_us);
+    case B::kTrackReport:
+      if (!worker) break;
+      return handleReport(peer, env.track_report(), now_us);
+    case B::kFrame:
+      if (!worker) break;
+      return handleFrame(peer, env.frame(), now_us);
+    case B::kCameraStatus: {
+      if (!worker) break;
+      const auto& st = env.camera_status();
+      if (!st.camera_id().empty() && st.camera_id() != peer.camera_id)
+        return rejectValue(peer, "camera status", "for another camera '" + st.camera_id() + "'");
+      const auto* before = registry_.entry(peer.camera_id);
+      const auto old_state = before && before->worker_status ? before->worker_status->state()
+                                                             : v1::SOURCE_STATE_UNSPECIFIED;
+      if (auto err = registry_.addStatus(peer.camera_id, st); !err.empty())
+        return rejectValue(peer, "camera status", err);
+      if (st.state() != old_state)
+        spdlog::info("Camera {} source is {}{}", peer.camera_id,
+                     v1::SourceState_Name(st.state()).substr(13),
+                     st.reason().empty() ? "" : ": " + st.reason());
+      return;
+    }
+    case B::kMotionVector:
+      if (!handheld) break;
+      ++counters_.motion_vectors;
+      if (mouse_) {
+        const auto result = mouse_->onMotion(id, env.motion_vector(), monotonicUs());
+        if (result == input::MouseService::MotionResult::Rejected) ++counters_.rejected_values;
+        flushHandheldStatus();
+      }
+      return;
+    case B::kImuSample:
+    case B::kFaceObservation:
+      if (!handheld) break;
+      return;  // accepted; the pointer uses motion vectors only
+    case B::kAuthResponse:
+      return protocolError(id, peer, v1::Error::ERROR_AUTH,
+                           "this editor has no room secret configured (editor.secret_file): "
+                           "connect without authentication");
+    case B::kPairRequest:
+      return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                           "pairing is not offered by this editor");
+    default:
+      return protocolError(
+          id, peer, v1::Error::ERROR_UNEXPECTED,
+          fmt::format("{} goes from the editor to peers, not back", bodyName(body)));
+  }
+  protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                fmt::format("{} before {}", bodyName(body),
+                            peer.role == Role::Unknown ? "a hello" : "the right hello"));
+}
+
+v1::WorkerConfig EditorCore::workerConfig(const std::string& camera_id) const {
+  v1::WorkerConfig cfg;
+  cfg.set_camera_id(camera_id);
+  cfg.set_calibration_yaml(calibration_yaml_.at(camera_id));
+  const TrackerSection& t = room_.tracker;
+  auto* p = cfg.mutable_tracker();
+  p->set_num_particles(static_cast<std::uint32_t>(t.num_particles));
+  p->set_weight_sigma(static_cast<float>(t.weight_sigma));
+  p->set_noise_position_px(static_cast<float>(t.noise_position_px));
+  p->set_noise_velocity_px(static_cast<float>(t.noise_velocity_px));
+  p->set_noise_axes_px(static_cast<float>(t.noise_axes_px));
+  p->set_noise_scale_rate(static_cast<float>(t.noise_scale_rate));
+  p->set_kickoff_fraction(static_cast<float>(t.kickoff_fraction));
+  p->set_appearance_k_sigma(static_cast<float>(t.appearance_k_sigma));
+  p->set_bins_per_channel(static_cast<std::uint32_t>(t.bins_per_channel));
+  p->set_adapt_alpha(static_cast<float>(t.adapt_alpha));
+  p->set_adapt_min_rho(static_cast<float>(t.adapt_min_rho));
+  p->set_adapt_front(t.adapt_front);
+  p->set_similarity_smoothing(static_cast<float>(t.similarity_smoothing));
+  p->set_color_space(t.color_space);
+  for (const auto& m : models_) *cfg.add_models() = m;
+  cfg.set_thumbnail_width_px(static_cast<std::uint32_t>(room_.output.thumbnail_width_px));
+  cfg.set_thumbnail_fps(static_cast<float>(room_.output.thumbnail_fps));
+  cfg.set_jpeg_quality(static_cast<std::uint32_t>(room_.output.jpeg_quality));
+  cfg.set_report_hypotheses(5);
+  return cfg;
+}
+
+void EditorCore::handleWorkerHello(PeerId id, Peer& peer, const v1::WorkerHello& hello,
+                                   std::int64_t now_us) {
+  if (hello.protocol_version() > 1)
+    return protocolError(
+        id, peer, v1::Error::ERROR_UNEXPECTED,
+        fmt::format("protocol version {} (this editor speaks 1)", hello.protocol_version()));
+  if (!registry_.known(hello.camera_id()))
+    return protocolError(
+        id, peer, v1::Error::ERROR_UNKNOWN_CAMERA,
+        fmt::format("camera '{}' is not in the room file {}", hello.camera_id(), room_.file));
+  if (auto err = registry_.connect(hello, now_us); !err.empty())
+    return protocolError(id, peer, v1::Error::ERROR_BAD_VALUE, "worker refused: " + err);
+  peer.role = Role::Worker;
+  peer.camera_id = hello.camera_id();
+  worker_of_camera_[peer.camera_id] = id;
+  v1::Envelope env;
+  *env.mutable_worker_config() = workerConfig(peer.camera_id);
+  peer.link.send(env, false);
+  spdlog::info("Worker for {} connected from {} ({}x{} at {:.0f} fps, {}{}): config sent",
+               peer.camera_id, peer.address, hello.width_px(), hello.height_px(), hello.fps(),
+               hello.source_uri(), hello.jpeg_passthrough() ? ", JPEG passthrough" : "");
+  if (models_.empty() && !warned_no_models_) {
+    warned_no_models_ = true;
+    spdlog::warn(
+        "No target models (tracker.models is not set): workers cannot track; enrol the "
+        "person with roomcast-enroll and name the file in the room file");
+  }
+  direct(now_us);
+  updateStreamControl();
+}
+
+void EditorCore::handleHandheldHello(PeerId id, Peer& peer, const v1::HandheldHello& hello,
+                                     std::int64_t /*now_us*/) {
+  if (hello.device_id().empty() || hello.device_id().size() > 128 || hello.name().size() > 256 ||
+      !std::isfinite(hello.fps()) || hello.fps() < 0 || hello.fps() > 1000)
+    return protocolError(id, peer, v1::Error::ERROR_BAD_VALUE, "handheld hello with bad values");
+  peer.role = Role::Handheld;
+  peer.name = hello.name().empty() ? hello.device_id() : hello.name();
+  v1::Envelope env;
+  if (!mouse_) {
+    auto* st = env.mutable_handheld_status();
+    st->set_state(v1::HandheldStatus::STATE_REFUSED);
+    st->set_message("this editor has no mouse service");
+    st->set_injector("none");
+    peer.link.send(env, false);
+    spdlog::warn("Refused handheld {} from {}: no mouse service", peer.name, peer.address);
+    return;
+  }
+  *env.mutable_handheld_status() = mouse_->registerSession(id, peer.name, hello.fps());
+  peer.link.send(env, false);
+  spdlog::info("Handheld {} ({}, mode {}) connected from {}: {}", peer.name, hello.device_id(),
+               hello.mode().empty() ? "mouse" : hello.mode(), peer.address,
+               env.handheld_status().state() == v1::HandheldStatus::STATE_CONTROLLING
+                   ? "controls the pointer"
+                   : "waits for the pointer");
+  flushHandheldStatus();
+}
+
+void EditorCore::flushHandheldStatus() {
+  auto pending = std::move(pending_handheld_status_);
+  pending_handheld_status_.clear();
+  for (auto& [sid, status] : pending) {
+    auto it = peers_.find(sid);
+    if (it == peers_.end() || it->second.closing) continue;
+    v1::Envelope env;
+    *env.mutable_handheld_status() = status;
+    it->second.link.send(env, false);
+    spdlog::info(
+        "Handheld {} now {}", it->second.name,
+        status.state() == v1::HandheldStatus::STATE_CONTROLLING ? "controls the pointer" : "waits");
+  }
+}
+
+void EditorCore::handleReport(Peer& peer, const v1::TrackReport& report, std::int64_t now_us) {
+  if (!report.camera_id().empty() && report.camera_id() != peer.camera_id)
+    return rejectValue(peer, "report", "for another camera '" + report.camera_id() + "'");
+  const CameraEntry* e = registry_.entry(peer.camera_id);
+  const auto old_status = e && e->latest() ? e->latest()->status() : v1::TRACK_STATUS_UNSPECIFIED;
+  if (auto err = registry_.addReport(peer.camera_id, report, now_us); !err.empty())
+    return rejectValue(peer, "report", err);
+  if (outputs_.report) outputs_.report(*registry_.entry(peer.camera_id)->latest());
+  if (report.status() != old_status)
+    spdlog::debug("Camera {} is {} (front rho {:.3f})", peer.camera_id, statusName(report.status()),
+                  frontRho(report));
+  direct(now_us);
+  coordinate(report.capture_time_us(), now_us);
+}
+
+std::optional<cv::Rect2d> EditorCore::headFor(const std::string& camera_id,
+                                              std::uint64_t seq) const {
+  const CameraEntry* e = registry_.entry(camera_id);
+  if (!e) return std::nullopt;
+  for (auto it = e->history.rbegin(); it != e->history.rend(); ++it) {
+    if (it->seq() != seq) continue;
+    if (it->status() != v1::TRACK_STATUS_TRACKING) return std::nullopt;
+    const auto& s = it->estimate();
+    return cv::Rect2d(s.x_px() - s.hx_px(), s.y_px() - s.hy_px(), 2 * s.hx_px(), 2 * s.hy_px());
+  }
+  return std::nullopt;
+}
+
+void EditorCore::handleFrame(Peer& peer, const v1::Frame& frame, std::int64_t now_us) {
+  if (!frame.camera_id().empty() && frame.camera_id() != peer.camera_id)
+    return rejectValue(peer, "frame", "for another camera '" + frame.camera_id() + "'");
+  if (auto err = registry_.addFrame(peer.camera_id, frame, now_us); !err.empty())
+    return rejectValue(peer, "frame", err);
+  const CameraEntry* e = registry_.entry(peer.camera_id);
+  if (frame.kind() == v1::FRAME_KIND_THUMBNAIL) {
+    if (outputs_.camera_thumbnail) outputs_.camera_thumbnail(peer.camera_id, *e->thumbnail);
+    return;
+  }
+  if (outputs_.camera_full) outputs_.camera_full(peer.camera_id, *e->full);
+  const std::string& on_air = director_.onAir();
+  if (peer.camera_id == on_air && programme_camera_ != on_air) {
+    // Make before break: the new shot's first full frame is here, the old camera may stop.
+    programme_camera_ = on_air;
+    updateStreamControl();
+  }
+  if (peer.camera_id != programme_camera_) return;
+  const std::int64_t t0 = monotonicUs();
+  auto out =
+      programme_.offer(peer.camera_id, *e->full, headFor(peer.camera_id, frame.seq()), now_us);
+  if (!out) return;
+  if (outputs_.programme) outputs_.programme(*out);
+  programme_.noteSent(*out, now_us + (monotonicUs() - t0));
+}
+
+void EditorCore::direct(std::int64_t now_us) {
+  std::vector<CameraView> views;
+  for (const auto& id : registry_.ids()) {
+    const CameraEntry* e = registry_.entry(id);
+    CameraView v;
+    v.camera_id = id;
+    v.online = registry_.health(id, now_us).state != CameraState::Offline;
+    if (const auto* r = e->latest()) {
+      v.tracking = r->status() == v1::TRACK_STATUS_TRACKING;
+      v.rho_front = frontRho(*r);
+    }
+    views.push_back(std::move(v));
+  }
+  director_clock_us_ = std::max(director_clock_us_, now_us);
+  auto cut = director_.update(director_clock_us_, views);
+  if (!cut) return;
+  spdlog::info("Cut {} -> {}: {}", cut->from.empty() ? "(none)" : cut->from, cut->to, cut->reason);
+  // Make before break: the old camera keeps feeding the programme until the new one's first
+  // full frame arrives, but only if it is feeding it now (connected, a recent full frame).
+  const CameraEntry* feeding = registry_.entry(programme_camera_);
+  if (!feeding || !feeding->connected || !feeding->full ||
+      now_us - feeding->full->received_us > kHandoverMaxAgeUs)
+    programme_camera_ = cut->to;
+  if (outputs_.cut) outputs_.cut(*cut);
+  updateStreamControl();
+}
+
+void EditorCore::coordinate(std::int64_t ref_us, std::int64_t now_us) {
+  (void)now_us;
+  const auto window_us = static_cast<std::int64_t>(room_.epipolar.pair_window_ms * 1e3);
+  std::vector<TrackObservation> moment;
+  for (const auto* r : registry_.momentAt(ref_us, window_us)) {
+    TrackObservation o;
+    o.camera_id = r->camera_id();  // the registry fills it when a worker leaves it empty
+    o.capture_time_us = r->capture_time_us();
+    o.status = r->status();
+    o.x_px = r->estimate().x_px();
+    o.y_px = r->estimate().y_px();
+    o.hx_px = r->estimate().hx_px();
+    o.hy_px = r->estimate().hy_px();
+    moment.push_back(std::move(o));
+  }
+  for (auto& hint : coordinator_.update(ref_us, moment)) {
+    Peer* p = workerPeer(hint.camera_id());
+    if (!p) continue;
+    v1::Envelope env;
+    *env.mutable_reinit_hint() = hint;
+    if (p->link.send(env, false)) {
+      ++counters_.hints_sent;
+      if (auto* e = registry_.entry(hint.camera_id())) ++e->counters.hints_sent;
+    }
+  }
+}
+
+EditorCore::Peer* EditorCore::workerPeer(const std::string& camera_id) {
+  auto it = worker_of_camera_.find(camera_id);
+  if (it == worker_of_camera_.end()) return nullptr;
+  auto p = peers_.find(it->second);
+  return p == peers_.end() || p->second.closing ? nullptr : &p->second;
+}
+
+void EditorCore::updateStreamControl() {
+  const std::string& on_air = director_.onAir();
+  for (auto& [cam, pid] : worker_of_camera_) {
+    auto it = peers_.find(pid);
+    if (it == peers_.end() || it->second.closing) continue;
+    Peer& peer = it->second;
+    const int viewers = outputs_.viewers ? outputs_.viewers(cam) : 0;
+    const char* reason = "idle";
+    bool want = false;
+    if (cam == on_air) {
+      want = true;
+      reason = "on air";
+    } else if (cam == programme_camera_) {
+      want = true;
+      reason = "handover";  // until the new on-air camera's first full frame arrives
+    } else if (viewers > 0) {
+      want = true;
+      reason = "viewer";
+    }
+    if (peer.full_frames_sent && *peer.full_frames_sent == want) continue;
+    v1::Envelope env;
+    auto* sc = env.mutable_stream_control();
+    sc->set_full_frames(want);
+    sc->set_max_fps(cam == on_air ? static_cast<float>(room_.output.programme_fps) : 0.0f);
+    sc->set_reason(reason);
+    if (peer.link.send(env, false)) {
+      peer.full_frames_sent = want;
+      ++counters_.stream_controls;
+      spdlog::debug("Camera {}: full frames {} ({})", cam, want ? "on" : "off", reason);
+    }
+  }
+}
+
+void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_us) {
+  std::lock_guard lock(mutex_);
+  auto it = peers_.find(id);
+  if (it == peers_.end()) return;
+  Peer peer = std::move(it->second);
+  peers_.erase(it);
+  if (peer.link.bytes_in) {
+    const std::uint64_t total = peer.link.bytes_in();
+    counters_.ingress_bytes += total - std::min(total, peer_bytes_[id]);
+  }
+  peer_bytes_.erase(id);
+  if (peer.role == Role::Worker) {
+    worker_of_camera_.erase(peer.camera_id);
+    registry_.disconnect(peer.camera_id, reason);
+    spdlog::warn("Worker for {} disconnected ({}): camera offline until it reconnects",
+                 peer.camera_id, reason);
+    if (programme_camera_ == peer.camera_id) programme_camera_ = director_.onAir();
+    direct(now_us);
+    updateStreamControl();
+  } else if (peer.role == Role::Handheld) {
+    spdlog::info("Handheld {} disconnected ({})", peer.name, reason);
+    if (mouse_) {
+      mouse_->unregisterSession(id);
+      flushHandheldStatus();
+    }
+  }
+}
+
+void EditorCore::viewersChanged(std::int64_t /*now_us*/) {
+  std::lock_guard lock(mutex_);
+  updateStreamControl();
+}
+
+void EditorCore::tick(std::int64_t now_us) {
+  std::lock_guard lock(mutex_);
+  const auto handshake_us = static_cast<std::int64_t>(room_.editor.handshake_timeout_s * 1e6);
+  for (auto& [id, peer] : peers_) {
+    if (peer.role == Role::Unknown && !peer.closing && now_us - peer.connected_us > handshake_us) {
+      ++counters_.handshake_timeouts;
+      protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                    fmt::format("no hello within {:.1f} s", room_.editor.handshake_timeout_s));
+    }
+  }
+  direct(now_us);  // a silent camera becomes offline, and the director reacts
+  if (mouse_) {
+    mouse_->tick(monotonicUs());
+    flushHandheldStatus();
+  }
+  // Ingress bytes: accumulate every peer's growth since the last tick.
+  for (auto& [id, peer] : peers_) {
+    if (!peer.link.bytes_in) continue;
+    const std::uint64_t total = peer.link.bytes_in();
+    std::uint64_t& seen = peer_bytes_[id];
+    counters_.ingress_bytes += total - std::min(total, seen);
+    seen = total;
+  }
+  ingress_samples_.emplace_back(now_us, counters_.ingress_bytes);
+  while (ingress_samples_.size() > 2 &&
+         now_us - ingress_samples_.front().first > static_cast<std::int64_t>(kIngressWindowS * 1e6))
+    ingress_samples_.pop_front();
+  if (now_us >= next_history_us_) {
+    next_history_us_ = now_us + static_cast<std::int64_t>(1e6 / kHistoryHz);
+    for (const auto& cam : registry_.ids()) {
+      const auto* r = registry_.entry(cam)->latest();
+      const bool live = registry_.entry(cam)->connected && r;
+      auto& h = rho_history_[cam];
+      h.emplace_back(now_us, live ? static_cast<float>(frontRho(*r)) : -1.0f);
+      while (!h.empty() && now_us - h.front().first > static_cast<std::int64_t>(kHistoryS * 1e6))
+        h.pop_front();
+    }
+  }
+}
+
+std::string EditorCore::onAir() const {
+  std::lock_guard lock(mutex_);
+  return director_.onAir();
+}
+
+std::vector<Cut> EditorCore::cuts() const {
+  std::lock_guard lock(mutex_);
+  return director_.cuts();
+}
+
+EditorCounters EditorCore::counters() const {
+  std::lock_guard lock(mutex_);
+  return counters_;
+}
+
+double EditorCore::latencyMsPercentile(double p) const {
+  std::lock_guard lock(mutex_);
+  return programme_.latencyMsPercentile(p);
+}
+
+std::uint64_t EditorCore::programmeFrames() const {
+  std::lock_guard lock(mutex_);
+  return programme_.framesOut();
+}
+
+double EditorCore::ingressBytesPerS() const {
+  std::lock_guard lock(mutex_);
+  if (ingress_samples_.size() < 2) return 0;
+  const auto& a = ingress_samples_.front();
+  const auto& b = ingress_samples_.back();
+  if (b.first <= a.first) return 0;
+  return static_cast<double>(b.second - a.second) * 1e6 / static_cast<double>(b.first - a.first);
+}
+
+std::vector<EditorCore::CameraMetrics> EditorCore::cameraMetrics(std::int64_t now_us) const {
+  std::lock_guard lock(mutex_);
+  std::vector<CameraMetrics> out;
+  for (const auto& id : registry_.ids()) {
+    const CameraEntry* e = registry_.entry(id);
+    const CameraHealth h = registry_.health(id, now_us);
+    CameraMetrics m;
+    m.id = id;
+    m.state = h.state;
+    m.counters = e->counters;
+    m.fps = h.fps;
+    if (auto w = worker_of_camera_.find(id); w != worker_of_camera_.end())
+      if (auto p = peers_.find(w->second); p != peers_.end())
+        m.full_frames = p->second.full_frames_sent.value_or(false);
+    if (const auto* r = e->latest()) {
+      m.rho_front = frontRho(*r);
+      m.status = r->status();
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
+  std::lock_guard lock(mutex_);
+  using nlohmann::json;
+  json state;
+  state["room"] = room_.name;
+  state["time_us"] = now_us;
+  state["on_air"] = director_.onAir();
+  state["programme_camera"] = programme_camera_;
+  state["wide_camera"] = director_.wideCamera();
+  state["shot_s"] = director_.onAir().empty()
+                        ? 0.0
+                        : static_cast<double>(director_clock_us_ - director_.shotStartUs()) * 1e-6;
+  state["models"] = json::array();
+  for (const auto& m : models_) state["models"].push_back(m.view());
+  json cams = json::array();
+  for (const auto& id : registry_.ids()) {
+    const CameraEntry* e = registry_.entry(id);
+    const CameraHealth h = registry_.health(id, now_us);
+    json c;
+    c["id"] = id;
+    c["status"] = toString(h.state);
+    c["reason"] = h.reason;
+    c["fps"] = std::round(h.fps * 10) / 10;
+    c["report_age_s"] = h.report_age_s;
+    c["delay_ms"] = h.delay_ms_p50;
+    c["on_air"] = id == director_.onAir();
+    c["viewers"] = outputs_.viewers ? outputs_.viewers(id) : 0;
+    bool full = false;
+    if (auto w = worker_of_camera_.find(id); w != worker_of_camera_.end())
+      if (auto p = peers_.find(w->second); p != peers_.end())
+        full = p->second.full_frames_sent.value_or(false);
+    c["full_frames"] = full;
+    if (e->hello) {
+      c["width"] = e->hello->width_px();
+      c["height"] = e->hello->height_px();
+      c["source"] = e->hello->source_uri();
+      c["hostname"] = e->hello->hostname();
+    }
+    json rho = json::object(), rho_s = json::object();
+    if (const auto* r = e->latest()) {
+      c["track_status"] = statusName(r->status());
+      c["seq"] = r->seq();
+      c["capture_time_us"] = r->capture_time_us();
+      c["best_view"] = r->best_view();
+      c["found_fraction"] = r->found_fraction();
+      c["processing_ms"] = r->processing_ms();
+      c["hint_applied"] = r->hint_applied();
+      const auto& s = r->estimate();
+      c["estimate"] = {{"x", s.x_px()}, {"y", s.y_px()}, {"hx", s.hx_px()}, {"hy", s.hy_px()}};
+      for (const auto& sc : r->scores()) {
+        rho[sc.view()] = sc.rho();
+        rho_s[sc.view()] = sc.rho_smoothed();
+      }
+      c["frames_dropped"] = r->frames_dropped();
+    } else {
+      c["track_status"] = "none";
+    }
+    c["rho"] = rho;
+    c["rho_smoothed"] = rho_s;
+    c["thumbnail_age_s"] =
+        e->thumbnail ? static_cast<double>(now_us - e->thumbnail->received_us) * 1e-6 : -1.0;
+    c["counters"] = {{"reports", e->counters.reports},
+                     {"rejected", e->counters.reports_rejected + e->counters.frames_rejected},
+                     {"thumbnails", e->counters.thumbnails},
+                     {"full_frames", e->counters.full_frames},
+                     {"hints", e->counters.hints_sent},
+                     {"connects", e->counters.connects}};
+    json hist = json::array();
+    if (auto it = rho_history_.find(id); it != rho_history_.end())
+      for (const auto& [t, v] : it->second)
+        hist.push_back({std::round(static_cast<double>(t - now_us) * 1e-4) / 100,
+                        v < 0 ? json(nullptr) : json(v)});
+    c["rho_history"] = hist;  // [[seconds relative to now, front rho or null], ...]
+    cams.push_back(std::move(c));
+  }
+  state["cameras"] = std::move(cams);
+  json cuts = json::array();
+  const auto& all = director_.cuts();
+  const std::size_t first = all.size() > 100 ? all.size() - 100 : 0;
+  for (std::size_t i = first; i < all.size(); ++i) {
+    const Cut& c = all[i];
+    cuts.push_back({{"time_us", c.time_us},
+                    {"age_s", static_cast<double>(now_us - c.time_us) * 1e-6},
+                    {"from", c.from},
+                    {"to", c.to},
+                    {"reason", c.reason},
+                    {"rho_from", c.rho_from},
+                    {"rho_to", c.rho_to}});
+  }
+  state["cuts"] = std::move(cuts);
+  state["cuts_total"] = all.size();
+  state["programme"] = {{"frames", programme_.framesOut()},
+                        {"skipped", programme_.framesSkipped()},
+                        {"fps", room_.output.programme_fps},
+                        {"reframe", room_.output.reframe},
+                        {"latency_ms_p50", programme_.latencyMsPercentile(50)},
+                        {"latency_ms_p99", programme_.latencyMsPercentile(99)}};
+  double ingress = 0;
+  if (ingress_samples_.size() >= 2 &&
+      ingress_samples_.back().first > ingress_samples_.front().first)
+    ingress =
+        static_cast<double>(ingress_samples_.back().second - ingress_samples_.front().second) *
+        1e6 / static_cast<double>(ingress_samples_.back().first - ingress_samples_.front().first);
+  state["ingest"] = {
+      {"bytes_in", counters_.ingress_bytes},   {"bytes_per_s", ingress},
+      {"rejected", counters_.rejected_values}, {"protocol_errors", counters_.protocol_errors},
+      {"hints_sent", counters_.hints_sent},    {"peers", peers_.size()}};
+  state["handhelds"] = mouse_ ? mouse_->stateJson(monotonicUs()) : json(nullptr);
+  return state;
+}
+
+}  // namespace roomcast::editor

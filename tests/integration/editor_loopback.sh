@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The editor as a user runs it: roomcast-editor with three synthetic roomcast-workers over
+# loopback. Checks misuse exits, that every camera comes online and tracks, that the
+# director puts a camera on air and only that one sends full frames, that /stream.mjpg is
+# MJPEG that ffprobe reads, /api/state and /metrics, that a dead on-air worker is replaced
+# and shown offline with a reason, and that SIGTERM stops the editor cleanly.
+set -uo pipefail
+BIN="${ROOMCAST_BIN_DIR:?}"
+SRC="${ROOMCAST_SOURCE_DIR:?}"
+for p in roomcast-editor roomcast-worker; do
+  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
+done
+command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
+TMP="$(mktemp -d)"
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+  sleep 0.5
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  rm -rf "$TMP"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 15 "$f"; done; exit 1; }
+
+# Misuse: a missing option and a wrong value both exit 2 with one clear line.
+"$BIN/roomcast-editor" >/dev/null 2>&1; [ $? -eq 2 ] || fail "no arguments should exit 2"
+sed 's/min_shot_s: 2.0 /min_shot_s: two /' "$SRC/config/classroom.yaml" >"$TMP/bad.yaml"
+err=$("$BIN/roomcast-editor" --config "$TMP/bad.yaml" 2>&1 >/dev/null); rc=$?
+[ $rc -eq 2 ] || fail "bad config should exit 2 (got $rc)"
+echo "$err" | grep -q "bad.yaml:[0-9]*: director.min_shot_s" || fail "bad config message lacks file:line: key: $err"
+
+P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
+sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
+  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none >"$TMP/editor.log" 2>&1 &
+EDITOR_PID=$!
+pids+=($EDITOR_PID)
+for _ in $(seq 1 300); do
+  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
+  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
+  sleep 0.1
+done
+declare -A WPID
+for cam in cam1 cam2 cam3; do
+  "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera $cam \
+    --source "synthetic:$TMP/room.yaml?camera=$cam&seed=1" </dev/null >"$TMP/worker-$cam.log" 2>&1 &
+  WPID[$cam]=$!
+  pids+=($!)
+done
+
+state() { curl -sf --max-time 3 "http://127.0.0.1:$P2/api/state"; }
+jq_py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
+ok=0
+for _ in $(seq 1 60); do
+  sleep 0.5
+  s=$(state) || continue
+  online=$(echo "$s" | jq_py "sum(1 for c in s['cameras'] if c['status']!='offline')")
+  tracking=$(echo "$s" | jq_py "sum(1 for c in s['cameras'] if c['track_status']=='tracking')")
+  frames=$(echo "$s" | jq_py "s['programme']['frames']")
+  if [ "$online" = 3 ] && [ "$tracking" -ge 1 ] && [ "$frames" -gt 10 ]; then ok=1; break; fi
+done
+[ $ok = 1 ] || fail "cameras not online and tracking with a programme (online=$online tracking=$tracking frames=$frames)"
+s=$(state)
+on_air=$(echo "$s" | jq_py "s['on_air']")
+[ -n "$on_air" ] || fail "nothing on air"
+full=$(echo "$s" | jq_py "','.join(sorted(c['id'] for c in s['cameras'] if c['full_frames']))")
+[ "$full" = "$on_air" ] || fail "full frames from '$full', expected only the on-air camera '$on_air'"
+echo "on air: $on_air; full frames from: $full"
+
+if command -v ffprobe >/dev/null; then
+  probe=$(timeout 15 ffprobe -v error -f mpjpeg -show_entries stream=codec_name,width,height -of csv=p=0 \
+    "http://127.0.0.1:$P2/stream.mjpg" 2>&1 | head -n1)
+  [ "$probe" = "mjpeg,640,480" ] || fail "ffprobe on /stream.mjpg said '$probe'"
+  echo "ffprobe /stream.mjpg: $probe"
+fi
+curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics" | grep -q '^roomcast_programme_frames_total' \
+  || fail "/metrics lacks roomcast_programme_frames_total"
+
+# The on-air worker dies: the camera goes offline with a reason and another takes over.
+kill -KILL "${WPID[$on_air]}"
+ok=0
+for _ in $(seq 1 30); do
+  sleep 0.3
+  s=$(state) || continue
+  now=$(echo "$s" | jq_py "s['on_air']")
+  st=$(echo "$s" | jq_py "[c for c in s['cameras'] if c['id']=='$on_air'][0]['status']")
+  reason=$(echo "$s" | jq_py "[c for c in s['cameras'] if c['id']=='$on_air'][0]['reason']")
+  if [ "$now" != "$on_air" ] && [ "$st" = offline ] && [ -n "$reason" ]; then ok=1; break; fi
+done
+[ $ok = 1 ] || fail "after killing $on_air: on air '$now', its status '$st' ($reason)"
+echo "after killing $on_air: on air $now; $on_air offline ($reason)"
+
+kill -TERM $EDITOR_PID
+for _ in $(seq 1 50); do kill -0 $EDITOR_PID 2>/dev/null || break; sleep 0.1; done
+kill -0 $EDITOR_PID 2>/dev/null && fail "editor still running 5 s after SIGTERM"
+wait $EDITOR_PID; rc=$?
+[ $rc -eq 0 ] || fail "editor exit code $rc after SIGTERM"
+grep -q "stopped" "$TMP/editor.log" || fail "editor log does not say it stopped"
+echo "PASS"

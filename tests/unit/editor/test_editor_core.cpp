@@ -1,0 +1,375 @@
+// The editor's protocol logic without sockets: session order, config hand-out, clock,
+// direction of messages, bad values, the director's StreamControl, hints, the programme and
+// handhelds.
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/editor/editor_core.hpp"
+#include "roomcast/input/pointer_injector.hpp"
+
+using namespace roomcast::editor;
+namespace v1 = roomcast::v1;
+
+namespace {
+
+constexpr std::int64_t kT0 = 1'700'000'000'000'000;
+constexpr std::int64_t kFrame = 33'333;
+
+struct FakePeer {
+  std::vector<v1::Envelope> sent;
+  std::vector<std::string> closed;
+  PeerLink link() {
+    return PeerLink{[this](const v1::Envelope& e, bool) {
+                      sent.push_back(e);
+                      return true;
+                    },
+                    [this](const std::string& r) { closed.push_back(r); },
+                    {}};
+  }
+  template <typename Pred>
+  std::vector<v1::Envelope> all(Pred pred) const {
+    std::vector<v1::Envelope> out;
+    for (const auto& e : sent)
+      if (pred(e)) out.push_back(e);
+    return out;
+  }
+  std::optional<v1::StreamControl> lastStreamControl() const {
+    std::optional<v1::StreamControl> sc;
+    for (const auto& e : sent)
+      if (e.has_stream_control()) sc = e.stream_control();
+    return sc;
+  }
+};
+
+roomcast::RoomConfig room() {
+  auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  r.output.programme_fps = 30;
+  return r;
+}
+
+v1::Envelope hello(const std::string& cam) {
+  v1::Envelope e;
+  auto* h = e.mutable_worker_hello();
+  h->set_protocol_version(1);
+  h->set_camera_id(cam);
+  h->set_width_px(640);
+  h->set_height_px(480);
+  h->set_fps(30);
+  return e;
+}
+
+v1::Envelope report(const std::string& cam, std::uint64_t seq, std::int64_t t, v1::TrackStatus st,
+                    double rho, double x = 320, double y = 200) {
+  v1::Envelope e;
+  auto* r = e.mutable_track_report();
+  r->set_camera_id(cam);
+  r->set_seq(seq);
+  r->set_capture_time_us(t);
+  r->set_status(st);
+  r->set_width_px(640);
+  r->set_height_px(480);
+  r->mutable_estimate()->set_x_px(static_cast<float>(x));
+  r->mutable_estimate()->set_y_px(static_cast<float>(y));
+  r->mutable_estimate()->set_hx_px(20);
+  r->mutable_estimate()->set_hy_px(26);
+  auto* s = r->add_scores();
+  s->set_view("front");
+  s->set_rho(static_cast<float>(rho));
+  return e;
+}
+
+v1::Envelope fullFrame(const std::string& cam, std::uint64_t seq, std::int64_t t) {
+  v1::Envelope e;
+  auto* f = e.mutable_frame();
+  f->set_camera_id(cam);
+  f->set_seq(seq);
+  f->set_capture_time_us(t);
+  f->set_kind(v1::FRAME_KIND_FULL);
+  f->set_width_px(640);
+  f->set_height_px(480);
+  f->set_jpeg(std::string("\xff\xd8\xff\xe0", 4) + cam + std::to_string(seq));
+  return e;
+}
+
+v1::TargetModel frontModel() {
+  v1::TargetModel m;
+  m.set_view("front");
+  m.set_bins_c0(8);
+  m.set_bins_c1(8);
+  m.set_bins_c2(8);
+  m.set_color_space("bgr");
+  for (int i = 0; i < 512; ++i) m.add_histogram(1.0f / 512);
+  return m;
+}
+
+}  // namespace
+
+TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
+  EditorCore core(room(), {frontModel()}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
+  core.onMessage(1, hello("cam2"), kT0);
+  ASSERT_GE(p.sent.size(), 2u);
+  ASSERT_TRUE(p.sent[0].has_worker_config());
+  const auto& cfg = p.sent[0].worker_config();
+  EXPECT_EQ(cfg.camera_id(), "cam2");
+  const auto cam = roomcast::parseCamera(cfg.calibration_yaml(), "cam2");
+  const auto r = room();
+  const auto want = roomcast::cameraModel(r, *r.camera("cam2"));
+  EXPECT_NEAR(cam.K(0, 0), want.K(0, 0), 1e-6);
+  EXPECT_NEAR(cam.t[1], want.t[1], 1e-9);
+  EXPECT_EQ(cfg.tracker().num_particles(), 200u);
+  EXPECT_FLOAT_EQ(cfg.tracker().kickoff_fraction(), 0.1f);
+  ASSERT_EQ(cfg.models_size(), 1);
+  EXPECT_EQ(cfg.models(0).view(), "front");
+  EXPECT_EQ(cfg.thumbnail_width_px(), 320u);
+  ASSERT_TRUE(p.lastStreamControl());
+  EXPECT_TRUE(p.closed.empty());
+}
+
+TEST(EditorCore, UnknownCameraAndSecondWorkerAreRefused) {
+  EditorCore core(room(), {}, {});
+  FakePeer a, b, c;
+  core.onConnect(1, a.link(), "a", kT0);
+  core.onMessage(1, hello("cam9"), kT0);
+  ASSERT_FALSE(a.sent.empty());
+  EXPECT_EQ(a.sent.back().error().code(), v1::Error::ERROR_UNKNOWN_CAMERA);
+  EXPECT_EQ(a.closed.size(), 1u);
+  core.onConnect(2, b.link(), "b", kT0);
+  core.onMessage(2, hello("cam1"), kT0);
+  core.onConnect(3, c.link(), "c", kT0);
+  core.onMessage(3, hello("cam1"), kT0);
+  EXPECT_TRUE(b.closed.empty());
+  ASSERT_EQ(c.closed.size(), 1u);
+  EXPECT_NE(c.closed[0].find("already"), std::string::npos);
+}
+
+TEST(EditorCore, ClockPingIsAnsweredAtOnce) {
+  EditorCore core(room(), {}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "a", kT0);
+  v1::Envelope ping;
+  ping.mutable_clock_ping()->set_id(42);
+  ping.mutable_clock_ping()->set_t0_us(123);
+  core.onMessage(1, ping, kT0 + 7);  // allowed before the hello
+  ASSERT_EQ(p.sent.size(), 1u);
+  ASSERT_TRUE(p.sent[0].has_clock_pong());
+  EXPECT_EQ(p.sent[0].clock_pong().id(), 42u);
+  EXPECT_EQ(p.sent[0].clock_pong().t0_us(), 123);
+  EXPECT_EQ(p.sent[0].clock_pong().t1_us(), kT0 + 7);
+  EXPECT_EQ(p.sent[0].clock_pong().t2_us(), kT0 + 7);
+}
+
+TEST(EditorCore, MessagesOutOfPlaceCloseThatPeerOnly) {
+  EditorCore core(room(), {}, {});
+  FakePeer early, backwards, good;
+  core.onConnect(1, early.link(), "a", kT0);
+  core.onMessage(1, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  ASSERT_EQ(early.closed.size(), 1u);
+  EXPECT_EQ(early.sent.back().error().code(), v1::Error::ERROR_UNEXPECTED);
+
+  core.onConnect(2, good.link(), "b", kT0);
+  core.onMessage(2, hello("cam2"), kT0);
+  core.onConnect(3, backwards.link(), "c", kT0);
+  core.onMessage(3, hello("cam3"), kT0);
+  v1::Envelope hint;
+  hint.mutable_reinit_hint()->set_camera_id("cam3");
+  core.onMessage(3, hint, kT0);
+  ASSERT_EQ(backwards.closed.size(), 1u);
+  EXPECT_NE(backwards.closed[0].find("from the editor"), std::string::npos);
+  EXPECT_TRUE(good.closed.empty());
+  EXPECT_EQ(core.counters().protocol_errors, 2u);
+}
+
+TEST(EditorCore, BadValuesAreRejectedNotFatal) {
+  EditorCore core(room(), {}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "a", kT0);
+  core.onMessage(1, hello("cam1"), kT0);
+  auto bad = report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);
+  bad.mutable_track_report()->mutable_estimate()->set_x_px(std::numeric_limits<float>::quiet_NaN());
+  core.onMessage(1, bad, kT0);
+  auto other = report("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
+  core.onMessage(1, other, kT0);
+  EXPECT_TRUE(p.closed.empty());
+  EXPECT_EQ(core.counters().rejected_values, 2u);
+  const auto state = core.stateJson(kT0);
+  EXPECT_EQ(state["cameras"][0]["counters"]["rejected"], 1);
+}
+
+TEST(EditorCore, HandshakeTimeoutClosesSilentPeers) {
+  EditorCore core(room(), {}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "a", kT0);
+  core.tick(kT0 + 1'000'000);
+  EXPECT_TRUE(p.closed.empty());
+  core.tick(kT0 + 6'000'000);
+  ASSERT_EQ(p.closed.size(), 1u);
+  EXPECT_NE(p.closed[0].find("no hello"), std::string::npos);
+}
+
+TEST(EditorCore, OnAirCameraAndViewersGetFullFramesOthersDoNot) {
+  int cam3_viewers = 0;
+  EditorOutputs out;
+  out.viewers = [&](const std::string& cam) { return cam == "cam3" ? cam3_viewers : 0; };
+  EditorCore core(room(), {frontModel()}, out);
+  FakePeer p[3];
+  const char* ids[3] = {"cam1", "cam2", "cam3"};
+  for (int i = 0; i < 3; ++i) {
+    core.onConnect(i + 1, p[i].link(), "a", kT0);
+    core.onMessage(i + 1, hello(ids[i]), kT0);
+  }
+  std::int64_t t = kT0;
+  // The wide camera is on air from the first hello (nobody tracks yet), for the minimum
+  // shot length; then the best tracking camera.
+  EXPECT_EQ(core.onAir(), "cam1");
+  for (int k = 0; k < 90; ++k, t += kFrame) {
+    core.onMessage(1, report("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 2000);
+    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
+    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
+  }
+  EXPECT_EQ(core.onAir(), "cam2");
+  ASSERT_TRUE(p[1].lastStreamControl());
+  EXPECT_TRUE(p[1].lastStreamControl()->full_frames());
+  EXPECT_EQ(p[1].lastStreamControl()->reason(), "on air");
+  EXPECT_FALSE(p[0].lastStreamControl()->full_frames());
+  EXPECT_FALSE(p[2].lastStreamControl()->full_frames());
+  cam3_viewers = 1;
+  core.viewersChanged(t);
+  EXPECT_TRUE(p[2].lastStreamControl()->full_frames());
+  EXPECT_EQ(p[2].lastStreamControl()->reason(), "viewer");
+  cam3_viewers = 0;
+  core.viewersChanged(t);
+  EXPECT_FALSE(p[2].lastStreamControl()->full_frames());
+}
+
+TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
+  std::vector<ProgrammeFrame> programme;
+  EditorOutputs out;
+  out.programme = [&](const ProgrammeFrame& f) { programme.push_back(f); };
+  auto r = room();
+  r.director.min_shot_s = 0.5;
+  r.director.switch_hold_s = 0.1;
+  EditorCore core(r, {frontModel()}, out);
+  FakePeer p2, p3;
+  core.onConnect(2, p2.link(), "a", kT0);
+  core.onMessage(2, hello("cam2"), kT0);
+  core.onConnect(3, p3.link(), "b", kT0);
+  core.onMessage(3, hello("cam3"), kT0);
+  std::int64_t t = kT0;
+  int k = 0;
+  for (; k < 30; ++k, t += kFrame) {
+    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 1000);
+    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
+    core.onMessage(2, fullFrame("cam2", k, t), t + 3000);
+  }
+  ASSERT_EQ(core.onAir(), "cam2");
+  ASSERT_GE(programme.size(), 25u);
+  EXPECT_EQ(programme.back().camera_id, "cam2");
+  EXPECT_EQ(*programme.back().jpeg, fullFrame("cam2", k - 1, 0).frame().jpeg());  // passthrough
+  EXPECT_NEAR(core.latencyMsPercentile(50), 3.0, 0.5);
+  // cam3 becomes much better: cut. cam2 keeps sending full frames until cam3's first one.
+  for (int j = 0; j < 10; ++j, ++k, t += kFrame) {
+    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
+    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.95), t + 1000);
+  }
+  ASSERT_EQ(core.onAir(), "cam3");
+  EXPECT_TRUE(p3.lastStreamControl()->full_frames());
+  EXPECT_TRUE(p2.lastStreamControl()->full_frames());  // still feeding the programme
+  EXPECT_EQ(p2.lastStreamControl()->reason(), "on air");
+  core.onMessage(2, fullFrame("cam2", k, t), t + 3000);
+  EXPECT_EQ(programme.back().camera_id, "cam2");
+  core.onMessage(3, fullFrame("cam3", k, t), t + 3000);
+  EXPECT_EQ(programme.back().camera_id, "cam3");
+  EXPECT_FALSE(p2.lastStreamControl()->full_frames());
+  const auto cuts = core.cuts();
+  ASSERT_GE(cuts.size(), 2u);
+  EXPECT_EQ(cuts.back().to, "cam3");
+}
+
+TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
+  const auto r = room();
+  EditorCore core(r, {frontModel()}, {});
+  FakePeer p[3];
+  const char* ids[3] = {"cam1", "cam2", "cam3"};
+  for (int i = 0; i < 3; ++i) {
+    core.onConnect(i + 1, p[i].link(), "a", kT0);
+    core.onMessage(i + 1, hello(ids[i]), kT0);
+  }
+  const cv::Vec3d head{3.8, 1.9, 1.6};
+  std::vector<roomcast::CameraModel> cams;
+  for (const auto& c : r.cameras) cams.push_back(roomcast::cameraModel(r, c));
+  std::int64_t t = kT0;
+  for (int k = 0; k < 5; ++k, t += kFrame) {
+    for (int i = 0; i < 2; ++i) {
+      const auto px = cams[i].project(head);
+      core.onMessage(i + 1,
+                     report(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
+                     t + 2000);
+    }
+    core.onMessage(3, report("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2), t + 6000);
+  }
+  const auto hints = p[2].all([](const v1::Envelope& e) { return e.has_reinit_hint(); });
+  ASSERT_GE(hints.size(), 1u);
+  const auto& h = hints.back().reinit_hint();
+  EXPECT_EQ(h.kind(), v1::ReinitHint::KIND_POINT);
+  const auto want = cams[2].project(head);
+  EXPECT_NEAR(h.x_px(), want->x, 2.0);
+  EXPECT_NEAR(h.y_px(), want->y, 2.0);
+  EXPECT_GT(h.ref_capture_time_us(), 0);
+  EXPECT_TRUE(p[0].all([](const v1::Envelope& e) { return e.has_reinit_hint(); }).empty());
+  EXPECT_GE(core.counters().hints_sent, 1u);
+}
+
+TEST(EditorCore, DisconnectedOnAirCameraIsReplaced) {
+  EditorCore core(room(), {frontModel()}, {});
+  FakePeer p2, p3;
+  core.onConnect(2, p2.link(), "a", kT0);
+  core.onMessage(2, hello("cam2"), kT0);
+  core.onConnect(3, p3.link(), "b", kT0);
+  core.onMessage(3, hello("cam3"), kT0);
+  core.onMessage(2, report("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onMessage(3, report("cam3", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.5), kT0);
+  ASSERT_EQ(core.onAir(), "cam2");
+  core.onClose(2, "peer closed the connection", kT0 + 10'000);
+  EXPECT_EQ(core.onAir(), "cam3");
+  const auto state = core.stateJson(kT0 + 10'000);
+  EXPECT_EQ(state["cameras"][1]["status"], "offline");
+  EXPECT_NE(state["cameras"][1]["reason"].get<std::string>().find("disconnected"),
+            std::string::npos);
+  EXPECT_EQ(state["on_air"], "cam3");
+}
+
+TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
+  auto injector = roomcast::input::makeInjector("none");
+  roomcast::input::MouseService mouse(
+      roomcast::input::MouseService::Params::fromConfig(room().mouse), std::move(injector));
+  EditorCore core(room(), {}, {}, &mouse);
+  FakePeer a, b;
+  v1::Envelope h;
+  h.mutable_handheld_hello()->set_device_id("phone-a");
+  h.mutable_handheld_hello()->set_name("A");
+  h.mutable_handheld_hello()->set_fps(30);
+  core.onConnect(1, a.link(), "a", kT0);
+  core.onMessage(1, h, kT0);
+  h.mutable_handheld_hello()->set_device_id("phone-b");
+  h.mutable_handheld_hello()->set_name("B");
+  core.onConnect(2, b.link(), "b", kT0);
+  core.onMessage(2, h, kT0);
+  ASSERT_TRUE(a.sent.back().has_handheld_status());
+  EXPECT_EQ(a.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
+  EXPECT_EQ(b.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_WAITING);
+  v1::Envelope mv;
+  mv.mutable_motion_vector()->set_dx_px(3);
+  mv.mutable_motion_vector()->set_confidence(1);
+  core.onMessage(1, mv, kT0);
+  EXPECT_EQ(mouse.counters().vectors, 1u);
+  core.onClose(1, "gone", kT0);
+  EXPECT_EQ(b.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
+  // A worker-only message from a handheld is out of place.
+  core.onMessage(2, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  EXPECT_EQ(b.closed.size(), 1u);
+}
