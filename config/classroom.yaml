@@ -52,6 +52,9 @@ tracker:
   adapt_front: false            # the front model stays fixed for view selection
   similarity_smoothing: 0.7
   color_space: bgr
+  appearance_min_rho: 0.5       # ... and rho > this (a searching filter finds the best background)
+  search_fraction: 0.1          # searching/lost: samples redrawn over the image each frame
+  surround_weight: 0.5          # weight from rho - w * rho(ring around the ellipse): keeps the size
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 
 epipolar:

@@ -90,6 +90,9 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   t.adapt_front = s.getBool("adapt_front", t.adapt_front);
   t.similarity_smoothing = s.getDouble("similarity_smoothing", t.similarity_smoothing, 0, 0.999);
   t.color_space = s.getChoice("color_space", t.color_space, {"bgr", "hsv"});
+  t.appearance_min_rho = s.getDouble("appearance_min_rho", t.appearance_min_rho, 0, 1);
+  t.search_fraction = s.getDouble("search_fraction", t.search_fraction, 0, 1);
+  t.surround_weight = s.getDouble("surround_weight", t.surround_weight, 0, 1);
   t.models = resolve(base, s.getString("models", ""));
   s.finish();
 }

@@ -66,6 +66,9 @@ struct TrackerSection {
   bool adapt_front = false;
   double similarity_smoothing = 0.7;
   std::string color_space = "bgr";
+  double appearance_min_rho = 0.5;      // the appearance condition also needs rho above this
+  double search_fraction = 0.1;         // searching/lost: samples redrawn over the image per frame
+  double surround_weight = 0.5;         // weight uses rho - w * rho(surrounding ring); 0 = off
   std::string models;                   // resolved path of the target-model file
 };
 

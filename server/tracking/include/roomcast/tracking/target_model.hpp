@@ -1,0 +1,38 @@
+#pragma once
+// Target models: one normalised colour histogram per view of the person ("front", "side",
+// "back", ...), as in seeds/color-tracking-multi-camera.txt §3. A model remembers the half
+// axes of the ellipse it was enrolled from, which gives the tracker a size to search with.
+// Pure data and computation; the file format lives in model_io.hpp.
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "roomcast/tracking/color_histogram.hpp"
+
+namespace roomcast::tracking {
+
+struct TargetModel {
+  std::string view;             // "front", "side", "back", ...
+  HistogramLayout layout;
+  std::vector<float> histogram;  // layout.size() values, sum 1
+  double hx_px = 0, hy_px = 0;   // ellipse the model was enrolled from; 0 = unknown
+};
+
+// The histogram of `ellipse` in `bgr` as a model of `view`. Returns false (and leaves
+// `out` alone) when the ellipse is malformed, outside the frame or the frame is not BGR.
+bool makeTargetModel(const std::string& view, const cv::Mat& bgr, const Ellipse& ellipse,
+                     const HistogramLayout& layout, TargetModel& out);
+
+// Averages several models of the same view (e.g. enrolled from several frames) into one.
+// All must share `layout`; the half axes are averaged too.
+TargetModel averageModels(const std::vector<TargetModel>& models);
+
+// "" when `model` fits a tracker using `layout`, else a sentence saying what is wrong,
+// e.g. "target model 'side' has 16x16x16 hsv bins, the tracker uses 8x8x8 bgr".
+std::string checkModel(const TargetModel& model, const HistogramLayout& layout);
+// The same for a model set: also rejects an empty set and duplicate views.
+std::string checkModels(const std::vector<TargetModel>& models, const HistogramLayout& layout);
+
+}  // namespace roomcast::tracking

@@ -1,0 +1,150 @@
+#pragma once
+// The colour particle-filter tracker of one camera (seeds/color-tracking-multi-camera.txt
+// §2-4): N samples of the ellipse state s = {x, y, vx, vy, hx, hy, scale_rate}, a first-order
+// motion model with Gaussian noise, kernel-weighted colour histograms compared to several
+// target models (front, side, back) by the Bhattacharyya coefficient, systematic
+// resampling and the estimate E[S]. The appearance condition rho > mu + k sigma (mu, sigma
+// measured over background ellipses of the first frame(s)) and the kick-off fraction b
+// give the status: searching until b*N samples meet it, then tracking, lost when fewer do.
+// Re-initialisation hints (an epipolar line, or a point with covariance) move a fraction of
+// the samples there; the rest keep propagating.
+//
+// Interface + nested Params + factory, as OpenCV's trackers. Lifecycle: create() with
+// parameters and models, optionally initAround() a known position, then update() once
+// per frame; reset() starts searching again. Pure computation on frames (no I/O, no
+// threads); one instance is used by one thread at a time. Bad input (empty frames, bad
+// hints) is a result, not an exception; only create()/setModels() reject bad models.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "roomcast/tracking/color_histogram.hpp"
+#include "roomcast/tracking/target_model.hpp"
+
+namespace roomcast::tracking {
+
+enum class TrackStatus { Searching, Tracking, Lost };
+const char* toString(TrackStatus status);  // "searching", "tracking", "lost"
+
+struct EllipseState {
+  double x = 0, y = 0;       // centre, px
+  double vx = 0, vy = 0;     // px per frame
+  double hx = 0, hy = 0;     // half axes, px
+  double scale_rate = 0;     // relative change of the half axes per frame
+  Ellipse ellipse() const { return {x, y, hx, hy}; }
+};
+
+// A cluster of samples: its weighted mean and total (normalised) weight.
+struct Hypothesis {
+  double x = 0, y = 0, hx = 0, hy = 0;
+  double weight = 0;  // [0, 1]
+  double rho = 0;     // Bhattacharyya coefficient of the cluster mean vs the best model
+};
+
+struct ModelScore {
+  std::string view;
+  double rho = 0;           // E[S] vs this model
+  double rho_smoothed = 0;  // temporally smoothed
+  double threshold = 0;     // appearance threshold mu + k sigma of this model
+};
+
+struct TrackResult {
+  bool frame_ok = false;  // false: the frame was unusable (see error), the state is unchanged
+  std::string error;
+  TrackStatus status = TrackStatus::Searching;
+  EllipseState estimate;               // E[S]
+  std::vector<Hypothesis> hypotheses;  // heaviest first, at most Params::max_hypotheses
+  std::vector<ModelScore> scores;      // one per model, in model order
+  int best_model = -1;                 // index into scores (highest smoothed rho)
+  std::string best_view;
+  double threshold = 0;       // appearance threshold of the best model
+  double found_fraction = 0;  // fraction of samples meeting the appearance condition
+  bool hint_applied = false;  // a reinit hint was used for this frame
+  double update_ms = 0;       // time spent in update()
+  std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
+};
+
+class Tracker {
+public:
+  struct Params {
+    int num_particles = 200;
+    double weight_sigma = 0.1;        // pi ~ exp(-(1 - rho) / (2 sigma^2))
+    double noise_position_px = 4.0;   // std per frame
+    double noise_velocity_px = 1.5;
+    double noise_axes_px = 0.8;
+    double noise_scale_rate = 0.01;
+    double kickoff_fraction = 0.1;    // b
+    double appearance_k_sigma = 2.0;  // k in rho > mu + k sigma
+    double appearance_min_rho = 0.5;  // ... and rho > this (beyond the paper, see README)
+    HistogramLayout layout;           // 8x8x8 bgr
+    double adapt_alpha = 0.0;         // q <- (1 - alpha) q + alpha p(E[S]); 0 = off
+    double adapt_min_rho = 0.8;       // ... only while rho(E[S]) is above this
+    bool adapt_front = false;         // the front model stays fixed for view selection
+    double similarity_smoothing = 0.7;  // rho~ <- s rho~ + (1 - s) rho, per model
+    double search_fraction = 0.1;     // while searching or lost: samples redrawn per frame
+    // Centre-surround weighting (beyond the paper): a sample's weight uses
+    // rho - surround_weight * rho(ring 1 <= r < surround_scale), so an ellipse that has
+    // shrunk inside the head, whose ring still looks like the target, loses to the one that
+    // fits. 0 = the paper's plain rho. The appearance condition and reported rho are plain.
+    double surround_weight = 0.5;
+    double surround_scale = 1.5;
+    double velocity_damping = 0.9;    // v <- damping * v + noise
+    int background_frames = 1;        // frames that measure mu, sigma at start-up
+    int max_pixels_per_ellipse = 400; // larger ellipses are subsampled
+    double min_axis_px = 3.0;
+    double max_axis_fraction = 0.5;   // half axes at most this fraction of the image side
+    double max_aspect = 2.5;          // hy/hx and hx/hy at most this
+    // Half axes stay within [1/k, k] times the models' enrolled axes (k = 0: no limit), so the
+    // ellipse can neither shrink onto a small patch of the right colour nor swallow the body.
+    double scale_range = 2.0;
+    double min_visible_fraction = 0.35;  // less kernel mass inside the image: rho = 0
+    int max_hypotheses = 5;
+    std::uint64_t seed = 0x5eed;
+  };
+
+  // Throws std::invalid_argument naming the problem when the models do not fit the params
+  // (empty set, other bin layout, bad histogram) or the params are out of range.
+  static std::unique_ptr<Tracker> create(const Params& params, std::vector<TargetModel> models);
+  // "" when create() would accept these.
+  static std::string validate(const Params& params, const std::vector<TargetModel>& models);
+
+  virtual ~Tracker() = default;
+
+  // Replaces the models (e.g. a new WorkerConfig) and keeps the samples. On error returns
+  // the reason and changes nothing.
+  virtual std::string setModels(std::vector<TargetModel> models) = 0;
+  virtual const std::vector<TargetModel>& models() const = 0;
+  virtual const Params& params() const = 0;
+
+  // Forget the target: the next update() spreads the samples over the whole image (sizes
+  // around the models' enrolled axes) and measures the background again.
+  virtual void reset() = 0;
+  // Like reset(), but the next update() spreads the samples around the given ellipses
+  // (Gaussian, `position_sigma_px`, axes with 10 % spread). False for malformed input.
+  virtual bool initAround(const std::vector<Ellipse>& positions, double position_sigma_px) = 0;
+
+  // Reinit hints, used by the next update(): a `fraction` of the samples is redrawn along
+  // the line a x + b y + c = 0 (within the image, Gaussian `sigma_px` across it) or around
+  // `point` with covariance `cov` (px^2); the rest keep propagating. `axes` is the expected
+  // head size (0 = keep the current estimate's). False (and ignored) for NaN/inf values, a
+  // degenerate line, a covariance that is not positive semi-definite or a fraction outside
+  // (0, 1].
+  virtual bool hintLine(double a, double b, double c, double sigma_px, double fraction,
+                        cv::Size2d axes = {}) = 0;
+  virtual bool hintPoint(cv::Point2d point, cv::Matx22d cov, double fraction,
+                         cv::Size2d axes = {}) = 0;
+
+  // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted).
+  virtual TrackResult update(const cv::Mat& frame) = 0;
+
+  virtual TrackStatus status() const = 0;
+  // Samples and their weights after the last update (for drawing and tests).
+  virtual const std::vector<EllipseState>& particles() const = 0;
+  virtual const std::vector<double>& weights() const = 0;
+};
+
+}  // namespace roomcast::tracking

@@ -1,0 +1,267 @@
+#include "roomcast/tracking/color_histogram.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <opencv2/core/hal/intrin.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace roomcast::tracking {
+
+const char* toString(ColorSpace space) { return space == ColorSpace::Hsv ? "hsv" : "bgr"; }
+
+bool parseColorSpace(const std::string& text, ColorSpace& out) {
+  if (text == "bgr") {
+    out = ColorSpace::Bgr;
+    return true;
+  }
+  if (text == "hsv") {
+    out = ColorSpace::Hsv;
+    return true;
+  }
+  return false;
+}
+
+bool HistogramLayout::valid() const {
+  auto ok = [](int b) { return b >= 1 && b <= 64; };
+  return ok(bins_c0) && ok(bins_c1) && ok(bins_c2) && size() <= 65536;
+}
+
+std::string HistogramLayout::describe() const {
+  return std::to_string(bins_c0) + "x" + std::to_string(bins_c1) + "x" + std::to_string(bins_c2) +
+         " " + toString(color_space);
+}
+
+bool wellFormed(const Ellipse& e, double min_axis_px) {
+  return std::isfinite(e.x) && std::isfinite(e.y) && std::isfinite(e.hx) && std::isfinite(e.hy) &&
+         e.hx >= min_axis_px && e.hy >= min_axis_px && std::abs(e.x) < 1e7 && std::abs(e.y) < 1e7 &&
+         e.hx < 1e7 && e.hy < 1e7;
+}
+
+cv::Rect boundingRect(const Ellipse& e, cv::Size image) {
+  if (!wellFormed(e, 0.0)) return {};
+  const int x0 = std::max(0, static_cast<int>(std::ceil(e.x - e.hx)));
+  const int y0 = std::max(0, static_cast<int>(std::ceil(e.y - e.hy)));
+  const int x1 = std::min(image.width - 1, static_cast<int>(std::floor(e.x + e.hx)));
+  const int y1 = std::min(image.height - 1, static_cast<int>(std::floor(e.y + e.hy)));
+  if (x1 < x0 || y1 < y0) return {};
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+// ---------------------------------------------------------------- BinIndexer
+
+namespace {
+bool powerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
+int log2i(int v) {
+  int k = 0;
+  while ((1 << k) < v) ++k;
+  return k;
+}
+}  // namespace
+
+BinIndexer::BinIndexer(const HistogramLayout& layout) : layout_(layout) {
+  const bool hsv = layout.color_space == ColorSpace::Hsv;
+  const int range0 = hsv ? 180 : 256;  // OpenCV's 8-bit hue is 0..179
+  lut0_.resize(256);
+  lut1_.resize(256);
+  lut2_.resize(256);
+  const int stride0 = layout.bins_c1 * layout.bins_c2;
+  for (int v = 0; v < 256; ++v) {
+    const int b0 = std::min(layout.bins_c0 - 1, v * layout.bins_c0 / range0);
+    lut0_[v] = static_cast<std::uint16_t>(b0 * stride0);
+    lut1_[v] = static_cast<std::uint16_t>((v * layout.bins_c1 / 256) * layout.bins_c2);
+    lut2_[v] = static_cast<std::uint16_t>(v * layout.bins_c2 / 256);
+  }
+}
+
+void BinIndexer::compute(const cv::Mat& bgr, cv::Rect roi, cv::Mat& bins) const {
+  CV_Assert(bgr.type() == CV_8UC3);
+  bins.create(bgr.size(), CV_16UC1);
+  roi &= cv::Rect(0, 0, bgr.cols, bgr.rows);
+  if (roi.empty()) return;
+  const cv::Mat* src = &bgr;
+  int ox = roi.x, oy = roi.y;
+  if (layout_.color_space == ColorSpace::Hsv) {
+    cv::cvtColor(bgr(roi), hsv_, cv::COLOR_BGR2HSV);
+    src = &hsv_;
+    ox = oy = 0;
+  }
+  // Fast path: power-of-two bins in BGR are shifts, done 16 pixels at a time.
+  const bool shifts = layout_.color_space == ColorSpace::Bgr && powerOfTwo(layout_.bins_c0) &&
+                      powerOfTwo(layout_.bins_c1) && powerOfTwo(layout_.bins_c2);
+  const int k0 = log2i(layout_.bins_c0), k1 = log2i(layout_.bins_c1), k2 = log2i(layout_.bins_c2);
+  for (int r = 0; r < roi.height; ++r) {
+    const std::uint8_t* p = src->ptr<std::uint8_t>(oy + r) + 3 * ox;
+    std::uint16_t* out = bins.ptr<std::uint16_t>(roi.y + r) + roi.x;
+    int i = 0;
+#if CV_SIMD128
+    if (shifts) {
+      for (; i + 16 <= roi.width; i += 16) {
+        cv::v_uint8x16 b, g, rr;
+        cv::v_load_deinterleave(p + 3 * i, b, g, rr);
+        cv::v_uint16x8 b_lo, b_hi, g_lo, g_hi, r_lo, r_hi;
+        cv::v_expand(b, b_lo, b_hi);
+        cv::v_expand(g, g_lo, g_hi);
+        cv::v_expand(rr, r_lo, r_hi);
+        const cv::v_uint16x8 lo = ((b_lo >> (8 - k0)) << (k1 + k2)) |
+                                  ((g_lo >> (8 - k1)) << k2) | (r_lo >> (8 - k2));
+        const cv::v_uint16x8 hi = ((b_hi >> (8 - k0)) << (k1 + k2)) |
+                                  ((g_hi >> (8 - k1)) << k2) | (r_hi >> (8 - k2));
+        cv::v_store(out + i, lo);
+        cv::v_store(out + i + 8, hi);
+      }
+    }
+#endif
+    for (; i < roi.width; ++i)
+      out[i] = static_cast<std::uint16_t>(lut0_[p[3 * i]] + lut1_[p[3 * i + 1]] + lut2_[p[3 * i + 2]]);
+  }
+}
+
+// ---------------------------------------------------------------- EllipseHistogram
+
+EllipseHistogram::EllipseHistogram(int num_bins, int max_pixels)
+    : hist_(static_cast<std::size_t>(std::max(1, num_bins)), 0.f),
+      ring_(hist_.size(), 0.f),
+      stamp_(hist_.size(), 0u),
+      ring_stamp_(hist_.size(), 0u),
+      max_pixels_(max_pixels) {
+  touched_.reserve(hist_.size());
+  ring_touched_.reserve(hist_.size());
+}
+
+double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double ring_scale) {
+  for (std::uint16_t u : touched_) hist_[u] = 0.f;
+  for (std::uint16_t u : ring_touched_) ring_[u] = 0.f;
+  touched_.clear();
+  ring_touched_.clear();
+  total_ = ring_total_ = 0.0;
+  if (++generation_ == 0) {  // wrapped: forget every old stamp
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    std::fill(ring_stamp_.begin(), ring_stamp_.end(), 0u);
+    generation_ = 1;
+  }
+  if (bins.empty() || bins.type() != CV_16UC1 || !wellFormed(e, 0.5)) return 0.0;
+  const bool ring = ring_scale > 1.0 && std::isfinite(ring_scale);
+  const double outer = ring ? ring_scale : 1.0;
+
+  const double area = std::numbers::pi * e.hx * e.hy;
+  int stride = 1;
+  if (max_pixels_ > 0 && area > max_pixels_)
+    stride = std::max(1, static_cast<int>(std::sqrt(area / max_pixels_)));
+  const int ring_stride = 2 * stride;  // the ring only needs a rough histogram
+  const float inv_hx2 = static_cast<float>(1.0 / (e.hx * e.hx));
+  const double inv_hy2 = 1.0 / (e.hy * e.hy);
+  const float cx = static_cast<float>(e.x);
+  const int n = static_cast<int>(hist_.size());
+
+  auto add = [n](std::vector<float>& h, std::vector<std::uint32_t>& stamp,
+                 std::vector<std::uint16_t>& touched, std::uint32_t gen, std::uint16_t u, float w) {
+    if (u >= n) return false;  // a bin image of another layout: ignore rather than overrun
+    if (stamp[u] != gen) {
+      stamp[u] = gen;
+      touched.push_back(u);
+    }
+    h[u] += w;
+    return true;
+  };
+
+  // Rows on a grid of `stride` starting at the (outer) top; the first visible row keeps
+  // that phase so a partly visible ellipse samples the same rows as a whole one.
+  int j = static_cast<int>(std::ceil(e.y - outer * e.hy));
+  const int j_end = std::min(bins.rows - 1, static_cast<int>(std::floor(e.y + outer * e.hy)));
+  if (j < 0) j += ((-j + stride - 1) / stride) * stride;
+  float total = 0.f, ring_total = 0.f;
+  int row_index = 0;
+  for (; j <= j_end; j += stride, ++row_index) {
+    const double dy = j - e.y;
+    const double ry = dy * dy * inv_hy2;
+    const std::uint16_t* row = bins.ptr<std::uint16_t>(j);
+    double inner_half = -1.0;
+    if (ry < 1.0) {
+      inner_half = e.hx * std::sqrt(1.0 - ry);
+      int i = static_cast<int>(std::ceil(e.x - inner_half));
+      const int i_end = std::min(bins.cols - 1, static_cast<int>(std::floor(e.x + inner_half)));
+      if (i < 0) i += ((-i + stride - 1) / stride) * stride;
+      const float row_weight = static_cast<float>(1.0 - ry);
+      for (; i <= i_end; i += stride) {
+        const float dx = static_cast<float>(i) - cx;
+        const float w = row_weight - dx * dx * inv_hx2;
+        if (w <= 0.f) continue;
+        if (add(hist_, stamp_, touched_, generation_, row[i], w)) total += w;
+      }
+    }
+    if (!ring || (row_index & 1)) continue;  // ring rows on the coarser grid
+    const double ro = ry / (outer * outer);
+    if (ro >= 1.0) continue;
+    const double outer_half = e.hx * outer * std::sqrt(1.0 - ro);
+    // Left and right segments between the outer and inner ellipse.
+    const int lo0 = std::max(0, static_cast<int>(std::ceil(e.x - outer_half)));
+    const int hi1 = std::min(bins.cols - 1, static_cast<int>(std::floor(e.x + outer_half)));
+    const int lo1 = inner_half >= 0 ? static_cast<int>(std::ceil(e.x - inner_half)) - 1 : hi1;
+    const int hi0 = inner_half >= 0 ? static_cast<int>(std::floor(e.x + inner_half)) + 1 : hi1 + 1;
+    for (int i = lo0; i <= std::min(lo1, hi1); i += ring_stride)
+      if (add(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
+    for (int i = std::max(hi0, lo0); i <= hi1; i += ring_stride)
+      if (add(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
+  }
+  total_ = total;
+  ring_total_ = ring_total;
+  if (total_ <= 0.0) return 0.0;
+  // The kernel's mass over the whole ellipse is pi hx hy / 2 (per sampled pixel: / stride^2).
+  const double full_mass = area / 2.0 / (stride * stride);
+  return std::min(1.0, total_ / full_mass);
+}
+
+double EllipseHistogram::ringBhattacharyya(const std::vector<float>& sqrt_q) const {
+  if (ring_total_ <= 0.0 || sqrt_q.size() != ring_.size()) return 0.0;
+  float s = 0.f;
+  for (std::uint16_t u : ring_touched_) s += std::sqrt(ring_[u]) * sqrt_q[u];
+  return std::min(1.0, static_cast<double>(s) / std::sqrt(ring_total_));
+}
+
+double EllipseHistogram::bhattacharyya(const std::vector<float>& sqrt_q) const {
+  if (total_ <= 0.0 || sqrt_q.size() != hist_.size()) return 0.0;
+  float s = 0.f;
+  for (std::uint16_t u : touched_) s += std::sqrt(hist_[u]) * sqrt_q[u];
+  return std::min(1.0, static_cast<double>(s) / std::sqrt(total_));
+}
+
+void EllipseHistogram::normalized(std::vector<float>& out) const {
+  out.assign(hist_.size(), 0.f);
+  if (total_ <= 0.0) return;
+  const float inv = static_cast<float>(1.0 / total_);
+  for (std::uint16_t u : touched_) out[u] = hist_[u] * inv;
+}
+
+// ---------------------------------------------------------------- free functions
+
+std::vector<float> ellipseHistogram(const cv::Mat& bgr, const Ellipse& e,
+                                    const HistogramLayout& layout) {
+  if (bgr.empty() || bgr.type() != CV_8UC3 || !layout.valid()) return {};
+  const cv::Rect box = boundingRect(e, bgr.size());
+  if (box.empty()) return {};
+  cv::Mat bins(bgr.size(), CV_16UC1, cv::Scalar(0));
+  BinIndexer(layout).compute(bgr, box, bins);
+  EllipseHistogram h(layout.size());
+  if (h.compute(bins, e) <= 0.0) return {};
+  std::vector<float> out;
+  h.normalized(out);
+  return out;
+}
+
+double bhattacharyya(const std::vector<float>& p, const std::vector<float>& q) {
+  if (p.size() != q.size() || p.empty()) return 0.0;
+  double s = 0.0;
+  for (std::size_t u = 0; u < p.size(); ++u)
+    if (p[u] > 0.f && q[u] > 0.f) s += std::sqrt(static_cast<double>(p[u]) * q[u]);
+  return std::min(1.0, s);
+}
+
+std::vector<float> sqrtHistogram(const std::vector<float>& q) {
+  std::vector<float> out(q.size());
+  for (std::size_t u = 0; u < q.size(); ++u) out[u] = std::sqrt(std::max(0.f, q[u]));
+  return out;
+}
+
+}  // namespace roomcast::tracking

@@ -1,0 +1,227 @@
+#include "roomcast/tracking/model_io.hpp"
+
+#include <opencv2/core.hpp>
+
+namespace roomcast::tracking {
+
+namespace {
+constexpr const char* kFormat = "roomcast-target-models";
+}
+
+std::string modelsToYaml(const std::vector<TargetModel>& models) {
+  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
+                                 cv::FileStorage::FORMAT_YAML);
+  fs << "format" << kFormat;
+  fs << "version" << 1;
+  fs << "models" << "[";
+  for (const auto& m : models) {
+    fs << "{";
+    fs << "view" << m.view;
+    fs << "color_space" << toString(m.layout.color_space);
+    fs << "bins" << "[" << m.layout.bins_c0 << m.layout.bins_c1 << m.layout.bins_c2 << "]";
+    fs << "hx_px" << m.hx_px;
+    fs << "hy_px" << m.hy_px;
+    cv::Mat hist(1, static_cast<int>(m.histogram.size()), CV_32F,
+                 const_cast<float*>(m.histogram.data()));
+    fs << "histogram" << hist;
+    fs << "}";
+  }
+  fs << "]";
+  return fs.releaseAndGetString();
+}
+
+std::vector<TargetModel> modelsFromYaml(const std::string& text, const std::string& origin) {
+  cv::FileStorage fs;
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception& e) {
+    throw ModelFileError(origin + ": not a valid OpenCV FileStorage YAML: " + e.err);
+  }
+  if (!fs.isOpened()) throw ModelFileError(origin + ": not a valid OpenCV FileStorage YAML");
+  auto fail = [&](const std::string& where, const std::string& what) {
+    throw ModelFileError(origin + ": " + where + ": " + what);
+  };
+  if (fs["format"].empty() || static_cast<std::string>(fs["format"]) != kFormat)
+    fail("format", std::string("expected '") + kFormat + "' (a file written by roomcast-enroll)");
+  if (static_cast<int>(fs["version"]) != 1) fail("version", "only version 1 is supported");
+  const cv::FileNode list = fs["models"];
+  if (!list.isSeq() || list.size() == 0) fail("models", "expected a non-empty list");
+  std::vector<TargetModel> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const cv::FileNode node = list[static_cast<int>(i)];
+    const std::string where = "models[" + std::to_string(i) + "]";
+    if (!node.isMap()) fail(where, "expected a map");
+    TargetModel m;
+    if (!node["view"].isString()) fail(where + ".view", "missing (front, side, back, ...)");
+    m.view = static_cast<std::string>(node["view"]);
+    const std::string cs = node["color_space"].isString() ? static_cast<std::string>(node["color_space"]) : "";
+    if (!parseColorSpace(cs, m.layout.color_space))
+      fail(where + ".color_space", "expected bgr or hsv, got '" + cs + "'");
+    const cv::FileNode bins = node["bins"];
+    if (!bins.isSeq() || bins.size() != 3) fail(where + ".bins", "expected three bin counts");
+    m.layout.bins_c0 = static_cast<int>(bins[0]);
+    m.layout.bins_c1 = static_cast<int>(bins[1]);
+    m.layout.bins_c2 = static_cast<int>(bins[2]);
+    if (!m.layout.valid()) fail(where + ".bins", "bin counts must be in [1, 64]");
+    m.hx_px = node["hx_px"].empty() ? 0.0 : static_cast<double>(node["hx_px"]);
+    m.hy_px = node["hy_px"].empty() ? 0.0 : static_cast<double>(node["hy_px"]);
+    cv::Mat hist;
+    try {
+      node["histogram"] >> hist;
+    } catch (const cv::Exception& e) {
+      fail(where + ".histogram", e.err);
+    }
+    if (hist.empty()) fail(where + ".histogram", "missing");
+    hist.convertTo(hist, CV_32F);
+    hist = hist.reshape(1, 1);
+    m.histogram.assign(hist.ptr<float>(0), hist.ptr<float>(0) + hist.cols);
+    if (std::string err = checkModel(m, m.layout); !err.empty()) fail(where, err);
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+Tracker::Params paramsFromSection(const TrackerSection& s) {
+  Tracker::Params p;
+  p.num_particles = s.num_particles;
+  p.weight_sigma = s.weight_sigma;
+  p.noise_position_px = s.noise_position_px;
+  p.noise_velocity_px = s.noise_velocity_px;
+  p.noise_axes_px = s.noise_axes_px;
+  p.noise_scale_rate = s.noise_scale_rate;
+  p.kickoff_fraction = s.kickoff_fraction;
+  p.appearance_k_sigma = s.appearance_k_sigma;
+  p.layout.bins_c0 = p.layout.bins_c1 = p.layout.bins_c2 = s.bins_per_channel;
+  parseColorSpace(s.color_space, p.layout.color_space);  // the room file checked the choice
+  p.adapt_alpha = s.adapt_alpha;
+  p.adapt_min_rho = s.adapt_min_rho;
+  p.adapt_front = s.adapt_front;
+  p.similarity_smoothing = s.similarity_smoothing;
+  p.appearance_min_rho = s.appearance_min_rho;
+  p.search_fraction = s.search_fraction;
+  p.surround_weight = s.surround_weight;
+  return p;
+}
+
+Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
+  Tracker::Params p;
+  if (t.num_particles() > 0) p.num_particles = static_cast<int>(t.num_particles());
+  if (t.weight_sigma() > 0) p.weight_sigma = t.weight_sigma();
+  p.noise_position_px = t.noise_position_px();
+  p.noise_velocity_px = t.noise_velocity_px();
+  p.noise_axes_px = t.noise_axes_px();
+  p.noise_scale_rate = t.noise_scale_rate();
+  if (t.kickoff_fraction() > 0) p.kickoff_fraction = t.kickoff_fraction();
+  p.appearance_k_sigma = t.appearance_k_sigma();
+  if (t.bins_per_channel() > 0)
+    p.layout.bins_c0 = p.layout.bins_c1 = p.layout.bins_c2 = static_cast<int>(t.bins_per_channel());
+  if (!t.color_space().empty()) parseColorSpace(t.color_space(), p.layout.color_space);
+  p.adapt_alpha = t.adapt_alpha();
+  p.adapt_min_rho = t.adapt_min_rho();
+  p.adapt_front = t.adapt_front();
+  p.similarity_smoothing = t.similarity_smoothing();
+  p.appearance_min_rho = t.appearance_min_rho();
+  p.search_fraction = t.search_fraction();
+  p.surround_weight = t.surround_weight();
+  return p;
+}
+
+v1::TrackerParams toProto(const Tracker::Params& p) {
+  v1::TrackerParams t;
+  t.set_num_particles(static_cast<std::uint32_t>(p.num_particles));
+  t.set_weight_sigma(static_cast<float>(p.weight_sigma));
+  t.set_noise_position_px(static_cast<float>(p.noise_position_px));
+  t.set_noise_velocity_px(static_cast<float>(p.noise_velocity_px));
+  t.set_noise_axes_px(static_cast<float>(p.noise_axes_px));
+  t.set_noise_scale_rate(static_cast<float>(p.noise_scale_rate));
+  t.set_kickoff_fraction(static_cast<float>(p.kickoff_fraction));
+  t.set_appearance_k_sigma(static_cast<float>(p.appearance_k_sigma));
+  // The wire carries one bin count for all channels (the room file's bins_per_channel).
+  t.set_bins_per_channel(static_cast<std::uint32_t>(p.layout.bins_c0));
+  t.set_adapt_alpha(static_cast<float>(p.adapt_alpha));
+  t.set_adapt_min_rho(static_cast<float>(p.adapt_min_rho));
+  t.set_adapt_front(p.adapt_front);
+  t.set_similarity_smoothing(static_cast<float>(p.similarity_smoothing));
+  t.set_color_space(toString(p.layout.color_space));
+  t.set_appearance_min_rho(static_cast<float>(p.appearance_min_rho));
+  t.set_search_fraction(static_cast<float>(p.search_fraction));
+  t.set_surround_weight(static_cast<float>(p.surround_weight));
+  return t;
+}
+
+v1::TargetModel toProto(const TargetModel& m) {
+  v1::TargetModel t;
+  t.set_view(m.view);
+  t.set_bins_c0(static_cast<std::uint32_t>(m.layout.bins_c0));
+  t.set_bins_c1(static_cast<std::uint32_t>(m.layout.bins_c1));
+  t.set_bins_c2(static_cast<std::uint32_t>(m.layout.bins_c2));
+  t.set_color_space(toString(m.layout.color_space));
+  t.mutable_histogram()->Assign(m.histogram.begin(), m.histogram.end());
+  return t;
+}
+
+bool fromProto(const v1::TargetModel& t, TargetModel& out, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = "target model '" + t.view() + "': " + why;
+    return false;
+  };
+  TargetModel m;
+  m.view = t.view();
+  if (!parseColorSpace(t.color_space(), m.layout.color_space))
+    return fail("unknown color_space '" + t.color_space() + "'");
+  m.layout.bins_c0 = static_cast<int>(t.bins_c0());
+  m.layout.bins_c1 = static_cast<int>(t.bins_c1());
+  m.layout.bins_c2 = static_cast<int>(t.bins_c2());
+  if (!m.layout.valid()) return fail("bin counts must be in [1, 64]");
+  if (t.histogram_size() != m.layout.size())
+    return fail(std::to_string(t.histogram_size()) + " histogram values, " + m.layout.describe() +
+                " needs " + std::to_string(m.layout.size()));
+  m.histogram.assign(t.histogram().begin(), t.histogram().end());
+  out = std::move(m);
+  return true;
+}
+
+v1::TrackStatus toProto(TrackStatus status) {
+  switch (status) {
+    case TrackStatus::Searching: return v1::TRACK_STATUS_SEARCHING;
+    case TrackStatus::Tracking: return v1::TRACK_STATUS_TRACKING;
+    case TrackStatus::Lost: return v1::TRACK_STATUS_LOST;
+  }
+  return v1::TRACK_STATUS_UNSPECIFIED;
+}
+
+void fillReport(const TrackResult& r, v1::TrackReport& report) {
+  report.set_status(toProto(r.status));
+  v1::EllipseState* e = report.mutable_estimate();
+  e->set_x_px(static_cast<float>(r.estimate.x));
+  e->set_y_px(static_cast<float>(r.estimate.y));
+  e->set_vx_px(static_cast<float>(r.estimate.vx));
+  e->set_vy_px(static_cast<float>(r.estimate.vy));
+  e->set_hx_px(static_cast<float>(r.estimate.hx));
+  e->set_hy_px(static_cast<float>(r.estimate.hy));
+  e->set_scale_rate(static_cast<float>(r.estimate.scale_rate));
+  report.clear_hypotheses();
+  for (const auto& h : r.hypotheses) {
+    v1::Hypothesis* p = report.add_hypotheses();
+    p->set_x_px(static_cast<float>(h.x));
+    p->set_y_px(static_cast<float>(h.y));
+    p->set_hx_px(static_cast<float>(h.hx));
+    p->set_hy_px(static_cast<float>(h.hy));
+    p->set_weight(static_cast<float>(h.weight));
+    p->set_rho(static_cast<float>(h.rho));
+  }
+  report.clear_scores();
+  for (const auto& s : r.scores) {
+    v1::ModelScore* p = report.add_scores();
+    p->set_view(s.view);
+    p->set_rho(static_cast<float>(s.rho));
+    p->set_rho_smoothed(static_cast<float>(s.rho_smoothed));
+  }
+  report.set_best_view(r.best_view);
+  report.set_appearance_threshold(static_cast<float>(r.threshold));
+  report.set_found_fraction(static_cast<float>(r.found_fraction));
+  report.set_processing_ms(static_cast<float>(r.update_ms));
+  report.set_hint_applied(r.hint_applied);
+}
+
+}  // namespace roomcast::tracking

@@ -1,0 +1,701 @@
+// ParticleFilter: the implementation behind Tracker::create(). See tracker.hpp.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "roomcast/tracking/tracker.hpp"
+
+namespace roomcast::tracking {
+
+const char* toString(TrackStatus status) {
+  switch (status) {
+    case TrackStatus::Searching: return "searching";
+    case TrackStatus::Tracking: return "tracking";
+    case TrackStatus::Lost: return "lost";
+  }
+  return "searching";
+}
+
+namespace {
+
+bool finite(double v) { return std::isfinite(v); }
+
+// Where the line a x + b y + c = 0 crosses the rectangle [0, w-1] x [0, h-1]; false when
+// it misses it.
+bool clipLine(double a, double b, double c, cv::Size size, cv::Point2d& p0, cv::Point2d& p1) {
+  const double w = size.width - 1.0, h = size.height - 1.0;
+  std::vector<cv::Point2d> pts;
+  auto add = [&](double x, double y) {
+    if (x >= -1e-9 && x <= w + 1e-9 && y >= -1e-9 && y <= h + 1e-9) pts.emplace_back(x, y);
+  };
+  if (std::abs(b) > 1e-12) {
+    add(0, -c / b);
+    add(w, -(a * w + c) / b);
+  }
+  if (std::abs(a) > 1e-12) {
+    add(-c / a, 0);
+    add(-(b * h + c) / a, h);
+  }
+  if (pts.empty()) return false;
+  // The two points furthest apart (corners may appear twice).
+  double best = -1;
+  for (const auto& u : pts)
+    for (const auto& v : pts) {
+      const double d = (u.x - v.x) * (u.x - v.x) + (u.y - v.y) * (u.y - v.y);
+      if (d > best) {
+        best = d;
+        p0 = u;
+        p1 = v;
+      }
+    }
+  return true;
+}
+
+}  // namespace
+
+class ParticleFilter final : public Tracker {
+public:
+  ParticleFilter(const Params& params, std::vector<TargetModel> models)
+      : params_(params),
+        rng_(params.seed),
+        indexer_(params.layout),
+        hist_(params.layout.size(), params.max_pixels_per_ellipse) {
+    installModels(std::move(models));
+    particles_.resize(params_.num_particles);
+    scratch_.resize(params_.num_particles);
+    weights_.assign(params_.num_particles, 1.0 / params_.num_particles);
+    rho_best_.assign(params_.num_particles, 0.0);
+    fresh_.assign(params_.num_particles, 0);
+    cumulative_.resize(params_.num_particles);
+  }
+
+  std::string setModels(std::vector<TargetModel> models) override {
+    if (std::string err = checkModels(models, params_.layout); !err.empty()) return err;
+    const bool same_views =
+        models.size() == models_.size() &&
+        std::equal(models.begin(), models.end(), models_.begin(),
+                   [](const TargetModel& a, const TargetModel& b) { return a.view == b.view; });
+    installModels(std::move(models));
+    if (!same_views) {
+      // Thresholds are per model: measure the background again on the next frame.
+      resetBackground();
+      smoothed_.clear();
+    }
+    return "";
+  }
+  const std::vector<TargetModel>& models() const override { return models_; }
+  const Params& params() const override { return params_; }
+
+  void reset() override {
+    pending_init_ = Init::WholeImage;
+    init_positions_.clear();
+    hint_.reset();
+    status_ = TrackStatus::Searching;
+    smoothed_.clear();
+    have_good_ = false;
+    resetBackground();
+  }
+
+  bool initAround(const std::vector<Ellipse>& positions, double position_sigma_px) override {
+    if (positions.empty() || !finite(position_sigma_px) || position_sigma_px < 0) return false;
+    for (const auto& e : positions)
+      if (!wellFormed(e, 0.5)) return false;
+    reset();
+    pending_init_ = Init::Around;
+    init_positions_ = positions;
+    init_sigma_ = position_sigma_px;
+    return true;
+  }
+
+  bool hintLine(double a, double b, double c, double sigma_px, double fraction,
+                cv::Size2d axes) override {
+    if (!finite(a) || !finite(b) || !finite(c) || !finite(sigma_px) || sigma_px < 0 ||
+        !validFraction(fraction) || !validAxes(axes))
+      return false;
+    const double n = std::hypot(a, b);
+    if (n < 1e-12) return false;
+    Hint h;
+    h.line = true;
+    h.a = a / n;
+    h.b = b / n;
+    h.c = c / n;
+    h.sigma = sigma_px;
+    h.fraction = fraction;
+    h.axes = axes;
+    hint_ = h;
+    return true;
+  }
+
+  bool hintPoint(cv::Point2d point, cv::Matx22d cov, double fraction, cv::Size2d axes) override {
+    if (!finite(point.x) || !finite(point.y) || !validFraction(fraction) || !validAxes(axes))
+      return false;
+    for (int i = 0; i < 4; ++i)
+      if (!finite(cov.val[i])) return false;
+    const double xx = cov(0, 0), yy = cov(1, 1), xy = 0.5 * (cov(0, 1) + cov(1, 0));
+    if (xx < 0 || yy < 0 || xx * yy - xy * xy < -1e-9 * std::max(1.0, xx * yy)) return false;
+    // Cholesky factor of the (semi-definite) covariance: p + L z, z ~ N(0, I).
+    Hint h;
+    h.line = false;
+    h.point = point;
+    h.l11 = std::sqrt(xx);
+    h.l21 = h.l11 > 1e-12 ? xy / h.l11 : 0.0;
+    h.l22 = std::sqrt(std::max(0.0, yy - h.l21 * h.l21));
+    h.fraction = fraction;
+    h.axes = axes;
+    hint_ = h;
+    return true;
+  }
+
+  TrackResult update(const cv::Mat& frame) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Mat* bgr = &frame;
+    if (frame.empty()) return unusable("empty frame");
+    if (frame.depth() != CV_8U) return unusable("unsupported frame depth (need 8-bit)");
+    if (frame.channels() == 1) {
+      cv::cvtColor(frame, converted_, cv::COLOR_GRAY2BGR);
+      bgr = &converted_;
+    } else if (frame.channels() == 4) {
+      cv::cvtColor(frame, converted_, cv::COLOR_BGRA2BGR);
+      bgr = &converted_;
+    } else if (frame.channels() != 3) {
+      return unusable("unsupported number of channels");
+    }
+    if (frame.cols < 4 || frame.rows < 4) return unusable("frame smaller than 4x4");
+
+    if (bgr->size() != size_) {
+      if (!size_.empty() && pending_init_ == Init::None) reset();  // new geometry: start over
+      size_ = bgr->size();
+    }
+
+    TrackResult result;
+    result.frame_ok = true;
+    const int n = params_.num_particles;
+    std::fill(fresh_.begin(), fresh_.end(), 0);
+    if (pending_init_ != Init::None) {
+      initialise();
+    } else {
+      resample();
+      if (status_ != TrackStatus::Tracking && params_.search_fraction > 0) {
+        const int k = static_cast<int>(std::lround(params_.search_fraction * n));
+        for (int i : pickDistinct(k)) {
+          drawUniform(particles_[i]);
+          fresh_[i] = 1;
+        }
+      }
+      if (hint_) result.hint_applied = applyHint();
+      for (int i = 0; i < n; ++i)
+        if (!fresh_[i]) propagate(particles_[i]);
+    }
+    hint_.reset();
+
+    // Colour bins once per frame, only where some sample looks (the whole frame while the
+    // background is being measured).
+    const bool calibrating = background_frames_done_ < params_.background_frames;
+    const cv::Rect roi = calibrating ? cv::Rect(0, 0, size_.width, size_.height) : samplesRoi();
+    indexer_.compute(*bgr, roi, bins_);
+    if (calibrating) measureBackground();
+
+    measure();
+    estimate();
+    scoreEstimate(result);
+    updateStatus(result);
+    adapt(result);
+    hypotheses(result);
+
+    result.status = status_;
+    result.estimate = estimate_;
+    result.frame_index = frame_index_++;
+    result.update_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    last_ = result;
+    return result;
+  }
+
+  TrackStatus status() const override { return status_; }
+  const std::vector<EllipseState>& particles() const override { return particles_; }
+  const std::vector<double>& weights() const override { return weights_; }
+
+private:
+  enum class Init { None, WholeImage, Around };
+  struct Hint {
+    bool line = true;
+    double a = 0, b = 0, c = 0, sigma = 0;  // line
+    cv::Point2d point;                      // point: point + L z
+    double l11 = 0, l21 = 0, l22 = 0;
+    double fraction = 0;
+    cv::Size2d axes;
+  };
+
+  static bool validFraction(double f) { return finite(f) && f > 0 && f <= 1; }
+  static bool validAxes(cv::Size2d a) {
+    return finite(a.width) && finite(a.height) && a.width >= 0 && a.height >= 0;
+  }
+
+  void installModels(std::vector<TargetModel> models) {
+    models_ = std::move(models);
+    sqrt_q_.clear();
+    for (const auto& m : models_) sqrt_q_.push_back(sqrtHistogram(m.histogram));
+    rho_models_.assign(models_.size(), 0.0);
+    axis_lo_ = 0.0;
+    axis_hi_ = 1e9;
+    if (params_.scale_range >= 1.0) {
+      double lo = 1e9, hi = 0;
+      for (const auto& m : models_)
+        if (m.hx_px > 0 && m.hy_px > 0) {
+          lo = std::min(lo, std::min(m.hx_px, m.hy_px));
+          hi = std::max(hi, std::max(m.hx_px, m.hy_px));
+        }
+      if (hi > 0) {
+        axis_lo_ = lo / params_.scale_range;
+        axis_hi_ = hi * params_.scale_range;
+      }
+    }
+    if (mu_.size() != models_.size()) resetBackground();
+  }
+
+  void resetBackground() {
+    background_frames_done_ = 0;
+    bg_rho_.assign(models_.size(), {});
+    mu_.assign(models_.size(), 0.0);
+    sd_.assign(models_.size(), 0.0);
+    threshold_.assign(models_.size(), 0.0);
+  }
+
+  TrackResult unusable(const char* why) {
+    TrackResult r = last_;
+    r.frame_ok = false;
+    r.error = why;
+    r.hint_applied = false;
+    r.update_ms = 0;
+    return r;
+  }
+
+  // The head size to search with: the last confident estimate's, else the models'.
+  cv::Size2d searchAxes() const {
+    if (have_good_) return {good_.hx, good_.hy};
+    double hx = 0, hy = 0;
+    int k = 0;
+    for (const auto& m : models_)
+      if (m.hx_px > 0 && m.hy_px > 0) {
+        hx += m.hx_px;
+        hy += m.hy_px;
+        ++k;
+      }
+    if (k > 0) return {hx / k, hy / k};
+    const double s = std::min(size_.width, size_.height) / 12.0;
+    return {s, 1.25 * s};
+  }
+
+  void drawUniform(EllipseState& s) {
+    const cv::Size2d axes = searchAxes();
+    const double scale = std::exp(rng_.uniform(std::log(0.7), std::log(1.4)));
+    s.x = rng_.uniform(0.0, static_cast<double>(size_.width - 1));
+    s.y = rng_.uniform(0.0, static_cast<double>(size_.height - 1));
+    s.vx = rng_.gaussian(params_.noise_velocity_px);
+    s.vy = rng_.gaussian(params_.noise_velocity_px);
+    s.hx = axes.width * scale;
+    s.hy = axes.height * scale;
+    s.scale_rate = 0;
+    constrain(s);
+  }
+
+  void initialise() {
+    const int n = params_.num_particles;
+    if (pending_init_ == Init::WholeImage) {
+      for (auto& s : particles_) drawUniform(s);
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const Ellipse& e = init_positions_[i % init_positions_.size()];
+        EllipseState& s = particles_[i];
+        const double scale = 1.0 + rng_.gaussian(0.1);
+        s.x = e.x + rng_.gaussian(init_sigma_);
+        s.y = e.y + rng_.gaussian(init_sigma_);
+        s.vx = s.vy = 0;
+        s.hx = e.hx * scale;
+        s.hy = e.hy * scale;
+        s.scale_rate = 0;
+        constrain(s);
+      }
+    }
+    std::fill(weights_.begin(), weights_.end(), 1.0 / n);
+    pending_init_ = Init::None;
+  }
+
+  // k distinct sample indices, uniformly chosen (a partial Fisher-Yates shuffle).
+  const std::vector<int>& pickDistinct(int k) {
+    const int n = params_.num_particles;
+    k = std::clamp(k, 0, n);
+    pick_.resize(n);
+    std::iota(pick_.begin(), pick_.end(), 0);
+    for (int j = 0; j < k; ++j) std::swap(pick_[j], pick_[rng_.uniform(j, n)]);
+    pick_.resize(k);
+    return pick_;
+  }
+
+  // Systematic resampling: one uniform draw, N evenly spaced pointers into the CDF.
+  void resample() {
+    const int n = params_.num_particles;
+    double acc = 0;
+    for (int i = 0; i < n; ++i) cumulative_[i] = (acc += weights_[i]);
+    const double step = acc / n;
+    double u = rng_.uniform(0.0, step);
+    int i = 0;
+    for (int j = 0; j < n; ++j, u += step) {
+      while (i < n - 1 && u > cumulative_[i]) ++i;
+      scratch_[j] = particles_[i];
+    }
+    particles_.swap(scratch_);
+    std::fill(weights_.begin(), weights_.end(), 1.0 / n);
+  }
+
+  bool applyHint() {
+    const Hint& h = *hint_;
+    cv::Point2d p0, p1;
+    if (h.line && !clipLine(h.a, h.b, h.c, size_, p0, p1)) return false;  // misses the image
+    cv::Size2d axes = h.axes;
+    if (axes.width <= 0 || axes.height <= 0) {
+      axes = have_estimate_ && wellFormed(estimate_.ellipse(), params_.min_axis_px)
+                 ? cv::Size2d(estimate_.hx, estimate_.hy)
+                 : searchAxes();
+    }
+    const int n = params_.num_particles;
+    const int k = std::max(1, static_cast<int>(std::lround(h.fraction * n)));
+    for (int i : pickDistinct(k)) {
+      EllipseState& s = particles_[i];
+      if (h.line) {
+        const double t = rng_.uniform(0.0, 1.0), d = rng_.gaussian(h.sigma);
+        s.x = p0.x + t * (p1.x - p0.x) + d * h.a;
+        s.y = p0.y + t * (p1.y - p0.y) + d * h.b;
+      } else {
+        const double z1 = rng_.gaussian(1.0), z2 = rng_.gaussian(1.0);
+        s.x = h.point.x + h.l11 * z1;
+        s.y = h.point.y + h.l21 * z1 + h.l22 * z2;
+      }
+      const double scale = 1.0 + rng_.gaussian(0.1);
+      s.hx = axes.width * scale;
+      s.hy = axes.height * scale;
+      s.vx = rng_.gaussian(params_.noise_velocity_px);
+      s.vy = rng_.gaussian(params_.noise_velocity_px);
+      s.scale_rate = 0;
+      constrain(s);
+      fresh_[i] = 1;
+    }
+    return true;
+  }
+
+  void propagate(EllipseState& s) {
+    const double d = params_.velocity_damping;
+    s.x += s.vx + rng_.gaussian(params_.noise_position_px);
+    s.y += s.vy + rng_.gaussian(params_.noise_position_px);
+    s.vx = d * s.vx + rng_.gaussian(params_.noise_velocity_px);
+    s.vy = d * s.vy + rng_.gaussian(params_.noise_velocity_px);
+    s.scale_rate = d * s.scale_rate + rng_.gaussian(params_.noise_scale_rate);
+    const double f = 1.0 + s.scale_rate;
+    s.hx = s.hx * f + rng_.gaussian(params_.noise_axes_px);
+    s.hy = s.hy * f + rng_.gaussian(params_.noise_axes_px);
+    constrain(s);
+  }
+
+  void constrain(EllipseState& s) {
+    if (!finite(s.x) || !finite(s.y) || !finite(s.hx) || !finite(s.hy) || !finite(s.vx) ||
+        !finite(s.vy) || !finite(s.scale_rate)) {
+      s = {size_.width / 2.0, size_.height / 2.0, 0, 0, 10, 12, 0};
+    }
+    const double w = size_.width - 1.0, h = size_.height - 1.0;
+    if (s.x < 0 || s.x > w) {
+      s.x = std::clamp(s.x, 0.0, w);
+      s.vx = 0;
+    }
+    if (s.y < 0 || s.y > h) {
+      s.y = std::clamp(s.y, 0.0, h);
+      s.vy = 0;
+    }
+    const double min_axis = std::max(params_.min_axis_px, axis_lo_);
+    const double max_axis = std::max(
+        min_axis,
+        std::min(axis_hi_, params_.max_axis_fraction * std::min(size_.width, size_.height)));
+    s.hx = std::clamp(s.hx, min_axis, max_axis);
+    s.hy = std::clamp(s.hy, min_axis, max_axis);
+    if (s.hy > params_.max_aspect * s.hx) s.hy = params_.max_aspect * s.hx;
+    if (s.hx > params_.max_aspect * s.hy) s.hx = params_.max_aspect * s.hy;
+    s.scale_rate = std::clamp(s.scale_rate, -0.2, 0.2);
+  }
+
+  double ringScale() const { return params_.surround_weight > 0 ? params_.surround_scale : 0.0; }
+
+  cv::Rect samplesRoi() const {
+    double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+    const double k = std::max(1.0, ringScale());
+    for (const auto& s : particles_) {
+      x0 = std::min(x0, s.x - k * s.hx);
+      y0 = std::min(y0, s.y - k * s.hy);
+      x1 = std::max(x1, s.x + k * s.hx);
+      y1 = std::max(y1, s.y + k * s.hy);
+    }
+    const int ix0 = std::max(0, static_cast<int>(std::floor(x0)));
+    const int iy0 = std::max(0, static_cast<int>(std::floor(y0)));
+    const int ix1 = std::min(size_.width - 1, static_cast<int>(std::ceil(x1)));
+    const int iy1 = std::min(size_.height - 1, static_cast<int>(std::ceil(y1)));
+    if (ix1 < ix0 || iy1 < iy0) return {};
+    return {ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1};
+  }
+
+  // rho of every model at one ellipse (0 when too little of it is in the image).
+  void rhoAt(const Ellipse& e, std::vector<double>& rho) {
+    const double visible = hist_.compute(bins_, e);
+    for (std::size_t m = 0; m < models_.size(); ++m)
+      rho[m] = visible >= params_.min_visible_fraction ? hist_.bhattacharyya(sqrt_q_[m]) : 0.0;
+  }
+
+  // mu and sigma of rho over a grid of background ellipses, away from known positions. The
+  // threshold is mu + k sigma (the paper), but at least appearance_min_rho: mu + 2 sigma
+  // is a 95 % test for a sample at a random place, and a searching filter does not stay
+  // at random places, it settles on the background patch most like the target.
+  void measureBackground() {
+    const cv::Size2d axes = init_positions_.empty()
+                                ? searchAxes()
+                                : cv::Size2d(init_positions_[0].hx, init_positions_[0].hy);
+    const double step = std::max(2.0, 0.75 * std::min(axes.width, axes.height));
+    std::vector<double> rho(models_.size());
+    bg_rho_.resize(models_.size());
+    for (double y = axes.height; y + axes.height <= size_.height; y += step)
+      for (double x = axes.width; x + axes.width <= size_.width; x += step) {
+        bool near = false;
+        for (const auto& e : init_positions_)
+          near = near || (std::abs(x - e.x) < 2 * e.hx && std::abs(y - e.y) < 2 * e.hy);
+        if (near) continue;
+        rhoAt({x, y, axes.width, axes.height}, rho);
+        for (std::size_t m = 0; m < models_.size(); ++m) bg_rho_[m].push_back(rho[m]);
+      }
+    ++background_frames_done_;
+    for (std::size_t m = 0; m < models_.size(); ++m) {
+      const auto& v = bg_rho_[m];
+      if (v.empty()) continue;  // image too small for one background ellipse
+      const double mu = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+      double sum2 = 0;
+      for (double r : v) sum2 += (r - mu) * (r - mu);
+      mu_[m] = mu;
+      sd_[m] = std::sqrt(sum2 / v.size());
+      threshold_[m] = std::max(params_.appearance_min_rho, mu_[m] + params_.appearance_k_sigma * sd_[m]);
+    }
+  }
+
+  void measure() {
+    const int n = params_.num_particles;
+    const double inv2s2 = 1.0 / (2.0 * params_.weight_sigma * params_.weight_sigma);
+    found_ = 0;
+    double max_log = -std::numeric_limits<double>::infinity();
+    const double ring = ringScale();
+    const double gamma = params_.surround_weight;
+    for (int i = 0; i < n; ++i) {
+      const double visible = hist_.compute(bins_, particles_[i].ellipse(), ring);
+      double best = 0;
+      bool meets = false;
+      if (visible >= params_.min_visible_fraction) {
+        best = -1.0;
+        for (std::size_t m = 0; m < models_.size(); ++m) {
+          const double rho = hist_.bhattacharyya(sqrt_q_[m]);
+          const double score = ring > 0 ? rho - gamma * hist_.ringBhattacharyya(sqrt_q_[m]) : rho;
+          best = std::max(best, score);
+          meets = meets || rho > threshold_[m];
+        }
+      }
+      found_ += meets ? 1 : 0;
+      rho_best_[i] = best;
+      weights_[i] = -(1.0 - best) * inv2s2;  // log weight for now
+      max_log = std::max(max_log, weights_[i]);
+    }
+    double sum = 0;
+    for (int i = 0; i < n; ++i) sum += (weights_[i] = std::exp(weights_[i] - max_log));
+    for (int i = 0; i < n; ++i) weights_[i] /= sum;
+  }
+
+  void estimate() {
+    EllipseState e{};
+    e.x = e.y = e.vx = e.vy = e.hx = e.hy = e.scale_rate = 0;
+    for (int i = 0; i < params_.num_particles; ++i) {
+      const double w = weights_[i];
+      const EllipseState& s = particles_[i];
+      e.x += w * s.x;
+      e.y += w * s.y;
+      e.vx += w * s.vx;
+      e.vy += w * s.vy;
+      e.hx += w * s.hx;
+      e.hy += w * s.hy;
+      e.scale_rate += w * s.scale_rate;
+    }
+    estimate_ = e;
+    have_estimate_ = true;
+  }
+
+  void scoreEstimate(TrackResult& result) {
+    rhoAt(estimate_.ellipse(), rho_models_);
+    const double s = params_.similarity_smoothing;
+    if (smoothed_.size() != models_.size()) smoothed_ = rho_models_;
+    else
+      for (std::size_t m = 0; m < models_.size(); ++m)
+        smoothed_[m] = s * smoothed_[m] + (1.0 - s) * rho_models_[m];
+    result.scores.clear();
+    int best = 0;
+    for (std::size_t m = 0; m < models_.size(); ++m) {
+      result.scores.push_back({models_[m].view, rho_models_[m], smoothed_[m], threshold_[m]});
+      if (smoothed_[m] > smoothed_[best]) best = static_cast<int>(m);
+    }
+    result.best_model = best;
+    result.best_view = models_[best].view;
+    result.threshold = threshold_[best];
+  }
+
+  void updateStatus(TrackResult& result) {
+    const int n = params_.num_particles;
+    result.found_fraction = static_cast<double>(found_) / n;
+    const bool found = found_ >= params_.kickoff_fraction * n;
+    if (found) {
+      status_ = TrackStatus::Tracking;
+      good_ = estimate_;
+      have_good_ = true;
+    } else if (status_ == TrackStatus::Tracking) {
+      status_ = TrackStatus::Lost;
+    }
+  }
+
+  void adapt(const TrackResult& result) {
+    if (params_.adapt_alpha <= 0 || status_ != TrackStatus::Tracking) return;
+    const int m = result.best_model;
+    if (models_[m].view == "front" && !params_.adapt_front) return;
+    if (result.scores[m].rho <= params_.adapt_min_rho) return;
+    rhoAt(estimate_.ellipse(), rho_models_);  // leaves p(E[S]) in hist_
+    if (hist_.empty()) return;
+    hist_.normalized(p_scratch_);
+    const double a = params_.adapt_alpha;
+    std::vector<float>& q = models_[m].histogram;
+    for (std::size_t u = 0; u < q.size(); ++u)
+      q[u] = static_cast<float>((1.0 - a) * q[u] + a * p_scratch_[u]);
+    sqrt_q_[m] = sqrtHistogram(q);
+  }
+
+  // Greedy clustering of the weighted samples, heaviest first: a sample joins the first
+  // cluster whose seed is within the seed's half axes.
+  void hypotheses(TrackResult& result) {
+    result.hypotheses.clear();
+    if (params_.max_hypotheses <= 0) return;
+    const int n = params_.num_particles;
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0);
+    std::sort(order_.begin(), order_.end(), [&](int a, int b) { return weights_[a] > weights_[b]; });
+    constexpr std::size_t kMaxClusters = 16;
+    clusters_.clear();
+    for (int i : order_) {
+      const EllipseState& s = particles_[i];
+      const double w = weights_[i];
+      Cluster* into = nullptr;
+      for (auto& c : clusters_)
+        if (std::abs(s.x - c.seed_x) < c.seed_hx && std::abs(s.y - c.seed_y) < c.seed_hy) {
+          into = &c;
+          break;
+        }
+      if (!into) {
+        if (clusters_.size() >= kMaxClusters) continue;
+        clusters_.push_back({s.x, s.y, s.hx, s.hy, 0, 0, 0, 0, 0});
+        into = &clusters_.back();
+      }
+      into->w += w;
+      into->x += w * s.x;
+      into->y += w * s.y;
+      into->hx += w * s.hx;
+      into->hy += w * s.hy;
+    }
+    std::sort(clusters_.begin(), clusters_.end(),
+              [](const Cluster& a, const Cluster& b) { return a.w > b.w; });
+    const std::size_t k = std::min<std::size_t>(clusters_.size(), params_.max_hypotheses);
+    const auto& sq = sqrt_q_[result.best_model];
+    for (std::size_t j = 0; j < k; ++j) {
+      const Cluster& c = clusters_[j];
+      if (c.w <= 0) break;
+      Hypothesis h{c.x / c.w, c.y / c.w, c.hx / c.w, c.hy / c.w, c.w, 0};
+      const double visible = hist_.compute(bins_, {h.x, h.y, h.hx, h.hy});
+      h.rho = visible >= params_.min_visible_fraction ? hist_.bhattacharyya(sq) : 0.0;
+      result.hypotheses.push_back(h);
+    }
+  }
+
+  struct Cluster {
+    double seed_x, seed_y, seed_hx, seed_hy;
+    double w, x, y, hx, hy;
+  };
+
+  Params params_;
+  std::vector<TargetModel> models_;
+  std::vector<std::vector<float>> sqrt_q_;
+  cv::RNG rng_;
+  BinIndexer indexer_;
+  EllipseHistogram hist_;
+  cv::Mat bins_, converted_;
+  cv::Size size_;
+  double axis_lo_ = 0.0, axis_hi_ = 1e9;  // from the models' enrolled axes and scale_range
+
+  std::vector<EllipseState> particles_, scratch_;
+  std::vector<double> weights_, rho_best_, cumulative_, rho_models_;
+  std::vector<char> fresh_;
+  std::vector<float> p_scratch_;
+  std::vector<int> order_, pick_;
+  std::vector<Cluster> clusters_;
+
+  Init pending_init_ = Init::WholeImage;
+  std::vector<Ellipse> init_positions_;
+  double init_sigma_ = 0;
+  std::optional<Hint> hint_;
+
+  int background_frames_done_ = 0;
+  std::vector<std::vector<double>> bg_rho_;  // per model, every background ellipse so far
+  std::vector<double> mu_, sd_, threshold_;
+  std::vector<double> smoothed_;
+
+  TrackStatus status_ = TrackStatus::Searching;
+  int found_ = 0;
+  EllipseState estimate_, good_;
+  bool have_estimate_ = false, have_good_ = false;
+  std::int64_t frame_index_ = 0;
+  TrackResult last_;
+};
+
+std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& models) {
+  auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (p.num_particles < 1 || p.num_particles > 100000) return "num_particles must be in [1, 100000]";
+  if (!(p.weight_sigma > 0) || !std::isfinite(p.weight_sigma)) return "weight_sigma must be > 0";
+  if (!nonneg(p.noise_position_px) || !nonneg(p.noise_velocity_px) || !nonneg(p.noise_axes_px) ||
+      !nonneg(p.noise_scale_rate))
+    return "noise values must be finite and >= 0";
+  if (!(p.kickoff_fraction > 0 && p.kickoff_fraction <= 1)) return "kickoff_fraction must be in (0, 1]";
+  if (!nonneg(p.appearance_k_sigma)) return "appearance_k_sigma must be >= 0";
+  if (!(p.appearance_min_rho >= 0 && p.appearance_min_rho <= 1)) return "appearance_min_rho must be in [0, 1]";
+  if (!p.layout.valid()) return "histogram layout " + p.layout.describe() + " is invalid";
+  if (!(p.adapt_alpha >= 0 && p.adapt_alpha <= 1)) return "adapt_alpha must be in [0, 1]";
+  if (!(p.similarity_smoothing >= 0 && p.similarity_smoothing < 1))
+    return "similarity_smoothing must be in [0, 1)";
+  if (!(p.search_fraction >= 0 && p.search_fraction <= 1)) return "search_fraction must be in [0, 1]";
+  if (!(p.velocity_damping >= 0 && p.velocity_damping <= 1)) return "velocity_damping must be in [0, 1]";
+  if (p.background_frames < 1) return "background_frames must be >= 1";
+  if (!(p.surround_weight >= 0 && p.surround_weight <= 1) || !(p.surround_scale >= 1 && p.surround_scale <= 4))
+    return "surround_weight must be in [0, 1] and surround_scale in [1, 4]";
+  if (!(p.min_axis_px > 0) || !(p.max_axis_fraction > 0 && p.max_axis_fraction <= 1) ||
+      !(p.max_aspect >= 1))
+    return "axis limits are invalid";
+  if (!(p.scale_range == 0 || p.scale_range >= 1)) return "scale_range must be 0 or >= 1";
+  if (!(p.min_visible_fraction >= 0 && p.min_visible_fraction <= 1))
+    return "min_visible_fraction must be in [0, 1]";
+  return checkModels(models, p.layout);
+}
+
+std::unique_ptr<Tracker> Tracker::create(const Params& params, std::vector<TargetModel> models) {
+  if (std::string err = validate(params, models); !err.empty()) throw std::invalid_argument(err);
+  return std::make_unique<ParticleFilter>(params, std::move(models));
+}
+
+}  // namespace roomcast::tracking

@@ -1,0 +1,114 @@
+// One update of the colour particle filter for N = 100 / 200 / 400 on 640x480 frames of the
+// synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's update on the same
+// frames as the baseline. Each roomcast run reports `csrt_over_roomcast`: CSRT's time per
+// update divided by roomcast's, both measured in this process.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include <opencv2/tracking.hpp>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/tracker.hpp"
+
+namespace {
+
+using namespace roomcast::tracking;
+
+struct Clip {
+  std::vector<cv::Mat> frames;
+  std::vector<roomcast::CameraTruth> truth;
+  TargetModel model;
+  Tracker::Params params;
+};
+
+const Clip& clip() {
+  static const Clip c = [] {
+    Clip out;
+    const auto room = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+    const roomcast::SyntheticScene scene(room, 1);
+    const int cam = std::max(0, scene.cameraIndex("cam2"));
+    out.params = paramsFromSection(room.tracker);
+    for (int i = 0; i < 40; ++i) {
+      cv::Mat f;
+      scene.render(i, cam, f);
+      out.frames.push_back(f);
+      out.truth.push_back(scene.truth(i).cameras[cam]);
+    }
+    const auto& t = out.truth[0];
+    makeTargetModel("front", out.frames[0], {t.x_px, t.y_px, t.hx_px, t.hy_px}, out.params.layout,
+                    out.model);
+    return out;
+  }();
+  return c;
+}
+
+cv::Rect boxOf(const roomcast::CameraTruth& t) {
+  return cv::Rect(cvRound(t.x_px - t.hx_px), cvRound(t.y_px - t.hy_px), cvRound(2 * t.hx_px),
+                  cvRound(2 * t.hy_px));
+}
+
+// CSRT's median update time (ms) on the clip, measured once.
+double csrtMs() {
+  static const double ms = [] {
+    const Clip& c = clip();
+    auto csrt = cv::TrackerCSRT::create();
+    csrt->init(c.frames[0], boxOf(c.truth[0]));
+    std::vector<double> t;
+    cv::Rect r;
+    for (int rep = 0; rep < 3; ++rep)
+      for (std::size_t i = 1; i < c.frames.size(); ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        csrt->update(c.frames[i], r);
+        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+    std::sort(t.begin(), t.end());
+    return t[t.size() / 2];
+  }();
+  return ms;
+}
+
+void BM_RoomcastUpdate(benchmark::State& state) {
+  const Clip& c = clip();
+  Tracker::Params p = c.params;
+  p.num_particles = static_cast<int>(state.range(0));
+  auto tracker = Tracker::create(p, {c.model});
+  const auto& t0 = c.truth[0];
+  tracker->initAround({{t0.x_px, t0.y_px, t0.hx_px, t0.hy_px}}, 1.0);
+  tracker->update(c.frames[0]);  // start-up: background statistics over the whole frame
+  std::size_t i = 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(tracker->update(c.frames[i]));
+    i = i + 1 < c.frames.size() ? i + 1 : 1;
+  }
+  // Rates over the benchmark's own (real) time: ms per update, and CSRT's ms over ours.
+  state.counters["ms_per_update"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * 1e-3,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["csrt_ms"] = csrtMs();
+  state.counters["csrt_over_roomcast"] = benchmark::Counter(
+      csrtMs() * 1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
+}
+BENCHMARK(BM_RoomcastUpdate)->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_CsrtUpdate(benchmark::State& state) {
+  const Clip& c = clip();
+  auto csrt = cv::TrackerCSRT::create();
+  csrt->init(c.frames[0], boxOf(c.truth[0]));
+  std::size_t i = 1;
+  cv::Rect r;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(csrt->update(c.frames[i], r));
+    i = i + 1 < c.frames.size() ? i + 1 : 1;
+  }
+}
+BENCHMARK(BM_CsrtUpdate)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
