@@ -19,6 +19,7 @@ MotionEngine::MotionEngine(MotionParams params)
 
 void MotionEngine::reset() {
   blocks_.clear();
+  history_ = 0;
   theta_ = 0.0;
   last_dtheta_ = 0.0;
   quantiser_.reset();
@@ -27,7 +28,9 @@ void MotionEngine::reset() {
 
 void MotionEngine::cut(const cv::Mat& gray, TrackedBlock& block, cv::Point origin) const {
   block.origin = origin;
-  gray(cv::Rect(origin.x, origin.y, params_.block_px, params_.block_px)).copyTo(block.tmpl);
+  // A fresh buffer each time (not copyTo into the old one): a caller may still hold the
+  // previous template through a shallow cv::Mat copy of blocks().
+  block.tmpl = gray(cv::Rect(origin.x, origin.y, params_.block_px, params_.block_px)).clone();
 }
 
 bool MotionEngine::nearBorder(const cv::Mat& gray, cv::Point origin) const {
@@ -55,14 +58,33 @@ bool MotionEngine::select(const cv::Mat& gray) {
   const cv::Point prev_v = blocks_.empty() ? cv::Point() : blocks_.front().prev_v;
   const cv::Point2d last_motion = blocks_.empty() ? cv::Point2d() : blocks_.front().last_motion;
   std::vector<TrackedBlock> chosen(around.size());
+  std::vector<cv::Point> taken;
+  const int step = params_.feature.window_px;
+  const double min_apart = params_.rotation_baseline_px / 2.0;
   for (std::size_t k = 0; k < around.size(); ++k) {
-    const Feature f = selector_.select(gray, around[k], allowed);
-    if (!f.found) {
+    // The centre window first, then rings of windows around it; the first block meeting
+    // every criterion (and, in rotation mode, far enough from the other block) wins.
+    Feature pick;
+    for (int ring = 0; ring <= std::max(0, params_.selection_rings) && !pick.strong; ++ring) {
+      for (int dy = -ring; dy <= ring && !pick.strong; ++dy) {
+        for (int dx = -ring; dx <= ring && !pick.strong; ++dx) {
+          if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
+          const Feature f = selector_.select(gray, around[k] + cv::Point(dx, dy) * step, allowed);
+          if (!f.found) continue;
+          bool apart = true;
+          for (const cv::Point& t : taken) apart = apart && cv::norm(f.centre - t) >= min_apart;
+          if (!apart) continue;
+          if (f.strong || !pick.found) pick = f;
+        }
+      }
+    }
+    if (!pick.found) {
       blocks_.clear();
       return false;
     }
-    cut(gray, chosen[k], f.centre - cv::Point(h, h));
-    chosen[k].strong = f.strong;
+    taken.push_back(pick.centre);
+    cut(gray, chosen[k], pick.centre - cv::Point(h, h));
+    chosen[k].strong = pick.strong;
     chosen[k].last_v = last_v;
     chosen[k].prev_v = prev_v;
     chosen[k].last_motion = last_motion;
@@ -142,7 +164,7 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
   for (std::size_t k = 0; k < n; ++k) {
     TrackedBlock& blk = blocks_[k];
     SearchWindow window = SearchWindow::around({0, 0}, params_.search_px);
-    if (params_.adaptive_window) {
+    if (params_.adaptive_window && history_ >= 2) {
       const cv::Point dv = blk.last_v - blk.prev_v;
       const int change = std::max(std::abs(dv.x), std::abs(dv.y));
       const int radius = std::min(params_.search_px,
@@ -156,6 +178,7 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
     match[k] = matcher_.search(blk.tmpl, gray, blk.origin, window, pred[k], &stats_);
     if (!match[k].valid) {
       blocks_.clear();
+      history_ = 0;
       res.reselected = select(gray);
       return res;
     }
@@ -173,6 +196,7 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
   }
 
   res.valid = true;
+  ++history_;
   res.integer = match[0].v;
   res.ssd = match[0].ssd;
   res.confidence = confidence;

@@ -20,13 +20,13 @@
 namespace roomcast::motion {
 
 struct FeatureParams {
-  int block_px = 15;                 // candidate block side
-  int window_px = 54;                // side of the window the candidate centres cover
-  int grid = 26;                     // candidates per side of the window
-  double min_variance = 60.0;        // 8-bit levels^2
-  int edge_shift_px = 1;             // the 4-neighbour shift of the edge test
-  double edge_min_ssd_per_px = 8.0;  // each neighbour SSD / pixel at least this (levels^2)
-  double edge_min_ratio = 0.2;       // smallest neighbour SSD >= this * largest
+  int block_px = 15;                  // candidate block side
+  int window_px = 54;                 // side of the window the candidate centres cover
+  int grid = 26;                      // candidates per side of the window
+  double min_variance = 100.0;        // 8-bit levels^2
+  int edge_shift_px = 1;              // the 4-neighbour shift of the edge test
+  double edge_min_ssd_per_px = 25.0;  // each neighbour SSD / pixel at least this (levels^2)
+  double edge_min_ratio = 0.2;        // smallest neighbour SSD >= this * largest
 };
 
 struct Feature {

@@ -37,11 +37,15 @@ struct MotionParams {
   bool subpixel = true;  // parabola refinement of the SSD minimum
   // Adaptive window (the seed's): search only +-radius around the predicted vector, with
   // radius = adaptive_min_radius_px + adaptive_gain * |last change of the vector|, at most
-  // search_px; the vector itself may then reach 2 * search_px. Faster, but not exact.
+  // search_px; the vector itself may then reach 2 * search_px. Faster, but not exact. The
+  // first two vectors after a start or a loss use the full window (no motion history yet).
   bool adaptive_window = false;
   int adaptive_min_radius_px = 4;
   double adaptive_gain = 2.0;
-  FeatureParams feature;                // selection of the block(s)
+  FeatureParams feature;  // selection of the block(s)
+  // When the window at the centre has no block meeting the criteria (a blank wall), windows
+  // around it are tried, ring by ring (8 per ring, one window apart), up to this many rings.
+  int selection_rings = 2;
   int border_margin_px = 16;            // reselect when a block centre is this near the border
   double reselect_ssd_per_px = 300.0;   // reselect when the best SSD per pixel exceeds this
   double confidence_ssd_per_px = 60.0;  // confidence = 1 / (1 + ssd_per_px / this)
@@ -104,6 +108,7 @@ class MotionEngine {
   double theta_ = 0.0;
   double last_dtheta_ = 0.0;
   bool reselect_ = false;
+  int history_ = 0;  // vectors measured since the start (the adaptive window needs two)
 };
 
 }  // namespace roomcast::motion
