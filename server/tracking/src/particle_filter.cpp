@@ -416,10 +416,11 @@ private:
       s.y = std::clamp(s.y, 0.0, h);
       s.vy = 0;
     }
-    const double min_axis = std::max(params_.min_axis_px, axis_lo_);
+    // The image bounds the size first, then the enrolled size range does.
     const double max_axis = std::max(
-        min_axis,
+        params_.min_axis_px,
         std::min(axis_hi_, params_.max_axis_fraction * std::min(size_.width, size_.height)));
+    const double min_axis = std::clamp(axis_lo_, params_.min_axis_px, max_axis);
     s.hx = std::clamp(s.hx, min_axis, max_axis);
     s.hy = std::clamp(s.hy, min_axis, max_axis);
     if (s.hy > params_.max_aspect * s.hx) s.hy = params_.max_aspect * s.hx;
