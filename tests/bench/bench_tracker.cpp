@@ -29,7 +29,8 @@ struct Clip {
 const Clip& clip() {
   static const Clip c = [] {
     Clip out;
-    const auto room = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+    const auto room =
+        roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
     const roomcast::SyntheticScene scene(room, 1);
     const int cam = std::max(0, scene.cameraIndex("cam2"));
     out.params = paramsFromSection(room.tracker);
@@ -64,7 +65,8 @@ double csrtMs() {
       for (std::size_t i = 1; i < c.frames.size(); ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         csrt->update(c.frames[i], r);
-        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count());
       }
     std::sort(t.begin(), t.end());
     return t[t.size() / 2];
@@ -94,7 +96,12 @@ void BM_RoomcastUpdate(benchmark::State& state) {
       csrtMs() * 1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
 }
-BENCHMARK(BM_RoomcastUpdate)->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RoomcastUpdate)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_CsrtUpdate(benchmark::State& state) {
   const Clip& c = clip();

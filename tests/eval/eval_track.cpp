@@ -37,7 +37,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-cv::Rect2d boxOf(const Ellipse& e) { return {e.x - e.hx, e.y - e.hy, 2 * e.hx, 2 * e.hy}; }
+cv::Rect2d boxOf(const Ellipse& e) {
+  return {e.x - e.hx, e.y - e.hy, 2 * e.hx, 2 * e.hy};
+}
 Ellipse ellipseOf(const cv::Rect2d& b) {
   return {b.x + b.width / 2, b.y + b.height / 2, b.width / 2, b.height / 2};
 }
@@ -46,19 +48,21 @@ double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
   const double uni = a.area() + b.area() - inter;
   return uni > 0 ? inter / uni : 0.0;
 }
-cv::Point2d centre(const cv::Rect2d& b) { return {b.x + b.width / 2, b.y + b.height / 2}; }
+cv::Point2d centre(const cv::Rect2d& b) {
+  return {b.x + b.width / 2, b.y + b.height / 2};
+}
 
 // One tracker under test. update() returns its box (none when it reports failure) and
 // whether it claims to be tracking.
 class Subject {
-public:
+ public:
   virtual ~Subject() = default;
   virtual void init(const cv::Mat& frame, const cv::Rect2d& box) = 0;
   virtual std::optional<cv::Rect2d> update(const cv::Mat& frame, bool& tracking) = 0;
 };
 
 class RoomcastSubject : public Subject {
-public:
+ public:
   RoomcastSubject(const Tracker::Params& p, std::vector<TargetModel> models)
       : tracker_(Tracker::create(p, std::move(models))) {}
   void init(const cv::Mat& frame, const cv::Rect2d& box) override {
@@ -72,14 +76,14 @@ public:
     return boxOf(r.estimate.ellipse());
   }
 
-private:
+ private:
   std::unique_ptr<Tracker> tracker_;
 };
 
 // OpenCV's camshiftdemo: hue histogram (16 bins) of the start box, masked to pixels with
 // enough saturation and value; back-projection and CamShift; a collapsed window is widened.
 class CamShiftSubject : public Subject {
-public:
+ public:
   void init(const cv::Mat& frame, const cv::Rect2d& box) override {
     cv::Mat hsv, mask, hue;
     prepare(frame, hsv, mask, hue);
@@ -112,7 +116,7 @@ public:
     return cv::Rect2d(box.boundingRect2f());
   }
 
-private:
+ private:
   static void prepare(const cv::Mat& frame, cv::Mat& hsv, cv::Mat& mask, cv::Mat& hue) {
     cv::cvtColor(frame, hsv, cv::COLOR_BGR2HSV);
     cv::inRange(hsv, cv::Scalar(0, 30, 10), cv::Scalar(180, 256, 256), mask);
@@ -125,7 +129,7 @@ private:
 };
 
 class OpenCvSubject : public Subject {
-public:
+ public:
   explicit OpenCvSubject(cv::Ptr<cv::Tracker> t) : tracker_(std::move(t)) {}
   void init(const cv::Mat& frame, const cv::Rect2d& box) override {
     tracker_->init(frame, cv::Rect(box) & cv::Rect(0, 0, frame.cols, frame.rows));
@@ -137,7 +141,7 @@ public:
     return cv::Rect2d(r);
   }
 
-private:
+ private:
   cv::Ptr<cv::Tracker> tracker_;
 };
 
@@ -199,10 +203,12 @@ struct Score {
 // Runs every tracker in lockstep over one sequence. `frame_at(i, out)` delivers frame i.
 // Trackers start on `start` with the true box; success counts frames after it where the
 // head is at least half visible.
-std::map<std::string, Score> runSequence(
-    int frames, int start, const std::function<void(int, cv::Mat&)>& frame_at,
-    const std::vector<Truth>& truth, const Tracker::Params& params,
-    const std::vector<TargetModel>& models, const std::vector<std::string>& names) {
+std::map<std::string, Score> runSequence(int frames, int start,
+                                         const std::function<void(int, cv::Mat&)>& frame_at,
+                                         const std::vector<Truth>& truth,
+                                         const Tracker::Params& params,
+                                         const std::vector<TargetModel>& models,
+                                         const std::vector<std::string>& names) {
   std::map<std::string, std::unique_ptr<Subject>> subjects;
   std::map<std::string, Score> scores;
   std::map<std::string, std::optional<cv::Rect2d>> last;
@@ -276,7 +282,8 @@ void printTable(const std::string& title, const std::map<std::string, Score>& sc
             << std::left << std::setw(10) << "tracker" << std::right << std::setw(9) << "success"
             << std::setw(12) << "centre_px" << std::setw(11) << "reacquire" << std::setw(9)
             << "events" << std::setw(8) << "fails" << std::setw(10) << "ms/upd" << std::setw(8)
-            << "frames" << "\n";
+            << "frames"
+            << "\n";
   for (const auto& n : names) {
     const Score& s = scores.at(n);
     const double re = Score::median(s.reacquire);
@@ -404,7 +411,8 @@ int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
   if (frames < 2) throw std::runtime_error(dir.string() + ": fewer than two annotated frames");
   const cv::Mat first = readColour(images[0]);
   TargetModel front;
-  if (!roomcast::tracking::makeTargetModel("front", first, ellipseOf(boxes[0]), params.layout, front))
+  if (!roomcast::tracking::makeTargetModel("front", first, ellipseOf(boxes[0]), params.layout,
+                                           front))
     throw std::runtime_error("cannot enrol from the first box");
   std::vector<Truth> gt;
   for (int i = 0; i < frames; ++i) gt.push_back({boxes[i], 1.0});
@@ -459,8 +467,8 @@ int runFolder(const fs::path& dir, const std::vector<double>& box_xywh, bool jso
   } else {
     for (const auto& n : names)
       std::cout << std::left << std::setw(10) << n << " tracking " << std::fixed
-                << std::setprecision(3) << out[n]["tracking_fraction"].get<double>() << "  last box "
-                << out[n]["last_box"].dump() << "  ms/update "
+                << std::setprecision(3) << out[n]["tracking_fraction"].get<double>()
+                << "  last box " << out[n]["last_box"].dump() << "  ms/update "
                 << out[n]["ms_per_update"].get<double>() << "\n";
   }
   return 0;
@@ -468,7 +476,8 @@ int runFolder(const fs::path& dir, const std::vector<double>& box_xywh, bool jso
 
 roomcast::eval::Registrar registrar(
     "track",
-    "colour particle filter vs CamShift, KCF and CSRT: synthetic classroom (--scene) or OTB (--otb)",
+    "colour particle filter vs CamShift, KCF and CSRT: synthetic classroom (--scene) or OTB "
+    "(--otb)",
     [](CLI::App& app) -> roomcast::eval::Runner {
       auto scene = std::make_shared<std::string>();
       auto otb = std::make_shared<std::string>();
@@ -481,8 +490,9 @@ roomcast::eval::Registrar registrar(
       auto only = std::make_shared<std::vector<std::string>>();
       auto* o_scene = app.add_option("--scene", *scene, "room file of the synthetic classroom")
                           ->check(CLI::ExistingFile);
-      auto* o_otb = app.add_option("--otb", *otb, "OTB sequence folder (img/, groundtruth_rect.txt)")
-                        ->check(CLI::ExistingDirectory);
+      auto* o_otb =
+          app.add_option("--otb", *otb, "OTB sequence folder (img/, groundtruth_rect.txt)")
+              ->check(CLI::ExistingDirectory);
       auto* o_folder = app.add_option("--frames-dir", *folder, "folder of frames, with --box")
                            ->check(CLI::ExistingDirectory);
       app.add_option("--box", *box, "start box x y w h (0-based pixels) for --frames-dir")

@@ -9,7 +9,9 @@
 
 namespace roomcast::tracking {
 
-const char* toString(ColorSpace space) { return space == ColorSpace::Hsv ? "hsv" : "bgr"; }
+const char* toString(ColorSpace space) {
+  return space == ColorSpace::Hsv ? "hsv" : "bgr";
+}
 
 bool parseColorSpace(const std::string& text, ColorSpace& out) {
   if (text == "bgr") {
@@ -52,7 +54,9 @@ cv::Rect boundingRect(const Ellipse& e, cv::Size image) {
 // ---------------------------------------------------------------- BinIndexer
 
 namespace {
-bool powerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
+bool powerOfTwo(int v) {
+  return v > 0 && (v & (v - 1)) == 0;
+}
 int log2i(int v) {
   int k = 0;
   while ((1 << k) < v) ++k;
@@ -104,17 +108,18 @@ void BinIndexer::compute(const cv::Mat& bgr, cv::Rect roi, cv::Mat& bins) const 
         cv::v_expand(b, b_lo, b_hi);
         cv::v_expand(g, g_lo, g_hi);
         cv::v_expand(rr, r_lo, r_hi);
-        const cv::v_uint16x8 lo = ((b_lo >> (8 - k0)) << (k1 + k2)) |
-                                  ((g_lo >> (8 - k1)) << k2) | (r_lo >> (8 - k2));
-        const cv::v_uint16x8 hi = ((b_hi >> (8 - k0)) << (k1 + k2)) |
-                                  ((g_hi >> (8 - k1)) << k2) | (r_hi >> (8 - k2));
+        const cv::v_uint16x8 lo =
+            ((b_lo >> (8 - k0)) << (k1 + k2)) | ((g_lo >> (8 - k1)) << k2) | (r_lo >> (8 - k2));
+        const cv::v_uint16x8 hi =
+            ((b_hi >> (8 - k0)) << (k1 + k2)) | ((g_hi >> (8 - k1)) << k2) | (r_hi >> (8 - k2));
         cv::v_store(out + i, lo);
         cv::v_store(out + i + 8, hi);
       }
     }
 #endif
     for (; i < roi.width; ++i)
-      out[i] = static_cast<std::uint16_t>(lut0_[p[3 * i]] + lut1_[p[3 * i + 1]] + lut2_[p[3 * i + 2]]);
+      out[i] =
+          static_cast<std::uint16_t>(lut0_[p[3 * i]] + lut1_[p[3 * i + 1]] + lut2_[p[3 * i + 2]]);
   }
 }
 

@@ -31,7 +31,9 @@ std::vector<EnrolmentFrame> chooseEnrolmentFrames(const std::vector<SceneTruth>&
       }
     }
     if (best)
-      out.push_back({w.view, best_frame, {best->x_px, best->y_px, best->hx_px, best->hy_px},
+      out.push_back({w.view,
+                     best_frame,
+                     {best->x_px, best->y_px, best->hx_px, best->hy_px},
                      best->face_angle_deg});
   }
   return out;

@@ -9,16 +9,18 @@ constexpr const char* kFormat = "roomcast-target-models";
 }
 
 std::string modelsToYaml(const std::vector<TargetModel>& models) {
-  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
-                                 cv::FileStorage::FORMAT_YAML);
+  cv::FileStorage fs(
+      ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   fs << "format" << kFormat;
   fs << "version" << 1;
-  fs << "models" << "[";
+  fs << "models"
+     << "[";
   for (const auto& m : models) {
     fs << "{";
     fs << "view" << m.view;
     fs << "color_space" << toString(m.layout.color_space);
-    fs << "bins" << "[" << m.layout.bins_c0 << m.layout.bins_c1 << m.layout.bins_c2 << "]";
+    fs << "bins"
+       << "[" << m.layout.bins_c0 << m.layout.bins_c1 << m.layout.bins_c2 << "]";
     fs << "hx_px" << m.hx_px;
     fs << "hy_px" << m.hy_px;
     cv::Mat hist(1, static_cast<int>(m.histogram.size()), CV_32F,
@@ -54,7 +56,8 @@ std::vector<TargetModel> modelsFromYaml(const std::string& text, const std::stri
     TargetModel m;
     if (!node["view"].isString()) fail(where + ".view", "missing (front, side, back, ...)");
     m.view = static_cast<std::string>(node["view"]);
-    const std::string cs = node["color_space"].isString() ? static_cast<std::string>(node["color_space"]) : "";
+    const std::string cs =
+        node["color_space"].isString() ? static_cast<std::string>(node["color_space"]) : "";
     if (!parseColorSpace(cs, m.layout.color_space))
       fail(where + ".color_space", "expected bgr or hsv, got '" + cs + "'");
     const cv::FileNode bins = node["bins"];
@@ -100,6 +103,7 @@ Tracker::Params paramsFromSection(const TrackerSection& s) {
   p.appearance_min_rho = s.appearance_min_rho;
   p.search_fraction = s.search_fraction;
   p.surround_weight = s.surround_weight;
+  p.scale_range = s.scale_range;
   return p;
 }
 
@@ -123,6 +127,7 @@ Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
   p.appearance_min_rho = t.appearance_min_rho();
   p.search_fraction = t.search_fraction();
   p.surround_weight = t.surround_weight();
+  p.scale_range = t.scale_range();
   return p;
 }
 
@@ -146,6 +151,7 @@ v1::TrackerParams toProto(const Tracker::Params& p) {
   t.set_appearance_min_rho(static_cast<float>(p.appearance_min_rho));
   t.set_search_fraction(static_cast<float>(p.search_fraction));
   t.set_surround_weight(static_cast<float>(p.surround_weight));
+  t.set_scale_range(static_cast<float>(p.scale_range));
   return t;
 }
 
@@ -183,9 +189,12 @@ bool fromProto(const v1::TargetModel& t, TargetModel& out, std::string* error) {
 
 v1::TrackStatus toProto(TrackStatus status) {
   switch (status) {
-    case TrackStatus::Searching: return v1::TRACK_STATUS_SEARCHING;
-    case TrackStatus::Tracking: return v1::TRACK_STATUS_TRACKING;
-    case TrackStatus::Lost: return v1::TRACK_STATUS_LOST;
+    case TrackStatus::Searching:
+      return v1::TRACK_STATUS_SEARCHING;
+    case TrackStatus::Tracking:
+      return v1::TRACK_STATUS_TRACKING;
+    case TrackStatus::Lost:
+      return v1::TRACK_STATUS_LOST;
   }
   return v1::TRACK_STATUS_UNSPECIFIED;
 }

@@ -15,16 +15,21 @@ namespace roomcast::tracking {
 
 const char* toString(TrackStatus status) {
   switch (status) {
-    case TrackStatus::Searching: return "searching";
-    case TrackStatus::Tracking: return "tracking";
-    case TrackStatus::Lost: return "lost";
+    case TrackStatus::Searching:
+      return "searching";
+    case TrackStatus::Tracking:
+      return "tracking";
+    case TrackStatus::Lost:
+      return "lost";
   }
   return "searching";
 }
 
 namespace {
 
-bool finite(double v) { return std::isfinite(v); }
+bool finite(double v) {
+  return std::isfinite(v);
+}
 
 // Where the line a x + b y + c = 0 crosses the rectangle [0, w-1] x [0, h-1]; false when
 // it misses it.
@@ -60,7 +65,7 @@ bool clipLine(double a, double b, double c, cv::Size size, cv::Point2d& p0, cv::
 }  // namespace
 
 class ParticleFilter final : public Tracker {
-public:
+ public:
   ParticleFilter(const Params& params, std::vector<TargetModel> models)
       : params_(params),
         rng_(params.seed),
@@ -221,7 +226,7 @@ public:
   const std::vector<EllipseState>& particles() const override { return particles_; }
   const std::vector<double>& weights() const override { return weights_; }
 
-private:
+ private:
   enum class Init { None, WholeImage, Around };
   struct Hint {
     bool line = true;
@@ -483,7 +488,8 @@ private:
       for (double r : v) sum2 += (r - mu) * (r - mu);
       mu_[m] = mu;
       sd_[m] = std::sqrt(sum2 / v.size());
-      threshold_[m] = std::max(params_.appearance_min_rho, mu_[m] + params_.appearance_k_sigma * sd_[m]);
+      threshold_[m] =
+          std::max(params_.appearance_min_rho, mu_[m] + params_.appearance_k_sigma * sd_[m]);
     }
   }
 
@@ -538,7 +544,8 @@ private:
   void scoreEstimate(TrackResult& result) {
     rhoAt(estimate_.ellipse(), rho_models_);
     const double s = params_.similarity_smoothing;
-    if (smoothed_.size() != models_.size()) smoothed_ = rho_models_;
+    if (smoothed_.size() != models_.size())
+      smoothed_ = rho_models_;
     else
       for (std::size_t m = 0; m < models_.size(); ++m)
         smoothed_[m] = s * smoothed_[m] + (1.0 - s) * rho_models_[m];
@@ -589,7 +596,8 @@ private:
     const int n = params_.num_particles;
     order_.resize(n);
     std::iota(order_.begin(), order_.end(), 0);
-    std::sort(order_.begin(), order_.end(), [&](int a, int b) { return weights_[a] > weights_[b]; });
+    std::sort(order_.begin(), order_.end(),
+              [&](int a, int b) { return weights_[a] > weights_[b]; });
     constexpr std::size_t kMaxClusters = 16;
     clusters_.clear();
     for (int i : order_) {
@@ -668,22 +676,28 @@ private:
 
 std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& models) {
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
-  if (p.num_particles < 1 || p.num_particles > 100000) return "num_particles must be in [1, 100000]";
+  if (p.num_particles < 1 || p.num_particles > 100000)
+    return "num_particles must be in [1, 100000]";
   if (!(p.weight_sigma > 0) || !std::isfinite(p.weight_sigma)) return "weight_sigma must be > 0";
   if (!nonneg(p.noise_position_px) || !nonneg(p.noise_velocity_px) || !nonneg(p.noise_axes_px) ||
       !nonneg(p.noise_scale_rate))
     return "noise values must be finite and >= 0";
-  if (!(p.kickoff_fraction > 0 && p.kickoff_fraction <= 1)) return "kickoff_fraction must be in (0, 1]";
+  if (!(p.kickoff_fraction > 0 && p.kickoff_fraction <= 1))
+    return "kickoff_fraction must be in (0, 1]";
   if (!nonneg(p.appearance_k_sigma)) return "appearance_k_sigma must be >= 0";
-  if (!(p.appearance_min_rho >= 0 && p.appearance_min_rho <= 1)) return "appearance_min_rho must be in [0, 1]";
+  if (!(p.appearance_min_rho >= 0 && p.appearance_min_rho <= 1))
+    return "appearance_min_rho must be in [0, 1]";
   if (!p.layout.valid()) return "histogram layout " + p.layout.describe() + " is invalid";
   if (!(p.adapt_alpha >= 0 && p.adapt_alpha <= 1)) return "adapt_alpha must be in [0, 1]";
   if (!(p.similarity_smoothing >= 0 && p.similarity_smoothing < 1))
     return "similarity_smoothing must be in [0, 1)";
-  if (!(p.search_fraction >= 0 && p.search_fraction <= 1)) return "search_fraction must be in [0, 1]";
-  if (!(p.velocity_damping >= 0 && p.velocity_damping <= 1)) return "velocity_damping must be in [0, 1]";
+  if (!(p.search_fraction >= 0 && p.search_fraction <= 1))
+    return "search_fraction must be in [0, 1]";
+  if (!(p.velocity_damping >= 0 && p.velocity_damping <= 1))
+    return "velocity_damping must be in [0, 1]";
   if (p.background_frames < 1) return "background_frames must be >= 1";
-  if (!(p.surround_weight >= 0 && p.surround_weight <= 1) || !(p.surround_scale >= 1 && p.surround_scale <= 4))
+  if (!(p.surround_weight >= 0 && p.surround_weight <= 1) ||
+      !(p.surround_scale >= 1 && p.surround_scale <= 4))
     return "surround_weight must be in [0, 1] and surround_scale in [1, 4]";
   if (!(p.min_axis_px > 0) || !(p.max_axis_fraction > 0 && p.max_axis_fraction <= 1) ||
       !(p.max_aspect >= 1))

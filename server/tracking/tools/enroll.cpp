@@ -1,6 +1,6 @@
 // roomcast-enroll: writes a target-model file (OpenCV FileStorage YAML) from frames and
 // ellipses given on the command line, or from the synthetic classroom's ground truth.
-//   roomcast-enroll --video clip.avi --frame 0 --ellipse 320,180,22,28 --view front \
+//   roomcast-enroll --video clip.avi --frame 0 --ellipse 320,180,22,28 --view front
 //                   [--frame 40 --ellipse ... --view side ...] -o person.yml
 //   roomcast-enroll --groundtruth DIR/groundtruth.jsonl --camera cam2 -o person.yml
 // Several entries with the same view are averaged into one model.
@@ -33,7 +33,7 @@ struct Entry {
 
 // Frames of a video (or a still image when `video` is an image file), read in order.
 class FrameReader {
-public:
+ public:
   explicit FrameReader(const std::string& path) : path_(path) {
     still_ = cv::imread(path, cv::IMREAD_COLOR);
     if (still_.empty() && !cap_.open(path)) throw std::runtime_error(path + ": cannot open video");
@@ -46,13 +46,14 @@ public:
     }
     cv::Mat img;
     while (next_ <= frame) {
-      if (!cap_.read(img)) throw std::runtime_error(path_ + ": has no frame " + std::to_string(frame));
+      if (!cap_.read(img))
+        throw std::runtime_error(path_ + ": has no frame " + std::to_string(frame));
       ++next_;
     }
     return img;
   }
 
-private:
+ private:
   std::string path_;
   cv::VideoCapture cap_;
   cv::Mat still_;
@@ -109,7 +110,8 @@ int main(int argc, char** argv) {
   std::vector<Entry> entries;
   if (!groundtruth.empty()) {
     if (camera.empty()) return misuse("--groundtruth needs --camera");
-    if (!frames.empty() || !ellipses.empty()) return misuse("--groundtruth excludes --frame/--ellipse");
+    if (!frames.empty() || !ellipses.empty())
+      return misuse("--groundtruth excludes --frame/--ellipse");
     std::vector<roomcast::SceneTruth> truth;
     std::ifstream in(groundtruth);
     std::string line;
@@ -135,7 +137,8 @@ int main(int argc, char** argv) {
     }
     if (entries.empty()) return misuse("camera " + camera + " never sees the whole head");
   } else {
-    if (video.empty()) return misuse("give --video with --frame/--ellipse/--view, or --groundtruth");
+    if (video.empty())
+      return misuse("give --video with --frame/--ellipse/--view, or --groundtruth");
     if (ellipses.empty()) return misuse("give at least one --ellipse");
     if (frames.size() != ellipses.size() || views.size() != ellipses.size())
       return misuse("give one --frame and one --view per --ellipse");

@@ -20,8 +20,8 @@ inline cv::Mat background(cv::Size size, int seed) {
 
 inline roomcast::tracking::Ellipse pathAt(int frame, cv::Size size) {
   const double t = frame / 30.0;
-  return {size.width * (0.5 + 0.3 * std::sin(t * 1.3)), size.height * (0.5 + 0.2 * std::sin(t * 2.1)),
-          18.0, 23.0};
+  return {size.width * (0.5 + 0.3 * std::sin(t * 1.3)),
+          size.height * (0.5 + 0.2 * std::sin(t * 2.1)), 18.0, 23.0};
 }
 
 // Draws the head; `back` draws it from behind (all hair).

@@ -39,7 +39,8 @@ TEST(BinIndexer, MapsBgrAndHsvToTheExpectedBins) {
     for (int x = 0; x < wide.cols; ++x) {
       const cv::Vec3b p = wide.at<cv::Vec3b>(y, x);
       ASSERT_EQ(bins.at<std::uint16_t>(y, x), (p[0] >> 5) * 64 + (p[1] >> 5) * 8 + (p[2] >> 5));
-      ASSERT_EQ(bins_odd.at<std::uint16_t>(y, x), (p[0] * 6 / 256) * 64 + (p[1] >> 5) * 8 + (p[2] >> 5));
+      ASSERT_EQ(bins_odd.at<std::uint16_t>(y, x),
+                (p[0] * 6 / 256) * 64 + (p[1] >> 5) * 8 + (p[2] >> 5));
     }
   // HSV: pure red has hue 0, full saturation and value.
   cv::Mat red(1, 1, CV_8UC3, cv::Scalar(0, 0, 255));

@@ -28,8 +28,8 @@ TEST(Reinit, RejectsNaNAndMalformedHints) {
   EXPECT_FALSE(t->hintLine(1, 0, -10, 5, 0.3, {kNaN, 10}));
   EXPECT_FALSE(t->hintPoint({kNaN, 10}, cv::Matx22d::eye(), 0.3));
   EXPECT_FALSE(t->hintPoint({10, 10}, cv::Matx22d(kNaN, 0, 0, 1), 0.3));
-  EXPECT_FALSE(t->hintPoint({10, 10}, cv::Matx22d(-1, 0, 0, 1), 0.3));   // not PSD
-  EXPECT_FALSE(t->hintPoint({10, 10}, cv::Matx22d(1, 5, 5, 1), 0.3));    // not PSD
+  EXPECT_FALSE(t->hintPoint({10, 10}, cv::Matx22d(-1, 0, 0, 1), 0.3));  // not PSD
+  EXPECT_FALSE(t->hintPoint({10, 10}, cv::Matx22d(1, 5, 5, 1), 0.3));   // not PSD
   EXPECT_TRUE(t->hintPoint({10, 10}, cv::Matx22d(4, 1, 1, 9), 0.3));
   EXPECT_TRUE(t->hintLine(3, 4, -100, 5, 1.0));
   EXPECT_FALSE(t->initAround({{10, 10, kNaN, 5}}, 2.0));

@@ -58,8 +58,12 @@ TEST(Robustness, TargetLeavingThroughTheBorderKeepsTheSamplesInside) {
       ASSERT_GE(s.hx, t->params().min_axis_px);
       ASSERT_TRUE(std::isfinite(s.hy));
     }
-    if (i == 25) EXPECT_EQ(r.status, TrackStatus::Tracking);  // half out (x = 285 + 18)
-    if (i == 59) EXPECT_NE(r.status, TrackStatus::Tracking);  // wholly out
+    if (i == 25) {
+      EXPECT_EQ(r.status, TrackStatus::Tracking);  // half out (x = 285 + 18)
+    }
+    if (i == 59) {
+      EXPECT_NE(r.status, TrackStatus::Tracking);  // wholly out
+    }
   }
 }
 
@@ -95,8 +99,8 @@ TEST(Robustness, MismatchedBinLayoutIsAClearError) {
   EXPECT_NE(t->setModels({side}), "");
   EXPECT_EQ(t->models().size(), 1u);
   EXPECT_EQ(t->models()[0].view, "front");
-  EXPECT_NE(Tracker::validate({}, {}), "");                     // no models
-  EXPECT_NE(Tracker::validate({}, {front, front}), "");         // duplicate view
+  EXPECT_NE(Tracker::validate({}, {}), "");              // no models
+  EXPECT_NE(Tracker::validate({}, {front, front}), "");  // duplicate view
   TargetModel bad = front;
   bad.histogram[0] = std::nanf("");
   EXPECT_NE(Tracker::validate({}, {bad}), "");

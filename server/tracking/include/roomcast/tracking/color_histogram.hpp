@@ -28,7 +28,7 @@ struct HistogramLayout {
   ColorSpace color_space = ColorSpace::Bgr;
 
   int size() const { return bins_c0 * bins_c1 * bins_c2; }
-  bool valid() const;  // every channel in [1, 64] and size() <= 65536
+  bool valid() const;            // every channel in [1, 64] and size() <= 65536
   std::string describe() const;  // e.g. "8x8x8 bgr"
   bool operator==(const HistogramLayout&) const = default;
 };
@@ -46,12 +46,14 @@ cv::Rect boundingRect(const Ellipse& e, cv::Size image);
 
 // The kernel of the adaptive colour particle filter: k(r) = 1 - r^2 for r < 1, else 0,
 // where r^2 is the squared normalised distance from the ellipse centre.
-inline float kernelWeight(float r2) { return r2 < 1.f ? 1.f - r2 : 0.f; }
+inline float kernelWeight(float r2) {
+  return r2 < 1.f ? 1.f - r2 : 0.f;
+}
 
 // Maps BGR pixels to histogram bin indices (CV_16UC1, one index in [0, layout.size()) per
 // pixel). compute() writes only `roi` of `bins`, which it (re)allocates to the frame size.
 class BinIndexer {
-public:
+ public:
   explicit BinIndexer(const HistogramLayout& layout = {});
   const HistogramLayout& layout() const { return layout_; }
   // `bgr` must be CV_8UC3. `roi` is clipped to the frame.
@@ -60,7 +62,7 @@ public:
     compute(bgr, cv::Rect(0, 0, bgr.cols, bgr.rows), bins);
   }
 
-private:
+ private:
   HistogramLayout layout_;
   std::vector<std::uint16_t> lut0_, lut1_, lut2_;  // channel value -> weighted bin offset
   mutable cv::Mat hsv_;                            // scratch for the HSV conversion
@@ -70,7 +72,7 @@ private:
 // ellipses are subsampled on a regular grid so that at most about `max_pixels` pixels are
 // read. Reusable: compute() starts from an empty histogram each time, without allocating.
 class EllipseHistogram {
-public:
+ public:
   explicit EllipseHistogram(int num_bins = 512, int max_pixels = 0 /* 0 = all */);
   int numBins() const { return static_cast<int>(hist_.size()); }
   void setMaxPixels(int max_pixels) { max_pixels_ = max_pixels; }
@@ -88,7 +90,7 @@ public:
   // The normalised histogram p (sums to 1, all zeros when empty).
   void normalized(std::vector<float>& out) const;
 
-private:
+ private:
   std::vector<float> hist_, ring_;
   std::vector<std::uint32_t> stamp_, ring_stamp_;
   std::vector<std::uint16_t> touched_, ring_touched_;

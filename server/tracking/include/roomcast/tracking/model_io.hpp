@@ -27,7 +27,7 @@ namespace roomcast::tracking {
 
 // A model file that cannot be read; the message names the origin and the problem.
 class ModelFileError : public std::runtime_error {
-public:
+ public:
   using std::runtime_error::runtime_error;
 };
 

@@ -14,7 +14,7 @@
 namespace roomcast::tracking {
 
 struct TargetModel {
-  std::string view;             // "front", "side", "back", ...
+  std::string view;  // "front", "side", "back", ...
   HistogramLayout layout;
   std::vector<float> histogram;  // layout.size() values, sum 1
   double hx_px = 0, hy_px = 0;   // ellipse the model was enrolled from; 0 = unknown

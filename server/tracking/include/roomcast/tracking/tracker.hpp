@@ -31,10 +31,10 @@ enum class TrackStatus { Searching, Tracking, Lost };
 const char* toString(TrackStatus status);  // "searching", "tracking", "lost"
 
 struct EllipseState {
-  double x = 0, y = 0;       // centre, px
-  double vx = 0, vy = 0;     // px per frame
-  double hx = 0, hy = 0;     // half axes, px
-  double scale_rate = 0;     // relative change of the half axes per frame
+  double x = 0, y = 0;    // centre, px
+  double vx = 0, vy = 0;  // px per frame
+  double hx = 0, hy = 0;  // half axes, px
+  double scale_rate = 0;  // relative change of the half axes per frame
   Ellipse ellipse() const { return {x, y, hx, hy}; }
 };
 
@@ -61,43 +61,43 @@ struct TrackResult {
   std::vector<ModelScore> scores;      // one per model, in model order
   int best_model = -1;                 // index into scores (highest smoothed rho)
   std::string best_view;
-  double threshold = 0;       // appearance threshold of the best model
-  double found_fraction = 0;  // fraction of samples meeting the appearance condition
-  bool hint_applied = false;  // a reinit hint was used for this frame
-  double update_ms = 0;       // time spent in update()
+  double threshold = 0;          // appearance threshold of the best model
+  double found_fraction = 0;     // fraction of samples meeting the appearance condition
+  bool hint_applied = false;     // a reinit hint was used for this frame
+  double update_ms = 0;          // time spent in update()
   std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
 
 class Tracker {
-public:
+ public:
   struct Params {
     int num_particles = 200;
-    double weight_sigma = 0.1;        // pi ~ exp(-(1 - rho) / (2 sigma^2))
-    double noise_position_px = 4.0;   // std per frame
+    double weight_sigma = 0.1;       // pi ~ exp(-(1 - rho) / (2 sigma^2))
+    double noise_position_px = 4.0;  // std per frame
     double noise_velocity_px = 1.5;
     double noise_axes_px = 0.8;
     double noise_scale_rate = 0.01;
-    double kickoff_fraction = 0.1;    // b
-    double appearance_k_sigma = 2.0;  // k in rho > mu + k sigma
-    double appearance_min_rho = 0.5;  // ... and rho > this (beyond the paper, see README)
-    HistogramLayout layout;           // 8x8x8 bgr
-    double adapt_alpha = 0.0;         // q <- (1 - alpha) q + alpha p(E[S]); 0 = off
-    double adapt_min_rho = 0.8;       // ... only while rho(E[S]) is above this
-    bool adapt_front = false;         // the front model stays fixed for view selection
+    double kickoff_fraction = 0.1;      // b
+    double appearance_k_sigma = 2.0;    // k in rho > mu + k sigma
+    double appearance_min_rho = 0.5;    // ... and rho > this (beyond the paper, see README)
+    HistogramLayout layout;             // 8x8x8 bgr
+    double adapt_alpha = 0.0;           // q <- (1 - alpha) q + alpha p(E[S]); 0 = off
+    double adapt_min_rho = 0.8;         // ... only while rho(E[S]) is above this
+    bool adapt_front = false;           // the front model stays fixed for view selection
     double similarity_smoothing = 0.7;  // rho~ <- s rho~ + (1 - s) rho, per model
-    double search_fraction = 0.1;     // while searching or lost: samples redrawn per frame
+    double search_fraction = 0.1;       // while searching or lost: samples redrawn per frame
     // Centre-surround weighting (beyond the paper): a sample's weight uses
     // rho - surround_weight * rho(ring 1 <= r < surround_scale), so an ellipse that has
     // shrunk inside the head, whose ring still looks like the target, loses to the one that
     // fits. 0 = the paper's plain rho. The appearance condition and reported rho are plain.
     double surround_weight = 0.5;
     double surround_scale = 1.5;
-    double velocity_damping = 0.9;    // v <- damping * v + noise
-    int background_frames = 1;        // frames that measure mu, sigma at start-up
-    int max_pixels_per_ellipse = 400; // larger ellipses are subsampled
+    double velocity_damping = 0.9;     // v <- damping * v + noise
+    int background_frames = 1;         // frames that measure mu, sigma at start-up
+    int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled
     double min_axis_px = 3.0;
-    double max_axis_fraction = 0.5;   // half axes at most this fraction of the image side
-    double max_aspect = 2.5;          // hy/hx and hx/hy at most this
+    double max_axis_fraction = 0.5;  // half axes at most this fraction of the image side
+    double max_aspect = 2.5;         // hy/hx and hx/hy at most this
     // Half axes stay within [1/k, k] times the models' enrolled axes (k = 0: no limit), so the
     // ellipse can neither shrink onto a small patch of the right colour nor swallow the body.
     double scale_range = 2.0;
