@@ -62,6 +62,5 @@ foreach(dir IN ITEMS server/tracking server/headpose server/worker server/editor
 endforeach()
 
 include(GNUInstallDirs)
-install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/roomcast/examples)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(deploy/packaging.cmake)
