@@ -1,0 +1,339 @@
+// roomcast-eval worker: what one camera worker costs. Runs the real roomcast-worker program
+// on a synthetic camera (640x480 at 30 fps in the example room) against an in-process fake
+// editor on 127.0.0.1, and again with --no-editor, and reports worker CPU (whole process,
+// and without the capture thread, which renders the synthetic scene -- the "camera"),
+// capture-to-report latency (sent: measured inside the worker when the report is queued on
+// the socket; received: at the fake editor, same host clock), frames dropped and what was
+// sent. Optionally a third run with full frames on (the camera on air).
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "eval_registry.hpp"
+#include "roomcast/common/clock.hpp"
+#include "roomcast/common/framed_connection.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/tracking/enrolment.hpp"
+#include "roomcast/tracking/model_file.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/worker/latency_stats.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+using nlohmann::json;
+namespace v1 = roomcast::v1;
+
+struct Options {
+  std::string scene = "config/classroom.yaml";
+  std::string camera = "cam1";
+  std::uint64_t seed = 1;
+  double seconds = 20;
+  bool full_frames = false;
+  bool as_json = false;
+  std::string worker;
+};
+
+// Target models of the camera's person from ground truth (front, side and back frames of
+// the first ten scene seconds, as roomcast-enroll --groundtruth chooses them).
+std::vector<roomcast::tracking::TargetModel> enrol(
+    const roomcast::RoomConfig& room, const Options& o,
+    const roomcast::tracking::Tracker::Params& params) {
+  roomcast::SyntheticScene scene(room, o.seed);
+  const int cam = scene.cameraIndex(o.camera);
+  if (cam < 0) throw std::runtime_error("camera '" + o.camera + "' is not in " + o.scene);
+  std::vector<roomcast::SceneTruth> truth;
+  const std::int64_t frames =
+      std::min<std::int64_t>(scene.frameCount(), static_cast<std::int64_t>(scene.fps() * 10));
+  for (std::int64_t f = 0; f < frames; ++f) truth.push_back(scene.truth(f));
+  std::vector<roomcast::tracking::TargetModel> models;
+  for (const auto& pick : roomcast::tracking::chooseEnrolmentFrames(truth, cam)) {
+    cv::Mat img;
+    scene.render(pick.frame, cam, img);
+    roomcast::tracking::TargetModel m;
+    if (roomcast::tracking::makeTargetModel(pick.view, img, pick.ellipse, params.layout, m))
+      models.push_back(std::move(m));
+  }
+  if (models.empty())
+    throw std::runtime_error("no frame of " + o.camera + " shows the head well enough to enrol");
+  return models;
+}
+
+// The editor's side, just enough for a worker: config at hello, clock pongs, report timing.
+class FakeEditor {
+ public:
+  FakeEditor(v1::WorkerConfig config, bool full_frames)
+      : config_(std::move(config)),
+        full_frames_(full_frames),
+        work_(asio::make_work_guard(io_)),
+        acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)) {
+    accept();
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~FakeEditor() {
+    asio::post(io_, [this] {
+      acceptor_.close();
+      if (conn_) conn_->close("eval done");
+    });
+    work_.reset();
+    thread_.join();
+  }
+  std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+
+  roomcast::worker::LatencyStats received_latency;
+  std::atomic<std::uint64_t> reports{0}, thumbnails{0}, full{0}, bytes{0}, statuses{0};
+
+ private:
+  void accept() {
+    acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket s) {
+      if (ec) return;
+      conn_ = std::make_shared<roomcast::FramedConnection>(std::move(s),
+                                                           roomcast::FramedConnection::Options{});
+      conn_->start([this](const v1::Envelope& e) { onMessage(e); }, [](const std::string&) {});
+      accept();
+    });
+  }
+  void onMessage(const v1::Envelope& e) {
+    const std::int64_t now = roomcast::wallTimeUs();
+    bytes += static_cast<std::uint64_t>(e.ByteSizeLong());
+    if (e.has_clock_ping()) {
+      v1::Envelope pong;
+      pong.mutable_clock_pong()->set_id(e.clock_ping().id());
+      pong.mutable_clock_pong()->set_t0_us(e.clock_ping().t0_us());
+      pong.mutable_clock_pong()->set_t1_us(now);
+      pong.mutable_clock_pong()->set_t2_us(roomcast::wallTimeUs());
+      conn_->send(pong);
+    } else if (e.has_worker_hello()) {
+      v1::Envelope cfg;
+      *cfg.mutable_worker_config() = config_;
+      conn_->send(cfg);
+      if (full_frames_) {
+        v1::Envelope sc;
+        sc.mutable_stream_control()->set_full_frames(true);
+        sc.mutable_stream_control()->set_reason("on air");
+        conn_->send(sc);
+      }
+    } else if (e.has_track_report()) {
+      ++reports;
+      received_latency.add(now - e.track_report().capture_time_us());
+    } else if (e.has_frame()) {
+      e.frame().kind() == v1::FRAME_KIND_FULL ? ++full : ++thumbnails;
+    } else if (e.has_camera_status()) {
+      ++statuses;
+    }
+  }
+
+  v1::WorkerConfig config_;
+  bool full_frames_;
+  asio::io_context io_;
+  asio::executor_work_guard<asio::io_context::executor_type> work_;
+  tcp::acceptor acceptor_;
+  std::shared_ptr<roomcast::FramedConnection> conn_;
+  std::thread thread_;
+};
+
+struct RunResult {
+  json stats;  // the worker's own --stats-file
+  double child_cpu_s = 0;
+  int exit_code = -1;
+};
+
+RunResult runWorker(const std::string& exe, const std::vector<std::string>& args,
+                    const std::string& stats_file) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+    throw std::runtime_error("cannot start " + exe);
+  }
+  int status = 0;
+  rusage ru{};
+  wait4(pid, &status, 0, &ru);
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.child_cpu_s =
+      ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+  std::ifstream in(stats_file);
+  if (in) r.stats = json::parse(in, nullptr, false);
+  if (r.exit_code != 0 || !r.stats.is_object()) {
+    throw std::runtime_error(exe + " exited with status " + std::to_string(r.exit_code) +
+                             " (its log is above)");
+  }
+  return r;
+}
+
+json summarise(const std::string& mode, const RunResult& r, const FakeEditor* editor) {
+  const json& s = r.stats;
+  const double wall = s.value("wall_s", 1.0);
+  const json& cpu = s["cpu"];
+  const double capture_s = cpu.value("capture_thread_s", 0.0);
+  const double total_s = r.child_cpu_s;
+  json j;
+  j["mode"] = mode;
+  j["exit_code"] = r.exit_code;
+  j["wall_s"] = wall;
+  j["frames_captured"] = s.value("frames_captured", 0);
+  j["frames_processed"] = s.value("frames_processed", 0);
+  j["frames_dropped"] = s.value("frames_dropped", 0);
+  j["cpu_percent"] = 100.0 * total_s / wall;
+  j["cpu_percent_without_renderer"] = 100.0 * (total_s - capture_s) / wall;
+  j["cpu_percent_threads"] = {{"capture_render", 100.0 * capture_s / wall},
+                              {"tracking", 100.0 * cpu.value("tracking_thread_s", 0.0) / wall},
+                              {"encoder", 100.0 * cpu.value("encoder_thread_s", 0.0) / wall},
+                              {"network", 100.0 * cpu.value("network_thread_s", 0.0) / wall}};
+  j["tracker_update_ms_p50"] = s["tracker_update_ms"].value("p50", 0.0);
+  const json& lat =
+      editor ? s["latency_capture_to_report_sent"] : s["latency_capture_to_report_written"];
+  j["latency_p50_ms"] = lat.value("p50_us", 0.0) / 1000.0;
+  j["latency_p99_ms"] = lat.value("p99_us", 0.0) / 1000.0;
+  j["latency_measured"] =
+      editor ? "capture to report queued on the socket" : "capture to report line written";
+  if (editor) {
+    j["received_latency_p50_ms"] = editor->received_latency.percentileUs(50) / 1000.0;
+    j["received_latency_p99_ms"] = editor->received_latency.percentileUs(99) / 1000.0;
+    j["reports_received"] = editor->reports.load();
+    j["thumbnails_received"] = editor->thumbnails.load();
+    j["full_frames_received"] = editor->full.load();
+    j["uplink_kbit_s"] = editor->bytes.load() * 8.0 / 1000.0 / wall;
+  }
+  return j;
+}
+
+int run(const Options& o) {
+  const roomcast::RoomConfig room = roomcast::loadRoomConfig(o.scene);
+  const auto params = roomcast::tracking::paramsFromSection(room.tracker);
+  const auto models = enrol(room, o, params);
+  std::string exe = o.worker;
+  if (exe.empty())
+    exe = (std::filesystem::read_symlink("/proc/self/exe").parent_path() / "roomcast-worker")
+              .string();
+  if (!std::filesystem::exists(exe))
+    throw std::runtime_error("roomcast-worker not found at " + exe + " (use --worker)");
+
+  const auto tmp =
+      std::filesystem::temp_directory_path() / ("roomcast-eval-worker-" + std::to_string(getpid()));
+  std::filesystem::create_directories(tmp);
+  const std::string model_file = (tmp / "person.yml").string();
+  roomcast::tracking::saveModelFile(model_file, models);
+  const std::string source = "synthetic:" + std::filesystem::absolute(o.scene).string() +
+                             "?camera=" + o.camera + "&seed=" + std::to_string(o.seed);
+  const std::string seconds = std::to_string(o.seconds);
+
+  v1::WorkerConfig config;
+  config.set_camera_id(o.camera);
+  *config.mutable_tracker() = roomcast::tracking::toProto(params);
+  for (const auto& m : models) *config.add_models() = roomcast::tracking::toProto(m);
+  config.set_thumbnail_width_px(static_cast<std::uint32_t>(room.output.thumbnail_width_px));
+  config.set_thumbnail_fps(static_cast<float>(room.output.thumbnail_fps));
+  config.set_jpeg_quality(static_cast<std::uint32_t>(room.output.jpeg_quality));
+  config.set_report_hypotheses(5);
+
+  json rows = json::array();
+  {
+    const std::string stats = (tmp / "standalone.json").string();
+    const auto r =
+        runWorker(exe,
+                  {"--no-editor", "--camera", o.camera, "--source", source, "--model", model_file,
+                   "--room", o.scene, "--report-file", (tmp / "standalone.jsonl").string(),
+                   "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn"},
+                  stats);
+    rows.push_back(summarise("no-editor", r, nullptr));
+  }
+  for (bool full : {false, true}) {
+    if (full && !o.full_frames) continue;
+    FakeEditor editor(config, full);
+    const std::string stats = (tmp / (full ? "on_air.json" : "editor.json")).string();
+    const auto r = runWorker(
+        exe,
+        {"--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
+         source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn"},
+        stats);
+    rows.push_back(summarise(full ? "editor+full-frames" : "editor", r, &editor));
+  }
+  std::filesystem::remove_all(tmp);
+
+  json out = {{"camera", o.camera},   {"scene", o.scene},        {"seed", o.seed},
+              {"seconds", o.seconds}, {"models", models.size()}, {"runs", rows}};
+  if (o.as_json) {
+    // One run per line, so that shell tests can pick a run with grep.
+    json head = out;
+    head.erase("runs");
+    std::string text = head.dump();
+    text.pop_back();
+    std::cout << text << ",\"runs\":[\n";
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      std::cout << rows[i].dump() << (i + 1 < rows.size() ? ",\n" : "\n");
+    std::cout << "]}\n";
+    return 0;
+  }
+  std::printf("worker on synthetic %s (%s, seed %llu), %.0f s per run, %zu target models\n",
+              o.camera.c_str(), o.scene.c_str(), static_cast<unsigned long long>(o.seed), o.seconds,
+              models.size());
+  std::printf("%-20s %6s %8s %9s %9s %9s %9s %8s %7s %7s %6s\n", "mode", "cpu%", "cpu%-rnd",
+              "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames", "thumbs", "full");
+  for (const auto& r : rows) {
+    std::printf(
+        "%-20s %6.1f %8.1f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s\n",
+        r["mode"].get<std::string>().c_str(), r["cpu_percent"].get<double>(),
+        r["cpu_percent_without_renderer"].get<double>(), r["latency_p50_ms"].get<double>(),
+        r["latency_p99_ms"].get<double>(),
+        r.contains("received_latency_p50_ms")
+            ? std::to_string(r["received_latency_p50_ms"].get<double>()).substr(0, 5).c_str()
+            : "-",
+        r.contains("received_latency_p99_ms")
+            ? std::to_string(r["received_latency_p99_ms"].get<double>()).substr(0, 5).c_str()
+            : "-",
+        static_cast<unsigned long long>(r["frames_dropped"].get<std::uint64_t>()),
+        static_cast<unsigned long long>(r["frames_processed"].get<std::uint64_t>()),
+        r.contains("thumbnails_received")
+            ? std::to_string(r["thumbnails_received"].get<std::uint64_t>()).c_str()
+            : "-",
+        r.contains("full_frames_received")
+            ? std::to_string(r["full_frames_received"].get<std::uint64_t>()).c_str()
+            : "-");
+  }
+  std::printf(
+      "cpu%%: whole worker process (one core = 100); cpu%%-rnd: without the capture thread, which "
+      "renders "
+      "the synthetic scene (the camera's work).\np50/p99: capture to report queued on the socket "
+      "(no-editor: "
+      "to report line written); rx: capture to report received by the fake editor.\n");
+  return 0;
+}
+
+const roomcast::eval::Registrar kWorker(
+    "worker",
+    "worker CPU, capture-to-report latency and drops on a synthetic camera, with and without an "
+    "editor",
+    [](CLI::App& app) -> roomcast::eval::Runner {
+      auto o = std::make_shared<Options>();
+      app.add_option("--scene", o->scene, "room file with the synthetic classroom")
+          ->capture_default_str();
+      app.add_option("--camera", o->camera, "camera id")->capture_default_str();
+      app.add_option("--seed", o->seed, "scene seed")->capture_default_str();
+      app.add_option("--seconds", o->seconds, "length of each run")->capture_default_str();
+      app.add_flag("--full-frames", o->full_frames,
+                   "also run with full frames on (the camera on air)");
+      app.add_option("--worker", o->worker,
+                     "path of roomcast-worker (default: beside roomcast-eval)");
+      app.add_flag("--json", o->as_json, "print one JSON object");
+      return [o] { return run(*o); };
+    });
+
+}  // namespace
