@@ -93,6 +93,8 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   t.appearance_min_rho = s.getDouble("appearance_min_rho", t.appearance_min_rho, 0, 1);
   t.search_fraction = s.getDouble("search_fraction", t.search_fraction, 0, 1);
   t.surround_weight = s.getDouble("surround_weight", t.surround_weight, 0, 1);
+  t.tracking_search_fraction =
+      s.getDouble("tracking_search_fraction", t.tracking_search_fraction, 0, 1);
   t.scale_range = s.getDouble("scale_range", t.scale_range, 0, 100);
   t.models = resolve(base, s.getString("models", ""));
   s.finish();

@@ -104,6 +104,7 @@ Tracker::Params paramsFromSection(const TrackerSection& s) {
   p.search_fraction = s.search_fraction;
   p.surround_weight = s.surround_weight;
   p.scale_range = s.scale_range;
+  p.tracking_search_fraction = s.tracking_search_fraction;
   return p;
 }
 
@@ -128,6 +129,7 @@ Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
   p.search_fraction = t.search_fraction();
   p.surround_weight = t.surround_weight();
   p.scale_range = t.scale_range();
+  p.tracking_search_fraction = t.tracking_search_fraction();
   return p;
 }
 
@@ -152,6 +154,7 @@ v1::TrackerParams toProto(const Tracker::Params& p) {
   t.set_search_fraction(static_cast<float>(p.search_fraction));
   t.set_surround_weight(static_cast<float>(p.surround_weight));
   t.set_scale_range(static_cast<float>(p.scale_range));
+  t.set_tracking_search_fraction(static_cast<float>(p.tracking_search_fraction));
   return t;
 }
 

@@ -186,8 +186,10 @@ class ParticleFilter final : public Tracker {
       initialise();
     } else {
       resample();
-      if (status_ != TrackStatus::Tracking && params_.search_fraction > 0) {
-        const int k = static_cast<int>(std::lround(params_.search_fraction * n));
+      const double search = status_ == TrackStatus::Tracking ? params_.tracking_search_fraction
+                                                             : params_.search_fraction;
+      if (search > 0) {
+        const int k = static_cast<int>(std::lround(search * n));
         for (int i : pickDistinct(k)) {
           drawUniform(particles_[i]);
           fresh_[i] = 1;
@@ -202,9 +204,12 @@ class ParticleFilter final : public Tracker {
     // Colour bins once per frame, only where some sample looks (the whole frame while the
     // background is being measured).
     const bool calibrating = background_frames_done_ < params_.background_frames;
-    const cv::Rect roi = calibrating ? cv::Rect(0, 0, size_.width, size_.height) : samplesRoi();
-    indexer_.compute(*bgr, roi, bins_);
-    if (calibrating) measureBackground();
+    if (calibrating) {
+      indexer_.compute(*bgr, cv::Rect(0, 0, size_.width, size_.height), bins_);
+      measureBackground();
+    } else {
+      computeBins(*bgr);
+    }
 
     measure();
     estimate();
@@ -435,21 +440,34 @@ class ParticleFilter final : public Tracker {
 
   double ringScale() const { return params_.surround_weight > 0 ? params_.surround_scale : 0.0; }
 
-  cv::Rect samplesRoi() const {
-    double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  // Bins only where some sample looks: the frame is cut into kTile x kTile tiles, every
+  // tile a sample's (ring) box touches is marked, and each run of marked tiles in a tile
+  // row is converted once. Cost follows the area the samples cover, not the frame size.
+  static constexpr int kTile = 16;
+  void computeBins(const cv::Mat& bgr) {
+    bins_.create(bgr.size(), CV_16UC1);
+    const int tw = (size_.width + kTile - 1) / kTile, th = (size_.height + kTile - 1) / kTile;
+    tiles_.assign(static_cast<std::size_t>(tw) * th, 0);
     const double k = std::max(1.0, ringScale());
     for (const auto& s : particles_) {
-      x0 = std::min(x0, s.x - k * s.hx);
-      y0 = std::min(y0, s.y - k * s.hy);
-      x1 = std::max(x1, s.x + k * s.hx);
-      y1 = std::max(y1, s.y + k * s.hy);
+      const int x0 = std::clamp(static_cast<int>(std::floor(s.x - k * s.hx)), 0, size_.width - 1);
+      const int x1 = std::clamp(static_cast<int>(std::ceil(s.x + k * s.hx)), 0, size_.width - 1);
+      const int y0 = std::clamp(static_cast<int>(std::floor(s.y - k * s.hy)), 0, size_.height - 1);
+      const int y1 = std::clamp(static_cast<int>(std::ceil(s.y + k * s.hy)), 0, size_.height - 1);
+      for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty)
+        std::fill_n(tiles_.begin() + ty * tw + x0 / kTile, x1 / kTile - x0 / kTile + 1, 1);
     }
-    const int ix0 = std::max(0, static_cast<int>(std::floor(x0)));
-    const int iy0 = std::max(0, static_cast<int>(std::floor(y0)));
-    const int ix1 = std::min(size_.width - 1, static_cast<int>(std::ceil(x1)));
-    const int iy1 = std::min(size_.height - 1, static_cast<int>(std::ceil(y1)));
-    if (ix1 < ix0 || iy1 < iy0) return {};
-    return {ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1};
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw;) {
+        if (!tiles_[ty * tw + tx]) {
+          ++tx;
+          continue;
+        }
+        int end = tx;
+        while (end < tw && tiles_[ty * tw + end]) ++end;
+        indexer_.compute(bgr, cv::Rect(tx * kTile, ty * kTile, (end - tx) * kTile, kTile), bins_);
+        tx = end;
+      }
   }
 
   // rho of every model at one ellipse (0 when too little of it is in the image).
@@ -651,7 +669,7 @@ class ParticleFilter final : public Tracker {
 
   std::vector<EllipseState> particles_, scratch_;
   std::vector<double> weights_, rho_best_, cumulative_, rho_models_;
-  std::vector<char> fresh_;
+  std::vector<char> fresh_, tiles_;
   std::vector<float> p_scratch_;
   std::vector<int> order_, pick_;
   std::vector<Cluster> clusters_;
@@ -691,8 +709,9 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
   if (!(p.adapt_alpha >= 0 && p.adapt_alpha <= 1)) return "adapt_alpha must be in [0, 1]";
   if (!(p.similarity_smoothing >= 0 && p.similarity_smoothing < 1))
     return "similarity_smoothing must be in [0, 1)";
-  if (!(p.search_fraction >= 0 && p.search_fraction <= 1))
-    return "search_fraction must be in [0, 1]";
+  if (!(p.search_fraction >= 0 && p.search_fraction <= 1) ||
+      !(p.tracking_search_fraction >= 0 && p.tracking_search_fraction <= 1))
+    return "search fractions must be in [0, 1]";
   if (!(p.velocity_damping >= 0 && p.velocity_damping <= 1))
     return "velocity_damping must be in [0, 1]";
   if (p.background_frames < 1) return "background_frames must be >= 1";

@@ -86,6 +86,9 @@ class Tracker {
     bool adapt_front = false;           // the front model stays fixed for view selection
     double similarity_smoothing = 0.7;  // rho~ <- s rho~ + (1 - s) rho, per model
     double search_fraction = 0.1;       // while searching or lost: samples redrawn per frame
+    // ... and while tracking: a look elsewhere, so that a filter that settled on a look-alike
+    // while the target was hidden moves over when the better match comes back.
+    double tracking_search_fraction = 0.05;
     // Centre-surround weighting (beyond the paper): a sample's weight uses
     // rho - surround_weight * rho(ring 1 <= r < surround_scale), so an ellipse that has
     // shrunk inside the head, whose ring still looks like the target, loses to the one that
