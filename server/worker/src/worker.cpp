@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "roomcast/common/camera.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/image_codec.hpp"
 #include "roomcast/tracking/model_io.hpp"
@@ -290,6 +291,21 @@ void Worker::applyPending() {
     if (config->jpeg_quality() > 0) jpeg_quality_ = static_cast<int>(config->jpeg_quality());
     if (config->report_hypotheses() > 0)
       report_hypotheses_ = static_cast<int>(config->report_hypotheses());
+    if (!config->calibration_yaml().empty()) {
+      try {
+        const CameraModel cam =
+            parseCamera(config->calibration_yaml(), options_.camera_id, "WorkerConfig");
+        if (cam.image_size != cv::Size(info_.width_px, info_.height_px)) {
+          spdlog::warn(
+              "Calibration of {} is for {}x{} but the source delivers {}x{}: the editor's epipolar "
+              "geometry will not fit this camera's reports",
+              options_.camera_id, cam.image_size.width, cam.image_size.height, info_.width_px,
+              info_.height_px);
+        }
+      } catch (const std::exception&) {
+        // Checked when the config arrived (Uplink); nothing to add here.
+      }
+    }
     tracking::Tracker::Params params = options_.tracker_params;
     std::vector<tracking::TargetModel> models;
     std::string error;
