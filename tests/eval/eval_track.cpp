@@ -222,20 +222,20 @@ std::map<std::string, Score> runSequence(int frames, int start,
   // Reacquisition: after a run of fully hidden frames, from the first frame the head is at
   // least half visible again until the tracker overlaps it (IoU > 0.5) while claiming to
   // track.
-  std::optional<int> reappeared;
+  int reappeared = -1;  // frame the head came back, -1 while none is pending
   bool hidden = false;
   std::map<std::string, bool> pending;
   for (int i = start + 1; i < frames; ++i) {
     frame_at(i, frame);
     const Truth& t = truth[i];
     if (t.visible <= 0.0) {
-      if (reappeared) {  // hidden again before some reacquired: failures
+      if (reappeared >= 0) {  // hidden again before some reacquired: failures
         for (auto& [n, p] : pending)
           if (p) {
-            scores[n].reacquire.push_back(i - *reappeared);
+            scores[n].reacquire.push_back(i - reappeared);
             ++scores[n].reacquire_failures;
           }
-        reappeared.reset();
+        reappeared = -1;
       }
       hidden = true;
     } else if (hidden && t.visible >= 0.5) {
@@ -260,17 +260,17 @@ std::map<std::string, Score> runSequence(int frames, int start,
           s.centre_error_sum += std::hypot(d.x, d.y);
           ++s.centre_error_n;
         }
-        if (reappeared && pending[n] && tracking && overlap > 0.5) {
-          s.reacquire.push_back(i - *reappeared);
+        if (reappeared >= 0 && pending[n] && tracking && overlap > 0.5) {
+          s.reacquire.push_back(i - reappeared);
           pending[n] = false;
         }
       }
     }
   }
-  if (reappeared)
+  if (reappeared >= 0)
     for (auto& [n, p] : pending)
       if (p) {
-        scores[n].reacquire.push_back(frames - *reappeared);
+        scores[n].reacquire.push_back(frames - reappeared);
         ++scores[n].reacquire_failures;
       }
   return scores;

@@ -33,7 +33,9 @@ FileSource::~FileSource() {
 int FileSource::open() {
   close();
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(params_.path, ec)) {
+  // A printf pattern (img/%04d.jpg) names an image sequence, which VideoCapture reads too.
+  const bool sequence = params_.path.find('%') != std::string::npos;
+  if (!sequence && !std::filesystem::is_regular_file(params_.path, ec)) {
     reason_ = "no such file: " + params_.path;
     state_ = SourceState::Offline;
     return -ENOENT;

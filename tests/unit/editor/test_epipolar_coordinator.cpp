@@ -157,7 +157,9 @@ TEST(EpipolarCoordinator, NoPointHintOutsideTheLostCamerasView) {
   const auto h = coord.hintFor(
       "cam1", {observe(cam(cams, "cam2"), behind, kRadius, v1::TRACK_STATUS_TRACKING, 0),
                observe(cam(cams, "cam3"), behind, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
-  if (h) EXPECT_NE(h->kind(), v1::ReinitHint::KIND_POINT);
+  if (h) {
+    EXPECT_NE(h->kind(), v1::ReinitHint::KIND_POINT);
+  }
   EXPECT_FALSE(coord.hintFor(
       "nope", {observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)}));
 }

@@ -337,7 +337,9 @@ TEST(WorkerLoopback, HelloConfigThenReportsInEditorTimeAndThumbnails) {
     if (!e.has_track_report()) continue;
     const auto& r = e.track_report();
     EXPECT_EQ(r.camera_id(), "cam1");
-    if (last) EXPECT_GT(r.seq(), last->seq());
+    if (last) {
+      EXPECT_GT(r.seq(), last->seq());
+    }
     last = &r;
     // Stamped in editor time: 1000 s ahead of ours, to within the test's own slack.
     EXPECT_LT(std::llabs(r.capture_time_us() - (wallTimeUs() + kEditorAhead)), 5'000'000);
@@ -365,7 +367,9 @@ TEST(WorkerLoopback, HelloConfigThenReportsInEditorTimeAndThumbnails) {
   EXPECT_GE(editor.count(v1::Envelope::kCameraStatus), 1);
   const auto status = editor.received();
   for (const auto& e : status) {
-    if (e.has_camera_status()) EXPECT_EQ(e.camera_status().state(), v1::SOURCE_STATE_ONLINE);
+    if (e.has_camera_status()) {
+      EXPECT_EQ(e.camera_status().state(), v1::SOURCE_STATE_ONLINE);
+    }
   }
   worker->stop();
 }

@@ -64,6 +64,7 @@ struct HttpServer::Impl {
               timeouts.idle = toMs(options.idle_timeout_s);
               timeouts.write = toMs(options.write_timeout_s);
               timeouts.snapshot = toMs(options.snapshot_timeout_s);
+              timeouts.stream_send_buffer_bytes = options.stream_send_buffer_bytes;
               auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
                                                            stats, timeouts);
               manager.add(session);

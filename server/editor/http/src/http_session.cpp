@@ -183,6 +183,10 @@ void HttpSession::startStream(HttpReply reply) {
   stream_.expires_never();    // the stream's writes are timed by timer_
   beast::error_code ec;
   stream_.socket().set_option(tcp::no_delay(true), ec);
+  if (timeouts_.stream_send_buffer_bytes > 0) {
+    stream_.socket().set_option(
+        net::socket_base::send_buffer_size(timeouts_.stream_send_buffer_bytes), ec);
+  }
   spdlog::info("Viewer {} joined stream '{}' ({} of at most {} viewers)", peer_, stream_name_,
                stats_->viewers(), stats_->maxViewers());
 

@@ -47,6 +47,10 @@ struct SessionTimeouts {
   std::chrono::milliseconds idle{30000};
   std::chrono::milliseconds write{20000};
   std::chrono::milliseconds snapshot{2000};
+  // SO_SNDBUF of a streaming viewer's socket (0: the kernel's autotuning). Bounded, so a
+  // slow viewer's backlog lives in our one-frame slot, where fresher frames replace it,
+  // rather than in megabytes of kernel buffer that only add seconds of delay.
+  int stream_send_buffer_bytes = 128 * 1024;
 };
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {

@@ -3,7 +3,8 @@
 // OpenCV's VideoCapture (anything ffmpeg reads). realtime=1 paces frames at the file's rate
 // (a live source: the freshest frame wins); realtime=0 (default) reads as fast as frames are
 // consumed and is lossless, which is what offline analysis wants. loop=1 starts again at
-// the end; otherwise the source becomes Ended. Lifecycle and threads: as CaptureSource.
+// the end; otherwise the source becomes Ended. PATH may be an image sequence pattern
+// (`img/%04d.jpg`, numbered from 0 or 1). Lifecycle and threads: as CaptureSource.
 
 #include <optional>
 #include <string>

@@ -35,6 +35,7 @@ class HttpServer {
     double idle_timeout_s = 30.0;     // a keep-alive connection silent this long is closed
     double write_timeout_s = 20.0;    // a viewer that accepts no byte of a part this long
     double snapshot_timeout_s = 2.0;  // wait for a fresh frame at most this long, then 503
+    int stream_send_buffer_bytes = 128 * 1024;  // per MJPEG viewer socket; 0: kernel default
     RequestHandler::Options handler;
   };
   // editor.http_host/http_port, output.max_viewers, the camera ids, the room name and the
