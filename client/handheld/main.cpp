@@ -1,5 +1,6 @@
 // roomcast-handheld: turns a camera into a mouse. Measures the camera's motion with the
-// block-matching engine and streams MotionVector (with button state) to the editor.
+// block-matching engine and streams MotionVector (with button state) to the editor; with
+// --imu the device roll comes from gravity; --mode face reports the upright face instead.
 #include <unistd.h>
 #include <atomic>
 #include <chrono>
@@ -29,8 +30,21 @@ int main(int argc, char** argv) {
   app.add_option("--source", opt.source_uri,
                  "frames: file:PATH, v4l2:/dev/videoN, synthetic:?trajectory=circle&speed_px=4")
       ->required();
-  app.add_option("--mode", opt.mode, "mouse (translation) or rotation")
-      ->check(CLI::IsMember({"mouse", "rotation"}))
+  app.add_option("--mode", opt.mode,
+                 "mouse (translation), rotation, or face (report the upright face, no pointer)")
+      ->check(CLI::IsMember({"mouse", "rotation", "face"}))
+      ->capture_default_str();
+  app.add_option("--imu", opt.imu_uri,
+                 "accelerometer: iio:/sys/bus/iio/devices/iio:deviceN or csv:PATH "
+                 "(t,ax,ay,az[,gx,gy,gz]); drives rotation and face-mode compensation");
+  app.add_option("--imu-axes", opt.imu_axes, "IMU-to-camera axes, e.g. -y,x,z")
+      ->capture_default_str();
+  app.add_option("--imu-filter-s", opt.imu_filter_s,
+                 "gravity low-pass time constant, s (shorter: less lag, more shake)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--face-every", opt.face_every, "face mode: detect on every n-th frame")
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_option("--device-id", opt.device_id, "identity sent in the hello")->capture_default_str();
   app.add_option("--name", opt.name, "name shown on the editor's dashboard")->capture_default_str();

@@ -3,6 +3,8 @@
 // HandheldStatus, and later drops the connection to check that the handheld comes back.
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -13,7 +15,9 @@
 #include "roomcast/common/framing.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/handheld/frame_source.hpp"
+#include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
+#include "roomcast/handheld/imu_feed.hpp"
 #include "roomcast/handheld/synthetic_source.hpp"
 
 namespace asio = boost::asio;
@@ -45,6 +49,8 @@ class LoopbackEditor {
   struct Session {
     v1::HandheldHello hello;
     std::vector<v1::MotionVector> vectors;
+    std::vector<v1::ImuSample> imu;
+    std::vector<v1::FaceObservation> faces;
     bool hello_first = false;
   };
   std::vector<Session> sessions() {
@@ -85,6 +91,10 @@ class LoopbackEditor {
           } else if (env.has_motion_vector()) {
             s.vectors.push_back(env.motion_vector());
             ++vectors;
+          } else if (env.has_imu_sample()) {
+            s.imu.push_back(env.imu_sample());
+          } else if (env.has_face_observation()) {
+            s.faces.push_back(env.face_observation());
           }
           first = false;
         }
@@ -246,4 +256,133 @@ TEST(ButtonScript, ParsesNamesAndTimes) {
   EXPECT_EQ(s.at(0.7), 4u);
   EXPECT_EQ(s.at(1.5), 1u);
   EXPECT_EQ(s.at(9.0), 0u);
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// An accelerometer replay of the synthetic "rotate" trajectory: the content turns by
+// amp * sin(2 pi i / period) (image convention, y down), which is a device roll of minus
+// that. IMU axes = camera axes unless `axes` says otherwise (then the rows are permuted).
+std::string writeRollCsv(const std::string& name, double amp_deg, double period, double fps,
+                         int frames, bool swap_xy = false) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream out(path);
+  out << "t,ax,ay,az\n";
+  for (int i = 0; i < frames; ++i) {
+    const double content_deg = amp_deg * std::sin(2 * kPi * i / period);
+    const cv::Vec3d a = roomcast::accelForRoll(-content_deg);
+    // Two readings per frame, as a 2x-rate accelerometer would give.
+    for (int k = 0; k < 2; ++k) {
+      const double t = 100.0 + (i + 0.5 * k) / fps;  // a replay's clock need not start at 0
+      if (swap_xy)
+        out << t << "," << a[1] << "," << a[0] << "," << a[2] << "\n";
+      else
+        out << t << "," << a[0] << "," << a[1] << "," << a[2] << "\n";
+    }
+  }
+  return path.string();
+}
+
+}  // namespace
+
+TEST(ImuFeed, FollowsTheReplayInStreamTime) {
+  const std::string csv = writeRollCsv("roomcast_imu_feed.csv", 30.0, 40.0, 20.0, 80, true);
+  // The file has x and y swapped: the axis map undoes it.
+  hh::ImuFeed feed("csv:" + csv, "y,x,z", {0.02, false});
+  ASSERT_TRUE(feed.open()) << feed.error();
+  for (int i = 0; i < 80; ++i) {
+    const auto roll = feed.advanceTo(i / 20.0);
+    ASSERT_TRUE(roll.has_value());
+    EXPECT_LE(feed.consumed().size(), 2u);
+    if (i >= 10) {
+      const double content = 30.0 * std::sin(2 * kPi * i / 40.0);
+      EXPECT_NEAR(*roll, -content, 4.0) << "frame " << i;  // a 20 ms low-pass lags a little
+      EXPECT_NEAR(*feed.imageAngleRad(), content * kPi / 180.0, 4.0 * kPi / 180.0);
+    }
+  }
+  EXPECT_EQ(feed.readings(), 159);  // the last frame's second reading lies after it
+  feed.advanceTo(1e9);
+  EXPECT_TRUE(feed.ended());
+  EXPECT_EQ(feed.readings(), 160);
+  std::filesystem::remove(csv);
+}
+
+TEST(ImuFeed, RejectsBadSourcesAndAxes) {
+  EXPECT_THROW(hh::ImuFeed("gyro:/dev/null", "x,y,z"), std::invalid_argument);
+  EXPECT_THROW(hh::ImuFeed("csv:/tmp/x.csv", "x,x,z"), std::invalid_argument);
+  hh::ImuFeed missing("csv:/nonexistent/imu.csv", "x,y,z");
+  EXPECT_FALSE(missing.open());
+  EXPECT_NE(missing.error().find("/nonexistent/imu.csv"), std::string::npos);
+}
+
+TEST(HandheldLoopback, ImuDrivesTheRotation) {
+  // The content turns +-20 deg; the IMU replay says the same. The vectors' dtheta follows
+  // the truth, the level follows the absolute angle, and every reading reaches the editor.
+  LoopbackEditor editor(1000000);
+  const double fps = 100.0, period = 300.0;
+  const int frames = 300;
+  const std::string csv = writeRollCsv("roomcast_imu_rotate.csv", 20.0, period, fps, frames);
+  hh::HandheldOptions o;
+  o.editor_port = editor.port();
+  o.mode = "rotation";
+  o.imu_uri = "csv:" + csv;
+  o.imu_filter_s = 0.05;
+  o.source_uri = "synthetic:?trajectory=rotate&rotation_deg=20&rotation_period_frames=300"
+                 "&speed_px=0&fps=100&frames=300&seed=2";
+  std::atomic<bool> stop{false};
+  hh::HandheldRunner runner(o);
+  ASSERT_EQ(runner.run(stop), 0);
+  EXPECT_EQ(runner.stats().imu_readings, 2 * frames - 1);
+  const auto sessions = editor.sessions();
+  ASSERT_GE(sessions.size(), 1u);
+  std::size_t imu = 0;
+  int checked = 0, nonzero_levels = 0;
+  for (const auto& s : sessions) {
+    imu += s.imu.size();
+    for (const auto& v : s.vectors) {
+      if (v.seq() < 20 || v.confidence() <= 0.0f) continue;  // the low-pass settles
+      const long i = static_cast<long>(v.seq());
+      const double truth = 20.0 * kPi / 180.0 *
+                           (std::sin(2 * kPi * i / period) - std::sin(2 * kPi * (i - 1) / period));
+      EXPECT_NEAR(v.dtheta_rad(), truth, 0.0015) << "seq " << i;  // 0.09 deg
+      if (v.rotation_level() != 0) ++nonzero_levels;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 200);
+  EXPECT_GT(nonzero_levels, 50);     // +-20 deg crosses the 7.5 deg boundary of level 0
+  EXPECT_GE(imu, 2u * frames - 40);  // the first ones may go before the connection is up
+  std::filesystem::remove(csv);
+}
+
+TEST(HandheldLoopback, FaceModeReportsTheFace) {
+  const std::string clip = "/usr/share/doc/opencv-doc/examples/data/Megamind.avi";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << clip << " absent (Debian's opencv-doc)";
+  LoopbackEditor editor(1000000);
+  hh::HandheldOptions o;
+  o.editor_port = editor.port();
+  o.mode = "face";
+  o.face_every = 2;
+  o.source_uri = "file:" + clip;
+  o.max_frames = 40;
+  std::atomic<bool> stop{false};
+  hh::HandheldRunner runner(o);
+  ASSERT_EQ(runner.run(stop), 0);
+  EXPECT_GE(runner.stats().faces, 15);  // Megamind's face is in every frame
+  const auto sessions = editor.sessions();
+  ASSERT_GE(sessions.size(), 1u);
+  EXPECT_EQ(sessions.front().hello.mode(), "face");
+  std::size_t faces = 0;
+  for (const auto& s : sessions) {
+    EXPECT_TRUE(s.vectors.empty());  // a roaming camera, not a mouse
+    for (const auto& f : s.faces) {
+      EXPECT_GT(f.width_px(), 24.0f);
+      EXPECT_GT(f.x_px(), 0.0f);
+      EXPECT_GT(f.y_px(), 0.0f);
+    }
+    faces += s.faces.size();
+  }
+  EXPECT_GE(faces, 10u);
 }

@@ -4,6 +4,12 @@
 // editor through an EditorLink, at the camera's frame rate; a frame without a valid vector
 // still sends a zero vector with confidence 0, so the editor's watchdog sees the handheld
 // alive. Optionally writes every vector as a JSON line (with the synthetic ground truth).
+// With an IMU (imu_uri), its readings go to the editor as ImuSample messages and, in
+// rotation mode, the device roll from gravity drives dtheta and the rotation level instead
+// of the image (no drift, and it works on a blank wall). Face mode (mode "face") runs the
+// roll-compensated Viola-Jones detector every face_every frames and sends the largest face
+// as a FaceObservation instead of motion vectors: the handheld is then a roaming camera
+// that tells the editor where the face is, not a mouse.
 //
 // Lifecycle: construct with options, run() blocks on the calling thread until the source ends,
 // max_frames is reached or `stop` becomes true, and returns the exit code. It owns the
@@ -22,7 +28,11 @@ struct HandheldOptions {
   std::string editor_host = "127.0.0.1";
   std::uint16_t editor_port = 7700;
   std::string source_uri;
-  std::string mode = "mouse";  // mouse (translation) or rotation
+  std::string mode = "mouse";  // mouse (translation), rotation or face
+  std::string imu_uri;         // csv:PATH or iio:DIR; empty = no IMU
+  std::string imu_axes = "x,y,z";  // IMU-to-camera axis map
+  double imu_filter_s = 0.1;       // gravity low-pass time constant (lag vs hand shake)
+  int face_every = 3;              // face mode: detect on every n-th frame
   std::string device_id = "handheld";
   std::string name = "roomcast-handheld";
   std::string dump_vectors;             // JSONL path, empty = none
@@ -39,6 +49,8 @@ struct HandheldStats {
   std::uint64_t sent = 0;
   std::uint64_t dropped = 0;
   std::uint64_t connections = 0;
+  long imu_readings = 0;
+  long faces = 0;  // face mode: frames with a face found
 };
 
 class HandheldRunner {
