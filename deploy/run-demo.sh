@@ -3,7 +3,10 @@
 # this machine over loopback TCP with config/classroom.yaml: the editor, one synthetic
 # worker per camera of the room (and a synthetic handheld once roomcast-handheld exists).
 # The editor enrols the person from the synthetic classroom's ground truth by itself (the
-# room names no tracker.models), so nothing else needs preparing. Prints the dashboard URL;
+# room names no tracker.models), so nothing else needs preparing. Everything authenticates
+# as in a real room: the demo makes a room secret ($OUT/room.key, mode 0600) that the editor
+# and the workers share, and pairs the handheld with the editor's pairing code (token in
+# $OUT/handheld.token, paired devices in $OUT/paired-handhelds). Prints the dashboard URL;
 # Ctrl-C stops everything cleanly.
 #
 # Environment: ROOMCAST_DEMO_CONFIG (room file), ROOMCAST_DEMO_SEED (scene seed, default 1),
@@ -69,9 +72,20 @@ start() {  # name, log file, command...
   names+=("$name")
 }
 
+# The room secret: made once, kept for later runs (workers on other hosts would get a copy).
+KEY="$OUT/room.key"
+if [ ! -s "$KEY" ]; then
+  (umask 077 && head -c 32 /dev/urandom | base64 >"$KEY")
+  echo "roomcast demo: made the room secret $KEY"
+fi
+chmod 600 "$KEY"
+DEVICES="$OUT/paired-handhelds"
+TOKEN="$OUT/handheld.token"
+
 # The synthetic handheld would move this machine's real pointer: the demo shows it on the
 # dashboard only, unless ROOMCAST_DEMO_INJECTOR=auto|uinput|xtest asks for a real injector.
-start editor "$LOGS/editor.log" "$BIN/roomcast-editor" --config "$CONFIG" --injector "${ROOMCAST_DEMO_INJECTOR:-none}"
+start editor "$LOGS/editor.log" "$BIN/roomcast-editor" --config "$CONFIG" --injector "${ROOMCAST_DEMO_INJECTOR:-none}" \
+  --secret-file "$KEY" --devices-file "$DEVICES"
 # Wait until the editor accepts connections (it enrols the models first: a few seconds).
 for _ in $(seq 1 300); do
   (exec 3<>"/dev/tcp/${EDITOR%:*}/${EDITOR##*:}") 2>/dev/null && break
@@ -80,12 +94,27 @@ for _ in $(seq 1 300); do
 done
 for cam in $CAMERAS; do
   start "worker $cam" "$LOGS/worker-$cam.log" "$BIN/roomcast-worker" --editor "$EDITOR" --camera "$cam" \
-    --source "synthetic:$CONFIG?camera=$cam&seed=$SEED"
+    --source "synthetic:$CONFIG?camera=$cam&seed=$SEED" --secret-file "$KEY"
 done
 HANDHELD=""
 if [ -x "$BIN/roomcast-handheld" ]; then
   HANDHELD=" and a synthetic handheld"
-  start handheld "$LOGS/handheld.log" "$BIN/roomcast-handheld" --editor "$EDITOR" --source "synthetic:" --no-keys
+  PAIR=()
+  if [ ! -s "$TOKEN" ] || ! grep -q "^demo-handheld " "$DEVICES" 2>/dev/null; then
+    # Not paired yet (or the editor forgot it): take the code the editor printed.
+    CODE=""
+    for _ in $(seq 1 50); do
+      CODE=$(sed -n 's/.*Pairing code \([0-9]\{6\}\).*/\1/p' "$LOGS/editor.log" | tail -n1)
+      [ -n "$CODE" ] && break
+      sleep 0.1
+    done
+    [ -n "$CODE" ] || { echo "roomcast demo: the editor printed no pairing code" >&2; exit 1; }
+    rm -f "$TOKEN"
+    PAIR=(--pair "$CODE")
+    echo "roomcast demo: pairing the synthetic handheld with code $CODE"
+  fi
+  start handheld "$LOGS/handheld.log" "$BIN/roomcast-handheld" --editor "$EDITOR" --source "synthetic:" --no-keys \
+    --device-id demo-handheld --name "demo handheld" --token-file "$TOKEN" "${PAIR[@]}"
 fi
 
 echo

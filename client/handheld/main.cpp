@@ -4,6 +4,7 @@
 #include <unistd.h>
 #include <atomic>
 #include <chrono>
+#include <cctype>
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -46,7 +47,15 @@ int main(int argc, char** argv) {
   app.add_option("--face-every", opt.face_every, "face mode: detect on every n-th frame")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  app.add_option("--device-id", opt.device_id, "identity sent in the hello")->capture_default_str();
+  auto* device_opt = app.add_option("--device-id", opt.device_id,
+                                    "identity sent in the hello (default: the token file's, "
+                                    "else handheld-HOSTNAME)");
+  std::string pair_code, token_file = roomcast::handheld::defaultTokenFile();
+  app.add_option("--pair", pair_code,
+                 "pair with the editor using the 6-digit code it shows (console, dashboard), "
+                 "save the token in --token-file, then run");
+  app.add_option("--token-file", token_file, "this device's token (written by --pair, mode 0600)")
+      ->capture_default_str();
   app.add_option("--name", opt.name, "name shown on the editor's dashboard")->capture_default_str();
   app.add_option("--buttons-script", buttons_script,
                  "file of '<time_s> <buttons>' lines (instead of keys)")
@@ -87,6 +96,41 @@ int main(int argc, char** argv) {
   opt.editor_host = editor.substr(0, colon);
   opt.editor_port = static_cast<std::uint16_t>(port);
   roomcast::initLogging("roomcast-handheld", log_level);
+  if (!pair_code.empty()) {
+    if (pair_code.size() != 6 || pair_code.find_first_not_of("0123456789") != std::string::npos) {
+      std::cerr << "roomcast-handheld: --pair wants the 6-digit code the editor shows, got '"
+                << pair_code << "'\n";
+      return 2;
+    }
+    opt.pair_code = pair_code;
+    opt.token_file = token_file;
+    if (device_opt->count() == 0) {
+      char host[256] = {};
+      ::gethostname(host, sizeof host - 1);
+      opt.device_id = std::string("handheld-") + (host[0] ? host : "device");
+      for (char& c : opt.device_id)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
+          c = '-';
+    }
+  } else if (::access(token_file.c_str(), F_OK) == 0) {
+    try {
+      const auto t = roomcast::handheld::readTokenFile(token_file);
+      if (device_opt->count() > 0 && t.device_id != opt.device_id) {
+        std::cerr << "roomcast-handheld: " << token_file << " is the token of device '"
+                  << t.device_id << "', not '" << opt.device_id << "' (pair again with --pair)\n";
+        return 2;
+      }
+      opt.device_id = t.device_id;
+      opt.token = t.token;
+    } catch (const std::exception& e) {
+      std::cerr << "roomcast-handheld: " << e.what() << "\n";
+      return 2;
+    }
+  } else {
+    spdlog::warn("not paired ({} does not exist): the editor will refuse this handheld; pair it "
+                 "with --pair CODE (the code is on the editor's console and dashboard)",
+                 token_file);
+  }
   if (!buttons_script.empty()) {
     try {
       opt.script = roomcast::handheld::ButtonScript::load(buttons_script);

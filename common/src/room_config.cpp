@@ -33,7 +33,19 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
   e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
   e.secret_file = resolve(base, s.getString("secret_file", ""));
+  if (!e.secret_file.empty())
+    e.secret_file_where =
+        s.file() + ":" + std::to_string(s.lineOf("secret_file")) + ": " + s.keyPath("secret_file");
   e.http_token_file = resolve(base, s.getString("http_token_file", ""));
+  if (!e.http_token_file.empty())
+    e.http_token_file_where = s.file() + ":" + std::to_string(s.lineOf("http_token_file")) +
+                              ": " + s.keyPath("http_token_file");
+  e.metrics_public = s.getBool("metrics_public", e.metrics_public);
+  e.devices_file = resolve(base, s.getString("devices_file", ""));
+  e.pairing_code_s = s.getDouble("pairing_code_s", e.pairing_code_s, 10, 86400);
+  e.pairing_max_failures =
+      static_cast<int>(s.getInt("pairing_max_failures", e.pairing_max_failures, 1, 1000));
+  e.pairing_lockout_s = s.getDouble("pairing_lockout_s", e.pairing_lockout_s, 0, 86400);
   s.finish();
 }
 

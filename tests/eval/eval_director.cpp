@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_registry.hpp"
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
@@ -223,6 +224,9 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
   eo.injector = "none";
   eo.recording = false;
   eo.enrol_seed = opt.seed;
+  // As in a room: every worker proves the room secret before its hello.
+  const std::string secret = roomcast::randomBytes(32);
+  eo.room_secret = secret;
   eo.on_programme = [&](const roomcast::editor::ProgrammeFrame& f, std::int64_t out_us) {
     std::lock_guard lock(mutex);
     result.programme.emplace_back(f.camera_id, f.seq);
@@ -244,6 +248,7 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
     up.host = "127.0.0.1";
     up.port = static_cast<std::uint16_t>(editor.port());
     up.camera_id = cam.id;
+    up.secret = secret;
     wo.uplink = up;
     std::string error;
     const std::string uri = fmt::format("synthetic:{}?camera={}&seed={}&frames={}", room_file,

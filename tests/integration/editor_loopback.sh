@@ -3,7 +3,10 @@
 # loopback. Checks misuse exits, that every camera comes online and tracks, that the
 # director puts a camera on air and only that one sends full frames, that /stream.mjpg is
 # MJPEG that ffprobe reads, /api/state and /metrics, that a dead on-air worker is replaced
-# and shown offline with a reason, and that SIGTERM stops the editor cleanly.
+# and shown offline with a reason, and that SIGTERM stops the editor cleanly. Workers prove
+# the room secret (editor.secret_file); a worker with the wrong key or none is refused and
+# counted in /metrics while the others keep streaming; an insecure key file or a
+# non-loopback listen without a secret stops the editor with file:line: key.
 set -uo pipefail
 BIN="${ROOMCAST_BIN_DIR:?}"
 SRC="${ROOMCAST_SOURCE_DIR:?}"
@@ -30,8 +33,24 @@ err=$("$BIN/roomcast-editor" --config "$TMP/bad.yaml" 2>&1 >/dev/null); rc=$?
 echo "$err" | grep -q "bad.yaml:[0-9]*: director.min_shot_s" || fail "bad config message lacks file:line: key: $err"
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
+(umask 077 && head -c 32 /dev/urandom | base64 >"$TMP/room.key")
+(umask 077 && head -c 32 /dev/urandom | base64 >"$TMP/wrong.key")
 sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
+  -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" \
   "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+grep -q "^  secret_file: $TMP/room.key" "$TMP/room.yaml" || fail "could not set editor.secret_file"
+
+# A key file others may read, and a non-loopback listen without a key: exit 2, file:line: key.
+chmod 644 "$TMP/room.key"
+err=$("$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none 2>&1 >/dev/null); rc=$?
+[ $rc -eq 2 ] || fail "world-readable key should exit 2 (got $rc)"
+echo "$err" | grep -q "room.yaml:[0-9]*: editor.secret_file: .*mode 0644" || fail "insecure key message: $err"
+chmod 600 "$TMP/room.key"
+sed -e "s/listen: 127.0.0.1:$P1/listen: 0.0.0.0:$P1/" -e "/^  secret_file:/d" "$TMP/room.yaml" >"$TMP/open.yaml"
+err=$("$BIN/roomcast-editor" --config "$TMP/open.yaml" --injector none 2>&1 >/dev/null); rc=$?
+[ $rc -eq 2 ] || fail "non-loopback listen without a secret should exit 2 (got $rc)"
+echo "$err" | grep -q "editor.listen 0.0.0.0 is not a loopback address" || fail "open listen message: $err"
+echo "insecure key and open listen refused: ok"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none >"$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!
 pids+=($EDITOR_PID)
@@ -42,7 +61,7 @@ for _ in $(seq 1 300); do
 done
 declare -A WPID
 for cam in cam1 cam2 cam3; do
-  "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera $cam \
+  "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera $cam --secret-file "$TMP/room.key" \
     --source "synthetic:$TMP/room.yaml?camera=$cam&seed=1" </dev/null >"$TMP/worker-$cam.log" 2>&1 &
   WPID[$cam]=$!
   pids+=($!)
@@ -75,6 +94,28 @@ if command -v ffprobe >/dev/null; then
 fi
 curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics" | grep -q '^roomcast_programme_frames_total' \
   || fail "/metrics lacks roomcast_programme_frames_total"
+
+# Impostors: a worker with the wrong key, one without a key. Both refused and counted; the
+# three real workers stay online.
+metric() { curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics" | sed -n "s/^$1 \([0-9.e+]*\)$/\1/p"; }
+"$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera cam2 --secret-file "$TMP/wrong.key" \
+  --source "synthetic:$TMP/room.yaml?camera=cam2&seed=1" </dev/null >"$TMP/impostor-key.log" 2>&1 &
+pids+=($!)
+"$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera cam3 \
+  --source "synthetic:$TMP/room.yaml?camera=cam3&seed=1" </dev/null >"$TMP/impostor-none.log" 2>&1 &
+pids+=($!)
+ok=0
+for _ in $(seq 1 30); do
+  sleep 0.3
+  f=$(metric roomcast_auth_failures_total); u=$(metric roomcast_unauthenticated_total)
+  if [ "${f%.*}" -ge 1 ] 2>/dev/null && [ "${u%.*}" -ge 1 ] 2>/dev/null; then ok=1; break; fi
+done
+[ $ok = 1 ] || fail "impostors not counted (auth_failures=$f unauthenticated=$u)"
+grep -q "did not prove the room secret" "$TMP/impostor-key.log" || fail "wrong-key worker did not see a fake editor proof"
+online=$(state | jq_py "sum(1 for c in s['cameras'] if c['status']!='offline')")
+[ "$online" = 3 ] || fail "after the impostors only $online cameras online"
+grep -q "Refused connection" "$TMP/editor.log" || fail "editor log lacks the refusal"
+echo "impostors refused: auth_failures=$f unauthenticated=$u, 3 cameras online"
 
 # The on-air worker dies: the camera goes offline with a reason and another takes over.
 kill -KILL "${WPID[$on_air]}"

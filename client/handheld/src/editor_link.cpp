@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 
 namespace roomcast::handheld {
@@ -89,13 +90,71 @@ void EditorLink::onConnected() {
   backoff_s_ = params_.min_backoff_s;
   outage_logged_ = false;
   decoder_ = FrameDecoder();
-  spdlog::info("connected to editor {}:{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
-               params_.host, params_.port, params_.hello.device_id(), params_.hello.mode(),
-               params_.hello.width_px(), params_.hello.height_px(), params_.hello.fps());
+  ready_ = false;
+  if (!params_.pair_code.empty()) {
+    spdlog::info("connected to editor {}:{}; pairing device {} with code {}", params_.host,
+                 params_.port, params_.hello.device_id(), params_.pair_code);
+    phase_ = Phase::Pairing;
+    v1::Envelope env;
+    auto* r = env.mutable_pair_request();
+    r->set_device_id(params_.hello.device_id());
+    r->set_name(params_.hello.name());
+    r->set_code(params_.pair_code);
+    enqueue(encodeFrame(env), true);
+  } else if (!params_.token.empty()) {
+    spdlog::debug("connected to editor {}:{}; authenticating device {}", params_.host,
+                  params_.port, params_.hello.device_id());
+    sendAuthStart();
+  } else {
+    sendHello();
+  }
+  readMore();
+}
+
+void EditorLink::sendAuthStart() {
+  phase_ = Phase::Auth;
+  counter_nonce_ = randomBytes(kAuthNonceBytes);
+  v1::Envelope env;
+  auto* a = env.mutable_auth_response();
+  a->set_role("handheld");
+  a->set_identity(params_.hello.device_id());
+  a->set_counter_nonce(counter_nonce_);
+  ++pending_;
+  enqueue(encodeFrame(env), false);
+}
+
+void EditorLink::sendHello() {
+  phase_ = Phase::Ready;
+  spdlog::info("connected to editor {}:{}{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
+               params_.host, params_.port, params_.token.empty() ? "" : ", authenticated",
+               params_.hello.device_id(), params_.hello.mode(), params_.hello.width_px(),
+               params_.hello.height_px(), params_.hello.fps());
   v1::Envelope env;
   *env.mutable_handheld_hello() = params_.hello;
-  enqueue(encodeFrame(env), true);
-  readMore();
+  ++pending_;
+  enqueue(encodeFrame(env), false);
+  ready_ = true;
+}
+
+std::string EditorLink::failed() const {
+  std::lock_guard lock(fail_mutex_);
+  return failed_;
+}
+
+void EditorLink::fail(const std::string& why) {
+  {
+    std::lock_guard lock(fail_mutex_);
+    failed_ = why;
+  }
+  spdlog::error("editor {}:{}: {}; stopping", params_.host, params_.port, why);
+  state_ = State::Stopped;
+  ready_ = false;
+  boost::system::error_code ec;
+  retry_timer_.cancel();
+  socket_.close(ec);
+  pending_ -= static_cast<int>(queue_.size());
+  queue_.clear();
+  writing_ = false;
 }
 
 void EditorLink::disconnect(const std::string& why) {
@@ -107,6 +166,7 @@ void EditorLink::disconnect(const std::string& why) {
   dropped_ += queue_.size();
   queue_.clear();
   writing_ = false;
+  ready_ = false;
   status_ = v1::HandheldStatus::STATE_UNSPECIFIED;
   if (was_connected) {
     spdlog::warn("editor {}:{} went away ({}); reconnecting", params_.host, params_.port, why);
@@ -131,14 +191,14 @@ void EditorLink::scheduleReconnect() {
 }
 
 bool EditorLink::send(const v1::Envelope& envelope) {
-  if (state_ != State::Connected) {
+  if (state_ != State::Connected || !ready_) {
     ++dropped_;
     return false;
   }
   std::string frame = encodeFrame(envelope);
   ++pending_;
   asio::post(io_, [self = shared_from_this(), f = std::move(frame)]() mutable {
-    if (self->state_ != State::Connected) {
+    if (self->state_ != State::Connected || !self->ready_) {
       --self->pending_;
       ++self->dropped_;
       return;
@@ -220,7 +280,36 @@ void EditorLink::handle(const v1::Envelope& env) {
     }
     status_ = st.state();
     if (on_status) on_status(st);
+  } else if (env.has_pair_response()) {
+    const auto& r = env.pair_response();
+    if (phase_ != Phase::Pairing) return;
+    if (!r.ok()) return fail("pairing refused: " + r.message());
+    if (r.token().size() < kMinSecretBytes) return fail("pairing answered with a short token");
+    params_.token = r.token();
+    params_.pair_code.clear();  // a code pairs once; reconnections authenticate
+    spdlog::info("paired with the editor ({}); authenticating", r.message());
+    if (on_paired) on_paired(params_.token);
+    sendAuthStart();
+  } else if (env.has_auth_challenge()) {
+    const auto& ch = env.auth_challenge();
+    if (phase_ != Phase::Auth) return disconnect("AuthChallenge out of place");
+    if (ch.nonce().size() != kAuthNonceBytes ||
+        !constantTimeEqual(ch.mac(), editorAuthMac(params_.token, params_.hello.device_id(),
+                                                   counter_nonce_, ch.nonce())))
+      return fail("the editor did not prove this handheld's token (another editor?)");
+    v1::Envelope env2;
+    auto* a = env2.mutable_auth_response();
+    a->set_role("handheld");
+    a->set_identity(params_.hello.device_id());
+    a->set_mac(clientAuthMac(params_.token, "handheld", params_.hello.device_id(), ch.nonce(),
+                             counter_nonce_));
+    ++pending_;
+    enqueue(encodeFrame(env2), false);
+    sendHello();
   } else if (env.has_error()) {
+    const auto code = env.error().code();
+    if (code == v1::Error::ERROR_AUTH || code == v1::Error::ERROR_RATE_LIMIT)
+      return fail("refused: " + env.error().message());
     spdlog::warn("editor reports error {}: {}", static_cast<int>(env.error().code()),
                  env.error().message());
   } else if (env.has_clock_ping()) {

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/face_detector.hpp"
 #include "roomcast/handheld/editor_link.hpp"
@@ -17,6 +18,36 @@
 namespace roomcast::handheld {
 
 namespace v1 = roomcast::v1;
+
+DeviceToken readTokenFile(const std::string& path) {
+  const std::string text = readSecretFile(path, 1);
+  const std::size_t nl = text.find('\n');
+  DeviceToken t;
+  bool ok = false;
+  if (nl != std::string::npos) {
+    t.device_id = text.substr(0, nl);
+    std::string hex = text.substr(nl + 1);
+    while (!hex.empty() && (hex.back() == '\n' || hex.back() == '\r')) hex.pop_back();
+    t.token = fromHex(hex, ok);
+  }
+  if (!ok || t.device_id.empty() || t.token.size() < kMinSecretBytes)
+    throw std::runtime_error(path + ": expected '<device id>' and '<token hex>' lines (pair again "
+                                    "with --pair CODE)");
+  return t;
+}
+
+void writeTokenFile(const std::string& path, const DeviceToken& token) {
+  writeSecretFile(path, token.device_id + "\n" + toHex(token.token) + "\n");
+}
+
+std::string defaultTokenFile() {
+  const char* xdg = std::getenv("XDG_CONFIG_HOME");
+  const char* home = std::getenv("HOME");
+  const std::string base = xdg && *xdg ? std::string(xdg)
+                           : home && *home ? std::string(home) + "/.config"
+                                           : std::string(".");
+  return base + "/roomcast/handheld.token";
+}
 
 HandheldRunner::HandheldRunner(HandheldOptions options) : options_(std::move(options)) {}
 
@@ -87,9 +118,22 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   lp.hello.set_width_px(static_cast<std::uint32_t>(frame.gray.cols));
   lp.hello.set_height_px(static_cast<std::uint32_t>(frame.gray.rows));
   lp.hello.set_fps(static_cast<float>(source->fps()));
+  lp.token = options_.token;
+  lp.pair_code = options_.pair_code;
   boost::asio::io_context io;
   auto work = boost::asio::make_work_guard(io);
   auto link = std::make_shared<EditorLink>(io, lp);
+  if (!options_.token_file.empty()) {
+    link->on_paired = [path = options_.token_file, id = options_.device_id](const std::string& t) {
+      try {
+        writeTokenFile(path, DeviceToken{id, t});
+        spdlog::info("token for device {} saved in {} (mode 0600); later runs authenticate with it",
+                     id, path);
+      } catch (const std::exception& e) {
+        spdlog::error("cannot save the token: {}; pair again next time", e.what());
+      }
+    };
+  }
   link->start();
   std::thread io_thread([&io] { io.run(); });
   spdlog::info("source {} open: {}x{} at {:.1f} fps, mode {}{}; streaming to {}:{}",
@@ -102,7 +146,12 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   std::uint32_t last_buttons = 0;
   bool have = true;
   bool imu_known = false;
+  int rc = 0;
   while (have && !stop.load()) {
+    if (!link->failed().empty()) {  // refused by the editor: retrying would not help
+      rc = 3;
+      break;
+    }
     // Script and IMU-replay time is stream time (frame index / fps), so both replay
     // identically on a source that runs faster than real time.
     const double t_s = frame.index / fps;
@@ -236,7 +285,8 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
       stats_.frames, face_mode ? stats_.faces : stats_.valid, face_mode ? "a face" : "motion",
       stats_.sent, stats_.dropped, stats_.connections,
       imu ? fmt::format(", {} IMU readings", stats_.imu_readings) : std::string());
-  return 0;
+  if (rc == 3) spdlog::error("the editor refused this handheld: {}", link->failed());
+  return rc;
 }
 
 }  // namespace roomcast::handheld

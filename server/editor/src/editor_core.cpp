@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 
 namespace roomcast::editor {
@@ -88,7 +89,7 @@ const char* statusName(v1::TrackStatus s) {
 }  // namespace
 
 EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> models,
-                       EditorOutputs outputs, input::MouseService* mouse)
+                       EditorOutputs outputs, input::MouseService* mouse, EditorAuth auth)
     : room_(room),
       models_(std::move(models)),
       outputs_(std::move(outputs)),
@@ -96,7 +97,8 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
       registry_(CameraRegistry::Params{}, cameraIds(room)),
       director_(directorParams(room), cameraIds(room)),
       coordinator_(epipolarParams(room), cameraModels(room)),
-      programme_(room.output) {
+      programme_(room.output),
+      auth_(std::move(auth)) {
   for (const auto& c : room_.cameras) {
     CameraModel m = cameraModel(room_, c);  // throws naming the calibration file
     m.id = c.id;
@@ -182,11 +184,31 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
       if (peer.role != Role::Unknown)
         return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                              "second hello on one connection");
+      if (!auth_.room_secret.empty() &&
+          !(peer.auth == Auth::Done && peer.auth_role == "worker"))
+        return authFailure(id, peer,
+                           "worker hello without authentication: this editor needs the room "
+                           "secret (roomcast-worker --secret-file)",
+                           true);
+      if (peer.auth == Auth::Done && peer.auth_identity != env.worker_hello().camera_id())
+        return authFailure(id, peer,
+                           fmt::format("authenticated as '{}', hello for camera '{}'",
+                                       peer.auth_identity, env.worker_hello().camera_id()));
       return handleWorkerHello(id, peer, env.worker_hello(), now_us);
     case B::kHandheldHello:
       if (peer.role != Role::Unknown)
         return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                              "second hello on one connection");
+      if (!(peer.auth == Auth::Done && peer.auth_role == "handheld"))
+        return authFailure(id, peer,
+                           "handheld hello without authentication: pair it first "
+                           "(roomcast-handheld --pair CODE, the code is on the editor's "
+                           "console and dashboard)",
+                           true);
+      if (peer.auth_identity != env.handheld_hello().device_id())
+        return authFailure(id, peer,
+                           fmt::format("authenticated as '{}', hello for device '{}'",
+                                       peer.auth_identity, env.handheld_hello().device_id()));
       return handleHandheldHello(id, peer, env.handheld_hello(), now_us);
     case B::kTrackReport:
       if (!worker) break;
@@ -219,17 +241,33 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
         flushHandheldStatus();
       }
       return;
-    case B::kImuSample:
-    case B::kFaceObservation:
+    case B::kImuSample: {
       if (!handheld) break;
+      const auto& m = env.imu_sample();
+      // Accelerations beyond 50 g or rotation rates beyond 100 rad/s are no handheld's.
+      for (float v : {m.ax(), m.ay(), m.az()})
+        if (!std::isfinite(v) || std::fabs(v) > 500.0f)
+          return rejectValue(peer, "IMU sample", "acceleration not finite or absurd");
+      for (float v : {m.gx(), m.gy(), m.gz()})
+        if (!std::isfinite(v) || std::fabs(v) > 100.0f)
+          return rejectValue(peer, "IMU sample", "rotation rate not finite or absurd");
       return;  // accepted; the pointer uses motion vectors only
+    }
+    case B::kFaceObservation: {
+      if (!handheld) break;
+      const auto& f = env.face_observation();
+      for (float v : {f.x_px(), f.y_px(), f.width_px(), f.height_px()})
+        if (!std::isfinite(v) || std::fabs(v) > 100000.0f)
+          return rejectValue(peer, "face observation", "position or size not finite or absurd");
+      if (!std::isfinite(f.angle_deg()) || !std::isfinite(f.roll_deg()) ||
+          std::fabs(f.angle_deg()) > 360.0f || std::fabs(f.roll_deg()) > 360.0f)
+        return rejectValue(peer, "face observation", "angle not finite or absurd");
+      return;  // accepted; shown nowhere yet
+    }
     case B::kAuthResponse:
-      return protocolError(id, peer, v1::Error::ERROR_AUTH,
-                           "this editor has no room secret configured (editor.secret_file): "
-                           "connect without authentication");
+      return handleAuth(id, peer, env.auth_response());
     case B::kPairRequest:
-      return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
-                           "pairing is not offered by this editor");
+      return handlePair(id, peer, env.pair_request(), now_us);
     default:
       return protocolError(
           id, peer, v1::Error::ERROR_UNEXPECTED,
@@ -238,6 +276,197 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
   protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                 fmt::format("{} before {}", bodyName(body),
                             peer.role == Role::Unknown ? "a hello" : "the right hello"));
+}
+
+void EditorCore::authFailure(PeerId id, Peer& peer, const std::string& message,
+                             bool unauthenticated) {
+  ++(unauthenticated ? counters_.unauthenticated : counters_.auth_failures);
+  spdlog::warn("Refused connection {} from {}{}: {}; closed", id, peer.address,
+               peer.auth_identity.empty() ? "" : " (" + peer.auth_identity + ")", message);
+  v1::Envelope env;
+  env.mutable_error()->set_code(v1::Error::ERROR_AUTH);
+  env.mutable_error()->set_message(message);
+  if (peer.link.send) peer.link.send(env, false);
+  peer.closing = true;
+  if (peer.link.close) peer.link.close(message);
+}
+
+void EditorCore::handleAuth(PeerId id, Peer& peer, const v1::AuthResponse& a) {
+  if (peer.role != Role::Unknown || peer.auth == Auth::Done)
+    return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                         "AuthResponse after authentication");
+  if (peer.auth == Auth::None) {
+    // First message: who the peer claims to be and its nonce; the editor proves itself.
+    if (!a.mac().empty())
+      return authFailure(id, peer, "AuthResponse with a proof before the challenge");
+    if (a.counter_nonce().size() != kAuthNonceBytes)
+      return authFailure(id, peer, fmt::format("counter_nonce must be {} bytes, got {}",
+                                               kAuthNonceBytes, a.counter_nonce().size()));
+    if (a.identity().empty() || a.identity().size() > 128)
+      return authFailure(id, peer, "identity must have 1 to 128 bytes");
+    std::string key;
+    if (a.role() == "worker") {
+      if (auth_.room_secret.empty())
+        return authFailure(id, peer,
+                           "this editor has no room secret (editor.secret_file): give it the "
+                           "worker's key, or start the worker without --secret-file");
+      if (!registry_.known(a.identity()))
+        return authFailure(id, peer,
+                           fmt::format("camera '{}' is not in the room file {}", a.identity(),
+                                       room_.file));
+      key = auth_.room_secret;
+    } else if (a.role() == "handheld") {
+      const PairedDevice* d = auth_.devices ? auth_.devices->find(a.identity()) : nullptr;
+      if (!d)
+        return authFailure(id, peer,
+                           fmt::format("handheld '{}' is not paired (or was revoked): pair it "
+                                       "with roomcast-handheld --pair CODE",
+                                       a.identity()));
+      key = d->token;
+    } else {
+      return authFailure(id, peer, fmt::format("unknown role '{}'", a.role()));
+    }
+    peer.auth = Auth::Challenged;
+    peer.auth_role = a.role();
+    peer.auth_identity = a.identity();
+    peer.auth_key = std::move(key);
+    peer.counter_nonce = a.counter_nonce();
+    peer.nonce = randomBytes(kAuthNonceBytes);
+    v1::Envelope env;
+    auto* ch = env.mutable_auth_challenge();
+    ch->set_nonce(peer.nonce);
+    ch->set_mac(editorAuthMac(peer.auth_key, peer.auth_identity, peer.counter_nonce, peer.nonce));
+    ch->set_realm(room_.name);
+    if (peer.link.send) peer.link.send(env, false);
+    return;
+  }
+  // Second message: the peer's proof over the editor's nonce.
+  if (a.role() != peer.auth_role || a.identity() != peer.auth_identity)
+    return authFailure(id, peer, "role or identity changed during authentication");
+  if (!constantTimeEqual(a.mac(), clientAuthMac(peer.auth_key, peer.auth_role,
+                                                peer.auth_identity, peer.nonce,
+                                                peer.counter_nonce)))
+    return authFailure(id, peer,
+                       peer.auth_role == "worker"
+                           ? "wrong proof: the worker's key is not the room secret"
+                           : "wrong proof: the handheld's token does not match (pair again)");
+  peer.auth = Auth::Done;
+  peer.auth_key.clear();
+  ++counters_.auth_ok;
+  spdlog::info("{} {} from {} authenticated; waiting for its hello",
+               peer.auth_role == "worker" ? "Worker" : "Handheld", peer.auth_identity,
+               peer.address);
+}
+
+void EditorCore::refreshPairingCode(std::int64_t now_us) {
+  if (!auth_.devices) return;
+  if (now_us < pairing_locked_until_us_) return;
+  if (!pairing_code_.empty() && now_us < pairing_expires_us_) return;
+  if (pairing_locked_until_us_ != 0) {
+    pairing_locked_until_us_ = 0;
+    pairing_failures_ = 0;
+  }
+  pairing_code_ = randomDigits(6);
+  pairing_expires_us_ = now_us + static_cast<std::int64_t>(room_.editor.pairing_code_s * 1e6);
+  spdlog::info("Pairing code {} for handhelds, valid {:.0f} s: roomcast-handheld --pair {} "
+               "--editor HOST:{}",
+               pairing_code_, room_.editor.pairing_code_s, pairing_code_,
+               room_.editor.listen_port);
+}
+
+std::string EditorCore::pairingCode(std::int64_t now_us) {
+  std::lock_guard lock(mutex_);
+  refreshPairingCode(now_us);
+  return now_us < pairing_locked_until_us_ ? std::string() : pairing_code_;
+}
+
+void EditorCore::handlePair(PeerId id, Peer& peer, const v1::PairRequest& r,
+                            std::int64_t now_us) {
+  if (peer.role != Role::Unknown || peer.auth != Auth::None)
+    return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                         "PairRequest after authentication began");
+  auto refuse = [&](v1::Error::Code code, const std::string& why) {
+    v1::Envelope env;
+    env.mutable_pair_response()->set_ok(false);
+    env.mutable_pair_response()->set_message(why);
+    if (peer.link.send) peer.link.send(env, false);
+    ++counters_.pairing_failures;
+    spdlog::warn("Pairing refused for connection {} from {} (device '{}'): {}; closed", id,
+                 peer.address, PairedDevices::cleanName(r.device_id()), why);
+    v1::Envelope err;
+    err.mutable_error()->set_code(code);
+    err.mutable_error()->set_message(why);
+    if (peer.link.send) peer.link.send(err, false);
+    peer.closing = true;
+    if (peer.link.close) peer.link.close(why);
+  };
+  if (!auth_.devices) return refuse(v1::Error::ERROR_AUTH, "this editor does not pair handhelds");
+  if (now_us < pairing_locked_until_us_)
+    return refuse(v1::Error::ERROR_RATE_LIMIT,
+                  fmt::format("too many wrong pairing codes: pairing paused for {:.0f} s more",
+                              static_cast<double>(pairing_locked_until_us_ - now_us) * 1e-6));
+  if (auto err = PairedDevices::checkId(r.device_id()); !err.empty())
+    return refuse(v1::Error::ERROR_BAD_VALUE, err);
+  refreshPairingCode(now_us);
+  if (r.code().size() != 6 || !constantTimeEqual(r.code(), pairing_code_)) {
+    if (++pairing_failures_ >= room_.editor.pairing_max_failures) {
+      pairing_locked_until_us_ =
+          now_us + static_cast<std::int64_t>(room_.editor.pairing_lockout_s * 1e6);
+      pairing_code_.clear();
+      spdlog::warn("{} wrong pairing codes: pairing paused for {:.0f} s, then a new code",
+                   pairing_failures_, room_.editor.pairing_lockout_s);
+    }
+    return refuse(v1::Error::ERROR_AUTH, "wrong or expired pairing code");
+  }
+  PairedDevice d;
+  d.id = r.device_id();
+  d.name = r.name().empty() ? r.device_id() : r.name();
+  d.token = randomBytes(kAuthNonceBytes);
+  d.paired_unix_s = wallTimeUs() / 1'000'000;
+  try {
+    auth_.devices->add(d);
+  } catch (const std::exception& e) {
+    spdlog::error("Cannot save the paired handheld {}: {}", d.id, e.what());
+    return refuse(v1::Error::ERROR_UNEXPECTED, "the editor cannot save the pairing");
+  }
+  ++counters_.pairings;
+  pairing_failures_ = 0;
+  pairing_code_.clear();  // one code pairs one device
+  v1::Envelope env;
+  auto* resp = env.mutable_pair_response();
+  resp->set_ok(true);
+  resp->set_token(d.token);
+  resp->set_message("paired with room " + room_.name);
+  if (peer.link.send) peer.link.send(env, false);
+  spdlog::info("Paired handheld {} ({}) from {}, saved in {}; it authenticates next",
+               d.id, PairedDevices::cleanName(d.name), peer.address, auth_.devices->path());
+  refreshPairingCode(now_us);
+}
+
+void EditorCore::closeRevokedHandhelds() {
+  for (auto& [pid, peer] : peers_) {
+    if (peer.closing || peer.auth_role != "handheld" || peer.auth == Auth::None) continue;
+    if (auth_.devices && auth_.devices->find(peer.auth_identity)) continue;
+    authFailure(pid, peer, fmt::format("handheld '{}' was revoked", peer.auth_identity));
+  }
+}
+
+bool EditorCore::revokeHandheld(const std::string& id, std::int64_t /*now_us*/) {
+  std::lock_guard lock(mutex_);
+  if (!auth_.devices) return false;
+  bool ok = false;
+  try {
+    ok = auth_.devices->revoke(id);
+  } catch (const std::exception& e) {
+    spdlog::error("Cannot revoke handheld {}: {}", id, e.what());
+    return false;
+  }
+  if (ok) {
+    spdlog::info("Revoked handheld {}; its session (if any) is closed", id);
+    closeRevokedHandhelds();
+    flushHandheldStatus();
+  }
+  return ok;
 }
 
 v1::WorkerConfig EditorCore::workerConfig(const std::string& camera_id) const {
@@ -510,6 +739,13 @@ void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_
     updateStreamControl();
   } else if (peer.role == Role::Handheld) {
     spdlog::info("Handheld {} disconnected ({})", peer.name, reason);
+  if (peer.auth == Auth::Challenged && !peer.closing) {
+    // The client hung up on the editor's proof: its key differs from ours.
+    ++counters_.auth_failures;
+    spdlog::warn("Connection {} from {} ({} {}) left during authentication ({}): its key "
+                 "differs from this editor's",
+                 id, peer.address, peer.auth_role, peer.auth_identity, reason);
+  }
     if (mouse_) {
       mouse_->unregisterSession(id);
       flushHandheldStatus();
@@ -529,7 +765,22 @@ void EditorCore::tick(std::int64_t now_us) {
     if (peer.role == Role::Unknown && !peer.closing && now_us - peer.connected_us > handshake_us) {
       ++counters_.handshake_timeouts;
       protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
-                    fmt::format("no hello within {:.1f} s", room_.editor.handshake_timeout_s));
+                    fmt::format("no hello (authentication included) within {:.1f} s",
+                                room_.editor.handshake_timeout_s));
+    }
+  }
+  if (auth_.devices) {
+    refreshPairingCode(now_us);
+    if (now_us >= next_devices_check_us_) {  // another process may have revoked a device
+      next_devices_check_us_ = now_us + 1'000'000;
+      std::string error;
+      if (auth_.devices->reloadIfChanged(error)) {
+        spdlog::info("Paired handhelds reloaded from {}: {} devices", auth_.devices->path(),
+                     auth_.devices->list().size());
+        closeRevokedHandhelds();
+      } else if (!error.empty()) {
+        spdlog::warn("Cannot reload the paired handhelds: {}; keeping the previous list", error);
+      }
     }
   }
   direct(now_us);  // a silent camera becomes offline, and the director reacts
@@ -731,3 +982,30 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
 }
 
 }  // namespace roomcast::editor
+  json paired = json::array();
+  if (auth_.devices)
+    for (const auto& d : auth_.devices->list()) {
+      bool connected = false;
+      for (const auto& [pid, p] : peers_)
+        if (!p.closing && p.role == Role::Handheld && p.auth_identity == d.id) connected = true;
+      paired.push_back({{"id", d.id},
+                        {"name", d.name},
+                        {"paired_unix_s", d.paired_unix_s},
+                        {"connected", connected}});
+    }
+  state["paired_handhelds"] = std::move(paired);
+  const bool locked = now_us < pairing_locked_until_us_;
+  state["pairing"] = {
+      {"enabled", auth_.devices != nullptr},
+      {"code", locked ? std::string() : pairing_code_},
+      {"expires_in_s",
+       locked || pairing_code_.empty()
+           ? 0.0
+           : std::max(0.0, static_cast<double>(pairing_expires_us_ - now_us) * 1e-6)},
+      {"paused_s", locked ? static_cast<double>(pairing_locked_until_us_ - now_us) * 1e-6 : 0.0}};
+  state["auth"] = {{"workers_need_secret", !auth_.room_secret.empty()},
+                   {"ok", counters_.auth_ok},
+                   {"failures", counters_.auth_failures},
+                   {"unauthenticated", counters_.unauthenticated},
+                   {"pairings", counters_.pairings},
+                   {"pairing_failures", counters_.pairing_failures}};

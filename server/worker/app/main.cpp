@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -153,13 +154,11 @@ int main(int argc, char** argv) {
     up.clock_interval_s = clock_interval_s;
     up.idle_timeout_s = idle_timeout_s;
     if (!secret_file.empty()) {
-      std::ifstream in(secret_file, std::ios::binary);
-      if (!in) return usage("cannot read --secret-file " + secret_file);
-      up.secret.assign(std::istreambuf_iterator<char>(in), {});
-      // A key file written with `echo` ends in a newline that is not part of the key.
-      while (!up.secret.empty() && (up.secret.back() == '\n' || up.secret.back() == '\r'))
-        up.secret.pop_back();
-      if (up.secret.empty()) return usage("--secret-file " + secret_file + " is empty");
+      try {
+        up.secret = roomcast::readSecretFile(secret_file);
+      } catch (const std::exception& e) {
+        return usage(std::string("--secret-file ") + e.what());
+      }
     }
     options.uplink = up;
   }

@@ -172,7 +172,7 @@ void Uplink::onConnected(tcp::socket socket) {
     sendHello();
   } else {
     phase_ = Phase::Auth;
-    counter_nonce_ = randomBytes(32);
+    counter_nonce_ = randomBytes(kAuthNonceBytes);
     v1::Envelope env;
     auto* auth = env.mutable_auth_response();
     auth->set_role("worker");
@@ -282,9 +282,10 @@ void Uplink::onMessage(std::uint64_t gen, const v1::Envelope& e) {
       if (phase_ != Phase::Auth)
         return protocolError(v1::Error::ERROR_UNEXPECTED, "AuthChallenge outside authentication");
       const auto& ch = e.auth_challenge();
-      if (ch.mac() !=
-          editorAuthMac(params_.secret, params_.camera_id, counter_nonce_, ch.nonce())) {
-        return protocolError(v1::Error::ERROR_AUTH, "the editor did not prove the room secret");
+      if (ch.nonce().size() != kAuthNonceBytes ||
+          !constantTimeEqual(ch.mac(), editorAuthMac(params_.secret, params_.camera_id,
+                                                     counter_nonce_, ch.nonce()))) {
+        return protocolError(v1::Error::ERROR_AUTH, "the editor did not prove the room secret (this worker's --secret-file differs, or it is not the room's editor)");
       }
       v1::Envelope env;
       auto* auth = env.mutable_auth_response();
@@ -294,6 +295,8 @@ void Uplink::onMessage(std::uint64_t gen, const v1::Envelope& e) {
           workerAuthMac(params_.secret, "worker", params_.camera_id, ch.nonce(), counter_nonce_));
       sendRaw(env, false);
       phase_ = Phase::AwaitConfig;
+      spdlog::info("Editor {}:{} proved the room secret; sending hello", params_.host,
+                   params_.port);
       sendHello();
       return;
     }

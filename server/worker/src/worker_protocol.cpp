@@ -1,8 +1,5 @@
 #include "roomcast/worker/worker_protocol.hpp"
 
-#include <openssl/hmac.h>
-#include <openssl/rand.h>
-
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -27,14 +24,6 @@ double px(float v) {
 }
 double unit(float v) {
   return digits(v, 10000.0);
-}
-
-std::string hmac(const std::string& key, const std::string& data) {
-  unsigned char out[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()),
-       reinterpret_cast<const unsigned char*>(data.data()), data.size(), out, &len);
-  return std::string(reinterpret_cast<const char*>(out), len);
 }
 
 }  // namespace
@@ -124,23 +113,6 @@ std::string checkStreamControl(const v1::StreamControl& c) {
     return "StreamControl.max_fps is negative or not finite";
   if (c.jpeg_quality() > 100) return "StreamControl.jpeg_quality is over 100";
   return "";
-}
-
-std::string workerAuthMac(const std::string& key, const std::string& role,
-                          const std::string& identity, const std::string& nonce,
-                          const std::string& counter_nonce) {
-  return hmac(key, "roomcast-v1" + role + identity + nonce + counter_nonce);
-}
-
-std::string editorAuthMac(const std::string& key, const std::string& identity,
-                          const std::string& counter_nonce, const std::string& nonce) {
-  return hmac(key, "roomcast-v1-editor" + identity + counter_nonce + nonce);
-}
-
-std::string randomBytes(std::size_t count) {
-  std::string out(count, '\0');
-  RAND_bytes(reinterpret_cast<unsigned char*>(out.data()), static_cast<int>(count));
-  return out;
 }
 
 const char* statusName(v1::TrackStatus status, bool tracking_active) {

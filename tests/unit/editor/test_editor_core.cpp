@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/camera.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/input/pointer_injector.hpp"
@@ -347,7 +350,26 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   auto injector = roomcast::input::makeInjector("none");
   roomcast::input::MouseService mouse(
       roomcast::input::MouseService::Params::fromConfig(room().mouse), std::move(injector));
-  EditorCore core(room(), {}, {}, &mouse);
+  // Both are paired (tokens in a devices file) and authenticate before their hello.
+  char dir[] = "/tmp/roomcast-core-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir), nullptr);
+  PairedDevices devices(std::string(dir) + "/paired");
+  devices.add({"phone-a", "A", std::string(32, 'a'), 0});
+  devices.add({"phone-b", "B", std::string(32, 'b'), 0});
+  EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
+  auto authenticate = [&core](PeerId id, FakePeer& p, const std::string& device,
+                              const std::string& token) {
+    const std::string counter(32, 'c');
+    v1::Envelope e;
+    e.mutable_auth_response()->set_role("handheld");
+    e.mutable_auth_response()->set_identity(device);
+    e.mutable_auth_response()->set_counter_nonce(counter);
+    core.onMessage(id, e, kT0);
+    ASSERT_TRUE(p.sent.back().has_auth_challenge());
+    e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
+        token, "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
+    core.onMessage(id, e, kT0);
+  };
   FakePeer a, b;
   v1::Envelope h;
   h.mutable_handheld_hello()->set_device_id("phone-a");
@@ -373,3 +395,6 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   core.onMessage(2, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
   EXPECT_EQ(b.closed.size(), 1u);
 }
+  authenticate(1, a, "phone-a", std::string(32, 'a'));
+  authenticate(2, b, "phone-b", std::string(32, 'b'));
+  std::filesystem::remove_all(dir);

@@ -24,8 +24,19 @@ struct EditorSection {
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
   double handshake_timeout_s = 5.0;
   double idle_timeout_s = 10.0;         // a silent connection is closed after this
-  std::string secret_file;              // room secret (HMAC key); empty = no authentication
+  // Room secret (HMAC key) every worker proves; empty = workers are not authenticated, which
+  // the editor allows on a loopback editor.listen only.
+  std::string secret_file;
+  std::string secret_file_where;        // "room.yaml:12: editor.secret_file", for messages
   std::string http_token_file;          // token required on non-loopback HTTP addresses
+  std::string http_token_file_where;
+  bool metrics_public = false;          // /metrics without the token (for a scraper)
+  // Paired handhelds (id, token); empty = $STATE_DIRECTORY/paired-handhelds under systemd,
+  // else paired-handhelds in the working folder.
+  std::string devices_file;
+  double pairing_code_s = 300.0;        // a pairing code is valid this long
+  int pairing_max_failures = 5;         // wrong codes before pairing pauses ...
+  double pairing_lockout_s = 60.0;      // ... for this long (then a new code)
 };
 
 struct SyntheticPose {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/input/pointer_injector.hpp"
 
@@ -49,7 +50,41 @@ EditorApp::EditorApp(RoomConfig room, Options options)
     hub_.publish(http::thumbnailStream(cam), f.jpeg, f.capture_time_us);
   };
   out.viewers = [this](const std::string& cam) { return hub_.consumers(http::cameraStream(cam)); };
-  core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get());
+  editor::EditorAuth auth;
+  if (!options_.secret_file.empty()) {
+    room_.editor.secret_file = options_.secret_file;
+    room_.editor.secret_file_where = "--secret-file";
+  }
+  if (!options_.room_secret.empty()) {
+    auth.room_secret = options_.room_secret;
+  } else if (!room_.editor.secret_file.empty()) {
+    try {
+      auth.room_secret = readSecretFile(room_.editor.secret_file);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(room_.editor.secret_file_where + ": " + e.what());
+    }
+    spdlog::info("Workers must prove the room secret of {}", room_.editor.secret_file);
+  } else if (!isLoopbackHost(room_.editor.listen_host)) {
+    throw std::runtime_error(fmt::format(
+        "{}: editor.listen {} is not a loopback address: set editor.secret_file (a key of 16 "
+        "bytes or more, mode 0600) so that only the room's workers can connect",
+        room_.file, room_.editor.listen_host));
+  } else {
+    spdlog::warn(
+        "No room secret (editor.secret_file): workers on this machine connect without "
+        "authentication (allowed on the loopback editor.listen {} only)",
+        room_.editor.listen_host);
+  }
+  const std::string devices_path = !options_.devices_file.empty() ? options_.devices_file
+                                   : !room_.editor.devices_file.empty()
+                                       ? room_.editor.devices_file
+                                       : editor::PairedDevices::defaultPath();
+  devices_ = std::make_unique<editor::PairedDevices>(devices_path);
+  if (auto err = devices_->load(); !err.empty()) throw std::runtime_error("editor.devices_file " + err);
+  spdlog::info("{} paired handhelds in {}", devices_->list().size(), devices_path);
+  auth.devices = devices_.get();
+  core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get(),
+                                               std::move(auth));
 
   // Viewers come and go on HTTP threads: hand the change to the io thread, where the core
   // turns it into StreamControl.
@@ -197,6 +232,22 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
                static_cast<double>(counters.handshake_timeouts));
   text.counter("roomcast_motion_vectors_total", "Motion vectors received from handhelds",
                static_cast<double>(counters.motion_vectors));
+  text.counter("roomcast_auth_ok_total", "Workers and handhelds that proved their key",
+               static_cast<double>(counters.auth_ok));
+  text.counter("roomcast_auth_failures_total",
+               "Connections closed for a wrong proof, an unknown device or camera",
+               static_cast<double>(counters.auth_failures));
+  text.counter("roomcast_unauthenticated_total",
+               "Connections closed for a hello without authentication",
+               static_cast<double>(counters.unauthenticated));
+  text.counter("roomcast_pairings_total", "Handhelds paired",
+               static_cast<double>(counters.pairings));
+  text.counter("roomcast_pairing_failures_total",
+               "Pairing attempts refused (wrong code, paused after too many)",
+               static_cast<double>(counters.pairing_failures));
+  text.counter("roomcast_rejected_values_total",
+               "Messages with NaN, infinite or out-of-range values (ignored)",
+               static_cast<double>(counters.rejected_values));
 }
 
 }  // namespace roomcast::editor_app

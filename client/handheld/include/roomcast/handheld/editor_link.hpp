@@ -1,12 +1,16 @@
 #pragma once
 // EditorLink: the handheld's TCP connection to the editor, framed as proto/roomcast.proto says
 // (4-byte big-endian length + Envelope, encoded and decoded by roomcast/common/framing.hpp).
-// On every (re)connection it sends the HandheldHello first; then send() queues envelopes
+// On every (re)connection it first pairs (PairRequest with the code, once) and/or
+// authenticates (mutual HMAC challenge-response with the per-device token, see the proto
+// header), then sends the HandheldHello; only then send() queues envelopes
 // (MotionVector) with one write in flight and a small cap that drops the oldest for a slow
 // editor (the freshest vector wins). It reads HandheldStatus (controlling / waiting),
 // Error and ClockPing (answered with ClockPong) and logs status changes. When the editor is
 // unreachable or goes away it retries with exponential backoff, logging once per outage;
-// vectors produced meanwhile are dropped, not queued.
+// vectors produced meanwhile are dropped, not queued. A refusal (wrong code, not paired,
+// revoked, an editor that cannot prove the token) is final: the link stops and failed()
+// says why, since retrying would not help.
 //
 // Lifecycle: construct on an io_context, start(), send() from any thread, stop() from any
 // thread (idempotent); the io_context's thread runs every handler. Not copyable.
@@ -32,6 +36,8 @@ struct EditorLinkParams {
   double min_backoff_s = 0.2;
   double max_backoff_s = 5.0;
   std::size_t max_queued = 8;  // frames waiting behind the one in flight
+  std::string token;           // per-device token (raw bytes); empty = no authentication
+  std::string pair_code;       // pair first with this 6-digit code (then `token` is set)
 };
 
 class EditorLink : public std::enable_shared_from_this<EditorLink> {
@@ -55,7 +61,12 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   // True when nothing is queued or being written (or the link is down).
   bool idle() const;
 
+  // Final refusal ("" while none): the link has stopped.
+  std::string failed() const;
+
   std::function<void(const roomcast::v1::HandheldStatus&)> on_status;  // set before start()
+  // Pairing succeeded: store the token (called on the io thread; set before start()).
+  std::function<void(const std::string& token)> on_paired;
 
  private:
   void connect();
@@ -66,6 +77,9 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   void writeNext();
   void readMore();
   void handle(const roomcast::v1::Envelope& env);
+  void sendAuthStart();
+  void sendHello();
+  void fail(const std::string& why);
 
   boost::asio::io_context& io_;
   EditorLinkParams params_;
@@ -83,6 +97,12 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
       roomcast::v1::HandheldStatus::STATE_UNSPECIFIED};
   std::atomic<std::uint64_t> sent_{0}, dropped_{0}, connections_{0};
   std::atomic<int> pending_{0};  // frames queued or in flight, for idle()
+  enum class Phase { Pairing, Auth, Ready };
+  Phase phase_ = Phase::Ready;     // io thread only
+  std::string counter_nonce_;      // io thread only
+  std::atomic<bool> ready_{false};  // the hello went out: vectors may follow
+  mutable std::mutex fail_mutex_;
+  std::string failed_;
 };
 
 }  // namespace roomcast::handheld

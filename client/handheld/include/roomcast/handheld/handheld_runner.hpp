@@ -11,6 +11,9 @@
 // as a FaceObservation instead of motion vectors: the handheld is then a roaming camera
 // that tells the editor where the face is, not a mouse.
 //
+// With a token it authenticates first; with a pairing code it pairs, saves the token and
+// authenticates. A refusal by the editor ends run() with exit code 3.
+//
 // Lifecycle: construct with options, run() blocks on the calling thread until the source ends,
 // max_frames is reached or `stop` becomes true, and returns the exit code. It owns the
 // io_context thread of the link. Not copyable; one run() at a time.
@@ -41,7 +44,21 @@ struct HandheldOptions {
   ButtonScript script;                  // when not empty, buttons follow it (stream time)
   std::function<std::uint32_t()> keys;  // else buttons from here (may be empty)
   roomcast::motion::MotionParams motion;
+  std::string token;       // per-device token from pairing (raw bytes); empty = none
+  std::string pair_code;   // pair with this code first, then save the token in token_file
+  std::string token_file;  // where the token is saved after pairing
 };
+
+// The token file: "<device id>\n<token hex>\n", mode 0600. Throws std::runtime_error
+// naming the file (missing, readable by others, malformed).
+struct DeviceToken {
+  std::string device_id;
+  std::string token;
+};
+DeviceToken readTokenFile(const std::string& path);
+void writeTokenFile(const std::string& path, const DeviceToken& token);
+// $XDG_CONFIG_HOME/roomcast/handheld.token, else ~/.config/roomcast/handheld.token.
+std::string defaultTokenFile();
 
 struct HandheldStats {
   long frames = 0;

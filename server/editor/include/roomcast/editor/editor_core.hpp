@@ -36,6 +36,7 @@
 #include "roomcast/editor/camera_registry.hpp"
 #include "roomcast/editor/director.hpp"
 #include "roomcast/editor/epipolar_coordinator.hpp"
+#include "roomcast/editor/paired_devices.hpp"
 #include "roomcast/editor/programme.hpp"
 
 #include "roomcast/input/mouse_service.hpp"
@@ -65,6 +66,15 @@ struct EditorOutputs {
   std::function<void(const roomcast::v1::TrackReport&)> report;
 };
 
+// What peers must prove (proto/roomcast.proto, "Authentication"). Without a room secret,
+// workers send their hello directly (the EditorApp allows that on loopback only); handhelds
+// always authenticate with the token they got by pairing, so without `devices` they are
+// refused.
+struct EditorAuth {
+  std::string room_secret;           // HMAC key of the workers; empty = not checked
+  PairedDevices* devices = nullptr;  // borrowed; the paired handhelds
+};
+
 struct EditorCounters {
   std::uint64_t peers_accepted = 0;
   std::uint64_t protocol_errors = 0;  // peers closed for a message out of place
@@ -75,6 +85,11 @@ struct EditorCounters {
   std::uint64_t handshake_timeouts = 0;
   std::uint64_t motion_vectors = 0;
   std::uint64_t ingress_bytes = 0;  // all peers, since start
+  std::uint64_t auth_ok = 0;          // peers that proved their key
+  std::uint64_t auth_failures = 0;    // wrong proof, unknown device or camera, no key here
+  std::uint64_t unauthenticated = 0;  // closed for a hello without authentication
+  std::uint64_t pairings = 0;         // handhelds paired
+  std::uint64_t pairing_failures = 0; // wrong or expired codes, pairing paused
 };
 
 class EditorCore {
@@ -82,7 +97,7 @@ class EditorCore {
   // `models`: the target models every worker gets (may be empty: workers then cannot track
   // and the editor says so once). `mouse` may be null (no pointer; handhelds are refused).
   EditorCore(const RoomConfig& room, std::vector<roomcast::v1::TargetModel> models,
-             EditorOutputs outputs, input::MouseService* mouse = nullptr);
+             EditorOutputs outputs, input::MouseService* mouse = nullptr, EditorAuth auth = {});
   ~EditorCore();
   EditorCore(const EditorCore&) = delete;
   EditorCore& operator=(const EditorCore&) = delete;
@@ -118,10 +133,18 @@ class EditorCore {
   std::vector<CameraMetrics> cameraMetrics(std::int64_t now_us) const;
   const RoomConfig& room() const { return room_; }
   std::size_t modelCount() const { return models_.size(); }
+  // The current pairing code ("" while paused or without a device store); makes one when
+  // none is valid at `now_us`.
+  std::string pairingCode(std::int64_t now_us);
+  // Removes a paired handheld (and closes its session). False when it was not paired.
+  bool revokeHandheld(const std::string& id, std::int64_t now_us);
 
  private:
   enum class Role { Unknown, Worker, Handheld };
+  enum class Auth { None, Challenged, Done };
   struct Peer {
+    Auth auth = Auth::None;
+    std::string auth_role, auth_identity, auth_key, nonce, counter_nonce;
     PeerLink link;
     std::string address;
     Role role = Role::Unknown;
@@ -140,6 +163,12 @@ class EditorCore {
   void handleFrame(Peer& peer, const roomcast::v1::Frame& frame, std::int64_t now_us);
   void protocolError(PeerId id, Peer& peer, roomcast::v1::Error::Code code,
                      const std::string& message);
+  void authFailure(PeerId id, Peer& peer, const std::string& message, bool unauthenticated = false);
+  void handleAuth(PeerId id, Peer& peer, const roomcast::v1::AuthResponse& auth);
+  void handlePair(PeerId id, Peer& peer, const roomcast::v1::PairRequest& request,
+                  std::int64_t now_us);
+  void refreshPairingCode(std::int64_t now_us);
+  void closeRevokedHandhelds();
   void rejectValue(Peer& peer, const std::string& what, const std::string& why);
   void direct(std::int64_t now_us);
   void coordinate(std::int64_t ref_us, std::int64_t now_us);
@@ -172,6 +201,12 @@ class EditorCore {
   std::deque<std::pair<std::int64_t, std::uint64_t>> ingress_samples_;  // (time, total bytes)
   std::map<PeerId, std::uint64_t> peer_bytes_;
   bool warned_no_models_ = false;
+  EditorAuth auth_;
+  std::string pairing_code_;
+  std::int64_t pairing_expires_us_ = 0;
+  std::int64_t pairing_locked_until_us_ = 0;
+  int pairing_failures_ = 0;
+  std::int64_t next_devices_check_us_ = 0;
 };
 
 }  // namespace roomcast::editor

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "roomcast/common/auth.hpp"
 #include "roomcast/proto/roomcast.pb.h"
 #include "roomcast/tracking/tracker.hpp"
 
@@ -26,13 +27,15 @@ std::string checkStreamControl(const v1::StreamControl& control);
 bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::Params& params,
                             std::vector<tracking::TargetModel>& models, std::string& error);
 
-// HMAC-SHA256 proofs of the authentication handshake (see the proto header).
-std::string workerAuthMac(const std::string& key, const std::string& role,
-                          const std::string& identity, const std::string& nonce,
-                          const std::string& counter_nonce);
-std::string editorAuthMac(const std::string& key, const std::string& identity,
-                          const std::string& counter_nonce, const std::string& nonce);
-std::string randomBytes(std::size_t count);
+// HMAC-SHA256 proofs of the authentication handshake (see the proto header); they live in
+// roomcast/common/auth.hpp, shared with the editor and the handheld.
+inline std::string workerAuthMac(const std::string& key, const std::string& role,
+                                 const std::string& identity, const std::string& nonce,
+                                 const std::string& counter_nonce) {
+  return clientAuthMac(key, role, identity, nonce, counter_nonce);
+}
+using roomcast::editorAuthMac;
+using roomcast::randomBytes;
 
 // One --report-file line. `editor_time_us` is absent before the clock is synchronised.
 std::string reportJson(const v1::TrackReport& report, std::int64_t local_capture_us,

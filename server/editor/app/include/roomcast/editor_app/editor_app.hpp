@@ -9,8 +9,9 @@
 //
 // Threads: one io thread for the workers' and handhelds' sessions (the core runs there),
 // the HTTP server's own thread(s), the recorder's thread. Lifecycle: construct (stores the
-// room and options, loads the target models: throws std::runtime_error naming a bad model
-// file), start() binds and starts the threads (returns "" or a one-line error, e.g.
+// room and options, loads the target models, the room secret and the paired handhelds:
+// throws std::runtime_error naming a bad model, key or devices file, or a non-loopback
+// editor.listen without a room secret), start() binds and starts the threads (returns "" or a one-line error, e.g.
 // "127.0.0.1:7700: Address already in use"), wait() blocks until stop() or a signal,
 // stop() closes every session and joins (safe twice; the destructor calls it).
 
@@ -50,6 +51,9 @@ class EditorApp {
     std::string injector;            // overrides mouse.injector ("" = the room's)
     std::optional<bool> recording;   // overrides recording.enabled
     bool handle_signals = false;     // SIGINT/SIGTERM stop the editor
+    std::string secret_file;         // overrides editor.secret_file
+    std::string room_secret;         // the secret itself (in-process tools), overrides both
+    std::string devices_file;        // overrides editor.devices_file
     // Observers for evaluation tools (called on the io thread with the core's lock held).
     std::function<void(const editor::ProgrammeFrame&, std::int64_t out_us)> on_programme;
     std::function<void(const roomcast::v1::TrackReport&)> on_report;
@@ -81,6 +85,7 @@ class EditorApp {
   ModelsLoaded models_;
   http::FrameHub hub_;
   std::unique_ptr<input::MouseService> mouse_;
+  std::unique_ptr<editor::PairedDevices> devices_;
   std::unique_ptr<editor::EditorCore> core_;
   boost::asio::io_context io_;
   std::unique_ptr<editor::Server> server_;

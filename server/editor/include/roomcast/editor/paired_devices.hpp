@@ -1,0 +1,60 @@
+#pragma once
+// PairedDevices: the handhelds paired with this editor and their per-device tokens (the
+// HMAC keys of their challenge-response), kept in one file (editor.devices_file, mode 0600,
+// one line per device: "<id> <token hex> <paired unix s> <name>", '#' comments). Pairing adds
+// a device and saves; `roomcast-editor --revoke ID` removes one from the file, and a running
+// editor notices the change (reloadIfChanged) and closes that handheld's session.
+//
+// Lifecycle: construct with the path (nothing is read), load() reads the file (absent = no
+// devices yet). Not thread-safe: the EditorCore calls it under its own mutex.
+
+#include <cstdint>
+#include <ctime>
+#include <string>
+#include <vector>
+
+namespace roomcast::editor {
+
+struct PairedDevice {
+  std::string id;     // letters, digits, '.', '-', '_' (at most 64)
+  std::string name;   // shown on the dashboard (printable, at most 64)
+  std::string token;  // raw bytes
+  std::int64_t paired_unix_s = 0;
+};
+
+class PairedDevices {
+ public:
+  explicit PairedDevices(std::string path);
+
+  // "" or the reason (unreadable, insecure mode, a bad line as "file:line: ...").
+  std::string load();
+  // Reloads when the file's modification time or size changed since the last load/save.
+  // Returns true when it reloaded; a bad file keeps the devices known before (error set).
+  bool reloadIfChanged(std::string& error);
+  const PairedDevice* find(const std::string& id) const;
+  // Adds or replaces a device and saves the file. Throws std::runtime_error naming the file.
+  void add(PairedDevice device);
+  // Removes a device and saves; false when it was not paired.
+  bool revoke(const std::string& id);
+  const std::vector<PairedDevice>& list() const { return devices_; }
+  const std::string& path() const { return path_; }
+
+  // "" when `id` may name a device.
+  static std::string checkId(const std::string& id);
+  // The name with control characters replaced and cut to 64 bytes.
+  static std::string cleanName(const std::string& name);
+  // The file used when editor.devices_file is empty: $STATE_DIRECTORY/paired-handhelds under
+  // systemd, else ./paired-handhelds.
+  static std::string defaultPath();
+
+ private:
+  void save();
+  void noteFileState();
+
+  std::string path_;
+  std::vector<PairedDevice> devices_;
+  std::int64_t mtime_ns_ = -1;
+  std::int64_t size_ = -1;
+};
+
+}  // namespace roomcast::editor

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Pairing a handheld with roomcast-editor over loopback, as a user does it: an unpaired
+# handheld is refused (exit 3) and moves nothing; a wrong code is refused; the code from
+# /api/state pairs it (token saved 0600, device listed in /api/state), later runs
+# authenticate with the token and their vectors reach the mouse service; `roomcast-editor
+# --revoke ID` ends the running session (exit 3) and removes the device.
+set -uo pipefail
+BIN="${ROOMCAST_BIN_DIR:?}"
+SRC="${ROOMCAST_SOURCE_DIR:?}"
+for p in roomcast-editor roomcast-handheld; do
+  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
+done
+command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
+TMP="$(mktemp -d)"
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+  sleep 0.3
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  rm -rf "$TMP"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 12 "$f"; done; exit 1; }
+
+P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
+sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
+  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
+  >"$TMP/editor.log" 2>&1 &
+EDITOR_PID=$!
+pids+=($EDITOR_PID)
+for _ in $(seq 1 300); do
+  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
+  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
+  sleep 0.1
+done
+state() { curl -sf --max-time 3 "http://127.0.0.1:$P2/api/state"; }
+jq_py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
+vectors() { state | jq_py "s['handhelds']['counters']['vectors']"; }
+HH=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id tablet-1 --name "Tablet 1"
+    --source "synthetic:?trajectory=circle&speed_px=4&fps=30")
+
+# Not paired: refused with exit 3, and nothing reached the mouse service.
+"${HH[@]}" --token-file "$TMP/none.token" --max-frames 150 >"$TMP/unpaired.log" 2>&1; rc=$?
+[ $rc -eq 3 ] || fail "unpaired handheld: exit $rc, want 3"
+grep -q "pair it first" "$TMP/unpaired.log" || fail "unpaired handheld not told to pair"
+[ "$(vectors)" = 0 ] || fail "an unpaired handheld's vectors reached the mouse service"
+echo "unpaired handheld refused, 0 vectors"
+
+# A malformed code is misuse (exit 2); a wrong code is refused (exit 3).
+"${HH[@]}" --pair 12ab --token-file "$TMP/t.token" >"$TMP/misuse.log" 2>&1; rc=$?
+[ $rc -eq 2 ] || fail "--pair 12ab: exit $rc, want 2"
+code=$(state | jq_py "s['pairing']['code']")
+[ ${#code} -eq 6 ] || fail "no pairing code in /api/state ('$code')"
+grep -q "Pairing code $code" "$TMP/editor.log" || fail "the editor's console does not show code $code"
+wrong=$(printf '%06d' $(( (10#$code + 1) % 1000000 )))
+"${HH[@]}" --pair "$wrong" --token-file "$TMP/t.token" --max-frames 150 >"$TMP/wrong.log" 2>&1; rc=$?
+[ $rc -eq 3 ] || fail "wrong code: exit $rc, want 3"
+grep -q "pairing refused" "$TMP/wrong.log" || fail "wrong code not reported"
+[ -e "$TMP/t.token" ] && fail "a token was saved after a wrong code"
+echo "wrong code $wrong refused"
+
+# The right code pairs; the token is saved with mode 0600.
+"${HH[@]}" --pair "$code" --token-file "$TMP/t.token" --max-frames 60 >"$TMP/pair.log" 2>&1; rc=$?
+[ $rc -eq 0 ] || fail "pairing run: exit $rc"
+[ "$(stat -c %a "$TMP/t.token")" = 600 ] || fail "token mode $(stat -c %a "$TMP/t.token")"
+[ "$(stat -c %a "$TMP/paired")" = 600 ] || fail "devices file mode $(stat -c %a "$TMP/paired")"
+paired=$(state | jq_py "','.join(d['id'] for d in s['paired_handhelds'])")
+[ "$paired" = tablet-1 ] || fail "paired handhelds '$paired'"
+v1=$(vectors)
+[ "$v1" -gt 30 ] || fail "paired handheld's vectors: $v1"
+new_code=$(state | jq_py "s['pairing']['code']")
+[ "$new_code" != "$code" ] || fail "the used code is still offered"
+echo "paired tablet-1 with $code: $v1 vectors reached the mouse service"
+
+# A later run authenticates with the token alone; revoking it ends that session.
+"${HH[@]}" --token-file "$TMP/t.token" >"$TMP/again.log" 2>&1 &
+HPID=$!
+pids+=($HPID)
+ok=0
+for _ in $(seq 1 50); do
+  sleep 0.2
+  c=$(state | jq_py "[d['connected'] for d in s['paired_handhelds']]") || continue
+  [ "$c" = "[True]" ] && { ok=1; break; }
+done
+[ $ok = 1 ] || fail "the token run did not connect ($c)"
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --list-paired | grep -q "^tablet-1" \
+  || fail "--list-paired lacks tablet-1"
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --revoke nobody >/dev/null 2>&1
+[ $? -eq 1 ] || fail "--revoke of an unknown id should exit 1"
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --revoke tablet-1 \
+  >"$TMP/revoke.log" 2>&1 || fail "--revoke tablet-1 failed"
+for _ in $(seq 1 50); do kill -0 $HPID 2>/dev/null || break; sleep 0.1; done
+kill -0 $HPID 2>/dev/null && fail "the revoked handheld still runs 5 s later"
+wait $HPID; rc=$?
+[ $rc -eq 3 ] || fail "revoked handheld: exit $rc, want 3"
+grep -q "revoked" "$TMP/again.log" || fail "the handheld was not told it was revoked"
+[ "$(state | jq_py "len(s['paired_handhelds'])")" = 0 ] || fail "tablet-1 still listed"
+m=$(curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics")
+echo "$m" | grep -q '^roomcast_pairings_total 1' || fail "/metrics pairings"
+echo "$m" | grep -q '^roomcast_pairing_failures_total 1' || fail "/metrics pairing failures"
+echo "$m" | grep -Eq '^roomcast_unauthenticated_total [1-9]' || fail "/metrics unauthenticated"
+echo "revoked tablet-1: session closed, exit 3; metrics counted"
+echo "PASS"
