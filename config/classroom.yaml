@@ -11,6 +11,13 @@ editor:
   handshake_timeout_s: 5
   idle_timeout_s: 10
   # secret_file: room.key       # HMAC key every worker must prove (recommended)
+  #                             # (16+ bytes, mode 0600 or 0640; required when listen is not loopback)
+  # devices_file: /var/lib/roomcast/paired-handhelds  # paired handhelds (default: $STATE_DIRECTORY or ./)
+  pairing_code_s: 300           # a handheld pairing code is valid this long
+  pairing_max_failures: 5       # wrong codes before pairing pauses ...
+  pairing_lockout_s: 60         # ... for this long
+  # http_token_file: http.token # required when http is not loopback (?token= or Bearer)
+  metrics_public: false         # true: /metrics without the token (for a scraper)
 
 # Room frame: metres, origin at a floor corner, x along the board, y into the room, z up.
 # `pose` places a camera of the synthetic classroom; a real camera has `calibration:`

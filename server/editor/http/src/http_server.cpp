@@ -1,5 +1,7 @@
 #include "roomcast/http/http_server.hpp"
 
+#include "roomcast/common/auth.hpp"
+
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -20,17 +22,13 @@ std::chrono::milliseconds toMs(double seconds) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
 }
 
-std::string readToken(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot read the HTTP token file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string token = ss.str();
-  while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) {
-    token.pop_back();
+std::string readToken(const std::string& path, const std::string& where) {
+  try {
+    // A token file others may read is no secret: refused like the room secret.
+    return readSecretFile(path, 8);
+  } catch (const std::exception& e) {
+    throw std::runtime_error((where.empty() ? std::string() : where + ": ") + e.what());
   }
-  if (token.empty()) throw std::runtime_error(path + ": the HTTP token file is empty");
-  return token;
 }
 
 }  // namespace
@@ -96,8 +94,15 @@ HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
   options.handler.room_name = room.name;
   for (const auto& camera : room.cameras) options.handler.camera_ids.push_back(camera.id);
   if (!room.editor.http_token_file.empty()) {
-    options.handler.token = readToken(room.editor.http_token_file);
+    options.handler.token = readToken(room.editor.http_token_file, room.editor.http_token_file_where);
+  } else if (!isLoopbackHost(room.editor.http_host)) {
+    // The dashboard shows the pairing code and the streams show the room: not for anyone on
+    // the network.
+    throw std::runtime_error(room.file + ": editor.http " + room.editor.http_host +
+                             " is not a loopback address: set editor.http_token_file (viewers "
+                             "then add ?token= or Authorization: Bearer)");
   }
+  options.handler.metrics_public = room.editor.metrics_public;
   return options;
 }
 

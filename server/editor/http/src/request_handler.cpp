@@ -113,6 +113,8 @@ bool RequestHandler::knownCamera(const std::string& id) const {
 
 bool RequestHandler::authorized(const HttpRequest& request) const {
   if (options_.token.empty() || request.peer_loopback) return true;
+  if (options_.metrics_public && request.target.substr(0, request.target.find('?')) == "/metrics")
+    return true;
   const std::string bearer = "Bearer ";
   if (request.authorization.rfind(bearer, 0) == 0 &&
       constantTimeEqual(request.authorization.substr(bearer.size()), options_.token)) {

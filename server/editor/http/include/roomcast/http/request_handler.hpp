@@ -66,6 +66,7 @@ class RequestHandler {
     std::string room_name = "room";
     std::vector<std::string> camera_ids;
     std::string token;                // empty: no token needed
+    bool metrics_public = false;      // /metrics without the token (editor.metrics_public)
     double snapshot_max_age_s = 1.0;  // an older latest frame waits for a fresh one
   };
 
