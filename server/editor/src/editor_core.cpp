@@ -489,12 +489,27 @@ v1::WorkerConfig EditorCore::workerConfig(const std::string& camera_id) const {
   p->set_adapt_front(t.adapt_front);
   p->set_similarity_smoothing(static_cast<float>(t.similarity_smoothing));
   p->set_color_space(t.color_space);
-  for (const auto& m : models_) *cfg.add_models() = m;
+  // Every TrackerSection key travels: a field left out arrives as 0, which the worker takes
+  // literally (no appearance floor, no search samples, no surround, no size range).
+  p->set_appearance_min_rho(static_cast<float>(t.appearance_min_rho));
+  p->set_search_fraction(static_cast<float>(t.search_fraction));
+  p->set_surround_weight(static_cast<float>(t.surround_weight));
+  p->set_tracking_search_fraction(static_cast<float>(t.tracking_search_fraction));
+  p->set_scale_range(static_cast<float>(t.scale_range));
+  const auto own = camera_target_models_.find(camera_id);
+  for (const auto& m : own != camera_target_models_.end() ? own->second : models_)
+    *cfg.add_models() = m;
   cfg.set_thumbnail_width_px(static_cast<std::uint32_t>(room_.output.thumbnail_width_px));
   cfg.set_thumbnail_fps(static_cast<float>(room_.output.thumbnail_fps));
   cfg.set_jpeg_quality(static_cast<std::uint32_t>(room_.output.jpeg_quality));
   cfg.set_report_hypotheses(5);
   return cfg;
+}
+
+void EditorCore::setCameraTargetModels(
+    std::map<std::string, std::vector<v1::TargetModel>> per_camera) {
+  std::lock_guard lock(mutex_);
+  camera_target_models_ = std::move(per_camera);
 }
 
 void EditorCore::handleWorkerHello(PeerId id, Peer& peer, const v1::WorkerHello& hello,

@@ -207,13 +207,72 @@ std::optional<v1::ReinitHint> EpipolarCoordinator::hintFor(
   return lineHint(*cam, *newest);
 }
 
+std::optional<std::string> EpipolarCoordinator::outlier(
+    const std::vector<TrackObservation>& moment) const {
+  std::vector<const TrackObservation*> tracking;
+  for (const auto& o : moment)
+    if (o.status == v1::TRACK_STATUS_TRACKING && camera(o.camera_id) && finite(o.x_px) &&
+        finite(o.y_px) && o.hx_px > 0 && o.hy_px > 0)
+      tracking.push_back(&o);
+  if (tracking.size() < 3) return std::nullopt;
+  // Leave one out: the camera whose removal leaves the others agreeing best is the suspect.
+  // Two views almost always intersect (an error along the epipolar line is invisible), so
+  // agreement is also judged by the 3-D head radius each view implies at the triangulated
+  // depth: a look-alike further away gives a point at the wrong depth and radii that differ.
+  const TrackObservation* suspect = nullptr;
+  double best_cost = 1e300, suspect_distance = 0;
+  for (const TrackObservation* o : tracking) {
+    std::vector<CameraModel> cams;
+    std::vector<cv::Point2d> pixels;
+    std::vector<const TrackObservation*> used;
+    for (const TrackObservation* other : tracking)
+      if (other != o) {
+        cams.push_back(*camera(other->camera_id));
+        pixels.emplace_back(other->x_px, other->y_px);
+        used.push_back(other);
+      }
+    const auto world = triangulate(cams, pixels);
+    if (!world) continue;
+    double head = 0, rmin = 1e300, rmax = 0;
+    bool in_front = true;
+    for (std::size_t i = 0; i < cams.size(); ++i) {
+      const double z = depth(cams[i], *world);
+      in_front = in_front && z > 0;
+      const double r = std::max(used[i]->hx_px, used[i]->hy_px);
+      head = std::max(head, r);
+      rmin = std::min(rmin, r * z / cams[i].K(0, 0));
+      rmax = std::max(rmax, r * z / cams[i].K(0, 0));
+    }
+    const CameraModel& target = *camera(o->camera_id);
+    const auto p = target.project(*world);
+    if (!in_front || !p || depth(target, *world) <= 0 || rmin <= 0) continue;
+    const double rms = reprojectionRms(cams, pixels, *world);
+    const double cost = rms / std::max(1.0, head) + std::abs(std::log(rmax / rmin));
+    if (cost < best_cost) {
+      best_cost = cost;
+      suspect = o;
+      suspect_distance = std::hypot(p->x - o->x_px, p->y - o->y_px);
+    }
+  }
+  if (!suspect) return std::nullopt;
+  const double tolerance = std::max(params_.disagreement_sigmas * params_.line_sigma_px,
+                                    2.0 * std::max(suspect->hx_px, suspect->hy_px));
+  // The others must agree well (within half a head and 30 % in radius) to overrule it.
+  if (best_cost > 0.5 + std::log(1.3) || suspect_distance <= tolerance) return std::nullopt;
+  return suspect->camera_id;
+}
+
 std::vector<v1::ReinitHint> EpipolarCoordinator::update(
     std::int64_t now_us, const std::vector<TrackObservation>& moment) {
   std::vector<v1::ReinitHint> hints;
   if (!params_.enabled || params_.hint_rate_hz <= 0) return hints;
   const auto period_us = static_cast<std::int64_t>(1e6 / params_.hint_rate_hz);
+  const std::optional<std::string> odd =
+      params_.disagreement_sigmas > 0 ? outlier(moment) : std::nullopt;
   for (const auto& o : moment) {
-    if (o.status != v1::TRACK_STATUS_SEARCHING && o.status != v1::TRACK_STATUS_LOST) continue;
+    const bool helpless =
+        o.status == v1::TRACK_STATUS_SEARCHING || o.status == v1::TRACK_STATUS_LOST;
+    if (!helpless && o.camera_id != odd) continue;
     // next_hint_us_ advances by whole periods, so moments arriving at a frame rate that is
     // not a multiple of the hint rate still average hint_rate_hz.
     auto next = next_hint_us_.find(o.camera_id);

@@ -133,6 +133,56 @@ TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
   EXPECT_TRUE(p.closed.empty());
 }
 
+// Every tracker key of the room file reaches the worker: a field missing from the
+// WorkerConfig arrives as 0, and the worker would track without an appearance floor, search
+// samples, surround weighting or size range.
+TEST(EditorCore, WorkerConfigCarriesEveryTrackerKey) {
+  auto r = room();
+  r.tracker.appearance_min_rho = 0.55;
+  r.tracker.search_fraction = 0.12;
+  r.tracker.surround_weight = 0.4;
+  r.tracker.tracking_search_fraction = 0.07;
+  r.tracker.scale_range = 1.8;
+  EditorCore core(r, {frontModel()}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
+  core.onMessage(1, hello("cam1"), kT0);
+  ASSERT_FALSE(p.sent.empty());
+  ASSERT_TRUE(p.sent[0].has_worker_config());
+  const auto& t = p.sent[0].worker_config().tracker();
+  EXPECT_FLOAT_EQ(t.appearance_min_rho(), 0.55f);
+  EXPECT_FLOAT_EQ(t.search_fraction(), 0.12f);
+  EXPECT_FLOAT_EQ(t.surround_weight(), 0.4f);
+  EXPECT_FLOAT_EQ(t.tracking_search_fraction(), 0.07f);
+  EXPECT_FLOAT_EQ(t.scale_range(), 1.8f);
+}
+
+// A camera with its own models gets those; the others get the shared ones.
+TEST(EditorCore, PerCameraModelsReplaceTheSharedOnes) {
+  EditorCore core(room(), {frontModel()}, {});
+  v1::TargetModel own = frontModel();
+  own.set_view("front");
+  own.set_histogram(0, 0.5f);
+  v1::TargetModel back = frontModel();
+  back.set_view("back");
+  core.setCameraTargetModels({{"cam2", {own, back}}});
+  FakePeer a, b;
+  core.onConnect(1, a.link(), "127.0.0.1:5000", kT0);
+  core.onMessage(1, hello("cam2"), kT0);
+  core.onConnect(2, b.link(), "127.0.0.1:5001", kT0);
+  core.onMessage(2, hello("cam3"), kT0);
+  ASSERT_TRUE(a.sent.at(0).has_worker_config());
+  ASSERT_TRUE(b.sent.at(0).has_worker_config());
+  const auto& ca = a.sent[0].worker_config();
+  ASSERT_EQ(ca.models_size(), 2);
+  EXPECT_EQ(ca.models(0).view(), "front");
+  EXPECT_FLOAT_EQ(ca.models(0).histogram(0), 0.5f);
+  EXPECT_EQ(ca.models(1).view(), "back");
+  const auto& cb = b.sent[0].worker_config();
+  ASSERT_EQ(cb.models_size(), 1);
+  EXPECT_FLOAT_EQ(cb.models(0).histogram(0), 1.0f / 512);
+}
+
 TEST(EditorCore, UnknownCameraAndSecondWorkerAreRefused) {
   EditorCore core(room(), {}, {});
   FakePeer a, b, c;

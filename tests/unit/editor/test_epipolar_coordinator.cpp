@@ -171,3 +171,50 @@ TEST(EpipolarCoordinator, NonFiniteEstimatesAreIgnored) {
   a.x_px = std::nan("");
   EXPECT_FALSE(coord.hintFor("cam3", {a}));
 }
+
+// A camera that tracks, but far from where two agreeing cameras put the head (it settled on
+// a look-alike while the head was hidden from it), is hinted at the reprojected head; a
+// camera that agrees with them is not, and neither is one when the others disagree.
+TEST(EpipolarCoordinator, TrackingCameraThatDisagreesWithTheOthersIsHinted) {
+  const auto cams = classroomCameras();
+  EpipolarCoordinator coord(EpipolarParams{}, cams);
+  auto wrong = observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0);
+  wrong.x_px -= 120;  // the look-alike, 120 px to the left
+  const auto hints =
+      coord.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                       wrong,
+                       observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
+  ASSERT_EQ(hints.size(), 1u);
+  EXPECT_EQ(hints[0].camera_id(), "cam2");
+  EXPECT_EQ(hints[0].kind(), v1::ReinitHint::KIND_POINT);
+  const auto truth = cam(cams, "cam2").project(kHead);
+  EXPECT_NEAR(hints[0].x_px(), truth->x, 1.0);
+  EXPECT_NEAR(hints[0].y_px(), truth->y, 1.0);
+
+  EpipolarCoordinator agreeing(EpipolarParams{}, cams);
+  EXPECT_TRUE(agreeing
+                  .update(0, {observe(cam(cams, "cam1"), kHead, kRadius,
+                                      v1::TRACK_STATUS_TRACKING, 0),
+                              observe(cam(cams, "cam2"), kHead, kRadius,
+                                      v1::TRACK_STATUS_TRACKING, 0),
+                              observe(cam(cams, "cam3"), kHead, kRadius,
+                                      v1::TRACK_STATUS_TRACKING, 0)})
+                  .empty());
+
+  // Only one other camera: nobody can tell which of the two is right.
+  EpipolarCoordinator two(EpipolarParams{}, cams);
+  EXPECT_TRUE(
+      two.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                     wrong})
+          .empty());
+
+  EpipolarParams off;
+  off.disagreement_sigmas = 0;
+  EpipolarCoordinator disabled(off, cams);
+  EXPECT_TRUE(
+      disabled
+          .update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                      wrong,
+                      observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)})
+          .empty());
+}

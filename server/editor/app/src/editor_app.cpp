@@ -85,6 +85,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   auth.devices = devices_.get();
   core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get(),
                                                std::move(auth));
+  if (!models_.per_camera.empty()) core_->setCameraTargetModels(models_.per_camera);
 
   // Viewers come and go on HTTP threads: hand the change to the io thread, where the core
   // turns it into StreamControl.

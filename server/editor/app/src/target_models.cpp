@@ -1,5 +1,6 @@
 #include "roomcast/editor_app/target_models.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -23,7 +24,7 @@ bool isSyntheticRoom(const RoomConfig& room) {
 }
 
 std::vector<v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room, std::uint64_t seed,
-                                                     int per_view) {
+                                                     int per_view, int camera_index) {
   const SyntheticScene scene(room, seed);
   const tracking::HistogramLayout layout = tracking::paramsFromSection(room.tracker).layout;
   // Views by the angle between the face's direction and the camera (0 = frontal).
@@ -39,6 +40,7 @@ std::vector<v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room, std
   for (std::int64_t f = 0; f < frames; f += step) {
     const SceneTruth truth = scene.truth(f);
     for (std::size_t ci = 0; ci < truth.cameras.size(); ++ci) {
+      if (camera_index >= 0 && static_cast<int>(ci) != camera_index) continue;
       const CameraTruth& ct = truth.cameras[ci];
       if (ct.visible_fraction < 0.98 || ct.hx_px < 6 || ct.hy_px < 6) continue;
       for (const auto& v : views) {
@@ -80,7 +82,22 @@ ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& overrid
   }
   if (isSyntheticRoom(room)) {
     loaded.models = enrolFromSyntheticScene(room, enrol_seed);
-    loaded.origin = "synthetic ground truth (seed " + std::to_string(enrol_seed) + ")";
+    for (std::size_t c = 0; c < room.cameras.size(); ++c) {
+      std::vector<v1::TargetModel> own =
+          enrolFromSyntheticScene(room, enrol_seed, 6, static_cast<int>(c));
+      for (const auto& shared : loaded.models) {  // views this camera never shows
+        const bool has = std::any_of(own.begin(), own.end(),
+                                     [&](const auto& m) { return m.view() == shared.view(); });
+        if (!has) own.push_back(shared);
+      }
+      // Keep the shared order (front, side, back): the front model is the director's.
+      std::stable_sort(own.begin(), own.end(), [](const auto& a, const auto& b) {
+        auto rank = [](const std::string& v) { return v == "front" ? 0 : v == "side" ? 1 : 2; };
+        return rank(a.view()) < rank(b.view());
+      });
+      if (!own.empty()) loaded.per_camera[room.cameras[c].id] = std::move(own);
+    }
+    loaded.origin = "synthetic ground truth (seed " + std::to_string(enrol_seed) + ", per camera)";
     return loaded;
   }
   loaded.origin = "none";

@@ -133,6 +133,11 @@ class EditorCore {
   std::vector<CameraMetrics> cameraMetrics(std::int64_t now_us) const;
   const RoomConfig& room() const { return room_; }
   std::size_t modelCount() const { return models_.size(); }
+  // Per-camera target models (camera id -> models) that replace the shared ones in that
+  // camera's WorkerConfig, e.g. enrolled in that camera (colour responses differ). Call
+  // before workers connect.
+  void setCameraTargetModels(
+      std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera);
   // The current pairing code ("" while paused or without a device store); makes one when
   // none is valid at `now_us`.
   std::string pairingCode(std::int64_t now_us);
@@ -180,6 +185,7 @@ class EditorCore {
 
   RoomConfig room_;
   std::vector<roomcast::v1::TargetModel> models_;
+  std::map<std::string, std::vector<roomcast::v1::TargetModel>> camera_target_models_;
   EditorOutputs outputs_;
   input::MouseService* mouse_ = nullptr;
   std::vector<std::pair<PeerId, roomcast::v1::HandheldStatus>> pending_handheld_status_;

@@ -30,6 +30,11 @@ struct EpipolarParams {
   double hint_rate_hz = 10.0;  // per camera
   double line_sigma_px = 6.0;  // spread across a line; also a tracker's position sigma
   double hint_fraction = 0.3;  // fraction of the lost camera's samples placed on the hint
+  // A camera that reports tracking, but this many line_sigma_px (and at least two of its
+  // head radii) away from where the other, mutually consistent cameras put the head (three
+  // or more tracking cameras), is hinted too: it most likely settled on a look-alike while the person was hidden from
+  // it (the classroom's pillar and second person). 0 = only searching/lost cameras.
+  double disagreement_sigmas = 5.0;
 };
 
 // One camera's tracker estimate at one moment.
@@ -45,7 +50,8 @@ class EpipolarCoordinator {
  public:
   EpipolarCoordinator(EpipolarParams params, std::vector<CameraModel> cameras);
 
-  // Hints for every camera in `moment` that is searching or lost, from the tracking ones.
+  // Hints for every camera in `moment` that is searching or lost, or that tracks somewhere
+  // else than the other cameras agree on (see disagreement_sigmas), from the tracking ones.
   // `now_us` drives the rate limit (editor time). Cameras of the room without an
   // observation in `moment` get no hint.
   std::vector<roomcast::v1::ReinitHint> update(std::int64_t now_us,
@@ -58,6 +64,11 @@ class EpipolarCoordinator {
       const std::string& target, const std::vector<TrackObservation>& tracking) const;
 
   const CameraModel* camera(const std::string& id) const;
+  // With three or more tracking cameras in `moment`: the one that tracks somewhere else than
+  // the others agree on (leave-one-out: the others' reprojection error and the 3-D head
+  // radii they imply agree, and its estimate is further than disagreement_sigmas allow from
+  // their head reprojected), if any.
+  std::optional<std::string> outlier(const std::vector<TrackObservation>& moment) const;
   std::uint64_t hintsSent() const { return hints_sent_; }
 
  private:

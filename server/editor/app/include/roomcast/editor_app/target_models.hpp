@@ -3,12 +3,20 @@
 // tracker.models (written by roomcast-enroll); its models go to every worker. A synthetic
 // room (every camera placed by `pose:`, none calibrated from a file) without a model file is
 // enrolled automatically from the synthetic classroom's ground truth, the way
-// roomcast-enroll would from a ground-truth file: front, side and back views averaged over
-// several frames where the head is fully visible. So `roomcast-editor --config
-// config/classroom.yaml` (and the demo) track without a separate enrolment step.
+// roomcast-enroll --groundtruth would: for every camera, front, side and back views averaged
+// over several frames where that camera sees the head fully. Per camera, because cameras
+// differ in colour response (the synthetic classroom's color_gain; real cameras' white
+// balance): a front model enrolled in one camera matches the face seen by another camera
+// worse than the back of the head seen by the first (measured on the classroom: cam2 at
+// face angle 4 deg scored rho 0.69 against cam1's front model, cam1 at 57 deg 0.93), so the
+// seed's "highest rho against the front model" would pick the camera with the most similar
+// colours, not the most frontal one. A view a camera never shows is taken from the
+// all-camera enrolment. So `roomcast-editor --config config/classroom.yaml` (and the demo)
+// track without a separate enrolment step.
 // Throws std::runtime_error naming the model file when it cannot be read.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -19,7 +27,9 @@
 namespace roomcast::editor_app {
 
 struct ModelsLoaded {
-  std::vector<roomcast::v1::TargetModel> models;
+  std::vector<roomcast::v1::TargetModel> models;  // every worker's, unless per_camera has it
+  // Camera id -> that camera's own models (synthetic enrolment); empty for a model file.
+  std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera;
   std::string origin;  // the file, "synthetic ground truth (seed S)", or "none"
 };
 
@@ -31,9 +41,11 @@ ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& overrid
                               std::uint64_t enrol_seed = 1);
 
 // Enrolment from the synthetic scene's ground truth (front/side/back, each averaged over up
-// to `per_view` frames). Empty when the scene never shows a view.
+// to `per_view` frames). Empty when the scene never shows a view. `camera_index` >= 0
+// enrols from that camera's frames only, -1 from every camera's.
 std::vector<roomcast::v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room,
                                                                std::uint64_t seed,
-                                                               int per_view = 6);
+                                                               int per_view = 6,
+                                                               int camera_index = -1);
 
 }  // namespace roomcast::editor_app
