@@ -182,7 +182,9 @@ class ParticleFilter final : public Tracker {
     result.frame_ok = true;
     const int n = params_.num_particles;
     std::fill(fresh_.begin(), fresh_.end(), 0);
+    proposal_ready_ = false;
     if (pending_init_ != Init::None) {
+      if (pending_init_ == Init::WholeImage) buildProposal(*bgr);
       initialise();
     } else {
       resample();
@@ -190,8 +192,9 @@ class ParticleFilter final : public Tracker {
                                                              : params_.search_fraction;
       if (search > 0) {
         const int k = static_cast<int>(std::lround(search * n));
+        if (k > 0) buildProposal(*bgr);
         for (int i : pickDistinct(k)) {
-          drawUniform(particles_[i]);
+          drawSearch(particles_[i]);
           fresh_[i] = 1;
         }
       }
@@ -289,6 +292,10 @@ class ParticleFilter final : public Tracker {
   // The head size to search with: the last confident estimate's, else the models'.
   cv::Size2d searchAxes() const {
     if (have_good_) return {good_.hx, good_.hy};
+    return enrolledAxes();
+  }
+  // The models' mean enrolled half axes (a guess from the image size without them).
+  cv::Size2d enrolledAxes() const {
     double hx = 0, hy = 0;
     int k = 0;
     for (const auto& m : models_)
@@ -315,10 +322,91 @@ class ParticleFilter final : public Tracker {
     constrain(s);
   }
 
+  // Colour proposal: the frame on a grid of proposal_step_px cells, each cell's bin given the
+  // weight min(1, q_u / h_u) (Swain & Ballard's ratio histogram: colours frequent in a model
+  // and rare in this frame), best over the models, averaged over a head-sized window and
+  // squared, so the search samples are drawn where a head of the target's colours could be.
+  void buildProposal(const cv::Mat& bgr) {
+    proposal_ready_ = false;
+    if (params_.search_proposal_fraction <= 0 || models_.empty()) return;
+    const int d = std::max(1, params_.proposal_step_px);
+    const cv::Size cells(size_.width / d, size_.height / d);
+    if (cells.width < 1 || cells.height < 1) return;
+    cv::resize(bgr, small_, cells, 0, 0, cv::INTER_NEAREST);
+    indexer_.compute(small_, small_bins_);
+    const int nb = params_.layout.size();
+    image_hist_.assign(nb, 0.f);
+    const int total = cells.area();
+    for (int r = 0; r < cells.height; ++r) {
+      const std::uint16_t* row = small_bins_.ptr<std::uint16_t>(r);
+      for (int c = 0; c < cells.width; ++c) image_hist_[row[c]] += 1.f;
+    }
+    ratio_.assign(nb, 0.f);
+    for (int u = 0; u < nb; ++u) {
+      if (image_hist_[u] <= 0.f) continue;
+      const float h = image_hist_[u] / static_cast<float>(total);
+      float best = 0.f;
+      for (const auto& m : models_) best = std::max(best, m.histogram[u] / h);
+      ratio_[u] = std::min(1.f, best);
+    }
+    proposal_map_.create(cells, CV_32FC1);
+    for (int r = 0; r < cells.height; ++r) {
+      const std::uint16_t* row = small_bins_.ptr<std::uint16_t>(r);
+      float* out = proposal_map_.ptr<float>(r);
+      for (int c = 0; c < cells.width; ++c) out[c] = ratio_[row[c]];
+    }
+    const cv::Size2d axes = searchAxes();
+    const int kx = std::max(1, static_cast<int>(std::lround(axes.width / d))) * 2 + 1;
+    const int ky = std::max(1, static_cast<int>(std::lround(axes.height / d))) * 2 + 1;
+    // Head-sized blobs, not large areas of a similar colour (a wooden floor): the mean over
+    // the head window minus the mean over a window three times as large.
+    cv::boxFilter(proposal_map_, proposal_surround_, CV_32F, cv::Size(3 * kx, 3 * ky),
+                  cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+    cv::boxFilter(proposal_map_, proposal_map_, CV_32F, cv::Size(kx, ky), cv::Point(-1, -1), true,
+                  cv::BORDER_REPLICATE);
+    proposal_map_ -= proposal_surround_;
+    proposal_cdf_.resize(static_cast<std::size_t>(total));
+    double acc = 0;
+    for (int r = 0, k = 0; r < cells.height; ++r) {
+      const float* row = proposal_map_.ptr<float>(r);
+      for (int c = 0; c < cells.width; ++c, ++k) {
+        const double v = std::max(0.f, row[c]);
+        acc += v * v;
+        proposal_cdf_[k] = acc;
+      }
+    }
+    proposal_cells_ = cells;
+    proposal_ready_ = acc > 0;
+  }
+
+  // A search sample: from the colour proposal (search_proposal_fraction of the time), else
+  // uniform over the image; sizes around searchAxes() either way.
+  void drawSearch(EllipseState& s) {
+    drawUniform(s);
+    if (have_good_ && rng_.uniform(0.0, 1.0) < 0.5) {
+      // Half of them with the enrolled size: the last estimate's size may be a look-alike's
+      // (a smaller head further away), and a target-sized ellipse is what outscores it.
+      const cv::Size2d axes = enrolledAxes();
+      const double scale = std::exp(rng_.uniform(std::log(0.7), std::log(1.6)));
+      s.hx = axes.width * scale;
+      s.hy = axes.height * scale;
+    }
+    if (!proposal_ready_ || rng_.uniform(0.0, 1.0) >= params_.search_proposal_fraction) return;
+    const double u = rng_.uniform(0.0, proposal_cdf_.back());
+    const auto it = std::upper_bound(proposal_cdf_.begin(), proposal_cdf_.end(), u);
+    const int k = static_cast<int>(
+        std::min<std::ptrdiff_t>(it - proposal_cdf_.begin(),
+                                 static_cast<std::ptrdiff_t>(proposal_cdf_.size()) - 1));
+    const int d = std::max(1, params_.proposal_step_px);
+    s.x = (k % proposal_cells_.width + rng_.uniform(0.0, 1.0)) * d;
+    s.y = (k / proposal_cells_.width + rng_.uniform(0.0, 1.0)) * d;
+    constrain(s);
+  }
+
   void initialise() {
     const int n = params_.num_particles;
     if (pending_init_ == Init::WholeImage) {
-      for (auto& s : particles_) drawUniform(s);
+      for (auto& s : particles_) drawSearch(s);
     } else {
       for (int i = 0; i < n; ++i) {
         const Ellipse& e = init_positions_[i % init_positions_.size()];
@@ -526,7 +614,12 @@ class ParticleFilter final : public Tracker {
         best = -1.0;
         for (std::size_t m = 0; m < models_.size(); ++m) {
           const double rho = hist_.bhattacharyya(sqrt_q_[m]);
-          const double score = ring > 0 ? rho - gamma * hist_.ringBhattacharyya(sqrt_q_[m]) : rho;
+          // The ring's rho squared: a ring that looks like the target (an ellipse shrunk
+          // inside the head) costs nearly w, while the ring of a well-fitted head, which
+          // always holds some neck, ear or hair (rho ~0.3), costs ~0.05 instead of ~0.15,
+          // which used to let a look-alike with a plain-wall surround outscore the target.
+          const double ring_rho = ring > 0 ? hist_.ringBhattacharyya(sqrt_q_[m]) : 0.0;
+          const double score = rho - gamma * ring_rho * ring_rho;
           best = std::max(best, score);
           meets = meets || rho > threshold_[m];
         }
@@ -673,6 +766,12 @@ class ParticleFilter final : public Tracker {
   std::vector<float> p_scratch_;
   std::vector<int> order_, pick_;
   std::vector<Cluster> clusters_;
+  // The colour proposal of this frame (buildProposal).
+  cv::Mat small_, small_bins_, proposal_map_, proposal_surround_;
+  std::vector<float> image_hist_, ratio_;
+  std::vector<double> proposal_cdf_;
+  cv::Size proposal_cells_;
+  bool proposal_ready_ = false;
 
   Init pending_init_ = Init::WholeImage;
   std::vector<Ellipse> init_positions_;
@@ -722,6 +821,9 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
       !(p.max_aspect >= 1))
     return "axis limits are invalid";
   if (!(p.scale_range == 0 || p.scale_range >= 1)) return "scale_range must be 0 or >= 1";
+  if (!(p.search_proposal_fraction >= 0 && p.search_proposal_fraction <= 1) ||
+      p.proposal_step_px < 1 || p.proposal_step_px > 64)
+    return "search_proposal_fraction must be in [0, 1] and proposal_step_px in [1, 64]";
   if (!(p.min_visible_fraction >= 0 && p.min_visible_fraction <= 1))
     return "min_visible_fraction must be in [0, 1]";
   return checkModels(models, p.layout);

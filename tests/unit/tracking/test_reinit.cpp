@@ -103,3 +103,49 @@ TEST(Reinit, EpipolarLineThroughTheHeadFindsIt) {
   const Ellipse truth = blob::pathAt(11, scene.size);
   EXPECT_LT(std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y), 8.0);
 }
+
+// A filter that settled on a look-alike (a head whose face is a little off colour) while the
+// target was hidden moves to the target within a few frames of its appearance, from its
+// own search samples: the colour proposal puts them on head-coloured blobs, where uniform
+// samples would rarely land on a small head in a large frame.
+TEST(Reinit, SearchWhileTrackingMovesFromALookAlikeToTheTarget) {
+  const cv::Size size(640, 480);
+  const cv::Mat bg = blob::background(size, 5);
+  const Ellipse decoy{150, 300, 12, 15};
+  const Ellipse target{470, 180, 12, 15};
+  auto frameWith = [&](bool with_target, cv::RNG& rng) {
+    cv::Mat img = bg.clone();
+    // The look-alike: hair as the target's, the face a little redder.
+    cv::ellipse(img, cv::Point(150, 300), cv::Size(12, 15), 0, 0, 360, cv::Scalar(30, 40, 70),
+                cv::FILLED);
+    cv::ellipse(img, cv::Point(150, 303), cv::Size(9, 11), 0, 0, 360, cv::Scalar(110, 140, 235),
+                cv::FILLED);
+    if (with_target) blob::drawHead(img, target);
+    blob::addNoise(img, rng);
+    return img;
+  };
+  cv::Mat enrol = bg.clone();
+  blob::drawHead(enrol, target);
+  cv::RNG enrol_rng(3);
+  blob::addNoise(enrol, enrol_rng);
+  roomcast::tracking::TargetModel model;
+  ASSERT_TRUE(roomcast::tracking::makeTargetModel("front", enrol, target, {}, model));
+
+  auto run = [&](double proposal) {
+    Tracker::Params p;
+    p.search_proposal_fraction = proposal;
+    auto t = Tracker::create(p, {model});
+    t->initAround({decoy}, 1.0);
+    cv::RNG rng(17);
+    for (int i = 0; i < 10; ++i) t->update(frameWith(false, rng));
+    EXPECT_EQ(t->status(), TrackStatus::Tracking);  // on the look-alike
+    EXPECT_GT(blob::iou(t->update(frameWith(false, rng)).estimate.ellipse(), decoy), 0.5);
+    for (int i = 0; i < 15; ++i) {
+      const TrackResult r = t->update(frameWith(true, rng));
+      if (r.status == TrackStatus::Tracking && blob::iou(r.estimate.ellipse(), target) > 0.5)
+        return i + 1;
+    }
+    return 1000;
+  };
+  EXPECT_LE(run(0.8), 10);
+}

@@ -89,10 +89,20 @@ class Tracker {
     // ... and while tracking: a look elsewhere, so that a filter that settled on a look-alike
     // while the target was hidden moves over when the better match comes back.
     double tracking_search_fraction = 0.05;
+    // Where those search samples go: this fraction is drawn from a colour proposal (a coarse
+    // back-projection of the models' ratio histogram over the frame, smoothed to the head's
+    // size, so the samples land on target-coloured blobs), the rest uniformly over the image.
+    // A uniform sample lands on a 12x18 px head in a 640x480 frame about once in 300 draws,
+    // so a filter that settled on a look-alike while the target was hidden did not move back
+    // for hundreds of frames. 0 = uniform only (the paper).
+    double search_proposal_fraction = 0.8;
+    int proposal_step_px = 4;  // cell of the proposal map
     // Centre-surround weighting (beyond the paper): a sample's weight uses
-    // rho - surround_weight * rho(ring 1 <= r < surround_scale), so an ellipse that has
+    // rho - surround_weight * rho(ring 1 <= r < surround_scale)^2, so an ellipse that has
     // shrunk inside the head, whose ring still looks like the target, loses to the one that
-    // fits. 0 = the paper's plain rho. The appearance condition and reported rho are plain.
+    // fits (squared: the ring of a well-fitted head, rho ~0.3, costs little, so a look-alike
+    // against a plain wall does not outscore it). 0 = the paper's plain rho. The appearance
+    // condition and reported rho are plain.
     double surround_weight = 0.5;
     double surround_scale = 1.5;
     double velocity_damping = 0.9;     // v <- damping * v + noise
