@@ -1,0 +1,79 @@
+#pragma once
+// Acquisition of the 3-D facial model (seed §4.1): automatically (a face detector in every
+// view, then the eyes and the mouth inside each face by dark-blob cues on the binarised
+// intensity, the features paired across views by their label and checked against the
+// epipolar geometry, triangulated) or from given image points (the seed's "manual" mode:
+// someone clicked the six corners). Either way the model's templates are cut from the
+// frames at the reprojection of the triangulated model.
+//
+// Units: pixels (distorted, as the cameras deliver them), metres in the room frame.
+// Pure computation; acquireAutomatic uses the caller's face detector, which is not
+// thread-safe, so one call at a time per detector.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/common/face_detector.hpp"
+#include "roomcast/headpose/facial_model.hpp"
+
+namespace roomcast::headpose {
+
+struct AcquisitionParams {
+  ModelParams model;
+  // Monocular acquisition: a generic head ellipsoid (right, forward, up semi-axes, m; an
+  // adult head is about 15 x 19 x 23 cm) around the given head centre, facing the camera.
+  cv::Vec3d head_semi_axes_m{0.075, 0.095, 0.115};
+  double max_reprojection_px = 3.0;    // RMS over the views of every feature
+  double max_template_angle_deg = 70;  // templates are cut only where the feature faces the camera
+};
+
+struct Acquisition {
+  bool ok = false;
+  std::string error;  // why not, when !ok
+  FacialModel model;
+  RigidTransform pose;  // head -> room at acquisition
+  double reprojection_rms_px = 0;
+  int views = 0;  // cameras that contributed
+};
+
+// The six features inside a face box of a grey image (CV_8U), in the model's order, or
+// nullopt when the cues are not there (no two eye blobs, no mouth). The face must be
+// roughly upright and seen from the front or the side.
+std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face);
+
+// Manual mode. points_px[c] holds the six features in camera c (NaN or an empty vector =
+// not seen); at least two views must see every feature. frames[c]: CV_8UC3 BGR or CV_8UC1.
+Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
+                              const std::vector<cv::Mat>& frames,
+                              const std::vector<std::vector<cv::Point2d>>& points_px,
+                              const AcquisitionParams& params = {});
+
+// One view and a head centre known from elsewhere (the colour trackers' ellipses,
+// triangulated): each feature's ray is intersected with a generic head ellipsoid around
+// `head_centre_m` that faces camera `camera_index`; templates are cut in that view only
+// (the tracker gives the other cameras theirs once its pose is reliable). One view cannot
+// tell the pitch: the head frame is upright and level (up = room z), its yaw the direction
+// of the features' centroid from the centre, its origin the given centre. The fallback
+// when a frontal face detector fires in one view at a time, which is what wide classroom
+// baselines give: a face frontal to one camera is seen from the side or back by the others.
+Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
+                             const std::vector<cv::Mat>& frames, std::size_t camera_index,
+                             const FeaturePixels& features_px, const cv::Vec3d& head_centre_m,
+                             const AcquisitionParams& params = {});
+
+// Automatic mode: the detector's standard (upright) cascade in each frame, the largest
+// face, findFaceFeatures, then as acquireFromPoints when two or more views have features.
+// With a `head_centre_m` and features in one view only: acquireMonocular on that view.
+Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
+                             const std::vector<cv::Mat>& frames, UprightFaceDetector& detector,
+                             const AcquisitionParams& params = {},
+                             const std::optional<cv::Vec3d>& head_centre_m = std::nullopt);
+
+// frame -> CV_8UC1 (BGR converted, grey shared). Empty for other types.
+cv::Mat toGray(const cv::Mat& frame);
+
+}  // namespace roomcast::headpose

@@ -1,0 +1,138 @@
+#pragma once
+// Stereo (multi-view) face tracking, the seed's loop (Matsumoto et al., §4.2-4.3), for two
+// or more calibrated cameras that see the head:
+//   1. each feature is searched near its predicted projection with normalized correlation
+//      (cv::matchTemplate, TM_CCOEFF_NORMED) in the camera that sees it most frontally,
+//   2. matched in the other views along its epipolar line (a band of epipolar_band_px),
+//   3. triangulated; its reliability is the product of its two best correlations,
+//   4. the rigid model is fitted to the 3-D measurements weighted by reliability (weighted
+//      Kabsch: the virtual springs' minimum-energy pose), one outlier-reweighting pass,
+//   5. (beyond the seed) refined on the 2-D measurements of every view (weighted
+//      Gauss-Newton on the reprojection error): wide classroom baselines see many features
+//      in one view only, where step 3 has nothing to triangulate,
+//   6. the model is reprojected to set the next search windows; templates follow slowly
+//      (blend at the reprojected, not the matched, positions) while tracking is reliable,
+//      and cameras that had none get theirs;
+//   7. overall reliability (sum of feature reliabilities / 6) below reliability_threshold
+//      -> error recovery: the low-resolution whole-face template is searched in every view,
+//      the face centres triangulated, a few head orientations tried; tracking resumes when
+//      one of them is reliable.
+// Output per frame: head position (m, room frame) and orientation, reliability, and for
+// every camera the angle between the face's forward direction and the camera.
+//
+// Units: metres, degrees, distorted pixels. Lifecycle: construct with the cameras, give it
+// a model (setModel, from acquisition.hpp), then track() every frame set. Not thread-safe:
+// one owner. Bad input (wrong frame count, empty or wrongly sized frames) is a result with
+// status kBadInput, and the state is unchanged.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "roomcast/common/camera.hpp"
+#include "roomcast/headpose/facial_model.hpp"
+#include "roomcast/headpose/rigid_fit.hpp"
+
+namespace roomcast::headpose {
+
+struct TrackerParams {
+  double search_radius_px = 6;          // feature search window half size around the prediction
+  double epipolar_band_px = 1.5;        // second-view match: this far from the epipolar line
+  double min_correlation = 0.5;         // a view's match below this is no measurement
+  double reliability_threshold = 0.25;  // below: lost, error recovery
+  double max_feature_angle_deg = 70;    // a feature is searched where its normal faces the camera
+  double template_refresh_alpha = 0.1;  // template blend per reliable frame (0 = fixed templates)
+  double refresh_min_reliability = 0.45;
+  double outlier_distance_m = 0.012;    // 3-D residual beyond which a spring is weakened
+  bool refine_reprojection = true;      // step 5
+  double pixel_sigma_px = 1.0;          // Huber scale of the 2-D residuals
+  double prior_position_m = 0.05;       // weak pull towards the predicted pose (per frame) ...
+  double prior_rotation_deg = 10;       // ... which keeps a one-view frame well-posed
+  double hint_sigma_m = 0.03;           // how far the fit trusts a hintPosition() head centre
+  double recovery_radius_px = 60;       // face search around the last or hinted position
+  int min_recovery_features = 4;        // a recovery needs this many features measured
+  double min_face_correlation = 0.5;    // whole-face template match to count
+  double max_face_reprojection_px = 6;  // face centres of two views must agree this well
+};
+
+enum class HeadPoseStatus { kNoModel, kTracking, kLost, kBadInput };
+const char* statusName(HeadPoseStatus status);
+
+struct HeadPoseResult {
+  HeadPoseStatus status = HeadPoseStatus::kNoModel;
+  std::string error;       // kBadInput: what was wrong
+  bool reliable = false;   // status == kTracking
+  double reliability = 0;  // [0, 1]
+  RigidTransform pose;     // head -> room (R columns: right, forward, up)
+  cv::Vec3d position_m{0, 0, 0};
+  cv::Vec3d forward{0, 1, 0};  // unit, room frame
+  double yaw_deg = 0, pitch_deg = 0;
+  std::vector<double> face_angle_deg;  // per camera
+  std::array<double, kFeatureCount> feature_reliability{};
+  int stereo_features = 0;                  // features measured in >= 2 views
+  int observations = 0;                     // feature measurements over all views
+  bool recovered = false;                   // tracking resumed this frame through error recovery
+  std::vector<FeaturePixels> projected_px;  // per camera: the fitted model's features
+};
+
+class HeadPoseTracker {
+ public:
+  explicit HeadPoseTracker(std::vector<CameraModel> cameras, TrackerParams params = {});
+
+  // Starts tracking with this model at this pose (from acquisition).
+  void setModel(FacialModel model, const RigidTransform& pose);
+  bool hasModel() const { return has_model_; }
+  const FacialModel& model() const { return model_; }
+  // A head-centre position from elsewhere (the colour trackers' ellipses, triangulated) for
+  // the next track() only: the fit is pulled towards it (hint_sigma_m), which keeps the
+  // depth right while a single camera sees the face, and a recovery tries the head there
+  // (with one face-template view, or none). NaN is ignored (returns false).
+  bool hintPosition(const cv::Vec3d& head_centre_m);
+
+  // frames[c] is camera c's image (CV_8UC3 BGR or CV_8UC1), at the calibrated size.
+  HeadPoseResult track(const std::vector<cv::Mat>& frames);
+
+  int recoveries() const { return recoveries_; }
+  bool lost() const { return lost_; }
+  const std::vector<CameraModel>& cameras() const { return cameras_; }
+  const TrackerParams& params() const { return params_; }
+
+ private:
+  struct Observation {
+    int camera = 0;
+    cv::Point2d px;
+    double correlation = 0;
+  };
+  struct Measurement {
+    std::array<std::vector<Observation>, kFeatureCount> obs;
+  };
+  struct Fit {
+    RigidTransform pose;
+    double reliability = 0;
+    std::array<double, kFeatureCount> feature_reliability{};
+    int stereo = 0, observations = 0;
+  };
+  Measurement measure(const RigidTransform& predicted, double radius_px) const;
+  Fit fit(const Measurement& m, const RigidTransform& predicted) const;
+  std::optional<Fit> recover();
+  void refreshTemplates(const RigidTransform& pose);
+  HeadPoseResult makeResult(const Fit& f, HeadPoseStatus status) const;
+  std::optional<cv::Point2d> searchFeature(int camera, int feature, const cv::Point2d& centre,
+                                           double radius_px, const Line2d* epipolar,
+                                           double& correlation) const;
+
+  std::vector<CameraModel> cameras_;
+  TrackerParams params_;
+  FacialModel model_;
+  bool has_model_ = false;
+  bool lost_ = false;
+  RigidTransform pose_;
+  cv::Vec3d velocity_{0, 0, 0};
+  std::optional<cv::Vec3d> hint_;
+  int recoveries_ = 0;
+  std::vector<cv::Mat> gray_;
+};
+
+}  // namespace roomcast::headpose

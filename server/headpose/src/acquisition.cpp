@@ -1,0 +1,346 @@
+// Facial model acquisition (see acquisition.hpp).
+#include "roomcast/headpose/acquisition.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+
+namespace roomcast::headpose {
+
+namespace {
+
+constexpr int kWork = 64;  // the face box is resampled to kWork x kWork for the cues
+
+bool finite(const cv::Point2d& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y);
+}
+
+// The darkest blob of `band` (a region of the resampled face), its leftmost and rightmost
+// points in resampled-face pixels. Pixels below the `fraction` quantile count as dark; the
+// blob closest to `expect` (weighted by area) wins.
+std::optional<std::pair<cv::Point2d, cv::Point2d>> darkBlobEnds(const cv::Mat& face,
+                                                                const cv::Rect& band,
+                                                                double fraction,
+                                                                cv::Point2d expect) {
+  const cv::Mat roi = face(band);
+  std::vector<uchar> values(roi.begin<uchar>(), roi.end<uchar>());
+  if (values.size() < 16) return std::nullopt;
+  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size()));
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(k), values.end());
+  const uchar level = values[k];
+  cv::Mat dark = roi <= level;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(dark, labels, stats, centroids, 8, CV_32S);
+  int best = -1;
+  double best_score = -1;
+  for (int l = 1; l < n; ++l) {
+    const int area = stats.at<int>(l, cv::CC_STAT_AREA);
+    if (area < 3) continue;
+    const cv::Point2d c(centroids.at<double>(l, 0) + band.x, centroids.at<double>(l, 1) + band.y);
+    const double d = cv::norm(c - expect) / kWork;
+    const double score = area * std::exp(-d * d / (2 * 0.12 * 0.12));
+    if (score > best_score) {
+      best_score = score;
+      best = l;
+    }
+  }
+  if (best < 0) return std::nullopt;
+  // The ends: the mean row of the leftmost and of the rightmost column of the blob.
+  const int x0 = stats.at<int>(best, cv::CC_STAT_LEFT);
+  const int x1 = x0 + stats.at<int>(best, cv::CC_STAT_WIDTH) - 1;
+  auto endAt = [&](int x) {
+    double sy = 0;
+    int count = 0;
+    for (int y = 0; y < labels.rows; ++y)
+      if (labels.at<int>(y, x) == best) {
+        sy += y;
+        ++count;
+      }
+    return cv::Point2d(x + band.x, (count ? sy / count : 0) + band.y);
+  };
+  return std::pair{endAt(x0), endAt(x1)};
+}
+
+}  // namespace
+
+cv::Mat toGray(const cv::Mat& frame) {
+  if (frame.empty()) return {};
+  if (frame.type() == CV_8UC1) return frame;
+  if (frame.type() != CV_8UC3) return {};
+  cv::Mat g;
+  cv::cvtColor(frame, g, cv::COLOR_BGR2GRAY);
+  return g;
+}
+
+std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face_in) {
+  if (gray.empty() || gray.type() != CV_8UC1) return std::nullopt;
+  const cv::Rect face = face_in & cv::Rect(0, 0, gray.cols, gray.rows);
+  if (face.width < 12 || face.height < 12 || face != face_in) return std::nullopt;
+  cv::Mat f;
+  cv::resize(gray(face), f, {kWork, kWork}, 0, 0, cv::INTER_CUBIC);
+  cv::GaussianBlur(f, f, {3, 3}, 0.8);
+  const auto W = [](double v) { return static_cast<int>(std::lround(v * kWork)); };
+  // Image-left eye is the person's right eye (the face looks at the camera).
+  const cv::Rect band_l(W(0.08), W(0.24), W(0.42), W(0.32));
+  const cv::Rect band_r(W(0.50), W(0.24), W(0.42), W(0.32));
+  const cv::Rect band_m(W(0.20), W(0.62), W(0.60), W(0.30));
+  const auto eye_l = darkBlobEnds(f, band_l, 0.15, {W(0.30), W(0.42)});
+  const auto eye_r = darkBlobEnds(f, band_r, 0.15, {W(0.70), W(0.42)});
+  const auto mouth = darkBlobEnds(f, band_m, 0.12, {W(0.50), W(0.76)});
+  if (!eye_l || !eye_r || !mouth) return std::nullopt;
+  const double eye_span = eye_r->second.x - eye_l->first.x;
+  const double eye_y = (eye_l->first.y + eye_r->second.y) / 2;
+  const double mouth_y = (mouth->first.y + mouth->second.y) / 2;
+  if (eye_span < 0.3 * kWork || mouth->second.x - mouth->first.x < 0.12 * kWork ||
+      mouth_y - eye_y < 0.15 * kWork)
+    return std::nullopt;
+  // A frontal, upright face: the eyes level, the mouth centred below them. Blobs that break
+  // this are an eyebrow or a shadow taken for an eye.
+  const double eye_mid_x = (eye_l->first.x + eye_r->second.x) / 2;
+  const double mouth_mid_x = (mouth->first.x + mouth->second.x) / 2;
+  if (std::abs(eye_l->first.y - eye_r->second.y) > 0.08 * eye_span ||
+      std::abs(mouth_mid_x - eye_mid_x) > 0.12 * eye_span)
+    return std::nullopt;
+  auto back = [&](const cv::Point2d& p) {
+    return cv::Point2d(face.x + (p.x + 0.5) * face.width / kWork - 0.5,
+                       face.y + (p.y + 0.5) * face.height / kWork - 0.5);
+  };
+  FeaturePixels out;
+  out[kRightEyeOuter] = back(eye_l->first);
+  out[kRightEyeInner] = back(eye_l->second);
+  out[kLeftEyeInner] = back(eye_r->first);
+  out[kLeftEyeOuter] = back(eye_r->second);
+  out[kMouthRight] = back(mouth->first);
+  out[kMouthLeft] = back(mouth->second);
+  return out;
+}
+
+Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
+                              const std::vector<cv::Mat>& frames,
+                              const std::vector<std::vector<cv::Point2d>>& points_px,
+                              const AcquisitionParams& params) {
+  Acquisition out;
+  if (cameras.size() < 2 || frames.size() != cameras.size() || points_px.size() != cameras.size()) {
+    out.error = fmt::format(
+        "need >= 2 cameras with one frame and one point list each (got {} "
+        "cameras, {} frames, {} point lists)",
+        cameras.size(), frames.size(), points_px.size());
+    return out;
+  }
+  std::vector<cv::Mat> grays(frames.size());
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    grays[c] = toGray(frames[c]);
+    if (grays[c].empty()) {
+      out.error = fmt::format("frame of camera {} is empty or not 8-bit grey/BGR", cameras[c].id);
+      return out;
+    }
+  }
+  FeaturePoints world;
+  double sq = 0;
+  int n_sq = 0;
+  std::vector<bool> used(cameras.size(), false);
+  for (int i = 0; i < kFeatureCount; ++i) {
+    std::vector<CameraModel> cams;
+    std::vector<cv::Point2d> px;
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      if (points_px[c].size() != static_cast<std::size_t>(kFeatureCount)) continue;
+      const cv::Point2d& p = points_px[c][static_cast<std::size_t>(i)];
+      if (!finite(p)) continue;
+      cams.push_back(cameras[c]);
+      px.push_back(p);
+      used[c] = true;
+    }
+    if (cams.size() < 2) {
+      out.error =
+          fmt::format("feature {} is seen by {} view(s), needs 2", featureName(i), cams.size());
+      return out;
+    }
+    const auto X = triangulate(cams, px);
+    if (!X) {
+      out.error =
+          fmt::format("feature {} does not triangulate (degenerate geometry)", featureName(i));
+      return out;
+    }
+    const double rms = reprojectionRms(cams, px, *X);
+    if (!(rms <= params.max_reprojection_px)) {
+      out.error = fmt::format("feature {}: reprojection {:.1f} px > {:.1f} px (views disagree)",
+                              featureName(i), rms, params.max_reprojection_px);
+      return out;
+    }
+    sq += rms * rms;
+    ++n_sq;
+    world[static_cast<std::size_t>(i)] = *X;
+  }
+  FeaturePoints model_points;
+  const auto pose = headFrameFromPoints(world, params.model, model_points);
+  if (!pose) {
+    out.error =
+        "the triangulated features do not form a face (eyes < 1 cm apart or mouth on "
+        "the eye line)";
+    return out;
+  }
+  out.model = makeModel(model_points, cameras.size(), params.model);
+  out.pose = *pose;
+  int with_templates = 0;
+  for (std::size_t c = 0; c < cameras.size(); ++c)
+    if (used[c] && updateTemplates(out.model, c, cameras[c], grays[c], out.pose, 1.0,
+                                   params.max_template_angle_deg) > 0)
+      ++with_templates;
+  if (with_templates < 2) {
+    out.error = "fewer than two views could cut feature templates (face at the image border?)";
+    return out;
+  }
+  out.views = with_templates;
+  out.reprojection_rms_px = n_sq ? std::sqrt(sq / n_sq) : 0;
+  out.ok = true;
+  return out;
+}
+
+Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
+                             const std::vector<cv::Mat>& frames, std::size_t camera_index,
+                             const FeaturePixels& features_px, const cv::Vec3d& head_centre_m,
+                             const AcquisitionParams& params) {
+  Acquisition out;
+  if (frames.size() != cameras.size() || camera_index >= cameras.size()) {
+    out.error = fmt::format("{} frames for {} cameras, view {}", frames.size(), cameras.size(),
+                            camera_index);
+    return out;
+  }
+  const cv::Vec3d& C = head_centre_m;
+  const cv::Vec3d& a = params.head_semi_axes_m;
+  if (!std::isfinite(C[0]) || !std::isfinite(C[1]) || !std::isfinite(C[2]) || !(a[0] > 0) ||
+      !(a[1] > 0) || !(a[2] > 0)) {
+    out.error = "head centre or head axes not finite/positive";
+    return out;
+  }
+  const cv::Mat gray = toGray(frames[camera_index]);
+  if (gray.empty()) {
+    out.error =
+        fmt::format("frame of camera {} is empty or not 8-bit grey/BGR", cameras[camera_index].id);
+    return out;
+  }
+  const CameraModel& cam = cameras[camera_index];
+  const cv::Vec3d o = cam.centre();
+  cv::Vec3d forward = o - C;
+  forward[2] = 0;  // an upright head facing the camera
+  if (cv::norm(forward) < 0.1) {
+    out.error = "camera straight above the head: no facing direction";
+    return out;
+  }
+  forward = cv::normalize(forward);
+  const cv::Vec3d right = cv::normalize(forward.cross(cv::Vec3d(0, 0, 1)));
+  const cv::Vec3d up = right.cross(forward);
+  auto local = [&](const cv::Vec3d& v) {
+    return cv::Vec3d(v.dot(right) / a[0], v.dot(forward) / a[1], v.dot(up) / a[2]);
+  };
+  FeaturePoints world;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const cv::Point2d& px = features_px[static_cast<std::size_t>(i)];
+    if (!finite(px)) {
+      out.error = fmt::format("feature {} has no pixel", featureName(i));
+      return out;
+    }
+    const cv::Vec3d d = cam.rayDirection(px);
+    const cv::Vec3d ol = local(o - C), dl = local(d);
+    const double A = dl.dot(dl), B = ol.dot(dl), Cc = ol.dot(ol) - 1.0;
+    const double h = B * B - A * Cc;
+    // A ray that misses the generic head (centre or head size off): its closest approach.
+    const double s = h >= 0 ? (-B - std::sqrt(h)) / A : -B / A;
+    if (!(s > 0)) {
+      out.error =
+          fmt::format("feature {}: the head centre is behind camera {}", featureName(i), cam.id);
+      return out;
+    }
+    if (cv::norm(ol + dl * s) > 1.3) {  // a face detection that is not on this head
+      out.error = fmt::format("feature {} is off the head around the given centre", featureName(i));
+      return out;
+    }
+    world[static_cast<std::size_t>(i)] = o + d * s;
+  }
+  // The head frame: one view cannot tell the face's pitch from where on the head the
+  // features sit, so the head is taken as upright and level (up = room z) with the yaw of
+  // the features' centroid around the given centre; origin at the given centre.
+  cv::Vec3d centroid(0, 0, 0);
+  for (const auto& p : world) centroid += p * (1.0 / kFeatureCount);
+  cv::Vec3d face_dir = centroid - C;
+  face_dir[2] = 0;
+  if (cv::norm(face_dir) < 0.01) {
+    out.error = "the features sit above the head centre: no facing direction";
+    return out;
+  }
+  RigidTransform pose;
+  const cv::Vec3d f = cv::normalize(face_dir), u(0, 0, 1), r = f.cross(u);
+  for (int k = 0; k < 3; ++k) {
+    pose.R(k, 0) = r[k];
+    pose.R(k, 1) = f[k];
+    pose.R(k, 2) = u[k];
+  }
+  pose.t = C;
+  FeaturePoints model_points;
+  for (int i = 0; i < kFeatureCount; ++i) model_points[i] = pose.R.t() * (world[i] - C);
+  // Same sanity as the stereo path: eyes apart, mouth off the eye line.
+  FeaturePoints unused;
+  if (!headFrameFromPoints(world, params.model, unused)) {
+    out.error = "the features do not form a face on the head ellipsoid";
+    return out;
+  }
+  out.model = makeModel(model_points, cameras.size(), params.model);
+  out.pose = pose;
+  if (updateTemplates(out.model, camera_index, cam, gray, out.pose, 1.0,
+                      params.max_template_angle_deg) < 4) {
+    out.error = "fewer than four feature templates could be cut (face at the image border?)";
+    return out;
+  }
+  out.views = 1;
+  out.ok = true;
+  return out;
+}
+
+Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
+                             const std::vector<cv::Mat>& frames, UprightFaceDetector& detector,
+                             const AcquisitionParams& params,
+                             const std::optional<cv::Vec3d>& head_centre_m) {
+  Acquisition out;
+  if (frames.size() != cameras.size()) {
+    out.error = fmt::format("{} frames for {} cameras", frames.size(), cameras.size());
+    return out;
+  }
+  std::vector<std::vector<cv::Point2d>> points(cameras.size());
+  int found = 0;
+  std::string why;
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    const cv::Mat gray = toGray(frames[c]);
+    if (gray.empty()) {
+      out.error = fmt::format("frame of camera {} is empty or not 8-bit grey/BGR", cameras[c].id);
+      return out;
+    }
+    std::vector<cv::Rect> faces = detector.detectStandard(gray);
+    if (faces.empty()) continue;
+    const auto largest = std::max_element(faces.begin(), faces.end(),
+                                          [](auto& a, auto& b) { return a.area() < b.area(); });
+    const auto features = findFaceFeatures(gray, *largest);
+    if (!features) {
+      why += fmt::format(" {}: face without eye/mouth cues;", cameras[c].id);
+      continue;
+    }
+    points[c].assign(features->begin(), features->end());
+    ++found;
+  }
+  if (found == 1 && head_centre_m) {
+    for (std::size_t c = 0; c < cameras.size(); ++c)
+      if (points[c].size() == static_cast<std::size_t>(kFeatureCount)) {
+        FeaturePixels px;
+        std::copy(points[c].begin(), points[c].end(), px.begin());
+        return acquireMonocular(cameras, frames, c, px, *head_centre_m, params);
+      }
+  }
+  if (found < 2) {
+    out.error = fmt::format("faces with features in {} view(s), need 2;{}", found, why);
+    return out;
+  }
+  return acquireFromPoints(cameras, frames, points, params);
+}
+
+}  // namespace roomcast::headpose

@@ -1,0 +1,487 @@
+// The stereo face tracking loop (see head_tracker.hpp).
+#include "roomcast/headpose/head_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "roomcast/headpose/acquisition.hpp"
+
+namespace roomcast::headpose {
+
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+bool finite(const cv::Point2d& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y);
+}
+
+bool finite(const cv::Vec3d& v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+cv::Matx33d rodrigues(const cv::Vec3d& w) {
+  cv::Matx33d R;
+  cv::Rodrigues(w, R);
+  return R;
+}
+
+cv::Vec3d rotationVector(const cv::Matx33d& R) {
+  cv::Vec3d w;
+  cv::Rodrigues(R, w);
+  return w;
+}
+
+// Offset of the parabola's vertex through (-1, a), (0, b), (1, c), in [-0.5, 0.5].
+double parabolaPeak(double a, double b, double c) {
+  const double d = a - 2 * b + c;
+  if (!(d < 0)) return 0;
+  return std::clamp(0.5 * (a - c) / d, -0.5, 0.5);
+}
+
+bool insideImage(const CameraModel& cam, const cv::Point2d& p, double margin) {
+  return finite(p) && p.x >= margin && p.y >= margin && p.x < cam.image_size.width - margin &&
+         p.y < cam.image_size.height - margin;
+}
+
+}  // namespace
+
+const char* statusName(HeadPoseStatus status) {
+  switch (status) {
+    case HeadPoseStatus::kNoModel:
+      return "no_model";
+    case HeadPoseStatus::kTracking:
+      return "tracking";
+    case HeadPoseStatus::kLost:
+      return "lost";
+    case HeadPoseStatus::kBadInput:
+      return "bad_input";
+  }
+  return "unknown";
+}
+
+HeadPoseTracker::HeadPoseTracker(std::vector<CameraModel> cameras, TrackerParams params)
+    : cameras_(std::move(cameras)), params_(params), gray_(cameras_.size()) {}
+
+void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
+  model_ = std::move(model);
+  model_.templates.resize(cameras_.size());
+  model_.face_templates.resize(cameras_.size());
+  pose_ = pose;
+  velocity_ = {0, 0, 0};
+  has_model_ = true;
+  lost_ = false;
+}
+
+bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
+  if (!finite(head_centre_m)) return false;
+  hint_ = head_centre_m;
+  return true;
+}
+
+std::optional<cv::Point2d> HeadPoseTracker::searchFeature(int camera, int feature,
+                                                          const cv::Point2d& centre,
+                                                          double radius_px, const Line2d* epipolar,
+                                                          double& correlation) const {
+  correlation = 0;
+  const cv::Mat& T =
+      model_.templates[static_cast<std::size_t>(camera)][static_cast<std::size_t>(feature)];
+  const cv::Mat& gray = gray_[static_cast<std::size_t>(camera)];
+  if (T.empty() || !finite(centre)) return std::nullopt;
+  const int half = T.cols / 2;
+  const int r = std::max(1, static_cast<int>(std::lround(radius_px)));
+  const int cx = static_cast<int>(std::lround(centre.x)),
+            cy = static_cast<int>(std::lround(centre.y));
+  const cv::Rect want(cx - r - half, cy - r - half, 2 * (r + half) + 1, 2 * (r + half) + 1);
+  const cv::Rect win = want & cv::Rect(0, 0, gray.cols, gray.rows);
+  if (win.width < T.cols + 2 || win.height < T.rows + 2) return std::nullopt;
+  cv::Mat patch, res;
+  gray(win).convertTo(patch, CV_32F);
+  cv::matchTemplate(patch, T, res, cv::TM_CCOEFF_NORMED);
+  cv::patchNaNs(res, -1.0);  // flat windows: no correlation at all
+  const CameraModel& cam = cameras_[static_cast<std::size_t>(camera)];
+  if (epipolar) {
+    const bool distorted = !cam.distortion.empty();
+    for (int y = 0; y < res.rows; ++y)
+      for (int x = 0; x < res.cols; ++x) {
+        cv::Point2d p(win.x + x + half, win.y + y + half);
+        if (distorted) p = cam.undistortPixel(p);
+        if (pointLineDistance(*epipolar, p) > params_.epipolar_band_px) res.at<float>(y, x) = -1;
+      }
+  }
+  double max_v = 0;
+  cv::Point loc;
+  cv::minMaxLoc(res, nullptr, &max_v, nullptr, &loc);
+  if (!(max_v > -1)) return std::nullopt;
+  double dx = 0, dy = 0;
+  if (loc.x > 0 && loc.x + 1 < res.cols)
+    dx = parabolaPeak(res.at<float>(loc.y, loc.x - 1), res.at<float>(loc.y, loc.x),
+                      res.at<float>(loc.y, loc.x + 1));
+  if (loc.y > 0 && loc.y + 1 < res.rows)
+    dy = parabolaPeak(res.at<float>(loc.y - 1, loc.x), res.at<float>(loc.y, loc.x),
+                      res.at<float>(loc.y + 1, loc.x));
+  correlation = std::clamp(max_v, 0.0, 1.0);
+  return cv::Point2d(win.x + loc.x + half + dx, win.y + loc.y + half + dy);
+}
+
+HeadPoseTracker::Measurement HeadPoseTracker::measure(const RigidTransform& predicted,
+                                                      double radius_px) const {
+  Measurement m;
+  std::vector<FeaturePixels> proj(cameras_.size());
+  for (std::size_t c = 0; c < cameras_.size(); ++c)
+    proj[c] = projectModel(model_, predicted, cameras_[c]);
+  for (int i = 0; i < kFeatureCount; ++i) {
+    std::vector<std::pair<double, int>> order;  // (angle, camera)
+    for (std::size_t c = 0; c < cameras_.size(); ++c) {
+      if (!model_.hasTemplate(c, i)) continue;
+      if (!insideImage(cameras_[c], proj[c][static_cast<std::size_t>(i)], 2)) continue;
+      const double a = featureCameraAngleDeg(model_, i, predicted, cameras_[c]);
+      if (a <= params_.max_feature_angle_deg) order.emplace_back(a, static_cast<int>(c));
+    }
+    std::sort(order.begin(), order.end());
+    auto& obs = m.obs[static_cast<std::size_t>(i)];
+    std::size_t k = 0;
+    // The primary view: the most frontal one whose search succeeds.
+    for (; k < order.size() && obs.empty(); ++k) {
+      const int c = order[k].second;
+      double corr = 0;
+      const auto p =
+          searchFeature(c, i, proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
+                        radius_px, nullptr, corr);
+      if (p && corr >= params_.min_correlation) obs.push_back({c, *p, corr});
+    }
+    if (obs.empty()) continue;
+    // The other views: along the epipolar line of the primary match.
+    const Observation primary = obs.front();
+    for (; k < order.size(); ++k) {
+      const int c = order[k].second;
+      const Line2d line = epipolarLine(cameras_[static_cast<std::size_t>(primary.camera)],
+                                       cameras_[static_cast<std::size_t>(c)], primary.px);
+      double corr = 0;
+      const auto p =
+          searchFeature(c, i, proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
+                        radius_px, &line, corr);
+      if (p && corr >= params_.min_correlation) obs.push_back({c, *p, corr});
+    }
+  }
+  return m;
+}
+
+HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
+                                          const RigidTransform& predicted) const {
+  Fit f;
+  f.pose = predicted;
+  // Steps 3-4: triangulate the stereo features, weighted Kabsch, one reweighting pass.
+  std::vector<cv::Vec3d> model_pts, world_pts;
+  std::vector<double> weights;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const auto& obs = m.obs[static_cast<std::size_t>(i)];
+    f.observations += static_cast<int>(obs.size());
+    if (obs.size() < 2) continue;
+    std::vector<CameraModel> cams;
+    std::vector<cv::Point2d> px;
+    std::vector<double> corr;
+    for (const auto& o : obs) {
+      cams.push_back(cameras_[static_cast<std::size_t>(o.camera)]);
+      px.push_back(o.px);
+      corr.push_back(o.correlation);
+    }
+    const auto X = triangulate(cams, px);
+    if (!X) continue;
+    std::sort(corr.rbegin(), corr.rend());
+    model_pts.push_back(model_.points_m[static_cast<std::size_t>(i)]);
+    world_pts.push_back(*X);
+    weights.push_back(corr[0] * corr[1]);
+    ++f.stereo;
+  }
+  if (f.stereo >= 3) {
+    if (auto k = fitRigid(model_pts, world_pts, weights)) {
+      for (std::size_t j = 0; j < weights.size(); ++j) {
+        const double d =
+            cv::norm(k->apply(model_pts[j]) - world_pts[j]) / params_.outlier_distance_m;
+        weights[j] /= 1.0 + d * d;
+      }
+      if (auto k2 = fitRigid(model_pts, world_pts, weights)) k = k2;
+      // A 3-D fit from few noisy points may be worse than the prediction; keep it only when
+      // it stays near (the 2-D refinement starts from it).
+      if (cv::norm(k->t - predicted.t) < 0.25) f.pose = *k;
+    }
+  }
+  // Step 5: weighted Gauss-Newton on the reprojection errors of all views.
+  struct Obs2 {
+    int feature, camera;
+    cv::Point2d px;
+    double w;
+  };
+  std::vector<Obs2> all;
+  for (int i = 0; i < kFeatureCount; ++i)
+    for (const auto& o : m.obs[static_cast<std::size_t>(i)])
+      all.push_back({i, o.camera, o.px, o.correlation});
+  auto residuals = [&](const RigidTransform& pose, std::vector<double>& r,
+                       const std::vector<double>& robust) {
+    r.clear();
+    for (std::size_t j = 0; j < all.size(); ++j) {
+      const auto& o = all[j];
+      const auto p = cameras_[static_cast<std::size_t>(o.camera)].project(
+          pose.apply(model_.points_m[static_cast<std::size_t>(o.feature)]));
+      const double s = std::sqrt(o.w * robust[j]) / params_.pixel_sigma_px;
+      if (!p) {
+        r.push_back(1e3);
+        r.push_back(1e3);
+        continue;
+      }
+      r.push_back(s * (p->x - o.px.x));
+      r.push_back(s * (p->y - o.px.y));
+    }
+    const cv::Vec3d dt = (pose.t - predicted.t) * (1.0 / params_.prior_position_m);
+    const cv::Vec3d dw =
+        rotationVector(pose.R * predicted.R.t()) * (1.0 / (params_.prior_rotation_deg * kDegToRad));
+    for (int k = 0; k < 3; ++k) r.push_back(dt[k]);
+    for (int k = 0; k < 3; ++k) r.push_back(dw[k]);
+    if (hint_) {
+      const cv::Vec3d dh = (pose.t - *hint_) * (1.0 / params_.hint_sigma_m);
+      for (int k = 0; k < 3; ++k) r.push_back(dh[k]);
+    }
+  };
+  if (params_.refine_reprojection && all.size() >= 3) {
+    std::vector<double> robust(all.size(), 1.0), r0, r1;
+    RigidTransform pose = f.pose;
+    for (int it = 0; it < 6; ++it) {
+      residuals(pose, r0, robust);
+      const int n = static_cast<int>(r0.size());
+      Eigen::MatrixXd J(n, 6);
+      const double eps = 1e-5;
+      for (int k = 0; k < 6; ++k) {
+        RigidTransform q = pose;
+        if (k < 3) {
+          cv::Vec3d w(0, 0, 0);
+          w[k] = eps;
+          q.R = rodrigues(w) * pose.R;
+          // rotate about the head centre: t unchanged
+        } else {
+          q.t[k - 3] += eps;
+        }
+        residuals(q, r1, robust);
+        for (int j = 0; j < n; ++j)
+          J(j, k) = (r1[static_cast<std::size_t>(j)] - r0[static_cast<std::size_t>(j)]) / eps;
+      }
+      Eigen::VectorXd r = Eigen::Map<Eigen::VectorXd>(r0.data(), n);
+      Eigen::MatrixXd A = J.transpose() * J;
+      A.diagonal().array() += 1e-9 + 1e-6 * A.diagonal().maxCoeff();
+      const Eigen::VectorXd delta = A.ldlt().solve(-J.transpose() * r);
+      if (!delta.allFinite()) break;
+      pose.R = rodrigues({delta[0], delta[1], delta[2]}) * pose.R;
+      pose.t += cv::Vec3d(delta[3], delta[4], delta[5]);
+      // Huber weights from the new residuals (in pixels).
+      for (std::size_t j = 0; j < all.size(); ++j) {
+        const auto& o = all[j];
+        const auto p = cameras_[static_cast<std::size_t>(o.camera)].project(
+            pose.apply(model_.points_m[static_cast<std::size_t>(o.feature)]));
+        const double e = p ? cv::norm(*p - o.px) : 1e3;
+        const double k = 2.0 * params_.pixel_sigma_px;
+        robust[j] = e <= k ? 1.0 : k / e;
+      }
+      if (delta.norm() < 1e-7) break;
+    }
+    f.pose = pose;
+  }
+  // Orthonormalise (numerical drift over many frames).
+  {
+    cv::Vec3d w = rotationVector(f.pose.R);
+    f.pose.R = rodrigues(w);
+  }
+  // Feature reliabilities: the product of the two best correlations (one view: its
+  // correlation counts twice), zero when the fitted model misses the measurement.
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const auto& obs = m.obs[static_cast<std::size_t>(i)];
+    if (obs.empty()) continue;
+    std::vector<double> corr;
+    double err2 = 0;
+    for (const auto& o : obs) {
+      corr.push_back(o.correlation);
+      const auto p = cameras_[static_cast<std::size_t>(o.camera)].project(
+          f.pose.apply(model_.points_m[static_cast<std::size_t>(i)]));
+      const double e = p ? cv::norm(*p - o.px) : 1e3;
+      err2 += e * e;
+    }
+    std::sort(corr.rbegin(), corr.rend());
+    double r = corr.size() >= 2 ? corr[0] * corr[1] : corr[0] * corr[0];
+    if (std::sqrt(err2 / static_cast<double>(obs.size())) > 3.0 * params_.pixel_sigma_px) r = 0;
+    f.feature_reliability[static_cast<std::size_t>(i)] = r;
+    f.reliability += r / kFeatureCount;
+  }
+  return f;
+}
+
+std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
+  struct Found {
+    int camera;
+    cv::Point2d px;
+    double corr;
+  };
+  std::vector<Found> found;
+  const cv::Vec3d centroid_m = model_.featureCentroid();
+  const cv::Vec3d around = hint_ ? *hint_ + pose_.R * centroid_m : pose_.apply(centroid_m);
+  const double s = model_.params.face_template_scale;
+  for (std::size_t c = 0; c < cameras_.size(); ++c) {
+    const cv::Mat& F = model_.face_templates[c];
+    if (F.empty()) continue;
+    const cv::Mat& gray = gray_[c];
+    cv::Rect region(0, 0, gray.cols, gray.rows);
+    if (const auto p = cameras_[c].project(around); p && insideImage(cameras_[c], *p, 0)) {
+      const int r = static_cast<int>(params_.recovery_radius_px) + static_cast<int>(F.cols / s);
+      region = cv::Rect(static_cast<int>(p->x) - r, static_cast<int>(p->y) - r, 2 * r, 2 * r) &
+               cv::Rect(0, 0, gray.cols, gray.rows);
+    }
+    cv::Mat low, lowf, res;
+    cv::resize(gray(region), low, cv::Size(), s, s, cv::INTER_AREA);
+    if (low.cols < F.cols + 2 || low.rows < F.rows + 2) continue;
+    low.convertTo(lowf, CV_32F);
+    cv::matchTemplate(lowf, F, res, cv::TM_CCOEFF_NORMED);
+    cv::patchNaNs(res, -1.0);
+    double max_v = 0;
+    cv::Point loc;
+    cv::minMaxLoc(res, nullptr, &max_v, nullptr, &loc);
+    if (max_v < params_.min_face_correlation) continue;
+    const cv::Point2d centre((loc.x + F.cols / 2.0) / s + region.x,
+                             (loc.y + F.rows / 2.0) / s + region.y);
+    found.push_back({static_cast<int>(c), centre, max_v});
+  }
+  if (found.size() < 2 && !hint_) return std::nullopt;
+  // The best-agreeing pair of face centres.
+  cv::Vec3d face(0, 0, 0);
+  bool have_face = false;
+  double best_rms = params_.max_face_reprojection_px;
+  for (std::size_t a = 0; a < found.size(); ++a)
+    for (std::size_t b = a + 1; b < found.size(); ++b) {
+      const std::vector<CameraModel> cams{cameras_[static_cast<std::size_t>(found[a].camera)],
+                                          cameras_[static_cast<std::size_t>(found[b].camera)]};
+      const std::vector<cv::Point2d> px{found[a].px, found[b].px};
+      const auto X = triangulate(cams, px);
+      if (!X) continue;
+      const double rms = reprojectionRms(cams, px, *X);
+      if (rms <= best_rms) {
+        best_rms = rms;
+        face = *X;
+        have_face = true;
+      }
+    }
+  if (!have_face && !hint_) return std::nullopt;
+  // Orientation hypotheses: the last one, turned about the vertical in 30 degree steps.
+  std::optional<Fit> best;
+  for (int k : {0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6}) {
+    RigidTransform pose;
+    pose.R = rodrigues({0, 0, k * 30.0 * kDegToRad}) * pose_.R;
+    pose.t = have_face ? face - pose.R * centroid_m : *hint_;
+    const Measurement m = measure(pose, 2 * params_.search_radius_px);
+    int features = 0;
+    for (const auto& o : m.obs) features += !o.empty();
+    if (features < params_.min_recovery_features) continue;
+    const Fit f = fit(m, pose);
+    if (!best || f.reliability > best->reliability) best = f;
+  }
+  if (!best || best->reliability < params_.reliability_threshold) return std::nullopt;
+  return best;
+}
+
+void HeadPoseTracker::refreshTemplates(const RigidTransform& pose) {
+  for (std::size_t c = 0; c < cameras_.size(); ++c) {
+    bool has_any = false;
+    for (const auto& t : model_.templates[c]) has_any = has_any || !t.empty();
+    // A camera without templates gets them whole; the others follow slowly.
+    const double alpha = has_any ? params_.template_refresh_alpha : 1.0;
+    if (alpha <= 0) continue;
+    updateTemplates(model_, c, cameras_[c], gray_[c], pose, alpha, params_.max_feature_angle_deg);
+  }
+}
+
+HeadPoseResult HeadPoseTracker::makeResult(const Fit& f, HeadPoseStatus status) const {
+  HeadPoseResult r;
+  r.status = status;
+  r.reliable = status == HeadPoseStatus::kTracking;
+  r.reliability = f.reliability;
+  r.pose = f.pose;
+  r.position_m = f.pose.t;
+  r.forward = cv::Vec3d(f.pose.R(0, 1), f.pose.R(1, 1), f.pose.R(2, 1));
+  yawPitchDeg(f.pose, r.yaw_deg, r.pitch_deg);
+  r.feature_reliability = f.feature_reliability;
+  r.stereo_features = f.stereo;
+  r.observations = f.observations;
+  for (const auto& cam : cameras_) {
+    r.face_angle_deg.push_back(faceCameraAngleDeg(f.pose, cam));
+    r.projected_px.push_back(projectModel(model_, f.pose, cam));
+  }
+  return r;
+}
+
+HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
+  HeadPoseResult bad;
+  bad.status = HeadPoseStatus::kBadInput;
+  if (frames.size() != cameras_.size()) {
+    bad.error = fmt::format("{} frames for {} cameras", frames.size(), cameras_.size());
+    return bad;
+  }
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    const cv::Mat& f = frames[c];
+    if (f.empty() || (f.type() != CV_8UC3 && f.type() != CV_8UC1)) {
+      bad.error = fmt::format("frame of camera {} is empty or not 8-bit BGR/grey", cameras_[c].id);
+      return bad;
+    }
+    if (f.size() != cameras_[c].image_size) {
+      bad.error =
+          fmt::format("frame of camera {} is {}x{}, calibrated for {}x{}", cameras_[c].id, f.cols,
+                      f.rows, cameras_[c].image_size.width, cameras_[c].image_size.height);
+      return bad;
+    }
+  }
+  if (!has_model_) {
+    HeadPoseResult r;
+    r.status = HeadPoseStatus::kNoModel;
+    return r;
+  }
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    if (frames[c].type() == CV_8UC1)
+      frames[c].copyTo(gray_[c]);
+    else
+      cv::cvtColor(frames[c], gray_[c], cv::COLOR_BGR2GRAY);
+  }
+  Fit last;
+  last.pose = pose_;
+  if (!lost_) {
+    RigidTransform predicted = pose_;
+    predicted.t += velocity_;
+    const Fit f = fit(measure(predicted, params_.search_radius_px), predicted);
+    if (f.reliability >= params_.reliability_threshold) {
+      velocity_ = 0.6 * (f.pose.t - pose_.t) + 0.4 * velocity_;
+      pose_ = f.pose;
+      hint_.reset();
+      if (f.reliability >= params_.refresh_min_reliability) refreshTemplates(pose_);
+      return makeResult(f, HeadPoseStatus::kTracking);
+    }
+    last = f;
+    last.pose = pose_;  // the last reliable pose stays the reference for recovery
+    lost_ = true;
+    velocity_ = {0, 0, 0};
+  }
+  if (auto r = recover()) {
+    lost_ = false;
+    ++recoveries_;
+    pose_ = r->pose;
+    hint_.reset();
+    HeadPoseResult out = makeResult(*r, HeadPoseStatus::kTracking);
+    out.recovered = true;
+    return out;
+  }
+  hint_.reset();
+  HeadPoseResult out = makeResult(last, HeadPoseStatus::kLost);
+  out.reliability = last.reliability;
+  return out;
+}
+
+}  // namespace roomcast::headpose

@@ -1,0 +1,97 @@
+// Automatic acquisition on the synthetic classroom. Stereo (two views with a detected face)
+// never happens there: the frontal Haar cascade fires only within ~20 deg of a camera, and
+// the classroom's cameras are 60-120 deg apart, so failures must say why; the monocular path
+// (one frontal view + the colour trackers' head centre) acquires near the ground truth.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "roomcast/common/face_detector.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/headpose/acquisition.hpp"
+
+using namespace roomcast;
+using namespace roomcast::headpose;
+
+TEST(Acquisition, AutomaticOnTheSyntheticClassroom) {
+  const RoomConfig room =
+      loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  UprightFaceDetector detector;
+  for (std::uint64_t seed : {1}) {
+    SyntheticScene scene(room, seed);
+    const int a = scene.cameraIndex("cam2"), b = scene.cameraIndex("cam3");
+    const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
+    int tried = 0, ok = 0;
+    for (std::int64_t f = 0; f < scene.frameCount(); f += 60) {
+      std::vector<cv::Mat> frames(2);
+      scene.render(f, a, frames[0]);
+      scene.render(f, b, frames[1]);
+      const SceneTruth t = scene.truth(f);
+      ++tried;
+      const Acquisition acq = acquireAutomatic(cams, frames, detector);
+      if (!acq.ok) {
+        EXPECT_FALSE(acq.error.empty());
+        std::printf("seed %lu frame %ld: %s (angles %.0f %.0f)\n", seed, f, acq.error.c_str(),
+                    t.cameras[a].face_angle_deg, t.cameras[b].face_angle_deg);
+        continue;
+      }
+      ++ok;
+      EXPECT_LT(cv::norm(acq.pose.t - t.head_centre_m), 0.05);
+      const cv::Vec3d forward(acq.pose.R(0, 1), acq.pose.R(1, 1), acq.pose.R(2, 1));
+      const double ang =
+          std::acos(std::clamp(forward.dot(t.facing), -1.0, 1.0)) * 180 / 3.14159265358979;
+      std::printf("seed %lu frame %ld: ok rms %.2f px, position %.3f m, forward %.1f deg\n", seed,
+                  f, acq.reprojection_rms_px, cv::norm(acq.pose.t - t.head_centre_m), ang);
+    }
+    std::printf("seed %lu: %d of %d\n", seed, ok, tried);
+  }
+}
+
+// One frontal view plus a head centre (in the product: the colour trackers' ellipses,
+// triangulated; here the ground-truth ellipse centres of two cameras).
+TEST(Acquisition, MonocularFromOneFrontalViewAndAHeadCentre) {
+  const RoomConfig room =
+      loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  SyntheticScene scene(room, 4);
+  const int a = scene.cameraIndex("cam2"), b = scene.cameraIndex("cam3");
+  const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
+  UprightFaceDetector detector;
+  int ok = 0, tried = 0;
+  for (std::int64_t f = 190; f < 330; f += 10) {
+    const SceneTruth t = scene.truth(f);
+    const std::vector<cv::Point2d> centres{{t.cameras[a].x_px, t.cameras[a].y_px},
+                                           {t.cameras[b].x_px, t.cameras[b].y_px}};
+    const auto head = triangulate(cams, centres);
+    ASSERT_TRUE(head);
+    std::vector<cv::Mat> frames(2);
+    scene.render(f, a, frames[0]);
+    scene.render(f, b, frames[1]);
+    ++tried;
+    const Acquisition acq = acquireAutomatic(cams, frames, detector, {}, *head);
+    if (!acq.ok) continue;
+    ++ok;
+    EXPECT_EQ(acq.views, 1);
+    const cv::Vec3d forward(acq.pose.R(0, 1), acq.pose.R(1, 1), acq.pose.R(2, 1));
+    const double ang =
+        std::acos(std::clamp(forward.dot(t.facing), -1.0, 1.0)) * 180 / 3.14159265358979;
+    std::printf("frame %ld: position %.3f m, forward %.1f deg\n", f,
+                cv::norm(acq.pose.t - t.head_centre_m), ang);
+    EXPECT_LT(cv::norm(acq.pose.t - t.head_centre_m), 0.05);
+    EXPECT_LT(ang, 20.0);
+  }
+  std::printf("monocular acquisition: %d of %d frames\n", ok, tried);
+  EXPECT_GE(ok, tried / 3);
+  // Bad input: NaN head centre, a head centre far from the face.
+  std::vector<cv::Mat> frames(2);
+  scene.render(200, a, frames[0]);
+  scene.render(200, b, frames[1]);
+  FeaturePixels px = {};
+  const SceneTruth t = scene.truth(200);
+  std::copy(t.cameras[a].face_points_px.begin(), t.cameras[a].face_points_px.end(), px.begin());
+  EXPECT_FALSE(acquireMonocular(cams, frames, 0, px, {std::nan(""), 0, 0}).ok);
+  EXPECT_FALSE(acquireMonocular(cams, frames, 0, px, t.head_centre_m + cv::Vec3d(0, 0, 0.5)).ok);
+  EXPECT_TRUE(acquireMonocular(cams, frames, 0, px, t.head_centre_m).ok);
+}

@@ -1,0 +1,172 @@
+// Head-pose tracking on the synthetic classroom: manual acquisition from the ground-truth
+// image points, then tracking with feature templates; bad input; loss and recovery.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/headpose/acquisition.hpp"
+#include "roomcast/headpose/head_tracker.hpp"
+
+using namespace roomcast;
+using namespace roomcast::headpose;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Pair {
+  RoomConfig room = loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  SyntheticScene scene{room, 3};
+  std::vector<int> idx{scene.cameraIndex("cam2"), scene.cameraIndex("cam3")};
+  std::vector<CameraModel> cams{scene.cameras()[static_cast<std::size_t>(idx[0])],
+                                scene.cameras()[static_cast<std::size_t>(idx[1])]};
+
+  std::vector<cv::Mat> frames(std::int64_t f) const {
+    std::vector<cv::Mat> out(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) scene.render(f, idx[k], out[k]);
+    return out;
+  }
+  // The first frame from `from` where both cameras see the face.
+  std::int64_t bothSee(std::int64_t from) const {
+    for (std::int64_t f = from; f < scene.frameCount(); ++f) {
+      const SceneTruth t = scene.truth(f);
+      if (t.cameras[static_cast<std::size_t>(idx[0])].face_visible &&
+          t.cameras[static_cast<std::size_t>(idx[1])].face_visible)
+        return f;
+    }
+    return -1;
+  }
+  Acquisition acquire(std::int64_t f) const {
+    const SceneTruth t = scene.truth(f);
+    std::vector<std::vector<cv::Point2d>> pts;
+    for (int i : idx) pts.push_back(t.cameras[static_cast<std::size_t>(i)].face_points_px);
+    return acquireFromPoints(cams, frames(f), pts);
+  }
+};
+
+double angleDeg(const cv::Vec3d& a, const cv::Vec3d& b) {
+  return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? -1 : v[v.size() / 2];
+}
+
+}  // namespace
+
+TEST(HeadFrame, ForwardFollowsTheSyntheticFace) {
+  Pair p;
+  const SceneTruth t = p.scene.truth(100);
+  FeaturePoints pts, model;
+  std::copy(t.face_points_m.begin(), t.face_points_m.end(), pts.begin());
+  const auto pose = headFrameFromPoints(pts, {}, model);
+  ASSERT_TRUE(pose);
+  const cv::Vec3d forward(pose->R(0, 1), pose->R(1, 1), pose->R(2, 1));
+  EXPECT_LT(angleDeg(forward, t.facing), 4.0);
+  EXPECT_LT(cv::norm(pose->t - t.head_centre_m), 0.02);
+  // Degenerate: all points the same.
+  FeaturePoints same;
+  same.fill(cv::Vec3d(1, 1, 1));
+  EXPECT_FALSE(headFrameFromPoints(same, {}, model));
+  pts[3][0] = std::nan("");
+  EXPECT_FALSE(headFrameFromPoints(pts, {}, model));
+}
+
+TEST(HeadTracker, TracksTheSyntheticHeadAfterManualAcquisition) {
+  Pair p;
+  const std::int64_t f0 = p.bothSee(0);
+  ASSERT_GE(f0, 0);
+  const Acquisition acq = p.acquire(f0);
+  ASSERT_TRUE(acq.ok) << acq.error;
+  EXPECT_LT(acq.reprojection_rms_px, 0.5);
+  HeadPoseTracker tracker(p.cams);
+  tracker.setModel(acq.model, acq.pose);
+  std::vector<double> ang, pos;
+  int reliable = 0, both = 0;
+  for (std::int64_t f = f0 + 1; f < f0 + 120; ++f) {
+    const HeadPoseResult r = tracker.track(p.frames(f));
+    ASSERT_NE(r.status, HeadPoseStatus::kBadInput) << r.error;
+    const SceneTruth t = p.scene.truth(f);
+    const bool see = t.cameras[static_cast<std::size_t>(p.idx[0])].face_visible &&
+                     t.cameras[static_cast<std::size_t>(p.idx[1])].face_visible;
+    both += see;
+    if (!r.reliable) continue;
+    reliable += see;
+    ang.push_back(angleDeg(r.forward, t.facing));
+    pos.push_back(cv::norm(r.position_m - t.head_centre_m));
+    ASSERT_EQ(r.face_angle_deg.size(), 2u);
+  }
+  std::printf("both see %d, reliable there %d, median angle %.2f deg, position %.3f m\n", both,
+              reliable, median(ang), median(pos));
+  EXPECT_GE(reliable, 0.9 * both);
+  EXPECT_LT(median(ang), 5.0);
+  EXPECT_LT(median(pos), 0.02);
+}
+
+TEST(HeadTracker, BadInputIsAResultAndLeavesTheStateAlone) {
+  Pair p;
+  HeadPoseTracker tracker(p.cams);
+  auto frames = p.frames(0);
+  EXPECT_EQ(tracker.track(frames).status, HeadPoseStatus::kNoModel);
+  EXPECT_EQ(tracker.track({frames[0]}).status, HeadPoseStatus::kBadInput);
+  auto empty = frames;
+  empty[1] = cv::Mat();
+  const HeadPoseResult r = tracker.track(empty);
+  EXPECT_EQ(r.status, HeadPoseStatus::kBadInput);
+  EXPECT_NE(r.error.find("cam3"), std::string::npos) << r.error;
+  auto small = frames;
+  small[0] = cv::Mat(120, 160, CV_8UC3, cv::Scalar::all(0));
+  EXPECT_NE(tracker.track(small).error.find("160x120"), std::string::npos);
+  auto wrong = frames;
+  wrong[0] = cv::Mat(frames[0].size(), CV_32FC1, cv::Scalar::all(0));
+  EXPECT_EQ(tracker.track(wrong).status, HeadPoseStatus::kBadInput);
+  EXPECT_FALSE(tracker.hintPosition({std::nan(""), 0, 0}));
+}
+
+TEST(HeadTracker, LosesTheFaceOnBlankFramesAndRecovers) {
+  Pair p;
+  const std::int64_t f0 = p.bothSee(0);
+  ASSERT_GE(f0, 0);
+  const Acquisition acq = p.acquire(f0);
+  ASSERT_TRUE(acq.ok) << acq.error;
+  HeadPoseTracker tracker(p.cams);
+  tracker.setModel(acq.model, acq.pose);
+  for (std::int64_t f = f0 + 1; f < f0 + 10; ++f) tracker.track(p.frames(f));
+  std::vector<cv::Mat> blank(2, cv::Mat(p.cams[0].image_size, CV_8UC3, cv::Scalar(90, 110, 120)));
+  for (int k = 0; k < 5; ++k) {
+    const HeadPoseResult r = tracker.track(blank);
+    EXPECT_EQ(r.status, HeadPoseStatus::kLost);
+    EXPECT_FALSE(r.reliable);
+  }
+  EXPECT_TRUE(tracker.lost());
+  bool resumed = false;
+  for (std::int64_t f = f0 + 15; f < f0 + 30 && !resumed; ++f)
+    resumed = tracker.track(p.frames(f)).recovered;
+  EXPECT_TRUE(resumed);
+  EXPECT_GE(tracker.recoveries(), 1);
+}
+
+TEST(Acquisition, ManualModeRejectsBadPoints) {
+  Pair p;
+  const std::int64_t f0 = p.bothSee(0);
+  const SceneTruth t = p.scene.truth(f0);
+  std::vector<std::vector<cv::Point2d>> pts;
+  for (int i : p.idx) pts.push_back(t.cameras[static_cast<std::size_t>(i)].face_points_px);
+  // One view only.
+  auto one = pts;
+  one[1].clear();
+  EXPECT_FALSE(acquireFromPoints(p.cams, p.frames(f0), one).ok);
+  // Views that disagree (a feature moved by 20 px in one view).
+  auto off = pts;
+  off[1][2].x += 20;
+  const Acquisition bad = acquireFromPoints(p.cams, p.frames(f0), off);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.error.find("right_eye_inner"), std::string::npos) << bad.error;
+  // Empty frames.
+  EXPECT_FALSE(acquireFromPoints(p.cams, {cv::Mat(), cv::Mat()}, pts).ok);
+}
