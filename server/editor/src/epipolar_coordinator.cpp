@@ -279,6 +279,9 @@ std::vector<v1::ReinitHint> EpipolarCoordinator::update(
     if (next != next_hint_us_.end() && now_us < next->second) continue;
     auto hint = hintFor(o.camera_id, moment);
     if (!hint) continue;
+    // A camera sure of a look-alike needs most of its samples moved: with a few, both places
+    // score alike (a look-alike's face vs the target's turned head) and E[S] falls between.
+    if (!helpless) hint->set_fraction(static_cast<float>(params_.disagreement_fraction));
     if (next == next_hint_us_.end() || now_us - next->second >= period_us)
       next_hint_us_[o.camera_id] = now_us + period_us;
     else

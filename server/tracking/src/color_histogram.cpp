@@ -140,6 +140,7 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   for (std::uint16_t u : ring_touched_) ring_[u] = 0.f;
   touched_.clear();
   ring_touched_.clear();
+  sqrt_ready_ = ring_sqrt_ready_ = false;
   total_ = ring_total_ = 0.0;
   if (++generation_ == 0) {  // wrapped: forget every old stamp
     std::fill(stamp_.begin(), stamp_.end(), 0u);
@@ -151,10 +152,17 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   const double outer = ring ? ring_scale : 1.0;
 
   const double area = std::numbers::pi * e.hx * e.hy;
-  int stride = 1;
-  if (max_pixels_ > 0 && area > max_pixels_)
-    stride = std::max(1, static_cast<int>(std::sqrt(area / max_pixels_)));
-  const int ring_stride = 2 * stride;  // the ring only needs a rough histogram
+  // A grid of sx x sy pixels with sx * sy >= area / max_pixels: between square strides the
+  // columns are thinned first (an ellipse of 1.7x the budget read every other column, not
+  // every pixel, which was most of the tracker's time on 12x18 px heads).
+  int sx = 1, sy = 1;
+  if (max_pixels_ > 0 && area > max_pixels_) {
+    const double want = area / max_pixels_;
+    sy = std::max(1, static_cast<int>(std::sqrt(want)));
+    sx = std::max(sy, static_cast<int>(std::ceil(want / sy - 1e-9)));
+  }
+  const int stride = sy;
+  const int ring_stride = 2 * sx;  // the ring only needs a rough histogram
   const float inv_hx2 = static_cast<float>(1.0 / (e.hx * e.hx));
   const double inv_hy2 = 1.0 / (e.hy * e.hy);
   const float cx = static_cast<float>(e.x);
@@ -187,9 +195,9 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
       inner_half = e.hx * std::sqrt(1.0 - ry);
       int i = static_cast<int>(std::ceil(e.x - inner_half));
       const int i_end = std::min(bins.cols - 1, static_cast<int>(std::floor(e.x + inner_half)));
-      if (i < 0) i += ((-i + stride - 1) / stride) * stride;
+      if (i < 0) i += ((-i + sx - 1) / sx) * sx;
       const float row_weight = static_cast<float>(1.0 - ry);
-      for (; i <= i_end; i += stride) {
+      for (; i <= i_end; i += sx) {
         const float dx = static_cast<float>(i) - cx;
         const float w = row_weight - dx * dx * inv_hx2;
         if (w <= 0.f) continue;
@@ -214,21 +222,33 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   ring_total_ = ring_total;
   if (total_ <= 0.0) return 0.0;
   // The kernel's mass over the whole ellipse is pi hx hy / 2 (per sampled pixel: / stride^2).
-  const double full_mass = area / 2.0 / (stride * stride);
+  const double full_mass = area / 2.0 / (sx * sy);
   return std::min(1.0, total_ / full_mass);
 }
 
 double EllipseHistogram::ringBhattacharyya(const std::vector<float>& sqrt_q) const {
   if (ring_total_ <= 0.0 || sqrt_q.size() != ring_.size()) return 0.0;
+  if (!ring_sqrt_ready_) {
+    sqrt_ring_.resize(ring_touched_.size());
+    for (std::size_t i = 0; i < ring_touched_.size(); ++i)
+      sqrt_ring_[i] = std::sqrt(ring_[ring_touched_[i]]);
+    ring_sqrt_ready_ = true;
+  }
   float s = 0.f;
-  for (std::uint16_t u : ring_touched_) s += std::sqrt(ring_[u]) * sqrt_q[u];
+  for (std::size_t i = 0; i < ring_touched_.size(); ++i)
+    s += sqrt_ring_[i] * sqrt_q[ring_touched_[i]];
   return std::min(1.0, static_cast<double>(s) / std::sqrt(ring_total_));
 }
 
 double EllipseHistogram::bhattacharyya(const std::vector<float>& sqrt_q) const {
   if (total_ <= 0.0 || sqrt_q.size() != hist_.size()) return 0.0;
+  if (!sqrt_ready_) {
+    sqrt_hist_.resize(touched_.size());
+    for (std::size_t i = 0; i < touched_.size(); ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
+    sqrt_ready_ = true;
+  }
   float s = 0.f;
-  for (std::uint16_t u : touched_) s += std::sqrt(hist_[u]) * sqrt_q[u];
+  for (std::size_t i = 0; i < touched_.size(); ++i) s += sqrt_hist_[i] * sqrt_q[touched_[i]];
   return std::min(1.0, static_cast<double>(s) / std::sqrt(total_));
 }
 

@@ -104,6 +104,7 @@ class ParticleFilter final : public Tracker {
     status_ = TrackStatus::Searching;
     smoothed_.clear();
     have_good_ = false;
+    proposal_ready_ = false;
     resetBackground();
   }
 
@@ -182,7 +183,6 @@ class ParticleFilter final : public Tracker {
     result.frame_ok = true;
     const int n = params_.num_particles;
     std::fill(fresh_.begin(), fresh_.end(), 0);
-    proposal_ready_ = false;
     if (pending_init_ != Init::None) {
       if (pending_init_ == Init::WholeImage) buildProposal(*bgr);
       initialise();
@@ -192,7 +192,10 @@ class ParticleFilter final : public Tracker {
                                                              : params_.search_fraction;
       if (search > 0) {
         const int k = static_cast<int>(std::lround(search * n));
-        if (k > 0) buildProposal(*bgr);
+        // While tracking, the few look-elsewhere samples reuse the map for a few frames.
+        if (k > 0 && (status_ != TrackStatus::Tracking || !proposal_ready_ ||
+                      frame_index_ % kProposalEveryTracking == 0))
+          buildProposal(*bgr);
         for (int i : pickDistinct(k)) {
           drawSearch(particles_[i]);
           fresh_[i] = 1;
@@ -532,6 +535,7 @@ class ParticleFilter final : public Tracker {
   // tile a sample's (ring) box touches is marked, and each run of marked tiles in a tile
   // row is converted once. Cost follows the area the samples cover, not the frame size.
   static constexpr int kTile = 16;
+  static constexpr int kProposalEveryTracking = 3;  // frames
   void computeBins(const cv::Mat& bgr) {
     bins_.create(bgr.size(), CV_16UC1);
     const int tw = (size_.width + kTile - 1) / kTile, th = (size_.height + kTile - 1) / kTile;

@@ -218,3 +218,18 @@ TEST(EpipolarCoordinator, TrackingCameraThatDisagreesWithTheOthersIsHinted) {
                       observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)})
           .empty());
 }
+
+// The disagreement hint moves most of the samples (a look-alike and the target may score
+// alike), a lost camera's hint the configured fraction.
+TEST(EpipolarCoordinator, DisagreementHintMovesMostSamples) {
+  const auto cams = classroomCameras();
+  EpipolarCoordinator coord(EpipolarParams{}, cams);
+  auto wrong = observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0);
+  wrong.x_px -= 120;
+  const auto hints =
+      coord.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                       wrong,
+                       observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
+  ASSERT_EQ(hints.size(), 1u);
+  EXPECT_FLOAT_EQ(hints[0].fraction(), 0.7f);
+}

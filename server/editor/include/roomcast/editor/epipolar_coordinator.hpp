@@ -35,6 +35,7 @@ struct EpipolarParams {
   // or more tracking cameras), is hinted too: it most likely settled on a look-alike while the person was hidden from
   // it (the classroom's pillar and second person). 0 = only searching/lost cameras.
   double disagreement_sigmas = 5.0;
+  double disagreement_fraction = 0.7;  // ... with this fraction of its samples on the hint
 };
 
 // One camera's tracker estimate at one moment.

@@ -94,6 +94,11 @@ class EllipseHistogram {
   std::vector<float> hist_, ring_;
   std::vector<std::uint32_t> stamp_, ring_stamp_;
   std::vector<std::uint16_t> touched_, ring_touched_;
+  // sqrt of the touched bins, filled by the first bhattacharyya() after compute(), so that
+  // comparing one histogram with several models takes one square root per bin, not one per
+  // bin and model.
+  mutable std::vector<float> sqrt_hist_, sqrt_ring_;
+  mutable bool sqrt_ready_ = false, ring_sqrt_ready_ = false;
   std::uint32_t generation_ = 0;
   double total_ = 0.0, ring_total_ = 0.0;
   int max_pixels_ = 0;
