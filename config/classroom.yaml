@@ -43,6 +43,7 @@ director:
   switch_hold_s: 0.4            # ... for this long
   wide_camera: cam1             # on air when nobody tracks
   lost_grace_s: 0.5
+  face_angle_weight: 0.0        # with a head pose: score rho + w cos(face-camera angle); 0 = rho only
 
 tracker:
   num_particles: 200

@@ -84,6 +84,7 @@ void readDirector(const YamlSection& s, DirectorSection& d) {
   d.switch_hold_s = s.getDouble("switch_hold_s", d.switch_hold_s, 0, 60);
   d.wide_camera = s.getString("wide_camera", d.wide_camera);
   d.lost_grace_s = s.getDouble("lost_grace_s", d.lost_grace_s, 0, 60);
+  d.face_angle_weight = s.getDouble("face_angle_weight", d.face_angle_weight, 0, 10);
   s.finish();
 }
 

@@ -1,6 +1,7 @@
 #include "roomcast/editor/director.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include <fmt/format.h>
@@ -52,6 +53,10 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     t.online = v.online;
     t.tracking = v.online && v.tracking;
     t.rho = std::clamp(v.rho_front, 0.0, 1.0);
+    t.score = t.rho;
+    if (const auto a = face_angle_deg_.find(v.camera_id);
+        params_.face_angle_weight > 0 && a != face_angle_deg_.end() && std::isfinite(a->second))
+      t.score += params_.face_angle_weight * std::cos(a->second * 3.14159265358979323846 / 180.0);
     if (t.tracking) t.last_tracking_us = now_us;
   }
 
@@ -62,8 +67,8 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     for (const auto& id : ids_) {
       const Track& t = tracks_.at(id);
       if (!t.tracking || (exclude_on_air && id == on_air_)) continue;
-      if (t.rho > best_rho) {
-        best_rho = t.rho;
+      if (t.score > best_rho) {
+        best_rho = t.score;
         best = id;
       }
     }
@@ -96,7 +101,7 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   for (const auto& id : ids_) {
     Track& t = tracks_.at(id);
     const bool beating =
-        id != on_air_ && t.tracking && (!usable || t.rho > on.rho + params_.switch_margin);
+        id != on_air_ && t.tracking && (!usable || t.score > on.score + params_.switch_margin);
     if (!beating)
       t.beating_since_us.reset();
     else if (!t.beating_since_us)
@@ -120,7 +125,7 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   for (const auto& id : ids_) {
     const Track& t = tracks_.at(id);
     if (!t.beating_since_us || now_us - *t.beating_since_us < hold_us) continue;
-    if (best.empty() || t.rho > tracks_.at(best).rho) best = id;
+    if (best.empty() || t.score > tracks_.at(best).score) best = id;
   }
   if (!best.empty()) {
     const Track& t = tracks_.at(best);

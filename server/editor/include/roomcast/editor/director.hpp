@@ -6,7 +6,9 @@
 // on-air camera by `switch_margin` continuously for `switch_hold_s` (hysteresis), no shot
 // is shorter than `min_shot_s`, the on-air camera may lose the target for `lost_grace_s`
 // before it stops counting as tracking, and a configured wide camera is on air when nobody
-// tracks. Every cut is kept with its reason.
+// tracks. Every cut is kept with its reason. With a head pose (server/headpose) and
+// `face_angle_weight` > 0, a tracking camera scores rho + weight * cos(face angle), so the
+// camera the face looks at wins (setFaceAngles); without one, rho alone.
 //
 // Pure computation on a timeline given by the caller (editor-time microseconds, usually
 // the newest capture time), so scripted report sequences test it exactly. Lifecycle:
@@ -26,7 +28,8 @@ struct DirectorParams {
   double switch_margin = 0.03;
   double switch_hold_s = 0.4;
   double lost_grace_s = 0.5;
-  std::string wide_camera;  // empty: the first camera
+  std::string wide_camera;         // empty: the first camera
+  double face_angle_weight = 0.0;  // weight of cos(face angle) in the score; 0 = rho only
 };
 
 // What the director knows of one camera at one moment.
@@ -54,6 +57,12 @@ class Director {
   // offline). Returns the cut made at this moment, if any.
   std::optional<Cut> update(std::int64_t now_us, const std::vector<CameraView>& views);
 
+  // Angle (deg) between the face's forward direction and each camera, from the newest
+  // reliable head pose; used by the following update() calls. Empty: no pose (rho only).
+  void setFaceAngles(std::map<std::string, double> angle_deg) {
+    face_angle_deg_ = std::move(angle_deg);
+  }
+
   const std::string& onAir() const { return on_air_; }
   std::int64_t shotStartUs() const { return shot_start_us_; }
   const std::vector<Cut>& cuts() const { return cuts_; }
@@ -67,6 +76,7 @@ class Director {
     bool online = false;
     bool tracking = false;
     double rho = 0;
+    double score = 0;  // rho, plus the frontal term when a head pose is known
     std::optional<std::int64_t> last_tracking_us;
     std::optional<std::int64_t> beating_since_us;  // continuously beating the on-air camera
   };
@@ -81,6 +91,7 @@ class Director {
   std::int64_t shot_start_us_ = 0;
   std::optional<std::int64_t> nobody_since_us_;  // no camera tracking since
   std::vector<Cut> cuts_;
+  std::map<std::string, double> face_angle_deg_;
 };
 
 }  // namespace roomcast::editor
