@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_registry.hpp"
+#include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -73,12 +74,15 @@ std::vector<roomcast::tracking::TargetModel> enrol(
   return models;
 }
 
-// The editor's side, just enough for a worker: config at hello, clock pongs, report timing.
+// The editor's side, just enough for a worker: the room-secret handshake (as the real editor
+// runs it: the worker must prove the key before its hello), config at hello, clock pongs,
+// report timing.
 class FakeEditor {
  public:
-  FakeEditor(v1::WorkerConfig config, bool full_frames)
+  FakeEditor(v1::WorkerConfig config, bool full_frames, std::string secret)
       : config_(std::move(config)),
         full_frames_(full_frames),
+        secret_(std::move(secret)),
         work_(asio::make_work_guard(io_)),
         acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)) {
     accept();
@@ -96,6 +100,7 @@ class FakeEditor {
 
   roomcast::worker::LatencyStats received_latency;
   std::atomic<std::uint64_t> reports{0}, thumbnails{0}, full{0}, bytes{0}, statuses{0};
+  std::atomic<bool> authenticated{false};
 
  private:
   void accept() {
@@ -117,7 +122,28 @@ class FakeEditor {
       pong.mutable_clock_pong()->set_t1_us(now);
       pong.mutable_clock_pong()->set_t2_us(roomcast::wallTimeUs());
       conn_->send(pong);
+    } else if (e.has_auth_response()) {
+      const auto& a = e.auth_response();
+      if (a.mac().empty()) {
+        counter_ = a.counter_nonce();
+        nonce_ = roomcast::randomBytes(roomcast::kAuthNonceBytes);
+        v1::Envelope ch;
+        ch.mutable_auth_challenge()->set_nonce(nonce_);
+        ch.mutable_auth_challenge()->set_mac(
+            roomcast::editorAuthMac(secret_, a.identity(), counter_, nonce_));
+        conn_->send(ch);
+      } else if (roomcast::constantTimeEqual(
+                     a.mac(), roomcast::clientAuthMac(secret_, "worker", a.identity(), nonce_,
+                                                      counter_))) {
+        authenticated = true;
+      } else {
+        conn_->close("wrong proof");
+      }
     } else if (e.has_worker_hello()) {
+      if (!secret_.empty() && !authenticated) {
+        conn_->close("hello without authentication");
+        return;
+      }
       v1::Envelope cfg;
       *cfg.mutable_worker_config() = config_;
       conn_->send(cfg);
@@ -139,6 +165,7 @@ class FakeEditor {
 
   v1::WorkerConfig config_;
   bool full_frames_;
+  std::string secret_, nonce_, counter_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> work_;
   tcp::acceptor acceptor_;
@@ -257,13 +284,19 @@ int run(const Options& o) {
   }
   for (bool full : {false, true}) {
     if (full && !o.full_frames) continue;
-    FakeEditor editor(config, full);
+    // As in a room, the worker proves the room secret before its hello.
+    const std::string secret = roomcast::toHex(roomcast::randomBytes(16));
+    const std::string key_file = (tmp / "room.key").string();
+    roomcast::writeSecretFile(key_file, secret + "\n");
+    FakeEditor editor(config, full, secret);
     const std::string stats = (tmp / (full ? "on_air.json" : "editor.json")).string();
     const auto r = runWorker(
         exe,
         {"--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
-         source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn"},
+         source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn",
+         "--secret-file", key_file},
         stats);
+    if (!editor.authenticated) throw std::runtime_error("the worker did not authenticate");
     rows.push_back(summarise(full ? "editor+full-frames" : "editor", r, &editor));
   }
   std::filesystem::remove_all(tmp);

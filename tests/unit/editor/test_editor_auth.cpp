@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -371,4 +372,48 @@ TEST(Auth, SecretFilesMacsAndCodes) {
   EXPECT_EQ(code.find_first_not_of("0123456789"), std::string::npos);
   EXPECT_TRUE(roomcast::isLoopbackHost("127.0.0.1"));
   EXPECT_FALSE(roomcast::isLoopbackHost("0.0.0.0"));
+}
+
+// Hostile values from an authenticated handheld: NaN, infinite or absurd motion vectors, IMU
+// samples and face observations are rejected and counted; the connection stays, the pointer
+// does not move.
+TEST(EditorAuth, AbsurdHandheldValuesAreRejectedAndCounted) {
+  TempDir dir;
+  PairedDevices devices((dir.path / "paired").string());
+  devices.add({"phone", "phone", std::string(32, 'p'), 0});
+  int moves = 0;
+  roomcast::input::MouseService mouse(
+      roomcast::input::MouseService::Params::fromConfig(room().mouse),
+      std::make_unique<RecordingInjector>(&moves));
+  EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
+  FakePeer p;
+  core.onConnect(1, p.link(), "p", kT0);
+  ASSERT_TRUE(authenticate(core, 1, p, "handheld", "phone", std::string(32, 'p'), kT0));
+  core.onMessage(1, handheldHello("phone"), kT0);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  core.onMessage(1, motion(nan), kT0);
+  core.onMessage(1, motion(inf), kT0);
+  core.onMessage(1, motion(1e9f), kT0);
+  v1::Envelope imu;
+  imu.mutable_imu_sample()->set_ay(nan);
+  core.onMessage(1, imu, kT0);
+  imu.mutable_imu_sample()->set_ay(9.8f);
+  imu.mutable_imu_sample()->set_gz(1e6f);
+  core.onMessage(1, imu, kT0);
+  v1::Envelope face;
+  face.mutable_face_observation()->set_x_px(inf);
+  core.onMessage(1, face, kT0);
+  face.mutable_face_observation()->set_x_px(10);
+  face.mutable_face_observation()->set_roll_deg(nan);
+  core.onMessage(1, face, kT0);
+  EXPECT_EQ(moves, 0);
+  EXPECT_EQ(core.counters().rejected_values, 7u);
+  EXPECT_TRUE(p.closed.empty());
+  // A sane sample and vector still go through.
+  imu.mutable_imu_sample()->set_gz(0.5f);
+  core.onMessage(1, imu, kT0);
+  core.onMessage(1, motion(5), kT0);
+  EXPECT_EQ(core.counters().rejected_values, 7u);
+  EXPECT_GT(moves, 0);
 }
