@@ -75,6 +75,7 @@ void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   model_.face_templates.resize(cameras_.size());
   pose_ = pose;
   velocity_ = {0, 0, 0};
+  angular_velocity_ = {0, 0, 0};
   has_model_ = true;
   lost_ = false;
 }
@@ -456,9 +457,11 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
   if (!lost_) {
     RigidTransform predicted = pose_;
     predicted.t += velocity_;
+    predicted.R = rodrigues(angular_velocity_) * pose_.R;  // head turns keep turning
     const Fit f = fit(measure(predicted, params_.search_radius_px), predicted);
     if (f.reliability >= params_.reliability_threshold) {
       velocity_ = 0.6 * (f.pose.t - pose_.t) + 0.4 * velocity_;
+      angular_velocity_ = 0.6 * rotationVector(f.pose.R * pose_.R.t()) + 0.4 * angular_velocity_;
       pose_ = f.pose;
       hint_.reset();
       if (f.reliability >= params_.refresh_min_reliability) refreshTemplates(pose_);
@@ -468,6 +471,7 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     last.pose = pose_;  // the last reliable pose stays the reference for recovery
     lost_ = true;
     velocity_ = {0, 0, 0};
+    angular_velocity_ = {0, 0, 0};
   }
   if (auto r = recover()) {
     lost_ = false;

@@ -129,7 +129,8 @@ class HeadPoseTracker {
   bool has_model_ = false;
   bool lost_ = false;
   RigidTransform pose_;
-  cv::Vec3d velocity_{0, 0, 0};
+  cv::Vec3d velocity_{0, 0, 0};          // m per frame
+  cv::Vec3d angular_velocity_{0, 0, 0};  // rotation vector per frame (room frame)
   std::optional<cv::Vec3d> hint_;
   int recoveries_ = 0;
   std::vector<cv::Mat> gray_;
