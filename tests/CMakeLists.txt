@@ -67,3 +67,21 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
   set_tests_properties(integration.${test_name} PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
 endforeach()
+
+# Hostile input: libFuzzer targets under ASan+UBSan. They need clang, so the normal build
+# registers a test that makes a separate clang build (tests/fuzz/build.sh, skipped with 77
+# without clang) and one bounded run per target (ROOMCAST_FUZZ_SECONDS, default 30 s);
+# that clang build itself (ROOMCAST_FUZZ=ON) only adds the targets.
+if(ROOMCAST_FUZZ)
+  add_subdirectory(fuzz)
+else()
+  add_test(NAME fuzz.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/build.sh ${CMAKE_BINARY_DIR}/fuzz)
+  set_tests_properties(fuzz.build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600
+    FIXTURES_SETUP roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
+  foreach(target IN ITEMS frame_decoder room_config editor_core)
+    add_test(NAME fuzz.${target}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz ${target})
+    set_tests_properties(fuzz.${target} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+      FIXTURES_REQUIRED roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
+  endforeach()
+endif()

@@ -48,7 +48,7 @@ std::string YamlSection::keyPath(const std::string& key) const {
 int YamlSection::lineOf(const std::string& key) const {
   if (!node_.IsMap()) return node_.Mark().line + 1;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
-    if (it->first.as<std::string>() == key) return it->first.Mark().line + 1;
+    if (it->first.IsScalar() && it->first.Scalar() == key) return it->first.Mark().line + 1;
   }
   return node_.Mark().line + 1;
 }
@@ -218,6 +218,10 @@ std::vector<YamlSection> YamlSection::list(const std::string& key) const {
 void YamlSection::finish() const {
   if (!node_.IsMap()) return;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
+    // A list or map used as a key ("{[1, 2]: x}") has no name to report: say where it is.
+    if (!it->first.IsScalar())
+      throw ConfigError(*file_, it->first.Mark().line + 1, path_.empty() ? "(top level)" : path_,
+                        "a key must be a plain name, not a list or map");
     const std::string k = it->first.as<std::string>();
     if (!used_->count(k))
       throw ConfigError(*file_, it->first.Mark().line + 1, keyPath(k), "unknown key");
