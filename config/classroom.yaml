@@ -73,6 +73,9 @@ epipolar:
   line_sigma_px: 6
   hint_fraction: 0.3
   pair_window_ms: 34
+  disagreement_sigmas: 5        # a camera tracking this many line sigmas (and 2 head radii) off where
+                                # the other, agreeing cameras put the head (a look-alike) is hinted too
+  disagreement_fraction: 0.7    # ... moving this fraction of its samples there (0 sigmas = off)
 
 output:
   programme_fps: 30

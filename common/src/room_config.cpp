@@ -119,6 +119,9 @@ void readEpipolar(const YamlSection& s, EpipolarSection& e) {
   e.line_sigma_px = s.getDouble("line_sigma_px", e.line_sigma_px, 0.1, 1000);
   e.hint_fraction = s.getDouble("hint_fraction", e.hint_fraction, 0.01, 1);
   e.pair_window_ms = s.getDouble("pair_window_ms", e.pair_window_ms, 0, 10000);
+  e.disagreement_sigmas = s.getDouble("disagreement_sigmas", e.disagreement_sigmas, 0, 1000);
+  e.disagreement_fraction =
+      s.getDouble("disagreement_fraction", e.disagreement_fraction, 0.01, 1);
   s.finish();
 }
 

@@ -42,6 +42,8 @@ EpipolarParams epipolarParams(const RoomConfig& room) {
   p.hint_rate_hz = room.epipolar.hint_rate_hz;
   p.line_sigma_px = room.epipolar.line_sigma_px;
   p.hint_fraction = room.epipolar.hint_fraction;
+  p.disagreement_sigmas = room.epipolar.disagreement_sigmas;
+  p.disagreement_fraction = room.epipolar.disagreement_fraction;
   return p;
 }
 

@@ -73,4 +73,6 @@ TEST(RoomConfig, ExampleClassroomLoads) {
   auto cfg = roomcast::loadRoomConfig(ROOMCAST_SOURCE_DIR "/config/classroom.yaml");
   EXPECT_GE(cfg.cameras.size(), 3u);
   for (const auto& c : cfg.cameras) EXPECT_TRUE(c.pose.has_value()) << c.id;
+  EXPECT_DOUBLE_EQ(cfg.epipolar.disagreement_sigmas, 5.0);
+  EXPECT_DOUBLE_EQ(cfg.epipolar.disagreement_fraction, 0.7);
 }

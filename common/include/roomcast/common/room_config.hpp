@@ -92,6 +92,10 @@ struct EpipolarSection {
   double line_sigma_px = 6.0;
   double hint_fraction = 0.3;           // fraction of samples placed on the hint
   double pair_window_ms = 34.0;         // reports within this are "the same moment"
+  // A tracking camera this many line_sigma_px (and two head radii) away from where the other,
+  // agreeing cameras put the head is hinted too (0 = only searching/lost cameras) ...
+  double disagreement_sigmas = 5.0;
+  double disagreement_fraction = 0.7;   // ... with this fraction of its samples
 };
 
 struct OutputSection {
