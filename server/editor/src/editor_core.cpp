@@ -741,6 +741,13 @@ void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_
   if (it == peers_.end()) return;
   Peer peer = std::move(it->second);
   peers_.erase(it);
+  if (peer.auth == Auth::Challenged && !peer.closing) {
+    // The client hung up on the editor's proof: its key differs from ours.
+    ++counters_.auth_failures;
+    spdlog::warn("Connection {} from {} ({} {}) left during authentication ({}): its key "
+                 "differs from this editor's",
+                 id, peer.address, peer.auth_role, peer.auth_identity, reason);
+  }
   if (peer.link.bytes_in) {
     const std::uint64_t total = peer.link.bytes_in();
     counters_.ingress_bytes += total - std::min(total, peer_bytes_[id]);
@@ -756,13 +763,6 @@ void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_
     updateStreamControl();
   } else if (peer.role == Role::Handheld) {
     spdlog::info("Handheld {} disconnected ({})", peer.name, reason);
-  if (peer.auth == Auth::Challenged && !peer.closing) {
-    // The client hung up on the editor's proof: its key differs from ours.
-    ++counters_.auth_failures;
-    spdlog::warn("Connection {} from {} ({} {}) left during authentication ({}): its key "
-                 "differs from this editor's",
-                 id, peer.address, peer.auth_role, peer.auth_identity, reason);
-  }
     if (mouse_) {
       mouse_->unregisterSession(id);
       flushHandheldStatus();
@@ -995,10 +995,6 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
       {"rejected", counters_.rejected_values}, {"protocol_errors", counters_.protocol_errors},
       {"hints_sent", counters_.hints_sent},    {"peers", peers_.size()}};
   state["handhelds"] = mouse_ ? mouse_->stateJson(monotonicUs()) : json(nullptr);
-  return state;
-}
-
-}  // namespace roomcast::editor
   json paired = json::array();
   if (auth_.devices)
     for (const auto& d : auth_.devices->list()) {
@@ -1026,3 +1022,7 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
                    {"unauthenticated", counters_.unauthenticated},
                    {"pairings", counters_.pairings},
                    {"pairing_failures", counters_.pairing_failures}};
+  return state;
+}
+
+}  // namespace roomcast::editor
