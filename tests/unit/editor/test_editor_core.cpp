@@ -426,10 +426,12 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   h.mutable_handheld_hello()->set_name("A");
   h.mutable_handheld_hello()->set_fps(30);
   core.onConnect(1, a.link(), "a", kT0);
+  authenticate(1, a, "phone-a", std::string(32, 'a'));
   core.onMessage(1, h, kT0);
   h.mutable_handheld_hello()->set_device_id("phone-b");
   h.mutable_handheld_hello()->set_name("B");
   core.onConnect(2, b.link(), "b", kT0);
+  authenticate(2, b, "phone-b", std::string(32, 'b'));
   core.onMessage(2, h, kT0);
   ASSERT_TRUE(a.sent.back().has_handheld_status());
   EXPECT_EQ(a.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
@@ -444,7 +446,5 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   // A worker-only message from a handheld is out of place.
   core.onMessage(2, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
   EXPECT_EQ(b.closed.size(), 1u);
-}
-  authenticate(1, a, "phone-a", std::string(32, 'a'));
-  authenticate(2, b, "phone-b", std::string(32, 'b'));
   std::filesystem::remove_all(dir);
+}
