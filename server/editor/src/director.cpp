@@ -127,6 +127,18 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     if (!t.beating_since_us || now_us - *t.beating_since_us < hold_us) continue;
     if (best.empty() || t.score > tracks_.at(best).score) best = id;
   }
+  if (!best.empty() && usable) {
+    // A better challenger is still proving itself: wait for it rather than cut to the
+    // lesser one now and be held there by the minimum shot length (measured on the
+    // classroom: the wide camera qualified 0.1 s before the frontal one and held the
+    // programme for 2 s).
+    for (const auto& id : ids_) {
+      const Track& c = tracks_.at(id);
+      if (id != best && c.beating_since_us &&
+          c.score > tracks_.at(best).score + params_.switch_margin)
+        return std::nullopt;
+    }
+  }
   if (!best.empty()) {
     const Track& t = tracks_.at(best);
     const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;

@@ -163,3 +163,18 @@ TEST(Director, FirstShotAvoidsAnOfflineWideCamera) {
   d.update(0, {view("cam2", false, 0.2), view("cam3", false, 0.1)});  // cam1 (wide) offline
   EXPECT_EQ(d.onAir(), "cam2");
 }
+
+// When the on-air camera fades and two challengers beat it, the programme waits the few
+// frames until the better one has held its lead, rather than cutting to the lesser one and
+// being stuck there for the minimum shot length.
+TEST(Director, WaitsForTheBetterChallengerInsteadOfCuttingTwice) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  std::int64_t t = run(d, 0, 90, {view("cam1", true, 0.80), view("cam2", true, 0.90),
+                                  view("cam3", true, 0.60)});
+  ASSERT_EQ(d.onAir(), "cam2");
+  // cam2 fades; cam1 beats it first, cam3 (much better) 0.1 s later.
+  t = run(d, t, 3, {view("cam1", true, 0.85), view("cam2", true, 0.50), view("cam3", true, 0.60)});
+  t = run(d, t, 30, {view("cam1", true, 0.85), view("cam2", true, 0.50), view("cam3", true, 0.97)});
+  EXPECT_EQ(d.onAir(), "cam3");
+  for (const auto& c : d.cuts()) EXPECT_NE(c.to, "cam1") << c.reason;
+}
