@@ -177,12 +177,15 @@ struct Options {
   double noise_deg = 2;
   int max_width = 640;
   int seed = 1;
+  double max_canvas_ratio = UprightFaceDetector::Params{}.max_canvas_area_ratio;
   bool json = false;
   std::string plot;
 };
 
 int run(const Options& o) {
-  UprightFaceDetector det;
+  UprightFaceDetector::Params dp;
+  dp.max_canvas_area_ratio = o.max_canvas_ratio;
+  UprightFaceDetector det(dp);
   std::mt19937 rng(static_cast<unsigned>(o.seed));
   std::vector<double> angles;
   for (double a = -180; a <= 180 + 1e-9; a += o.step_deg) angles.push_back(a);
@@ -289,6 +292,7 @@ int run(const Options& o) {
   j["images"] = images_used;
   j["reference_faces"] = reference_faces;
   j["noise_deg"] = o.noise_deg;
+  j["max_canvas_ratio"] = o.max_canvas_ratio;
   j["angles"] = angles;
   j["standard"] = standard;
   j["compensated"] = compensated;
@@ -327,6 +331,10 @@ Registrar reg("face", "ego-motion compensated face detection vs the standard det
                 app.add_option("--noise-deg", o->noise_deg, "simulated IMU angle noise (std)")->capture_default_str();
                 app.add_option("--max-width", o->max_width, "photos wider than this are scaled down")->capture_default_str();
                 app.add_option("--seed", o->seed, "noise seed")->capture_default_str();
+                app.add_option("--max-canvas-ratio", o->max_canvas_ratio,
+                               "upright canvas at most this many times the frame's pixels")
+                    ->capture_default_str()
+                    ->check(CLI::Range(1.0, 4.0));
                 app.add_option("--plot", o->plot, "write the detection-rate plot (PNG)");
                 app.add_flag("--json", o->json, "print one JSON object");
                 return [o] { return run(*o); };

@@ -3,6 +3,8 @@
 //   roomcast-enroll --video clip.avi --frame 0 --ellipse 320,180,22,28 --view front
 //                   [--frame 40 --ellipse ... --view side ...] -o person.yml
 //   roomcast-enroll --groundtruth DIR/groundtruth.jsonl --camera cam2 -o person.yml
+//   roomcast-enroll --auto --video clip.avi -o person.yml   (front from a detected face,
+//                   side and back captured as the tracked person turns away)
 // Several entries with the same view are averaged into one model.
 #include <filesystem>
 #include <fstream>
@@ -16,6 +18,7 @@
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/tracking/auto_enrolment.hpp"
 #include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
@@ -68,6 +71,8 @@ int main(int argc, char** argv) {
   std::vector<long> frames;
   std::vector<std::string> ellipses, views;
   int bins = 8;
+  bool autom = false;
+  long max_frames = 0;
   std::string color_space = "bgr";
   app.add_option("--video", video, "video file (or one image) to enrol from");
   app.add_option("--frame", frames, "frame index (repeat, one per --ellipse)")->take_all();
@@ -85,6 +90,11 @@ int main(int argc, char** argv) {
   app.add_option("--color-space", color_space, "bgr or hsv (when no --config)")
       ->check(CLI::IsMember({"bgr", "hsv"}))
       ->capture_default_str();
+  app.add_flag("--auto", autom,
+               "automatic: front model from a detected frontal face, side and back as the "
+               "tracked person turns away (needs --video)");
+  app.add_option("--max-frames", max_frames, "--auto: read at most this many frames (0 = all)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("-o,--output", out, "target-model file to write")->required();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
   CLI11_PARSE(app, argc, argv);
@@ -95,16 +105,63 @@ int main(int argc, char** argv) {
     return 2;
   };
   roomcast::tracking::HistogramLayout layout;
+  roomcast::tracking::Tracker::Params tracker_params;
   try {
     if (!room_file.empty()) {
       const auto room = roomcast::loadRoomConfig(room_file);
-      layout = roomcast::tracking::paramsFromSection(room.tracker).layout;
+      tracker_params = roomcast::tracking::paramsFromSection(room.tracker);
+      layout = tracker_params.layout;
     } else {
       layout.bins_c0 = layout.bins_c1 = layout.bins_c2 = bins;
       roomcast::tracking::parseColorSpace(color_space, layout.color_space);
     }
   } catch (const roomcast::ConfigError& e) {
     return misuse(e.what());
+  }
+
+  if (autom) {
+    if (video.empty()) return misuse("--auto needs --video");
+    if (!groundtruth.empty() || !ellipses.empty())
+      return misuse("--auto excludes --groundtruth and --frame/--ellipse");
+    tracker_params.layout = layout;
+    try {
+      cv::VideoCapture cap;
+      cv::Mat still = cv::imread(video, cv::IMREAD_COLOR);
+      if (still.empty() && !cap.open(video)) return misuse(video + ": cannot open video");
+      roomcast::tracking::AutoEnroller enroller({}, tracker_params);
+      std::size_t views = 0;
+      cv::Mat img;
+      while (max_frames == 0 || enroller.frames() < max_frames) {
+        if (!still.empty()) {
+          if (enroller.frames() > 0) break;
+          img = still;
+        } else if (!cap.read(img)) {
+          break;
+        }
+        enroller.feed(img);
+        for (; views < enroller.views().size(); ++views) {
+          const auto& v = enroller.views()[views];
+          spdlog::info("Enrolled view {} from frame {} (ellipse {:.0f},{:.0f} {:.0f}x{:.0f}, front rho "
+                       "{:.3f} of {:.3f})",
+                       v.view, v.frame, v.ellipse.x, v.ellipse.y, v.ellipse.hx, v.ellipse.hy,
+                       v.front_rho, enroller.frontLevel());
+        }
+      }
+      if (!enroller.hasFront()) {
+        std::cerr << "roomcast-enroll: no frontal face of at least 24 px in " << enroller.frames()
+                  << " frames of " << video << "\n";
+        return 1;
+      }
+      roomcast::tracking::saveModelFile(out, enroller.models());
+      std::string names;
+      for (const auto& m : enroller.models()) names += (names.empty() ? "" : ", ") + m.view;
+      spdlog::info("Wrote {} target models ({}; {}) from {} frames to {}", enroller.models().size(),
+                   names, layout.describe(), enroller.frames(), out);
+    } catch (const std::exception& e) {
+      std::cerr << "roomcast-enroll: " << e.what() << "\n";
+      return 1;
+    }
+    return 0;
   }
 
   std::vector<Entry> entries;
