@@ -387,7 +387,9 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
     const Fit f = fit(m, pose);
     if (!best || f.reliability > best->reliability) best = f;
   }
-  if (!best || best->reliability < params_.reliability_threshold) return std::nullopt;
+  if (!best ||
+      best->reliability < std::max(params_.reliability_threshold, params_.recovery_min_reliability))
+    return std::nullopt;
   return best;
 }
 

@@ -45,14 +45,16 @@ struct TrackerParams {
   double max_feature_angle_deg = 70;    // a feature is searched where its normal faces the camera
   double template_refresh_alpha = 0.1;  // template blend per reliable frame (0 = fixed templates)
   double refresh_min_reliability = 0.45;
-  double outlier_distance_m = 0.012;    // 3-D residual beyond which a spring is weakened
-  bool refine_reprojection = true;      // step 5
-  double pixel_sigma_px = 1.0;          // Huber scale of the 2-D residuals
-  double prior_position_m = 0.05;       // weak pull towards the predicted pose (per frame) ...
-  double prior_rotation_deg = 10;       // ... which keeps a one-view frame well-posed
-  double hint_sigma_m = 0.03;           // how far the fit trusts a hintPosition() head centre
-  double recovery_radius_px = 60;       // face search around the last or hinted position
-  int min_recovery_features = 4;        // a recovery needs this many features measured
+  double outlier_distance_m = 0.012;  // 3-D residual beyond which a spring is weakened
+  bool refine_reprojection = true;    // step 5
+  double pixel_sigma_px = 1.0;        // Huber scale of the 2-D residuals
+  double prior_position_m = 0.05;     // weak pull towards the predicted pose (per frame) ...
+  double prior_rotation_deg = 10;     // ... which keeps a one-view frame well-posed
+  double hint_sigma_m = 0.03;         // how far the fit trusts a hintPosition() head centre
+  double recovery_radius_px = 60;     // face search around the last or hinted position
+  int min_recovery_features = 5;      // a recovery needs this many features measured ...
+  // ... and this reliability (twelve headings are tried: a wrong one must not pass by chance)
+  double recovery_min_reliability = 0.5;
   double min_face_correlation = 0.5;    // whole-face template match to count
   double max_face_reprojection_px = 6;  // face centres of two views must agree this well
 };
