@@ -44,6 +44,7 @@ director:
   wide_camera: cam1             # on air when nobody tracks
   lost_grace_s: 0.5
   face_angle_weight: 0.0        # with a head pose: score rho + w cos(face-camera angle); 0 = rho only
+                                # (used by roomcast-eval headpose; the editor has no head pose yet)
 
 tracker:
   num_particles: 200
