@@ -32,9 +32,25 @@ AutoEnroller::AutoEnroller(AutoEnrolParams params, Tracker::Params tracker,
     c.min_neighbors = 3;
     confirm_ = std::make_unique<UprightFaceDetector>(c);
   }
+  if (!params_.eye_cascade.empty()) {
+    UprightFaceDetector::Params c = face;
+    c.cascade_path = params_.eye_cascade;
+    c.min_face_px = 8;
+    c.min_neighbors = 3;
+    eyes_ = std::make_unique<UprightFaceDetector>(c);
+  }
 }
 
 bool AutoEnroller::confirmed(const cv::Mat& bgr, const cv::Rect& face) {
+  if (eyes_ && face.width >= params_.min_eye_face_px) {
+    const cv::Rect upper = cv::Rect(face.x, face.y, face.width, face.height / 2) &
+                           cv::Rect(0, 0, bgr.cols, bgr.rows);
+    if (upper.area() <= 0) return false;
+    // An eye is about a fifth of the face wide; the eye cascade's window is 20 px: enlarge.
+    cv::Mat region = bgr(upper);
+    if (upper.width < 160) cv::resize(region, region, cv::Size(), 160.0 / upper.width, 160.0 / upper.width);
+    if (eyes_->detectStandard(region).empty()) return false;
+  }
   if (!confirm_) return true;
   const cv::Rect around = cv::Rect(face.x - face.width / 2, face.y - face.height / 2,
                                    2 * face.width, 2 * face.height) &
@@ -133,6 +149,7 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
     throw std::runtime_error("automatic enrolment: " + err);
   tracker_ = Tracker::create(tracker_params_, models_);
   tracker_->initAround({head}, 0.15 * head.hx);
+  last_face_frame_ = frame_;
 }
 
 bool AutoEnroller::faceOnHead(const cv::Mat& bgr, const Ellipse& head) {
@@ -182,8 +199,11 @@ void AutoEnroller::track(const cv::Mat& bgr) {
   if (frame_ % std::max(1, params_.face_check_every) == 0 || !chain_)
     face_on_head_ = faceOnHead(bgr, head);
   const double rho = r.scores[0].rho_smoothed;  // models_[0] is the front model
-  if (face_on_head_) chain_ = true;
-  if (!chain_) return;
+  if (face_on_head_) {
+    chain_ = true;
+    last_face_frame_ = frame_;
+  }
+  if (!chain_ || frame_ - last_face_frame_ > params_.max_frames_since_face) return;
   if (face_on_head_) {
     front_rhos_.push_back(rho);
     front_level_ = median(front_rhos_);

@@ -13,8 +13,9 @@
 // was last seen on the tracked head: once the tracker loses confidence the chain breaks
 // (whatever it tracks afterwards may be someone else) until the face shows again.
 // The front model needs detections spread over time on a region that moved (see
-// min_motion_ratio). A detection counts only when its centre is skin-coloured (see min_skin_fraction) and
-// a second cascade confirms it (confirm_cascade).
+// min_motion_ratio). A detection counts only when its centre is skin-coloured (see min_skin_fraction) a
+// second cascade confirms it (confirm_cascade) and, for faces large enough, an eye shows in
+// its upper half.
 //
 // Works offline (roomcast-enroll --auto over a clip) and live (feed frames as they come;
 // models() is usable at any time). Pure computation on frames; one thread; not copyable.
@@ -47,6 +48,11 @@ struct AutoEnrolParams {
   // the two make different mistakes (floor boards, text), so agreement is rarely wrong.
   std::string confirm_cascade =
       "/usr/share/opencv4/haarcascades/haarcascade_frontalface_alt2.xml";
+  // And an eye must be found in the box's upper half (Haar eye cascade, on the region
+  // enlarged); faces narrower than min_eye_face_px are too small to check this way and rely
+  // on the other checks.
+  std::string eye_cascade = "/usr/share/opencv4/haarcascades/haarcascade_eye.xml";
+  int min_eye_face_px = 48;
   int front_frames = 5;           // frontal detections averaged into the front model
   int sample_every = 6;           // frames between those detections (spread over ~1 s)
   // Between the first and the last of them the face region must have changed: mean absolute
@@ -58,6 +64,9 @@ struct AutoEnrolParams {
   double side_drop = 0.08;        // front rho this far under the front level: side view
   double back_drop = 0.2;         // this far under: back view (the lowest such frame wins)
   int face_check_every = 3;       // frames between face checks on the tracked head
+  // Side and back only within this many frames of the face last seen on the head: a turn
+  // takes a second or two, and a long chain is likely to have drifted onto something else.
+  int max_frames_since_face = 75;
 };
 
 // One captured view: frame index (frames fed, from 0), the head ellipse, the front rho.
@@ -98,6 +107,7 @@ class AutoEnroller {
   Tracker::Params tracker_params_;
   UprightFaceDetector faces_;
   std::unique_ptr<UprightFaceDetector> confirm_;  // null when confirm_cascade is empty
+  std::unique_ptr<UprightFaceDetector> eyes_;     // null when eye_cascade is empty
   std::unique_ptr<Tracker> tracker_;
   std::vector<TargetModel> front_samples_;
   std::vector<Ellipse> front_ellipses_;
@@ -109,6 +119,7 @@ class AutoEnroller {
   double front_level_ = 1.0;
   bool face_on_head_ = true;
   bool chain_ = true;  // confident on every frame since the face was last on the head
+  long last_face_frame_ = 0;
   std::optional<TargetModel> back_;
   EnrolledView back_view_;
   long frame_ = 0;
