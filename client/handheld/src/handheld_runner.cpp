@@ -161,7 +161,9 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
       for (const auto& r : imu->consumed()) {
         v1::Envelope env;
         auto* s = env.mutable_imu_sample();
-        s->set_time_us(first_us + static_cast<std::int64_t>(std::llround(r.time_s * 1e6)));
+        // Handheld clock, like the motion vectors: the first frame's time plus stream time.
+        s->set_time_us(first_us +
+                       static_cast<std::int64_t>(std::llround(imu->streamTime(r, t_s) * 1e6)));
         s->set_ax(static_cast<float>(r.accel[0]));
         s->set_ay(static_cast<float>(r.accel[1]));
         s->set_az(static_cast<float>(r.accel[2]));

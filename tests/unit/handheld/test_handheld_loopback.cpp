@@ -354,6 +354,10 @@ TEST(HandheldLoopback, ImuDrivesTheRotation) {
   EXPECT_GE(checked, 200);
   EXPECT_GT(nonzero_levels, 50);     // +-20 deg crosses the 7.5 deg boundary of level 0
   EXPECT_GE(imu, 2u * frames - 40);  // the first ones may go before the connection is up
+  // Stamped on the handheld's clock at the replay's own spacing (2 per frame at 100 fps).
+  for (const auto& s : sessions)
+    for (std::size_t k = 1; k < s.imu.size(); ++k)
+      EXPECT_NEAR(s.imu[k].time_us() - s.imu[k - 1].time_us(), 5000, 2) << "sample " << k;
   std::filesystem::remove(csv);
 }
 

@@ -34,6 +34,11 @@ class ImuFeed {
   // device is not looking straight down (nullopt otherwise).
   std::optional<double> advanceTo(double t_s);
   const std::vector<ImuReading>& consumed() const { return consumed_; }
+  // Stream time (s) of a reading consumed by advanceTo(t_s): a replay's own clock from its
+  // first row; a live reading is taken at the frame, so t_s.
+  double streamTime(const ImuReading& r, double t_s) const {
+    return live_ || !t0_ ? t_s : r.time_s - *t0_;
+  }
   std::optional<double> rollDeg() const { return roll_deg_; }
   std::optional<double> imageAngleRad() const {
     if (!roll_deg_) return std::nullopt;
