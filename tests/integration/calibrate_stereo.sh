@@ -63,5 +63,5 @@ expect2 --left "$DATA/left*.jpg"
 expect2 check --stereo "$OUT/missing.yml" --left "$DATA/left*.jpg" --right "$DATA/right*.jpg"
 expect2 check --stereo "$OUT/cams/left.yml" --left "$DATA/left*.jpg" --right "$DATA/right*.jpg"
 expect2 --bogus
-"$BIN" --help | grep -q -- '--square-m' || fail "--help does not list --square-m"
+"$BIN" --help | grep -c -- '--square-m' > /dev/null || fail "--help does not list --square-m"
 echo "PASS: RMS $rms px, epipolar mean $mean px, p95 $p95 px"

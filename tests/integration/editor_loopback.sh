@@ -92,7 +92,7 @@ if command -v ffprobe >/dev/null; then
   [ "$probe" = "mjpeg,640,480" ] || fail "ffprobe on /stream.mjpg said '$probe'"
   echo "ffprobe /stream.mjpg: $probe"
 fi
-curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics" | grep -q '^roomcast_programme_frames_total' \
+curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics" | grep -c '^roomcast_programme_frames_total' > /dev/null \
   || fail "/metrics lacks roomcast_programme_frames_total"
 
 # Impostors: a worker with the wrong key, one without a key. Both refused and counted; the

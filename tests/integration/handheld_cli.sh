@@ -7,7 +7,7 @@ bin="${ROOMCAST_BIN_DIR:?}/roomcast-handheld"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-"$bin" --help | grep -q -- "--source"
+"$bin" --help | grep -c -- "--source" > /dev/null
 set +e
 "$bin" --editor nowhere --source synthetic: 2>"$tmp/err1"; rc1=$?
 "$bin" --editor 127.0.0.1:7 --source bogus:x --no-keys 2>"$tmp/err2"; rc2=$?

@@ -84,7 +84,7 @@ for _ in $(seq 1 50); do
   [ "$c" = "[True]" ] && { ok=1; break; }
 done
 [ $ok = 1 ] || fail "the token run did not connect ($c)"
-"$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --list-paired | grep -q "^tablet-1" \
+"$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --list-paired | grep -c "^tablet-1" > /dev/null \
   || fail "--list-paired lacks tablet-1"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --devices-file "$TMP/paired" --revoke nobody >/dev/null 2>&1
 [ $? -eq 1 ] || fail "--revoke of an unknown id should exit 1"

@@ -42,19 +42,19 @@ timeout 30 ffmpeg -v error -nostdin -i "${URL}cameras/cam2/stream.mjpg" -frames:
   || fail "ffmpeg could not read a camera's own stream"
 
 curl -sf -o "$OUT/snap.jpg" "${URL}snapshot.jpg" || fail "no snapshot"
-ffprobe -v error -show_entries stream=width,height -of csv=p=0 "$OUT/snap.jpg" | grep -q '^640,480$' \
+ffprobe -v error -show_entries stream=width,height -of csv=p=0 "$OUT/snap.jpg" | grep -c '^640,480$' > /dev/null \
   || fail "the snapshot is not a 640x480 image"
 curl -sf -o "$OUT/thumb.jpg" "${URL}cameras/cam1/thumbnail.jpg" || fail "no thumbnail"
-ffprobe -v error -show_entries stream=width -of csv=p=0 "$OUT/thumb.jpg" | grep -q '^320$' \
+ffprobe -v error -show_entries stream=width -of csv=p=0 "$OUT/thumb.jpg" | grep -c '^320$' > /dev/null \
   || fail "the thumbnail is not 320 wide (output.thumbnail_width_px)"
 
 code() { curl -s -o /dev/null -w '%{http_code}' "$@"; }
 [[ $(code "${URL}no/such/page") == 404 ]] || fail "unknown path is not 404"
 [[ $(code "${URL}cameras/cam9/stream.mjpg") == 404 ]] || fail "unknown camera is not 404"
 [[ $(code -X POST "${URL}api/state") == 405 ]] || fail "POST /api/state is not 405"
-curl -sI "${URL}stream.mjpg" | grep -qi '^content-type: multipart/x-mixed-replace;boundary=roomcastframe' \
+curl -sI "${URL}stream.mjpg" | grep -ci '^content-type: multipart/x-mixed-replace;boundary=roomcastframe' > /dev/null \
   || fail "HEAD /stream.mjpg has no multipart Content-Type"
-curl -sf "${URL}api/state" | grep -q '"on_air"' || fail "/api/state has no on_air"
+curl -sf "${URL}api/state" | grep -c '"on_air"' > /dev/null || fail "/api/state has no on_air"
 curl -sf "${URL}metrics" > "$OUT/metrics.txt" || fail "no /metrics"
 grep -q '^roomcast_http_frames_sent_total{stream="programme"} [1-9]' "$OUT/metrics.txt" \
   || fail "/metrics does not count programme frames sent"

@@ -9,7 +9,7 @@ OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
-"$BIN" --help | grep -q -- '--frames' || fail "--help does not list --frames"
+"$BIN" --help | grep -c -- '--frames' > /dev/null || fail "--help does not list --frames"
 
 "$BIN" --config "$CONFIG" --seed 4 --frames 12 --out "$OUT/a" --log-level warn
 for c in cam1 cam2 cam3; do
