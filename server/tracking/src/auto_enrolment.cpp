@@ -101,12 +101,17 @@ bool AutoEnroller::feed(const cv::Mat& bgr) {
 }
 
 void AutoEnroller::lookForFront(const cv::Mat& bgr) {
-  const std::vector<cv::Rect> found = faces_.detectStandard(bgr);
+  // The largest detection that passes the checks; the checks (two more cascades) run on the
+  // candidates from the largest down and stop at the first that passes.
+  std::vector<cv::Rect> found = faces_.detectStandard(bgr);
+  std::sort(found.begin(), found.end(),
+            [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   const cv::Rect* best = nullptr;
   for (const auto& f : found)
-    if (f.width >= params_.min_face_px && (!best || f.area() > best->area()) &&
-        skinLike(bgr, f) && confirmed(bgr, f))
+    if (f.width >= params_.min_face_px && skinLike(bgr, f) && confirmed(bgr, f)) {
       best = &f;
+      break;
+    }
   if (!best) return;  // frames without a face neither add nor restart
   const Ellipse head = headFromFace(*best);
   if (!front_ellipses_.empty()) {
