@@ -10,6 +10,8 @@ editor:
   max_message_bytes: 8388608    # longer frames close that connection
   handshake_timeout_s: 5
   idle_timeout_s: 10
+  max_messages_per_s: 1000      # per connection (one second of burst); a flood closes that
+  max_bytes_per_s: 67108864     # connection only, counted in /metrics (0 = no limit)
   # secret_file: room.key       # HMAC key every worker must prove (recommended)
   #                             # (16+ bytes, mode 0600 or 0640; required when listen is not loopback)
   # devices_file: /var/lib/roomcast/paired-handhelds  # paired handhelds (default: $STATE_DIRECTORY or ./)

@@ -1,5 +1,6 @@
 #include "roomcast/common/room_config.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -32,6 +33,17 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
       s.getInt("max_message_bytes", static_cast<long>(e.max_message_bytes), 1024, 256L << 20));
   e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
   e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
+  e.max_messages_per_s = s.getDouble("max_messages_per_s", e.max_messages_per_s, 0, 1e7);
+  // Unset, the byte budget grows with max_message_bytes: one allowed message always fits.
+  e.max_bytes_per_s = s.getDouble(
+      "max_bytes_per_s", std::max(e.max_bytes_per_s, 2.0 * static_cast<double>(e.max_message_bytes)),
+      0, 1e11);
+  if (s.has("max_bytes_per_s") && e.max_bytes_per_s > 0 && e.max_bytes_per_s < static_cast<double>(e.max_message_bytes))
+    s.fail("max_bytes_per_s", (std::ostringstream() << e.max_bytes_per_s
+                                  << " is below editor.max_message_bytes ("
+                                  << e.max_message_bytes
+                                  << "): one allowed message would break the limit (0 turns "
+                                     "it off)").str());
   e.secret_file = resolve(base, s.getString("secret_file", ""));
   if (!e.secret_file.empty())
     e.secret_file_where =

@@ -127,6 +127,7 @@ void EditorCore::onConnect(PeerId id, PeerLink link, const std::string& address,
   peer.link = std::move(link);
   peer.address = address;
   peer.connected_us = now_us;
+  peer.flood = FloodLimit({room_.editor.max_messages_per_s, room_.editor.max_bytes_per_s}, now_us);
   ++counters_.peers_accepted;
   spdlog::debug("Connection {} from {}: waiting for its hello", id, address);
 }
@@ -144,6 +145,21 @@ void EditorCore::protocolError(PeerId id, Peer& peer, v1::Error::Code code,
   if (peer.link.close) peer.link.close(message);
 }
 
+void EditorCore::floodClose(PeerId id, Peer& peer, const std::string& why) {
+  ++counters_.flood_closed;
+  const std::string who = peer.camera_id.empty()
+                              ? (peer.auth_identity.empty() ? "" : " (" + peer.auth_identity + ")")
+                              : " (" + peer.camera_id + ")";
+  spdlog::warn("Closing connection {} from {}{}: flood, {}; other sessions continue", id,
+               peer.address, who, why);
+  v1::Envelope env;
+  env.mutable_error()->set_code(v1::Error::ERROR_RATE_LIMIT);
+  env.mutable_error()->set_message("flood: " + why);
+  if (peer.link.send) peer.link.send(env, false);
+  peer.closing = true;
+  if (peer.link.close) peer.link.close("flood: " + why);
+}
+
 void EditorCore::rejectValue(Peer& peer, const std::string& what, const std::string& why) {
   ++counters_.rejected_values;
   // One line for the first rejection, then one per hundred: a broken worker must not
@@ -159,6 +175,11 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
   auto it = peers_.find(id);
   if (it == peers_.end() || it->second.closing) return;
   Peer& peer = it->second;
+  // Every message counts against the peer's budget, keep-alives and pings included: one
+  // connection must not be able to keep the io thread busy for the others.
+  if (const auto verdict = peer.flood.admit(env.ByteSizeLong() + 4, now_us);
+      verdict != FloodLimit::Verdict::Ok)
+    return floodClose(id, peer, peer.flood.describe(verdict));
   using B = v1::Envelope::BodyCase;
   const B body = env.body_case();
   const bool worker = peer.role == Role::Worker, handheld = peer.role == Role::Handheld;
@@ -993,7 +1014,8 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
   state["ingest"] = {
       {"bytes_in", counters_.ingress_bytes},   {"bytes_per_s", ingress},
       {"rejected", counters_.rejected_values}, {"protocol_errors", counters_.protocol_errors},
-      {"hints_sent", counters_.hints_sent},    {"peers", peers_.size()}};
+      {"hints_sent", counters_.hints_sent},    {"peers", peers_.size()},
+      {"flood_closed", counters_.flood_closed}};
   state["handhelds"] = mouse_ ? mouse_->stateJson(monotonicUs()) : json(nullptr);
   json paired = json::array();
   if (auth_.devices)

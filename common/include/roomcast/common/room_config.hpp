@@ -24,6 +24,10 @@ struct EditorSection {
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
   double handshake_timeout_s = 5.0;
   double idle_timeout_s = 10.0;         // a silent connection is closed after this
+  // Per-connection flood limits (one second of burst); a peer over either is closed and
+  // counted. 0 = off.
+  double max_messages_per_s = 1000.0;
+  double max_bytes_per_s = 64.0 * 1024 * 1024;
   // Room secret (HMAC key) every worker proves; empty = workers are not authenticated, which
   // the editor allows on a loopback editor.listen only.
   std::string secret_file;

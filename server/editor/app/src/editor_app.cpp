@@ -241,6 +241,10 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
   text.counter("roomcast_unauthenticated_total",
                "Connections closed for a hello without authentication",
                static_cast<double>(counters.unauthenticated));
+  text.counter("roomcast_flood_closed_total",
+               "Connections closed for more messages or bytes per second than "
+               "editor.max_messages_per_s / max_bytes_per_s",
+               static_cast<double>(counters.flood_closed));
   text.counter("roomcast_pairings_total", "Handhelds paired",
                static_cast<double>(counters.pairings));
   text.counter("roomcast_pairing_failures_total",

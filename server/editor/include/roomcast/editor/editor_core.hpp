@@ -36,6 +36,7 @@
 #include "roomcast/editor/camera_registry.hpp"
 #include "roomcast/editor/director.hpp"
 #include "roomcast/editor/epipolar_coordinator.hpp"
+#include "roomcast/editor/flood_limit.hpp"
 #include "roomcast/editor/paired_devices.hpp"
 #include "roomcast/editor/programme.hpp"
 
@@ -90,6 +91,7 @@ struct EditorCounters {
   std::uint64_t unauthenticated = 0;  // closed for a hello without authentication
   std::uint64_t pairings = 0;         // handhelds paired
   std::uint64_t pairing_failures = 0; // wrong or expired codes, pairing paused
+  std::uint64_t flood_closed = 0;     // peers closed for exceeding editor.max_*_per_s
 };
 
 class EditorCore {
@@ -157,6 +159,7 @@ class EditorCore {
     std::string name;       // handhelds
     std::int64_t connected_us = 0;
     std::optional<bool> full_frames_sent;  // last StreamControl
+    FloodLimit flood;                      // editor.max_messages_per_s / max_bytes_per_s
     bool closing = false;
   };
 
@@ -174,6 +177,7 @@ class EditorCore {
                   std::int64_t now_us);
   void refreshPairingCode(std::int64_t now_us);
   void closeRevokedHandhelds();
+  void floodClose(PeerId id, Peer& peer, const std::string& why);
   void rejectValue(Peer& peer, const std::string& what, const std::string& why);
   void direct(std::int64_t now_us);
   void coordinate(std::int64_t ref_us, std::int64_t now_us);
