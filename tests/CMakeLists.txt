@@ -68,6 +68,16 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
 endforeach()
 
+# The multi-host fault lab (tests/lab/run.sh: network namespaces, needs root, else 77) and a
+# short soak (tests/lab/soak.sh, 60 s here; run it for 10 minutes by hand). RUN_SERIAL: the
+# lab checks times (1 s, 5 s) that a parallel build or test would distort.
+add_test(NAME lab.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/run.sh)
+set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 60 --warmup-s 20)
+set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+
 # Hostile input: libFuzzer targets under ASan+UBSan. They need clang, so the normal build
 # registers a test that makes a separate clang build (tests/fuzz/build.sh, skipped with 77
 # without clang) and one bounded run per target (ROOMCAST_FUZZ_SECONDS, default 30 s);
