@@ -3,7 +3,8 @@
 # handheld is refused (exit 3) and moves nothing; a wrong code is refused; the code from
 # /api/state pairs it (token saved 0600, device listed in /api/state), later runs
 # authenticate with the token and their vectors reach the mouse service; `roomcast-editor
-# --revoke ID` ends the running session (exit 3) and removes the device.
+# --revoke ID` ends the running session (exit 3) and removes the device, and so does the
+# dashboard's revoke button (POST /api/handhelds/ID/revoke with X-Requested-With).
 set -uo pipefail
 BIN="${ROOMCAST_BIN_DIR:?}"
 SRC="${ROOMCAST_SOURCE_DIR:?}"
@@ -101,4 +102,34 @@ echo "$m" | grep -q '^roomcast_pairings_total 1' || fail "/metrics pairings"
 echo "$m" | grep -q '^roomcast_pairing_failures_total 1' || fail "/metrics pairing failures"
 echo "$m" | grep -Eq '^roomcast_unauthenticated_total [1-9]' || fail "/metrics unauthenticated"
 echo "revoked tablet-1: session closed, exit 3; metrics counted"
+
+# The dashboard's revoke button: POST /api/handhelds/ID/revoke with X-Requested-With (a POST
+# without it, as a form on another site would send, is refused), ends the session too.
+code=$(state | jq_py "s['pairing']['code']")
+HH2=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id tablet-2 --name "Tablet 2"
+     --source "synthetic:?trajectory=circle&speed_px=4&fps=30" --token-file "$TMP/t2.token")
+"${HH2[@]}" --pair "$code" --max-frames 30 >"$TMP/pair2.log" 2>&1 || fail "pairing tablet-2 failed"
+"${HH2[@]}" >"$TMP/again2.log" 2>&1 &
+HPID=$!
+pids+=($HPID)
+ok=0
+for _ in $(seq 1 50); do
+  sleep 0.2
+  c=$(state | jq_py "[d['connected'] for d in s['paired_handhelds'] if d['id'] == 'tablet-2']") || continue
+  [ "$c" = "[True]" ] && { ok=1; break; }
+done
+[ $ok = 1 ] || fail "tablet-2 did not connect ($c)"
+rc=$(curl -s -o /dev/null -w '%{http_code}' -X POST "http://127.0.0.1:$P2/api/handhelds/tablet-2/revoke")
+[ "$rc" = 403 ] || fail "a revoke POST without X-Requested-With answered $rc, want 403"
+kill -0 $HPID 2>/dev/null || fail "the refused POST ended tablet-2's session"
+body=$(curl -sf -X POST -H "X-Requested-With: roomcast" "http://127.0.0.1:$P2/api/handhelds/tablet-2/revoke") \
+  || fail "the dashboard's revoke POST failed"
+echo "$body" | grep -c '"revoked":true' > /dev/null || fail "revoke answer: $body"
+for _ in $(seq 1 50); do kill -0 $HPID 2>/dev/null || break; sleep 0.1; done
+kill -0 $HPID 2>/dev/null && fail "tablet-2 still runs 5 s after the dashboard revoked it"
+wait $HPID; rc=$?
+[ $rc -eq 3 ] || fail "tablet-2 revoked from the dashboard: exit $rc, want 3"
+[ "$(state | jq_py "len(s['paired_handhelds'])")" = 0 ] || fail "tablet-2 still listed"
+grep -c "Dashboard asks to revoke handheld tablet-2" "$TMP/editor.log" > /dev/null || fail "the editor log lacks the revoke"
+echo "revoked tablet-2 from the dashboard's POST: session closed, exit 3 (a POST without the header: 403)"
 echo "PASS"

@@ -128,6 +128,13 @@ std::string EditorApp::start() {
       }
       return state;
     };
+    callbacks.revoke_handheld = [this](const std::string& id) -> std::string {
+      spdlog::info("Dashboard asks to revoke handheld {}", id);
+      if (core_->revokeHandheld(id, wallTimeUs())) return {};
+      return fmt::format("handheld '{}' is not paired (or the devices file could not be "
+                         "written: see the editor's log)",
+                         id);
+    };
     callbacks.metrics = [this](http::PrometheusText& text) {
       appendMetrics(text);
       if (recorder_) recorder_->appendMetrics(text);

@@ -130,6 +130,9 @@ void HttpSession::onRead(beast::error_code ec) {
   if (auto it = request.find(bhttp::field::authorization); it != request.end()) {
     req.authorization = std::string(it->value());
   }
+  if (auto it = request.find("X-Requested-With"); it != request.end()) {
+    req.requested_with = std::string(it->value());
+  }
   req.peer_loopback = peer_loopback_;
   http_minor_ = request.version() == 10 ? 0 : 1;
   keep_alive_ = request.keep_alive();

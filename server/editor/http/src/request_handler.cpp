@@ -54,6 +54,8 @@ const char* reasonPhrase(int status) {
       return "Bad Request";
     case 401:
       return "Unauthorized";
+    case 403:
+      return "Forbidden";
     case 404:
       return "Not Found";
     case 405:
@@ -135,6 +137,9 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
     return reply;
   }
   const std::string path = request.target.substr(0, request.target.find('?'));
+  if (const auto parts = splitPath(path); parts.size() == 4 && parts[0] == "api" &&
+                                          parts[1] == "handhelds" && parts[3] == "revoke")
+    return revokeReply(request, parts[2]);
   HttpReply reply = route(request.method, path);
   if (request.method == "HEAD") {
     reply.head = true;
@@ -220,6 +225,32 @@ HttpReply RequestHandler::route(const std::string& method, const std::string& pa
     }
   }
   return textReply(404, "404 not found: " + path + "\n");
+}
+
+// POST /api/handhelds/ID/revoke. The only request that changes something, so it asks for a
+// header a browser sends across origins only after a CORS preflight this server never
+// approves: another site's page cannot revoke a device through a visitor's browser (a form
+// POST carries no such header). Off loopback the token is required as for every path.
+HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::string& id) const {
+  if (request.method != "POST") {
+    HttpReply reply = textReply(405, "405 method not allowed: use POST\n");
+    reply.headers.emplace_back("Allow", "POST");
+    return reply;
+  }
+  if (request.requested_with != "roomcast")
+    return textReply(403, "403 forbidden: a revoke needs the header X-Requested-With: roomcast\n");
+  if (!callbacks_.revoke_handheld)
+    return textReply(404, "404 this editor does not pair handhelds\n");
+  std::string error;
+  try {
+    error = callbacks_.revoke_handheld(id);
+  } catch (const std::exception& e) {
+    return textReply(500, std::string("500 revoke failed: ") + e.what() + "\n");
+  }
+  if (!error.empty())
+    return textReply(404, nlohmann::json{{"revoked", false}, {"id", id}, {"error", error}}.dump(),
+                     "application/json");
+  return textReply(200, nlohmann::json{{"revoked", true}, {"id", id}}.dump(), "application/json");
 }
 
 HttpReply RequestHandler::jpegReply(const std::string& stream, bool head) const {

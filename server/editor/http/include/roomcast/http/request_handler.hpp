@@ -32,12 +32,16 @@ namespace roomcast::http {
 struct HttpCallbacks {
   std::function<nlohmann::json()> state;         // the /api/state document (an object)
   std::function<void(PrometheusText&)> metrics;  // appends the editor's roomcast_* metrics
+  // Revokes a paired handheld (POST /api/handhelds/ID/revoke, the dashboard's button):
+  // "" when done, else why not. Empty: the route answers 404.
+  std::function<std::string(const std::string& id)> revoke_handheld;
 };
 
 struct HttpRequest {
   std::string method;         // "GET", "HEAD", ...
   std::string target;         // "/cameras/cam1/stream.mjpg?token=..."
   std::string authorization;  // the Authorization header, if any
+  std::string requested_with; // the X-Requested-With header (required on POST)
   bool peer_loopback = true;  // the client connects from 127.0.0.0/8 or ::1
 };
 
@@ -83,6 +87,7 @@ class RequestHandler {
 
  private:
   HttpReply route(const std::string& method, const std::string& path) const;
+  HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
   HttpReply jpegReply(const std::string& stream, bool head) const;
   bool knownCamera(const std::string& id) const;
   bool authorized(const HttpRequest& request) const;
