@@ -176,13 +176,15 @@ def main():
             if a.camera:
                 c = env_for(last)["cam"](a.camera)
                 entry = f"{c['status']}" + (f" ({c['reason']})" if c["reason"] else "")
-                if not statuses or statuses[-1] != entry:
-                    statuses.append(entry)
+                # One entry per state and kind of reason (numbers in a reason change).
+                kind = re.sub(r"[0-9.]+", "#", entry)
+                if not statuses or statuses[-1][0] != kind:
+                    statuses.append((kind, entry))
         except (OSError, KeyError, ValueError):
             failed += 1
             prev_frames = None
         time.sleep(max(0.0, a.interval - (time.monotonic() - t)))
-    print(json.dumps({"statuses": statuses,
+    print(json.dumps({"statuses": [e for _, e in statuses],
                       "frames_per_interval_min": min(frames) if frames else None,
                       "frames_per_interval_max": max(frames) if frames else None,
                       "intervals": len(frames), "interval_s": a.interval,

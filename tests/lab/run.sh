@@ -139,16 +139,22 @@ echo "network: editor $ED_IP, workers 10.77.0.11-13, handheld 10.77.0.20 on a br
 (umask 077 && head -c 32 /dev/urandom | base64 > "$TMP/room.key")
 sed -e "s/listen: 127.0.0.1:7700/listen: $EDITOR/" \
   -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" \
-  -e "s|^  max_message_bytes:.*|&\n  max_messages_per_s: 1000\n  max_bytes_per_s: 33554432|" \
+  -e "s|^  max_message_bytes:.*|  max_message_bytes: 2097152|" \
+  -e "s|^  max_messages_per_s:.*|  max_messages_per_s: 1000|" \
+  -e "s|^  max_bytes_per_s:.*|  max_bytes_per_s: 8388608|" \
   "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
 grep -c "^  secret_file: $TMP/room.key" "$TMP/room.yaml" > /dev/null || fail "could not set the secret"
-sed -e "/^recording:/,/^[a-z]/{s/enabled: false/enabled: true/;s|dir: .*|dir: $TMP/rec|;s/segment_s: .*/segment_s: 3/}" \
+# Flood limits well above what a worker sends (about 70 messages and 2 MB a second with full
+# frames) and below what a flooding client on a slow, loaded machine still manages.
+grep -c "^  max_bytes_per_s: 8388608" "$TMP/room.yaml" > /dev/null || fail "could not set the flood limits"
+sed -e "/^recording:/,/^[a-z]/{s/enabled: false/enabled: true/;s|dir: .*|dir: $TMP/rec|;s/segment_s: .*/segment_s: 5/}" \
   "$TMP/room.yaml" > "$TMP/room-rec.yaml"
 grep -c "dir: $TMP/rec" "$TMP/room-rec.yaml" > /dev/null || fail "could not enable recording"
 
 start_editor() {  # room file, log
-  in_ed "$BIN/roomcast-editor" --config "$1" --injector none --devices-file "$TMP/paired" \
-    > "$2" 2>&1 &
+  # Not through in_ed: a function run with & is a subshell, and $! would be that shell.
+  ip netns exec "$NS_ED" "$BIN/roomcast-editor" --config "$1" --injector none \
+    --devices-file "$TMP/paired" > "$2" 2>&1 &
   EDITOR_PID=$!
 }
 wait_listening() {  # prints the time it listened
@@ -164,6 +170,7 @@ start_worker() {  # index
     --secret-file "$TMP/room.key" --reconnect-max-s "$RECONNECT_MAX_S" --source "synthetic:$TMP/room.yaml?camera=cam$1&seed=1" \
     < /dev/null >> "$TMP/worker-cam$1.log" 2>&1 &
   WPID[cam$1]=$!
+  disown "$!"  # killed on purpose below: no "Killed" job notice
 }
 
 t0=$(now)
@@ -192,7 +199,6 @@ t_kill=$(now)
 lab kill-on-air --pids "cam1=${WPID[cam1]},cam2=${WPID[cam2]},cam3=${WPID[cam3]}" --timeout 10 \
   > "$TMP/w.out" || fail "after kill -9 of the on-air worker: $(cat "$TMP/w.out")"
 read -r on_air cut_ms t_kill < "$TMP/w.out"
-wait "${WPID[$on_air]}" 2> /dev/null
 now_air=$(lab get "s['on_air']")
 reason=$(lab get "cam('$on_air')['reason']")
 t_cut=$(logtime "$TMP/editor.log" "Cut $on_air -> .*went offline" "$t_kill") || fail "no cut in the editor log"
@@ -296,10 +302,10 @@ HH_PID=$!
 lab wait "any(x['name'] == 'lab handheld' for x in s['handhelds']['sessions'])" --timeout 10 \
   > "$TMP/w.out" || fail "the paired handheld did not connect: $(cat "$TMP/w.out")"
 sleep 1
-hh_vectors() { lab get "sum(x['vectors'] for x in s['handhelds']['sessions'] if x['name'] == 'lab handheld')"; }
-all_vectors() { lab get "s['handhelds']['counters']['vectors']"; }
-injected() { lab get "s['handhelds']['counters']['injected']"; }
-v0=$(hh_vectors); a0=$(all_vectors); i0=$(injected)
+# One snapshot: the paired handheld's vectors, all vectors the mouse service got, reports
+# injected into the pointer.
+mouse() { lab get "' '.join(str(v) for v in (sum(x['vectors'] for x in s['handhelds']['sessions'] if x['name'] == 'lab handheld'), s['handhelds']['counters']['vectors'], s['handhelds']['counters']['injected']))"; }
+read -r v0 a0 i0 <<< "$(mouse)"
 u0=$(metric roomcast_unauthenticated_total); f0=$(metric roomcast_flood_closed_total)
 pf0=$(lab get "s['programme']['frames']")
 [ -n "$f0" ] || fail "/metrics lacks roomcast_flood_closed_total"
@@ -316,7 +322,7 @@ rc_intruder=$?
 wait $FM; rc_fm=$?
 wait $FB; rc_fb=$?
 sleep 1
-v1=$(hh_vectors); a1=$(all_vectors); i1=$(injected)
+read -r v1 a1 i1 <<< "$(mouse)"
 u1=$(metric roomcast_unauthenticated_total); f1=$(metric roomcast_flood_closed_total)
 pf1=$(lab get "s['programme']['frames']")
 echo "unauthenticated handheld: exit $rc_intruder ($(grep -o 'pair it first' "$TMP/intruder.log" | head -n1)); unauthenticated_total ${u0%.*} -> ${u1%.*}"

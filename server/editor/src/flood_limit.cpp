@@ -36,10 +36,10 @@ FloodLimit::Verdict FloodLimit::admit(std::size_t wire_bytes, std::int64_t now_u
 std::string FloodLimit::describe(Verdict verdict) const {
   switch (verdict) {
     case Verdict::TooManyMessages:
-      return fmt::format("more than {:g} messages/s (editor.max_messages_per_s)",
+      return fmt::format("more than {:.0f} messages/s (editor.max_messages_per_s)",
                          params_.max_messages_per_s);
     case Verdict::TooManyBytes:
-      return fmt::format("more than {:g} bytes/s (editor.max_bytes_per_s)",
+      return fmt::format("more than {:.0f} bytes/s (editor.max_bytes_per_s)",
                          params_.max_bytes_per_s);
     case Verdict::Ok:
       break;
