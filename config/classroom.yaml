@@ -66,7 +66,7 @@ tracker:
   appearance_min_rho: 0.5       # ... and rho > this (a searching filter finds the best background)
   search_fraction: 0.1          # searching/lost: samples redrawn over the image each frame
   surround_weight: 0.5          # weight from rho - w * rho(ring around the ellipse): keeps the size
-  tracking_search_fraction: 0.05  # ... and while tracking: finds the target again next to a look-alike
+  tracking_search_fraction: 0.2   # ... and while tracking: finds the target again next to a look-alike
   scale_range: 2.0              # half axes stay within [1/k, k] x the enrolled ones (0 = off)
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 

@@ -59,6 +59,9 @@ class Subject {
   virtual ~Subject() = default;
   virtual void init(const cv::Mat& frame, const cv::Rect2d& box) = 0;
   virtual std::optional<cv::Rect2d> update(const cv::Mat& frame, bool& tracking) = 0;
+  // What the tracker believed on the last update, for --per-frame (empty: nothing beyond the
+  // box).
+  virtual nlohmann::json detail() const { return nullptr; }
 };
 
 class RoomcastSubject : public Subject {
@@ -73,11 +76,21 @@ class RoomcastSubject : public Subject {
   std::optional<cv::Rect2d> update(const cv::Mat& frame, bool& tracking) override {
     const auto r = tracker_->update(frame);
     tracking = r.status == roomcast::tracking::TrackStatus::Tracking;
+    last_ = r;
     return boxOf(r.estimate.ellipse());
+  }
+  nlohmann::json detail() const override {
+    nlohmann::json rho = nlohmann::json::object();
+    for (const auto& s : last_.scores) rho[s.view] = {s.rho, s.rho_smoothed, s.threshold};
+    return {{"status", roomcast::tracking::toString(last_.status)},
+            {"found_fraction", last_.found_fraction},
+            {"best_view", last_.best_view},
+            {"rho", rho}};
   }
 
  private:
   std::unique_ptr<Tracker> tracker_;
+  roomcast::tracking::TrackResult last_;
 };
 
 // OpenCV's camshiftdemo: hue histogram (16 bins) of the start box, masked to pixels with
@@ -208,7 +221,9 @@ std::map<std::string, Score> runSequence(int frames, int start,
                                          const std::vector<Truth>& truth,
                                          const Tracker::Params& params,
                                          const std::vector<TargetModel>& models,
-                                         const std::vector<std::string>& names) {
+                                         const std::vector<std::string>& names,
+                                         std::ostream* per_frame = nullptr,
+                                         const std::string& label = "") {
   std::map<std::string, std::unique_ptr<Subject>> subjects;
   std::map<std::string, Score> scores;
   std::map<std::string, std::optional<cv::Rect2d>> last;
@@ -243,6 +258,12 @@ std::map<std::string, Score> runSequence(int frames, int start,
       reappeared = i;
       for (const auto& n : names) pending[n] = true;
     }
+    nlohmann::json row;
+    if (per_frame) {
+      row = {{"frame", i}, {"visible", t.visible}};
+      if (!label.empty()) row["camera"] = label;
+      if (t.visible > 0) row["truth"] = {t.box.x, t.box.y, t.box.width, t.box.height};
+    }
     for (const auto& n : names) {
       bool tracking = false;
       const auto t0 = Clock::now();
@@ -265,7 +286,15 @@ std::map<std::string, Score> runSequence(int frames, int start,
           pending[n] = false;
         }
       }
+      if (per_frame) {
+        nlohmann::json& e = row[n];
+        e["tracking"] = tracking;
+        if (box) e["box"] = {box->x, box->y, box->width, box->height};
+        if (box && t.visible > 0) e["iou"] = iou(*box, t.box);
+        if (auto d = subjects[n]->detail(); !d.is_null()) e.update(d);
+      }
     }
+    if (per_frame) *per_frame << row.dump() << "\n";
   }
   if (reappeared >= 0)
     for (auto& [n, p] : pending)
@@ -306,7 +335,7 @@ nlohmann::json toJson(const std::map<std::string, Score>& scores) {
 // ---------------------------------------------------------------- synthetic classroom
 
 int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool json,
-             const std::vector<std::string>& names) {
+             const std::vector<std::string>& names, std::ostream* per_frame) {
   const roomcast::RoomConfig room = roomcast::loadRoomConfig(config);
   const roomcast::SyntheticScene scene(room, seed);
   const Tracker::Params params = roomcast::tracking::paramsFromSection(room.tracker);
@@ -349,7 +378,7 @@ int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool
     spdlog::info("Tracking camera {} from frame {} with {} models", id, start, models.size());
     const auto scores = runSequence(
         frames, start, [&](int i, cv::Mat& out) { scene.render(i, static_cast<int>(c), out); }, gt,
-        params, models, names);
+        params, models, names, per_frame, id);
     if (!json) printTable("camera " + id + " (seed " + std::to_string(seed) + ")", scores, names);
     per_camera[id] = {{"trackers", toJson(scores)}, {"enrolled", enrolled}, {"start_frame", start}};
     for (const auto& [n, s] : scores) total[n].add(s);
@@ -403,7 +432,7 @@ cv::Mat readColour(const fs::path& p) {
 }
 
 int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
-           const std::vector<std::string>& names) {
+           const std::vector<std::string>& names, std::ostream* per_frame) {
   const fs::path img_dir = fs::exists(dir / "img") ? dir / "img" : dir;
   const std::vector<fs::path> images = imagesIn(img_dir);
   const std::vector<cv::Rect2d> boxes = readOtbTruth(dir / "groundtruth_rect.txt");
@@ -418,7 +447,7 @@ int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
   for (int i = 0; i < frames; ++i) gt.push_back({boxes[i], 1.0});
   const auto scores = runSequence(
       frames, 0, [&](int i, cv::Mat& out) { out = readColour(images[i]); }, gt, params, {front},
-      names);
+      names, per_frame);
   if (json) {
     nlohmann::json out;
     out["sequence"] = dir.string();
@@ -488,6 +517,7 @@ roomcast::eval::Registrar registrar(
       auto frames = std::make_shared<int>(0);
       auto json = std::make_shared<bool>(false);
       auto only = std::make_shared<std::vector<std::string>>();
+      auto per_frame = std::make_shared<std::string>();
       auto* o_scene = app.add_option("--scene", *scene, "room file of the synthetic classroom")
                           ->check(CLI::ExistingFile);
       auto* o_otb =
@@ -506,6 +536,9 @@ roomcast::eval::Registrar registrar(
       app.add_option("--frames", *frames, "at most this many frames (0 = the scene's duration)");
       app.add_option("--trackers", *only, "subset of roomcast,camshift,kcf,csrt")->delimiter(',');
       app.add_flag("--json", *json, "one JSON object instead of tables");
+      app.add_option("--per-frame", *per_frame,
+                     "write one JSON line per frame (truth, each tracker's box, IoU, status; "
+                     "roomcast's rho per model) to this file");
       o_scene->excludes(o_otb)->excludes(o_folder);
       o_otb->excludes(o_folder);
       return [=]() -> int {
@@ -518,8 +551,17 @@ roomcast::eval::Registrar registrar(
         Tracker::Params params;
         if (!config->empty())
           params = roomcast::tracking::paramsFromSection(roomcast::loadRoomConfig(*config).tracker);
-        if (!scene->empty()) return runScene(*scene, *seed, *frames, *json, names);
-        if (!otb->empty()) return runOtb(*otb, *json, params, names);
+        std::ofstream rows;
+        if (!per_frame->empty()) {
+          rows.open(*per_frame);
+          if (!rows) {
+            std::cerr << "roomcast-eval track: cannot write " << *per_frame << "\n";
+            return 2;
+          }
+        }
+        std::ostream* out = rows.is_open() ? &rows : nullptr;
+        if (!scene->empty()) return runScene(*scene, *seed, *frames, *json, names, out);
+        if (!otb->empty()) return runOtb(*otb, *json, params, names, out);
         if (!folder->empty()) {
           if (box->size() != 4) {
             std::cerr << "roomcast-eval track: --frames-dir needs --box x,y,w,h\n";

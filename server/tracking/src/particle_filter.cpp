@@ -105,6 +105,7 @@ class ParticleFilter final : public Tracker {
     smoothed_.clear();
     have_good_ = false;
     proposal_ready_ = false;
+    ring_base_pending_ = false;
     resetBackground();
   }
 
@@ -114,6 +115,7 @@ class ParticleFilter final : public Tracker {
       if (!wellFormed(e, 0.5)) return false;
     reset();
     pending_init_ = Init::Around;
+    ring_base_pending_ = true;
     init_positions_ = positions;
     init_sigma_ = position_sigma_px;
     return true;
@@ -213,6 +215,7 @@ class ParticleFilter final : public Tracker {
     if (calibrating) {
       indexer_.compute(*bgr, cv::Rect(0, 0, size_.width, size_.height), bins_);
       measureBackground();
+      measureRingBase();
     } else {
       computeBins(*bgr);
     }
@@ -281,6 +284,7 @@ class ParticleFilter final : public Tracker {
     mu_.assign(models_.size(), 0.0);
     sd_.assign(models_.size(), 0.0);
     threshold_.assign(models_.size(), 0.0);
+    ring_base_.assign(models_.size(), 0.0);
   }
 
   TrackResult unusable(const char* why) {
@@ -603,6 +607,21 @@ class ParticleFilter final : public Tracker {
     }
   }
 
+  // The ring of a known target (initAround) holds some target colour of its own (long hair
+  // below a face, the corners of a walking body): the surround term charges only ring rho
+  // above that level, per model the highest over the given ellipses. 0 without initAround.
+  void measureRingBase() {
+    if (!ring_base_pending_) return;  // only on the frame initAround() starts on
+    ring_base_pending_ = false;
+    ring_base_.assign(models_.size(), 0.0);
+    if (init_positions_.empty() || ringScale() <= 0) return;
+    for (const auto& e : init_positions_) {
+      if (hist_.compute(bins_, e, ringScale()) < params_.min_visible_fraction) continue;
+      for (std::size_t m = 0; m < models_.size(); ++m)
+        ring_base_[m] = std::max(ring_base_[m], hist_.ringBhattacharyya(sqrt_q_[m]));
+    }
+  }
+
   void measure() {
     const int n = params_.num_particles;
     const double inv2s2 = 1.0 / (2.0 * params_.weight_sigma * params_.weight_sigma);
@@ -622,8 +641,10 @@ class ParticleFilter final : public Tracker {
           // inside the head) costs nearly w, while the ring of a well-fitted head, which
           // always holds some neck, ear or hair (rho ~0.3), costs ~0.05 instead of ~0.15,
           // which used to let a look-alike with a plain-wall surround outscore the target.
+          // Only the part above the known target's own ring costs (measureRingBase).
           const double ring_rho = ring > 0 ? hist_.ringBhattacharyya(sqrt_q_[m]) : 0.0;
-          const double score = rho - gamma * ring_rho * ring_rho;
+          const double base = ring_base_[m];
+          const double score = rho - gamma * std::max(0.0, ring_rho * ring_rho - base * base);
           best = std::max(best, score);
           meets = meets || rho > threshold_[m];
         }
@@ -785,6 +806,8 @@ class ParticleFilter final : public Tracker {
   int background_frames_done_ = 0;
   std::vector<std::vector<double>> bg_rho_;  // per model, every background ellipse so far
   std::vector<double> mu_, sd_, threshold_;
+  std::vector<double> ring_base_;  // per model: ring rho of the initAround ellipse (0: none)
+  bool ring_base_pending_ = false;
   std::vector<double> smoothed_;
 
   TrackStatus status_ = TrackStatus::Searching;

@@ -87,3 +87,39 @@ TEST(ParticleFilter, SameSeedSameResult) {
   EXPECT_DOUBLE_EQ(ra.estimate.x, rb.estimate.x);
   EXPECT_DOUBLE_EQ(ra.estimate.hy, rb.estimate.hy);
 }
+
+// A head whose long hair falls below the face (OTB Girl): the enrolled ellipse's ring holds
+// hair of the target's own colours. Charging that ring in full made every larger ellipse,
+// whose ring is wall, win, and the box grew onto the shoulders. After initAround() only ring
+// rho above the enrolled ellipse's own costs, so the box keeps its size.
+TEST(ParticleFilter, KeepsTheSizeOfAHeadWithLongHairFromAKnownStart) {
+  const cv::Size size(320, 240);
+  const cv::Mat bg(size, CV_8UC3, cv::Scalar(150, 140, 130));  // a plain wall
+  auto frameAt = [&](int i, cv::RNG& rng) {
+    cv::Mat img = bg.clone();
+    const double x = 160 + 40 * std::sin(i / 20.0);
+    // Hair: the whole head and a curtain down to the shoulders, then the face.
+    cv::ellipse(img, cv::Point(cvRound(x), 120), cv::Size(20, 26), 0, 0, 360,
+                cv::Scalar(30, 40, 70), cv::FILLED);
+    cv::rectangle(img, cv::Rect(cvRound(x) - 26, 120, 52, 50), cv::Scalar(30, 40, 70),
+                  cv::FILLED);
+    cv::ellipse(img, cv::Point(cvRound(x), 126), cv::Size(14, 18), 0, 0, 360,
+                cv::Scalar(120, 160, 225), cv::FILLED);
+    blob::addNoise(img, rng);
+    return std::make_pair(img, Ellipse{x, 120, 20, 26});
+  };
+  cv::RNG rng(5);
+  auto [first, head] = frameAt(0, rng);
+  TargetModel m;
+  ASSERT_TRUE(makeTargetModel("front", first, head, {}, m));
+  auto tracker = Tracker::create({}, {m});
+  ASSERT_TRUE(tracker->initAround({head}, 1.0));
+  int fitted = 0;
+  const int frames = 120;
+  for (int i = 0; i < frames; ++i) {
+    auto [img, truth] = frameAt(i, rng);
+    const TrackResult r = tracker->update(img);
+    if (blob::iou(r.estimate.ellipse(), truth) > 0.6) ++fitted;
+  }
+  EXPECT_GE(fitted, frames * 8 / 10);
+}

@@ -2,6 +2,7 @@
 // rejected; a hint brings a lost tracker back to the target.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 
 #include "blob_scene.hpp"
@@ -131,9 +132,12 @@ TEST(Reinit, SearchWhileTrackingMovesFromALookAlikeToTheTarget) {
   roomcast::tracking::TargetModel model;
   ASSERT_TRUE(roomcast::tracking::makeTargetModel("front", enrol, target, {}, model));
 
-  auto run = [&](double proposal) {
+  auto run = [&](double proposal, double tracking_search = Tracker::Params{}.tracking_search_fraction,
+                 std::uint64_t seed = Tracker::Params{}.seed) {
     Tracker::Params p;
     p.search_proposal_fraction = proposal;
+    p.tracking_search_fraction = tracking_search;
+    p.seed = seed;
     auto t = Tracker::create(p, {model});
     t->initAround({decoy}, 1.0);
     cv::RNG rng(17);
@@ -148,4 +152,17 @@ TEST(Reinit, SearchWhileTrackingMovesFromALookAlikeToTheTarget) {
     return 1000;
   };
   EXPECT_LE(run(0.8), 10);
+
+  // How soon, over several runs: with the default share of search samples while tracking
+  // (0.2) the median is a few frames; with 0.05 the target waited for a well-placed sample.
+  std::vector<int> fast, slow;
+  for (std::uint64_t seed = 1; seed <= 7; ++seed) {
+    fast.push_back(run(0.8, 0.2, seed));
+    slow.push_back(run(0.8, 0.05, seed));
+  }
+  std::sort(fast.begin(), fast.end());
+  std::sort(slow.begin(), slow.end());
+  EXPECT_LE(fast[3], 4);
+  EXPECT_LE(fast[3], slow[3]);
+  EXPECT_LE(fast.back(), 15);
 }

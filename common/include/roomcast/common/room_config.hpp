@@ -85,7 +85,7 @@ struct TrackerSection {
   double appearance_min_rho = 0.5;      // the appearance condition also needs rho above this
   double search_fraction = 0.1;         // searching/lost: samples redrawn over the image per frame
   double surround_weight = 0.5;         // weight uses rho - w * rho(surrounding ring); 0 = off
-  double tracking_search_fraction = 0.05;  // ... and while tracking (look-alikes)
+  double tracking_search_fraction = 0.2;   // ... and while tracking (look-alikes)
   double scale_range = 2.0;             // half axes within [1/k, k] x enrolled axes; 0 = off
   std::string models;                   // resolved path of the target-model file
 };

@@ -87,8 +87,10 @@ class Tracker {
     double similarity_smoothing = 0.7;  // rho~ <- s rho~ + (1 - s) rho, per model
     double search_fraction = 0.1;       // while searching or lost: samples redrawn per frame
     // ... and while tracking: a look elsewhere, so that a filter that settled on a look-alike
-    // while the target was hidden moves over when the better match comes back.
-    double tracking_search_fraction = 0.05;
+    // while the target was hidden moves over when the better match comes back. With 0.05
+    // (10 of 200 samples, about 4 of them on a head-sized blob at the enrolled size) the true
+    // head, already scoring 0.07 above the look-alike, waited 10-30 frames for a sample.
+    double tracking_search_fraction = 0.2;
     // Where those search samples go: this fraction is drawn from a colour proposal (a coarse
     // back-projection of the models' ratio histogram over the frame, smoothed to the head's
     // size, so the samples land on target-coloured blobs), the rest uniformly over the image.
@@ -102,7 +104,10 @@ class Tracker {
     // shrunk inside the head, whose ring still looks like the target, loses to the one that
     // fits (squared: the ring of a well-fitted head, rho ~0.3, costs little, so a look-alike
     // against a plain wall does not outscore it). 0 = the paper's plain rho. The appearance
-    // condition and reported rho are plain.
+    // condition and reported rho are plain. After initAround() the ring's rho at the given
+    // ellipse is the baseline: only rho^2 above its square costs (a real target's ring holds
+    // target colours of its own: long hair below a face, the corners of a walking body, and
+    // penalising them grew the ellipse onto the background).
     double surround_weight = 0.5;
     double surround_scale = 1.5;
     double velocity_damping = 0.9;     // v <- damping * v + noise
