@@ -91,7 +91,12 @@ bool AutoEnroller::skinLike(const cv::Mat& bgr, const cv::Rect& face) const {
 }
 
 bool AutoEnroller::feed(const cv::Mat& bgr) {
-  if (bgr.empty() || bgr.type() != CV_8UC3) return false;
+  return feed(bgr, static_cast<double>(frame_) / (params_.fps > 0 ? params_.fps : 30.0));
+}
+
+bool AutoEnroller::feed(const cv::Mat& bgr, double t_s) {
+  if (bgr.empty() || bgr.type() != CV_8UC3 || !std::isfinite(t_s)) return false;
+  now_s_ = t_s;
   if (!tracker_)
     lookForFront(bgr);
   else
@@ -121,7 +126,8 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
       front_ellipses_.clear();
     }
   }
-  if (frame_ - last_sample_ < std::max(1, params_.sample_every)) return;
+  constexpr double kSlack = 1e-6;  // frame times are rounded: 6 frames at 30 fps are 0.2 s
+  if (now_s_ - last_sample_s_ < params_.sample_every_s - kSlack) return;
   TargetModel m;
   if (!makeTargetModel("front", bgr, head, tracker_params_.layout, m)) return;
   cv::Mat gray;
@@ -129,7 +135,7 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
   if (front_samples_.empty()) first_gray_ = gray;
   front_samples_.push_back(std::move(m));
   front_ellipses_.push_back(head);
-  last_sample_ = frame_;
+  last_sample_s_ = now_s_;
   if (static_cast<int>(front_samples_.size()) < std::max(1, params_.front_frames)) return;
   if (first_gray_.size() == gray.size()) {
     cv::Mat diff;
@@ -154,7 +160,7 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
     throw std::runtime_error("automatic enrolment: " + err);
   tracker_ = Tracker::create(tracker_params_, models_);
   tracker_->initAround({head}, 0.15 * head.hx);
-  last_face_frame_ = frame_;
+  last_face_s_ = now_s_;
 }
 
 bool AutoEnroller::faceOnHead(const cv::Mat& bgr, const Ellipse& head) {
@@ -201,14 +207,16 @@ void AutoEnroller::track(const cv::Mat& bgr) {
     return;
   }
   const Ellipse head = r.estimate.ellipse();
-  if (frame_ % std::max(1, params_.face_check_every) == 0 || !chain_)
+  if (now_s_ - last_face_check_s_ >= params_.face_check_s - 1e-6 || !chain_) {
     face_on_head_ = faceOnHead(bgr, head);
+    last_face_check_s_ = now_s_;
+  }
   const double rho = r.scores[0].rho_smoothed;  // models_[0] is the front model
   if (face_on_head_) {
     chain_ = true;
-    last_face_frame_ = frame_;
+    last_face_s_ = now_s_;
   }
-  if (!chain_ || frame_ - last_face_frame_ > params_.max_frames_since_face) return;
+  if (!chain_ || now_s_ - last_face_s_ > params_.max_s_since_face + 1e-6) return;
   if (face_on_head_) {
     front_rhos_.push_back(rho);
     front_level_ = median(front_rhos_);

@@ -128,7 +128,10 @@ int main(int argc, char** argv) {
       cv::VideoCapture cap;
       cv::Mat still = cv::imread(video, cv::IMREAD_COLOR);
       if (still.empty() && !cap.open(video)) return misuse(video + ": cannot open video");
-      roomcast::tracking::AutoEnroller enroller({}, tracker_params);
+      roomcast::tracking::AutoEnrolParams enrol_params;
+      if (const double fps = cap.isOpened() ? cap.get(cv::CAP_PROP_FPS) : 0.0; fps > 0)
+        enrol_params.fps = fps;  // the enroller's timings are in seconds of the clip
+      roomcast::tracking::AutoEnroller enroller(enrol_params, tracker_params);
       std::size_t views = 0;
       cv::Mat img;
       while (max_frames == 0 || enroller.frames() < max_frames) {

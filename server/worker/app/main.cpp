@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "roomcast-worker: capture and track one camera, stream to the editor (or --no-editor)"};
   std::string source_uri, editor, camera_id, model_file, room_file, report_file, stats_file,
-      secret_file;
+      secret_file, auto_enrol_file;
+  double auto_enrol_views_s = 120.0;
   std::string log_level = "info";
   bool no_editor = false, list_devices = false;
   double duration_s = 0, source_retry_s = 1.0, reconnect_min_s = 0.2, reconnect_max_s = 10.0;
@@ -60,10 +61,17 @@ int main(int argc, char** argv) {
       "v4l2:/dev/videoN[?width=&height=&fps=&format=mjpeg|yuyv], file:PATH[?loop=1&realtime=1], "
       "synthetic:ROOM.yaml?camera=ID[&seed=S]");
   app.add_option("--editor", editor, "editor address HOST:PORT");
-  app.add_flag("--no-editor", no_editor, "standalone: track without an editor (needs --model)");
+  app.add_flag("--no-editor", no_editor,
+               "standalone: track without an editor (needs --model or --auto-enrol)");
   app.add_option("--camera", camera_id, "camera id (as in the room file)");
   app.add_option("--model", model_file,
                  "target-model file (roomcast-enroll); the editor's models replace it");
+  app.add_option("--auto-enrol", auto_enrol_file,
+                 "no models yet: enrol the person from this camera (front from a detected face, "
+                 "side and back as they turn), track with the models and write them to FILE");
+  app.add_option("--auto-enrol-views-s", auto_enrol_views_s,
+                 "after the front model, look for side and back views this long")
+      ->capture_default_str();
   app.add_option("--room", room_file,
                  "room file: tracker parameters (and tracker.models) for standalone use");
   app.add_option("--report-file", report_file, "write one JSON object per frame to this file");
@@ -129,7 +137,12 @@ int main(int argc, char** argv) {
         roomcast::tracking::Tracker::validate(options.tracker_params, models);
     if (!problem.empty()) return usage(model_file + ": " + problem);
   }
-  if (no_editor && models.empty()) return usage("--no-editor needs target models (--model FILE)");
+  if (!auto_enrol_file.empty() && !models.empty())
+    return usage("--auto-enrol builds the models: it excludes --model (and the room file's "
+                 "tracker.models)");
+  if (!(auto_enrol_views_s > 0)) return usage("--auto-enrol-views-s must be positive");
+  if (no_editor && models.empty() && auto_enrol_file.empty())
+    return usage("--no-editor needs target models (--model FILE) or --auto-enrol FILE");
 
   std::string error;
   auto source = rw::createCaptureSource(source_uri, error);
@@ -141,6 +154,8 @@ int main(int argc, char** argv) {
   options.camera_id = camera_id;
   options.report_file = report_file;
   options.local_models = std::move(models);
+  options.auto_enrol_file = auto_enrol_file;
+  options.auto_enrol_views_s = auto_enrol_views_s;
   options.source_retry_s = source_retry_s;
   options.duration_s = duration_s;
   options.max_frames = max_frames;

@@ -10,6 +10,7 @@
 #include "roomcast/common/camera.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/image_codec.hpp"
+#include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
 
@@ -100,13 +101,23 @@ void Worker::start() {
     report_out_.open(options_.report_file, std::ios::out | std::ios::trunc);
     if (!report_out_) throw std::runtime_error("cannot write report file " + options_.report_file);
   }
+  active_params_ = options_.tracker_params;
   if (!options_.local_models.empty())
     rebuildTracker(options_.tracker_params, options_.local_models, "--model");
+  if (!options_.auto_enrol_file.empty() && options_.local_models.empty()) {
+    // Throws when a cascade is missing: the caller reports it as misuse.
+    enroller_ = std::make_unique<tracking::AutoEnroller>(tracking::AutoEnrolParams{},
+                                                         active_params_);
+    enrolling_.store(true);
+    spdlog::info("Automatic enrolment on {}: looking for a frontal face; models go to {}",
+                 options_.camera_id, options_.auto_enrol_file);
+  }
   start_mono_us_ = monotonicUs();
   start_cpu_s_ = processCpuSeconds();
   if (uplink_) uplink_->start();
   tracking_thread_ = std::thread([this] { trackingLoop(); });
   if (uplink_) encoder_thread_ = std::thread([this] { encoderLoop(); });
+  if (enroller_) enrolment_thread_ = std::thread([this] { enrolmentLoop(); });
   capture_thread_ = std::thread([this] { captureLoop(); });
 }
 
@@ -135,6 +146,7 @@ void Worker::stop() {
   if (capture_thread_.joinable()) capture_thread_.join();
   if (tracking_thread_.joinable()) tracking_thread_.join();
   if (encoder_thread_.joinable()) encoder_thread_.join();
+  if (enrolment_thread_.joinable()) enrolment_thread_.join();
   if (end_mono_us_.load() == 0) {
     end_mono_us_.store(monotonicUs());
     end_cpu_s_.store(processCpuSeconds());
@@ -216,6 +228,8 @@ void Worker::captureLoop() {
                       frame->seq + 1 >= static_cast<std::uint64_t>(options_.max_frames);
     std::shared_ptr<const Frame> shared = std::move(frame);
     if (full_frames_.load() && uplink_ && uplink_->ready()) full_slot_.put(shared);
+    // A closed enrolment slot (enrolment over) refuses at once, whatever the source.
+    if (enrolling_.load()) enrol_slot_.put(shared, !info_.live);
     if (!track_slot_.put(std::move(shared), !info_.live)) break;
     if (last) {
       spdlog::info("Captured {} frames (--max-frames); finishing", options_.max_frames);
@@ -224,6 +238,7 @@ void Worker::captureLoop() {
   }
   track_slot_.close();
   full_slot_.close();
+  enrol_slot_.close();
   cpu_capture_s_.store(threadCpuSeconds());
 }
 
@@ -311,13 +326,29 @@ void Worker::applyPending() {
     std::string error;
     if (!trackerSetupFromConfig(*config, params, models, error)) {
       spdlog::error("WorkerConfig models unusable: {}", error);  // checked on receipt; defensive
-    } else if (!models.empty()) {
-      rebuildTracker(config->has_tracker() ? params : options_.tracker_params, std::move(models),
-                     "the editor");
-    } else if (!options_.local_models.empty() && config->has_tracker()) {
-      rebuildTracker(params, options_.local_models, "--model (editor parameters)");
-    } else if (!tracker_) {
-      spdlog::info("Editor sent no target models; waiting for them before tracking");
+    } else {
+      if (config->has_tracker()) active_params_ = params;
+      if (!models.empty()) {
+        editor_models_ = true;
+        if (enrolling_.exchange(false)) {
+          spdlog::info("Automatic enrolment on {} ends: the editor's target models replace it",
+                       options_.camera_id);
+          enrol_slot_.close();
+        }
+        rebuildTracker(active_params_, std::move(models), "the editor");
+      } else if (!options_.local_models.empty() && config->has_tracker()) {
+        rebuildTracker(params, options_.local_models, "--model (editor parameters)");
+      } else if (!enrolled_models_.empty()) {
+        editor_models_ = false;
+        rebuildTracker(active_params_, enrolled_models_, "automatic enrolment (editor parameters)");
+      } else if (!tracker_) {
+        spdlog::info(enrolling_.load() ? "Editor sent no target models; enrolling automatically"
+                               : "Editor sent no target models; waiting for them before tracking");
+      }
+      if (enrolling_.load()) {
+        std::lock_guard lock(enrol_mutex_);
+        enrol_restart_ = active_params_;  // the enrolment thread restarts on a new layout
+      }
     }
   }
   if (hint && tracker_) {
@@ -344,6 +375,7 @@ void Worker::trackingLoop() {
   for (;;) {
     std::shared_ptr<const Frame> frame = track_slot_.take(std::chrono::milliseconds(100));
     applyPending();
+    applyEnrolled();
     if (!frame) {
       if (track_slot_.closed()) break;
       continue;
@@ -396,6 +428,99 @@ void Worker::processFrame(const Frame& frame) {
     latency_written_.add(monotonicUs() - frame.capture_mono_us);
   }
   ++frames_processed_;
+}
+
+// ---------------------------------------------------------------- enrolment thread
+
+void Worker::applyEnrolled() {
+  std::optional<std::vector<tracking::TargetModel>> models;
+  std::optional<tracking::Ellipse> head;
+  {
+    std::lock_guard lock(enrol_mutex_);
+    models.swap(enrolled_pending_);
+    head.swap(enrolled_head_);
+  }
+  if (!models) return;
+  enrolled_models_ = std::move(*models);
+  if (editor_models_) return;
+  const bool fresh = tracker_ == nullptr;
+  rebuildTracker(active_params_, enrolled_models_, "automatic enrolment");
+  // A new tracker starts where the face was, and measures the background away from it
+  // (measured over the whole frame, the face itself would raise the appearance threshold).
+  if (fresh && tracker_ && head) tracker_->initAround({*head}, 0.15 * head->hx);
+}
+
+void Worker::enrolmentLoop() {
+  std::size_t views_seen = 0;
+  std::int64_t front_us = 0;  // capture time (monotonic) of the front model
+  std::string why = "the source ended";
+  while (enrolling_.load()) {
+    std::shared_ptr<const Frame> frame = enrol_slot_.take(std::chrono::milliseconds(100));
+    {
+      std::lock_guard lock(enrol_mutex_);
+      if (enrol_restart_) {
+        if (!(enrol_restart_->layout == enroller_->trackerParams().layout)) {
+          // Models enrolled so far have the old bin layout: start over with the new one.
+          spdlog::info("Automatic enrolment on {} restarts: the editor's histogram layout is {}",
+                       options_.camera_id, enrol_restart_->layout.describe());
+          enroller_ = std::make_unique<tracking::AutoEnroller>(tracking::AutoEnrolParams{},
+                                                               *enrol_restart_);
+          views_seen = 0;
+          front_us = 0;
+        }
+        enrol_restart_.reset();
+      }
+    }
+    if (!frame) {
+      if (enrol_slot_.closed()) break;
+      continue;
+    }
+    // Media time for a file read as fast as it is consumed, the capture clock otherwise.
+    const double t_s = info_.live ? frame->capture_mono_us * 1e-6
+                                  : static_cast<double>(frame->seq) / (info_.fps > 0 ? info_.fps : 30.0);
+    if (!enroller_->feed(frame->bgr(), t_s)) continue;
+    ++enrolment_frames_;
+    const auto& views = enroller_->views();
+    if (views.size() > views_seen) {
+      for (; views_seen < views.size(); ++views_seen) {
+        const auto& v = views[views_seen];
+        spdlog::info(
+            "Enrolled view {} on {} at frame {} (ellipse {:.0f},{:.0f} {:.0f}x{:.0f}, front rho "
+            "{:.3f} of {:.3f})",
+            v.view, options_.camera_id, frame->seq, v.ellipse.x, v.ellipse.y, v.ellipse.hx,
+            v.ellipse.hy, v.front_rho, enroller_->frontLevel());
+      }
+      ++views_enrolled_;
+      if (front_us == 0) front_us = frame->capture_mono_us;
+      const auto& models = enroller_->models();
+      try {
+        tracking::saveModelFile(options_.auto_enrol_file, models);
+        spdlog::info("Wrote {} target models ({}) to {}", models.size(), viewsOf(models),
+                     options_.auto_enrol_file);
+      } catch (const std::exception& e) {
+        spdlog::error("Automatic enrolment: {}; the models are used but not saved", e.what());
+      }
+      {
+        std::lock_guard lock(enrol_mutex_);
+        enrolled_pending_ = models;
+        enrolled_head_ = views.back().ellipse;
+      }
+      if (models.size() >= 3) {
+        why = "front, side and back captured";
+        break;
+      }
+    } else if (front_us != 0 &&
+               frame->capture_mono_us - front_us > options_.auto_enrol_views_s * 1e6) {
+      why = "no further view within " +
+            std::to_string(static_cast<int>(options_.auto_enrol_views_s)) + " s of the front (" +
+            viewsOf(enroller_->models()) + ")";
+      break;
+    }
+  }
+  if (enrolling_.exchange(false))
+    spdlog::info("Automatic enrolment on {} ends: {}", options_.camera_id, why);
+  enrol_slot_.close();
+  cpu_enrolment_s_.store(threadCpuSeconds());
 }
 
 void Worker::sendThumbnail(const Frame& frame, std::int64_t editor_capture_us) {
@@ -483,11 +608,15 @@ std::string Worker::summaryJson() const {
   j["thumbnails_encoded"] = thumbnails_encoded_.load();
   j["full_frames_encoded"] = full_frames_encoded_.load();
   j["hints_applied"] = hints_applied_.load();
+  if (!options_.auto_enrol_file.empty()) {
+    j["enrolment"] = {{"frames", enrolment_frames_.load()}, {"updates", views_enrolled_.load()}};
+  }
   j["cpu"] = {{"process_s", cpu_s},
               {"process_percent_of_one_core", 100.0 * cpu_s / wall_s},
               {"capture_thread_s", cpu_capture_s_.load()},
               {"tracking_thread_s", cpu_tracking_s_.load()},
               {"encoder_thread_s", cpu_encoder_s_.load()},
+              {"enrolment_thread_s", cpu_enrolment_s_.load()},
               {"network_thread_s", uplink_ ? uplink_->ioThreadCpuSeconds() : 0.0}};
   j["latency_capture_to_report_sent"] = lat(latency_sent_);
   j["latency_capture_to_report_written"] = lat(latency_written_);

@@ -54,7 +54,7 @@ struct AutoEnrolParams {
   std::string eye_cascade = "/usr/share/opencv4/haarcascades/haarcascade_eye.xml";
   int min_eye_face_px = 48;
   int front_frames = 5;           // frontal detections averaged into the front model
-  int sample_every = 6;           // frames between those detections (spread over ~1 s)
+  double sample_every_s = 0.2;    // time between those detections (spread over ~1 s)
   // Between the first and the last of them the face region must have changed: mean absolute
   // grey difference in the head box at least this many times the whole frame's. Static
   // look-alikes (a poster, a pattern on the wall) never pass; a person does once they move.
@@ -63,10 +63,12 @@ struct AutoEnrolParams {
   double confident_fraction = 0.2;  // tracker: at least this sample fraction meets appearance
   double side_drop = 0.08;        // front rho this far under the front level: side view
   double back_drop = 0.2;         // this far under: back view (the lowest such frame wins)
-  int face_check_every = 3;       // frames between face checks on the tracked head
-  // Side and back only within this many frames of the face last seen on the head: a turn
-  // takes a second or two, and a long chain is likely to have drifted onto something else.
-  int max_frames_since_face = 75;
+  double face_check_s = 0.1;      // time between face checks on the tracked head
+  // Side and back only within this long of the face last seen on the head: a turn takes a
+  // second or two, and a long chain is likely to have drifted onto something else.
+  double max_s_since_face = 2.5;
+  // Frame rate assumed by feed(bgr) without a time (a clip's frames, one after another).
+  double fps = 30.0;
 };
 
 // One captured view: frame index (frames fed, from 0), the head ellipse, the front rho.
@@ -83,7 +85,11 @@ class AutoEnroller {
   AutoEnroller(AutoEnrolParams params, Tracker::Params tracker,
                UprightFaceDetector::Params face = UprightFaceDetector::Params{});
 
-  // Feeds the next BGR frame. Returns false for an unusable frame (empty, not 3-channel).
+  // Feeds the next BGR frame taken at t_s seconds (any origin, increasing): the timings
+  // above are in seconds, so a live caller that can only look at some frames (face
+  // detection is slow) enrols the same way as one fed every frame. Without a time, frames
+  // are taken to be 1/fps apart. Returns false for an unusable frame (empty, not 3-channel).
+  bool feed(const cv::Mat& bgr, double t_s);
   bool feed(const cv::Mat& bgr);
 
   bool hasFront() const { return !models_.empty(); }
@@ -92,6 +98,7 @@ class AutoEnroller {
   const std::vector<EnrolledView>& views() const { return views_; }
   double frontLevel() const { return front_level_; }  // median front rho while the face shows
   long frames() const { return frame_; }
+  const Tracker::Params& trackerParams() const { return tracker_params_; }
   std::optional<TrackStatus> trackerStatus() const;
 
  private:
@@ -112,14 +119,16 @@ class AutoEnroller {
   std::vector<TargetModel> front_samples_;
   std::vector<Ellipse> front_ellipses_;
   cv::Mat first_gray_;   // the frame of the first front sample of the current run
-  long last_sample_ = -1000000;
+  double now_s_ = 0;  // time of the frame being fed
+  double last_sample_s_ = -1e9;
+  double last_face_check_s_ = -1e9;
   std::vector<TargetModel> models_;
   std::vector<EnrolledView> views_;
   std::vector<double> front_rhos_;  // while the face is on the head
   double front_level_ = 1.0;
   bool face_on_head_ = true;
   bool chain_ = true;  // confident on every frame since the face was last on the head
-  long last_face_frame_ = 0;
+  double last_face_s_ = 0;
   std::optional<TargetModel> back_;
   EnrolledView back_view_;
   long frame_ = 0;

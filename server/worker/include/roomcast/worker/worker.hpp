@@ -12,6 +12,8 @@
 //  - encoder: full-resolution frames at up to StreamControl's rate, only while asked (the
 //    camera's own JPEG bytes for MJPEG sources, no re-encoding).
 //  - network: the Uplink's io_context thread (absent with --no-editor).
+//  - enrolment (only with auto_enrol_file and no models): tracking::AutoEnroller on the
+//    freshest frame; captured models are handed to the tracking thread and saved.
 // Lifecycle: construct with an opened source, start(), then wait() returns when the source
 // ended (every frame processed), duration_s elapsed or requestStop() was called; stop()
 // joins everything (the destructor calls it). requestStop() may be called from any thread.
@@ -27,6 +29,7 @@
 #include <thread>
 #include <vector>
 
+#include "roomcast/tracking/auto_enrolment.hpp"
 #include "roomcast/tracking/tracker.hpp"
 #include "roomcast/worker/capture_source.hpp"
 #include "roomcast/worker/frame_slot.hpp"
@@ -41,6 +44,17 @@ struct WorkerOptions {
   std::string report_file;               // JSON lines, one per frame; empty = none
   tracking::Tracker::Params tracker_params;
   std::vector<tracking::TargetModel> local_models;  // --model; the editor's replace them
+  // Automatic enrolment (--auto-enrol FILE): with no target models from --model or the
+  // editor, the person is enrolled from this camera — the front model from a detected
+  // frontal face, side and back as they turn away (tracking::AutoEnroller). Tracking starts
+  // with the front model; each later view joins the tracker at once, and the models are
+  // written to this file whenever a view is captured. Empty = off.
+  std::string auto_enrol_file;
+  // After the front model, side and back are looked for this long, then enrolment ends.
+  // Enrolment runs in its own thread on the freshest frame (face detection on the whole
+  // frame until the front model exists, then a second tracker with face checks), so the
+  // tracking thread's report rate does not depend on it.
+  double auto_enrol_views_s = 120.0;
   double source_retry_s = 1.0;
   double duration_s = 0;        // 0 = until the source ends or requestStop()
   std::int64_t max_frames = 0;  // 0 = no limit
@@ -79,6 +93,8 @@ class Worker {
   void rebuildTracker(const tracking::Tracker::Params& params,
                       std::vector<tracking::TargetModel> models, const std::string& origin);
   void sendThumbnail(const Frame& frame, std::int64_t editor_capture_us);
+  void enrolmentLoop();
+  void applyEnrolled();
   v1::CameraStatus cameraStatus() const;
   void noteSourceChange();
   v1::WorkerHello hello() const;
@@ -88,7 +104,7 @@ class Worker {
   SourceInfo info_;
   std::unique_ptr<Uplink> uplink_;
   LatestFrameSlot track_slot_, full_slot_;
-  std::thread capture_thread_, tracking_thread_, encoder_thread_;
+  std::thread capture_thread_, tracking_thread_, encoder_thread_, enrolment_thread_;
   std::atomic<bool> stop_{false}, started_{false}, finished_{false};
   std::mutex wait_mutex_;
   std::condition_variable wait_cv_;
@@ -116,6 +132,19 @@ class Worker {
 
   // Tracking thread state.
   std::unique_ptr<tracking::Tracker> tracker_;
+  tracking::Tracker::Params active_params_;  // --room's, or the editor's once it sends some
+  bool editor_models_ = false;               // the editor's target models are in use
+  std::vector<tracking::TargetModel> enrolled_models_;  // in use when the editor has none
+
+  // Enrolment thread state, and what it hands to the tracking thread.
+  std::unique_ptr<tracking::AutoEnroller> enroller_;
+  LatestFrameSlot enrol_slot_;
+  std::atomic<bool> enrolling_{false};
+  std::mutex enrol_mutex_;
+  std::optional<std::vector<tracking::TargetModel>> enrolled_pending_;
+  std::optional<tracking::Ellipse> enrolled_head_;            // where the newest view was
+  std::optional<tracking::Tracker::Params> enrol_restart_;    // the editor changed the layout
+  std::atomic<std::uint64_t> views_enrolled_{0}, enrolment_frames_{0};
   int thumbnail_width_px_, jpeg_quality_, report_hypotheses_;
   double thumbnail_fps_;
   std::int64_t next_thumbnail_us_ = 0;
@@ -123,7 +152,8 @@ class Worker {
   std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0};
 
   LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
-  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0};
+  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0},
+      cpu_enrolment_s_{0};
 };
 
 }  // namespace roomcast::worker
