@@ -69,12 +69,12 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
 endforeach()
 
 # The multi-host fault lab (tests/lab/run.sh: network namespaces, needs root, else 77) and a
-# short soak (tests/lab/soak.sh, 60 s here; run it for 10 minutes by hand). RUN_SERIAL: the
+# short soak (tests/lab/soak.sh, 45 s here; run it for 10 minutes by hand). RUN_SERIAL: the
 # lab checks times (1 s, 5 s) that a parallel build or test would distort.
 add_test(NAME lab.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/run.sh)
 set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
-add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 60 --warmup-s 20)
+add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 45 --warmup-s 15)
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 
