@@ -17,6 +17,7 @@ std::optional<SyntheticSource::Params> SyntheticSource::parseParams(SourceUri& u
   p.seed = static_cast<std::uint64_t>(uri.getInt("seed", 1, 0, 2147483647));
   p.realtime = uri.getBool("realtime", p.realtime);
   p.frames = uri.getInt("frames", 0, 0, 2147483647);
+  p.epoch_ms = uri.getDouble("epoch_ms", 0, 0, 1e15);
   error = uri.finish();
   if (error.empty() && p.camera_id.empty()) {
     error = "source '" + uri.text() + "': camera=ID is required";
@@ -63,9 +64,15 @@ int SyntheticSource::open() {
   info_.live = params_.realtime;
   next_frame_ = 0;
   start_mono_us_ = monotonicUs();
+  if (params_.epoch_ms > 0) startAt(std::llround(params_.epoch_ms * 1e3));
   reason_.clear();
   state_ = SourceState::Online;
   return 0;
+}
+
+void SyntheticSource::startAt(std::int64_t wall_us) {
+  // A shared epoch on the wall clock, turned into this host's monotonic clock.
+  start_mono_us_ = monotonicUs() + (wall_us - wallTimeUs());
 }
 
 void SyntheticSource::close() {
