@@ -14,6 +14,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <utility>
@@ -31,6 +32,7 @@
 #include "roomcast/editor_app/editor_app.hpp"
 #include "roomcast/worker/capture_source.hpp"
 #include "roomcast/worker/latency_stats.hpp"
+#include "roomcast/worker/synthetic_source.hpp"
 #include "roomcast/worker/worker.hpp"
 
 namespace {
@@ -44,9 +46,12 @@ struct Options {
   std::uint64_t seed = 1;
   bool json_out = false;
   long frames = 0;  // 0 = the scene's duration
-  int cameras = 0;  // 0 = the room's; more adds synthetic cameras
+  int cameras = 0;  // 0 = the room's; more adds synthetic cameras, fewer runs the first ones
   int viewers = 0;  // MJPEG viewers of /stream.mjpg during the hinted run
+  double viewer_toggle_s = 0;  // > 0: the viewers come and go in windows this long
+  bool staggered = false;      // the cameras' frame 0 when each source opens (no common epoch)
   bool skip_without = false;
+  std::string timeline;  // CSV per scene frame: truth, every camera's report, programme
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -196,12 +201,21 @@ struct ReportRow {
   v1::TrackStatus status;
   double x, y;
   bool hint_applied;
+  double rho_front;
+  std::int64_t capture_time_us;
 };
+
+double frontRhoOf(const v1::TrackReport& r) {
+  for (const auto& s : r.scores())
+    if (s.view() == "front") return s.rho();
+  return r.scores_size() > 0 ? r.scores(0).rho() : 0.0;
+}
 
 struct RunResult {
   std::map<std::string, std::map<std::uint64_t, ReportRow>> reports;  // camera -> seq -> row
   std::vector<std::pair<std::string, std::uint64_t>> programme;       // (camera, seq) per frame out
   std::vector<double> latency_ms;                                     // capture -> programme out
+  std::vector<double> latency_ms_by_phase[2];  // --viewer-toggle-s: without, with the viewers
   std::vector<roomcast::editor::Cut> cuts;
   double elapsed_s = 0;
   std::uint64_t ingress_bytes = 0;
@@ -216,6 +230,9 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
                   const Options& opt, bool hints, long frames, int viewers) {
   roomcast::RoomConfig room = room_in;
   room.epipolar.enabled = hints;
+  // Fewer cameras than the room has: the editor and the workers know only the first ones.
+  if (opt.cameras > 0 && opt.cameras < static_cast<int>(room.cameras.size()))
+    room.cameras.resize(static_cast<std::size_t>(opt.cameras));
   RunResult result;
   std::mutex mutex;
   roomcast::editor_app::EditorApp::Options eo;
@@ -227,21 +244,46 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
   // As in a room: every worker proves the room secret before its hello.
   const std::string secret = roomcast::randomBytes(32);
   eo.room_secret = secret;
+  std::atomic<int> phase{0};  // 1 while the toggled viewers are connected
   eo.on_programme = [&](const roomcast::editor::ProgrammeFrame& f, std::int64_t out_us) {
     std::lock_guard lock(mutex);
     result.programme.emplace_back(f.camera_id, f.seq);
-    result.latency_ms.push_back(static_cast<double>(out_us - f.capture_time_us) * 1e-3);
+    const double ms = static_cast<double>(out_us - f.capture_time_us) * 1e-3;
+    result.latency_ms.push_back(ms);
+    result.latency_ms_by_phase[phase.load()].push_back(ms);
   };
   eo.on_report = [&](const v1::TrackReport& r) {
     std::lock_guard lock(mutex);
     result.reports[r.camera_id()][r.seq()] =
-        ReportRow{r.status(), r.estimate().x_px(), r.estimate().y_px(), r.hint_applied()};
+        ReportRow{r.status(),       r.estimate().x_px(), r.estimate().y_px(),
+                  r.hint_applied(), frontRhoOf(r),       r.capture_time_us()};
   };
   roomcast::editor_app::EditorApp editor(room, eo);
   if (auto err = editor.start(); !err.empty()) throw std::runtime_error(err);
 
-  std::vector<std::unique_ptr<roomcast::worker::Worker>> workers;
+  // Every camera's frame 0 is due at one moment (set once all sources are built, leaving the
+  // workers time to connect), so that frame k of every camera shows the same moment of the
+  // scene, as in a room. Opened one after another without it, the sources ran up to 1.7 s
+  // apart (their scene clocks started when each opened): the editor paired, and the
+  // director compared, different moments, and frames of one number came from different times.
+  std::vector<std::unique_ptr<roomcast::worker::CaptureSource>> sources;
   for (const auto& cam : room.cameras) {
+    std::string error;
+    const std::string uri = fmt::format("synthetic:{}?camera={}&seed={}&frames={}", room_file,
+                                        cam.id, opt.seed, frames);
+    auto source = roomcast::worker::createCaptureSource(uri, error);
+    if (!source) throw std::runtime_error(uri + ": " + error);
+    if (source->open() < 0) throw std::runtime_error(uri + ": " + source->offlineReason());
+    sources.push_back(std::move(source));
+  }
+  const std::int64_t epoch_us = roomcast::wallTimeUs() + 1'000'000;
+  if (!opt.staggered)
+    for (auto& s : sources)
+      if (auto* synthetic = dynamic_cast<roomcast::worker::SyntheticSource*>(s.get()))
+        synthetic->startAt(epoch_us);
+  std::vector<std::unique_ptr<roomcast::worker::Worker>> workers;
+  for (std::size_t i = 0; i < room.cameras.size(); ++i) {
+    const auto& cam = room.cameras[i];
     roomcast::worker::WorkerOptions wo;
     wo.camera_id = cam.id;
     roomcast::worker::Uplink::Params up;
@@ -250,23 +292,55 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
     up.camera_id = cam.id;
     up.secret = secret;
     wo.uplink = up;
-    std::string error;
-    const std::string uri = fmt::format("synthetic:{}?camera={}&seed={}&frames={}", room_file,
-                                        cam.id, opt.seed, frames);
-    auto source = roomcast::worker::createCaptureSource(uri, error);
-    if (!source) throw std::runtime_error(uri + ": " + error);
-    if (source->open() < 0) throw std::runtime_error(uri + ": " + source->offlineReason());
-    workers.push_back(std::make_unique<roomcast::worker::Worker>(wo, std::move(source)));
+    workers.push_back(std::make_unique<roomcast::worker::Worker>(wo, std::move(sources[i])));
   }
   std::unique_ptr<Viewers> viewer_pool;
-  if (viewers > 0) {
+  if (viewers > 0 && opt.viewer_toggle_s <= 0) {
     viewer_pool = std::make_unique<Viewers>(viewers, editor.httpPort());
     viewer_pool->start();
   }
+  // Toggled viewers: windows without and with them alternate through the run (starting
+  // without), so both halves of the comparison see the same machine load and scene.
+  std::atomic<bool> done{false};
+  std::thread toggler;
+  if (viewers > 0 && opt.viewer_toggle_s > 0)
+    toggler = std::thread([&] {
+      const auto window = std::chrono::duration<double>(opt.viewer_toggle_s);
+      auto sleepWindow = [&] {
+        const auto end = std::chrono::steady_clock::now() + window;
+        while (!done.load() && std::chrono::steady_clock::now() < end)
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      };
+      while (!done.load()) {
+        sleepWindow();
+        if (done.load()) break;
+        Viewers pool(viewers, editor.httpPort());
+        pool.start();
+        phase.store(1);
+        sleepWindow();
+        phase.store(0);
+        {
+          std::lock_guard lock(mutex);
+          const auto v = pool.latenciesMs();
+          result.viewer_latency_ms.insert(result.viewer_latency_ms.end(), v.begin(), v.end());
+          result.viewers_connected = std::max(result.viewers_connected, pool.connected());
+          result.viewer_parts += pool.parts();
+        }
+        pool.stop();
+      }
+    });
+  for (auto& w : workers) w->start();
+  const std::int64_t late_us = opt.staggered ? 0 : roomcast::wallTimeUs() - epoch_us;
+  if (late_us > 0)
+    spdlog::warn("The workers started {:.0f} ms after the cameras' common frame 0", late_us * 1e-3);
+  else
+    std::this_thread::sleep_for(std::chrono::microseconds(-late_us));
+  // Rates are per second of scene time (from frame 0), CPU over the same span.
   const double cpu0 = roomcast::worker::processCpuSeconds();
   const auto t0 = std::chrono::steady_clock::now();
-  for (auto& w : workers) w->start();
   for (auto& w : workers) w->wait();
+  done.store(true);
+  if (toggler.joinable()) toggler.join();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last reports in flight
   result.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.cpu_s = roomcast::worker::processCpuSeconds() - cpu0;
@@ -344,6 +418,47 @@ Reacquire reacquisition(const RunResult& run, const std::vector<roomcast::SceneT
   return out;
 }
 
+// One CSV row per scene frame: the ground truth (most frontal camera, each camera's face
+// angle and visibility), what each camera reported for that frame (status, front rho, its
+// capture time relative to the first camera's capture of the same frame), and the camera
+// whose frame of that number went out in the programme. For looking at where the director
+// and the truth part.
+void writeTimeline(const std::string& path, const RunResult& run,
+                   const std::vector<roomcast::SceneTruth>& truth) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  if (truth.empty()) return;
+  std::map<std::uint64_t, std::string> programme;
+  for (const auto& [cam, seq] : run.programme) programme[seq] = cam;
+  out << "frame,time_s,most_frontal,programme";
+  for (const auto& ct : truth[0].cameras)
+    out << fmt::format(",{0}_angle_deg,{0}_face_visible,{0}_status,{0}_rho_front,{0}_dt_ms",
+                       ct.camera_id);
+  out << "\n";
+  for (const auto& t : truth) {
+    const auto k = static_cast<std::uint64_t>(t.frame);
+    const auto p = programme.find(k);
+    out << fmt::format("{},{:.3f},{},{}", t.frame, t.time_s, t.most_frontal_camera,
+                       p == programme.end() ? "" : p->second);
+    std::optional<std::int64_t> t0;
+    for (const auto& ct : t.cameras) {
+      out << fmt::format(",{:.1f},{:d}", ct.face_angle_deg, ct.face_visible);
+      const auto rit = run.reports.find(ct.camera_id);
+      const ReportRow* row = nullptr;
+      if (rit != run.reports.end())
+        if (auto r = rit->second.find(k); r != rit->second.end()) row = &r->second;
+      if (!row) {
+        out << ",,,";
+        continue;
+      }
+      if (!t0) t0 = row->capture_time_us;
+      out << fmt::format(",{},{:.3f},{:.1f}", static_cast<int>(row->status), row->rho_front,
+                         static_cast<double>(row->capture_time_us - *t0) * 1e-3);
+    }
+    out << "\n";
+  }
+}
+
 int run(const Options& opt) {
   const std::filesystem::path tmp =
       std::filesystem::temp_directory_path() / fmt::format("roomcast-eval-director-{}", ::getpid());
@@ -379,13 +494,16 @@ int run(const Options& opt) {
         with.cuts[i].reason.find("offline") == std::string::npos)
       ++short_shots;
   }
+  if (!opt.timeline.empty()) writeTimeline(opt.timeline, with, truth);
   const Reacquire rw = reacquisition(with, truth);
   const Reacquire rwo = reacquisition(without, truth);
 
   json j;
   j["scene"] = opt.scene;
   j["seed"] = opt.seed;
-  j["cameras"] = room.cameras.size();
+  j["cameras"] = opt.cameras > 0 ? std::min<std::size_t>(static_cast<std::size_t>(opt.cameras),
+                                                         room.cameras.size())
+                                  : room.cameras.size();
   j["frames"] = scored;
   j["programme_frames"] = with.programme.size();
   j["on_most_frontal"] = scored ? static_cast<double>(frontal) / static_cast<double>(scored) : 0.0;
@@ -411,6 +529,15 @@ int run(const Options& opt) {
     j["viewer_latency_ms_p50"] = percentile(with.viewer_latency_ms, 50);
     j["viewer_latency_ms_p99"] = percentile(with.viewer_latency_ms, 99);
   }
+  if (opt.viewers > 0 && opt.viewer_toggle_s > 0) {
+    j["viewer_toggle_s"] = opt.viewer_toggle_s;
+    j["latency_ms_p50_without_viewers"] = percentile(with.latency_ms_by_phase[0], 50);
+    j["latency_ms_p99_without_viewers"] = percentile(with.latency_ms_by_phase[0], 99);
+    j["latency_ms_p50_with_viewers"] = percentile(with.latency_ms_by_phase[1], 50);
+    j["latency_ms_p99_with_viewers"] = percentile(with.latency_ms_by_phase[1], 99);
+    j["programme_frames_without_viewers"] = with.latency_ms_by_phase[0].size();
+    j["programme_frames_with_viewers"] = with.latency_ms_by_phase[1].size();
+  }
   json cuts = json::array();
   for (const auto& c : with.cuts)
     cuts.push_back(
@@ -432,7 +559,8 @@ int run(const Options& opt) {
        {"frames", "on_most_frontal", "cuts", "min_shot_s", "shots_shorter_than_min",
         "reacquire_frames_with_hints", "reacquire_frames_without_hints", "hints_sent",
         "latency_ms_p50", "latency_ms_p99", "ingress_bytes_per_s", "cpu_cores_used", "viewers",
-        "viewer_latency_ms_p50", "viewer_latency_ms_p99"})
+        "viewer_latency_ms_p50", "viewer_latency_ms_p99", "latency_ms_p99_without_viewers",
+        "latency_ms_p99_with_viewers"})
     if (j.contains(key)) std::cout << fmt::format("  {:32} {}\n", key, j[key].dump());
   std::cout << "  cut list:\n";
   for (const auto& c : j["cut_list"])
@@ -455,10 +583,20 @@ const roomcast::eval::Registrar registrar(
       app.add_flag("--json", opt->json_out, "one JSON object on stdout");
       app.add_option("--frames", opt->frames, "frames per run (default: the scene's duration)");
       app.add_option("--cameras", opt->cameras,
-                     "run this many cameras (extra synthetic ones are added)");
+                     "run this many cameras (extra synthetic ones are added; fewer: the first ones)")
+          ->check(CLI::Range(0, 8));
       app.add_option("--viewers", opt->viewers, "MJPEG viewers of /stream.mjpg during the run")
           ->check(CLI::Range(0, 500));
+      app.add_flag("--staggered", opt->staggered,
+                   "no common frame 0: each camera's scene clock starts when its source opens "
+                   "(the behaviour before the common epoch, for comparison)");
+      app.add_option("--viewer-toggle-s", opt->viewer_toggle_s,
+                     "the viewers come and go in windows this long; latency is reported "
+                     "without and with them (one run, same load)")
+          ->check(CLI::Range(0.0, 60.0));
       app.add_flag("--skip-without-hints", opt->skip_without, "only the run with hints (faster)");
+      app.add_option("--timeline", opt->timeline,
+                     "write a CSV per scene frame (truth, reports, programme) of the hinted run");
       return [opt] { return run(*opt); };
     });
 
