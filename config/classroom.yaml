@@ -41,8 +41,8 @@ cameras:
 
 director:
   min_shot_s: 2.0               # no shot shorter than this
-  switch_margin: 0.03           # a challenger must beat the on-air rho by this ...
-  switch_hold_s: 0.4            # ... for this long
+  switch_margin: 0.03           # a challenger must beat the on-air rho by this on average ...
+  switch_hold_s: 0.4            # ... over this long, ahead of it throughout
   wide_camera: cam1             # on air when nobody tracks
   lost_grace_s: 0.5
   face_angle_weight: 0.0        # with a head pose: score rho + w cos(face-camera angle); 0 = rho only

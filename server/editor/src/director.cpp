@@ -59,6 +59,17 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
       t.score += params_.face_angle_weight * std::cos(a->second * 3.14159265358979323846 / 180.0);
     if (t.tracking) t.last_tracking_us = now_us;
   }
+  const auto hold_us = static_cast<std::int64_t>(params_.switch_hold_s * 1e6);
+  for (auto& [id, t] : tracks_) {
+    if (!t.tracking)
+      t.tracking_since_us.reset();
+    else if (!t.tracking_since_us)
+      t.tracking_since_us = now_us;
+    // Every camera gets a sample at every update, so the cameras' samples pair up by index.
+    // The oldest one kept is the newest at or before now - hold: the samples span the hold.
+    t.recent.push_back({now_us, t.score, t.tracking});
+    while (t.recent.size() >= 2 && t.recent[1].time_us <= now_us - hold_us) t.recent.pop_front();
+  }
 
   // The best tracking camera, by rho against the front model.
   auto bestTracking = [&](bool exclude_on_air) -> std::string {
@@ -120,12 +131,25 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   const double shot_s = static_cast<double>(now_us - shot_start_us_) * 1e-6;
   if (shot_s < params_.min_shot_s) return std::nullopt;
 
-  const auto hold_us = static_cast<std::int64_t>(params_.switch_hold_s * 1e6);
+  // Who qualifies: with a usable on-air camera, a challenger that led it over the hold (see
+  // ledForHold), ranked by its mean score; without one, any camera tracking for the hold.
   std::string best;
+  double best_rank = 0, best_mean = 0, best_on_mean = 0;
   for (const auto& id : ids_) {
+    if (id == on_air_) continue;
     const Track& t = tracks_.at(id);
-    if (!t.beating_since_us || now_us - *t.beating_since_us < hold_us) continue;
-    if (best.empty() || t.score > tracks_.at(best).score) best = id;
+    double mean = t.score, on_mean = 0;
+    if (usable) {
+      if (!ledForHold(id, now_us, mean, on_mean)) continue;
+    } else if (!t.beating_since_us || now_us - *t.beating_since_us < hold_us) {
+      continue;
+    }
+    if (best.empty() || mean > best_rank) {
+      best = id;
+      best_rank = mean;
+      best_mean = mean;
+      best_on_mean = on_mean;
+    }
   }
   if (!best.empty() && usable) {
     // A better challenger is still proving itself: wait for it rather than cut to the
@@ -141,12 +165,14 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   }
   if (!best.empty()) {
     const Track& t = tracks_.at(best);
-    const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;
     if (usable)
-      return makeCut(now_us, best,
-                     fmt::format("{} front rho {:.3f} beat {} ({:.3f}) by more than {:.3f} for "
-                                 "{:.2f} s",
-                                 best, t.rho, on_air_, on.rho, params_.switch_margin, held_s));
+      return makeCut(
+          now_us, best,
+          fmt::format("{} front rho {:.3f} beat {} ({:.3f}): ahead for {:.2f} s, by {:.3f} on "
+                      "average (more than {:.3f})",
+                      best, t.rho, on_air_, on.rho, params_.switch_hold_s,
+                      best_mean - best_on_mean, params_.switch_margin));
+    const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;
     return makeCut(now_us, best,
                    fmt::format("{} lost the target; {} tracks (front rho {:.3f}) for {:.2f} s",
                                on_air_, best, t.rho, held_s));
@@ -156,6 +182,33 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
         now_us, wide_,
         fmt::format("nobody tracks ({} lost the target): wide camera {}", on_air_, wide_));
   return std::nullopt;
+}
+
+bool Director::ledForHold(const std::string& id, std::int64_t now_us, double& mean,
+                          double& on_mean) const {
+  const Track& c = tracks_.at(id);
+  const Track& on = tracks_.at(on_air_);
+  const auto hold_us = static_cast<std::int64_t>(params_.switch_hold_s * 1e6);
+  if (!c.tracking_since_us || now_us - *c.tracking_since_us < hold_us) return false;
+  double sum = 0, on_sum = 0;
+  int n = 0, on_n = 0;
+  for (std::size_t i = 0; i < c.recent.size(); ++i) {
+    if (!c.recent[i].tracking) return false;
+    const double v = c.recent[i].score;
+    sum += v;
+    ++n;
+    // The on-air camera counts with its score even while it has lost the target (it is
+    // still usable within lost_grace_s, and its estimate may still show the face).
+    if (i >= on.recent.size()) continue;
+    const double o = on.recent[i].score;
+    if (v <= o) return false;  // behind at one moment of the span: not led throughout
+    on_sum += o;
+    ++on_n;
+  }
+  if (n == 0) return false;
+  mean = sum / n;
+  on_mean = on_n > 0 ? on_sum / on_n : 0.0;
+  return mean > on_mean + params_.switch_margin;
 }
 
 double Director::shortestShotS() const {

@@ -56,9 +56,10 @@ TEST(Director, ChallengerMustBeatByMarginForHold) {
   // Better, but not by the margin: never cuts.
   t = run(d, t, 120, {view("cam2", true, 0.80), view("cam3", true, 0.82)});
   EXPECT_EQ(d.onAir(), "cam2");
-  // Better by the margin, but only for 0.3 s, then not: no cut.
+  // Behind, then better by the margin, but only for 0.3 s, then behind again: no cut.
+  t = run(d, t, 30, {view("cam2", true, 0.80), view("cam3", true, 0.70)});
   t = run(d, t, 9, {view("cam2", true, 0.80), view("cam3", true, 0.90)});
-  t = run(d, t, 3, {view("cam2", true, 0.80), view("cam3", true, 0.81)});
+  t = run(d, t, 3, {view("cam2", true, 0.80), view("cam3", true, 0.78)});
   EXPECT_EQ(d.onAir(), "cam2");
   // Better by the margin for longer than the hold: cut, with the reason.
   const std::int64_t start = t;
@@ -71,6 +72,28 @@ TEST(Director, ChallengerMustBeatByMarginForHold) {
   EXPECT_GE(cut.time_us - start, 400'000);
   EXPECT_LT(cut.time_us - start, 400'000 + 2 * kFrameUs);
   EXPECT_NE(cut.reason.find("beat cam2"), std::string::npos);
+}
+
+// Frame-to-frame noise: the challenger is ahead at every frame and by the margin on average,
+// but only every other frame by the full margin. A margin required at every frame would
+// never cut (the on-air camera stays, for seconds, the less frontal one).
+TEST(Director, NoisyLeadByTheMarginOnAverageCutsAfterTheHold) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  std::int64_t t = run(d, 0, 90, {view("cam2", true, 0.80), view("cam3", true, 0.70)});
+  ASSERT_EQ(d.onAir(), "cam2");
+  const std::int64_t start = t;
+  for (int k = 0; k < 30 && d.onAir() == "cam2"; ++k)
+    t = run(d, t, 1, {view("cam2", true, 0.80), view("cam3", true, k % 2 ? 0.82 : 0.85)});
+  EXPECT_EQ(d.onAir(), "cam3");
+  EXPECT_GE(d.cuts().back().time_us - start, 400'000);
+  EXPECT_LT(d.cuts().back().time_us - start, 400'000 + 2 * kFrameUs);
+  // The same lead, but behind once within the hold: no cut.
+  Director e(params(), {"cam1", "cam2", "cam3"});
+  t = run(e, 0, 90, {view("cam2", true, 0.80), view("cam3", true, 0.70)});
+  for (int k = 0; k < 60; ++k)
+    t = run(e, t, 1,
+            {view("cam2", true, 0.80), view("cam3", true, k % 10 == 9 ? 0.79 : 0.85)});
+  EXPECT_EQ(e.onAir(), "cam2");
 }
 
 TEST(Director, NoShotShorterThanMinimum) {

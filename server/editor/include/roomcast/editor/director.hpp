@@ -3,8 +3,11 @@
 // The seed's rule (Nummiaro et al. 2003, §5): on air is the camera whose mean state E[S]
 // has the highest Bhattacharyya coefficient against the *front* model, among cameras that
 // track the person. The seed's own future work, done here: a challenger must beat the
-// on-air camera by `switch_margin` continuously for `switch_hold_s` (hysteresis), no shot
-// is shorter than `min_shot_s`, the on-air camera may lose the target for `lost_grace_s`
+// on-air camera for `switch_hold_s` (hysteresis): tracking throughout, ahead of it at every
+// update of that span and by `switch_margin` on average over it (per frame the front rho of
+// a frontal and a 45-degree view differ by only a few hundredths, about as much as the
+// frame-to-frame noise, so a margin required at every single frame kept resetting the hold
+// and held the wrong camera for seconds). No shot is shorter than `min_shot_s`, the on-air camera may lose the target for `lost_grace_s`
 // before it stops counting as tracking, and a configured wide camera is on air when nobody
 // tracks. Every cut is kept with its reason. With a head pose (server/headpose) and
 // `face_angle_weight` > 0, a tracking camera scores rho + weight * cos(face angle), so the
@@ -16,6 +19,7 @@
 // thread-safe: one owner (the editor's network thread).
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <string>
@@ -79,7 +83,18 @@ class Director {
     double score = 0;  // rho, plus the frontal term when a head pose is known
     std::optional<std::int64_t> last_tracking_us;
     std::optional<std::int64_t> beating_since_us;  // continuously beating the on-air camera
+    std::optional<std::int64_t> tracking_since_us;  // tracking without a break since
+    struct Sample {
+      std::int64_t time_us;
+      double score;
+      bool tracking;
+    };
+    std::deque<Sample> recent;  // the updates of the last switch_hold_s
   };
+  // Whether `id` has beaten the on-air camera over the last switch_hold_s (see above); its
+  // mean score and the on-air camera's over that span in `mean`, `on_mean`.
+  bool ledForHold(const std::string& id, std::int64_t now_us, double& mean,
+                  double& on_mean) const;
   bool onAirUsable(std::int64_t now_us) const;
   Cut makeCut(std::int64_t now_us, const std::string& to, std::string reason);
 
