@@ -258,6 +258,8 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
     case B::kMotionVector:
       if (!handheld) break;
       ++counters_.motion_vectors;
+      if (peer.mode == "face")
+        return rejectValue(peer, "motion vector", "from a face-mode handheld");
       if (mouse_) {
         const auto result = mouse_->onMotion(id, env.motion_vector(), monotonicUs());
         if (result == input::MouseService::MotionResult::Rejected) ++counters_.rejected_values;
@@ -285,7 +287,10 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
       if (!std::isfinite(f.angle_deg()) || !std::isfinite(f.roll_deg()) ||
           std::fabs(f.angle_deg()) > 360.0f || std::fabs(f.roll_deg()) > 360.0f)
         return rejectValue(peer, "face observation", "angle not finite or absurd");
-      return;  // accepted; shown nowhere yet
+      ++peer.faces;
+      peer.last_face = f;
+      peer.last_face_us = now_us;
+      return;
     }
     case B::kAuthResponse:
       return handleAuth(id, peer, env.auth_response());
@@ -571,9 +576,25 @@ void EditorCore::handleHandheldHello(PeerId id, Peer& peer, const v1::HandheldHe
   if (hello.device_id().empty() || hello.device_id().size() > 128 || hello.name().size() > 256 ||
       !std::isfinite(hello.fps()) || hello.fps() < 0 || hello.fps() > 1000)
     return protocolError(id, peer, v1::Error::ERROR_BAD_VALUE, "handheld hello with bad values");
+  const std::string mode = hello.mode().empty() ? "mouse" : hello.mode();
+  if (mode != "mouse" && mode != "rotation" && mode != "face")
+    return protocolError(id, peer, v1::Error::ERROR_BAD_VALUE,
+                         "handheld hello with unknown mode '" + mode.substr(0, 32) + "'");
   peer.role = Role::Handheld;
   peer.name = hello.name().empty() ? hello.device_id() : hello.name();
+  peer.mode = mode;
   v1::Envelope env;
+  if (mode == "face") {
+    // It reports faces, never motion: it must not hold (or queue for) the pointer.
+    auto* st = env.mutable_handheld_status();
+    st->set_state(v1::HandheldStatus::STATE_WAITING);
+    st->set_message("face mode: face observations are shown in /api/state; the pointer is not moved");
+    st->set_injector(mouse_ ? mouse_->injectorName() : "none");
+    peer.link.send(env, false);
+    spdlog::info("Handheld {} ({}, mode face) connected from {}: reports faces", peer.name,
+                 hello.device_id(), peer.address);
+    return;
+  }
   if (!mouse_) {
     auto* st = env.mutable_handheld_status();
     st->set_state(v1::HandheldStatus::STATE_REFUSED);
@@ -586,7 +607,7 @@ void EditorCore::handleHandheldHello(PeerId id, Peer& peer, const v1::HandheldHe
   *env.mutable_handheld_status() = mouse_->registerSession(id, peer.name, hello.fps());
   peer.link.send(env, false);
   spdlog::info("Handheld {} ({}, mode {}) connected from {}: {}", peer.name, hello.device_id(),
-               hello.mode().empty() ? "mouse" : hello.mode(), peer.address,
+               mode, peer.address,
                env.handheld_status().state() == v1::HandheldStatus::STATE_CONTROLLING
                    ? "controls the pointer"
                    : "waits for the pointer");
@@ -784,7 +805,7 @@ void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_
     updateStreamControl();
   } else if (peer.role == Role::Handheld) {
     spdlog::info("Handheld {} disconnected ({})", peer.name, reason);
-    if (mouse_) {
+    if (mouse_ && peer.mode != "face") {
       mouse_->unregisterSession(id);
       flushHandheldStatus();
     }
@@ -1017,6 +1038,20 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
       {"hints_sent", counters_.hints_sent},    {"peers", peers_.size()},
       {"flood_closed", counters_.flood_closed}};
   state["handhelds"] = mouse_ ? mouse_->stateJson(monotonicUs()) : json(nullptr);
+  json face_handhelds = json::array();
+  for (const auto& [pid, p] : peers_) {
+    if (p.closing || p.role != Role::Handheld || p.mode != "face") continue;
+    json entry = {{"name", p.name}, {"device_id", p.auth_identity}, {"faces", p.faces}};
+    if (p.last_face) {
+      const auto& f = *p.last_face;
+      entry["last"] = {{"x_px", f.x_px()},         {"y_px", f.y_px()},
+                       {"width_px", f.width_px()}, {"height_px", f.height_px()},
+                       {"angle_deg", f.angle_deg()}, {"roll_deg", f.roll_deg()},
+                       {"age_s", static_cast<double>(now_us - p.last_face_us) * 1e-6}};
+    }
+    face_handhelds.push_back(std::move(entry));
+  }
+  state["face_handhelds"] = std::move(face_handhelds);
   json paired = json::array();
   if (auth_.devices)
     for (const auto& d : auth_.devices->list()) {

@@ -448,3 +448,76 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   EXPECT_EQ(b.closed.size(), 1u);
   std::filesystem::remove_all(dir);
 }
+
+TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
+  auto injector = roomcast::input::makeInjector("none");
+  roomcast::input::MouseService mouse(
+      roomcast::input::MouseService::Params::fromConfig(room().mouse), std::move(injector));
+  char dir[] = "/tmp/roomcast-core-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir), nullptr);
+  PairedDevices devices(std::string(dir) + "/paired");
+  for (const char* id : {"cam-phone", "mouse-phone", "odd-phone"})
+    devices.add({id, id, std::string(32, id[0]), 0});
+  EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
+  auto connect = [&core](PeerId id, FakePeer& p, const std::string& device, const std::string& mode) {
+    core.onConnect(id, p.link(), device, kT0);
+    const std::string counter(32, 'c');
+    v1::Envelope e;
+    e.mutable_auth_response()->set_role("handheld");
+    e.mutable_auth_response()->set_identity(device);
+    e.mutable_auth_response()->set_counter_nonce(counter);
+    core.onMessage(id, e, kT0);
+    ASSERT_TRUE(p.sent.back().has_auth_challenge());
+    e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
+        std::string(32, device[0]), "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
+    core.onMessage(id, e, kT0);
+    v1::Envelope h;
+    h.mutable_handheld_hello()->set_device_id(device);
+    h.mutable_handheld_hello()->set_name(device);
+    h.mutable_handheld_hello()->set_mode(mode);
+    h.mutable_handheld_hello()->set_fps(30);
+    core.onMessage(id, h, kT0);
+  };
+  FakePeer face, mousey, odd;
+  connect(1, face, "cam-phone", "face");
+  ASSERT_TRUE(face.sent.back().has_handheld_status());
+  EXPECT_EQ(face.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_WAITING);
+  EXPECT_TRUE(mouse.sessions().empty());  // not queued for the pointer
+  // A mouse-mode handheld arriving later takes the pointer at once.
+  connect(2, mousey, "mouse-phone", "mouse");
+  EXPECT_EQ(mousey.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
+  // Its faces show in the state; its motion vectors are rejected, not injected.
+  v1::Envelope f;
+  f.mutable_face_observation()->set_x_px(160);
+  f.mutable_face_observation()->set_y_px(120);
+  f.mutable_face_observation()->set_width_px(48);
+  f.mutable_face_observation()->set_height_px(48);
+  f.mutable_face_observation()->set_roll_deg(30);
+  core.onMessage(1, f, kT0 + kFrame);
+  core.onMessage(1, f, kT0 + 2 * kFrame);
+  v1::Envelope mv;
+  mv.mutable_motion_vector()->set_dx_px(3);
+  mv.mutable_motion_vector()->set_confidence(1);
+  const auto rejected = core.counters().rejected_values;
+  core.onMessage(1, mv, kT0 + 3 * kFrame);
+  EXPECT_EQ(core.counters().rejected_values, rejected + 1);
+  EXPECT_EQ(mouse.counters().vectors, 0u);
+  EXPECT_TRUE(face.closed.empty());
+  const auto state = core.stateJson(kT0 + 3 * kFrame);
+  ASSERT_EQ(state["face_handhelds"].size(), 1u);
+  EXPECT_EQ(state["face_handhelds"][0]["name"], "cam-phone");
+  EXPECT_EQ(state["face_handhelds"][0]["faces"], 2);
+  EXPECT_NEAR(state["face_handhelds"][0]["last"]["width_px"].get<double>(), 48, 1e-6);
+  EXPECT_NEAR(state["face_handhelds"][0]["last"]["age_s"].get<double>(), kFrame * 1e-6, 1e-6);
+  ASSERT_EQ(state["handhelds"]["sessions"].size(), 1u);
+  EXPECT_EQ(state["handhelds"]["sessions"][0]["name"], "mouse-phone");
+  // Leaving does not disturb the pointer's holder.
+  core.onClose(1, "gone", kT0 + 4 * kFrame);
+  EXPECT_EQ(mouse.controller(), std::optional<roomcast::input::SessionId>(2));
+  EXPECT_TRUE(core.stateJson(kT0 + 4 * kFrame)["face_handhelds"].empty());
+  // An unknown mode is a protocol error for that peer.
+  connect(3, odd, "odd-phone", "joystick");
+  EXPECT_EQ(odd.closed.size(), 1u);
+  EXPECT_TRUE(mousey.closed.empty());
+  std::filesystem::remove_all(dir);
+}

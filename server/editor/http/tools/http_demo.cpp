@@ -280,8 +280,12 @@ int main(int argc, char** argv) {
       state["shot_s"] = t - shot_start_s;
       state["cameras"] = std::move(cameras);
       state["cuts"] = cuts;
-      state["handhelds"] = nlohmann::json::array();
-      state["pointer"] = {{"injector", "none"}, {"state", "demo: no input service"}};
+      // The editor's shape (MouseService::stateJson), without an input service.
+      state["handhelds"] = {{"injector", "none"},
+                            {"injector_state", "demo: no input service"},
+                            {"controller", nullptr},
+                            {"sessions", nlohmann::json::array()}};
+      state["face_handhelds"] = nlohmann::json::array();
     }
     next += period;
     if (next < std::chrono::steady_clock::now()) next = std::chrono::steady_clock::now();

@@ -157,6 +157,11 @@ class EditorCore {
     Role role = Role::Unknown;
     std::string camera_id;  // workers
     std::string name;       // handhelds
+    std::string mode;       // handhelds: "mouse", "rotation" or "face"
+    // Face-mode handhelds: the observations they sent (shown in /api/state).
+    std::uint64_t faces = 0;
+    std::optional<roomcast::v1::FaceObservation> last_face;
+    std::int64_t last_face_us = 0;  // when it arrived (now_us of onMessage)
     std::int64_t connected_us = 0;
     std::optional<bool> full_frames_sent;  // last StreamControl
     FloodLimit flood;                      // editor.max_messages_per_s / max_bytes_per_s
