@@ -40,7 +40,7 @@ ED_IP=10.77.0.1
 # The worker's default longest reconnect delay is 10 s; an editor that is down longer than
 # about 6 s (this one enrols from the synthetic scene at start, slow on a loaded machine)
 # could then wait up to 10 s for a worker. A room that wants 5 s sets this, as the lab does.
-RECONNECT_MAX_S=3
+RECONNECT_MAX_S=3  # roomcast-worker's default --reconnect-max-s (the lab uses the default)
 EDITOR="$ED_IP:7700"
 TMP="$(mktemp -d)"
 WIRE_PID=""
@@ -167,7 +167,7 @@ wait_listening() {  # prints the time it listened
 }
 start_worker() {  # index
   ip netns exec "${NS_W[$1]}" "$BIN/roomcast-worker" --editor "$EDITOR" --camera "cam$1" \
-    --secret-file "$TMP/room.key" --reconnect-max-s "$RECONNECT_MAX_S" --source "synthetic:$TMP/room.yaml?camera=cam$1&seed=1" \
+    --secret-file "$TMP/room.key" --source "synthetic:$TMP/room.yaml?camera=cam$1&seed=1" \
     < /dev/null >> "$TMP/worker-cam$1.log" 2>&1 &
   WPID[cam$1]=$!
   disown "$!"  # killed on purpose below: no "Killed" job notice

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   double auto_enrol_views_s = 120.0;
   std::string log_level = "info";
   bool no_editor = false, list_devices = false;
-  double duration_s = 0, source_retry_s = 1.0, reconnect_min_s = 0.2, reconnect_max_s = 10.0;
+  double duration_s = 0, source_retry_s = 1.0, reconnect_min_s = 0.2, reconnect_max_s = 3.0;
   double clock_interval_s = 3.0, idle_timeout_s = 15.0;
   std::int64_t max_frames = 0;
   app.add_option(

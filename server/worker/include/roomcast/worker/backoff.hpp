@@ -13,7 +13,7 @@ class Backoff {
  public:
   struct Params {
     double initial_s = 0.2;
-    double max_s = 10.0;
+    double max_s = 3.0;  // an editor back after a restart finds its workers within ~3 s
     double factor = 2.0;
     double jitter = 0.5;  // delay in [d (1 - jitter), d]
   };
