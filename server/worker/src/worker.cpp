@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
@@ -554,8 +555,13 @@ void Worker::encoderLoop() {
     if (!full_frames_.load() || !uplink_->ready()) continue;
     const double max_fps = full_max_fps_.load();
     if (max_fps > 0) {
-      if (frame->capture_mono_us < next_due_us) continue;  // over the asked rate: skip
-      next_due_us = frame->capture_mono_us + static_cast<std::int64_t>(1e6 / max_fps) - 2000;
+      // Frames are due one period apart on a schedule of their own, not counted from the
+      // last frame's capture time: a camera at the asked rate whose frames jitter by a few
+      // ms keeps every frame, a faster camera is thinned to the asked rate on average.
+      const auto period = static_cast<std::int64_t>(1e6 / max_fps);
+      const std::int64_t t = frame->capture_mono_us;
+      if (t < next_due_us - period / 4) continue;  // over the asked rate: skip
+      next_due_us = std::max(next_due_us, t - period) + period;
     }
     v1::Envelope env;
     v1::Frame* f = env.mutable_frame();
