@@ -12,6 +12,7 @@ endif()
 
 option(ROOMCAST_WERROR "Treat warnings as errors" OFF)
 option(ROOMCAST_SANITIZE "Build with ASan+UBSan" OFF)
+option(ROOMCAST_TSAN "Build with ThreadSanitizer (the threaded parts: worker, editor, handheld)" OFF)
 option(ROOMCAST_BUILD_BENCH "Build Google Benchmark targets" ON)
 
 find_program(CCACHE_PROGRAM ccache)
@@ -26,6 +27,13 @@ endif()
 if(ROOMCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(ROOMCAST_TSAN)
+  if(ROOMCAST_SANITIZE)
+    message(FATAL_ERROR "ROOMCAST_TSAN and ROOMCAST_SANITIZE cannot be combined")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Every dependency is a Debian 12 package (deploy/packages.txt).
