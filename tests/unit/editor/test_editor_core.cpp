@@ -108,6 +108,21 @@ v1::TargetModel frontModel() {
   return m;
 }
 
+// A paired handheld's challenge-response (proto/roomcast.proto, "Authentication").
+void authenticateHandheld(EditorCore& core, PeerId id, FakePeer& p, const std::string& device,
+                          const std::string& token) {
+  const std::string counter(32, 'c');
+  v1::Envelope e;
+  e.mutable_auth_response()->set_role("handheld");
+  e.mutable_auth_response()->set_identity(device);
+  e.mutable_auth_response()->set_counter_nonce(counter);
+  core.onMessage(id, e, kT0);
+  ASSERT_TRUE(p.sent.back().has_auth_challenge());
+  e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
+      token, "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
+  core.onMessage(id, e, kT0);
+}
+
 }  // namespace
 
 TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
@@ -407,31 +422,18 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   devices.add({"phone-a", "A", std::string(32, 'a'), 0});
   devices.add({"phone-b", "B", std::string(32, 'b'), 0});
   EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
-  auto authenticate = [&core](PeerId id, FakePeer& p, const std::string& device,
-                              const std::string& token) {
-    const std::string counter(32, 'c');
-    v1::Envelope e;
-    e.mutable_auth_response()->set_role("handheld");
-    e.mutable_auth_response()->set_identity(device);
-    e.mutable_auth_response()->set_counter_nonce(counter);
-    core.onMessage(id, e, kT0);
-    ASSERT_TRUE(p.sent.back().has_auth_challenge());
-    e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
-        token, "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
-    core.onMessage(id, e, kT0);
-  };
   FakePeer a, b;
   v1::Envelope h;
   h.mutable_handheld_hello()->set_device_id("phone-a");
   h.mutable_handheld_hello()->set_name("A");
   h.mutable_handheld_hello()->set_fps(30);
   core.onConnect(1, a.link(), "a", kT0);
-  authenticate(1, a, "phone-a", std::string(32, 'a'));
+  authenticateHandheld(core, 1, a, "phone-a", std::string(32, 'a'));
   core.onMessage(1, h, kT0);
   h.mutable_handheld_hello()->set_device_id("phone-b");
   h.mutable_handheld_hello()->set_name("B");
   core.onConnect(2, b.link(), "b", kT0);
-  authenticate(2, b, "phone-b", std::string(32, 'b'));
+  authenticateHandheld(core, 2, b, "phone-b", std::string(32, 'b'));
   core.onMessage(2, h, kT0);
   ASSERT_TRUE(a.sent.back().has_handheld_status());
   EXPECT_EQ(a.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
@@ -461,16 +463,7 @@ TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
   EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
   auto connect = [&core](PeerId id, FakePeer& p, const std::string& device, const std::string& mode) {
     core.onConnect(id, p.link(), device, kT0);
-    const std::string counter(32, 'c');
-    v1::Envelope e;
-    e.mutable_auth_response()->set_role("handheld");
-    e.mutable_auth_response()->set_identity(device);
-    e.mutable_auth_response()->set_counter_nonce(counter);
-    core.onMessage(id, e, kT0);
-    ASSERT_TRUE(p.sent.back().has_auth_challenge());
-    e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
-        std::string(32, device[0]), "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
-    core.onMessage(id, e, kT0);
+    authenticateHandheld(core, id, p, device, std::string(32, device[0]));
     v1::Envelope h;
     h.mutable_handheld_hello()->set_device_id(device);
     h.mutable_handheld_hello()->set_name(device);
