@@ -10,7 +10,8 @@
 #
 # Prints, per process, RSS at the end of the warm-up, at the end, its maximum and the growth
 # after the warm-up, and the fd counts (after warm-up, at the end, min, max), then checks
-# RSS growth <= --max-rss-growth-mb and no fd growth (exit 1 otherwise). The samples go to
+# RSS growth <= --max-rss-growth-mb and no fd growth (the fewest descriptors in the last third
+# of the samples above the most in the first third; exit 1 otherwise). The samples go to
 # --csv (time_s,process,rss_kb,fds). Environment: ROOMCAST_BIN_DIR, ROOMCAST_SOURCE_DIR;
 # ROOMCAST_SOAK_S overrides --duration-s' default (CTest runs a short version).
 set -uo pipefail
@@ -154,8 +155,13 @@ for name in sorted(rows):
           f"{growth_mb:+7.2f}MB   {w[2]:10d} {e[2]:7d} {min(fds):4d} {max(fds):4d}")
     if growth_mb > max_mb:
         print(f"  {name}: RSS grew {growth_mb:.2f} MB after the warm-up (limit {max_mb:g} MB)"); ok = False
-    if e[2] > w[2]:
-        print(f"  {name}: open file descriptors grew from {w[2]} to {e[2]}"); ok = False
+    # Short-lived viewers and the poller hold a descriptor or two at any sampling moment, so
+    # one sample against another says nothing; a leak shows as the fewest descriptors of the
+    # last third of the samples exceeding the most of the first third.
+    third = max(1, len(fds) // 3)
+    if min(fds[-third:]) > max(fds[:third]):
+        print(f"  {name}: open file descriptors grew from {min(fds[:third])}-{max(fds[:third])} "
+              f"to {min(fds[-third:])}-{max(fds[-third:])}"); ok = False
 sys.exit(0 if ok else 1)
 EOF
 rc=$?
