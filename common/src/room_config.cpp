@@ -137,6 +137,15 @@ void readEpipolar(const YamlSection& s, EpipolarSection& e) {
   s.finish();
 }
 
+void readHeadPose(const YamlSection& s, HeadPoseSection& h) {
+  h.enabled = s.getBool("enabled", h.enabled);
+  h.crop_fps = s.getDouble("crop_fps", h.crop_fps, 0, 240);
+  h.crop_scale = s.getDouble("crop_scale", h.crop_scale, 1, 8);
+  h.max_age_s = s.getDouble("max_age_s", h.max_age_s, 0.01, 60);
+  h.max_speed_m_s = s.getDouble("max_speed_m_s", h.max_speed_m_s, 0.1, 100);
+  s.finish();
+}
+
 void readOutput(const YamlSection& s, OutputSection& o) {
   o.programme_fps = s.getDouble("programme_fps", o.programme_fps, 1, 240);
   o.jpeg_quality = static_cast<int>(s.getInt("jpeg_quality", o.jpeg_quality, 1, 100));
@@ -213,6 +222,7 @@ RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& orig
   readDirector(root.child("director"), cfg.director);
   readTracker(root.child("tracker"), cfg.tracker, base_dir);
   readEpipolar(root.child("epipolar"), cfg.epipolar);
+  readHeadPose(root.child("headpose"), cfg.headpose);
   readOutput(root.child("output"), cfg.output);
   readRecording(root.child("recording"), cfg.recording, base_dir);
   readMouse(root.child("mouse"), cfg.mouse);

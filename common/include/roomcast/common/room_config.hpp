@@ -102,6 +102,16 @@ struct EpipolarSection {
   double disagreement_fraction = 0.7;   // ... with this fraction of its samples
 };
 
+// headpose: 3-D head pose in the editor (server/headpose) from head crops of the two best
+// tracking cameras (README: "Head pose").
+struct HeadPoseSection {
+  bool enabled = false;
+  double crop_fps = 15.0;               // head crops per second per camera (0 = every frame)
+  double crop_scale = 2.0;              // crop side = this x the head ellipse's full axis
+  double max_age_s = 0.5;               // an older pose is not current (nor used by the director)
+  double max_speed_m_s = 3.0;           // a reliable pose that moved faster is rejected
+};
+
 struct OutputSection {
   double programme_fps = 30.0;
   int jpeg_quality = 80;
@@ -155,6 +165,7 @@ struct RoomConfig {
   DirectorSection director;
   TrackerSection tracker;
   EpipolarSection epipolar;
+  HeadPoseSection headpose;
   OutputSection output;
   RecordingSection recording;
   MouseSection mouse;
