@@ -44,6 +44,7 @@ void EditorLink::stop() {
   asio::post(io_, [self = shared_from_this()] {
     if (self->state_ == State::Stopped) return;
     self->state_ = State::Stopped;
+    ++self->generation_;
     boost::system::error_code ec;
     self->retry_timer_.cancel();
     self->resolver_.cancel();
@@ -148,6 +149,7 @@ void EditorLink::fail(const std::string& why) {
   }
   spdlog::error("editor {}:{}: {}; stopping", params_.host, params_.port, why);
   state_ = State::Stopped;
+  ++generation_;
   ready_ = false;
   boost::system::error_code ec;
   retry_timer_.cancel();
@@ -160,6 +162,7 @@ void EditorLink::fail(const std::string& why) {
 void EditorLink::disconnect(const std::string& why) {
   if (state_ == State::Stopped) return;
   const bool was_connected = state_ == State::Connected;
+  ++generation_;
   boost::system::error_code ec;
   socket_.close(ec);
   pending_ -= static_cast<int>(queue_.size());
@@ -228,7 +231,10 @@ void EditorLink::writeNext() {
   if (writing_ || queue_.empty() || state_ != State::Connected) return;
   writing_ = true;
   asio::async_write(socket_, asio::buffer(queue_.front()),
-                    [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
+                    [self = shared_from_this(), gen = generation_](
+                        const boost::system::error_code& ec, std::size_t) {
+                      // The connection it was written on has ended: its queue is gone.
+                      if (gen != self->generation_) return;
                       self->writing_ = false;
                       if (self->state_ == State::Stopped) return;
                       if (ec) {
@@ -245,8 +251,9 @@ void EditorLink::writeNext() {
 void EditorLink::readMore() {
   socket_.async_read_some(
       asio::buffer(read_buf_),
-      [self = shared_from_this()](const boost::system::error_code& ec, std::size_t n) {
-        if (self->state_ != State::Connected) return;
+      [self = shared_from_this(), gen = generation_](const boost::system::error_code& ec,
+                                                      std::size_t n) {
+        if (gen != self->generation_ || self->state_ != State::Connected) return;
         if (ec) {
           self->disconnect(ec == asio::error::eof ? "connection closed" : ec.message());
           return;

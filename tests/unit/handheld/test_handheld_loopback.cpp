@@ -2,6 +2,7 @@
 // receives the hello and the motion vectors of a synthetic trajectory, answers with a
 // HandheldStatus, and later drops the connection to check that the handheld comes back.
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 
 #include "roomcast/common/framing.hpp"
 #include "roomcast/handheld/button_input.hpp"
+#include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
 #include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
@@ -31,9 +33,12 @@ namespace {
 // `max_vectors` vectors arrived (then it closes, as an editor going away would).
 class LoopbackEditor {
  public:
-  explicit LoopbackEditor(long max_vectors_per_session)
+  // half_close: end a session as a clean close does (FIN, then drain what the peer still
+  // sends), so the peer's writes keep succeeding while it reads the end of the stream.
+  explicit LoopbackEditor(long max_vectors_per_session, bool half_close = false)
       : acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)),
-        max_vectors_(max_vectors_per_session) {
+        max_vectors_(max_vectors_per_session),
+        half_close_(half_close) {
     thread_ = std::thread([this] { serve(); });
   }
   ~LoopbackEditor() {
@@ -99,6 +104,10 @@ class LoopbackEditor {
           first = false;
         }
       }
+      if (half_close_) {
+        sock.shutdown(tcp::socket::shutdown_send, ec);
+        while (!ec) sock.read_some(asio::buffer(buf), ec);
+      }
       sock.close(ec);
     }
   }
@@ -106,6 +115,7 @@ class LoopbackEditor {
   asio::io_context io_;
   tcp::acceptor acceptor_;
   long max_vectors_;
+  bool half_close_;
   std::atomic<bool> done_{false};
   std::mutex mutex_;
   std::vector<Session> sessions_;
@@ -206,6 +216,50 @@ TEST(HandheldLoopback, KeepsRetryingWhileTheEditorIsAbsent) {
   EXPECT_EQ(runner.stats().frames, 30);
   EXPECT_EQ(runner.stats().sent, 0u);
   EXPECT_EQ(runner.stats().dropped, 30u);
+}
+
+TEST(EditorLink, SurvivesAnEditorThatKeepsClosingMidStream) {
+  // The editor closes after every 3 vectors while the link writes as fast as it can, so a
+  // write often completes in the same poll as the close: its completion must not touch the
+  // queue of the connection that replaced it (it once popped an empty deque: a double free
+  // that killed the handheld now and then when its editor went away).
+  LoopbackEditor editor(3, /*half_close=*/true);
+  asio::io_context io;
+  auto work = asio::make_work_guard(io);
+  hh::EditorLinkParams p;
+  p.port = editor.port();
+  p.hello.set_protocol_version(1);
+  p.hello.set_device_id("closing-editor");
+  p.hello.set_mode("mouse");
+  p.min_backoff_s = 0.001;
+  p.max_backoff_s = 0.002;
+  auto link = std::make_shared<hh::EditorLink>(io, p);
+  link->start();
+  std::thread io_thread([&io] { io.run(); });
+  v1::Envelope env;
+  auto* v = env.mutable_motion_vector();  // a real vector's size: past the short-string buffer
+  v->set_capture_time_us(1'765'000'000'000'000);
+  v->set_dx_px(1.5f);
+  v->set_dy_px(-0.5f);
+  v->set_dtheta_rad(0.01f);
+  v->set_confidence(0.9f);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  std::uint64_t seq = 0;
+  while (std::chrono::steady_clock::now() < until && link->connections() < 200) {
+    v->set_seq(seq++);
+    link->send(env);
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  link->stop();
+  work.reset();
+  io_thread.join();
+  EXPECT_GE(link->connections(), 20u);
+  EXPECT_EQ(link->state(), hh::EditorLink::State::Stopped);
+  const auto sessions = editor.sessions();
+  for (const auto& s : sessions) {
+    if (s.hello.device_id().empty()) continue;  // closed before the hello was read
+    EXPECT_TRUE(s.hello_first);
+  }
 }
 
 TEST(SyntheticSource, TruthMatchesTheEngine) {

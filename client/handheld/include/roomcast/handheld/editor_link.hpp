@@ -90,6 +90,10 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   std::array<std::uint8_t, 4096> read_buf_{};
   std::deque<std::string> queue_;  // io thread only
   bool writing_ = false;           // io thread only
+  // Bumped whenever a connection ends (io thread only): a read or write completing on the old
+  // socket after that — a write that finished in the same poll as the editor's close — must
+  // not touch the queue or the new connection.
+  std::uint64_t generation_ = 0;
   double backoff_s_;
   bool outage_logged_ = false;
   std::atomic<State> state_{State::Idle};
