@@ -5,7 +5,7 @@ add_library(roomcast_common STATIC ${ROOMCAST_COMMON_SOURCES})
 target_include_directories(roomcast_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_common
   PUBLIC roomcast_proto ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
-         Threads::Threads OpenSSL::Crypto)
+         Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 set_target_properties(roomcast_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Programs that belong to common's job (one .cpp each under tools/).

@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "roomcast/common/log.hpp"
+#include "roomcast/common/tls.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
 
@@ -56,6 +57,14 @@ int main(int argc, char** argv) {
                  "save the token in --token-file, then run");
   app.add_option("--token-file", token_file, "this device's token (written by --pair, mode 0600)")
       ->capture_default_str();
+  std::string tls_fingerprint;
+  app.add_flag("--tls", opt.tls.enabled,
+               "TLS to the editor (editor.tls); without --tls-fingerprint the editor's certificate "
+               "must be trusted by this host's CA store and name the --editor host");
+  app.add_option("--tls-fingerprint", tls_fingerprint,
+                 "pin the editor's certificate: its SHA-256 fingerprint (64 hex digits, ':' "
+                 "allowed) as the editor logs it and its dashboard shows; implies --tls")
+      ->envname("ROOMCAST_TLS_FINGERPRINT");
   app.add_option("--name", opt.name, "name shown on the editor's dashboard")->capture_default_str();
   app.add_option("--buttons-script", buttons_script,
                  "file of '<time_s> <buttons>' lines (instead of keys)")
@@ -92,6 +101,15 @@ int main(int argc, char** argv) {
   if (colon == std::string::npos || colon == 0 || port < 1 || port > 65535) {
     std::cerr << "roomcast-handheld: --editor must be HOST:PORT, got '" << editor << "'\n";
     return 2;
+  }
+  if (!tls_fingerprint.empty()) {
+    opt.tls.fingerprint = roomcast::normalizeFingerprint(tls_fingerprint);
+    if (opt.tls.fingerprint.empty()) {
+      std::cerr << "roomcast-handheld: --tls-fingerprint '" << tls_fingerprint
+                << "' is not a SHA-256 fingerprint (64 hex digits)\n";
+      return 2;
+    }
+    opt.tls.enabled = true;
   }
   opt.editor_host = editor.substr(0, colon);
   opt.editor_port = static_cast<std::uint16_t>(port);

@@ -8,19 +8,22 @@ namespace asio = boost::asio;
 using boost::system::error_code;
 
 FramedConnection::FramedConnection(asio::ip::tcp::socket socket, Options options)
-    : socket_(std::move(socket)),
-      idle_timer_(socket_.get_executor()),
+    : FramedConnection(MaybeTlsStream(std::move(socket)), options) {}
+
+FramedConnection::FramedConnection(MaybeTlsStream stream, Options options)
+    : stream_(std::move(stream)),
+      idle_timer_(stream_.get_executor()),
       options_(options),
       decoder_(options.max_message_bytes) {
   error_code ec;
-  auto ep = socket_.remote_endpoint(ec);
+  auto ep = stream_.socket().remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
-  socket_.set_option(asio::ip::tcp::no_delay(true), ec);
+  stream_.socket().set_option(asio::ip::tcp::no_delay(true), ec);
 }
 
 FramedConnection::~FramedConnection() {
   error_code ec;
-  socket_.close(ec);
+  stream_.socket().close(ec);
 }
 
 void FramedConnection::start(MessageHandler on_message, CloseHandler on_close) {
@@ -40,16 +43,27 @@ void FramedConnection::armIdleTimer() {
 }
 
 void FramedConnection::doRead() {
-  socket_.async_read_some(
+  stream_.async_read_some(
       asio::buffer(read_buf_), [self = shared_from_this()](const error_code& ec, std::size_t n) {
         if (!self->isOpen()) return;
         if (ec) {
-          self->closeNow(ec == asio::error::eof ? "peer closed the connection" : ec.message());
+          self->closeNow(ec == asio::error::eof || ec == asio::ssl::error::stream_truncated
+                             ? "peer closed the connection"
+                             : ec.message());
           return;
         }
+        bool first = false;
         {
           std::lock_guard lock(self->mutex_);
+          first = self->stats_.bytes_in == 0;
           self->stats_.bytes_in += n;
+        }
+        if (first && !self->stream_.isTls() && looksLikeTlsRecord(self->read_buf_.data(), n)) {
+          // Answering with an Error frame would only confuse the peer's TLS stack: just close.
+          spdlog::warn("Connection from {} speaks TLS, but this end is plain; closing it", self->peer_);
+          self->closeNow("the peer speaks TLS on a plain connection (enable TLS on both ends, "
+                         "or on neither)");
+          return;
         }
         self->armIdleTimer();
         if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
@@ -104,11 +118,11 @@ bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppab
     }
   }
   if (overflow) {
-    asio::post(socket_.get_executor(),
+    asio::post(stream_.get_executor(),
                [self = shared_from_this()] { self->closeNow("peer too slow: send queue full"); });
     return false;
   }
-  if (start_write) asio::post(socket_.get_executor(), [self = shared_from_this()] { self->doWrite(); });
+  if (start_write) asio::post(stream_.get_executor(), [self = shared_from_this()] { self->doWrite(); });
   return true;
 }
 
@@ -119,13 +133,13 @@ void FramedConnection::doWrite() {
     if (queue_.empty() || !isOpen()) {
       writing_ = false;
       if (closing_after_flush_) {
-        asio::post(socket_.get_executor(), [self = shared_from_this()] { self->closeNow("closed after error"); });
+        asio::post(stream_.get_executor(), [self = shared_from_this()] { self->closeNow("closed after error"); });
       }
       return;
     }
     front = &queue_.front().bytes;
   }
-  asio::async_write(socket_, asio::buffer(*front),
+  asio::async_write(stream_, asio::buffer(*front),
                     [self = shared_from_this()](const error_code& ec, std::size_t n) {
                       if (ec) {
                         self->closeNow(ec.message());
@@ -170,7 +184,7 @@ void FramedConnection::sendErrorAndClose(roomcast::v1::Error::Code code, const s
 }
 
 void FramedConnection::close(const std::string& reason) {
-  asio::post(socket_.get_executor(), [self = shared_from_this(), reason] { self->closeNow(reason); });
+  asio::post(stream_.get_executor(), [self = shared_from_this(), reason] { self->closeNow(reason); });
 }
 
 void FramedConnection::closeNow(const std::string& reason) {
@@ -178,8 +192,8 @@ void FramedConnection::closeNow(const std::string& reason) {
   if (!open_.compare_exchange_strong(expected, false)) return;
   error_code ec;
   idle_timer_.cancel();
-  socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ec);
-  socket_.close(ec);
+  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_both, ec);
+  stream_.socket().close(ec);
   {
     std::lock_guard lock(mutex_);
     queue_.clear();

@@ -58,6 +58,17 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.pairing_max_failures =
       static_cast<int>(s.getInt("pairing_max_failures", e.pairing_max_failures, 1, 1000));
   e.pairing_lockout_s = s.getDouble("pairing_lockout_s", e.pairing_lockout_s, 0, 86400);
+  if (s.has("tls")) {
+    const YamlSection t = s.child("tls");
+    e.tls_where = s.file() + ":" + std::to_string(s.lineOf("tls")) + ": " + s.keyPath("tls");
+    e.tls_cert_file = resolve(base, t.requireString("cert_file"));
+    e.tls_key_file = resolve(base, t.requireString("key_file"));
+    if (e.tls_cert_file == e.tls_key_file)
+      t.fail("key_file", "must differ from cert_file (the key is kept apart, mode 0600)");
+    e.tls_http = t.getBool("http", e.tls_http);
+    e.tls_create = t.getBool("create", e.tls_create);
+    t.finish();
+  }
   s.finish();
 }
 

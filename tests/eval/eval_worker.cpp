@@ -4,7 +4,9 @@
 // and without the capture thread, which renders the synthetic scene -- the "camera"),
 // capture-to-report latency (sent: measured inside the worker when the report is queued on
 // the socket; received: at the fake editor, same host clock), frames dropped and what was
-// sent. Optionally a third run with full frames on (the camera on air).
+// sent. Optionally a third run with full frames on (the camera on air). With --tls every
+// editor run is repeated over TLS (a self-signed certificate, the worker pinning it), so the
+// cost of TLS is measured in the same run.
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -25,6 +27,7 @@
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/common/tls.hpp"
 #include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
@@ -46,6 +49,7 @@ struct Options {
   double seconds = 20;
   bool full_frames = false;
   bool as_json = false;
+  bool tls = false;
   std::string worker;
 };
 
@@ -79,8 +83,10 @@ std::vector<roomcast::tracking::TargetModel> enrol(
 // report timing.
 class FakeEditor {
  public:
-  FakeEditor(v1::WorkerConfig config, bool full_frames, std::string secret)
-      : config_(std::move(config)),
+  FakeEditor(v1::WorkerConfig config, bool full_frames, std::string secret,
+             std::shared_ptr<asio::ssl::context> tls = nullptr)
+      : tls_(std::move(tls)),
+        config_(std::move(config)),
         full_frames_(full_frames),
         secret_(std::move(secret)),
         work_(asio::make_work_guard(io_)),
@@ -106,11 +112,22 @@ class FakeEditor {
   void accept() {
     acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket s) {
       if (ec) return;
-      conn_ = std::make_shared<roomcast::FramedConnection>(std::move(s),
-                                                           roomcast::FramedConnection::Options{});
-      conn_->start([this](const v1::Envelope& e) { onMessage(e); }, [](const std::string&) {});
+      if (!tls_) {
+        startSession(roomcast::MaybeTlsStream(std::move(s)));
+      } else {
+        auto stream = std::make_shared<roomcast::MaybeTlsStream>(std::move(s), *tls_);
+        roomcast::asyncTlsServerAccept(stream, std::chrono::milliseconds(5000), std::string(),
+                                       [this, stream](const std::string& error) {
+                                         if (error.empty()) startSession(std::move(*stream));
+                                       });
+      }
       accept();
     });
+  }
+  void startSession(roomcast::MaybeTlsStream stream) {
+    conn_ = std::make_shared<roomcast::FramedConnection>(std::move(stream),
+                                                         roomcast::FramedConnection::Options{});
+    conn_->start([this](const v1::Envelope& e) { onMessage(e); }, [](const std::string&) {});
   }
   void onMessage(const v1::Envelope& e) {
     const std::int64_t now = roomcast::wallTimeUs();
@@ -163,6 +180,7 @@ class FakeEditor {
     }
   }
 
+  std::shared_ptr<asio::ssl::context> tls_;  // before the connection that uses it
   v1::WorkerConfig config_;
   bool full_frames_;
   std::string secret_, nonce_, counter_;
@@ -282,22 +300,35 @@ int run(const Options& o) {
                   stats);
     rows.push_back(summarise("no-editor", r, nullptr));
   }
+  std::shared_ptr<asio::ssl::context> tls;
+  std::string fingerprint;
+  if (o.tls) {
+    const std::string cert = (tmp / "tls.crt").string(), key = (tmp / "tls.key").string();
+    roomcast::ensureSelfSignedCertificate(cert, key, {"127.0.0.1"});
+    tls = roomcast::makeTlsServerContext(cert, key);
+    fingerprint = roomcast::certificateFileFingerprint(cert);
+  }
   for (bool full : {false, true}) {
     if (full && !o.full_frames) continue;
-    // As in a room, the worker proves the room secret before its hello.
-    const std::string secret = roomcast::toHex(roomcast::randomBytes(16));
-    const std::string key_file = (tmp / "room.key").string();
-    roomcast::writeSecretFile(key_file, secret + "\n");
-    FakeEditor editor(config, full, secret);
-    const std::string stats = (tmp / (full ? "on_air.json" : "editor.json")).string();
-    const auto r = runWorker(
-        exe,
-        {"--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
-         source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn",
-         "--secret-file", key_file},
-        stats);
-    if (!editor.authenticated) throw std::runtime_error("the worker did not authenticate");
-    rows.push_back(summarise(full ? "editor+full-frames" : "editor", r, &editor));
+    for (bool over_tls : {false, true}) {
+      if (over_tls && !o.tls) continue;
+      // As in a room, the worker proves the room secret before its hello.
+      const std::string secret = roomcast::toHex(roomcast::randomBytes(16));
+      const std::string key_file = (tmp / "room.key").string();
+      roomcast::writeSecretFile(key_file, secret + "\n");
+      FakeEditor editor(config, full, secret, over_tls ? tls : nullptr);
+      const std::string mode =
+          std::string(full ? "editor+full-frames" : "editor") + (over_tls ? "+tls" : "");
+      const std::string stats = (tmp / (mode + ".json")).string();
+      std::vector<std::string> args = {
+          "--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
+          source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn",
+          "--secret-file", key_file};
+      if (over_tls) args.insert(args.end(), {"--tls-fingerprint", fingerprint});
+      const auto r = runWorker(exe, args, stats);
+      if (!editor.authenticated) throw std::runtime_error("the worker did not authenticate");
+      rows.push_back(summarise(mode, r, &editor));
+    }
   }
   std::filesystem::remove_all(tmp);
 
@@ -366,6 +397,8 @@ const roomcast::eval::Registrar kWorker(
       app.add_option("--worker", o->worker,
                      "path of roomcast-worker (default: beside roomcast-eval)");
       app.add_flag("--json", o->as_json, "print one JSON object");
+      app.add_flag("--tls", o->tls,
+                   "repeat every editor run over TLS (self-signed certificate, pinned)");
       return [o] { return run(*o); };
     });
 

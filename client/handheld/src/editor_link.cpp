@@ -30,9 +30,10 @@ EditorLink::EditorLink(asio::io_context& io, EditorLinkParams params)
     : io_(io),
       params_(std::move(params)),
       resolver_(io),
-      socket_(io),
       retry_timer_(io),
-      backoff_s_(params_.min_backoff_s) {}
+      backoff_s_(params_.min_backoff_s) {
+  if (params_.tls.enabled) tls_context_ = makeTlsClientContext();
+}
 
 void EditorLink::start() {
   asio::post(io_, [self = shared_from_this()] {
@@ -48,8 +49,10 @@ void EditorLink::stop() {
     boost::system::error_code ec;
     self->retry_timer_.cancel();
     self->resolver_.cancel();
-    self->socket_.shutdown(tcp::socket::shutdown_both, ec);
-    self->socket_.close(ec);
+    if (self->stream_) {
+      self->stream_->socket().shutdown(tcp::socket::shutdown_both, ec);
+      self->stream_->socket().close(ec);
+    }
     self->pending_ -= static_cast<int>(self->queue_.size());
     self->queue_.clear();
   });
@@ -71,21 +74,41 @@ void EditorLink::connect() {
           self->disconnect("cannot resolve " + self->params_.host + ": " + ec.message());
           return;
         }
-        asio::async_connect(self->socket_, results,
-                            [self](const boost::system::error_code& ec2, const tcp::endpoint&) {
+        auto socket = std::make_shared<tcp::socket>(self->io_);
+        asio::async_connect(*socket, results,
+                            [self, socket](const boost::system::error_code& ec2, const tcp::endpoint&) {
                               if (self->state_ == State::Stopped) return;
                               if (ec2) {
                                 self->disconnect(ec2.message());
                                 return;
                               }
-                              self->onConnected();
+                              if (!self->tls_context_)
+                                return self->startSession(
+                                    std::make_shared<MaybeTlsStream>(std::move(*socket)));
+                              auto stream = std::make_shared<MaybeTlsStream>(std::move(*socket),
+                                                                             *self->tls_context_);
+                              self->stream_ = stream;  // stop() closes it during the handshake
+                              asyncTlsClientHandshake(
+                                  stream, self->params_.host, self->params_.tls,
+                                  [self, stream](const std::string& error, const std::string&) {
+                                    if (self->state_ == State::Stopped) return;
+                                    // A pin that differs, an untrusted certificate or a plain
+                                    // editor stay so: retrying would not help.
+                                    if (!error.empty()) return self->fail(error);
+                                    self->startSession(stream);
+                                  });
                             });
       });
 }
 
+void EditorLink::startSession(std::shared_ptr<MaybeTlsStream> stream) {
+  stream_ = std::move(stream);
+  onConnected();
+}
+
 void EditorLink::onConnected() {
   boost::system::error_code ec;
-  socket_.set_option(tcp::no_delay(true), ec);
+  stream_->socket().set_option(tcp::no_delay(true), ec);
   state_ = State::Connected;
   ++connections_;
   backoff_s_ = params_.min_backoff_s;
@@ -93,8 +116,9 @@ void EditorLink::onConnected() {
   decoder_ = FrameDecoder();
   ready_ = false;
   if (!params_.pair_code.empty()) {
-    spdlog::info("connected to editor {}:{}; pairing device {} with code {}", params_.host,
-                 params_.port, params_.hello.device_id(), params_.pair_code);
+    spdlog::info("connected to editor {}:{}{}; pairing device {} with code {}", params_.host,
+                 params_.port, stream_->isTls() ? " over TLS" : "", params_.hello.device_id(),
+                 params_.pair_code);
     phase_ = Phase::Pairing;
     v1::Envelope env;
     auto* r = env.mutable_pair_request();
@@ -126,8 +150,12 @@ void EditorLink::sendAuthStart() {
 
 void EditorLink::sendHello() {
   phase_ = Phase::Ready;
-  spdlog::info("connected to editor {}:{}{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
-               params_.host, params_.port, params_.token.empty() ? "" : ", authenticated",
+  spdlog::info("connected to editor {}:{}{}{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
+               params_.host, params_.port,
+               !stream_->isTls()                 ? ""
+               : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
+                                                 : " over TLS (certificate fingerprint pinned)",
+               params_.token.empty() ? "" : ", authenticated",
                params_.hello.device_id(), params_.hello.mode(), params_.hello.width_px(),
                params_.hello.height_px(), params_.hello.fps());
   v1::Envelope env;
@@ -153,7 +181,7 @@ void EditorLink::fail(const std::string& why) {
   ready_ = false;
   boost::system::error_code ec;
   retry_timer_.cancel();
-  socket_.close(ec);
+  if (stream_) stream_->socket().close(ec);
   pending_ -= static_cast<int>(queue_.size());
   queue_.clear();
   writing_ = false;
@@ -164,7 +192,7 @@ void EditorLink::disconnect(const std::string& why) {
   const bool was_connected = state_ == State::Connected;
   ++generation_;
   boost::system::error_code ec;
-  socket_.close(ec);
+  if (stream_) stream_->socket().close(ec);
   pending_ -= static_cast<int>(queue_.size());
   dropped_ += queue_.size();
   queue_.clear();
@@ -230,8 +258,9 @@ void EditorLink::enqueue(std::string frame, bool front) {
 void EditorLink::writeNext() {
   if (writing_ || queue_.empty() || state_ != State::Connected) return;
   writing_ = true;
-  asio::async_write(socket_, asio::buffer(queue_.front()),
-                    [self = shared_from_this(), gen = generation_](
+  // The handlers hold the stream: a TLS stream must outlive its pending operations.
+  asio::async_write(*stream_, asio::buffer(queue_.front()),
+                    [self = shared_from_this(), gen = generation_, s = stream_](
                         const boost::system::error_code& ec, std::size_t) {
                       // The connection it was written on has ended: its queue is gone.
                       if (gen != self->generation_) return;
@@ -249,10 +278,10 @@ void EditorLink::writeNext() {
 }
 
 void EditorLink::readMore() {
-  socket_.async_read_some(
+  stream_->async_read_some(
       asio::buffer(read_buf_),
-      [self = shared_from_this(), gen = generation_](const boost::system::error_code& ec,
-                                                      std::size_t n) {
+      [self = shared_from_this(), gen = generation_, s = stream_](
+          const boost::system::error_code& ec, std::size_t n) {
         if (gen != self->generation_ || self->state_ != State::Connected) return;
         if (ec) {
           self->disconnect(ec == asio::error::eof ? "connection closed" : ec.message());
@@ -315,7 +344,8 @@ void EditorLink::handle(const v1::Envelope& env) {
     sendHello();
   } else if (env.has_error()) {
     const auto code = env.error().code();
-    if (code == v1::Error::ERROR_AUTH || code == v1::Error::ERROR_RATE_LIMIT)
+    if (code == v1::Error::ERROR_AUTH || code == v1::Error::ERROR_RATE_LIMIT ||
+        code == v1::Error::ERROR_TLS_REQUIRED)
       return fail("refused: " + env.error().message());
     spdlog::warn("editor reports error {}: {}", static_cast<int>(env.error().code()),
                  env.error().message());

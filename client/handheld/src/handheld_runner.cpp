@@ -120,6 +120,7 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   lp.hello.set_fps(static_cast<float>(source->fps()));
   lp.token = options_.token;
   lp.pair_code = options_.pair_code;
+  lp.tls = options_.tls;
   boost::asio::io_context io;
   auto work = boost::asio::make_work_guard(io);
   auto link = std::make_shared<EditorLink>(io, lp);

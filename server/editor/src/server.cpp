@@ -76,6 +76,7 @@ Server::Options Server::optionsFrom(const RoomConfig& room) {
   o.port = static_cast<std::uint16_t>(room.editor.listen_port);
   o.max_message_bytes = room.editor.max_message_bytes;
   o.idle_timeout_s = room.editor.idle_timeout_s;
+  o.handshake_timeout_s = room.editor.handshake_timeout_s;
   return o;
 }
 
@@ -137,11 +138,38 @@ void Server::doAccept() {
       opts.max_queue_bytes = options_.max_queue_bytes;
       opts.idle_timeout =
           std::chrono::milliseconds(static_cast<long>(options_.idle_timeout_s * 1000));
-      auto conn = std::make_shared<FramedConnection>(std::move(socket), opts);
-      manager_.start(std::make_shared<Session>(next_id_++, conn, core_, manager_));
+      if (!options_.tls) {
+        startSession(std::make_shared<FramedConnection>(std::move(socket), opts));
+      } else {
+        error_code pec;
+        const auto ep = socket.remote_endpoint(pec);
+        const std::string peer =
+            pec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+        auto stream = std::make_shared<MaybeTlsStream>(std::move(socket), *options_.tls);
+        v1::Envelope refusal;
+        refusal.mutable_error()->set_code(v1::Error::ERROR_TLS_REQUIRED);
+        refusal.mutable_error()->set_message(
+            "this editor requires TLS: start the client with --tls --tls-fingerprint FP (the "
+            "fingerprint is in the editor's log and on its dashboard)");
+        asyncTlsServerAccept(
+            stream, std::chrono::milliseconds(static_cast<long>(options_.handshake_timeout_s * 1000)),
+            encodeFrame(refusal), [this, stream, opts, peer](const std::string& error) {
+              if (stopped_) return;
+              if (!error.empty()) {
+                ++tls_refused_;
+                spdlog::warn("Connection from {} closed: {}; the other sessions go on", peer, error);
+                return;
+              }
+              startSession(std::make_shared<FramedConnection>(std::move(*stream), opts));
+            });
+      }
     }
     doAccept();
   });
+}
+
+void Server::startSession(std::shared_ptr<FramedConnection> connection) {
+  manager_.start(std::make_shared<Session>(next_id_++, std::move(connection), core_, manager_));
 }
 
 void Server::doTick() {

@@ -17,6 +17,7 @@
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
+#include "roomcast/common/tls.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/worker/capture_source.hpp"
@@ -52,7 +53,8 @@ int main(int argc, char** argv) {
       secret_file, auto_enrol_file;
   double auto_enrol_views_s = 120.0;
   std::string log_level = "info";
-  bool no_editor = false, list_devices = false;
+  bool no_editor = false, list_devices = false, tls = false;
+  std::string tls_fingerprint;
   double duration_s = 0, source_retry_s = 1.0, reconnect_min_s = 0.2, reconnect_max_s = 3.0;
   double clock_interval_s = 3.0, idle_timeout_s = 15.0;
   std::int64_t max_frames = 0;
@@ -77,6 +79,13 @@ int main(int argc, char** argv) {
   app.add_option("--report-file", report_file, "write one JSON object per frame to this file");
   app.add_option("--stats-file", stats_file, "write a JSON summary (counts, CPU, latency) at exit");
   app.add_option("--secret-file", secret_file, "room secret (HMAC key) shared with the editor");
+  app.add_flag("--tls", tls,
+               "TLS to the editor (editor.tls); without --tls-fingerprint the editor's certificate "
+               "must be trusted by this host's CA store and name the --editor host");
+  app.add_option("--tls-fingerprint", tls_fingerprint,
+                 "pin the editor's certificate: its SHA-256 fingerprint (64 hex digits, ':' "
+                 "allowed) as the editor logs it; implies --tls")
+      ->envname("ROOMCAST_TLS_FINGERPRINT");
   app.add_option("--duration-s", duration_s,
                  "stop after this many seconds (0 = run until the source ends)");
   app.add_option("--max-frames", max_frames, "stop after this many frames (0 = no limit)");
@@ -168,6 +177,14 @@ int main(int argc, char** argv) {
     up.backoff.max_s = reconnect_max_s;
     up.clock_interval_s = clock_interval_s;
     up.idle_timeout_s = idle_timeout_s;
+    if (!tls_fingerprint.empty()) {
+      up.tls.fingerprint = roomcast::normalizeFingerprint(tls_fingerprint);
+      if (up.tls.fingerprint.empty())
+        return usage("--tls-fingerprint '" + tls_fingerprint +
+                     "' is not a SHA-256 fingerprint (64 hex digits)");
+      tls = true;
+    }
+    up.tls.enabled = tls;
     if (!secret_file.empty()) {
       try {
         up.secret = roomcast::readSecretFile(secret_file);

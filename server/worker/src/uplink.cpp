@@ -36,7 +36,9 @@ Uplink::Uplink(Params params, Handlers handlers)
       ping_timer_(io_),
       status_timer_(io_),
       resolver_(io_),
-      backoff_(params_.backoff) {}
+      backoff_(params_.backoff) {
+  if (params_.tls.enabled) tls_context_ = makeTlsClientContext();
+}
 
 Uplink::~Uplink() {
   stop();
@@ -113,7 +115,7 @@ void Uplink::connect() {
       connectFailed(ec == asio::error::operation_aborted ? "connection timed out" : ec.message());
       return;
     }
-    onConnected(std::move(*socket));
+    onTcpConnected(std::move(*socket));
   };
   connect_timer_.expires_after(seconds(params_.connect_timeout_s));
   connect_timer_.async_wait([socket](const error_code& ec) {
@@ -147,13 +149,37 @@ void Uplink::connectFailed(const std::string& reason) {
   scheduleReconnect(reason, false);
 }
 
-void Uplink::onConnected(tcp::socket socket) {
+void Uplink::onTcpConnected(tcp::socket socket) {
+  if (!tls_context_) return onConnected(MaybeTlsStream(std::move(socket)));
+  auto stream = std::make_shared<MaybeTlsStream>(std::move(socket), *tls_context_);
+  connect_timer_.expires_after(seconds(params_.connect_timeout_s));
+  connect_timer_.async_wait([stream](const error_code& ec) {
+    if (!ec) {
+      error_code ignored;
+      stream->socket().close(ignored);  // the pending handshake fails
+    }
+  });
+  asyncTlsClientHandshake(
+      stream, params_.host, params_.tls,
+      [this, stream](const std::string& error, const std::string& fingerprint) {
+        connect_timer_.cancel();
+        if (stopping_) return;
+        if (!error.empty()) return connectFailed(error);
+        spdlog::debug("TLS to editor {}:{}: certificate SHA-256 {} ({})", params_.host,
+                      params_.port, fingerprint,
+                      params_.tls.fingerprint.empty() ? "trusted by the CA store" : "pinned");
+        onConnected(std::move(*stream));
+      });
+}
+
+void Uplink::onConnected(MaybeTlsStream stream) {
+  const bool tls = stream.isTls();
   FramedConnection::Options options;
   options.max_message_bytes = params_.max_message_bytes;
   options.max_queue_bytes = params_.max_queue_bytes;
   options.idle_timeout =
       std::chrono::milliseconds(static_cast<std::int64_t>(params_.idle_timeout_s * 1000));
-  auto conn = std::make_shared<FramedConnection>(std::move(socket), options);
+  auto conn = std::make_shared<FramedConnection>(std::move(stream), options);
   const std::uint64_t gen = ++session_gen_;
   {
     std::lock_guard lock(mutex_);
@@ -163,7 +189,10 @@ void Uplink::onConnected(tcp::socket socket) {
   pings_.clear();
   pings_sent_ = 0;
   updateReady();
-  spdlog::info("Connected to editor {}:{}; {}", params_.host, params_.port,
+  spdlog::info("Connected to editor {}:{}{}; {}", params_.host, params_.port,
+               !tls                             ? ""
+               : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
+                                                 : " over TLS (certificate fingerprint pinned)",
                params_.secret.empty() ? "sending hello" : "authenticating");
   conn->start([this, gen](const v1::Envelope& e) { onMessage(gen, e); },
               [this, gen](const std::string& why) { onClosed(gen, why); });

@@ -7,7 +7,11 @@
 // droppable entries (frames) are dropped and counted; if non-droppable data alone exceeds
 // the cap, the connection is closed. An optional idle timeout closes a silent peer.
 //
-// Lifecycle: construct with a connected socket (make_shared), start() once, close() any
+// The stream is plain TCP or TLS (MaybeTlsStream, after its handshake): the same code for
+// both. A plain connection whose peer starts with a TLS record is closed with a reason that
+// says so (a TLS client against a plain editor), instead of a "frame too large".
+//
+// Lifecycle: construct with a connected socket or stream (make_shared), start() once, close() any
 // number of times (also from the handlers). Handlers run on the socket's executor. send()
 // may be called from any thread. The close handler runs exactly once.
 
@@ -24,6 +28,7 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/framing.hpp"
+#include "roomcast/common/tls.hpp"
 
 namespace roomcast {
 
@@ -42,6 +47,7 @@ public:
   using CloseHandler = std::function<void(const std::string& reason)>;
 
   FramedConnection(boost::asio::ip::tcp::socket socket, Options options);
+  FramedConnection(MaybeTlsStream stream, Options options);
   ~FramedConnection();
   FramedConnection(const FramedConnection&) = delete;
   FramedConnection& operator=(const FramedConnection&) = delete;
@@ -56,7 +62,8 @@ public:
   const std::string& peer() const { return peer_; }
   Stats stats() const;
   std::size_t queuedBytes() const;
-  boost::asio::any_io_executor executor() { return socket_.get_executor(); }
+  boost::asio::any_io_executor executor() { return stream_.get_executor(); }
+  bool isTls() const { return stream_.isTls(); }
 
 private:
   struct Entry {
@@ -69,7 +76,7 @@ private:
   void closeNow(const std::string& reason);
   void sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message);
 
-  boost::asio::ip::tcp::socket socket_;
+  MaybeTlsStream stream_;
   boost::asio::steady_timer idle_timer_;
   Options options_;
   FrameDecoder decoder_;

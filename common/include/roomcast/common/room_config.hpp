@@ -41,6 +41,13 @@ struct EditorSection {
   double pairing_code_s = 300.0;        // a pairing code is valid this long
   int pairing_max_failures = 5;         // wrong codes before pairing pauses ...
   double pairing_lockout_s = 60.0;      // ... for this long (then a new code)
+  // editor.tls: TLS for the workers' and handhelds' port (and editor.http unless http: false).
+  // Off while cert_file is empty.
+  std::string tls_cert_file;            // PEM certificate (chain)
+  std::string tls_key_file;             // PEM key, mode 0600 or 0640
+  std::string tls_where;                // "room.yaml:30: editor.tls", for messages
+  bool tls_http = true;                 // HTTPS on editor.http too
+  bool tls_create = true;               // write a self-signed pair when both files are absent
 };
 
 struct SyntheticPose {

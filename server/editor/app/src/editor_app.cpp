@@ -1,6 +1,10 @@
 #include "roomcast/editor_app/editor_app.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -8,6 +12,7 @@
 
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
+#include "roomcast/common/tls.hpp"
 #include "roomcast/input/pointer_injector.hpp"
 
 namespace roomcast::editor_app {
@@ -75,6 +80,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
         "authentication (allowed on the loopback editor.listen {} only)",
         room_.editor.listen_host);
   }
+  setUpTls();
   const std::string devices_path = !options_.devices_file.empty() ? options_.devices_file
                                    : !room_.editor.devices_file.empty()
                                        ? room_.editor.devices_file
@@ -95,6 +101,32 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   });
 }
 
+void EditorApp::setUpTls() {
+  const EditorSection& e = room_.editor;
+  if (e.tls_cert_file.empty()) return;
+  try {
+    char host[256] = "roomcast-editor";
+    if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "roomcast-editor");
+    // Names for clients that check the name instead of pinning: this host, loopback, and the
+    // addresses the editor listens on when they are specific.
+    std::vector<std::string> names{host, "localhost", "127.0.0.1", "::1"};
+    for (const auto& h : {e.listen_host, e.http_host})
+      if (h != "0.0.0.0" && h != "::" && std::find(names.begin(), names.end(), h) == names.end())
+        names.push_back(h);
+    if (e.tls_create && ensureSelfSignedCertificate(e.tls_cert_file, e.tls_key_file, names))
+      spdlog::info("TLS: no certificate yet: wrote a self-signed one for {} to {} (key {}, mode "
+                   "0600); clients pin its fingerprint",
+                   host, e.tls_cert_file, e.tls_key_file);
+    tls_ = makeTlsServerContext(e.tls_cert_file, e.tls_key_file);
+    tls_fingerprint_ = certificateFileFingerprint(e.tls_cert_file);
+  } catch (const std::exception& ex) {
+    throw std::runtime_error(e.tls_where + ": " + ex.what());
+  }
+  spdlog::info("TLS certificate {} SHA-256 fingerprint {} (workers and handhelds: --tls "
+               "--tls-fingerprint {})",
+               e.tls_cert_file, tls_fingerprint_, tls_fingerprint_);
+}
+
 EditorApp::~EditorApp() {
   stop();
 }
@@ -104,6 +136,7 @@ std::string EditorApp::start() {
   editor::Server::Options so = editor::Server::optionsFrom(room_);
   if (options_.listen_port) so.port = static_cast<std::uint16_t>(*options_.listen_port);
   so.handle_signals = options_.handle_signals;
+  so.tls = tls_;
   server_ = std::make_unique<editor::Server>(io_, *core_, so);
   server_->on_signal = [this](int) {
     std::lock_guard lock(stop_mutex_);
@@ -116,9 +149,14 @@ std::string EditorApp::start() {
   if (options_.http) {
     http::HttpServer::Options ho = http::HttpServer::optionsFrom(room_);
     if (options_.http_port) ho.port = *options_.http_port;
+    if (room_.editor.tls_http) ho.tls = tls_;
     http::HttpCallbacks callbacks;
     callbacks.state = [this] {
       nlohmann::json state = core_->stateJson(wallTimeUs());
+      state["tls"] = {{"enabled", tls_ != nullptr},
+                      {"http", tls_ != nullptr && room_.editor.tls_http},
+                      {"fingerprint_sha256", tls_fingerprint_},
+                      {"refused", server_ ? server_->tlsRefused() : 0}};
       if (recorder_) {
         const auto rs = recorder_->stats();
         state["recording"] = {{"recording", rs.recording},
@@ -155,9 +193,12 @@ std::string EditorApp::start() {
   });
   started_ = true;
   spdlog::info(
-      "Editor for room {} listening for workers and handhelds on {}:{}{}", room_.name, so.host,
+      "Editor for room {} listening for workers and handhelds on {}:{}{}{}", room_.name, so.host,
       server_->port(),
-      http_ ? fmt::format(", dashboard at http://{}:{}/", http_->host(), http_->port()) : "");
+      http_ ? fmt::format(", dashboard at http{}://{}:{}/", tls_ && room_.editor.tls_http ? "s" : "",
+                          http_->host(), http_->port())
+            : "",
+      tls_ ? " (TLS)" : "");
   return {};
 }
 
@@ -257,6 +298,10 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
   text.counter("roomcast_pairing_failures_total",
                "Pairing attempts refused (wrong code, paused after too many)",
                static_cast<double>(counters.pairing_failures));
+  text.counter("roomcast_tls_refused_total",
+               "Connections closed before a session: plain clients on the TLS port, failed "
+               "TLS handshakes",
+               static_cast<double>(server_ ? server_->tlsRefused() : 0));
   text.counter("roomcast_rejected_values_total",
                "Messages with NaN, infinite or out-of-range values (ignored)",
                static_cast<double>(counters.rejected_values));

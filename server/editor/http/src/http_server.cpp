@@ -64,7 +64,7 @@ struct HttpServer::Impl {
               timeouts.snapshot = toMs(options.snapshot_timeout_s);
               timeouts.stream_send_buffer_bytes = options.stream_send_buffer_bytes;
               auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
-                                                           stats, timeouts);
+                                                           stats, timeouts, options.tls.get());
               manager.add(session);
               session->start();
             }

@@ -42,9 +42,15 @@ std::size_t SessionManager::size() const {
 
 // ---- HttpSession ------------------------------------------------------------------------
 
+HttpSession::Stream HttpSession::makeStream(tcp::socket socket, net::ssl::context* tls) {
+  if (tls) return Stream(beast::tcp_stream(std::move(socket)), *tls);
+  return Stream(beast::tcp_stream(std::move(socket)));
+}
+
 HttpSession::HttpSession(tcp::socket socket, SessionManager& manager, const RequestHandler& handler,
-                         FrameHub& hub, std::shared_ptr<HttpStats> stats, SessionTimeouts timeouts)
-    : stream_(std::move(socket)),
+                         FrameHub& hub, std::shared_ptr<HttpStats> stats, SessionTimeouts timeouts,
+                         net::ssl::context* tls)
+    : stream_(makeStream(std::move(socket), tls)),
       executor_(stream_.get_executor()),
       manager_(manager),
       handler_(handler),
@@ -71,7 +77,30 @@ HttpSession::~HttpSession() {
 }
 
 void HttpSession::start() {
-  net::dispatch(executor_, [self = shared_from_this()] { self->doRead(); });
+  net::dispatch(executor_, [self = shared_from_this()] {
+    if (!self->stream_.isTls()) return self->doRead();
+    std::string host = "HOST";
+    beast::error_code ec;
+    if (const auto local = self->stream_.socket().local_endpoint(ec); !ec)
+      host = (local.address().is_v6() ? "[" + local.address().to_string() + "]"
+                                      : local.address().to_string()) +
+             ":" + std::to_string(local.port());
+    const std::string body = "This server speaks HTTPS: use https://" + host + "/\n";
+    std::string reply = "HTTP/1.1 400 Bad Request\r\nContent-Type: text/plain\r\nConnection: "
+                        "close\r\nContent-Length: " +
+                        std::to_string(body.size()) + "\r\n\r\n" + body;
+    // The aliasing pointer keeps the session alive while the handshake runs.
+    asyncTlsServerAccept(std::shared_ptr<Stream>(self, &self->stream_), self->timeouts_.idle,
+                         std::move(reply), [self](const std::string& error) {
+                           if (self->mode_ == Mode::Closed) return;
+                           if (!error.empty()) {
+                             spdlog::info("HTTPS connection from {} closed: {}", self->peer_, error);
+                             self->close();
+                             return;
+                           }
+                           self->doRead();
+                         });
+  });
 }
 
 void HttpSession::close() {
@@ -97,7 +126,7 @@ void HttpSession::doRead() {
   parser_.emplace();
   parser_->header_limit(8 * 1024);
   parser_->body_limit(64 * 1024);
-  stream_.expires_after(timeouts_.idle);
+  stream_.next().expires_after(timeouts_.idle);
   bhttp::async_read(
       stream_, buffer_, *parser_,
       [self = shared_from_this()](beast::error_code ec, std::size_t) { self->onRead(ec); });
@@ -160,7 +189,7 @@ void HttpSession::sendReply(HttpReply reply) {
     buffers[1] = reply_.jpeg ? net::const_buffer(net::buffer(*reply_.jpeg))
                              : net::const_buffer(net::buffer(reply_.body));
   }
-  stream_.expires_after(timeouts_.write);
+  stream_.next().expires_after(timeouts_.write);
   net::async_write(stream_, buffers,
                    [self = shared_from_this()](beast::error_code ec, std::size_t bytes) {
                      self->onReplyWritten(ec, bytes);
@@ -183,7 +212,7 @@ void HttpSession::startStream(HttpReply reply) {
   stream_name_ = reply.stream;
   stats_->countRequest(200);
   reply_ = std::move(reply);  // holds the viewer place until close()
-  stream_.expires_never();    // the stream's writes are timed by timer_
+  stream_.next().expires_never();    // the stream's writes are timed by timer_
   beast::error_code ec;
   stream_.socket().set_option(tcp::no_delay(true), ec);
   if (timeouts_.stream_send_buffer_bytes > 0) {
@@ -200,7 +229,7 @@ void HttpSession::startStream(HttpReply reply) {
   timer_.async_wait([weak = weak_from_this()](beast::error_code tec) {
     if (auto self = weak.lock(); self && !tec && self->writing_) self->close();
   });
-  net::async_write(stream_.socket(), net::buffer(reply_head_),
+  net::async_write(stream_, net::buffer(reply_head_),
                    [self = shared_from_this()](beast::error_code wec, std::size_t bytes) {
                      self->onPartWritten(wec, bytes);
                    });
@@ -232,7 +261,7 @@ void HttpSession::startSnapshot(HttpReply reply) {
 }
 
 void HttpSession::watchForHangUp() {
-  stream_.socket().async_read_some(
+  stream_.async_read_some(
       net::buffer(discard_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
         if (self->mode_ != Mode::Stream) return;
         if (ec) {
@@ -299,7 +328,7 @@ void HttpSession::writePart(Frame frame) {
                  self->stream_name_, self->timeouts_.write.count());
     self->close();
   });
-  net::async_write(stream_.socket(), buffers,
+  net::async_write(stream_, buffers,
                    [self = shared_from_this()](beast::error_code ec, std::size_t bytes) {
                      self->onPartWritten(ec, bytes);
                    });

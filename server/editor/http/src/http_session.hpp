@@ -8,6 +8,8 @@
 // and only swaps the pending slot and posts (it holds no strong reference, so the session
 // is never destroyed on the publisher's thread). close() may be called several times and
 // from the session's strand only; SessionManager::stopAll() posts it to every strand.
+// With a TLS context the session first runs asyncTlsServerAccept (a plain-HTTP client gets a
+// 400 naming https://, in plain) and then the same code over TLS: one stream type for both.
 
 #include <array>
 #include <atomic>
@@ -23,6 +25,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "roomcast/common/tls.hpp"
 #include "roomcast/http/frame_hub.hpp"
 #include "roomcast/http/http_stats.hpp"
 #include "roomcast/http/request_handler.hpp"
@@ -55,9 +58,10 @@ struct SessionTimeouts {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
+  // tls: null for plain HTTP; else it must outlive the session.
   HttpSession(boost::asio::ip::tcp::socket socket, SessionManager& manager,
               const RequestHandler& handler, FrameHub& hub, std::shared_ptr<HttpStats> stats,
-              SessionTimeouts timeouts);
+              SessionTimeouts timeouts, boost::asio::ssl::context* tls = nullptr);
   ~HttpSession();
   HttpSession(const HttpSession&) = delete;
   HttpSession& operator=(const HttpSession&) = delete;
@@ -82,7 +86,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void writePart(Frame frame);
   void onPartWritten(boost::beast::error_code ec, std::size_t bytes);
 
-  boost::beast::tcp_stream stream_;
+  using Stream = BasicMaybeTlsStream<boost::beast::tcp_stream>;
+  static Stream makeStream(boost::asio::ip::tcp::socket socket, boost::asio::ssl::context* tls);
+
+  Stream stream_;
   const boost::asio::any_io_executor executor_;
   SessionManager& manager_;
   const RequestHandler& handler_;

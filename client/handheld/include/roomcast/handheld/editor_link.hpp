@@ -10,7 +10,9 @@
 // unreachable or goes away it retries with exponential backoff, logging once per outage;
 // vectors produced meanwhile are dropped, not queued. A refusal (wrong code, not paired,
 // revoked, an editor that cannot prove the token) is final: the link stops and failed()
-// says why, since retrying would not help.
+// says why, since retrying would not help. With params.tls the connection is TLS
+// (common/tls.hpp); a failed TLS handshake (a pin that differs, an untrusted certificate, a
+// plain editor) and a TLS editor's ERROR_TLS_REQUIRED to a plain link are final too.
 //
 // Lifecycle: construct on an io_context, start(), send() from any thread, stop() from any
 // thread (idempotent); the io_context's thread runs every handler. Not copyable.
@@ -26,6 +28,7 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/framing.hpp"
+#include "roomcast/common/tls.hpp"
 
 namespace roomcast::handheld {
 
@@ -38,6 +41,7 @@ struct EditorLinkParams {
   std::size_t max_queued = 8;  // frames waiting behind the one in flight
   std::string token;           // per-device token (raw bytes); empty = no authentication
   std::string pair_code;       // pair first with this 6-digit code (then `token` is set)
+  TlsClientOptions tls;        // --tls / --tls-fingerprint
 };
 
 class EditorLink : public std::enable_shared_from_this<EditorLink> {
@@ -71,6 +75,7 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
  private:
   void connect();
   void scheduleReconnect();
+  void startSession(std::shared_ptr<MaybeTlsStream> stream);  // TCP (and TLS) done
   void onConnected();
   void disconnect(const std::string& why);
   void enqueue(std::string frame, bool front);
@@ -84,7 +89,8 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   boost::asio::io_context& io_;
   EditorLinkParams params_;
   boost::asio::ip::tcp::resolver resolver_;
-  boost::asio::ip::tcp::socket socket_;
+  std::shared_ptr<boost::asio::ssl::context> tls_context_;  // with params_.tls.enabled
+  std::shared_ptr<MaybeTlsStream> stream_;  // of the current connection; io thread only
   boost::asio::steady_timer retry_timer_;
   FrameDecoder decoder_;
   std::array<std::uint8_t, 4096> read_buf_{};

@@ -22,6 +22,7 @@
 #include <functional>
 #include <string>
 
+#include "roomcast/common/tls.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/motion/motion_engine.hpp"
 
@@ -47,6 +48,7 @@ struct HandheldOptions {
   std::string token;       // per-device token from pairing (raw bytes); empty = none
   std::string pair_code;   // pair with this code first, then save the token in token_file
   std::string token_file;  // where the token is saved after pairing
+  TlsClientOptions tls;    // --tls / --tls-fingerprint
 };
 
 // The token file: "<device id>\n<token hex>\n", mode 0600. Throws std::runtime_error

@@ -8,9 +8,11 @@
 //
 // Lifecycle: construct with an io_context, listen() binds (returns the error, e.g. address
 // in use), start() begins accepting; stop() closes the acceptor and every session (from
-// any thread: it posts to the io_context). All handlers run on the io_context, which the
+// any thread: it posts to the io_context). With Options::tls every accepted socket first
+// passes asyncTlsServerAccept (common/tls.hpp); a failure closes that socket only. All handlers run on the io_context, which the
 // owner runs on one thread (the core is driven from there).
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -66,6 +68,11 @@ class Server {
     double idle_timeout_s = 10.0;
     double tick_s = 0.05;
     bool handle_signals = false;  // SIGINT/SIGTERM call on_signal (the program sets it)
+    // TLS for every connection (editor.tls); null = plain. A plain client then gets
+    // Error{ERROR_TLS_REQUIRED} in plain and is closed; a TLS client of a plain server is
+    // closed by its FramedConnection.
+    std::shared_ptr<boost::asio::ssl::context> tls;
+    double handshake_timeout_s = 5.0;  // bounds the TLS handshake (then the auth's own)
   };
   static Options optionsFrom(const RoomConfig& room);
 
@@ -79,11 +86,14 @@ class Server {
   void stop();
   std::uint16_t port() const { return port_; }
   std::size_t sessions() const { return manager_.size(); }
+  // Connections closed before a session: plain clients on TLS, failed TLS handshakes.
+  std::uint64_t tlsRefused() const { return tls_refused_.load(); }
   // Called on the io thread when SIGINT or SIGTERM arrives (handle_signals).
   std::function<void(int signal)> on_signal;
 
  private:
   void doAccept();
+  void startSession(std::shared_ptr<FramedConnection> connection);
   void doTick();
 
   boost::asio::io_context& io_;
@@ -94,6 +104,7 @@ class Server {
   boost::asio::steady_timer tick_timer_;
   SessionManager manager_;
   PeerId next_id_ = 1;
+  std::atomic<std::uint64_t> tls_refused_{0};
   std::uint16_t port_ = 0;
   bool stopped_ = false;
 };

@@ -6,8 +6,10 @@
 // slow editor). It answers ClockPing at once and runs its own ClockPing rounds (a quick
 // burst at connect, then every clock_interval_s) to keep the editor-clock offset
 // (ClockSync). Anything malformed from the editor is logged, answered with Error and the
-// connection dropped; a lost or unreachable editor is retried with exponential backoff and
-// jitter, logged once per outage. The pipeline keeps capturing and tracking meanwhile.
+// connection dropped. With Params::tls the connection is TLS (common/tls.hpp: a pinned
+// fingerprint, else the host's CA store); a failed handshake, e.g. a pin that differs, is
+// logged in one line like any unreachable editor. A lost or unreachable editor is retried
+// with exponential backoff and jitter, logged once per outage. The pipeline keeps capturing and tracking meanwhile.
 //
 // Lifecycle: construct, setHello(), start() once, stop() (also from the destructor).
 // Threads: handlers run on the Uplink's io thread and must be quick (they hand work to the
@@ -39,6 +41,7 @@ class Uplink {
     std::uint16_t port = 7700;
     std::string camera_id;
     std::string secret;  // room secret (HMAC key); empty = no authentication
+    TlsClientOptions tls;  // --tls / --tls-fingerprint: TLS under the framing
     Backoff::Params backoff;
     double connect_timeout_s = 3.0;
     double handshake_timeout_s = 5.0;  // connect -> WorkerConfig
@@ -90,7 +93,8 @@ class Uplink {
  private:
   enum class Phase { Idle, Auth, AwaitConfig, Streaming };
   void connect();
-  void onConnected(boost::asio::ip::tcp::socket socket);
+  void onTcpConnected(boost::asio::ip::tcp::socket socket);
+  void onConnected(MaybeTlsStream stream);
   void connectFailed(const std::string& reason);
   void onMessage(std::uint64_t gen, const v1::Envelope& envelope);
   void onClosed(std::uint64_t gen, const std::string& reason);
@@ -110,6 +114,7 @@ class Uplink {
   boost::asio::steady_timer connect_timer_, reconnect_timer_, handshake_timer_, ping_timer_,
       status_timer_;
   boost::asio::ip::tcp::resolver resolver_;
+  std::shared_ptr<boost::asio::ssl::context> tls_context_;  // with params_.tls.enabled
   std::thread thread_;
   std::atomic<double> io_cpu_s_{0};
 

@@ -29,6 +29,7 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/room_config.hpp"
+#include "roomcast/common/tls.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/server.hpp"
 #include "roomcast/editor_app/target_models.hpp"
@@ -75,13 +76,20 @@ class EditorApp {
   const http::HttpServer* httpServer() const { return http_.get(); }
   const ModelsLoaded& models() const { return models_; }
   const RoomConfig& room() const { return room_; }
+  // editor.tls: the certificate's SHA-256 fingerprint (64 hex digits), "" without TLS.
+  const std::string& tlsFingerprint() const { return tls_fingerprint_; }
 
   // The editor's roomcast_* metrics (the HTTP output adds its own).
   void appendMetrics(http::PrometheusText& text) const;
 
  private:
+  void setUpTls();  // editor.tls: makes the certificate if asked, loads it (throws)
+
   RoomConfig room_;
   Options options_;
+  // Before the servers: their sessions hold references to it.
+  std::shared_ptr<boost::asio::ssl::context> tls_;
+  std::string tls_fingerprint_;
   ModelsLoaded models_;
   http::FrameHub hub_;
   std::unique_ptr<input::MouseService> mouse_;

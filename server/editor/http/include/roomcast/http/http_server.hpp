@@ -13,6 +13,10 @@
 // port() from any thread. The FrameHub must outlive the server.
 
 #include <memory>
+#include <utility>  // before Asio: Boost 1.74 awaitable.hpp uses std::exchange
+
+#include <boost/asio/ssl/context.hpp>
+
 #include <string>
 #include <system_error>
 #include <vector>
@@ -37,6 +41,8 @@ class HttpServer {
     double snapshot_timeout_s = 2.0;  // wait for a fresh frame at most this long, then 503
     int stream_send_buffer_bytes = 128 * 1024;  // per MJPEG viewer socket; 0: kernel default
     RequestHandler::Options handler;
+    // HTTPS (editor.tls with http: true); null = plain HTTP. Shared with the editor's port.
+    std::shared_ptr<boost::asio::ssl::context> tls;
   };
   // editor.http_host/http_port, output.max_viewers, the camera ids, the room name and the
   // token (editor.http_token_file, read here; throws std::runtime_error naming the file).
