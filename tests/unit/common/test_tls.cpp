@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "roomcast/common/framed_connection.hpp"
+#include "roomcast/common/room_config.hpp"
 #include "roomcast/common/tls.hpp"
 
 namespace asio = boost::asio;
@@ -256,4 +257,29 @@ TEST(Tls, TlsClientOfAPlainServerIsClosedWithAReasonOnBothSides) {
   EXPECT_NE(server.closed[0].find("speaks TLS on a plain connection"), std::string::npos)
       << server.closed[0];
   EXPECT_TRUE(server.received.empty());
+}
+
+// editor.tls in the room file: paths resolved, errors named by file, line and key.
+TEST(Tls, RoomFileKeys) {
+  const std::string base = "cameras:\n  - id: cam1\neditor:\n  tls:\n";
+  auto cfg = roomcast::parseRoomConfig(base + "    cert_file: tls/e.crt\n    key_file: tls/e.key\n    http: false\n",
+                                       "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(cfg.editor.tls_cert_file, "/etc/roomcast/tls/e.crt");
+  EXPECT_EQ(cfg.editor.tls_key_file, "/etc/roomcast/tls/e.key");
+  EXPECT_FALSE(cfg.editor.tls_http);
+  EXPECT_TRUE(cfg.editor.tls_create);
+  EXPECT_EQ(roomcast::parseRoomConfig("cameras:\n  - id: cam1\n", "room.yaml", "/etc").editor.tls_cert_file, "");
+  auto errorOf = [](const std::string& text) -> std::string {
+    try {
+      roomcast::parseRoomConfig(text, "room.yaml", "/etc/roomcast");
+    } catch (const roomcast::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(errorOf(base + "    cert_file: e.crt\n"), "room.yaml:5: editor.tls.key_file: required key is missing");
+  EXPECT_EQ(errorOf(base + "    cert_file: e.crt\n    key_file: e.key\n    htps: true\n"),
+            "room.yaml:7: editor.tls.htps: unknown key");
+  EXPECT_NE(errorOf(base + "    cert_file: e.pem\n    key_file: e.pem\n").find("editor.tls.key_file: must differ"),
+            std::string::npos);
 }
