@@ -141,6 +141,7 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   touched_.clear();
   ring_touched_.clear();
   sqrt_ready_ = ring_sqrt_ready_ = false;
+  vsum_for_ = nullptr;
   total_ = ring_total_ = 0.0;
   if (++generation_ == 0) {  // wrapped: forget every old stamp
     std::fill(stamp_.begin(), stamp_.end(), 0u);
@@ -252,6 +253,33 @@ double EllipseHistogram::bhattacharyya(const std::vector<float>& sqrt_q) const {
   return std::min(1.0, static_cast<double>(s) / std::sqrt(total_));
 }
 
+double EllipseHistogram::weightedBhattacharyya(const std::vector<float>& wq,
+                                               const std::vector<float>& v) const {
+  if (total_ <= 0.0 || wq.size() != hist_.size() || v.size() != hist_.size()) return 0.0;
+  if (!sqrt_ready_) {
+    sqrt_hist_.resize(touched_.size());
+    for (std::size_t i = 0; i < touched_.size(); ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
+    sqrt_ready_ = true;
+  }
+  if (vsum_for_ != v.data()) {  // sum v_u h_u, once per histogram for all models
+    float s = 0.f;
+    for (std::uint16_t u : touched_) s += v[u] * hist_[u];
+    vsum_ = s;
+    vsum_for_ = v.data();
+  }
+  if (vsum_ <= 0.0) return 0.0;
+  float s = 0.f;
+  for (std::size_t i = 0; i < touched_.size(); ++i) s += sqrt_hist_[i] * wq[touched_[i]];
+  return std::min(1.0, static_cast<double>(s) / std::sqrt(vsum_));
+}
+
+void EllipseHistogram::ringNormalized(std::vector<float>& out) const {
+  out.assign(ring_.size(), 0.f);
+  if (ring_total_ <= 0.0) return;
+  const float inv = static_cast<float>(1.0 / ring_total_);
+  for (std::uint16_t u : ring_touched_) out[u] = ring_[u] * inv;
+}
+
 void EllipseHistogram::normalized(std::vector<float>& out) const {
   out.assign(hist_.size(), 0.f);
   if (total_ <= 0.0) return;
@@ -286,6 +314,31 @@ double bhattacharyya(const std::vector<float>& p, const std::vector<float>& q) {
 std::vector<float> sqrtHistogram(const std::vector<float>& q) {
   std::vector<float> out(q.size());
   for (std::size_t u = 0; u < q.size(); ++u) out[u] = std::sqrt(std::max(0.f, q[u]));
+  return out;
+}
+
+std::vector<float> backgroundWeights(const std::vector<float>& background, int num_bins,
+                                     double strength) {
+  std::vector<float> v(static_cast<std::size_t>(std::max(0, num_bins)), 1.f);
+  if (background.size() != v.size() || !(strength > 0)) return v;
+  float smallest = 0.f;
+  for (float o : background)
+    if (o > 0.f && (smallest == 0.f || o < smallest)) smallest = o;
+  if (smallest <= 0.f) return v;
+  const float s = static_cast<float>(std::min(1.0, strength));
+  for (std::size_t u = 0; u < v.size(); ++u)
+    if (background[u] > 0.f) v[u] = (1.f - s) + s * std::min(1.f, smallest / background[u]);
+  return v;
+}
+
+std::vector<float> weightedSqrtHistogram(const std::vector<float>& q, const std::vector<float>& v) {
+  std::vector<float> out(q.size(), 0.f);
+  if (v.size() != q.size()) return out;
+  double sum = 0;
+  for (std::size_t u = 0; u < q.size(); ++u) sum += static_cast<double>(v[u]) * std::max(0.f, q[u]);
+  if (sum <= 0) return out;
+  for (std::size_t u = 0; u < q.size(); ++u)
+    out[u] = static_cast<float>(v[u] * std::sqrt(std::max(0.f, q[u]) / sum));  // sqrt(v q')
   return out;
 }
 

@@ -107,6 +107,7 @@ class ParticleFilter final : public Tracker {
     proposal_ready_ = false;
     ring_base_pending_ = false;
     resetBackground();
+    resetBackgroundHistogram();
   }
 
   bool initAround(const std::vector<Ellipse>& positions, double position_sigma_px) override {
@@ -214,8 +215,10 @@ class ParticleFilter final : public Tracker {
     const bool calibrating = background_frames_done_ < params_.background_frames;
     if (calibrating) {
       indexer_.compute(*bgr, cv::Rect(0, 0, size_.width, size_.height), bins_);
+      const bool first = background_frames_done_ == 0;
       measureBackground();
       measureRingBase();
+      if (first) measureBackgroundWeights();
     } else {
       computeBins(*bgr);
     }
@@ -275,7 +278,62 @@ class ParticleFilter final : public Tracker {
         axis_hi_ = hi * params_.scale_range;
       }
     }
+    const bool keep_weights = mu_.size() == models_.size() && !sqrt_bg_.empty();
     if (mu_.size() != models_.size()) resetBackground();
+    resetBackgroundHistogram(keep_weights);
+  }
+
+  // The background histogram and CBWH weights are measured on the next calibrating frame,
+  // unless `keep`: new models for the same background.
+  void resetBackgroundHistogram(bool keep = false) {
+    if (!keep) {
+      sqrt_bg_.clear();
+      bg_v_.assign(static_cast<std::size_t>(params_.layout.size()), 1.f);
+      weighted_ = false;
+    }
+    wq_.assign(models_.size(), {});
+    if (weighted_)
+      for (std::size_t m = 0; m < models_.size(); ++m)
+        wq_[m] = weightedSqrtHistogram(models_[m].histogram, bg_v_);
+  }
+
+  // The background histogram (for surround_background_weight) and the CBWH weights, from the
+  // surround of the initAround() ellipse(s), or the whole frame.
+  void measureBackgroundWeights() {
+    if ((params_.background_weighting <= 0 && params_.surround_background_weight <= 0) ||
+        models_.empty())
+      return;
+    const int nb = params_.layout.size();
+    std::vector<float> o(static_cast<std::size_t>(nb), 0.f);
+    if (!init_positions_.empty()) {
+      for (const auto& e : init_positions_) {
+        hist_.compute(bins_, e, std::max(1.05, params_.background_scale));
+        hist_.ringNormalized(p_scratch_);
+        for (int u = 0; u < nb; ++u) o[u] += p_scratch_[u];
+      }
+    } else {
+      for (int r = 0; r < bins_.rows; r += 2) {
+        const std::uint16_t* row = bins_.ptr<std::uint16_t>(r);
+        for (int c = 0; c < bins_.cols; c += 2)
+          if (row[c] < nb) o[row[c]] += 1.f;
+      }
+    }
+    double total = 0;
+    for (float x : o) total += x;
+    if (total > 0) {
+      for (auto& x : o) x = static_cast<float>(x / total);
+      sqrt_bg_ = sqrtHistogram(o);
+    }
+    if (params_.background_weighting <= 0) return;
+    bg_v_ = backgroundWeights(o, nb, params_.background_weighting);
+    weighted_ = true;
+    resetBackgroundHistogram(true);
+  }
+
+  // The rho a sample's weight uses for model m: background weighted when that is on, else
+  // `plain`.
+  double weightRho(std::size_t m, double plain) const {
+    return weighted_ ? hist_.weightedBhattacharyya(wq_[m], bg_v_) : plain;
   }
 
   void resetBackground() {
@@ -533,7 +591,11 @@ class ParticleFilter final : public Tracker {
     s.scale_rate = std::clamp(s.scale_rate, -0.2, 0.2);
   }
 
-  double ringScale() const { return params_.surround_weight > 0 ? params_.surround_scale : 0.0; }
+  double ringScale() const {
+    return params_.surround_weight > 0 || params_.surround_background_weight > 0
+               ? params_.surround_scale
+               : 0.0;
+  }
 
   // Bins only where some sample looks: the frame is cut into kTile x kTile tiles, every
   // tile a sample's (ring) box touches is marked, and each run of marked tiles in a tile
@@ -629,6 +691,7 @@ class ParticleFilter final : public Tracker {
     double max_log = -std::numeric_limits<double>::infinity();
     const double ring = ringScale();
     const double gamma = params_.surround_weight;
+    const double gamma_bg = sqrt_bg_.empty() ? 0.0 : params_.surround_background_weight;
     for (int i = 0; i < n; ++i) {
       const double visible = hist_.compute(bins_, particles_[i].ellipse(), ring);
       double best = 0;
@@ -644,7 +707,10 @@ class ParticleFilter final : public Tracker {
           // Only the part above the known target's own ring costs (measureRingBase).
           const double ring_rho = ring > 0 ? hist_.ringBhattacharyya(sqrt_q_[m]) : 0.0;
           const double base = ring_base_[m];
-          const double score = rho - gamma * std::max(0.0, ring_rho * ring_rho - base * base);
+          double score = weightRho(m, rho) -
+                         gamma * std::max(0.0, ring_rho * ring_rho - base * base);
+          if (gamma_bg > 0 && ring > 0)
+            score -= gamma_bg * std::max(0.0, ring_rho - hist_.ringBhattacharyya(sqrt_bg_));
           best = std::max(best, score);
           meets = meets || rho > threshold_[m];
         }
@@ -722,6 +788,7 @@ class ParticleFilter final : public Tracker {
     for (std::size_t u = 0; u < q.size(); ++u)
       q[u] = static_cast<float>((1.0 - a) * q[u] + a * p_scratch_[u]);
     sqrt_q_[m] = sqrtHistogram(q);
+    if (weighted_) wq_[m] = weightedSqrtHistogram(q, bg_v_);
   }
 
   // Greedy clustering of the weighted samples, heaviest first: a sample joins the first
@@ -809,6 +876,11 @@ class ParticleFilter final : public Tracker {
   std::vector<double> ring_base_;  // per model: ring rho of the initAround ellipse (0: none)
   bool ring_base_pending_ = false;
   std::vector<double> smoothed_;
+  // Background of the target (resetBackgroundHistogram): sqrt of its histogram, the CBWH
+  // weights v and per model sqrt(v q') (weightedBhattacharyya).
+  std::vector<float> sqrt_bg_, bg_v_;
+  std::vector<std::vector<float>> wq_;
+  bool weighted_ = false;
 
   TrackStatus status_ = TrackStatus::Searching;
   int found_ = 0;
@@ -851,6 +923,11 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
   if (!(p.search_proposal_fraction >= 0 && p.search_proposal_fraction <= 1) ||
       p.proposal_step_px < 1 || p.proposal_step_px > 64)
     return "search_proposal_fraction must be in [0, 1] and proposal_step_px in [1, 64]";
+  if (!(p.background_weighting >= 0 && p.background_weighting <= 1) ||
+      !(p.background_scale > 1 && p.background_scale <= 4))
+    return "background_weighting must be in [0, 1] and background_scale in (1, 4]";
+  if (!(p.surround_background_weight >= 0 && p.surround_background_weight <= 1))
+    return "surround_background_weight must be in [0, 1]";
   if (!(p.min_visible_fraction >= 0 && p.min_visible_fraction <= 1))
     return "min_visible_fraction must be in [0, 1]";
   return checkModels(models, p.layout);

@@ -87,8 +87,14 @@ class EllipseHistogram {
   double bhattacharyya(const std::vector<float>& sqrt_q) const;
   // The same for the ring of the last compute() (0 when it had no ring or no ring pixels).
   double ringBhattacharyya(const std::vector<float>& sqrt_q) const;
+  // Background-weighted rho (Ning et al. 2012, corrected background-weighted histogram):
+  // both histograms reweighted by v_u (see backgroundWeights), p'_u = v_u p_u / sum v p,
+  // rho' = sum_u sqrt(p'_u q'_u). `wq` holds sqrt(v_u q'_u) (see weightedSqrtHistogram).
+  double weightedBhattacharyya(const std::vector<float>& wq, const std::vector<float>& v) const;
   // The normalised histogram p (sums to 1, all zeros when empty).
   void normalized(std::vector<float>& out) const;
+  // The normalised ring histogram of the last compute() (all zeros without ring pixels).
+  void ringNormalized(std::vector<float>& out) const;
 
  private:
   std::vector<float> hist_, ring_;
@@ -99,6 +105,8 @@ class EllipseHistogram {
   // bin and model.
   mutable std::vector<float> sqrt_hist_, sqrt_ring_;
   mutable bool sqrt_ready_ = false, ring_sqrt_ready_ = false;
+  mutable const float* vsum_for_ = nullptr;  // sum v_u h_u cached for this weight vector
+  mutable double vsum_ = 0.0;
   std::uint32_t generation_ = 0;
   double total_ = 0.0, ring_total_ = 0.0;
   int max_pixels_ = 0;
@@ -111,5 +119,16 @@ std::vector<float> ellipseHistogram(const cv::Mat& bgr, const Ellipse& e,
 // Bhattacharyya coefficient of two normalised histograms of the same size; 0 on mismatch.
 double bhattacharyya(const std::vector<float>& p, const std::vector<float>& q);
 std::vector<float> sqrtHistogram(const std::vector<float>& q);
+
+// Background weights of the corrected background-weighted histogram (CBWH, Ning, Zhang,
+// Zhang & Wu 2012): v_u = min(1, o* / o_u) for the background histogram o of the target's
+// surround (o* its smallest non-zero bin; 1 where o_u = 0), so colours common around the
+// target count less in both the model and the candidates. `strength` in [0, 1] blends from
+// no weighting (0: v = 1) to the paper's weights (1). Empty `background`: all ones.
+std::vector<float> backgroundWeights(const std::vector<float>& background, int num_bins,
+                                     double strength);
+// sqrt(v_u q'_u) with q'_u = v_u q_u / sum v q: what weightedBhattacharyya() takes for a
+// model q. All zeros when v q vanishes everywhere.
+std::vector<float> weightedSqrtHistogram(const std::vector<float>& q, const std::vector<float>& v);
 
 }  // namespace roomcast::tracking

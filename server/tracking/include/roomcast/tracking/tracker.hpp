@@ -110,6 +110,22 @@ class Tracker {
     // penalising them grew the ellipse onto the background).
     double surround_weight = 0.5;
     double surround_scale = 1.5;
+    // Background-weighted histograms for the sample weights (CBWH, Ning et al. 2012): v_u =
+    // min(1, o*/o_u) from the histogram o of the target's surround, applied to the model and
+    // to every candidate, so colours common around the target (a white shirt below a face, a
+    // wall) count less and rho drops faster off the target. The surround is the ring
+    // 1 <= r < background_scale of the initAround() ellipse(s), else the whole first frame.
+    // 0 = off, 1 = the paper's weights (blended in between). Reported rho, the appearance
+    // condition and view selection use the plain histograms.
+    double background_weighting = 0.0;
+    double background_scale = 2.0;
+    // Surround against the background (beyond the paper): a sample's weight also loses
+    // w * max(0, rho(ring, model) - rho(ring, background)), with the background histogram of
+    // background_weighting's surround. A ring that looks more like the target than like the
+    // background means the ellipse sits inside the target (shrunk onto the torso or the
+    // face); unlike surround_weight this still works where the background resembles the
+    // target (a dark pedestrian on shaded ground). 0 = off.
+    double surround_background_weight = 0.5;
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled
