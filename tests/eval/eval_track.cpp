@@ -332,13 +332,80 @@ nlohmann::json toJson(const std::map<std::string, Score>& scores) {
   return j;
 }
 
+// --param NAME=VALUE: one tracker parameter over the room file's or the defaults, for
+// experiments without editing a room file. False (and `err`) for an unknown name or value.
+bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) {
+    err = "--param wants NAME=VALUE, got '" + kv + "'";
+    return false;
+  }
+  const std::string name = kv.substr(0, eq), value = kv.substr(eq + 1);
+  if (name == "color_space") {
+    if (roomcast::tracking::parseColorSpace(value, p.layout.color_space)) return true;
+    err = "color_space must be bgr or hsv";
+    return false;
+  }
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(value, &used);
+    if (used != value.size()) throw std::invalid_argument(value);
+  } catch (const std::exception&) {
+    err = "--param " + name + ": '" + value + "' is not a number";
+    return false;
+  }
+  const std::map<std::string, double*> doubles = {
+      {"weight_sigma", &p.weight_sigma},
+      {"noise_position_px", &p.noise_position_px},
+      {"noise_axes_px", &p.noise_axes_px},
+      {"noise_scale_rate", &p.noise_scale_rate},
+      {"appearance_min_rho", &p.appearance_min_rho},
+      {"surround_weight", &p.surround_weight},
+      {"surround_scale", &p.surround_scale},
+      {"tracking_search_fraction", &p.tracking_search_fraction},
+      {"search_fraction", &p.search_fraction},
+      {"search_proposal_fraction", &p.search_proposal_fraction},
+      {"similarity_smoothing", &p.similarity_smoothing},
+      {"adapt_alpha", &p.adapt_alpha},
+      {"adapt_min_rho", &p.adapt_min_rho},
+      {"scale_range", &p.scale_range},
+      {"background_weighting", &p.background_weighting},
+      {"background_scale", &p.background_scale},
+      {"surround_background_weight", &p.surround_background_weight},
+  };
+  if (auto it = doubles.find(name); it != doubles.end()) {
+    *it->second = v;
+    return true;
+  }
+  if (name == "seed") {
+    p.seed = static_cast<std::uint64_t>(v);
+    return true;
+  }
+  const std::map<std::string, int*> ints = {{"num_particles", &p.num_particles},
+                                            {"bins_c0", &p.layout.bins_c0},
+                                            {"bins_c1", &p.layout.bins_c1},
+                                            {"bins_c2", &p.layout.bins_c2}};
+  if (auto it = ints.find(name); it != ints.end()) {
+    *it->second = static_cast<int>(v);
+    return true;
+  }
+  err = "--param: unknown tracker parameter '" + name + "'";
+  return false;
+}
+
 // ---------------------------------------------------------------- synthetic classroom
 
 int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool json,
-             const std::vector<std::string>& names, std::ostream* per_frame) {
+             const std::vector<std::string>& names, std::ostream* per_frame,
+             const std::vector<std::string>& overrides) {
   const roomcast::RoomConfig room = roomcast::loadRoomConfig(config);
   const roomcast::SyntheticScene scene(room, seed);
-  const Tracker::Params params = roomcast::tracking::paramsFromSection(room.tracker);
+  Tracker::Params params = roomcast::tracking::paramsFromSection(room.tracker);
+  for (const auto& kv : overrides) {
+    std::string err;
+    if (!applyParam(params, kv, err)) throw std::runtime_error(err);
+  }
   const int frames = static_cast<int>(
       max_frames > 0 ? std::min<std::int64_t>(max_frames, scene.frameCount()) : scene.frameCount());
   std::vector<roomcast::SceneTruth> truth;
@@ -518,6 +585,7 @@ roomcast::eval::Registrar registrar(
       auto json = std::make_shared<bool>(false);
       auto only = std::make_shared<std::vector<std::string>>();
       auto per_frame = std::make_shared<std::string>();
+      auto overrides = std::make_shared<std::vector<std::string>>();
       auto* o_scene = app.add_option("--scene", *scene, "room file of the synthetic classroom")
                           ->check(CLI::ExistingFile);
       auto* o_otb =
@@ -539,6 +607,9 @@ roomcast::eval::Registrar registrar(
       app.add_option("--per-frame", *per_frame,
                      "write one JSON line per frame (truth, each tracker's box, IoU, status; "
                      "roomcast's rho per model) to this file");
+      app.add_option("--param", *overrides,
+                     "NAME=VALUE: a tracker parameter over the room file's or the defaults "
+                     "(repeatable; e.g. background_weighting=1, seed=2)");
       o_scene->excludes(o_otb)->excludes(o_folder);
       o_otb->excludes(o_folder);
       return [=]() -> int {
@@ -551,6 +622,13 @@ roomcast::eval::Registrar registrar(
         Tracker::Params params;
         if (!config->empty())
           params = roomcast::tracking::paramsFromSection(roomcast::loadRoomConfig(*config).tracker);
+        for (const auto& kv : *overrides) {
+          std::string err;
+          if (!applyParam(params, kv, err)) {
+            std::cerr << "roomcast-eval track: " << err << "\n";
+            return 2;
+          }
+        }
         std::ofstream rows;
         if (!per_frame->empty()) {
           rows.open(*per_frame);
@@ -560,7 +638,7 @@ roomcast::eval::Registrar registrar(
           }
         }
         std::ostream* out = rows.is_open() ? &rows : nullptr;
-        if (!scene->empty()) return runScene(*scene, *seed, *frames, *json, names, out);
+        if (!scene->empty()) return runScene(*scene, *seed, *frames, *json, names, out, *overrides);
         if (!otb->empty()) return runOtb(*otb, *json, params, names, out);
         if (!folder->empty()) {
           if (box->size() != 4) {
