@@ -81,6 +81,8 @@ FacialModel makeModel(const FeaturePoints& model_points, std::size_t cameras,
   }
   m.templates.resize(cameras);
   m.face_templates.resize(cameras);
+  m.textures.resize(cameras);
+  m.texture_jacobians.resize(cameras);
   m.params = params;
   m.template_px = params.min_template_px | 1;
   return m;
@@ -106,6 +108,61 @@ double featureCameraAngleDeg(const FacialModel& model, int feature, const RigidT
   const cv::Vec3d normal = pose.R * model.normals[static_cast<std::size_t>(feature)];
   const cv::Vec3d point = pose.apply(model.points_m[static_cast<std::size_t>(feature)]);
   return angleDeg(normal, camera.centre() - point);
+}
+
+std::optional<cv::Matx22d> featureJacobian(const FacialModel& model, int feature,
+                                           const RigidTransform& pose, const CameraModel& camera) {
+  const auto i = static_cast<std::size_t>(feature);
+  const cv::Vec3d n = pose.R * model.normals[i];
+  const cv::Vec3d right(pose.R(0, 0), pose.R(1, 0), pose.R(2, 0));
+  cv::Vec3d u = right - n * right.dot(n);
+  if (cv::norm(u) < 1e-6) return std::nullopt;
+  u = cv::normalize(u);
+  const cv::Vec3d v = n.cross(u);  // "up" on the plane (head right x forward-ish)
+  const cv::Vec3d X = pose.apply(model.points_m[i]);
+  constexpr double eps = 0.005;  // 5 mm: well inside the linear range of the projection
+  const auto p0 = camera.project(X), pu = camera.project(X + u * eps),
+             pv = camera.project(X + v * eps);
+  if (!p0 || !pu || !pv) return std::nullopt;
+  const cv::Matx22d J((pu->x - p0->x) / eps, (pv->x - p0->x) / eps, (pu->y - p0->y) / eps,
+                      (pv->y - p0->y) / eps);
+  if (!(std::abs(cv::determinant(J)) > 1e-3)) return std::nullopt;
+  return J;
+}
+
+namespace {
+
+// dst(x) = src(M (x - c_dst) + c_src): src's pixels mapped by M^-1 into dst's frame.
+cv::Mat warpAbout(const cv::Mat& src, const cv::Matx22d& M, cv::Size dst_size) {
+  const cv::Point2d cs((src.cols - 1) / 2.0, (src.rows - 1) / 2.0);
+  const cv::Point2d cd((dst_size.width - 1) / 2.0, (dst_size.height - 1) / 2.0);
+  const cv::Matx23d A(M(0, 0), M(0, 1), cs.x - M(0, 0) * cd.x - M(0, 1) * cd.y, M(1, 0), M(1, 1),
+                      cs.y - M(1, 0) * cd.x - M(1, 1) * cd.y);
+  cv::Mat dst;
+  cv::warpAffine(src, dst, A, dst_size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REPLICATE);
+  return dst;
+}
+
+}  // namespace
+
+cv::Mat warpedTemplate(const FacialModel& model, std::size_t source_camera, int feature,
+                       const cv::Matx22d& target) {
+  const auto i = static_cast<std::size_t>(feature);
+  if (source_camera >= model.textures.size() || model.textures[source_camera][i].empty())
+    return {};
+  const cv::Mat& tex = model.textures[source_camera][i];
+  const cv::Matx22d& J = model.texture_jacobians[source_camera][i];
+  // Target pixel offset d -> plane offset target^-1 d -> texture pixel offset J target^-1 d.
+  const cv::Matx22d M = J * target.inv();
+  // The template's corners must land inside the texture (which is twice its side).
+  const double half_t = (model.template_px - 1) / 2.0, half_x = (tex.cols - 1) / 2.0;
+  for (int sx : {-1, 1})
+    for (int sy : {-1, 1}) {
+      const cv::Vec2d c = M * cv::Vec2d(sx * half_t, sy * half_t);
+      if (std::abs(c[0]) > half_x || std::abs(c[1]) > half_x) return {};
+    }
+  return warpAbout(tex, M, {model.template_px, model.template_px});
 }
 
 int updateTemplates(FacialModel& model, std::size_t camera_index, const CameraModel& camera,
@@ -144,6 +201,33 @@ int updateTemplates(FacialModel& model, std::size_t camera_index, const CameraMo
     else
       cv::addWeighted(t, 1.0 - alpha, patch, alpha, 0.0, t);
     ++written;
+    // The texture (twice the side) in its own view geometry: blended in the geometry of the
+    // more frontal of the stored and the current view, so it never loses resolution.
+    if (model.textures.size() < model.templates.size()) {
+      model.textures.resize(model.templates.size());
+      model.texture_jacobians.resize(model.templates.size());
+    }
+    const auto J = featureJacobian(model, i, pose, camera);
+    if (!J) continue;
+    const int tex_side = 2 * model.template_px + 1;
+    cv::Mat big;
+    cv::getRectSubPix(gray, {tex_side, tex_side},
+                      cv::Point2f(static_cast<float>(px[i].x), static_cast<float>(px[i].y)), big,
+                      CV_32F);
+    cv::Mat& tex = model.textures[camera_index][static_cast<std::size_t>(i)];
+    cv::Matx22d& Jt = model.texture_jacobians[camera_index][static_cast<std::size_t>(i)];
+    if (tex.empty() || tex.size() != big.size() || alpha >= 1.0) {
+      tex = big;
+      Jt = *J;
+    } else if (std::abs(cv::determinant(*J)) > 1.2 * std::abs(cv::determinant(Jt))) {
+      // The current view is more frontal: the stored texture moves to its geometry.
+      const cv::Mat old = warpAbout(tex, Jt * J->inv(), big.size());
+      cv::addWeighted(old, 1.0 - alpha, big, alpha, 0.0, tex);
+      Jt = *J;
+    } else {
+      const cv::Mat now = warpAbout(big, *J * Jt.inv(), big.size());
+      cv::addWeighted(tex, 1.0 - alpha, now, alpha, 0.0, tex);
+    }
   }
   // The whole-face template (low resolution) around the projected centroid.
   const auto centre = camera.project(pose.apply(model.featureCentroid()));

@@ -73,6 +73,8 @@ void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   model_ = std::move(model);
   model_.templates.resize(cameras_.size());
   model_.face_templates.resize(cameras_.size());
+  model_.textures.resize(cameras_.size());
+  model_.texture_jacobians.resize(cameras_.size());
   pose_ = pose;
   velocity_ = {0, 0, 0};
   angular_velocity_ = {0, 0, 0};
@@ -86,13 +88,45 @@ bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
   return true;
 }
 
-std::optional<cv::Point2d> HeadPoseTracker::searchFeature(int camera, int feature,
+cv::Mat HeadPoseTracker::templateFor(int camera, int feature, const RigidTransform& pose) const {
+  const auto c = static_cast<std::size_t>(camera);
+  const auto i = static_cast<std::size_t>(feature);
+  const bool own = model_.hasTemplate(c, feature);
+  if (!params_.warp_templates) return own ? model_.templates[c][i] : cv::Mat();
+  const auto J = featureJacobian(model_, feature, pose, cameras_[c]);
+  if (!J) return own ? model_.templates[c][i] : cv::Mat();
+  if (own && c < model_.textures.size() && !model_.textures[c][i].empty()) {
+    // Nearly the view it was cut in: the template itself (no resampling blur).
+    const cv::Matx22d M = model_.texture_jacobians[c][i] * J->inv();
+    const cv::Matx22d D = M - cv::Matx22d::eye();
+    if (std::max({std::abs(D(0, 0)), std::abs(D(0, 1)), std::abs(D(1, 0)), std::abs(D(1, 1))}) <
+        0.05)
+      return model_.templates[c][i];
+    return warpedTemplate(model_, c, feature, *J);
+  }
+  if (own) return model_.templates[c][i];
+  if (!params_.share_templates) return {};
+  // Another camera's texture: the one cut most frontally (largest tangent-plane scale per
+  // pixel of its own camera, relative to the target's).
+  std::size_t best = model_.textures.size();
+  double best_det = 0;
+  for (std::size_t k = 0; k < model_.textures.size(); ++k) {
+    if (k == c || model_.textures[k][i].empty()) continue;
+    const double d = std::abs(cv::determinant(model_.texture_jacobians[k][i]));
+    if (d > best_det) {
+      best_det = d;
+      best = k;
+    }
+  }
+  if (best == model_.textures.size()) return {};
+  return warpedTemplate(model_, best, feature, *J);
+}
+
+std::optional<cv::Point2d> HeadPoseTracker::searchFeature(int camera, const cv::Mat& T,
                                                           const cv::Point2d& centre,
                                                           double radius_px, const Line2d* epipolar,
                                                           double& correlation) const {
   correlation = 0;
-  const cv::Mat& T =
-      model_.templates[static_cast<std::size_t>(camera)][static_cast<std::size_t>(feature)];
   const cv::Mat& gray = gray_[static_cast<std::size_t>(camera)];
   if (T.empty() || !finite(centre)) return std::nullopt;
   const int half = T.cols / 2;
@@ -137,13 +171,16 @@ HeadPoseTracker::Measurement HeadPoseTracker::measure(const RigidTransform& pred
   std::vector<FeaturePixels> proj(cameras_.size());
   for (std::size_t c = 0; c < cameras_.size(); ++c)
     proj[c] = projectModel(model_, predicted, cameras_[c]);
+  std::vector<cv::Mat> templates(cameras_.size());
   for (int i = 0; i < kFeatureCount; ++i) {
     std::vector<std::pair<double, int>> order;  // (angle, camera)
     for (std::size_t c = 0; c < cameras_.size(); ++c) {
-      if (!model_.hasTemplate(c, i)) continue;
+      templates[c].release();
       if (!insideImage(cameras_[c], proj[c][static_cast<std::size_t>(i)], 2)) continue;
       const double a = featureCameraAngleDeg(model_, i, predicted, cameras_[c]);
-      if (a <= params_.max_feature_angle_deg) order.emplace_back(a, static_cast<int>(c));
+      if (a > params_.max_feature_angle_deg) continue;
+      templates[c] = templateFor(static_cast<int>(c), i, predicted);
+      if (!templates[c].empty()) order.emplace_back(a, static_cast<int>(c));
     }
     std::sort(order.begin(), order.end());
     auto& obs = m.obs[static_cast<std::size_t>(i)];
@@ -152,9 +189,9 @@ HeadPoseTracker::Measurement HeadPoseTracker::measure(const RigidTransform& pred
     for (; k < order.size() && obs.empty(); ++k) {
       const int c = order[k].second;
       double corr = 0;
-      const auto p =
-          searchFeature(c, i, proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
-                        radius_px, nullptr, corr);
+      const auto p = searchFeature(c, templates[static_cast<std::size_t>(c)],
+                                   proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
+                                   radius_px, nullptr, corr);
       if (p && corr >= params_.min_correlation) obs.push_back({c, *p, corr});
     }
     if (obs.empty()) continue;
@@ -165,9 +202,9 @@ HeadPoseTracker::Measurement HeadPoseTracker::measure(const RigidTransform& pred
       const Line2d line = epipolarLine(cameras_[static_cast<std::size_t>(primary.camera)],
                                        cameras_[static_cast<std::size_t>(c)], primary.px);
       double corr = 0;
-      const auto p =
-          searchFeature(c, i, proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
-                        radius_px, &line, corr);
+      const auto p = searchFeature(c, templates[static_cast<std::size_t>(c)],
+                                   proj[static_cast<std::size_t>(c)][static_cast<std::size_t>(i)],
+                                   radius_px, &line, corr);
       if (p && corr >= params_.min_correlation) obs.push_back({c, *p, corr});
     }
   }

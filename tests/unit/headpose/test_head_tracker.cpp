@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
@@ -169,4 +170,55 @@ TEST(Acquisition, ManualModeRejectsBadPoints) {
   EXPECT_NE(bad.error.find("right_eye_inner"), std::string::npos) << bad.error;
   // Empty frames.
   EXPECT_FALSE(acquireFromPoints(p.cams, {cv::Mat(), cv::Mat()}, pts).ok);
+}
+
+// Beyond the seed: templates cut with the face at ~60 degrees to the camera, searched when the
+// face looks at it (the texture twice as wide now): warped to the predicted view they
+// correlate better than as cut, and a camera without templates of its own gets usable ones
+// from the other camera.
+TEST(FacialModel, WarpedTemplatesFollowAFaceThatTurned) {
+  Pair p;
+  const std::int64_t f0 = p.bothSee(0);
+  ASSERT_GE(f0, 0);
+  const Acquisition acq = p.acquire(f0);
+  ASSERT_TRUE(acq.ok) << acq.error;
+  // Later, the face looks at cam2 (6.5-10.5 s of the path).
+  const std::int64_t f1 = 8 * 30;
+  const SceneTruth t1 = p.scene.truth(f1);
+  ASSERT_LT(t1.cameras[static_cast<std::size_t>(p.idx[0])].face_angle_deg, 25);
+  FeaturePoints pts, unused;
+  std::copy(t1.face_points_m.begin(), t1.face_points_m.end(), pts.begin());
+  const auto pose1 = headFrameFromPoints(pts, acq.model.params, unused);
+  ASSERT_TRUE(pose1);
+  cv::Mat gray = toGray(p.frames(f1)[0]);
+  const FeaturePixels px = projectModel(acq.model, *pose1, p.cams[0]);
+  auto best = [&](const cv::Mat& T, int i) {
+    cv::Mat win, res;
+    cv::getRectSubPix(gray, {T.cols + 6, T.rows + 6},
+                      cv::Point2f(static_cast<float>(px[i].x), static_cast<float>(px[i].y)), win,
+                      CV_32F);
+    cv::matchTemplate(win, T, res, cv::TM_CCOEFF_NORMED);
+    double m = 0;
+    cv::minMaxLoc(res, nullptr, &m);
+    return m;
+  };
+  double as_cut = 0, warped = 0, shared = 0;
+  int n = 0;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    if (!acq.model.hasTemplate(0, i)) continue;
+    const auto J = featureJacobian(acq.model, i, *pose1, p.cams[0]);
+    ASSERT_TRUE(J);
+    const cv::Mat W = warpedTemplate(acq.model, 0, i, *J);
+    const cv::Mat S = warpedTemplate(acq.model, 1, i, *J);  // cam3's texture in cam2's view
+    if (W.empty() || S.empty()) continue;
+    as_cut += best(acq.model.templates[0][static_cast<std::size_t>(i)], i);
+    warped += best(W, i);
+    shared += best(S, i);
+    ++n;
+  }
+  ASSERT_GE(n, 2);  // measured: 2 of 6 features have both textures within the warp limit
+  std::printf("mean correlation over %d features: as cut %.2f, warped %.2f, cam3's warped %.2f\n",
+              n, as_cut / n, warped / n, shared / n);
+  EXPECT_GT(warped, as_cut);
+  EXPECT_GT(shared / n, 0.5);
 }

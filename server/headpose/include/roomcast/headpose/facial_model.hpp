@@ -58,6 +58,13 @@ struct FacialModel {
   // templates[camera][feature]: CV_32F grey, empty when that camera has none yet.
   std::vector<std::array<cv::Mat, kFeatureCount>> templates;
   std::vector<cv::Mat> face_templates;  // per camera, CV_32F, low resolution; may be empty
+  // Beyond the seed (wide baselines, turning heads): each feature's surroundings in the view
+  // its template was cut from (CV_32F, side 2 * template_px + 1, empty = none) and that
+  // view's local affine map of the feature's tangent plane (pixels per metre along the head's
+  // right and the plane's up, featureJacobian), so a search can warp it to the view it
+  // expects: a face turned 60 degrees is foreshortened by half, in this camera or another.
+  std::vector<std::array<cv::Mat, kFeatureCount>> textures;
+  std::vector<std::array<cv::Matx22d, kFeatureCount>> texture_jacobians;
   int template_px = 7;                  // side of the feature templates
   ModelParams params;
 
@@ -91,6 +98,19 @@ double faceCameraAngleDeg(const RigidTransform& pose, const CameraModel& camera)
 // Angle (degrees) between a feature's outward normal and the direction to the camera.
 double featureCameraAngleDeg(const FacialModel& model, int feature, const RigidTransform& pose,
                              const CameraModel& camera);
+
+// The local affine map (2x2, pixels per metre) from feature `feature`'s tangent plane (axes:
+// the head's right made orthogonal to the feature normal, and normal x right) to `camera`'s
+// image at `pose`; nullopt when the feature is behind the camera or the map is degenerate.
+std::optional<cv::Matx22d> featureJacobian(const FacialModel& model, int feature,
+                                           const RigidTransform& pose, const CameraModel& camera);
+
+// Feature `feature`'s texture of camera `source_camera` warped to a view whose tangent-plane
+// map is `target` (featureJacobian): a template_px x template_px CV_32F template, empty
+// when that camera has no texture or the warp would read beyond it (the target view
+// compresses the texture by more than half: a feature seen nearly edge-on).
+cv::Mat warpedTemplate(const FacialModel& model, std::size_t source_camera, int feature,
+                       const cv::Matx22d& target);
 
 // Cuts (alpha = 1) or blends (0 < alpha < 1) the templates of camera `camera_index` from
 // its grey image `gray` (CV_8U) at the model's projection; features whose normal makes more

@@ -57,6 +57,13 @@ struct TrackerParams {
   double recovery_min_reliability = 0.5;
   double min_face_correlation = 0.5;    // whole-face template match to count
   double max_face_reprojection_px = 6;  // face centres of two views must agree this well
+  // Beyond the seed: templates are warped to the predicted view (the feature's tangent-plane
+  // affine map, facial_model.hpp) before the search, so a face that turned since they were
+  // cut still correlates; and a camera without a template of its own searches with the
+  // best other camera's, warped to its view (a second view, hence stereo, without waiting
+  // for a reliable pose in it).
+  bool warp_templates = true;
+  bool share_templates = true;
 };
 
 enum class HeadPoseStatus { kNoModel, kTracking, kLost, kBadInput };
@@ -121,7 +128,10 @@ class HeadPoseTracker {
   std::optional<Fit> recover();
   void refreshTemplates(const RigidTransform& pose);
   HeadPoseResult makeResult(const Fit& f, HeadPoseStatus status) const;
-  std::optional<cv::Point2d> searchFeature(int camera, int feature, const cv::Point2d& centre,
+  // The template camera `camera` searches feature `feature` with at `pose` (own, warped,
+  // or another camera's warped); empty when none.
+  cv::Mat templateFor(int camera, int feature, const RigidTransform& pose) const;
+  std::optional<cv::Point2d> searchFeature(int camera, const cv::Mat& T, const cv::Point2d& centre,
                                            double radius_px, const Line2d* epipolar,
                                            double& correlation) const;
 
