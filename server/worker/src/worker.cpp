@@ -61,11 +61,24 @@ Worker::Worker(WorkerOptions options, std::unique_ptr<CaptureSource> source)
       }
       full_frames_.store(c.full_frames());
       if (!c.full_frames()) full_slot_.clear();
+      head_crop_fps_.store(c.head_crop_fps());
+      head_crop_scale_.store(c.head_crop_scale() > 0 ? c.head_crop_scale() : 2.0);
+      if (c.head_crops() != head_crops_.load())
+        spdlog::info("Editor {} head crops ({}){}", c.head_crops() ? "wants" : "no longer wants",
+                     c.reason().empty() ? "no reason given" : c.reason(),
+                     c.head_crops() ? fmt::format(": {:.1f} x the head, {} per s",
+                                                  head_crop_scale_.load(),
+                                                  c.head_crop_fps() > 0
+                                                      ? fmt::format("{:.0f}", c.head_crop_fps())
+                                                      : std::string("every frame"))
+                                    : std::string());
+      head_crops_.store(c.head_crops());
     };
     h.on_session = [this](bool up) {
       if (!up) {
         // No consumer any more: stop encoding until a new session asks again.
         full_frames_.store(false);
+        head_crops_.store(false);
         full_slot_.clear();
       }
     };
@@ -420,6 +433,15 @@ void Worker::processFrame(const Frame& frame) {
       next_thumbnail_us_ = frame.capture_mono_us + static_cast<std::int64_t>(1e6 / thumbnail_fps_);
       sendThumbnail(frame, editor_us);
     }
+    if (head_crops_.load() && r->status() == v1::TRACK_STATUS_TRACKING) {
+      const double fps = head_crop_fps_.load();
+      if (fps <= 0 || frame.capture_mono_us >= next_head_crop_us_) {
+        if (fps > 0)
+          next_head_crop_us_ = std::max(next_head_crop_us_ + static_cast<std::int64_t>(1e6 / fps),
+                                        frame.capture_mono_us - static_cast<std::int64_t>(1e6 / fps));
+        sendHeadCrop(frame, *r, editor_us);
+      }
+    }
   }
   if (report_out_.is_open()) {
     report_out_ << reportJson(*r, frame.capture_wall_us,
@@ -542,6 +564,38 @@ void Worker::sendThumbnail(const Frame& frame, std::int64_t editor_capture_us) {
   uplink_->sendFrame(env);
 }
 
+void Worker::sendHeadCrop(const Frame& frame, const v1::TrackReport& report,
+                          std::int64_t editor_capture_us) {
+  const cv::Mat& bgr = frame.bgr();
+  if (bgr.empty()) return;
+  const auto& e = report.estimate();
+  const double side = head_crop_scale_.load() * 2.0 * std::max(e.hx_px(), e.hy_px());
+  if (!std::isfinite(side) || side < 8 || !std::isfinite(e.x_px()) || !std::isfinite(e.y_px()))
+    return;
+  const cv::Rect want(static_cast<int>(std::lround(e.x_px() - side / 2)),
+                      static_cast<int>(std::lround(e.y_px() - side / 2)),
+                      static_cast<int>(std::lround(side)), static_cast<int>(std::lround(side)));
+  const cv::Rect crop = want & cv::Rect(0, 0, bgr.cols, bgr.rows);
+  if (crop.width < 8 || crop.height < 8) return;
+  v1::Envelope env;
+  v1::Frame* f = env.mutable_frame();
+  const int q = full_quality_.load();
+  f->set_jpeg(encodeJpeg(bgr(crop), q > 0 ? q : jpeg_quality_));
+  if (f->jpeg().empty()) return;
+  ++head_crops_encoded_;
+  f->set_camera_id(options_.camera_id);
+  f->set_seq(frame.seq);
+  f->set_capture_time_us(editor_capture_us);
+  f->set_kind(v1::FRAME_KIND_HEAD_CROP);
+  f->set_width_px(static_cast<std::uint32_t>(crop.width));
+  f->set_height_px(static_cast<std::uint32_t>(crop.height));
+  f->set_offset_x_px(static_cast<std::uint32_t>(crop.x));
+  f->set_offset_y_px(static_cast<std::uint32_t>(crop.y));
+  f->set_full_width_px(static_cast<std::uint32_t>(bgr.cols));
+  f->set_full_height_px(static_cast<std::uint32_t>(bgr.rows));
+  uplink_->sendFrame(env);
+}
+
 // ---------------------------------------------------------------- encoder thread
 
 void Worker::encoderLoop() {
@@ -613,6 +667,7 @@ std::string Worker::summaryJson() const {
   j["fps_processed"] = frames_processed_.load() / wall_s;
   j["thumbnails_encoded"] = thumbnails_encoded_.load();
   j["full_frames_encoded"] = full_frames_encoded_.load();
+  j["head_crops_encoded"] = head_crops_encoded_.load();
   j["hints_applied"] = hints_applied_.load();
   if (!options_.auto_enrol_file.empty()) {
     j["enrolment"] = {{"frames", enrolment_frames_.load()}, {"updates", views_enrolled_.load()}};

@@ -112,6 +112,10 @@ std::string checkStreamControl(const v1::StreamControl& c) {
   if (!finite(c.max_fps()) || c.max_fps() < 0)
     return "StreamControl.max_fps is negative or not finite";
   if (c.jpeg_quality() > 100) return "StreamControl.jpeg_quality is over 100";
+  if (!finite(c.head_crop_fps()) || c.head_crop_fps() < 0 || c.head_crop_fps() > 240)
+    return "StreamControl.head_crop_fps is not in [0, 240]";
+  if (!finite(c.head_crop_scale()) || c.head_crop_scale() < 0 || c.head_crop_scale() > 8)
+    return "StreamControl.head_crop_scale is not in [0, 8]";
   return "";
 }
 

@@ -119,6 +119,16 @@ TEST(WorkerProtocol, ChecksStreamControl) {
   c.set_max_fps(10);
   c.set_jpeg_quality(101);
   EXPECT_NE(checkStreamControl(c), "");
+  c.set_jpeg_quality(80);
+  c.set_head_crops(true);
+  c.set_head_crop_fps(15);
+  c.set_head_crop_scale(2);
+  EXPECT_EQ(checkStreamControl(c), "");
+  c.set_head_crop_scale(9);
+  EXPECT_NE(checkStreamControl(c).find("head_crop_scale"), std::string::npos);
+  c.set_head_crop_scale(2);
+  c.set_head_crop_fps(std::nanf(""));
+  EXPECT_NE(checkStreamControl(c).find("head_crop_fps"), std::string::npos);
 }
 
 TEST(WorkerProtocol, AuthProofsBindEveryInput) {

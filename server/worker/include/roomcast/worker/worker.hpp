@@ -93,6 +93,9 @@ class Worker {
   void rebuildTracker(const tracking::Tracker::Params& params,
                       std::vector<tracking::TargetModel> models, const std::string& origin);
   void sendThumbnail(const Frame& frame, std::int64_t editor_capture_us);
+  // A full-resolution JPEG of the square around the tracked head (FRAME_KIND_HEAD_CROP).
+  void sendHeadCrop(const Frame& frame, const v1::TrackReport& report,
+                    std::int64_t editor_capture_us);
   void enrolmentLoop();
   void applyEnrolled();
   v1::CameraStatus cameraStatus() const;
@@ -129,6 +132,9 @@ class Worker {
   std::atomic<bool> full_frames_{false};
   std::atomic<double> full_max_fps_{0};
   std::atomic<int> full_quality_{0};
+  // Head crops (StreamControl.head_crops): the tracking thread cuts and sends them.
+  std::atomic<bool> head_crops_{false};
+  std::atomic<double> head_crop_fps_{0}, head_crop_scale_{2.0};
 
   // Tracking thread state.
   std::unique_ptr<tracking::Tracker> tracker_;
@@ -148,8 +154,10 @@ class Worker {
   int thumbnail_width_px_, jpeg_quality_, report_hypotheses_;
   double thumbnail_fps_;
   std::int64_t next_thumbnail_us_ = 0;
+  std::int64_t next_head_crop_us_ = 0;
   std::ofstream report_out_;
-  std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0};
+  std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0},
+      head_crops_encoded_{0};
 
   LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
   std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0},
