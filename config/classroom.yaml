@@ -45,8 +45,15 @@ director:
   switch_hold_s: 0.4            # ... over this long, ahead of it throughout
   wide_camera: cam1             # on air when nobody tracks
   lost_grace_s: 0.5
-  face_angle_weight: 0.0        # with a head pose: score rho + w cos(face-camera angle); 0 = rho only
-                                # (used by roomcast-eval headpose; the editor has no head pose yet)
+  face_angle_weight: 0.0        # with a head pose (headpose.enabled): score rho + w cos(face-camera
+                                # angle); 0 = rho only (measured: no gain on the synthetic classroom)
+
+headpose:                       # 3-D head pose from head crops of the two best tracking cameras
+  enabled: false # headpose: the workers send crops, the editor's own thread fits the face
+  crop_fps: 15                  # head crops per second per camera (0 = every tracked frame)
+  crop_scale: 2.0               # crop side = this x the head ellipse's full axis
+  max_age_s: 0.5                # an older pose is not current (nor used by the director)
+  max_speed_m_s: 3.0            # a pose that jumped faster is rejected (counted)
 
 tracker:
   num_particles: 200

@@ -14,7 +14,10 @@ file(GLOB ROOMCAST_EDITOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(roomcast_editor STATIC ${ROOMCAST_EDITOR_SOURCES})
 target_include_directories(roomcast_editor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Handhelds drive the mouse service; the core knows nothing of HTTP (the app wires it).
-target_link_libraries(roomcast_editor PUBLIC roomcast_common roomcast_input)
+# The head-pose service (its own thread) runs the pure headpose library.
+find_package(Threads REQUIRED)
+target_link_libraries(roomcast_editor PUBLIC roomcast_common roomcast_input roomcast_headpose
+                      Threads::Threads)
 set_target_properties(roomcast_editor PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")

@@ -89,11 +89,23 @@ std::string validateReport(const v1::TrackReport& r) {
 }
 
 std::string validateFrame(const v1::Frame& f) {
-  if (f.kind() != v1::FRAME_KIND_THUMBNAIL && f.kind() != v1::FRAME_KIND_FULL)
+  if (f.kind() != v1::FRAME_KIND_THUMBNAIL && f.kind() != v1::FRAME_KIND_FULL &&
+      f.kind() != v1::FRAME_KIND_HEAD_CROP)
     return "unknown frame kind";
   if (f.width_px() == 0 || f.height_px() == 0 || f.width_px() > kMaxImageSide ||
       f.height_px() > kMaxImageSide)
     return fmt::format("absurd frame size {}x{}", f.width_px(), f.height_px());
+  if (f.kind() == v1::FRAME_KIND_HEAD_CROP) {
+    if (f.full_width_px() == 0 || f.full_height_px() == 0 || f.full_width_px() > kMaxImageSide ||
+        f.full_height_px() > kMaxImageSide)
+      return fmt::format("absurd full frame size {}x{} of a head crop", f.full_width_px(),
+                         f.full_height_px());
+    if (static_cast<std::uint64_t>(f.offset_x_px()) + f.width_px() > f.full_width_px() ||
+        static_cast<std::uint64_t>(f.offset_y_px()) + f.height_px() > f.full_height_px())
+      return fmt::format("head crop {}x{} at ({}, {}) outside its {}x{} frame", f.width_px(),
+                         f.height_px(), f.offset_x_px(), f.offset_y_px(), f.full_width_px(),
+                         f.full_height_px());
+  }
   // A baseline JPEG starts with SOI (FF D8).
   if (f.jpeg().size() < 4 || static_cast<unsigned char>(f.jpeg()[0]) != 0xFF ||
       static_cast<unsigned char>(f.jpeg()[1]) != 0xD8)
@@ -179,7 +191,9 @@ std::string CameraRegistry::addFrame(const std::string& id, const v1::Frame& fra
   jf.received_us = now_us;
   jf.width_px = static_cast<int>(frame.width_px());
   jf.height_px = static_cast<int>(frame.height_px());
-  if (frame.kind() == v1::FRAME_KIND_FULL) {
+  if (frame.kind() == v1::FRAME_KIND_HEAD_CROP) {
+    ++e->counters.head_crops;  // not kept here: the core hands it to the head-pose service
+  } else if (frame.kind() == v1::FRAME_KIND_FULL) {
     ++e->counters.full_frames;
     e->full = std::move(jf);
   } else {

@@ -27,6 +27,8 @@ DirectorParams directorParams(const RoomConfig& room) {
   p.switch_hold_s = room.director.switch_hold_s;
   p.lost_grace_s = room.director.lost_grace_s;
   p.wide_camera = room.director.wide_camera;
+  // Pose-aware scoring only with a head pose (headpose.enabled) to score with.
+  p.face_angle_weight = room.headpose.enabled ? room.director.face_angle_weight : 0.0;
   if (p.wide_camera.empty())
     for (const auto& c : room.cameras)
       if (c.wide) {
@@ -107,6 +109,27 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
     calibration_yaml_[c.id] = cameraToYaml(m);
     camera_models_[c.id] = std::move(m);
   }
+  if (room_.headpose.enabled) {
+    std::vector<CameraModel> cams;
+    HeadPoseServiceParams hp;
+    hp.pair_window_ms = room_.epipolar.pair_window_ms;
+    hp.max_speed_m_s = room_.headpose.max_speed_m_s;
+    hp.room_min_m = {-1.0, -1.0, -0.5};
+    hp.room_max_m = {room_.scene.room_size_m[0] + 1.0, room_.scene.room_size_m[1] + 1.0,
+                     room_.scene.room_size_m[2] + 0.5};
+    for (const auto& [id, m] : camera_models_) {
+      cams.push_back(m);
+      for (int k = 0; k < 3; ++k) {  // a real room may be larger than the synthetic one
+        hp.room_min_m[k] = std::min(hp.room_min_m[k], m.centre()[k] - 1.0);
+        hp.room_max_m[k] = std::max(hp.room_max_m[k], m.centre()[k] + 1.0);
+      }
+    }
+    head_pose_ = std::make_unique<HeadPoseService>(std::move(cams), hp);
+    head_pose_->start();
+    spdlog::info("Head pose on: head crops from the two best tracking cameras, {} per s; "
+                 "director face_angle_weight {:.2f}",
+                 room_.headpose.crop_fps, directorParams(room_).face_angle_weight);
+  }
   if (mouse_) {
     // Called synchronously from inside MouseService calls, which the core makes with its
     // mutex held on its own thread: queue, and send after the call (flushHandheldStatus).
@@ -117,6 +140,7 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
 }
 
 EditorCore::~EditorCore() {
+  if (head_pose_) head_pose_->stop();
   if (mouse_) mouse_->setStatusListener({});
 }
 
@@ -663,6 +687,22 @@ void EditorCore::handleFrame(Peer& peer, const v1::Frame& frame, std::int64_t no
   if (auto err = registry_.addFrame(peer.camera_id, frame, now_us); !err.empty())
     return rejectValue(peer, "frame", err);
   const CameraEntry* e = registry_.entry(peer.camera_id);
+  if (frame.kind() == v1::FRAME_KIND_HEAD_CROP) {
+    if (!head_pose_) return;  // not asked for: counted by the registry, dropped
+    HeadCrop c;
+    c.camera_id = peer.camera_id;
+    c.seq = frame.seq();
+    c.capture_time_us = frame.capture_time_us();
+    c.offset_x_px = static_cast<int>(frame.offset_x_px());
+    c.offset_y_px = static_cast<int>(frame.offset_y_px());
+    c.full_width_px = static_cast<int>(frame.full_width_px());
+    c.full_height_px = static_cast<int>(frame.full_height_px());
+    c.jpeg = std::make_shared<const std::string>(frame.jpeg());
+    if (const auto h = headFor(peer.camera_id, frame.seq()))
+      c.head_px = cv::Point2d(h->x + h->width / 2, h->y + h->height / 2);
+    head_pose_->offer(std::move(c));
+    return;
+  }
   if (frame.kind() == v1::FRAME_KIND_THUMBNAIL) {
     if (outputs_.camera_thumbnail) outputs_.camera_thumbnail(peer.camera_id, *e->thumbnail);
     return;
@@ -697,6 +737,10 @@ void EditorCore::direct(std::int64_t now_us) {
     views.push_back(std::move(v));
   }
   director_clock_us_ = std::max(director_clock_us_, now_us);
+  if (head_pose_) {
+    applyHeadPose(now_us);
+    chooseHeadPosePair();
+  }
   auto cut = director_.update(director_clock_us_, views);
   if (!cut) return;
   spdlog::info("Cut {} -> {}: {}", cut->from.empty() ? "(none)" : cut->from, cut->to, cut->reason);
@@ -744,6 +788,131 @@ EditorCore::Peer* EditorCore::workerPeer(const std::string& camera_id) {
   return p == peers_.end() || p->second.closing ? nullptr : &p->second;
 }
 
+void EditorCore::chooseHeadPosePair() {
+  // The two tracking calibrated cameras with the highest front rho; a camera of the current
+  // pair keeps its place while it tracks (a new pair means a new facial model).
+  std::vector<std::pair<double, std::string>> tracking;
+  for (const auto& id : registry_.ids()) {
+    const CameraEntry* e = registry_.entry(id);
+    const auto* r = e ? e->latest() : nullptr;
+    if (!r || !e->connected || r->status() != v1::TRACK_STATUS_TRACKING) continue;
+    if (!camera_models_.count(id)) continue;
+    tracking.emplace_back(frontRho(*r), id);
+  }
+  std::sort(tracking.rbegin(), tracking.rend());
+  auto tracks = [&](const std::string& id) {
+    for (const auto& t : tracking)
+      if (t.second == id) return true;
+    return false;
+  };
+  std::array<std::string, 2> pair = head_pair_;
+  for (auto& p : pair)
+    if (!p.empty() && !tracks(p)) p.clear();
+  for (auto& p : pair) {
+    if (!p.empty()) continue;
+    for (const auto& t : tracking)
+      if (t.second != pair[0] && t.second != pair[1]) {
+        p = t.second;
+        break;
+      }
+  }
+  // A camera outside the pair that beats a member's front rho clearly takes its place (not
+  // on frame noise: every change restarts the acquisition).
+  constexpr double kPairSwitchMargin = 0.1;
+  auto rhoOf = [&](const std::string& id) {
+    for (const auto& t : tracking)
+      if (t.second == id) return t.first;
+    return -1.0;
+  };
+  if (!pair[0].empty() && !pair[1].empty()) {
+    const int worst = rhoOf(pair[0]) < rhoOf(pair[1]) ? 0 : 1;
+    for (const auto& t : tracking)
+      if (t.second != pair[0] && t.second != pair[1] &&
+          t.first > rhoOf(pair[worst]) + kPairSwitchMargin) {
+        pair[worst] = t.second;
+        break;
+      }
+  }
+  if (pair[0].empty() || pair[1].empty()) pair = {"", ""};
+  if (pair[0] > pair[1]) std::swap(pair[0], pair[1]);
+  if (pair == head_pair_) return;
+  if (pair[0].empty())
+    spdlog::info("Head pose: fewer than two calibrated cameras track; head crops off");
+  else
+    spdlog::info("Head pose: head crops from {} and {} (the best tracking cameras)", pair[0],
+                 pair[1]);
+  head_pair_ = pair;
+  head_pose_->setPair(pair[0], pair[1]);
+  updateStreamControl();
+}
+
+void EditorCore::applyHeadPose(std::int64_t now_us) {
+  const HeadPoseSnapshot s = head_pose_->snapshot();
+  const double age_s = static_cast<double>(now_us - s.capture_time_us) * 1e-6;
+  const bool current = s.has_pose && s.reliable && age_s <= room_.headpose.max_age_s &&
+                       s.pair == head_pair_;
+  if (current != head_pose_current_) {
+    head_pose_current_ = current;
+    if (current)
+      spdlog::info("Head pose: reliable (cameras {}, {}); yaw {:.0f} deg, reliability {:.2f}",
+                   s.pair[0], s.pair[1], s.yaw_deg, s.reliability);
+    else
+      spdlog::info("Head pose: none current ({}); the director scores rho alone", s.status);
+  }
+  if (s.counters.poses_rejected > head_pose_rejected_logged_) {
+    spdlog::warn("Head pose: {} absurd pose(s) rejected (not finite, outside the room or too "
+                 "fast); {} in all",
+                 s.counters.poses_rejected - head_pose_rejected_logged_, s.counters.poses_rejected);
+    head_pose_rejected_logged_ = s.counters.poses_rejected;
+  }
+  director_.setFaceAngles(current ? s.face_angle_deg : std::map<std::string, double>{});
+}
+
+nlohmann::json EditorCore::headPoseJson(std::int64_t now_us) const {
+  using nlohmann::json;
+  json j;
+  j["enabled"] = head_pose_ != nullptr;
+  if (!head_pose_) return j;
+  const HeadPoseSnapshot s = head_pose_->snapshot();
+  auto vec = [](const cv::Vec3d& v) {
+    return json::array({std::round(v[0] * 1e4) / 1e4, std::round(v[1] * 1e4) / 1e4,
+                        std::round(v[2] * 1e4) / 1e4});
+  };
+  j["pair"] = json::array({head_pair_[0], head_pair_[1]});
+  j["status"] = s.status;
+  j["current"] = head_pose_current_;
+  j["reliable"] = s.reliable;
+  j["reliability"] = s.reliability;
+  j["ms"] = s.ms;
+  if (s.has_pose) {
+    j["age_s"] = static_cast<double>(now_us - s.capture_time_us) * 1e-6;
+    j["capture_time_us"] = s.capture_time_us;
+    j["position_m"] = vec(s.position_m);
+    j["forward"] = vec(s.forward);
+    j["right"] = vec(s.right);
+    j["up"] = vec(s.up);
+    j["yaw_deg"] = s.yaw_deg;
+    j["pitch_deg"] = s.pitch_deg;
+    json angles = json::object();
+    for (const auto& [id, a] : s.face_angle_deg) angles[id] = std::round(a * 10) / 10;
+    j["face_angle_deg"] = angles;
+  }
+  if (!s.last_error.empty()) j["last_acquisition_error"] = s.last_error;
+  const auto& n = s.counters;
+  j["counters"] = {{"crops", n.crops},
+                   {"crops_dropped", n.crops_dropped},
+                   {"crops_rejected", n.crops_rejected},
+                   {"pairs", n.pairs},
+                   {"acquisitions", n.acquisitions},
+                   {"acquisition_failures", n.acquisition_failures},
+                   {"reliable", n.reliable},
+                   {"lost", n.lost},
+                   {"poses_rejected", n.poses_rejected},
+                   {"recoveries", n.recoveries},
+                   {"pair_changes", n.pair_changes}};
+  return j;
+}
+
 void EditorCore::updateStreamControl() {
   const std::string& on_air = director_.onAir();
   for (auto& [cam, pid] : worker_of_camera_) {
@@ -763,14 +932,23 @@ void EditorCore::updateStreamControl() {
       want = true;
       reason = "viewer";
     }
-    if (peer.full_frames_sent && *peer.full_frames_sent == want) continue;
+    const bool crops = head_pose_ && (cam == head_pair_[0] || cam == head_pair_[1]);
+    if (peer.full_frames_sent && *peer.full_frames_sent == want && peer.head_crops_sent &&
+        *peer.head_crops_sent == crops)
+      continue;
     v1::Envelope env;
     auto* sc = env.mutable_stream_control();
     sc->set_full_frames(want);
     sc->set_max_fps(cam == on_air ? static_cast<float>(room_.output.programme_fps) : 0.0f);
-    sc->set_reason(reason);
+    sc->set_reason(crops && !want ? "head pose" : reason);
+    sc->set_head_crops(crops);
+    if (crops) {
+      sc->set_head_crop_fps(static_cast<float>(room_.headpose.crop_fps));
+      sc->set_head_crop_scale(static_cast<float>(room_.headpose.crop_scale));
+    }
     if (peer.link.send(env, false)) {
       peer.full_frames_sent = want;
+      peer.head_crops_sent = crops;
       ++counters_.stream_controls;
       spdlog::debug("Camera {}: full frames {} ({})", cam, want ? "on" : "off", reason);
     }
@@ -994,6 +1172,7 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
                      {"rejected", e->counters.reports_rejected + e->counters.frames_rejected},
                      {"thumbnails", e->counters.thumbnails},
                      {"full_frames", e->counters.full_frames},
+                     {"head_crops", e->counters.head_crops},
                      {"hints", e->counters.hints_sent},
                      {"connects", e->counters.connects}};
     json hist = json::array();
@@ -1005,6 +1184,7 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
     cams.push_back(std::move(c));
   }
   state["cameras"] = std::move(cams);
+  state["head_pose"] = headPoseJson(now_us);
   json cuts = json::array();
   const auto& all = director_.cuts();
   const std::size_t first = all.size() > 100 ? all.size() - 100 : 0;

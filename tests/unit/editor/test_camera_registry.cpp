@@ -137,6 +137,28 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   ASSERT_TRUE(reg.entry("cam1")->thumbnail);
   EXPECT_EQ(reg.entry("cam1")->counters.frames_rejected, 1u);
   EXPECT_EQ(reg.rejectedTotal(), bad.size() + 1);
+
+  // Head crops: the crop must lie inside the full frame it says it was cut from.
+  v1::Frame crop = f;
+  crop.set_kind(v1::FRAME_KIND_HEAD_CROP);
+  crop.set_width_px(100);
+  crop.set_height_px(100);
+  crop.set_full_width_px(640);
+  crop.set_full_height_px(480);
+  crop.set_offset_x_px(540);
+  crop.set_offset_y_px(380);
+  EXPECT_EQ(reg.addFrame("cam1", crop, kT0), "");
+  EXPECT_EQ(reg.entry("cam1")->counters.head_crops, 1u);
+  crop.set_offset_x_px(541);  // one pixel past the right edge
+  EXPECT_NE(reg.addFrame("cam1", crop, kT0).find("outside"), std::string::npos);
+  crop.set_offset_x_px(0);
+  crop.set_full_height_px(0);
+  EXPECT_NE(reg.addFrame("cam1", crop, kT0), "");
+  crop.set_full_height_px(480);
+  crop.set_offset_y_px(0xFFFFFFFFu);  // no wrap-around
+  EXPECT_NE(reg.addFrame("cam1", crop, kT0), "");
+  EXPECT_EQ(reg.entry("cam1")->counters.frames_rejected, 4u);
+  EXPECT_EQ(reg.entry("cam1")->counters.head_crops, 1u);
 }
 
 TEST(CameraRegistry, PairsReportsOfTheSameMoment) {

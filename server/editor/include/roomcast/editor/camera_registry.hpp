@@ -42,6 +42,7 @@ struct CameraCounters {
   std::uint64_t reports_rejected = 0;
   std::uint64_t thumbnails = 0;
   std::uint64_t full_frames = 0;
+  std::uint64_t head_crops = 0;
   std::uint64_t frames_rejected = 0;
   std::uint64_t connects = 0;
   std::uint64_t hints_sent = 0;

@@ -37,6 +37,7 @@
 #include "roomcast/editor/director.hpp"
 #include "roomcast/editor/epipolar_coordinator.hpp"
 #include "roomcast/editor/flood_limit.hpp"
+#include "roomcast/editor/head_pose_service.hpp"
 #include "roomcast/editor/paired_devices.hpp"
 #include "roomcast/editor/programme.hpp"
 
@@ -164,6 +165,7 @@ class EditorCore {
     std::int64_t last_face_us = 0;  // when it arrived (now_us of onMessage)
     std::int64_t connected_us = 0;
     std::optional<bool> full_frames_sent;  // last StreamControl
+    std::optional<bool> head_crops_sent;
     FloodLimit flood;                      // editor.max_messages_per_s / max_bytes_per_s
     bool closing = false;
   };
@@ -191,6 +193,9 @@ class EditorCore {
   Peer* workerPeer(const std::string& camera_id);
   void flushHandheldStatus();
   std::optional<cv::Rect2d> headFor(const std::string& camera_id, std::uint64_t seq) const;
+  void chooseHeadPosePair();
+  void applyHeadPose(std::int64_t now_us);
+  nlohmann::json headPoseJson(std::int64_t now_us) const;
 
   RoomConfig room_;
   std::vector<roomcast::v1::TargetModel> models_;
@@ -222,6 +227,11 @@ class EditorCore {
   std::int64_t pairing_locked_until_us_ = 0;
   int pairing_failures_ = 0;
   std::int64_t next_devices_check_us_ = 0;
+  // headpose.enabled: the two cameras asked for head crops and the service that runs on them.
+  std::unique_ptr<HeadPoseService> head_pose_;
+  std::array<std::string, 2> head_pair_;
+  bool head_pose_current_ = false;  // logged on change
+  std::uint64_t head_pose_rejected_logged_ = 0;
 };
 
 }  // namespace roomcast::editor

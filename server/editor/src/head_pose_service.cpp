@@ -1,0 +1,273 @@
+// The editor's head-pose thread (see head_pose_service.hpp).
+#include "roomcast/editor/head_pose_service.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/face_detector.hpp"
+#include "roomcast/headpose/acquisition.hpp"
+#include "roomcast/headpose/head_tracker.hpp"
+
+namespace roomcast::editor {
+
+namespace {
+
+bool finiteVec(const cv::Vec3d& v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+}  // namespace
+
+struct HeadPoseService::Impl {
+  std::uint64_t generation = ~0ULL;
+  std::array<int, 2> index{-1, -1};  // cameras_ indices of the pair
+  std::unique_ptr<headpose::HeadPoseTracker> tracker;
+  std::unique_ptr<UprightFaceDetector> detector;
+  bool detector_failed = false;
+  std::array<std::optional<HeadCrop>, 2> pending;  // newest crop per pair camera, unpaired
+  std::array<cv::Mat, 2> canvas;                  // grey, calibrated size
+  std::int64_t last_reliable_us = 0;
+  cv::Vec3d last_position{0, 0, 0};
+  int lost_pairs = 0;
+};
+
+HeadPoseService::HeadPoseService(std::vector<CameraModel> cameras, HeadPoseServiceParams params)
+    : cameras_(std::move(cameras)), params_(params), impl_(std::make_unique<Impl>()) {}
+
+HeadPoseService::~HeadPoseService() {
+  stop();
+}
+
+void HeadPoseService::start() {
+  if (thread_.joinable()) return;
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = false;
+  }
+  thread_ = std::thread([this] { run(); });
+}
+
+void HeadPoseService::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void HeadPoseService::setPair(const std::string& a, const std::string& b) {
+  std::lock_guard lock(mutex_);
+  if (pair_[0] == a && pair_[1] == b) return;
+  pair_ = {a, b};
+  ++pair_generation_;
+  ++snapshot_.counters.pair_changes;
+  newest_.clear();
+  snapshot_.pair = pair_;
+}
+
+std::array<std::string, 2> HeadPoseService::pair() const {
+  std::lock_guard lock(mutex_);
+  return pair_;
+}
+
+void HeadPoseService::offer(HeadCrop crop) {
+  {
+    std::lock_guard lock(mutex_);
+    ++snapshot_.counters.crops;
+    if (crop.camera_id != pair_[0] && crop.camera_id != pair_[1]) {
+      ++snapshot_.counters.crops_rejected;  // a worker still sending after a pair change
+      return;
+    }
+    auto [it, fresh] = newest_.try_emplace(crop.camera_id);
+    if (!fresh) ++snapshot_.counters.crops_dropped;
+    it->second = std::move(crop);
+  }
+  cv_.notify_one();
+}
+
+HeadPoseSnapshot HeadPoseService::snapshot() const {
+  std::lock_guard lock(mutex_);
+  return snapshot_;
+}
+
+void HeadPoseService::run() {
+  Impl& s = *impl_;
+  for (;;) {
+    std::map<std::string, HeadCrop> taken;
+    std::array<std::string, 2> pair;
+    std::uint64_t generation = 0;
+    {
+      std::unique_lock lock(mutex_);
+      cv_.wait(lock, [&] { return stopping_ || !newest_.empty(); });
+      if (stopping_) return;
+      taken.swap(newest_);
+      pair = pair_;
+      generation = pair_generation_;
+    }
+    if (generation != s.generation) {
+      // A new pair: a new tracker (its model's templates belong to the old cameras).
+      s.generation = generation;
+      s.tracker.reset();
+      s.pending = {};
+      s.index = {-1, -1};
+      for (int k = 0; k < 2; ++k)
+        for (std::size_t c = 0; c < cameras_.size(); ++c)
+          if (!pair[k].empty() && cameras_[c].id == pair[k]) s.index[k] = static_cast<int>(c);
+      if (s.index[0] >= 0 && s.index[1] >= 0) {
+        s.tracker = std::make_unique<headpose::HeadPoseTracker>(std::vector<CameraModel>{
+            cameras_[static_cast<std::size_t>(s.index[0])],
+            cameras_[static_cast<std::size_t>(s.index[1])]});
+        spdlog::info("Head pose: tracking with cameras {} and {} (model acquired anew)", pair[0],
+                     pair[1]);
+      }
+    }
+    if (!s.tracker) continue;
+    std::uint64_t rejected = 0;
+    for (auto& [id, crop] : taken) {
+      const int k = id == pair[0] ? 0 : id == pair[1] ? 1 : -1;
+      if (k < 0) continue;
+      s.pending[static_cast<std::size_t>(k)] = std::move(crop);
+    }
+    if (!s.pending[0] || !s.pending[1]) continue;
+    const std::int64_t dt = s.pending[0]->capture_time_us - s.pending[1]->capture_time_us;
+    if (std::abs(static_cast<double>(dt)) > params_.pair_window_ms * 1e3) {
+      // Not the same moment: keep the newer one, wait for its partner.
+      s.pending[dt < 0 ? 0 : 1].reset();
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<cv::Mat> frames(2);
+    std::vector<std::optional<cv::Point2d>> head_px(2);
+    for (int k = 0; k < 2; ++k) {
+      const HeadCrop& c = *s.pending[static_cast<std::size_t>(k)];
+      const CameraModel& cam = cameras_[static_cast<std::size_t>(s.index[static_cast<std::size_t>(k)])];
+      cv::Mat crop;
+      if (c.jpeg) {
+        const cv::Mat buf(1, static_cast<int>(c.jpeg->size()), CV_8U,
+                          const_cast<char*>(c.jpeg->data()));
+        crop = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+      }
+      const cv::Rect at(c.offset_x_px, c.offset_y_px, crop.cols, crop.rows);
+      if (crop.empty() || c.full_width_px != cam.image_size.width ||
+          c.full_height_px != cam.image_size.height ||
+          (at & cv::Rect({0, 0}, cam.image_size)) != at) {
+        ++rejected;
+        frames.clear();
+        break;
+      }
+      cv::Mat& canvas = s.canvas[static_cast<std::size_t>(k)];
+      if (canvas.size() != cam.image_size) canvas.create(cam.image_size, CV_8UC1);
+      canvas.setTo(0);
+      crop.copyTo(canvas(at));
+      frames[static_cast<std::size_t>(k)] = canvas;
+      head_px[static_cast<std::size_t>(k)] = c.head_px;
+    }
+    const std::int64_t capture_us = s.pending[0]->capture_time_us;
+    s.pending = {};
+    if (frames.empty()) {
+      std::lock_guard lock(mutex_);
+      snapshot_.counters.crops_rejected += rejected;
+      continue;
+    }
+    // The colour trackers' head centre: their ellipse centres triangulated.
+    std::optional<cv::Vec3d> head;
+    if (head_px[0] && head_px[1]) {
+      const std::vector<CameraModel> cams{s.tracker->cameras()[0], s.tracker->cameras()[1]};
+      const std::vector<cv::Point2d> px{*head_px[0], *head_px[1]};
+      if (auto X = triangulate(cams, px); X && reprojectionRms(cams, px, *X) < 8.0) head = X;
+    }
+    std::string acq_error;
+    bool acquired = false;
+    if (!s.tracker->hasModel() || (s.tracker->lost() && ++s.lost_pairs >= 15)) {
+      if (!s.detector && !s.detector_failed) {
+        try {
+          s.detector = std::make_unique<UprightFaceDetector>();
+        } catch (const std::exception& e) {
+          s.detector_failed = true;
+          spdlog::error("Head pose: no face detector ({}): the facial model cannot be acquired",
+                        e.what());
+        }
+      }
+      if (s.detector) {
+        const auto acq = headpose::acquireAutomatic(s.tracker->cameras(), frames, *s.detector, {},
+                                                    head);
+        if (acq.ok) {
+          s.tracker->setModel(acq.model, acq.pose);
+          acquired = true;
+          s.lost_pairs = 0;
+          spdlog::info("Head pose: facial model acquired from {} view(s) of {}, {}; tracking",
+                       acq.views, pair[0], pair[1]);
+        } else {
+          acq_error = acq.error;
+        }
+      }
+      if (!acquired && !s.tracker->hasModel()) {
+        std::lock_guard lock(mutex_);
+        ++snapshot_.counters.pairs;
+        ++snapshot_.counters.acquisition_failures;
+        snapshot_.last_error = acq_error;
+        continue;
+      }
+    }
+    if (head) s.tracker->hintPosition(*head);
+    const headpose::HeadPoseResult r = s.tracker->track(frames);
+    if (!s.tracker->lost()) s.lost_pairs = 0;
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    // Absurd values are rejected, counted, and never published.
+    bool absurd = false;
+    if (r.reliable) {
+      const cv::Vec3d& p = r.position_m;
+      absurd = !finiteVec(p) || !finiteVec(r.forward) || !std::isfinite(r.reliability) ||
+               r.reliability < 0 || r.reliability > 1.0001;
+      for (int k = 0; k < 3 && !absurd; ++k)
+        absurd = p[k] < params_.room_min_m[k] || p[k] > params_.room_max_m[k];
+      if (!absurd && s.last_reliable_us > 0 && capture_us > s.last_reliable_us) {
+        const double dt_s = static_cast<double>(capture_us - s.last_reliable_us) * 1e-6;
+        absurd = dt_s < 1.0 && cv::norm(p - s.last_position) > params_.max_speed_m_s * dt_s + 0.05;
+      }
+    }
+    std::lock_guard lock(mutex_);
+    HeadPoseCounters& n = snapshot_.counters;
+    ++n.pairs;
+    n.acquisitions += acquired;
+    n.recoveries += r.recovered;
+    snapshot_.ms = ms;
+    if (absurd) {
+      ++n.poses_rejected;
+      spdlog::debug("Head pose: rejected an absurd pose at ({:.2f}, {:.2f}, {:.2f}) m",
+                    r.position_m[0], r.position_m[1], r.position_m[2]);
+      snapshot_.reliable = false;
+      snapshot_.status = "lost";
+      continue;
+    }
+    snapshot_.status = headpose::statusName(r.status);
+    snapshot_.reliable = r.reliable;
+    snapshot_.reliability = r.reliability;
+    if (!r.reliable) {
+      ++n.lost;
+      continue;
+    }
+    ++n.reliable;
+    s.last_reliable_us = capture_us;
+    s.last_position = r.position_m;
+    snapshot_.has_pose = true;
+    snapshot_.position_m = r.position_m;
+    snapshot_.forward = r.forward;
+    snapshot_.right = cv::Vec3d(r.pose.R(0, 0), r.pose.R(1, 0), r.pose.R(2, 0));
+    snapshot_.up = cv::Vec3d(r.pose.R(0, 2), r.pose.R(1, 2), r.pose.R(2, 2));
+    snapshot_.yaw_deg = r.yaw_deg;
+    snapshot_.pitch_deg = r.pitch_deg;
+    snapshot_.capture_time_us = capture_us;
+    snapshot_.face_angle_deg.clear();
+    for (const auto& cam : cameras_)
+      snapshot_.face_angle_deg[cam.id] = headpose::faceCameraAngleDeg(r.pose, cam);
+  }
+}
+
+}  // namespace roomcast::editor

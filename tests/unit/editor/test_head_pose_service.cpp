@@ -1,0 +1,113 @@
+// HeadPoseService: head crops of two cameras of the synthetic classroom (cut around the
+// ground-truth head, JPEG as a worker sends them) become a 3-D head pose on the service's
+// own thread; crops that do not fit their camera are rejected and counted.
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "roomcast/common/image_codec.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/editor/head_pose_service.hpp"
+
+using namespace roomcast;
+using namespace roomcast::editor;
+
+namespace {
+
+struct Room {
+  RoomConfig room = loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  SyntheticScene scene{room, 2};
+  std::vector<CameraModel> cams = scene.cameras();
+
+  // The crop a worker tracking the head would send: 2 x the head ellipse, clipped.
+  HeadCrop crop(std::int64_t f, int c, std::int64_t time_us) const {
+    cv::Mat img;
+    scene.render(f, c, img);
+    const CameraTruth t = scene.truth(f).cameras[static_cast<std::size_t>(c)];
+    const double side = 2.0 * 2.0 * std::max(t.hx_px, t.hy_px);
+    const cv::Rect want(static_cast<int>(t.x_px - side / 2), static_cast<int>(t.y_px - side / 2),
+                        static_cast<int>(side), static_cast<int>(side));
+    const cv::Rect r = want & cv::Rect(0, 0, img.cols, img.rows);
+    HeadCrop h;
+    h.camera_id = cams[static_cast<std::size_t>(c)].id;
+    h.seq = static_cast<std::uint64_t>(f);
+    h.capture_time_us = time_us;
+    h.offset_x_px = r.x;
+    h.offset_y_px = r.y;
+    h.full_width_px = img.cols;
+    h.full_height_px = img.rows;
+    h.jpeg = std::make_shared<const std::string>(encodeJpeg(img(r), 90));
+    h.head_px = cv::Point2d(t.x_px, t.y_px);
+    return h;
+  }
+};
+
+// Waits until the service has processed `pairs` pairs (it runs on its own thread).
+HeadPoseSnapshot waitPairs(const HeadPoseService& s, std::uint64_t pairs) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  HeadPoseSnapshot snap = s.snapshot();
+  while (snap.counters.pairs + snap.counters.crops_rejected < pairs &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    snap = s.snapshot();
+  }
+  return snap;
+}
+
+}  // namespace
+
+TEST(HeadPoseService, TimePairedCropsGiveTheHeadPose) {
+  Room r;
+  HeadPoseService service(r.cams, {});
+  service.start();
+  service.setPair("cam2", "cam3");
+  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
+  // 7-9 s of the path: the lecturer faces cam2 (a frontal face to acquire from), then turns.
+  std::uint64_t sent = 0;
+  int reliable = 0, close = 0;
+  for (std::int64_t f = 200; f < 270; ++f) {
+    const std::int64_t t_us = 1'000'000 + f * 33'333;
+    service.offer(r.crop(f, c2, t_us));
+    service.offer(r.crop(f, c3, t_us + 5'000));  // 5 ms apart: the same moment
+    const HeadPoseSnapshot s = waitPairs(service, ++sent);
+    if (!s.reliable || s.capture_time_us != t_us) continue;
+    ++reliable;
+    const SceneTruth truth = r.scene.truth(f);
+    close += cv::norm(s.position_m - truth.head_centre_m) < 0.05;
+    EXPECT_EQ(s.face_angle_deg.size(), r.cams.size());
+  }
+  const HeadPoseSnapshot s = service.snapshot();
+  EXPECT_GE(s.counters.acquisitions, 1u) << s.last_error;
+  EXPECT_GE(reliable, 40) << "of 70 pairs";
+  EXPECT_GE(close, reliable * 8 / 10);
+  EXPECT_EQ(s.counters.poses_rejected, 0u);
+  service.stop();
+  service.stop();  // twice is fine
+}
+
+TEST(HeadPoseService, CropsThatDoNotFitTheirCameraAreRejectedAndCounted) {
+  Room r;
+  HeadPoseService service(r.cams, {});
+  service.start();
+  service.setPair("cam2", "cam3");
+  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
+  HeadCrop a = r.crop(210, c2, 1'000'000), b = r.crop(210, c3, 1'000'000);
+  b.full_width_px = 320;  // not the calibrated size
+  service.offer(std::move(a));
+  service.offer(std::move(b));
+  HeadPoseSnapshot s = waitPairs(service, 1);
+  EXPECT_EQ(s.counters.crops_rejected, 1u);
+  EXPECT_FALSE(s.has_pose);
+  // A camera outside the pair, and undecodable bytes.
+  service.offer(r.crop(211, r.scene.cameraIndex("cam1"), 1'033'000));
+  HeadCrop bad = r.crop(212, c2, 1'066'000), partner = r.crop(212, c3, 1'066'000);
+  bad.jpeg = std::make_shared<const std::string>("\xFF\xD8 not a jpeg");
+  service.offer(std::move(bad));
+  service.offer(std::move(partner));
+  s = waitPairs(service, 3);
+  EXPECT_EQ(s.counters.crops_rejected, 3u);
+  EXPECT_EQ(s.counters.pairs, 0u);
+}
