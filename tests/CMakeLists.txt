@@ -37,11 +37,15 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
     target_link_libraries(${exe} PRIVATE roomcast_${area} roomcast_common GTest::gtest GTest::gtest_main
                                          GTest::gmock)
     target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    list(APPEND ROOMCAST_UNIT_EXES ${exe})
     add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
     set_tests_properties(unit.${area}.${test_name} PROPERTIES
       SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS unit)
   endforeach()
 endforeach()
+
+# Every unit-test program, so a sanitizer build can make just these (tests/asan/build.sh).
+add_custom_target(roomcast_unit_tests DEPENDS ${ROOMCAST_UNIT_EXES})
 
 # roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
@@ -67,6 +71,16 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
   set_tests_properties(integration.${test_name} PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
 endforeach()
+
+# The unit tests again under ASan+UBSan: a separate tree (the `asan` preset) made by
+# tests/asan/build.sh, then run by tests/asan/run.sh. Not inside a sanitizer build itself.
+if(NOT ROOMCAST_SANITIZE AND NOT ROOMCAST_TSAN AND NOT ROOMCAST_FUZZ)
+  add_test(NAME asan.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/build.sh ${CMAKE_BINARY_DIR}/asan-unit)
+  set_tests_properties(asan.build PROPERTIES TIMEOUT 3600 FIXTURES_SETUP roomcast_asan LABELS asan)
+  add_test(NAME asan.unit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/run.sh ${CMAKE_BINARY_DIR}/asan-unit)
+  set_tests_properties(asan.unit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
+    FIXTURES_REQUIRED roomcast_asan LABELS asan)
+endif()
 
 # The multi-host fault lab (tests/lab/run.sh: network namespaces, needs root, else 77) and a
 # short soak (tests/lab/soak.sh, 45 s here; run it for 10 minutes by hand). RUN_SERIAL: the
