@@ -86,9 +86,9 @@ std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rec
   const cv::Rect band_l(W(0.08), W(0.24), W(0.42), W(0.32));
   const cv::Rect band_r(W(0.50), W(0.24), W(0.42), W(0.32));
   const cv::Rect band_m(W(0.20), W(0.62), W(0.60), W(0.30));
-  const auto eye_l = darkBlobEnds(f, band_l, 0.15, {W(0.30), W(0.42)});
-  const auto eye_r = darkBlobEnds(f, band_r, 0.15, {W(0.70), W(0.42)});
-  const auto mouth = darkBlobEnds(f, band_m, 0.12, {W(0.50), W(0.76)});
+  const auto eye_l = darkBlobEnds(f, band_l, 0.15, cv::Point2d(W(0.30), W(0.42)));
+  const auto eye_r = darkBlobEnds(f, band_r, 0.15, cv::Point2d(W(0.70), W(0.42)));
+  const auto mouth = darkBlobEnds(f, band_m, 0.12, cv::Point2d(W(0.50), W(0.76)));
   if (!eye_l || !eye_r || !mouth) return std::nullopt;
   const double eye_span = eye_r->second.x - eye_l->first.x;
   const double eye_y = (eye_l->first.y + eye_r->second.y) / 2;
