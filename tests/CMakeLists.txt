@@ -73,8 +73,11 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
 endforeach()
 
 # The unit tests again under ASan+UBSan: a separate tree (the `asan` preset) made by
-# tests/asan/build.sh, then run by tests/asan/run.sh. Not inside a sanitizer build itself.
-if(NOT ROOMCAST_SANITIZE AND NOT ROOMCAST_TSAN AND NOT ROOMCAST_FUZZ)
+# tests/asan/build.sh, then run by tests/asan/run.sh. Opt-in (-DROOMCAST_ASAN_UNIT_TESTS=ON):
+# the second full build roughly doubles a cold test run on two cores. Not inside a sanitizer
+# build itself.
+option(ROOMCAST_ASAN_UNIT_TESTS "Register asan.build / asan.unit (unit tests under ASan+UBSan)" OFF)
+if(ROOMCAST_ASAN_UNIT_TESTS AND NOT ROOMCAST_SANITIZE AND NOT ROOMCAST_TSAN AND NOT ROOMCAST_FUZZ)
   add_test(NAME asan.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/build.sh ${CMAKE_BINARY_DIR}/asan-unit)
   set_tests_properties(asan.build PROPERTIES TIMEOUT 3600 FIXTURES_SETUP roomcast_asan LABELS asan)
   add_test(NAME asan.unit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/run.sh ${CMAKE_BINARY_DIR}/asan-unit)
