@@ -30,7 +30,7 @@ fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 15 "$f
 sed 's/min_shot_s: 2.0 /min_shot_s: two /' "$SRC/config/classroom.yaml" >"$TMP/bad.yaml"
 err=$("$BIN/roomcast-editor" --config "$TMP/bad.yaml" 2>&1 >/dev/null); rc=$?
 [ $rc -eq 2 ] || fail "bad config should exit 2 (got $rc)"
-echo "$err" | grep -q "bad.yaml:[0-9]*: director.min_shot_s" || fail "bad config message lacks file:line: key: $err"
+grep -q "bad.yaml:[0-9]*: director.min_shot_s" <<< "$err" || fail "bad config message lacks file:line: key: $err"
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
 (umask 077 && head -c 32 /dev/urandom | base64 >"$TMP/room.key")
@@ -44,12 +44,12 @@ grep -q "^  secret_file: $TMP/room.key" "$TMP/room.yaml" || fail "could not set 
 chmod 644 "$TMP/room.key"
 err=$("$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none 2>&1 >/dev/null); rc=$?
 [ $rc -eq 2 ] || fail "world-readable key should exit 2 (got $rc)"
-echo "$err" | grep -q "room.yaml:[0-9]*: editor.secret_file: .*mode 0644" || fail "insecure key message: $err"
+grep -q "room.yaml:[0-9]*: editor.secret_file: .*mode 0644" <<< "$err" || fail "insecure key message: $err"
 chmod 600 "$TMP/room.key"
 sed -e "s/listen: 127.0.0.1:$P1/listen: 0.0.0.0:$P1/" -e "/^  secret_file:/d" "$TMP/room.yaml" >"$TMP/open.yaml"
 err=$("$BIN/roomcast-editor" --config "$TMP/open.yaml" --injector none 2>&1 >/dev/null); rc=$?
 [ $rc -eq 2 ] || fail "non-loopback listen without a secret should exit 2 (got $rc)"
-echo "$err" | grep -q "editor.listen 0.0.0.0 is not a loopback address" || fail "open listen message: $err"
+grep -q "editor.listen 0.0.0.0 is not a loopback address" <<< "$err" || fail "open listen message: $err"
 echo "insecure key and open listen refused: ok"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none >"$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!

@@ -98,9 +98,9 @@ wait $HPID; rc=$?
 grep -q "revoked" "$TMP/again.log" || fail "the handheld was not told it was revoked"
 [ "$(state | jq_py "len(s['paired_handhelds'])")" = 0 ] || fail "tablet-1 still listed"
 m=$(curl -sf --max-time 3 "http://127.0.0.1:$P2/metrics")
-echo "$m" | grep -q '^roomcast_pairings_total 1' || fail "/metrics pairings"
-echo "$m" | grep -q '^roomcast_pairing_failures_total 1' || fail "/metrics pairing failures"
-echo "$m" | grep -Eq '^roomcast_unauthenticated_total [1-9]' || fail "/metrics unauthenticated"
+grep -q '^roomcast_pairings_total 1' <<< "$m" || fail "/metrics pairings"
+grep -q '^roomcast_pairing_failures_total 1' <<< "$m" || fail "/metrics pairing failures"
+grep -Eq '^roomcast_unauthenticated_total [1-9]' <<< "$m" || fail "/metrics unauthenticated"
 echo "revoked tablet-1: session closed, exit 3; metrics counted"
 
 # The dashboard's revoke button: POST /api/handhelds/ID/revoke with X-Requested-With (a POST
