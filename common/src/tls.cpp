@@ -201,7 +201,8 @@ std::string tlsErrorText(const error_code& ec) {
 void asyncTlsClientHandshake(
     std::shared_ptr<MaybeTlsStream> stream, const std::string& host,
     const TlsClientOptions& options,
-    std::function<void(const std::string& error, const std::string& fingerprint)> handler) {
+    std::function<void(const std::string& error, const std::string& fingerprint, bool refused)>
+        handler) {
   struct Verify {
     std::string pin, seen, host;
     bool certificate_seen = false, pin_mismatch = false, untrusted = false, wrong_name = false;
@@ -247,7 +248,7 @@ void asyncTlsClientHandshake(
       ignored);
   tls->async_handshake(ssl::stream_base::client, [stream, v, handler = std::move(handler)](
                                                      const error_code& ec) {
-    if (!ec) return handler("", v->seen);
+    if (!ec) return handler("", v->seen, false);
     std::string why;
     if (v->pin_mismatch) {
       why = "the editor's TLS certificate has SHA-256 fingerprint " + v->seen +
@@ -266,7 +267,7 @@ void asyncTlsClientHandshake(
     } else {
       why = "TLS handshake failed: " + tlsErrorText(ec);
     }
-    handler(why, v->seen);
+    handler(why, v->seen, v->pin_mismatch || v->untrusted || v->wrong_name);
   });
 }
 

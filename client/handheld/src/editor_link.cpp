@@ -31,6 +31,7 @@ EditorLink::EditorLink(asio::io_context& io, EditorLinkParams params)
       params_(std::move(params)),
       resolver_(io),
       retry_timer_(io),
+      handshake_timer_(io),
       backoff_s_(params_.min_backoff_s) {
   if (params_.tls.enabled) tls_context_ = makeTlsClientContext();
 }
@@ -48,6 +49,7 @@ void EditorLink::stop() {
     ++self->generation_;
     boost::system::error_code ec;
     self->retry_timer_.cancel();
+    self->handshake_timer_.cancel();
     self->resolver_.cancel();
     if (self->stream_) {
       self->stream_->socket().shutdown(tcp::socket::shutdown_both, ec);
@@ -65,6 +67,19 @@ bool EditorLink::idle() const {
 void EditorLink::connect() {
   if (state_ == State::Stopped) return;
   state_ = State::Connecting;
+  // From here to the hello: an editor that accepts and then says nothing (a TLS or
+  // authentication handshake that never completes) must not hold the handheld forever.
+  if (params_.handshake_timeout_s > 0) {
+    handshake_timer_.expires_after(
+        std::chrono::microseconds(static_cast<std::int64_t>(params_.handshake_timeout_s * 1e6)));
+    handshake_timer_.async_wait([self = shared_from_this(), gen = generation_](
+                                    const boost::system::error_code& ec) {
+      if (ec || gen != self->generation_ || self->state_ == State::Stopped || self->ready_)
+        return;
+      self->disconnect(fmt::format("no answer from the editor within {} s",
+                                   self->params_.handshake_timeout_s));
+    });
+  }
   resolver_.async_resolve(
       params_.host, std::to_string(params_.port),
       [self = shared_from_this()](const boost::system::error_code& ec,
@@ -90,11 +105,18 @@ void EditorLink::connect() {
                               self->stream_ = stream;  // stop() closes it during the handshake
                               asyncTlsClientHandshake(
                                   stream, self->params_.host, self->params_.tls,
-                                  [self, stream](const std::string& error, const std::string&) {
-                                    if (self->state_ == State::Stopped) return;
-                                    // A pin that differs, an untrusted certificate or a plain
-                                    // editor stay so: retrying would not help.
-                                    if (!error.empty()) return self->fail(error);
+                                  [self, stream, gen = self->generation_](
+                                      const std::string& error, const std::string&,
+                                      bool refused) {
+                                    if (self->state_ == State::Stopped ||
+                                        gen != self->generation_)
+                                      return;
+                                    // A certificate that fails the pin, the CA store or the
+                                    // name stays so: retrying would not help. Anything else
+                                    // (an editor restarting mid-handshake, one not yet
+                                    // switched to TLS) is retried with backoff.
+                                    if (refused) return self->fail(error);
+                                    if (!error.empty()) return self->disconnect(error);
                                     self->startSession(stream);
                                   });
                             });
@@ -163,6 +185,7 @@ void EditorLink::sendHello() {
   ++pending_;
   enqueue(encodeFrame(env), false);
   ready_ = true;
+  handshake_timer_.cancel();
 }
 
 std::string EditorLink::failed() const {
@@ -181,6 +204,7 @@ void EditorLink::fail(const std::string& why) {
   ready_ = false;
   boost::system::error_code ec;
   retry_timer_.cancel();
+  handshake_timer_.cancel();
   if (stream_) stream_->socket().close(ec);
   pending_ -= static_cast<int>(queue_.size());
   queue_.clear();

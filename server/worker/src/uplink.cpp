@@ -161,7 +161,7 @@ void Uplink::onTcpConnected(tcp::socket socket) {
   });
   asyncTlsClientHandshake(
       stream, params_.host, params_.tls,
-      [this, stream](const std::string& error, const std::string& fingerprint) {
+      [this, stream](const std::string& error, const std::string& fingerprint, bool) {
         connect_timer_.cancel();
         if (stopping_) return;
         if (!error.empty()) return connectFailed(error);

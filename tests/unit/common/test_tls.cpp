@@ -87,7 +87,7 @@ struct Server {
 
 // A client handshake on its own socket; result filled on the server's io_context.
 struct ClientResult {
-  bool done = false;
+  bool done = false, refused = false;
   std::string error, fingerprint;
   std::shared_ptr<MaybeTlsStream> stream;
 };
@@ -99,10 +99,12 @@ std::shared_ptr<ClientResult> tlsConnect(Server& server, asio::ssl::context& ctx
   s.connect(server.acceptor.local_endpoint());
   result->stream = std::make_shared<MaybeTlsStream>(std::move(s), ctx);
   roomcast::asyncTlsClientHandshake(result->stream, "127.0.0.1", options,
-                                    [result](const std::string& e, const std::string& fp) {
+                                    [result](const std::string& e, const std::string& fp,
+                                             bool refused) {
                                       result->done = true;
                                       result->error = e;
                                       result->fingerprint = fp;
+                                      result->refused = refused;
                                     });
   return result;
 }
@@ -192,6 +194,7 @@ TEST(Tls, WrongPinIsRefusedWithBothFingerprints) {
   EXPECT_NE(r->error.find("not the pinned " + wrong), std::string::npos) << r->error;
   EXPECT_NE(r->error.find(c.fingerprint), std::string::npos) << r->error;
   EXPECT_EQ(r->error.find('\n'), std::string::npos);  // one line
+  EXPECT_TRUE(r->refused);  // the same editor fails the pin again
   EXPECT_TRUE(server.sessions.empty());
 }
 
@@ -206,6 +209,7 @@ TEST(Tls, WithoutPinASelfSignedCertificateIsNotTrusted) {
   ASSERT_TRUE(r->done);
   EXPECT_NE(r->error.find("not trusted by this host's CA store"), std::string::npos) << r->error;
   EXPECT_NE(r->error.find("--tls-fingerprint " + c.fingerprint), std::string::npos) << r->error;
+  EXPECT_TRUE(r->refused);
 }
 
 TEST(Tls, PlainClientOfATlsServerGetsAPlainErrorAndOthersGoOn) {
@@ -253,6 +257,7 @@ TEST(Tls, TlsClientOfAPlainServerIsClosedWithAReasonOnBothSides) {
   server.runUntil([&] { return r->done && !server.closed.empty(); });
   ASSERT_TRUE(r->done);
   EXPECT_NE(r->error.find("is it a plain editor?"), std::string::npos) << r->error;
+  EXPECT_FALSE(r->refused);  // no certificate was seen: an editor being reconfigured may cure it
   ASSERT_EQ(server.closed.size(), 1u);
   EXPECT_NE(server.closed[0].find("speaks TLS on a plain connection"), std::string::npos)
       << server.closed[0];

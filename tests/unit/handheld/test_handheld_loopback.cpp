@@ -122,6 +122,71 @@ class LoopbackEditor {
   std::thread thread_;
 };
 
+// Accepts connections and never answers: `hang_up` closes each one at once (an editor
+// restarting during the handshake), otherwise it keeps them open and silent (an editor that
+// accepted and stalled). Counts the connections.
+class MuteEditor {
+ public:
+  explicit MuteEditor(bool hang_up)
+      : acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)), hang_up_(hang_up) {
+    thread_ = std::thread([this] {
+      while (!done_) {
+        tcp::socket sock(io_);
+        boost::system::error_code ec;
+        acceptor_.accept(sock, ec);
+        if (ec || done_) return;
+        ++accepted_;
+        if (!hang_up_) held_.push_back(std::move(sock));
+      }
+    });
+  }
+  ~MuteEditor() {
+    done_ = true;
+    boost::system::error_code ec;
+    tcp::socket wake(io_);
+    wake.connect(acceptor_.local_endpoint(), ec);
+    thread_.join();
+  }
+  std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+  int accepted() const { return accepted_.load(); }
+
+ private:
+  asio::io_context io_;
+  tcp::acceptor acceptor_;
+  bool hang_up_;
+  std::atomic<bool> done_{false};
+  std::atomic<int> accepted_{0};
+  std::vector<tcp::socket> held_;  // accept thread only
+  std::thread thread_;
+};
+
+// Runs a link against `editor` until the editor saw `attempts` connections or 3 s passed;
+// the link must not have stopped by itself.
+std::shared_ptr<hh::EditorLink> runAgainst(MuteEditor& editor, hh::EditorLinkParams p,
+                                           int attempts) {
+  asio::io_context io;
+  auto work = asio::make_work_guard(io);
+  p.port = editor.port();
+  p.hello.set_protocol_version(1);
+  p.hello.set_device_id("mute-editor");
+  p.hello.set_mode("mouse");
+  p.min_backoff_s = 0.01;
+  p.max_backoff_s = 0.02;
+  auto link = std::make_shared<hh::EditorLink>(io, p);
+  link->start();
+  std::thread io_thread([&io] { io.run(); });
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  while (std::chrono::steady_clock::now() < until && editor.accepted() < attempts &&
+         link->state() != hh::EditorLink::State::Stopped)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const bool stopped_by_itself = link->state() == hh::EditorLink::State::Stopped;
+  link->stop();
+  work.reset();
+  io_thread.join();
+  EXPECT_FALSE(stopped_by_itself) << link->failed();
+  return link;
+}
+
 }  // namespace
 
 TEST(HandheldLoopback, StreamsTheSyntheticTrajectory) {
@@ -196,6 +261,42 @@ TEST(HandheldLoopback, CircleInRotationModeAndReconnect) {
   }
   EXPECT_GE(checked, 50);
   EXPECT_GE(runner.stats().connections, 2u);
+}
+
+TEST(EditorLink, RetriesATlsHandshakeThatTheEditorHangsUp) {
+  // No certificate was seen, so nothing says the next attempt fails too (an editor that
+  // restarts, or is being switched to TLS): the link retries instead of giving up.
+  MuteEditor editor(/*hang_up=*/true);
+  hh::EditorLinkParams p;
+  p.tls.enabled = true;
+  p.tls.fingerprint = std::string(64, 'a');
+  auto link = runAgainst(editor, p, 4);
+  EXPECT_GE(editor.accepted(), 4);
+  EXPECT_EQ(link->failed(), "");
+}
+
+TEST(EditorLink, DropsAnEditorThatAcceptsAndSaysNothing) {
+  // TLS (the ClientHello unanswered) and authentication (the challenge never comes): each
+  // attempt ends after handshake_timeout_s and the link tries again.
+  for (const bool tls : {true, false}) {
+    MuteEditor editor(/*hang_up=*/false);
+    hh::EditorLinkParams p;
+    p.handshake_timeout_s = 0.15;
+    if (tls) {
+      p.tls.enabled = true;
+      p.tls.fingerprint = std::string(64, 'a');
+    } else {
+      p.token = std::string(32, 'k');
+    }
+    auto link = runAgainst(editor, p, 3);
+    EXPECT_GE(editor.accepted(), 3) << (tls ? "TLS" : "authentication");
+    // Without TLS each attempt reached onConnected (then waited for the challenge).
+    if (tls) {
+      EXPECT_EQ(link->connections(), 0u);
+    } else {
+      EXPECT_GE(link->connections(), 3u);
+    }
+  }
 }
 
 TEST(HandheldLoopback, KeepsRetryingWhileTheEditorIsAbsent) {

@@ -205,11 +205,15 @@ void asyncTlsServerAccept(std::shared_ptr<BasicMaybeTlsStream<NextLayer>> stream
 }
 
 // Client side, see the header comment. `host` is the name or address connected to (for the
-// SNI and, without a pin, the name check). handler(error, fingerprint seen).
+// SNI and, without a pin, the name check). handler(error, fingerprint seen, refused):
+// `refused` when the editor's certificate was seen and failed a check (a pin that differs, an
+// untrusted chain, another name) — the same editor will fail it again, so a client need not
+// retry; false for every other failure (the connection closed or reset mid-handshake, no TLS
+// from the editor, a timeout), which an editor that restarts or is reconfigured can cure.
 void asyncTlsClientHandshake(std::shared_ptr<MaybeTlsStream> stream, const std::string& host,
                              const TlsClientOptions& options,
                              std::function<void(const std::string& error,
-                                                const std::string& fingerprint)>
+                                                const std::string& fingerprint, bool refused)>
                                  handler);
 
 }  // namespace roomcast

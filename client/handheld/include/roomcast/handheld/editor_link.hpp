@@ -11,8 +11,11 @@
 // vectors produced meanwhile are dropped, not queued. A refusal (wrong code, not paired,
 // revoked, an editor that cannot prove the token) is final: the link stops and failed()
 // says why, since retrying would not help. With params.tls the connection is TLS
-// (common/tls.hpp); a failed TLS handshake (a pin that differs, an untrusted certificate, a
-// plain editor) and a TLS editor's ERROR_TLS_REQUIRED to a plain link are final too.
+// (common/tls.hpp); a certificate that fails its check (a pin that differs, an untrusted
+// chain, another name) and a TLS editor's ERROR_TLS_REQUIRED to a plain link are final too;
+// other handshake failures (the editor restarting mid-handshake, no TLS from it yet) are
+// retried like an outage. An editor that accepts but does not complete the handshake (TLS,
+// pairing, authentication) within handshake_timeout_s is dropped and retried.
 //
 // Lifecycle: construct on an io_context, start(), send() from any thread, stop() from any
 // thread (idempotent); the io_context's thread runs every handler. Not copyable.
@@ -42,6 +45,7 @@ struct EditorLinkParams {
   std::string token;           // per-device token (raw bytes); empty = no authentication
   std::string pair_code;       // pair first with this 6-digit code (then `token` is set)
   TlsClientOptions tls;        // --tls / --tls-fingerprint
+  double handshake_timeout_s = 10.0;  // connect to hello; 0 = no limit
 };
 
 class EditorLink : public std::enable_shared_from_this<EditorLink> {
@@ -92,6 +96,7 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   std::shared_ptr<boost::asio::ssl::context> tls_context_;  // with params_.tls.enabled
   std::shared_ptr<MaybeTlsStream> stream_;  // of the current connection; io thread only
   boost::asio::steady_timer retry_timer_;
+  boost::asio::steady_timer handshake_timer_;  // connect() to the hello
   FrameDecoder decoder_;
   std::array<std::uint8_t, 4096> read_buf_{};
   std::deque<std::string> queue_;  // io thread only
