@@ -132,6 +132,18 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   t.tracking_search_fraction =
       s.getDouble("tracking_search_fraction", t.tracking_search_fraction, 0, 1);
   t.scale_range = s.getDouble("scale_range", t.scale_range, 0, 100);
+  t.surround_scale = s.getDouble("surround_scale", t.surround_scale, 1, 4);
+  t.surround_background_weight =
+      s.getDouble("surround_background_weight", t.surround_background_weight, 0, 1);
+  t.background_weighting = s.getDouble("background_weighting", t.background_weighting, 0, 1);
+  t.background_scale = s.getDouble("background_scale", t.background_scale, 1.05, 4);
+  t.search_proposal_fraction =
+      s.getDouble("search_proposal_fraction", t.search_proposal_fraction, 0, 1);
+  t.proposal_step_px = static_cast<int>(s.getInt("proposal_step_px", t.proposal_step_px, 1, 64));
+  t.template_weight = s.getDouble("template_weight", t.template_weight, 0, 10);
+  t.template_adapt_alpha = s.getDouble("template_adapt_alpha", t.template_adapt_alpha, 0, 1);
+  t.template_adapt_min_ncc =
+      s.getDouble("template_adapt_min_ncc", t.template_adapt_min_ncc, -1, 1);
   t.models = resolve(base, s.getString("models", ""));
   s.finish();
 }

@@ -84,6 +84,7 @@ class RoomcastSubject : public Subject {
     for (const auto& s : last_.scores) rho[s.view] = {s.rho, s.rho_smoothed, s.threshold};
     return {{"status", roomcast::tracking::toString(last_.status)},
             {"found_fraction", last_.found_fraction},
+            {"template_ncc", last_.template_ncc},
             {"best_view", last_.best_view},
             {"rho", rho}};
   }
@@ -373,6 +374,11 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
       {"background_weighting", &p.background_weighting},
       {"background_scale", &p.background_scale},
       {"surround_background_weight", &p.surround_background_weight},
+      {"template_weight", &p.template_weight},
+      {"template_adapt_alpha", &p.template_adapt_alpha},
+      {"template_adapt_min_ncc", &p.template_adapt_min_ncc},
+      {"noise_velocity_px", &p.noise_velocity_px},
+      {"velocity_damping", &p.velocity_damping},
   };
   if (auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;

@@ -548,6 +548,15 @@ v1::WorkerConfig EditorCore::workerConfig(const std::string& camera_id) const {
   p->set_surround_weight(static_cast<float>(t.surround_weight));
   p->set_tracking_search_fraction(static_cast<float>(t.tracking_search_fraction));
   p->set_scale_range(static_cast<float>(t.scale_range));
+  p->set_surround_scale(static_cast<float>(t.surround_scale));
+  p->set_surround_background_weight(static_cast<float>(t.surround_background_weight));
+  p->set_background_weighting(static_cast<float>(t.background_weighting));
+  p->set_background_scale(static_cast<float>(t.background_scale));
+  p->set_search_proposal_fraction(static_cast<float>(t.search_proposal_fraction));
+  p->set_proposal_step_px(static_cast<std::uint32_t>(t.proposal_step_px));
+  p->set_template_weight(static_cast<float>(t.template_weight));
+  p->set_template_adapt_alpha(static_cast<float>(t.template_adapt_alpha));
+  p->set_template_adapt_min_ncc(static_cast<float>(t.template_adapt_min_ncc));
   const auto own = camera_target_models_.find(camera_id);
   for (const auto& m : own != camera_target_models_.end() ? own->second : models_)
     *cfg.add_models() = m;

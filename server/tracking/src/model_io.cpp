@@ -105,6 +105,15 @@ Tracker::Params paramsFromSection(const TrackerSection& s) {
   p.surround_weight = s.surround_weight;
   p.scale_range = s.scale_range;
   p.tracking_search_fraction = s.tracking_search_fraction;
+  p.surround_scale = s.surround_scale;
+  p.surround_background_weight = s.surround_background_weight;
+  p.background_weighting = s.background_weighting;
+  p.background_scale = s.background_scale;
+  p.search_proposal_fraction = s.search_proposal_fraction;
+  p.proposal_step_px = s.proposal_step_px;
+  p.template_weight = s.template_weight;
+  p.template_adapt_alpha = s.template_adapt_alpha;
+  p.template_adapt_min_ncc = s.template_adapt_min_ncc;
   return p;
 }
 
@@ -130,6 +139,17 @@ Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
   p.surround_weight = t.surround_weight();
   p.scale_range = t.scale_range();
   p.tracking_search_fraction = t.tracking_search_fraction();
+  // Optional fields: absent keeps the default (an editor from before they existed).
+  if (t.has_surround_scale()) p.surround_scale = t.surround_scale();
+  if (t.has_surround_background_weight())
+    p.surround_background_weight = t.surround_background_weight();
+  if (t.has_background_weighting()) p.background_weighting = t.background_weighting();
+  if (t.has_background_scale()) p.background_scale = t.background_scale();
+  if (t.has_search_proposal_fraction()) p.search_proposal_fraction = t.search_proposal_fraction();
+  if (t.has_proposal_step_px()) p.proposal_step_px = static_cast<int>(t.proposal_step_px());
+  if (t.has_template_weight()) p.template_weight = t.template_weight();
+  if (t.has_template_adapt_alpha()) p.template_adapt_alpha = t.template_adapt_alpha();
+  if (t.has_template_adapt_min_ncc()) p.template_adapt_min_ncc = t.template_adapt_min_ncc();
   return p;
 }
 
@@ -155,6 +175,15 @@ v1::TrackerParams toProto(const Tracker::Params& p) {
   t.set_surround_weight(static_cast<float>(p.surround_weight));
   t.set_scale_range(static_cast<float>(p.scale_range));
   t.set_tracking_search_fraction(static_cast<float>(p.tracking_search_fraction));
+  t.set_surround_scale(static_cast<float>(p.surround_scale));
+  t.set_surround_background_weight(static_cast<float>(p.surround_background_weight));
+  t.set_background_weighting(static_cast<float>(p.background_weighting));
+  t.set_background_scale(static_cast<float>(p.background_scale));
+  t.set_search_proposal_fraction(static_cast<float>(p.search_proposal_fraction));
+  t.set_proposal_step_px(static_cast<std::uint32_t>(p.proposal_step_px));
+  t.set_template_weight(static_cast<float>(p.template_weight));
+  t.set_template_adapt_alpha(static_cast<float>(p.template_adapt_alpha));
+  t.set_template_adapt_min_ncc(static_cast<float>(p.template_adapt_min_ncc));
   return t;
 }
 

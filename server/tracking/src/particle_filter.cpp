@@ -91,6 +91,7 @@ class ParticleFilter final : public Tracker {
       // Thresholds are per model: measure the background again on the next frame.
       resetBackground();
       smoothed_.clear();
+      templates_.clear();  // per view
     }
     return "";
   }
@@ -106,6 +107,8 @@ class ParticleFilter final : public Tracker {
     have_good_ = false;
     proposal_ready_ = false;
     ring_base_pending_ = false;
+    templates_.clear();
+    take_template_from_init_ = false;
     resetBackground();
     resetBackgroundHistogram();
   }
@@ -117,6 +120,7 @@ class ParticleFilter final : public Tracker {
     reset();
     pending_init_ = Init::Around;
     ring_base_pending_ = true;
+    take_template_from_init_ = true;
     init_positions_ = positions;
     init_sigma_ = position_sigma_px;
     return true;
@@ -215,6 +219,10 @@ class ParticleFilter final : public Tracker {
     const bool calibrating = background_frames_done_ < params_.background_frames;
     if (calibrating) {
       indexer_.compute(*bgr, cv::Rect(0, 0, size_.width, size_.height), bins_);
+      if (useTemplate()) cv::cvtColor(*bgr, gray_, cv::COLOR_BGR2GRAY);
+      tiles_.assign(static_cast<std::size_t>((size_.width + kTile - 1) / kTile) *
+                        ((size_.height + kTile - 1) / kTile),
+                    2);  // every tile converted
       const bool first = background_frames_done_ == 0;
       measureBackground();
       measureRingBase();
@@ -225,9 +233,11 @@ class ParticleFilter final : public Tracker {
 
     measure();
     estimate();
+    coverEllipse(*bgr, estimate_.ellipse());  // E[S] may lie between clusters of samples
     scoreEstimate(result);
     updateStatus(result);
     adapt(result);
+    updateTemplate(result);
     hypotheses(result);
 
     result.status = status_;
@@ -459,9 +469,8 @@ class ParticleFilter final : public Tracker {
     if (!proposal_ready_ || rng_.uniform(0.0, 1.0) >= params_.search_proposal_fraction) return;
     const double u = rng_.uniform(0.0, proposal_cdf_.back());
     const auto it = std::upper_bound(proposal_cdf_.begin(), proposal_cdf_.end(), u);
-    const int k = static_cast<int>(
-        std::min<std::ptrdiff_t>(it - proposal_cdf_.begin(),
-                                 static_cast<std::ptrdiff_t>(proposal_cdf_.size()) - 1));
+    const int k = static_cast<int>(std::min<std::ptrdiff_t>(
+        it - proposal_cdf_.begin(), static_cast<std::ptrdiff_t>(proposal_cdf_.size()) - 1));
     const int d = std::max(1, params_.proposal_step_px);
     s.x = (k % proposal_cells_.width + rng_.uniform(0.0, 1.0)) * d;
     s.y = (k / proposal_cells_.width + rng_.uniform(0.0, 1.0)) * d;
@@ -604,28 +613,160 @@ class ParticleFilter final : public Tracker {
   static constexpr int kProposalEveryTracking = 3;  // frames
   void computeBins(const cv::Mat& bgr) {
     bins_.create(bgr.size(), CV_16UC1);
+    if (useTemplate()) gray_.create(bgr.size(), CV_8UC1);
     const int tw = (size_.width + kTile - 1) / kTile, th = (size_.height + kTile - 1) / kTile;
     tiles_.assign(static_cast<std::size_t>(tw) * th, 0);
     const double k = std::max(1.0, ringScale());
-    for (const auto& s : particles_) {
-      const int x0 = std::clamp(static_cast<int>(std::floor(s.x - k * s.hx)), 0, size_.width - 1);
-      const int x1 = std::clamp(static_cast<int>(std::ceil(s.x + k * s.hx)), 0, size_.width - 1);
-      const int y0 = std::clamp(static_cast<int>(std::floor(s.y - k * s.hy)), 0, size_.height - 1);
-      const int y1 = std::clamp(static_cast<int>(std::ceil(s.y + k * s.hy)), 0, size_.height - 1);
-      for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty)
-        std::fill_n(tiles_.begin() + ty * tw + x0 / kTile, x1 / kTile - x0 / kTile + 1, 1);
-    }
+    for (const auto& s : particles_) markTiles(s.ellipse(), k, 1);
+    convertMarked(bgr);
+  }
+
+  // Marks (as `value`) every tile the box x +- k hx, y +- k hy touches that is not converted.
+  void markTiles(const Ellipse& e, double k, char value) {
+    const int tw = (size_.width + kTile - 1) / kTile;
+    const int x0 = std::clamp(static_cast<int>(std::floor(e.x - k * e.hx)), 0, size_.width - 1);
+    const int x1 = std::clamp(static_cast<int>(std::ceil(e.x + k * e.hx)), 0, size_.width - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor(e.y - k * e.hy)), 0, size_.height - 1);
+    const int y1 = std::clamp(static_cast<int>(std::ceil(e.y + k * e.hy)), 0, size_.height - 1);
+    for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty)
+      for (int tx = x0 / kTile; tx <= x1 / kTile; ++tx) {
+        char& t = tiles_[ty * tw + tx];
+        if (t == 0) t = value;
+      }
+  }
+
+  // Converts each run of tiles marked 1 in a tile row once (bins, and grey for the
+  // template), then marks them 2 (done).
+  void convertMarked(const cv::Mat& bgr) {
+    const int tw = (size_.width + kTile - 1) / kTile, th = (size_.height + kTile - 1) / kTile;
+    const bool grey = useTemplate();
     for (int ty = 0; ty < th; ++ty)
       for (int tx = 0; tx < tw;) {
-        if (!tiles_[ty * tw + tx]) {
+        if (tiles_[ty * tw + tx] != 1) {
           ++tx;
           continue;
         }
         int end = tx;
-        while (end < tw && tiles_[ty * tw + end]) ++end;
-        indexer_.compute(bgr, cv::Rect(tx * kTile, ty * kTile, (end - tx) * kTile, kTile), bins_);
+        while (end < tw && tiles_[ty * tw + end] == 1) tiles_[ty * tw + end++] = 2;
+        const cv::Rect roi =
+            cv::Rect(tx * kTile, ty * kTile, (end - tx) * kTile, kTile) & cv::Rect({}, size_);
+        indexer_.compute(bgr, roi, bins_);
+        if (grey) {
+          cv::Mat out = gray_(roi);
+          cv::cvtColor(bgr(roi), out, cv::COLOR_BGR2GRAY);
+        }
         tx = end;
       }
+  }
+
+  // The tiles under `e` (and its ring) that no sample touched: converted now, so that E[S],
+  // which may lie between two clusters of samples, is not scored on last frame's bins.
+  void coverEllipse(const cv::Mat& bgr, const Ellipse& e) {
+    if (tiles_.empty() || !wellFormed(e, 0.5)) return;
+    markTiles(e, std::max(1.0, ringScale()), 1);
+    convertMarked(bgr);
+  }
+
+  bool useTemplate() const { return params_.template_weight > 0; }
+
+  // The grey patch of the box 2 hx x 2 hy around `e` on a kCells x kCells grid, each cell
+  // the sum of four reads (at 1/4 and 3/4 of the cell: a little low-pass against aliasing on
+  // large boxes), zero-mean and unit-norm. False for a flat patch. Measured (roomcast-eval
+  // track, template_weight 1): 12 cells over 8 gave OTB Crossing 0.78 over 0.73 (mean of five
+  // tracker seeds), Girl equal; a box of 1.25 or 0.8 times the ellipse's was worse on both.
+  static constexpr int kCells = 12;
+  static constexpr int kTemplateSize = kCells * kCells;
+  static int tsize() { return kTemplateSize; }
+  bool patchAt(const Ellipse& e, float* out) const {
+    if (gray_.empty() || !wellFormed(e, 0.5)) return false;
+    int xs[2 * kCells], ys[2 * kCells];
+    const double hx = e.hx, hy = e.hy;
+    const double cw = hx / kCells, ch = hy / kCells;  // half a cell
+    for (int j = 0; j < 2 * kCells; ++j) {
+      xs[j] =
+          std::clamp(static_cast<int>(std::lround(e.x - hx + (j + 0.5) * cw)), 0, gray_.cols - 1);
+      ys[j] =
+          std::clamp(static_cast<int>(std::lround(e.y - hy + (j + 0.5) * ch)), 0, gray_.rows - 1);
+    }
+    float sum = 0.f;
+    for (int r = 0; r < kCells; ++r) {
+      const std::uint8_t* a = gray_.ptr<std::uint8_t>(ys[2 * r]);
+      const std::uint8_t* b = gray_.ptr<std::uint8_t>(ys[2 * r + 1]);
+      for (int c = 0; c < kCells; ++c) {
+        const int x0 = xs[2 * c], x1 = xs[2 * c + 1];
+        const float v = static_cast<float>(a[x0] + a[x1] + b[x0] + b[x1]);
+        out[r * kCells + c] = v;
+        sum += v;
+      }
+    }
+    const float mean = sum / kTemplateSize;
+    float ss = 0.f;
+    for (int i = 0; i < kTemplateSize; ++i) {
+      out[i] -= mean;
+      ss += out[i] * out[i];
+    }
+    // Flat: a standard deviation below one grey level (4 in units of four reads).
+    if (ss < 16.f * kTemplateSize) return false;
+    const float inv = 1.f / std::sqrt(ss);
+    for (int i = 0; i < kTemplateSize; ++i) out[i] *= inv;
+    return true;
+  }
+
+  // NCC of the patch at `e` with `t`, [-1, 1]; 0 for a flat patch.
+  double templateNcc(const Ellipse& e, const std::vector<float>& t) {
+    if (!patchAt(e, patch_.data())) return 0.0;
+    return patchNcc(t);
+  }
+  // NCC of the last patchAt() with `t`.
+  double patchNcc(const std::vector<float>& t) const {
+    float d = 0.f;
+    for (int i = 0; i < tsize(); ++i) d += patch_[i] * t[i];
+    return d;
+  }
+
+  // One template per model (view): a turned head is another view, and the front template
+  // would pull the ellipse onto whatever still looks like a face (the neck). The template of
+  // the best model is taken the first time that model is best while tracking (from the
+  // initAround() ellipse on the frame it starts on, else from E[S], which the colour alone
+  // placed: that view has no template yet), then adapted slowly while it is best and matches.
+  // The next frame's samples use the template of this frame's best model.
+  void updateTemplate(TrackResult& result) {
+    if (!useTemplate() || result.best_model < 0) return;
+    const int m = result.best_model;
+    templates_.resize(models_.size());
+    patch_.resize(tsize());
+    std::vector<float>& t = templates_[m];
+    const bool from_init = take_template_from_init_ && !init_positions_.empty();
+    take_template_from_init_ = false;
+    if (t.empty()) {
+      if (status_ != TrackStatus::Tracking && !from_init) return;
+      t.resize(tsize());
+      if (!patchAt(from_init ? init_positions_[0] : estimate_.ellipse(), t.data())) {
+        t.clear();
+        return;
+      }
+      result.template_ncc = 1.0;
+      return;
+    }
+    const double ncc = templateNcc(estimate_.ellipse(), t);
+    result.template_ncc = ncc;
+    const double a = params_.template_adapt_alpha;
+    if (a <= 0 || status_ != TrackStatus::Tracking || ncc <= params_.template_adapt_min_ncc) return;
+    // patch_ holds p(E[S]), unit norm: blend and normalise again.
+    const int n = tsize();
+    float ss = 0.f, mean = 0.f;
+    for (int i = 0; i < n; ++i) {
+      t[i] = static_cast<float>((1.0 - a) * t[i] + a * patch_[i]);
+      mean += t[i];
+    }
+    mean /= n;
+    for (int i = 0; i < n; ++i) {
+      t[i] -= mean;
+      ss += t[i] * t[i];
+    }
+    if (ss <= 0.f) return;
+    const float inv = 1.f / std::sqrt(ss);
+    for (int i = 0; i < n; ++i) t[i] *= inv;
   }
 
   // rho of every model at one ellipse (0 when too little of it is in the image).
@@ -692,12 +833,21 @@ class ParticleFilter final : public Tracker {
     const double ring = ringScale();
     const double gamma = params_.surround_weight;
     const double gamma_bg = sqrt_bg_.empty() ? 0.0 : params_.surround_background_weight;
+    // The template cue only while tracking: searching, the template may be stale.
+    // Each view's score gains lambda (ncc - 1) with that view's template; a view without one
+    // yet is judged on colour alone (so a turned head is not held to the front template).
+    bool any_template = false;
+    for (const auto& t : templates_) any_template = any_template || !t.empty();
+    const double lambda =
+        any_template && status_ == TrackStatus::Tracking ? params_.template_weight : 0.0;
     for (int i = 0; i < n; ++i) {
       const double visible = hist_.compute(bins_, particles_[i].ellipse(), ring);
       double best = 0;
       bool meets = false;
       if (visible >= params_.min_visible_fraction) {
         best = -1.0;
+        // The grey patch once per sample, compared with every view's template.
+        const bool have_patch = lambda > 0 && patchAt(particles_[i].ellipse(), patch_.data());
         for (std::size_t m = 0; m < models_.size(); ++m) {
           const double rho = hist_.bhattacharyya(sqrt_q_[m]);
           // The ring's rho squared: a ring that looks like the target (an ellipse shrunk
@@ -707,10 +857,12 @@ class ParticleFilter final : public Tracker {
           // Only the part above the known target's own ring costs (measureRingBase).
           const double ring_rho = ring > 0 ? hist_.ringBhattacharyya(sqrt_q_[m]) : 0.0;
           const double base = ring_base_[m];
-          double score = weightRho(m, rho) -
-                         gamma * std::max(0.0, ring_rho * ring_rho - base * base);
+          double score =
+              weightRho(m, rho) - gamma * std::max(0.0, ring_rho * ring_rho - base * base);
           if (gamma_bg > 0 && ring > 0)
             score -= gamma_bg * std::max(0.0, ring_rho - hist_.ringBhattacharyya(sqrt_bg_));
+          if (have_patch && !templates_[m].empty())
+            score += lambda * (patchNcc(templates_[m]) - 1.0);
           best = std::max(best, score);
           meets = meets || rho > threshold_[m];
         }
@@ -876,6 +1028,12 @@ class ParticleFilter final : public Tracker {
   std::vector<double> ring_base_;  // per model: ring rho of the initAround ellipse (0: none)
   bool ring_base_pending_ = false;
   std::vector<double> smoothed_;
+  // The template cue (updateTemplate): grey image on the converted tiles, the unit-norm
+  // template and scratch for one patch.
+  cv::Mat gray_;
+  std::vector<std::vector<float>> templates_;  // per model, empty until taken
+  std::vector<float> patch_;
+  bool take_template_from_init_ = false;
   // Background of the target (resetBackgroundHistogram): sqrt of its histogram, the CBWH
   // weights v and per model sqrt(v q') (weightedBhattacharyya).
   std::vector<float> sqrt_bg_, bg_v_;
@@ -930,6 +1088,11 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
     return "surround_background_weight must be in [0, 1]";
   if (!(p.min_visible_fraction >= 0 && p.min_visible_fraction <= 1))
     return "min_visible_fraction must be in [0, 1]";
+  if (!(p.template_weight >= 0 && p.template_weight <= 10) ||
+      !(p.template_adapt_alpha >= 0 && p.template_adapt_alpha <= 1) ||
+      !(p.template_adapt_min_ncc >= -1 && p.template_adapt_min_ncc <= 1))
+    return "template_weight must be in [0, 10], template_adapt_alpha in [0, 1] and "
+           "template_adapt_min_ncc in [-1, 1]";
   return checkModels(models, p.layout);
 }
 

@@ -94,6 +94,16 @@ struct TrackerSection {
   double surround_weight = 0.5;         // weight uses rho - w * rho(surrounding ring); 0 = off
   double tracking_search_fraction = 0.2;   // ... and while tracking (look-alikes)
   double scale_range = 2.0;             // half axes within [1/k, k] x enrolled axes; 0 = off
+  // Beyond the paper (server/tracking/README.md explains and measures each):
+  double surround_scale = 1.5;              // outer radius of the ring, in half axes
+  double surround_background_weight = 0.5;  // ring that looks more like target than background
+  double background_weighting = 0.0;        // CBWH background-weighted histograms (0 = off)
+  double background_scale = 2.0;            // outer radius of the target's background ring
+  double search_proposal_fraction = 0.8;    // search samples drawn from the colour proposal
+  int proposal_step_px = 4;                 // cell of the colour proposal map
+  double template_weight = 0.0;             // grey NCC template cue per view (0 = off)
+  double template_adapt_alpha = 0.02;       // template adaptation rate while tracking
+  double template_adapt_min_ncc = 0.3;      // ... only while ncc(E[S]) is above this
   std::string models;                   // resolved path of the target-model file
 };
 

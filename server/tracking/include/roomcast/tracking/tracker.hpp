@@ -64,6 +64,7 @@ struct TrackResult {
   double threshold = 0;          // appearance threshold of the best model
   double found_fraction = 0;     // fraction of samples meeting the appearance condition
   bool hint_applied = false;     // a reinit hint was used for this frame
+  double template_ncc = 0;       // NCC of E[S] against the template (0: no template yet)
   double update_ms = 0;          // time spent in update()
   std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
@@ -126,6 +127,21 @@ class Tracker {
     // face); unlike surround_weight this still works where the background resembles the
     // target (a dark pedestrian on shaded ground). 0 = off.
     double surround_background_weight = 0.5;
+    // Template cue (beyond the paper): a grey-level template of the target's box, 12x12 cells
+    // over 2 hx x 2 hy (the corners hold the outline against the background), compared by
+    // zero-mean normalized correlation; a view's score gains template_weight * (ncc - 1) on
+    // top of its colour score. Colour alone has no layout: an ellipse that slid onto the torso
+    // of a pedestrian scores as well as the right one, a skin-coloured box outscores a head
+    // that turned away, and a change of exposure moves every histogram; NCC sees the layout
+    // and is blind to gain and offset. One template per model (view), taken the first time
+    // that model is best (from the initAround() ellipse, else from E[S] while tracking; a
+    // view without a template is judged on colour alone), adapted as t <- (1 - alpha) t +
+    // alpha p(E[S]) while it is best, tracking and ncc(E[S]) > template_adapt_min_ncc. Used
+    // only while tracking (a stale template must not hinder the search). 0 = off, the default:
+    // it lifts OTB Girl and Crossing but lowers the synthetic classroom (see README).
+    double template_weight = 0.0;
+    double template_adapt_alpha = 0.02;
+    double template_adapt_min_ncc = 0.3;
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled

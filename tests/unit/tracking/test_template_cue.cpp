@@ -1,0 +1,143 @@
+// The template cue (template_weight): a grey NCC template of the target per view, on top of
+// the colour score while tracking. Colour alone has no layout and follows the exposure; the
+// template sees the layout and ignores gain and offset. Also: the new tracker keys travel
+// through the room file and TrackerParams.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "blob_scene.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/tracker.hpp"
+
+using namespace roomcast::tracking;
+
+namespace {
+
+const cv::Size kSize{320, 240};
+const Ellipse kTarget{100, 120, 16, 22};
+const Ellipse kLookAlike{230, 110, 16, 22};
+
+// A two-colour target, left half red, right half blue, and (`look_alike`) the same colours
+// split top/bottom: the same colour histogram, another layout. `shadow` darkens the lower
+// part of the target (a shadow, a hand): some of its colours move to other bins, its layout
+// stays.
+cv::Mat frame(cv::RNG& rng, bool shadow, bool look_alike = true) {
+  cv::Mat img = blob::background(kSize, 7);
+  auto draw = [&](const Ellipse& e, bool vertical) {
+    const cv::Scalar red(40, 40, 150), blue(150, 60, 40);
+    const cv::Point c(cvRound(e.x), cvRound(e.y));
+    const cv::Size axes(cvRound(e.hx), cvRound(e.hy));
+    cv::ellipse(img, c, axes, 0, 0, 360, red, cv::FILLED);
+    if (vertical)
+      cv::ellipse(img, c, axes, 0, -90, 90, blue, cv::FILLED);  // right half
+    else
+      cv::ellipse(img, c, axes, 0, 0, 180, blue, cv::FILLED);  // bottom half
+  };
+  draw(kTarget, true);
+  if (shadow) {
+    const cv::Rect low(cvRound(kTarget.x - kTarget.hx), cvRound(kTarget.y + 0.3 * kTarget.hy),
+                       cvRound(2 * kTarget.hx) + 1, cvRound(0.7 * kTarget.hy) + 1);
+    img(low) *= 0.85;
+  }
+  if (look_alike) draw(kLookAlike, false);
+  blob::addNoise(img, rng);
+  return img;
+}
+
+TargetModel model() {
+  cv::RNG rng(99);
+  TargetModel m;
+  EXPECT_TRUE(makeTargetModel("front", frame(rng, false, false), kTarget, {}, m));
+  return m;
+}
+
+// Frames (of 60) after the first 20 (the shadow falls on frame 10) where E[S] is within 6 px of the
+// target.
+int framesOnTarget(double template_weight, std::uint64_t seed) {
+  Tracker::Params p;
+  p.template_weight = template_weight;
+  p.seed = seed;
+  auto t = Tracker::create(p, {model()});
+  EXPECT_TRUE(t->initAround({kTarget}, 2.0));
+  cv::RNG rng(5);
+  t->update(frame(rng, false));  // start-up frame, target as enrolled
+  int on = 0;
+  for (int i = 1; i < 60; ++i) {
+    const TrackResult r = t->update(frame(rng, i >= 10));  // the shadow from frame 10
+    if (i >= 20 && std::hypot(r.estimate.x - kTarget.x, r.estimate.y - kTarget.y) < 6.0) ++on;
+  }
+  return on;
+}
+
+}  // namespace
+
+TEST(TemplateCue, HoldsTheTargetWhoseColoursChangedAgainstALookAlikeOfTheModelsColours) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE(seed);
+    // Colour alone: the look-alike (the model's colours, another layout) outscores the
+    // target whose exposure changed, and the filter moves over.
+    EXPECT_LT(framesOnTarget(0.0, seed), 20);
+    // With the template: the layout keeps it on the target (a frame may wander by 6 px).
+    EXPECT_GE(framesOnTarget(1.0, seed), 36);
+  }
+}
+
+TEST(TemplateCue, OffByDefaultAndChangesNothingWhenOff) {
+  EXPECT_EQ(Tracker::Params{}.template_weight, 0.0);
+  Tracker::Params p;
+  p.template_weight = -0.1;
+  EXPECT_NE(Tracker::validate(p, {model()}), "");
+  p.template_weight = 1.0;
+  p.template_adapt_alpha = 1.5;
+  EXPECT_NE(Tracker::validate(p, {model()}), "");
+}
+
+TEST(TemplateCue, KeysTravelThroughTheRoomFileAndTrackerParams) {
+  const std::string yaml =
+      "cameras:\n  - id: a\ntracker:\n  template_weight: 0.7\n  template_adapt_alpha: 0.05\n"
+      "  template_adapt_min_ncc: 0.4\n  surround_background_weight: 0.3\n"
+      "  surround_scale: 1.6\n  background_weighting: 0.2\n  background_scale: 2.5\n"
+      "  search_proposal_fraction: 0.6\n  proposal_step_px: 8\n";
+  const roomcast::RoomConfig room = roomcast::parseRoomConfig(yaml, "room.yaml");
+  const Tracker::Params p = paramsFromSection(room.tracker);
+  EXPECT_DOUBLE_EQ(p.template_weight, 0.7);
+  EXPECT_DOUBLE_EQ(p.template_adapt_alpha, 0.05);
+  EXPECT_DOUBLE_EQ(p.template_adapt_min_ncc, 0.4);
+  EXPECT_DOUBLE_EQ(p.surround_background_weight, 0.3);
+  EXPECT_DOUBLE_EQ(p.surround_scale, 1.6);
+  EXPECT_DOUBLE_EQ(p.background_weighting, 0.2);
+  EXPECT_DOUBLE_EQ(p.background_scale, 2.5);
+  EXPECT_DOUBLE_EQ(p.search_proposal_fraction, 0.6);
+  EXPECT_EQ(p.proposal_step_px, 8);
+
+  const Tracker::Params q = paramsFromProto(toProto(p));
+  EXPECT_FLOAT_EQ(static_cast<float>(q.template_weight), 0.7f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.template_adapt_alpha), 0.05f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.template_adapt_min_ncc), 0.4f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.surround_background_weight), 0.3f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.surround_scale), 1.6f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.background_weighting), 0.2f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.background_scale), 2.5f);
+  EXPECT_FLOAT_EQ(static_cast<float>(q.search_proposal_fraction), 0.6f);
+  EXPECT_EQ(q.proposal_step_px, 8);
+
+  // An editor that does not send them (older): the tracker's defaults, not 0.
+  const Tracker::Params d = paramsFromProto(roomcast::v1::TrackerParams{});
+  EXPECT_DOUBLE_EQ(d.surround_background_weight, Tracker::Params{}.surround_background_weight);
+  EXPECT_DOUBLE_EQ(d.search_proposal_fraction, Tracker::Params{}.search_proposal_fraction);
+  EXPECT_EQ(d.proposal_step_px, Tracker::Params{}.proposal_step_px);
+  EXPECT_DOUBLE_EQ(d.template_adapt_alpha, Tracker::Params{}.template_adapt_alpha);
+}
+
+TEST(TemplateCue, RoomFileErrorsNameFileLineAndKey) {
+  const std::string yaml = "cameras:\n  - id: a\ntracker:\n  template_weight: 20\n";
+  try {
+    roomcast::parseRoomConfig(yaml, "room.yaml");
+    FAIL() << "accepted template_weight 20";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("room.yaml:4: tracker.template_weight"), std::string::npos)
+        << e.what();
+  }
+}
