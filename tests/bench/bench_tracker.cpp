@@ -1,7 +1,8 @@
-// One update of the colour particle filter for N = 100 / 200 / 400 on 640x480 frames of the
-// synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's update on the same
-// frames as the baseline. Each roomcast run reports `csrt_over_roomcast`: CSRT's time per
-// update divided by roomcast's, both measured in this process.
+// One update of the colour particle filter for N = 100 / 200 / 400 (and N = 200 with the
+// template cue, template_weight 1) on 640x480 frames of the synthetic classroom (camera
+// cam2, the head tracked), and OpenCV CSRT's update on the same frames as the baseline. Each
+// roomcast run reports `csrt_over_roomcast`: CSRT's time per update divided by roomcast's,
+// both measured in this process.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -74,10 +75,12 @@ double csrtMs() {
   return ms;
 }
 
+// range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room).
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
   p.num_particles = static_cast<int>(state.range(0));
+  if (state.range(1) > 0) p.template_weight = static_cast<double>(state.range(1)) / 10.0;
   auto tracker = Tracker::create(p, {c.model});
   const auto& t0 = c.truth[0];
   tracker->initAround({{t0.x_px, t0.y_px, t0.hx_px, t0.hy_px}}, 1.0);
@@ -97,9 +100,11 @@ void BM_RoomcastUpdate(benchmark::State& state) {
   state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
 }
 BENCHMARK(BM_RoomcastUpdate)
-    ->Arg(100)
-    ->Arg(200)
-    ->Arg(400)
+    ->ArgNames({"N", "template_x10"})
+    ->Args({100, 0})
+    ->Args({200, 0})
+    ->Args({400, 0})
+    ->Args({200, 10})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
