@@ -24,6 +24,8 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "eval_registry.hpp"
 #include "roomcast/common/face_detector.hpp"
@@ -57,9 +59,105 @@ struct Options {
   double face_angle_weight = 0.3;
   bool trace = false;
   bool no_hint = false;
+  bool appearance = false;
   double hint_max_px = 8.0;
   long reacquire_after = 15;
+  std::string dump_dir;  // --dump: PNGs of the pair's head crops with projected features
+  long dump_from = 0, dump_to = -1;
+  std::vector<std::string> set_params;  // --set name=value: TrackerParams overrides
 };
+
+// --set name=value for the numeric TrackerParams the eval is used to tune.
+void applySet(TrackerParams& p, const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) throw std::runtime_error("--set wants name=value: " + kv);
+  const std::string k = kv.substr(0, eq);
+  const double v = std::stod(kv.substr(eq + 1));
+  const std::map<std::string, double*> d{
+      {"search_radius_px", &p.search_radius_px},
+      {"min_correlation", &p.min_correlation},
+      {"reliability_threshold", &p.reliability_threshold},
+      {"max_feature_angle_deg", &p.max_feature_angle_deg},
+      {"template_refresh_alpha", &p.template_refresh_alpha},
+      {"refresh_min_reliability", &p.refresh_min_reliability},
+      {"recovery_min_reliability", &p.recovery_min_reliability},
+      {"recovery_yaw_step_deg", &p.recovery_yaw_step_deg},
+      {"hint_sigma_m", &p.hint_sigma_m},
+      {"prior_position_m", &p.prior_position_m},
+      {"prior_rotation_deg", &p.prior_rotation_deg}};
+  if (auto it = d.find(k); it != d.end()) {
+    *it->second = v;
+    return;
+  }
+  if (k == "min_recovery_features") {
+    p.min_recovery_features = static_cast<int>(v);
+    return;
+  }
+  if (k == "recovery_recent_frames") {
+    p.recovery_recent_frames = static_cast<int>(v);
+    return;
+  }
+  throw std::runtime_error("--set: no tracker parameter " + k);
+}
+
+// One PNG per frame: for each camera of the pair, the head crop enlarged, with the ground
+// truth's features (green), the tracker's fitted model (red: reliable, blue: not), and that
+// camera's feature templates below it (the debugging view of --dump).
+void dumpFrame(const Options& opt, long frame, const std::vector<cv::Mat>& images,
+               const std::vector<int>& idx, const roomcast::SceneTruth& t,
+               const HeadPoseTracker& tracker, const HeadPoseResult* r) {
+  constexpr int kCrop = 48, kZoom = 8;
+  std::vector<cv::Mat> columns;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const auto& ct = t.cameras[static_cast<std::size_t>(idx[k])];
+    const cv::Point2d origin(std::round(ct.x_px) - kCrop / 2, std::round(ct.y_px) - kCrop / 2);
+    cv::Mat crop;
+    cv::getRectSubPix(images[k], {kCrop, kCrop},
+                      cv::Point2f(static_cast<float>(origin.x + kCrop / 2.0 - 0.5),
+                                  static_cast<float>(origin.y + kCrop / 2.0 - 0.5)),
+                      crop);
+    cv::Mat big;
+    cv::resize(crop, big, {}, kZoom, kZoom, cv::INTER_NEAREST);
+    auto at = [&](const cv::Point2d& p) {
+      return cv::Point(static_cast<int>((p.x - origin.x + 0.5) * kZoom),
+                       static_cast<int>((p.y - origin.y + 0.5) * kZoom));
+    };
+    for (const auto& p : ct.face_points_px)
+      if (std::isfinite(p.x)) cv::circle(big, at(p), 5, {0, 255, 0}, 1);
+    if (r && k < r->projected_px.size())
+      for (const auto& p : r->projected_px[k])
+        if (std::isfinite(p.x))
+          cv::drawMarker(big, at(p), r->reliable ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0),
+                         cv::MARKER_CROSS, 9, 1);
+    cv::putText(big,
+                fmt::format("f{} {} angle {:.0f}", frame, ct.camera_id, ct.face_angle_deg),
+                {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {255, 255, 255}, 1);
+    if (r)
+      cv::putText(big,
+                  fmt::format("{} rel {:.2f} est {:.0f}", statusName(r->status), r->reliability,
+                              k < r->face_angle_deg.size() ? r->face_angle_deg[k] : -1.0),
+                  {4, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {255, 255, 255}, 1);
+    // The templates of this camera, enlarged, in a strip.
+    cv::Mat strip(6 * kZoom + 8, big.cols, CV_8UC3, cv::Scalar(40, 40, 40));
+    if (tracker.hasModel() && k < tracker.model().templates.size())
+      for (int i = 0; i < kFeatureCount; ++i) {
+        const cv::Mat& T = tracker.model().templates[k][static_cast<std::size_t>(i)];
+        if (T.empty()) continue;
+        cv::Mat t8, t3, tb;
+        T.convertTo(t8, CV_8U);
+        cv::cvtColor(t8, t3, cv::COLOR_GRAY2BGR);
+        const int side = std::min(strip.rows - 4, big.cols / kFeatureCount - 4);
+        cv::resize(t3, tb, {side, side}, 0, 0, cv::INTER_NEAREST);
+        tb.copyTo(strip(cv::Rect(i * (big.cols / kFeatureCount) + 2, 2, side, side)));
+      }
+    cv::Mat col;
+    cv::vconcat(big, strip, col);
+    columns.push_back(col);
+  }
+  cv::Mat out;
+  cv::hconcat(columns, out);
+  cv::imwrite(fmt::format("{}/f{:04d}.png", opt.dump_dir, frame), out);
+}
 
 // The two offline directors of --director and their scores.
 struct DirectorRun {
@@ -121,6 +219,8 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   TrackerParams params;
   params.refine_reprojection = !opt.no_refine;
   if (opt.fixed_templates) params.template_refresh_alpha = 0;
+  params.use_appearance = opt.appearance;
+  for (const auto& kv : opt.set_params) applySet(params, kv);
   HeadPoseTracker tracker(cams, params);
   roomcast::UprightFaceDetector detector;
   std::vector<cv::Mat> images(idx.size());
@@ -156,7 +256,6 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   std::string acq_error;
   bool was_lost = false;
   for (long f = 0; f < frames; ++f) {
-    for (std::size_t k = 0; k < idx.size(); ++k) scene.render(f, idx[k], images[k]);
     const roomcast::SceneTruth t = scene.truth(f);
     std::vector<roomcast::editor::CameraView> views;
     std::vector<roomcast::CameraModel> tracking_cams;
@@ -179,6 +278,14 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         }
         views.push_back(v);
       }
+    }
+    // The pair's frames (already rendered for the colour trackers when they have models).
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const auto c = static_cast<std::size_t>(idx[k]);
+      if (colour[c])
+        images[k] = all_images[c];
+      else
+        scene.render(f, idx[k], images[k]);
     }
     // The head centre of the colour trackers that track (their E[S] centres triangulated),
     // when they agree: the head-pose tracker's hint, and the acquisition's head centre.
@@ -250,11 +357,35 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     out.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (r.status == HeadPoseStatus::kBadInput) throw std::runtime_error(r.error);
     direct(&r);
+    if (!opt.dump_dir.empty() && f >= opt.dump_from && (opt.dump_to < 0 || f <= opt.dump_to))
+      dumpFrame(opt, f, images, idx, t, tracker, &r);
     if (!r.reliable && !was_lost) ++out.losses;
     was_lost = !r.reliable;
     if (both) {
       ++out.eligible;
       if (r.reliable) ++out.reliable_eligible;
+    }
+    if (opt.trace) {
+      std::string extra = head ? fmt::format(" hint_err {:.3f}", cv::norm(*head - t.head_centre_m))
+                               : std::string(" no_hint");
+      extra += fmt::format(" app {:.2f} feat", r.appearance);
+      for (double v : r.feature_reliability) extra += fmt::format(" {:.2f}", v);
+      extra += " px_err";
+      for (std::size_t k = 0; k < idx.size(); ++k) {
+        const auto& ct = t.cameras[static_cast<std::size_t>(idx[k])];
+        double e = 0;
+        int n = 0;
+        for (int i = 0; i < kFeatureCount; ++i) {
+          const auto& a = ct.face_points_px[static_cast<std::size_t>(i)];
+          const auto& b = r.projected_px[k][static_cast<std::size_t>(i)];
+          if (std::isfinite(a.x) && std::isfinite(b.x)) {
+            e += cv::norm(a - b);
+            ++n;
+          }
+        }
+        extra += fmt::format(" {:.1f}", n ? e / n : -1.0);
+      }
+      std::cerr << extra << " | ";
     }
     if (opt.trace)
       std::cerr << fmt::format(
@@ -458,12 +589,22 @@ roomcast::eval::Registrar registrar(
       app.add_option("--face-angle-weight", opt->face_angle_weight,
                      "w in the pose-aware score rho + w cos(face angle)")
           ->capture_default_str();
+      app.add_flag("--appearance", opt->appearance,
+                   "error recovery with the learnt head appearance (TrackerParams::use_appearance)");
       app.add_flag("--no-hint", opt->no_hint,
                    "do not give the tracker the colour trackers' head centre every frame");
       app.add_option("--reacquire-after", opt->reacquire_after,
                      "frames lost before the model is acquired again")
           ->capture_default_str();
       app.add_flag("--trace", opt->trace, "one line per frame on stderr");
+      app.add_option("--set", opt->set_params,
+                     "override a tracker parameter, name=value (repeatable), e.g. "
+                     "--set reliability_threshold=0.3");
+      app.add_option("--dump", opt->dump_dir,
+                     "write a PNG per tracked frame to this folder (head crops, features, "
+                     "templates)");
+      app.add_option("--dump-from", opt->dump_from, "first frame --dump writes");
+      app.add_option("--dump-to", opt->dump_to, "last frame --dump writes (-1 = all)");
       app.add_flag("--json", opt->json_out, "one JSON object instead of a table");
       return [opt]() -> int {
         if (opt->cameras.size() < 2) {
