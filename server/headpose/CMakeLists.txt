@@ -6,7 +6,8 @@ add_library(roomcast_headpose STATIC
   src/rigid_fit.cpp
   src/facial_model.cpp
   src/acquisition.cpp
-  src/head_tracker.cpp)
+  src/head_tracker.cpp
+  src/face_texture.cpp)
 target_include_directories(roomcast_headpose PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_headpose PUBLIC roomcast_common ${OpenCV_LIBS})
 set_target_properties(roomcast_headpose PROPERTIES POSITION_INDEPENDENT_CODE ON)

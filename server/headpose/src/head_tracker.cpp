@@ -67,7 +67,11 @@ const char* statusName(HeadPoseStatus status) {
 }
 
 HeadPoseTracker::HeadPoseTracker(std::vector<CameraModel> cameras, TrackerParams params)
-    : cameras_(std::move(cameras)), params_(params), gray_(cameras_.size()) {}
+    : cameras_(std::move(cameras)),
+      params_(params),
+      gray_(cameras_.size()),
+      texture_(params.texture),
+      rays_(cameras_.size()) {}
 
 void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   model_ = std::move(model);
@@ -80,6 +84,8 @@ void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   angular_velocity_ = {0, 0, 0};
   has_model_ = true;
   lost_ = false;
+  lost_frames_ = 0;
+  texture_.clear();
 }
 
 bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
@@ -357,6 +363,130 @@ HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
   return f;
 }
 
+namespace {
+
+RigidTransform uprightPose(double yaw_deg, double pitch_deg, const cv::Vec3d& t) {
+  const double yaw = yaw_deg * kDegToRad, pitch = pitch_deg * kDegToRad;
+  const cv::Vec3d f(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
+                    std::sin(pitch));
+  const cv::Vec3d r = cv::normalize(f.cross(cv::Vec3d(0, 0, 1))), u = r.cross(f);
+  RigidTransform pose;
+  for (int j = 0; j < 3; ++j) {
+    pose.R(j, 0) = r[j];
+    pose.R(j, 1) = f[j];
+    pose.R(j, 2) = u[j];
+  }
+  pose.t = t;
+  return pose;
+}
+
+}  // namespace
+
+double HeadPoseTracker::appearanceScore(const RigidTransform& pose, double shift_px,
+                                        RigidTransform* shifted) {
+  if (texture_.empty()) return -1;
+  double sum = 0, wsum = 0;
+  std::vector<CameraModel> cams;
+  std::vector<cv::Point2d> centres;
+  const int s = std::max(0, static_cast<int>(std::ceil(shift_px)));
+  for (std::size_t c = 0; c < cameras_.size(); ++c) {
+    const CameraModel& cam = cameras_[c];
+    const cv::Rect image(0, 0, gray_[c].cols, gray_[c].rows);
+    if (rays_[c].empty()) rays_[c] = pixelRays(cam, image);
+    const auto R = texture_.render(cam, pose, &rays_[c]);
+    if (!R || R->known < params_.appearance_min_pixels) continue;
+    const cv::Rect search(R->box.x - s, R->box.y - s, R->box.width + 2 * s,
+                          R->box.height + 2 * s);
+    if ((search & image) != search) continue;
+    cv::Mat img, res;
+    gray_[c](search).convertTo(img, CV_32F);
+    cv::matchTemplate(img, R->patch, res, cv::TM_CCOEFF_NORMED, R->mask);
+    cv::patchNaNs(res, -1.0);
+    double best = 0;
+    cv::Point loc;
+    cv::minMaxLoc(res, nullptr, &best, nullptr, &loc);
+    if (!(best > -1) || !std::isfinite(best)) continue;
+    sum += best * R->known;
+    wsum += R->known;
+    if (const auto p = cam.project(pose.t)) {
+      cams.push_back(cam);
+      centres.emplace_back(p->x + loc.x - s, p->y + loc.y - s);
+    }
+  }
+  if (!(wsum > 0)) return -1;
+  if (shifted) {
+    *shifted = pose;
+    if (cams.size() >= 2) {
+      if (const auto X = triangulate(cams, centres); X && cv::norm(*X - pose.t) < 0.15)
+        shifted->t = *X;
+    } else if (cams.size() == 1) {
+      // One view: the centre moves across that view's line of sight at its depth.
+      const double depth = cv::norm(pose.t - cams[0].centre());
+      shifted->t = cams[0].centre() + cams[0].rayDirection(centres[0]) * depth;
+    }
+  }
+  return sum / wsum;
+}
+
+std::optional<RigidTransform> HeadPoseTracker::appearanceSearch(
+    const std::vector<cv::Vec3d>& centres, double& score) {
+  score = -1;
+  double last_yaw = 0, last_pitch = 0;
+  yawPitchDeg(pose_, last_yaw, last_pitch);
+  last_pitch = std::clamp(last_pitch, -20.0, 20.0);
+  const double step = std::max(5.0, params_.recovery_yaw_step_deg);
+  const int steps = static_cast<int>(std::lround(360.0 / step));
+  std::vector<std::pair<double, RigidTransform>> top;  // (score, pose), best first
+  for (const cv::Vec3d& centre : centres)
+    for (int k = 0; k < steps; ++k) {
+      const RigidTransform hyp = uprightPose(last_yaw + k * step, last_pitch, centre);
+      bool seen = false;
+      for (const auto& cam : cameras_)
+        seen = seen || faceCameraAngleDeg(hyp, cam) < params_.max_feature_angle_deg;
+      if (!seen) continue;
+      RigidTransform moved;
+      const double sc = appearanceScore(hyp, params_.appearance_shift_px, &moved);
+      if (sc < 0) continue;
+      top.emplace_back(sc, moved);
+      std::sort(top.begin(), top.end(),
+                [](const auto& a, const auto& b) { return a.first > b.first; });
+      if (top.size() > 3) top.pop_back();
+    }
+  if (top.empty()) return std::nullopt;
+  // Local refinement of the best few: heading and pitch in halving steps, the centre by the
+  // 2-D shifts.
+  std::optional<RigidTransform> best;
+  for (auto [sc, pose] : top) {
+    double yaw = 0, pitch = 0;
+    yawPitchDeg(pose, yaw, pitch);
+    sc = appearanceScore(pose, 3, &pose);
+    for (double d : {step / 2, step / 4, step / 8}) {
+      bool moved = true;
+      for (int it = 0; it < 3 && moved; ++it) {
+        moved = false;
+        for (const auto& [dy, dp] : {std::pair{d, 0.0}, {-d, 0.0}, {0.0, d}, {0.0, -d}}) {
+          RigidTransform q;
+          const double v =
+              appearanceScore(uprightPose(yaw + dy, std::clamp(pitch + dp, -30.0, 30.0), pose.t),
+                              3, &q);
+          if (v > sc) {
+            sc = v;
+            pose = q;
+            yaw += dy;
+            pitch = std::clamp(pitch + dp, -30.0, 30.0);
+            moved = true;
+          }
+        }
+      }
+    }
+    if (sc > score) {
+      score = sc;
+      best = pose;
+    }
+  }
+  return best;
+}
+
 std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   struct Found {
     int camera;
@@ -391,7 +521,6 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
                              (loc.y + F.rows / 2.0) / s + region.y);
     found.push_back({static_cast<int>(c), centre, max_v});
   }
-  if (found.size() < 2 && !hint_) return std::nullopt;
   // The best-agreeing pair of face centres.
   cv::Vec3d face(0, 0, 0);
   bool have_face = false;
@@ -410,8 +539,37 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
         have_face = true;
       }
     }
+  // Where the head may be: the hinted centre, the head behind the triangulated face, and the
+  // last reliable position while the loss is recent (the head has not gone far).
+  std::vector<std::pair<cv::Vec3d, bool>> centres;  // (point, is a face centroid)
+  if (hint_) centres.emplace_back(*hint_, false);
+  if (have_face) centres.emplace_back(face, true);
+  if (lost_frames_ <= params_.recovery_recent_frames) centres.emplace_back(pose_.t, false);
+  if (centres.empty()) return std::nullopt;
+  if (params_.use_appearance && !texture_.empty()) {
+    std::vector<cv::Vec3d> points;
+    for (const auto& [point, is_face] : centres)
+      points.push_back(is_face ? point - pose_.R * centroid_m : point);
+    double score = -1;
+    const auto pose = appearanceSearch(points, score);
+    if (!pose || score < params_.appearance_min_score) return std::nullopt;
+    // The features from there; their fit is kept when the appearance agrees with it.
+    const Fit f1 = fit(measure(*pose, 2 * params_.search_radius_px), *pose);
+    const Fit f2 = fit(measure(f1.pose, params_.search_radius_px), f1.pose);
+    int features = 0;
+    for (const auto& r : f2.feature_reliability) features += r > 0;
+
+    // The appearance vouches for the heading, so the features need only the tracking
+    // threshold here (not recovery_min_reliability, which guards the feature-only search).
+    if (features >= params_.appearance_min_features &&
+        f2.reliability >= params_.reliability_threshold &&
+        appearanceScore(f2.pose, 1) >= params_.appearance_min_score)
+      return f2;
+    return std::nullopt;
+  }
+  // Without the appearance (the seed's way): the last orientation turned about the vertical
+  // in 30 degree steps, at the triangulated face or the hinted centre.
   if (!have_face && !hint_) return std::nullopt;
-  // Orientation hypotheses: the last one, turned about the vertical in 30 degree steps.
   std::optional<Fit> best;
   for (int k : {0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6}) {
     RigidTransform pose;
@@ -438,6 +596,8 @@ void HeadPoseTracker::refreshTemplates(const RigidTransform& pose) {
     const double alpha = has_any ? params_.template_refresh_alpha : 1.0;
     if (alpha <= 0) continue;
     updateTemplates(model_, c, cameras_[c], gray_[c], pose, alpha, params_.max_feature_angle_deg);
+    if (params_.use_appearance)
+      texture_.learn(gray_[c], cameras_[c], pose, texture_.empty() ? 1.0 : alpha);
   }
 }
 
@@ -498,13 +658,20 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     predicted.t += velocity_;
     predicted.R = rodrigues(angular_velocity_) * pose_.R;  // head turns keep turning
     const Fit f = fit(measure(predicted, params_.search_radius_px), predicted);
-    if (f.reliability >= params_.reliability_threshold) {
+    double appearance = -1;
+    if (params_.use_appearance && f.reliability >= params_.reliability_threshold)
+      appearance = appearanceScore(f.pose, 1);
+    if (f.reliability >= params_.reliability_threshold &&
+        !(appearance >= 0 && appearance < params_.appearance_lost_score)) {
       velocity_ = 0.6 * (f.pose.t - pose_.t) + 0.4 * velocity_;
       angular_velocity_ = 0.6 * rotationVector(f.pose.R * pose_.R.t()) + 0.4 * angular_velocity_;
       pose_ = f.pose;
       hint_.reset();
+      lost_frames_ = 0;
       if (f.reliability >= params_.refresh_min_reliability) refreshTemplates(pose_);
-      return makeResult(f, HeadPoseStatus::kTracking);
+      HeadPoseResult out = makeResult(f, HeadPoseStatus::kTracking);
+      out.appearance = appearance;
+      return out;
     }
     last = f;
     last.pose = pose_;  // the last reliable pose stays the reference for recovery
@@ -512,8 +679,10 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     velocity_ = {0, 0, 0};
     angular_velocity_ = {0, 0, 0};
   }
+  ++lost_frames_;
   if (auto r = recover()) {
     lost_ = false;
+    lost_frames_ = 0;
     ++recoveries_;
     pose_ = r->pose;
     hint_.reset();

@@ -222,3 +222,59 @@ TEST(FacialModel, WarpedTemplatesFollowAFaceThatTurned) {
   EXPECT_GT(warped, as_cut);
   EXPECT_GT(shared / n, 0.5);
 }
+
+// Beyond the seed: error recovery after the head turned and moved while it was not seen
+// (what the classroom's pair lives through: lost in a turn seen by one camera, the face then
+// looks between the two cameras). The tracker learns the head's appearance while tracking; a
+// recovery renders it at every heading around the hinted centre. Before, recovery searched
+// with 7-pixel feature templates at twelve headings around the last orientation, and either
+// found nothing or "recovered" at a wrong heading (measured in roomcast-eval headpose: yaw
+// errors of 40-115 degrees after recoveries on seed 5).
+class RecoveryAfterATurn : public ::testing::TestWithParam<bool> {};
+
+TEST_P(RecoveryAfterATurn, FindsTheRightHeading) {
+  Pair p;
+  // Track from where the face looks between the pair (at cam1) ...
+  const std::int64_t f0 = p.bothSee(0);
+  ASSERT_GE(f0, 0);
+  const Acquisition acq = p.acquire(f0);
+  ASSERT_TRUE(acq.ok) << acq.error;
+  TrackerParams params;
+  params.use_appearance = GetParam();
+  HeadPoseTracker tracker(p.cams, params);
+  tracker.setModel(acq.model, acq.pose);
+  for (std::int64_t f = f0 + 1; f < f0 + 45; ++f) {
+    tracker.hintPosition(p.scene.truth(f).head_centre_m);
+    tracker.track(p.frames(f));
+  }
+  // ... lose it (blank frames) ...
+  std::vector<cv::Mat> blank(2, cv::Mat(p.cams[0].image_size, CV_8UC3, cv::Scalar(90, 110, 120)));
+  for (int k = 0; k < 3; ++k) EXPECT_FALSE(tracker.track(blank).reliable);
+  ASSERT_TRUE(tracker.lost());
+  // ... and see it again when it looks at cam2 (6.5-10.5 s): some 60 degrees of heading
+  // away, more than a metre along the board. The hint is off by 2 cm, as the colour
+  // trackers' centres are.
+  int recovered_at = -1;
+  double angle_error = 180;
+  for (std::int64_t f = 8 * 30; f < 8 * 30 + 15 && recovered_at < 0; ++f) {
+    const SceneTruth t = p.scene.truth(f);
+    tracker.hintPosition(t.head_centre_m + cv::Vec3d(0.015, -0.01, 0.01));
+    const HeadPoseResult r = tracker.track(p.frames(f));
+    if (!r.reliable) continue;
+    recovered_at = static_cast<int>(f);
+    angle_error = angleDeg(r.forward, t.facing);
+  }
+  std::printf("appearance %s: recovered at frame %d, angle error %.1f deg\n",
+              GetParam() ? "on" : "off", recovered_at, angle_error);
+  if (!GetParam()) {
+    // The feature-template search alone (the default, and what ran before): no recovery
+    // with the right heading here. Documents the gap; fails when that search gets better.
+    EXPECT_FALSE(recovered_at >= 0 && angle_error < 12.0);
+    return;
+  }
+  ASSERT_GE(recovered_at, 0);
+  EXPECT_LT(angle_error, 12.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(HeadTracker, RecoveryAfterATurn, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "Appearance" : "FeaturesOnly"; });

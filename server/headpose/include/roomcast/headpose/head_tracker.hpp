@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/headpose/face_texture.hpp"
 #include "roomcast/headpose/facial_model.hpp"
 #include "roomcast/headpose/rigid_fit.hpp"
 
@@ -53,8 +54,10 @@ struct TrackerParams {
   double hint_sigma_m = 0.03;         // how far the fit trusts a hintPosition() head centre
   double recovery_radius_px = 60;     // face search around the last or hinted position
   int min_recovery_features = 5;      // a recovery needs this many features measured ...
-  // ... and this reliability (twelve headings are tried: a wrong one must not pass by chance)
+  // ... and this reliability (every heading is tried: a wrong one must not pass by chance)
   double recovery_min_reliability = 0.5;
+  double recovery_yaw_step_deg = 15;  // appearance recovery: upright heads, headings this apart
+  int recovery_recent_frames = 15;    // ... around the last position while lost this briefly
   double min_face_correlation = 0.5;    // whole-face template match to count
   double max_face_reprojection_px = 6;  // face centres of two views must agree this well
   // Beyond the seed: templates are warped to the predicted view (the feature's tangent-plane
@@ -64,6 +67,22 @@ struct TrackerParams {
   // for a reliable pose in it).
   bool warp_templates = true;
   bool share_templates = true;
+  // Beyond the seed: the head's appearance on an ellipsoid (face_texture.hpp), learnt while
+  // reliable. Recovery renders it at upright heads of every heading around the candidate
+  // centres and keeps the one that correlates best (appearance score: normalized
+  // correlation over the known pixels, the best 2-D shift within appearance_shift_px); a
+  // recovery needs appearance_min_score. While tracking, a pose whose appearance score
+  // falls below appearance_lost_score is not reliable (the features have slid off).
+  // Off by default: it recovers the right heading where the feature search does not (unit
+  // test), but its recovered poses are some 10 degrees off and the tracker keeps that bias
+  // (median angle 4 -> 8 degrees on the manual-acquisition test): see README.
+  bool use_appearance = false;
+  double appearance_shift_px = 8;
+  double appearance_min_score = 0.6;
+  double appearance_lost_score = 0.35;
+  int appearance_min_pixels = 40;  // a view counts with this many known pixels
+  int appearance_min_features = 4;  // a recovery's feature fit then needs this many features
+  FaceTextureParams texture;
 };
 
 enum class HeadPoseStatus { kNoModel, kTracking, kLost, kBadInput };
@@ -83,6 +102,7 @@ struct HeadPoseResult {
   int stereo_features = 0;                  // features measured in >= 2 views
   int observations = 0;                     // feature measurements over all views
   bool recovered = false;                   // tracking resumed this frame through error recovery
+  double appearance = -1;                   // appearance score at the pose (-1: none)
   std::vector<FeaturePixels> projected_px;  // per camera: the fitted model's features
 };
 
@@ -127,6 +147,12 @@ class HeadPoseTracker {
   Fit fit(const Measurement& m, const RigidTransform& predicted) const;
   std::optional<Fit> recover();
   void refreshTemplates(const RigidTransform& pose);
+  // Appearance score of `pose` over the cameras that see the face (-1: no view counts);
+  // `shifted`, when given, gets the pose moved by the best 2-D shifts (triangulated).
+  double appearanceScore(const RigidTransform& pose, double shift_px,
+                         RigidTransform* shifted = nullptr);
+  std::optional<RigidTransform> appearanceSearch(const std::vector<cv::Vec3d>& centres,
+                                                 double& score);
   HeadPoseResult makeResult(const Fit& f, HeadPoseStatus status) const;
   // The template camera `camera` searches feature `feature` with at `pose` (own, warped,
   // or another camera's warped); empty when none.
@@ -145,6 +171,9 @@ class HeadPoseTracker {
   cv::Vec3d angular_velocity_{0, 0, 0};  // rotation vector per frame (room frame)
   std::optional<cv::Vec3d> hint_;
   int recoveries_ = 0;
+  int lost_frames_ = 0;  // frames since the last reliable pose
+  FaceTexture texture_;
+  std::vector<cv::Mat> rays_;  // per camera, CV_32FC3, computed on first use
   std::vector<cv::Mat> gray_;
 };
 
