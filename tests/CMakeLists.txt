@@ -44,7 +44,7 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
   endforeach()
 endforeach()
 
-# Every unit-test program, so a sanitizer build can make just these (tests/asan/build.sh).
+# Every unit-test program, so the sanitizer build can make just these (tests/fuzz/build.sh).
 add_custom_target(roomcast_unit_tests DEPENDS ${ROOMCAST_UNIT_EXES})
 
 # roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
@@ -72,19 +72,6 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
 endforeach()
 
-# The unit tests again under ASan+UBSan: a separate tree (the `asan` preset) made by
-# tests/asan/build.sh, then run by tests/asan/run.sh. Opt-in (-DROOMCAST_ASAN_UNIT_TESTS=ON):
-# the second full build roughly doubles a cold test run on two cores. Not inside a sanitizer
-# build itself.
-option(ROOMCAST_ASAN_UNIT_TESTS "Register asan.build / asan.unit (unit tests under ASan+UBSan)" OFF)
-if(ROOMCAST_ASAN_UNIT_TESTS AND NOT ROOMCAST_SANITIZE AND NOT ROOMCAST_TSAN AND NOT ROOMCAST_FUZZ)
-  add_test(NAME asan.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/build.sh ${CMAKE_BINARY_DIR}/asan-unit)
-  set_tests_properties(asan.build PROPERTIES TIMEOUT 3600 FIXTURES_SETUP roomcast_asan LABELS asan)
-  add_test(NAME asan.unit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/run.sh ${CMAKE_BINARY_DIR}/asan-unit)
-  set_tests_properties(asan.unit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
-    FIXTURES_REQUIRED roomcast_asan LABELS asan)
-endif()
-
 # The multi-host fault lab (tests/lab/run.sh: network namespaces, needs root, else 77) and a
 # short soak (tests/lab/soak.sh, 45 s here; run it for 10 minutes by hand). RUN_SERIAL: the
 # lab checks times (1 s, 5 s) that a parallel build or test would distort.
@@ -95,10 +82,13 @@ add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --du
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 
-# Hostile input: libFuzzer targets under ASan+UBSan. They need clang, so the normal build
-# registers a test that makes a separate clang build (tests/fuzz/build.sh, skipped with 77
-# without clang) and one bounded run per target (ROOMCAST_FUZZ_SECONDS, default 30 s);
-# that clang build itself (ROOMCAST_FUZZ=ON) only adds the targets.
+# Hostile input: libFuzzer targets under ASan+UBSan, and every unit test again under the
+# same sanitizers. They need clang, so the normal build registers a test that makes a
+# separate clang build of the whole tree (tests/fuzz/build.sh: the fuzz targets and the unit
+# tests; skipped with 77 without clang), one bounded run per target (ROOMCAST_FUZZ_SECONDS,
+# default 30 s) and asan.unit (tests/asan/run.sh: the unit tests in that tree, where a leak,
+# overflow, use after free or UB aborts the test that caused it). That clang build itself
+# (ROOMCAST_FUZZ=ON) only adds the targets.
 if(ROOMCAST_FUZZ)
   add_subdirectory(fuzz)
 else()
@@ -111,4 +101,7 @@ else()
     set_tests_properties(fuzz.${target} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
       FIXTURES_REQUIRED roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
   endforeach()
+  add_test(NAME asan.unit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/run.sh ${CMAKE_BINARY_DIR}/fuzz)
+  set_tests_properties(asan.unit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
+    FIXTURES_REQUIRED roomcast_fuzz LABELS "asan;fuzz")
 endif()

@@ -52,6 +52,12 @@ void FramedConnection::doRead() {
                              : ec.message());
           return;
         }
+        if (self->closing_) {
+          // Draining until the peer closes (or the linger ends): nothing is delivered.
+          std::lock_guard lock(self->mutex_);
+          self->stats_.bytes_in += n;
+        }
+        if (self->closing_) return self->doRead();
         bool first = false;
         {
           std::lock_guard lock(self->mutex_);
@@ -70,7 +76,7 @@ void FramedConnection::doRead() {
           self->sendErrorAndClose(roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
                                   "frame longer than " + std::to_string(self->options_.max_message_bytes) +
                                       " bytes");
-          return;
+          return self->doRead();  // drains
         }
         roomcast::v1::Envelope env;
         for (;;) {
@@ -78,7 +84,7 @@ void FramedConnection::doRead() {
           if (st == FrameDecoder::Status::NeedMore) break;
           if (st == FrameDecoder::Status::Error) {
             self->sendErrorAndClose(roomcast::v1::Error::ERROR_MALFORMED, "unparsable envelope");
-            return;
+            return self->doRead();  // drains
           }
           {
             std::lock_guard lock(self->mutex_);
@@ -86,13 +92,14 @@ void FramedConnection::doRead() {
           }
           if (self->on_message_) self->on_message_(env);
           if (!self->isOpen()) return;
+          if (self->closing_) break;
         }
         self->doRead();
       });
 }
 
 bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppable) {
-  if (!isOpen()) return false;
+  if (!isOpen() || closing_) return false;  // closing: the send side is (about to be) shut
   Entry entry{std::string(), droppable};
   if (!appendFrame(envelope, entry.bytes, options_.max_message_bytes)) return false;
   bool start_write = false;
@@ -132,8 +139,9 @@ void FramedConnection::doWrite() {
     std::lock_guard lock(mutex_);
     if (queue_.empty() || !isOpen()) {
       writing_ = false;
-      if (closing_after_flush_) {
-        asio::post(stream_.get_executor(), [self = shared_from_this()] { self->closeNow("closed after error"); });
+      if (closing_after_flush_ && isOpen()) {
+        closing_after_flush_ = false;
+        asio::post(stream_.get_executor(), [self = shared_from_this()] { self->shutdownSend(); });
       }
       return;
     }
@@ -167,24 +175,44 @@ void FramedConnection::sendErrorAndClose(roomcast::v1::Error::Code code, const s
   env.mutable_error()->set_code(code);
   env.mutable_error()->set_message(message);
   spdlog::warn("Closing connection from {}: {}", peer_, message);
-  // Stop reading at once; flush the error, then close (bounded by the write completing).
-  closing_after_flush_ = true;
-  const std::string reason = message;
-  if (!send(env)) {
-    closeNow(reason);
-    return;
-  }
-  // Do not wait forever for a peer that does not read.
-  idle_timer_.expires_after(std::chrono::seconds(1));
-  idle_timer_.async_wait([self = shared_from_this(), reason](const error_code& ec) {
-    if (ec == asio::error::operation_aborted) return;
-    self->closeNow(reason);
-  });
-  close_reason_pending_ = reason;
+  send(env);
+  closeGracefully(message);
 }
 
 void FramedConnection::close(const std::string& reason) {
-  asio::post(stream_.get_executor(), [self = shared_from_this(), reason] { self->closeNow(reason); });
+  closing_ = true;
+  asio::post(stream_.get_executor(),
+             [self = shared_from_this(), reason] { self->closeGracefully(reason); });
+}
+
+void FramedConnection::closeGracefully(const std::string& reason) {
+  if (!isOpen() || close_started_) return;
+  close_started_ = true;
+  closing_ = true;
+  close_reason_pending_ = reason;
+  // The bound of the whole close: a peer that neither reads (the flush) nor closes (the
+  // drain) is cut at the end of it.
+  idle_timer_.expires_after(options_.linger);
+  idle_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
+    if (ec == asio::error::operation_aborted) return;
+    self->closeNow(self->close_reason_pending_);
+  });
+  bool flushed = false;
+  {
+    std::lock_guard lock(mutex_);
+    flushed = !writing_ && queue_.empty();
+    if (!flushed) closing_after_flush_ = true;  // doWrite() calls shutdownSend() at the end
+  }
+  if (flushed) shutdownSend();
+}
+
+void FramedConnection::shutdownSend() {
+  if (!isOpen()) return;
+  // TCP's FIN after the queued bytes (for TLS: after its records; no close_notify). The read
+  // in flight goes on, discarding, until the peer's FIN or the linger timer.
+  error_code ec;
+  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ec);
+  if (ec) closeNow(close_reason_pending_);
 }
 
 void FramedConnection::closeNow(const std::string& reason) {

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (tests/fuzz/fuzz_*.cpp) in their own clang build, BUILD_DIR
-# (default build/fuzz): the whole tree under -fsanitize=address,undefined, so a bug below the
-# target (framing, protobuf handling, the editor core) is caught where it happens. Exits 77
-# (CTest: skipped) without clang++ or libFuzzer (Debian: clang, libclang-rt-14-dev).
+# The sanitizer build: the libFuzzer targets (tests/fuzz/fuzz_*.cpp) and every unit-test
+# program (target roomcast_unit_tests, run by tests/asan/run.sh) in their own clang build,
+# BUILD_DIR (default build/fuzz): the whole tree under -fsanitize=address,undefined, so a bug
+# below a target (framing, protobuf handling, the editor core) is caught where it happens.
+# ROOMCAST_FUZZ_UNIT=0 makes the fuzz targets only. Exits 77 (CTest: skipped) without clang++
+# or libFuzzer (Debian: clang, libclang-rt-14-dev).
 set -uo pipefail
 SRC="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BUILD="${1:-$SRC/build/fuzz}"
@@ -26,6 +28,10 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
     -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" >"$BUILD/configure.log" 2>&1 \
     || { tail -n 30 "$BUILD/configure.log"; echo "FAIL: configuring the fuzz build"; exit 1; }
 fi
-nice cmake --build "$BUILD" -j "${ROOMCAST_JOBS:-2}" --target fuzz_frame_decoder fuzz_room_config fuzz_editor_core \
-  || { echo "FAIL: building the fuzz targets"; exit 1; }
-echo "fuzz targets built in $BUILD/bin"
+TARGETS=(fuzz_frame_decoder fuzz_room_config fuzz_editor_core)
+[ "${ROOMCAST_FUZZ_UNIT:-1}" = 0 ] || TARGETS+=(roomcast_unit_tests)
+start=$(date +%s)
+# The log to a file: a whole tree's compile lines would bury a failure in CTest's output.
+nice cmake --build "$BUILD" -j "${ROOMCAST_JOBS:-2}" --target "${TARGETS[@]}" >"$BUILD/build.log" 2>&1 \
+  || { grep -E -B2 -A12 "error:|FAILED:" "$BUILD/build.log" | head -n 60; echo "FAIL: building ${TARGETS[*]} under ASan+UBSan"; exit 1; }
+echo "built ${TARGETS[*]} under ASan+UBSan in $BUILD/bin ($(( $(date +%s) - start )) s)"

@@ -211,7 +211,10 @@ BlockMatch FastBlockMatcher::searchImpl(const cv::Mat& tmpl, const cv::Mat& imag
   auto consider = [&](int dx, int dy) __attribute__((always_inline)) {
     const int i = dx - w.min_dx;
     const int j = dy - w.min_dy;
-    const std::uint8_t* cand = base + static_cast<std::ptrdiff_t>(dy) * step + dx;
+    // Signed throughout: dy * step with an unsigned step wraps for dy < 0 (UBSan: pointer
+    // overflow), even though the address it lands on is the right one.
+    const std::uint8_t* cand =
+        base + static_cast<std::ptrdiff_t>(dy) * static_cast<std::ptrdiff_t>(step) + dx;
     const cv::Point v{dx, dy};
     if (!best.valid) {
       const std::int64_t ssd = ssdUpTo(cand, INT64_MAX);

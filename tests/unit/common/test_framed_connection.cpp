@@ -1,3 +1,4 @@
+#include <atomic>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -17,7 +18,11 @@ struct Loopback {
   std::vector<std::shared_ptr<FramedConnection>> server_side;
   std::vector<v1::Envelope> received;
   std::vector<std::string> closed;
-  FramedConnection::Options options;
+  FramedConnection::Options options = [] {
+    FramedConnection::Options o;
+    o.linger = std::chrono::milliseconds(100);  // raw test peers seldom close by themselves
+    return o;
+  }();
 
   void acceptOne() {
     acceptor.async_accept([this](boost::system::error_code ec, asio::ip::tcp::socket s) {
@@ -89,6 +94,99 @@ TEST(FramedConnection, OversizedFrameClosesOnlyThatConnection) {
   v1::Envelope e;
   ASSERT_EQ(dec.next(e), roomcast::FrameDecoder::Status::Message);
   EXPECT_EQ(e.error().code(), v1::Error::ERROR_FRAME_TOO_LARGE);
+}
+
+TEST(FramedConnection, ClosingWaitsForThePeersFinNotTheWholeLinger) {
+  Loopback lb;
+  lb.options.linger = std::chrono::seconds(30);
+  lb.acceptOne();
+  auto bad = lb.connectRaw();
+  const char junk[] = {0, 0, 0, 8, 0x1a, 0x64, 'g', 'a', 'r', 'b', 'a', 'g'};
+  asio::write(bad, asio::buffer(junk, sizeof junk));
+  lb.runFor(std::chrono::milliseconds(50));
+  EXPECT_TRUE(lb.closed.empty());  // lingering: the peer has not closed yet
+  // The peer reads the Error, then the end of the stream (the editor's FIN), and closes.
+  std::string got;
+  std::array<char, 256> buf{};
+  boost::system::error_code ec;
+  while (!ec) {
+    const std::size_t n = bad.read_some(asio::buffer(buf), ec);
+    got.append(buf.data(), n);
+  }
+  EXPECT_EQ(ec, asio::error::eof);
+  roomcast::FrameDecoder dec;
+  dec.feed(got);
+  v1::Envelope e;
+  ASSERT_EQ(dec.next(e), roomcast::FrameDecoder::Status::Message);
+  EXPECT_EQ(e.error().code(), v1::Error::ERROR_MALFORMED);
+  bad.close();
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_EQ(lb.closed[0], "unparsable envelope");
+}
+
+TEST(FramedConnection, AFloodingPeerGetsTheErrorBeforeTheEnd) {
+  // The peer never stops writing. Closing a socket with unread input makes the kernel reset
+  // the connection and throw away unsent output, so an Error queued just before close() was
+  // often lost. Now the Error goes out, then the FIN; the input is drained meanwhile.
+  for (int run = 0; run < 10; ++run) {
+    asio::io_context io;
+    asio::ip::tcp::acceptor acceptor{io, {asio::ip::make_address("127.0.0.1"), 0}};
+    std::shared_ptr<FramedConnection> conn;
+    int delivered = 0;
+    std::string closed;
+    acceptor.async_accept([&](boost::system::error_code ec, asio::ip::tcp::socket s) {
+      ASSERT_FALSE(ec);
+      FramedConnection::Options o;
+      o.linger = std::chrono::milliseconds(300);
+      conn = std::make_shared<FramedConnection>(std::move(s), o);
+      conn->start(
+          [&](const v1::Envelope&) {
+            if (++delivered != 200) return;
+            v1::Envelope err;
+            err.mutable_error()->set_code(v1::Error::ERROR_RATE_LIMIT);
+            err.mutable_error()->set_message("flood");
+            conn->send(err);
+            conn->close("flood");
+          },
+          [&](const std::string& why) { closed = why; });
+    });
+    asio::io_context client_io;
+    asio::ip::tcp::socket peer(client_io);
+    peer.connect(acceptor.local_endpoint());
+    std::string frames;
+    for (int i = 0; i < 64; ++i) frames += roomcast::encodeFrame(ping(i));
+    std::thread writer([&] {
+      boost::system::error_code ec;
+      while (!ec) asio::write(peer, asio::buffer(frames), ec);
+    });
+    std::string got;
+    boost::system::error_code rec;
+    std::thread reader([&] {
+      std::array<char, 4096> buf{};
+      while (!rec) {
+        const std::size_t n = peer.read_some(asio::buffer(buf), rec);
+        got.append(buf.data(), n);
+      }
+    });
+    for (int i = 0; i < 200 && closed.empty(); ++i) {
+      io.restart();
+      io.run_for(std::chrono::milliseconds(10));
+    }
+    reader.join();
+    boost::system::error_code ignored;
+    peer.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);  // ends a blocked write
+    writer.join();
+    EXPECT_EQ(closed, "flood") << "run " << run;
+    EXPECT_LT(delivered, 200 + 64) << "run " << run;  // at most the rest of one read
+    roomcast::FrameDecoder dec;
+    dec.feed(got);
+    v1::Envelope e;
+    ASSERT_EQ(dec.next(e), roomcast::FrameDecoder::Status::Message)
+        << "run " << run << ": " << got.size() << " bytes before " << rec.message();
+    EXPECT_EQ(e.error().code(), v1::Error::ERROR_RATE_LIMIT);
+    EXPECT_EQ(rec, asio::error::eof) << "run " << run;  // a FIN, not a reset
+  }
 }
 
 TEST(FramedConnection, GarbageClosesConnection) {

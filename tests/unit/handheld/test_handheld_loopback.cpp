@@ -160,10 +160,15 @@ class MuteEditor {
   std::thread thread_;
 };
 
+// What runAgainst() saw of the link (which dies with its io_context inside).
+struct LinkOutcome {
+  std::string failed;
+  std::uint64_t connections = 0;
+};
+
 // Runs a link against `editor` until the editor saw `attempts` connections or 3 s passed;
 // the link must not have stopped by itself.
-std::shared_ptr<hh::EditorLink> runAgainst(MuteEditor& editor, hh::EditorLinkParams p,
-                                           int attempts) {
+LinkOutcome runAgainst(MuteEditor& editor, hh::EditorLinkParams p, int attempts) {
   asio::io_context io;
   auto work = asio::make_work_guard(io);
   p.port = editor.port();
@@ -184,7 +189,7 @@ std::shared_ptr<hh::EditorLink> runAgainst(MuteEditor& editor, hh::EditorLinkPar
   work.reset();
   io_thread.join();
   EXPECT_FALSE(stopped_by_itself) << link->failed();
-  return link;
+  return {link->failed(), link->connections()};
 }
 
 }  // namespace
@@ -270,9 +275,9 @@ TEST(EditorLink, RetriesATlsHandshakeThatTheEditorHangsUp) {
   hh::EditorLinkParams p;
   p.tls.enabled = true;
   p.tls.fingerprint = std::string(64, 'a');
-  auto link = runAgainst(editor, p, 4);
+  const auto link = runAgainst(editor, p, 4);
   EXPECT_GE(editor.accepted(), 4);
-  EXPECT_EQ(link->failed(), "");
+  EXPECT_EQ(link.failed, "");
 }
 
 TEST(EditorLink, DropsAnEditorThatAcceptsAndSaysNothing) {
@@ -288,13 +293,13 @@ TEST(EditorLink, DropsAnEditorThatAcceptsAndSaysNothing) {
     } else {
       p.token = std::string(32, 'k');
     }
-    auto link = runAgainst(editor, p, 3);
+    const auto link = runAgainst(editor, p, 3);
     EXPECT_GE(editor.accepted(), 3) << (tls ? "TLS" : "authentication");
     // Without TLS each attempt reached onConnected (then waited for the challenge).
     if (tls) {
-      EXPECT_EQ(link->connections(), 0u);
+      EXPECT_EQ(link.connections, 0u);
     } else {
-      EXPECT_GE(link->connections(), 3u);
+      EXPECT_GE(link.connections, 3u);
     }
   }
 }

@@ -11,9 +11,16 @@
 // both. A plain connection whose peer starts with a TLS record is closed with a reason that
 // says so (a TLS client against a plain editor), instead of a "frame too large".
 //
+// Closing (close(), or a malformed frame) is graceful, so the peer gets the last word (an
+// Error saying why) instead of a reset: no message is delivered any more, what is queued is
+// flushed, then the send side is shut (FIN) and whatever the peer still sends is read and
+// discarded until it closes too, for at most Options::linger. Closing a socket that has
+// unread input makes the kernel send a reset and drop unsent output, which lost the Error
+// a flooding peer was sent.
+//
 // Lifecycle: construct with a connected socket or stream (make_shared), start() once, close() any
 // number of times (also from the handlers). Handlers run on the socket's executor. send()
-// may be called from any thread. The close handler runs exactly once.
+// may be called from any thread. The close handler runs exactly once, when the socket closes.
 
 #include <atomic>
 #include <chrono>
@@ -38,6 +45,7 @@ public:
     std::size_t max_message_bytes = kDefaultMaxFrameBytes;
     std::size_t max_queue_bytes = 16u * 1024u * 1024u;
     std::chrono::milliseconds idle_timeout{0};  // 0 = none; reset by every byte received
+    std::chrono::milliseconds linger{1000};     // close(): flush and drain for at most this
   };
   struct Stats {
     std::uint64_t bytes_in = 0, bytes_out = 0, messages_in = 0, messages_out = 0;
@@ -74,6 +82,8 @@ private:
   void doWrite();
   void armIdleTimer();
   void closeNow(const std::string& reason);
+  void closeGracefully(const std::string& reason);  // see the header comment
+  void shutdownSend();                               // the queue is flushed: FIN, then drain
   void sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message);
 
   MaybeTlsStream stream_;
@@ -85,7 +95,11 @@ private:
   MessageHandler on_message_;
   CloseHandler on_close_;
   std::atomic<bool> open_{true};
-  bool closing_after_flush_ = false;
+  // Set by close() at once (any thread): nothing more is delivered or queued, also not the
+  // rest of the read being delivered when a message handler calls close().
+  std::atomic<bool> closing_{false};
+  bool close_started_ = false;        // executor only: closeGracefully() ran
+  bool closing_after_flush_ = false;  // guarded by mutex_: shutdownSend() once the queue is empty
   std::string close_reason_pending_;
 
   mutable std::mutex mutex_;  // guards queue_, queued_bytes_, writing_, stats_
