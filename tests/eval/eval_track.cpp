@@ -384,6 +384,12 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
     *it->second = v;
     return true;
   }
+  const std::map<std::string, bool*> bools = {
+      {"template_use_enrolled", &p.template_use_enrolled}};
+  if (auto it = bools.find(name); it != bools.end()) {
+    *it->second = v != 0;
+    return true;
+  }
   if (name == "seed") {
     p.seed = static_cast<std::uint64_t>(v);
     return true;

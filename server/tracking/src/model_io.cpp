@@ -26,6 +26,11 @@ std::string modelsToYaml(const std::vector<TargetModel>& models) {
     cv::Mat hist(1, static_cast<int>(m.histogram.size()), CV_32F,
                  const_cast<float*>(m.histogram.data()));
     fs << "histogram" << hist;
+    if (!m.grey_template.empty()) {
+      cv::Mat t(1, static_cast<int>(m.grey_template.size()), CV_32F,
+                const_cast<float*>(m.grey_template.data()));
+      fs << "grey_template" << t;
+    }
     fs << "}";
   }
   fs << "]";
@@ -78,6 +83,19 @@ std::vector<TargetModel> modelsFromYaml(const std::string& text, const std::stri
     hist.convertTo(hist, CV_32F);
     hist = hist.reshape(1, 1);
     m.histogram.assign(hist.ptr<float>(0), hist.ptr<float>(0) + hist.cols);
+    if (!node["grey_template"].empty()) {  // optional: files from before it existed lack it
+      cv::Mat t;
+      try {
+        node["grey_template"] >> t;
+      } catch (const cv::Exception& e) {
+        fail(where + ".grey_template", e.err);
+      }
+      if (!t.empty()) {
+        t.convertTo(t, CV_32F);
+        t = t.reshape(1, 1);
+        m.grey_template.assign(t.ptr<float>(0), t.ptr<float>(0) + t.cols);
+      }
+    }
     if (std::string err = checkModel(m, m.layout); !err.empty()) fail(where, err);
     out.push_back(std::move(m));
   }

@@ -674,43 +674,8 @@ class ParticleFilter final : public Tracker {
   // large boxes), zero-mean and unit-norm. False for a flat patch. Measured (roomcast-eval
   // track, template_weight 1): 12 cells over 8 gave OTB Crossing 0.78 over 0.73 (mean of five
   // tracker seeds), Girl equal; a box of 1.25 or 0.8 times the ellipse's was worse on both.
-  static constexpr int kCells = 12;
-  static constexpr int kTemplateSize = kCells * kCells;
   static int tsize() { return kTemplateSize; }
-  bool patchAt(const Ellipse& e, float* out) const {
-    if (gray_.empty() || !wellFormed(e, 0.5)) return false;
-    int xs[2 * kCells], ys[2 * kCells];
-    const double hx = e.hx, hy = e.hy;
-    const double cw = hx / kCells, ch = hy / kCells;  // half a cell
-    for (int j = 0; j < 2 * kCells; ++j) {
-      xs[j] =
-          std::clamp(static_cast<int>(std::lround(e.x - hx + (j + 0.5) * cw)), 0, gray_.cols - 1);
-      ys[j] =
-          std::clamp(static_cast<int>(std::lround(e.y - hy + (j + 0.5) * ch)), 0, gray_.rows - 1);
-    }
-    float sum = 0.f;
-    for (int r = 0; r < kCells; ++r) {
-      const std::uint8_t* a = gray_.ptr<std::uint8_t>(ys[2 * r]);
-      const std::uint8_t* b = gray_.ptr<std::uint8_t>(ys[2 * r + 1]);
-      for (int c = 0; c < kCells; ++c) {
-        const int x0 = xs[2 * c], x1 = xs[2 * c + 1];
-        const float v = static_cast<float>(a[x0] + a[x1] + b[x0] + b[x1]);
-        out[r * kCells + c] = v;
-        sum += v;
-      }
-    }
-    const float mean = sum / kTemplateSize;
-    float ss = 0.f;
-    for (int i = 0; i < kTemplateSize; ++i) {
-      out[i] -= mean;
-      ss += out[i] * out[i];
-    }
-    // Flat: a standard deviation below one grey level (4 in units of four reads).
-    if (ss < 16.f * kTemplateSize) return false;
-    const float inv = 1.f / std::sqrt(ss);
-    for (int i = 0; i < kTemplateSize; ++i) out[i] *= inv;
-    return true;
-  }
+  bool patchAt(const Ellipse& e, float* out) const { return greyTemplate(gray_, e, out); }
 
   // NCC of the patch at `e` with `t`, [-1, 1]; 0 for a flat patch.
   double templateNcc(const Ellipse& e, const std::vector<float>& t) {
@@ -733,8 +698,7 @@ class ParticleFilter final : public Tracker {
   void updateTemplate(TrackResult& result) {
     if (!useTemplate() || result.best_model < 0) return;
     const int m = result.best_model;
-    templates_.resize(models_.size());
-    patch_.resize(tsize());
+    seedTemplates();
     std::vector<float>& t = templates_[m];
     const bool from_init = take_template_from_init_ && !init_positions_.empty();
     take_template_from_init_ = false;
@@ -767,6 +731,18 @@ class ParticleFilter final : public Tracker {
     if (ss <= 0.f) return;
     const float inv = 1.f / std::sqrt(ss);
     for (int i = 0; i < n; ++i) t[i] *= inv;
+  }
+
+  // templates_ has one entry per model; an empty one starts from the model's enrolled
+  // template (template_use_enrolled), else stays empty until taken at run time.
+  void seedTemplates() {
+    patch_.resize(tsize());
+    if (templates_.size() == models_.size()) return;
+    templates_.assign(models_.size(), {});
+    if (!params_.template_use_enrolled) return;
+    for (std::size_t m = 0; m < models_.size(); ++m)
+      if (static_cast<int>(models_[m].grey_template.size()) == tsize())
+        templates_[m] = models_[m].grey_template;
   }
 
   // rho of every model at one ellipse (0 when too little of it is in the image).
@@ -836,6 +812,7 @@ class ParticleFilter final : public Tracker {
     // The template cue only while tracking: searching, the template may be stale.
     // Each view's score gains lambda (ncc - 1) with that view's template; a view without one
     // yet is judged on colour alone (so a turned head is not held to the front template).
+    if (useTemplate()) seedTemplates();
     bool any_template = false;
     for (const auto& t : templates_) any_template = any_template || !t.empty();
     const double lambda =

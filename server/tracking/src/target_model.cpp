@@ -1,8 +1,12 @@
 #include "roomcast/tracking/target_model.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <set>
+
+#include <opencv2/imgproc.hpp>
 
 namespace roomcast::tracking {
 
@@ -15,6 +19,46 @@ bool makeTargetModel(const std::string& view, const cv::Mat& bgr, const Ellipse&
   out.histogram = std::move(hist);
   out.hx_px = ellipse.hx;
   out.hy_px = ellipse.hy;
+  out.grey_template.clear();
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  std::vector<float> t(kTemplateSize);
+  if (greyTemplate(grey, ellipse, t.data())) out.grey_template = std::move(t);
+  return true;
+}
+
+bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out) {
+  if (grey.empty() || grey.type() != CV_8UC1 || !wellFormed(e, 0.5)) return false;
+  constexpr int kCells = kTemplateCells;
+  int xs[2 * kCells], ys[2 * kCells];
+  const double cw = e.hx / kCells, ch = e.hy / kCells;  // half a cell
+  for (int j = 0; j < 2 * kCells; ++j) {
+    xs[j] = std::clamp(static_cast<int>(std::lround(e.x - e.hx + (j + 0.5) * cw)), 0,
+                       grey.cols - 1);
+    ys[j] = std::clamp(static_cast<int>(std::lround(e.y - e.hy + (j + 0.5) * ch)), 0,
+                       grey.rows - 1);
+  }
+  float sum = 0.f;
+  for (int r = 0; r < kCells; ++r) {
+    const std::uint8_t* a = grey.ptr<std::uint8_t>(ys[2 * r]);
+    const std::uint8_t* b = grey.ptr<std::uint8_t>(ys[2 * r + 1]);
+    for (int c = 0; c < kCells; ++c) {
+      const int x0 = xs[2 * c], x1 = xs[2 * c + 1];
+      const float v = static_cast<float>(a[x0] + a[x1] + b[x0] + b[x1]);
+      out[r * kCells + c] = v;
+      sum += v;
+    }
+  }
+  const float mean = sum / kTemplateSize;
+  float ss = 0.f;
+  for (int i = 0; i < kTemplateSize; ++i) {
+    out[i] -= mean;
+    ss += out[i] * out[i];
+  }
+  // Flat: a standard deviation below one grey level (4 in units of four reads).
+  if (ss < 16.f * kTemplateSize) return false;
+  const float inv = 1.f / std::sqrt(ss);
+  for (int i = 0; i < kTemplateSize; ++i) out[i] *= inv;
   return true;
 }
 
@@ -33,6 +77,23 @@ TargetModel averageModels(const std::vector<TargetModel>& models) {
   const double sum = std::accumulate(out.histogram.begin(), out.histogram.end(), 0.0);
   if (sum > 0)
     for (float& v : out.histogram) v = static_cast<float>(v / sum);
+  // The templates that exist, summed, zero-mean and unit-norm again.
+  std::vector<float> t(kTemplateSize, 0.f);
+  bool any = false;
+  for (const auto& m : models) {
+    if (static_cast<int>(m.grey_template.size()) != kTemplateSize) continue;
+    for (int i = 0; i < kTemplateSize; ++i) t[i] += m.grey_template[i];
+    any = true;
+  }
+  if (any) {
+    const float mean = std::accumulate(t.begin(), t.end(), 0.f) / kTemplateSize;
+    float ss = 0.f;
+    for (float& v : t) ss += (v -= mean) * v;
+    if (ss > 1e-12f) {
+      for (float& v : t) v /= std::sqrt(ss);
+      out.grey_template = std::move(t);
+    }
+  }
   return out;
 }
 
@@ -55,6 +116,13 @@ std::string checkModel(const TargetModel& model, const HistogramLayout& layout) 
   if (!std::isfinite(model.hx_px) || !std::isfinite(model.hy_px) || model.hx_px < 0 ||
       model.hy_px < 0)
     return name + " has invalid half axes";
+  if (!model.grey_template.empty()) {
+    if (static_cast<int>(model.grey_template.size()) != kTemplateSize)
+      return name + " has " + std::to_string(model.grey_template.size()) +
+             " grey template values, expected " + std::to_string(kTemplateSize);
+    for (float v : model.grey_template)
+      if (!std::isfinite(v)) return name + " has a non-finite grey template value";
+  }
   return "";
 }
 

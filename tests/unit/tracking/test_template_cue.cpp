@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "blob_scene.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -81,6 +82,91 @@ TEST(TemplateCue, HoldsTheTargetWhoseColoursChangedAgainstALookAlikeOfTheModelsC
     EXPECT_LT(framesOnTarget(0.0, seed), 20);
     // With the template: the layout keeps it on the target (a frame may wander by 6 px).
     EXPECT_GE(framesOnTarget(1.0, seed), 36);
+  }
+}
+
+TEST(TemplateCue, EnrolmentStoresTheBoxsGreyTemplateAndTheModelFileKeepsIt) {
+  const TargetModel m = model();
+  ASSERT_EQ(m.grey_template.size(), static_cast<std::size_t>(kTemplateSize));
+  double sum = 0, ss = 0;
+  for (float v : m.grey_template) {
+    sum += v;
+    ss += v * v;
+  }
+  EXPECT_NEAR(sum, 0.0, 1e-3);
+  EXPECT_NEAR(ss, 1.0, 1e-3);
+
+  const std::vector<TargetModel> back = modelsFromYaml(modelsToYaml({m}), "mem.yml");
+  ASSERT_EQ(back.size(), 1u);
+  ASSERT_EQ(back[0].grey_template.size(), m.grey_template.size());
+  for (std::size_t i = 0; i < m.grey_template.size(); ++i)
+    EXPECT_NEAR(back[0].grey_template[i], m.grey_template[i], 1e-6);
+
+  // A file from before the template existed still loads, without one.
+  TargetModel old = m;
+  old.grey_template.clear();
+  EXPECT_TRUE(modelsFromYaml(modelsToYaml({old}), "old.yml")[0].grey_template.empty());
+  // Averaging keeps a zero-mean, unit-norm template; a wrong size is a clear error.
+  const TargetModel avg = averageModels({m, old, m});
+  ASSERT_EQ(avg.grey_template.size(), m.grey_template.size());
+  EXPECT_NEAR(avg.grey_template[7], m.grey_template[7], 1e-5);
+  TargetModel bad = m;
+  bad.grey_template.resize(10);
+  EXPECT_NE(checkModel(bad, m.layout).find("grey template"), std::string::npos);
+  // A flat box has no template.
+  TargetModel flat;
+  ASSERT_TRUE(makeTargetModel("front", cv::Mat(kSize, CV_8UC3, cv::Scalar(90, 90, 90)), kTarget,
+                              {}, flat));
+  EXPECT_TRUE(flat.grey_template.empty());
+}
+
+// Found by search (no initAround) while the target is in shadow from the first frame: colour
+// alone settles on a look-alike (the model's colours, bright over dark on the target, dark
+// beside bright on the look-alike), and a template taken there at run time holds it; the
+// enrolled template knows the target's grey layout and brings the filter back to it.
+cv::Mat splitFrame(cv::RNG& rng, bool shadow) {
+  cv::Mat img = blob::background(kSize, 7);
+  const cv::Scalar light(150, 170, 210), dark(50, 40, 40);
+  auto draw = [&](const Ellipse& e, bool top_bottom, double gain) {
+    const cv::Point c(cvRound(e.x), cvRound(e.y));
+    const cv::Size axes(cvRound(e.hx), cvRound(e.hy));
+    cv::ellipse(img, c, axes, 0, 0, 360, light * gain, cv::FILLED);
+    cv::ellipse(img, c, axes, 0, top_bottom ? 0 : -90, top_bottom ? 180 : 90, dark * gain,
+                cv::FILLED);
+  };
+  draw(kTarget, true, shadow ? 0.8 : 1.0);
+  if (shadow) draw(kLookAlike, false, 1.0);
+  blob::addNoise(img, rng);
+  return img;
+}
+
+static int framesOnTargetFoundBySearch(bool use_enrolled, std::uint64_t seed) {
+  cv::RNG enrol_rng(99);
+  TargetModel m;
+  EXPECT_TRUE(makeTargetModel("front", splitFrame(enrol_rng, false), kTarget, {}, m));
+  Tracker::Params p;
+  p.template_weight = 1.0;
+  p.template_use_enrolled = use_enrolled;
+  p.seed = seed;
+  auto t = Tracker::create(p, {m});
+  cv::RNG rng(5);
+  int on = 0;
+  for (int i = 0; i < 80; ++i) {
+    const TrackResult r = t->update(splitFrame(rng, true));
+    if (i >= 40 && std::hypot(r.estimate.x - kTarget.x, r.estimate.y - kTarget.y) < 6.0) ++on;
+  }
+  return on;
+}
+
+TEST(TemplateCue, EnrolledTemplateFindsTheTargetThatColourAloneMissed) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE(seed);
+    const int runtime = framesOnTargetFoundBySearch(false, seed);
+    const int enrolled = framesOnTargetFoundBySearch(true, seed);
+    std::printf("seed %d: on target %d (run-time template) / %d (enrolled) of 40\n",
+                static_cast<int>(seed), runtime, enrolled);
+    EXPECT_LT(runtime, 20);
+    EXPECT_GE(enrolled, 30);
   }
 }
 

@@ -12,7 +12,9 @@
 //   version: 1
 //   models:
 //      - { view: front, color_space: bgr, bins: [ 8, 8, 8 ], hx_px: 22., hy_px: 28.,
-//          histogram: !!opencv-matrix { rows: 1, cols: 512, dt: f, data: [ ... ] } }
+//          histogram: !!opencv-matrix { rows: 1, cols: 512, dt: f, data: [ ... ] },
+//          grey_template: !!opencv-matrix { rows: 1, cols: 144, dt: f, data: [ ... ] } }
+//   grey_template (the enrolled box's grey template, see target_model.hpp) is optional.
 
 #include <stdexcept>
 #include <string>

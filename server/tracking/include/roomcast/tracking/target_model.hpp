@@ -18,9 +18,25 @@ struct TargetModel {
   HistogramLayout layout;
   std::vector<float> histogram;  // layout.size() values, sum 1
   double hx_px = 0, hy_px = 0;   // ellipse the model was enrolled from; 0 = unknown
+  // Grey template of the enrolled box (greyTemplate()): kTemplateCells^2 values, zero mean,
+  // unit norm; empty = none (an older model file, or a flat patch). The tracker's template
+  // cue uses it for this view instead of one taken at run time.
+  std::vector<float> grey_template;
 };
 
-// The histogram of `ellipse` in `bgr` as a model of `view`. Returns false (and leaves
+// The template cue's grid: the box 2 hx x 2 hy around an ellipse on kTemplateCells^2 cells.
+inline constexpr int kTemplateCells = 12;
+inline constexpr int kTemplateSize = kTemplateCells * kTemplateCells;
+
+// The grey patch of the box 2 hx x 2 hy around `e` in the 8-bit grey image `grey`, each cell
+// the sum of four reads (at 1/4 and 3/4 of the cell: a little low-pass against aliasing on
+// large boxes), zero-mean and unit-norm, into out[kTemplateSize]. Reads outside the image
+// are clamped to its border. False (out undefined) for a malformed ellipse, an empty image
+// or a flat patch (standard deviation below one grey level).
+bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out);
+
+// The histogram of `ellipse` in `bgr` as a model of `view`, with its grey template (empty
+// when the patch is flat). Returns false (and leaves
 // `out` alone) when the ellipse is malformed, outside the frame or the frame is not BGR.
 bool makeTargetModel(const std::string& view, const cv::Mat& bgr, const Ellipse& ellipse,
                      const HistogramLayout& layout, TargetModel& out);

@@ -142,6 +142,10 @@ class Tracker {
     double template_weight = 0.0;
     double template_adapt_alpha = 0.02;
     double template_adapt_min_ncc = 0.3;
+    // A model that carries an enrolled grey template (TargetModel::grey_template, written by
+    // makeTargetModel(), so by roomcast-enroll and the eval) starts with it instead of taking
+    // one at run time; views without one still take theirs at run time. false: ignore them.
+    bool template_use_enrolled = true;
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled
