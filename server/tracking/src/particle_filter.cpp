@@ -717,20 +717,8 @@ class ParticleFilter final : public Tracker {
     const double a = params_.template_adapt_alpha;
     if (a <= 0 || status_ != TrackStatus::Tracking || ncc <= params_.template_adapt_min_ncc) return;
     // patch_ holds p(E[S]), unit norm: blend and normalise again.
-    const int n = tsize();
-    float ss = 0.f, mean = 0.f;
-    for (int i = 0; i < n; ++i) {
-      t[i] = static_cast<float>((1.0 - a) * t[i] + a * patch_[i]);
-      mean += t[i];
-    }
-    mean /= n;
-    for (int i = 0; i < n; ++i) {
-      t[i] -= mean;
-      ss += t[i] * t[i];
-    }
-    if (ss <= 0.f) return;
-    const float inv = 1.f / std::sqrt(ss);
-    for (int i = 0; i < n; ++i) t[i] *= inv;
+    for (int i = 0; i < tsize(); ++i) t[i] = static_cast<float>((1.0 - a) * t[i] + a * patch_[i]);
+    normalizeTemplate(t.data(), tsize(), 0.f);
   }
 
   // templates_ has one entry per model; an empty one starts from the model's enrolled

@@ -38,7 +38,6 @@ bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out) {
     ys[j] = std::clamp(static_cast<int>(std::lround(e.y - e.hy + (j + 0.5) * ch)), 0,
                        grey.rows - 1);
   }
-  float sum = 0.f;
   for (int r = 0; r < kCells; ++r) {
     const std::uint8_t* a = grey.ptr<std::uint8_t>(ys[2 * r]);
     const std::uint8_t* b = grey.ptr<std::uint8_t>(ys[2 * r + 1]);
@@ -46,19 +45,24 @@ bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out) {
       const int x0 = xs[2 * c], x1 = xs[2 * c + 1];
       const float v = static_cast<float>(a[x0] + a[x1] + b[x0] + b[x1]);
       out[r * kCells + c] = v;
-      sum += v;
     }
   }
-  const float mean = sum / kTemplateSize;
-  float ss = 0.f;
-  for (int i = 0; i < kTemplateSize; ++i) {
-    out[i] -= mean;
-    ss += out[i] * out[i];
-  }
   // Flat: a standard deviation below one grey level (4 in units of four reads).
-  if (ss < 16.f * kTemplateSize) return false;
+  return normalizeTemplate(out, kTemplateSize, 16.f * kTemplateSize);
+}
+
+bool normalizeTemplate(float* t, int n, float min_sum_sq) {
+  float sum = 0.f;
+  for (int i = 0; i < n; ++i) sum += t[i];
+  const float mean = sum / static_cast<float>(n);
+  float ss = 0.f;
+  for (int i = 0; i < n; ++i) {
+    t[i] -= mean;
+    ss += t[i] * t[i];
+  }
+  if (!(ss >= min_sum_sq) || ss <= 0.f) return false;
   const float inv = 1.f / std::sqrt(ss);
-  for (int i = 0; i < kTemplateSize; ++i) out[i] *= inv;
+  for (int i = 0; i < n; ++i) t[i] *= inv;
   return true;
 }
 
@@ -85,15 +89,7 @@ TargetModel averageModels(const std::vector<TargetModel>& models) {
     for (int i = 0; i < kTemplateSize; ++i) t[i] += m.grey_template[i];
     any = true;
   }
-  if (any) {
-    const float mean = std::accumulate(t.begin(), t.end(), 0.f) / kTemplateSize;
-    float ss = 0.f;
-    for (float& v : t) ss += (v -= mean) * v;
-    if (ss > 1e-12f) {
-      for (float& v : t) v /= std::sqrt(ss);
-      out.grey_template = std::move(t);
-    }
-  }
+  if (any && normalizeTemplate(t.data(), kTemplateSize, 1e-12f)) out.grey_template = std::move(t);
   return out;
 }
 

@@ -35,6 +35,11 @@ inline constexpr int kTemplateSize = kTemplateCells * kTemplateCells;
 // or a flat patch (standard deviation below one grey level).
 bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out);
 
+// Makes t[0..n) zero-mean and unit-norm in place (what greyTemplate() yields, after a blend
+// or a sum of templates). False when the sum of squares about the mean is below min_sum_sq
+// (a flat patch): t is then zero-mean but not scaled.
+bool normalizeTemplate(float* t, int n, float min_sum_sq);
+
 // The histogram of `ellipse` in `bgr` as a model of `view`, with its grey template (empty
 // when the patch is flat). Returns false (and leaves
 // `out` alone) when the ellipse is malformed, outside the frame or the frame is not BGR.
