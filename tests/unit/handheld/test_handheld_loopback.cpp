@@ -293,8 +293,11 @@ TEST(EditorLink, DropsAnEditorThatAcceptsAndSaysNothing) {
     } else {
       p.token = std::string(32, 'k');
     }
-    const auto link = runAgainst(editor, p, 3);
-    EXPECT_GE(editor.accepted(), 3) << (tls ? "TLS" : "authentication");
+    // Wait for the 4th connection: the editor accepts it as soon as the kernel completes it,
+    // which can be before the link's connect handler ran, but the link only makes it after
+    // its 3rd attempt ran its course (connected, waited, timed out).
+    const auto link = runAgainst(editor, p, 4);
+    EXPECT_GE(editor.accepted(), 4) << (tls ? "TLS" : "authentication");
     // Without TLS each attempt reached onConnected (then waited for the challenge).
     if (tls) {
       EXPECT_EQ(link.connections, 0u);
