@@ -1,9 +1,11 @@
 // The handheld as the editor sees it: a tiny loopback server (127.0.0.1, ephemeral port)
 // receives the hello and the motion vectors of a synthetic trajectory, answers with a
 // HandheldStatus, and later drops the connection to check that the handheld comes back.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -517,10 +519,18 @@ TEST(HandheldLoopback, ImuDrivesTheRotation) {
   EXPECT_GE(checked, 200);
   EXPECT_GT(nonzero_levels, 50);     // +-20 deg crosses the 7.5 deg boundary of level 0
   EXPECT_GE(imu, 2u * frames - 40);  // the first ones may go before the connection is up
-  // Stamped on the handheld's clock at the replay's own spacing (2 per frame at 100 fps).
+  // Stamped on the handheld's clock at the replay's own spacing (2 per frame at 100 fps). A
+  // loaded machine may fill the send queue, which drops the oldest waiting messages (counted):
+  // a gap is then a whole number of spacings, and no more are missing than were dropped.
+  std::uint64_t missing = 0;
   for (const auto& s : sessions)
-    for (std::size_t k = 1; k < s.imu.size(); ++k)
-      EXPECT_NEAR(s.imu[k].time_us() - s.imu[k - 1].time_us(), 5000, 2) << "sample " << k;
+    for (std::size_t k = 1; k < s.imu.size(); ++k) {
+      const auto d = s.imu[k].time_us() - s.imu[k - 1].time_us();
+      const auto steps = std::max<std::int64_t>(1, std::llround(static_cast<double>(d) / 5000.0));
+      EXPECT_NEAR(d, steps * 5000, 2) << "sample " << k;
+      missing += static_cast<std::uint64_t>(steps - 1);
+    }
+  EXPECT_LE(missing, runner.stats().dropped);
   std::filesystem::remove(csv);
 }
 
