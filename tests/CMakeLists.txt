@@ -102,6 +102,8 @@ else()
       FIXTURES_REQUIRED roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
   endforeach()
   add_test(NAME asan.unit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/asan/run.sh ${CMAKE_BINARY_DIR}/fuzz)
-  set_tests_properties(asan.unit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
+  # RUN_SERIAL: the unit tests under ASan run 2-3x slower, and beside the fuzzers (a core
+  # each) their timing checks (reconnections, IMU spacing) failed now and then in CI.
+  set_tests_properties(asan.unit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE
     FIXTURES_REQUIRED roomcast_fuzz LABELS "asan;fuzz")
 endif()
