@@ -48,6 +48,7 @@ struct Options {
   std::uint64_t seed = 1;
   double seconds = 20;
   bool full_frames = false;
+  bool head_crops = false;
   bool as_json = false;
   bool tls = false;
   std::string worker;
@@ -83,11 +84,12 @@ std::vector<roomcast::tracking::TargetModel> enrol(
 // report timing.
 class FakeEditor {
  public:
-  FakeEditor(v1::WorkerConfig config, bool full_frames, std::string secret,
+  // `stream`: sent after the config when it asks for anything (full frames, head crops).
+  FakeEditor(v1::WorkerConfig config, v1::StreamControl stream, std::string secret,
              std::shared_ptr<asio::ssl::context> tls = nullptr)
       : tls_(std::move(tls)),
         config_(std::move(config)),
-        full_frames_(full_frames),
+        stream_(std::move(stream)),
         secret_(std::move(secret)),
         work_(asio::make_work_guard(io_)),
         acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)) {
@@ -105,7 +107,7 @@ class FakeEditor {
   std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
 
   roomcast::worker::LatencyStats received_latency;
-  std::atomic<std::uint64_t> reports{0}, thumbnails{0}, full{0}, bytes{0}, statuses{0};
+  std::atomic<std::uint64_t> reports{0}, thumbnails{0}, full{0}, crops{0}, bytes{0}, statuses{0};
   std::atomic<bool> authenticated{false};
 
  private:
@@ -164,17 +166,20 @@ class FakeEditor {
       v1::Envelope cfg;
       *cfg.mutable_worker_config() = config_;
       conn_->send(cfg);
-      if (full_frames_) {
+      if (stream_.full_frames() || stream_.head_crops()) {
         v1::Envelope sc;
-        sc.mutable_stream_control()->set_full_frames(true);
-        sc.mutable_stream_control()->set_reason("on air");
+        *sc.mutable_stream_control() = stream_;
         conn_->send(sc);
       }
     } else if (e.has_track_report()) {
       ++reports;
       received_latency.add(now - e.track_report().capture_time_us());
     } else if (e.has_frame()) {
-      e.frame().kind() == v1::FRAME_KIND_FULL ? ++full : ++thumbnails;
+      switch (e.frame().kind()) {
+        case v1::FRAME_KIND_FULL: ++full; break;
+        case v1::FRAME_KIND_HEAD_CROP: ++crops; break;
+        default: ++thumbnails;
+      }
     } else if (e.has_camera_status()) {
       ++statuses;
     }
@@ -182,7 +187,7 @@ class FakeEditor {
 
   std::shared_ptr<asio::ssl::context> tls_;  // before the connection that uses it
   v1::WorkerConfig config_;
-  bool full_frames_;
+  v1::StreamControl stream_;
   std::string secret_, nonce_, counter_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> work_;
@@ -255,6 +260,7 @@ json summarise(const std::string& mode, const RunResult& r, const FakeEditor* ed
     j["reports_received"] = editor->reports.load();
     j["thumbnails_received"] = editor->thumbnails.load();
     j["full_frames_received"] = editor->full.load();
+    j["head_crops_received"] = editor->crops.load();
     j["uplink_kbit_s"] = editor->bytes.load() * 8.0 / 1000.0 / wall;
   }
   return j;
@@ -308,17 +314,29 @@ int run(const Options& o) {
     tls = roomcast::makeTlsServerContext(cert, key);
     fingerprint = roomcast::certificateFileFingerprint(cert);
   }
-  for (bool full : {false, true}) {
-    if (full && !o.full_frames) continue;
+  // The editor's asks: nothing, full frames (the camera on air), head crops (head pose on).
+  for (const std::string ask : {"", "full-frames", "head-crops"}) {
+    if ((ask == "full-frames" && !o.full_frames) || (ask == "head-crops" && !o.head_crops))
+      continue;
+    v1::StreamControl stream;
+    if (ask == "full-frames") {
+      stream.set_full_frames(true);
+      stream.set_reason("on air");
+    } else if (ask == "head-crops") {
+      stream.set_head_crops(true);
+      stream.set_head_crop_fps(static_cast<float>(room.headpose.crop_fps));
+      stream.set_head_crop_scale(static_cast<float>(room.headpose.crop_scale));
+      stream.set_reason("head pose");
+    }
     for (bool over_tls : {false, true}) {
       if (over_tls && !o.tls) continue;
       // As in a room, the worker proves the room secret before its hello.
       const std::string secret = roomcast::toHex(roomcast::randomBytes(16));
       const std::string key_file = (tmp / "room.key").string();
       roomcast::writeSecretFile(key_file, secret + "\n");
-      FakeEditor editor(config, full, secret, over_tls ? tls : nullptr);
+      FakeEditor editor(config, stream, secret, over_tls ? tls : nullptr);
       const std::string mode =
-          std::string(full ? "editor+full-frames" : "editor") + (over_tls ? "+tls" : "");
+          std::string("editor") + (ask.empty() ? "" : "+" + ask) + (over_tls ? "+tls" : "");
       const std::string stats = (tmp / (mode + ".json")).string();
       std::vector<std::string> args = {
           "--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
@@ -349,13 +367,18 @@ int run(const Options& o) {
   std::printf("worker on synthetic %s (%s, seed %llu), %.0f s per run, %zu target models\n",
               o.camera.c_str(), o.scene.c_str(), static_cast<unsigned long long>(o.seed), o.seconds,
               models.size());
-  std::printf("%-20s %6s %8s %9s %9s %9s %9s %8s %7s %7s %6s\n", "mode", "cpu%", "cpu%-rnd",
-              "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames", "thumbs", "full");
+  auto count = [](const json& r, const char* key) {
+    return r.contains(key) ? std::to_string(r[key].get<std::uint64_t>()) : std::string("-");
+  };
+  std::printf("%-22s %6s %8s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%",
+              "cpu%-rnd", "track%", "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames",
+              "thumbs", "full", "crops");
   for (const auto& r : rows) {
     std::printf(
-        "%-20s %6.1f %8.1f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s\n",
+        "%-22s %6.1f %8.1f %7.1f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s %6s\n",
         r["mode"].get<std::string>().c_str(), r["cpu_percent"].get<double>(),
-        r["cpu_percent_without_renderer"].get<double>(), r["latency_p50_ms"].get<double>(),
+        r["cpu_percent_without_renderer"].get<double>(),
+        r["cpu_percent_threads"]["tracking"].get<double>(), r["latency_p50_ms"].get<double>(),
         r["latency_p99_ms"].get<double>(),
         r.contains("received_latency_p50_ms")
             ? std::to_string(r["received_latency_p50_ms"].get<double>()).substr(0, 5).c_str()
@@ -365,17 +388,13 @@ int run(const Options& o) {
             : "-",
         static_cast<unsigned long long>(r["frames_dropped"].get<std::uint64_t>()),
         static_cast<unsigned long long>(r["frames_processed"].get<std::uint64_t>()),
-        r.contains("thumbnails_received")
-            ? std::to_string(r["thumbnails_received"].get<std::uint64_t>()).c_str()
-            : "-",
-        r.contains("full_frames_received")
-            ? std::to_string(r["full_frames_received"].get<std::uint64_t>()).c_str()
-            : "-");
+        count(r, "thumbnails_received").c_str(), count(r, "full_frames_received").c_str(),
+        count(r, "head_crops_received").c_str());
   }
   std::printf(
       "cpu%%: whole worker process (one core = 100); cpu%%-rnd: without the capture thread, which "
       "renders "
-      "the synthetic scene (the camera's work).\np50/p99: capture to report queued on the socket "
+      "the synthetic scene (the camera's work); track%%: the tracking thread.\np50/p99: capture to report queued on the socket "
       "(no-editor: "
       "to report line written); rx: capture to report received by the fake editor.\n");
   return 0;
@@ -394,6 +413,8 @@ const roomcast::eval::Registrar kWorker(
       app.add_option("--seconds", o->seconds, "length of each run")->capture_default_str();
       app.add_flag("--full-frames", o->full_frames,
                    "also run with full frames on (the camera on air)");
+      app.add_flag("--head-crops", o->head_crops,
+                   "also run with head crops on (head pose: headpose.crop_fps, crop_scale)");
       app.add_option("--worker", o->worker,
                      "path of roomcast-worker (default: beside roomcast-eval)");
       app.add_flag("--json", o->as_json, "print one JSON object");

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The roomcast-worker program against roomcast-eval's fake editor on 127.0.0.1: reports and
-# thumbnails flow, full frames only while asked, nothing dropped on an idle machine is not
+# thumbnails flow, full frames and head crops only while asked, nothing dropped on an idle machine is not
 # asserted (the CI box is shared). Uses short runs; the figures come from
 # `roomcast-eval worker` with its default 20 s.
 set -euo pipefail
@@ -10,7 +10,7 @@ for tool in roomcast-worker roomcast-eval; do
   if [ ! -x "$BIN/$tool" ]; then echo "skip: $tool is not built"; exit 77; fi
 done
 cd "$SRC"
-out=$("$BIN/roomcast-eval" worker --scene config/classroom.yaml --camera cam2 --seconds 4 --full-frames --json)
+out=$("$BIN/roomcast-eval" worker --scene config/classroom.yaml --camera cam2 --seconds 4 --full-frames --head-crops --json)
 echo "$out"
 check() {  # check MODE FIELD OP VALUE
   local line got
@@ -24,6 +24,9 @@ check editor reports_received '>' 60
 check editor thumbnails_received '>' 4
 check editor full_frames_received == 0
 check editor+full-frames full_frames_received '>' 30
+check editor head_crops_received == 0
+check editor+head-crops head_crops_received '>' 10
+check editor+head-crops full_frames_received == 0
 check no-editor exit_code == 0
 check no-editor frames_processed '>' 60
 echo "PASS"

@@ -429,19 +429,13 @@ void Worker::processFrame(const Frame& frame) {
 
   if (uplink_ && uplink_->ready()) {
     if (uplink_->sendReport(env)) latency_sent_.add(monotonicUs() - frame.capture_mono_us);
-    if (thumbnail_fps_ > 0 && frame.capture_mono_us >= next_thumbnail_us_) {
-      next_thumbnail_us_ = frame.capture_mono_us + static_cast<std::int64_t>(1e6 / thumbnail_fps_);
+    // Both are cut and encoded here, not on the encoder thread: a head crop costs the tracking
+    // thread less than the measurement's noise (README: roomcast-eval worker --head-crops).
+    if (thumbnail_fps_ > 0 && thumbnail_pacer_.due(frame.capture_mono_us, thumbnail_fps_))
       sendThumbnail(frame, editor_us);
-    }
-    if (head_crops_.load() && r->status() == v1::TRACK_STATUS_TRACKING) {
-      const double fps = head_crop_fps_.load();
-      if (fps <= 0 || frame.capture_mono_us >= next_head_crop_us_) {
-        if (fps > 0)
-          next_head_crop_us_ = std::max(next_head_crop_us_ + static_cast<std::int64_t>(1e6 / fps),
-                                        frame.capture_mono_us - static_cast<std::int64_t>(1e6 / fps));
-        sendHeadCrop(frame, *r, editor_us);
-      }
-    }
+    if (head_crops_.load() && r->status() == v1::TRACK_STATUS_TRACKING &&
+        head_crop_pacer_.due(frame.capture_mono_us, head_crop_fps_.load()))
+      sendHeadCrop(frame, *r, editor_us);
   }
   if (report_out_.is_open()) {
     report_out_ << reportJson(*r, frame.capture_wall_us,
@@ -599,7 +593,7 @@ void Worker::sendHeadCrop(const Frame& frame, const v1::TrackReport& report,
 // ---------------------------------------------------------------- encoder thread
 
 void Worker::encoderLoop() {
-  std::int64_t next_due_us = 0;
+  RatePacer pacer;
   for (;;) {
     std::shared_ptr<const Frame> frame = full_slot_.take(std::chrono::milliseconds(100));
     if (!frame) {
@@ -607,16 +601,7 @@ void Worker::encoderLoop() {
       continue;
     }
     if (!full_frames_.load() || !uplink_->ready()) continue;
-    const double max_fps = full_max_fps_.load();
-    if (max_fps > 0) {
-      // Frames are due one period apart on a schedule of their own, not counted from the
-      // last frame's capture time: a camera at the asked rate whose frames jitter by a few
-      // ms keeps every frame, a faster camera is thinned to the asked rate on average.
-      const auto period = static_cast<std::int64_t>(1e6 / max_fps);
-      const std::int64_t t = frame->capture_mono_us;
-      if (t < next_due_us - period / 4) continue;  // over the asked rate: skip
-      next_due_us = std::max(next_due_us, t - period) + period;
-    }
+    if (!pacer.due(frame->capture_mono_us, full_max_fps_.load())) continue;
     v1::Envelope env;
     v1::Frame* f = env.mutable_frame();
     if (frame->format() == PixelFormat::Mjpeg) {

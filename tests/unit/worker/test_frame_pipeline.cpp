@@ -1,5 +1,6 @@
-// The pieces of the frame pipeline that need no network: the freshest-frame slot, frames
-// that borrow driver buffers, latency statistics and the file source.
+// The pieces of the frame pipeline that need no network: the freshest-frame slot, the rate
+// pacer, frames that borrow driver buffers, latency statistics and the file source.
+#include <cmath>
 #include <filesystem>
 #include <thread>
 
@@ -11,6 +12,7 @@
 #include "roomcast/worker/file_source.hpp"
 #include "roomcast/worker/frame_slot.hpp"
 #include "roomcast/worker/latency_stats.hpp"
+#include "roomcast/worker/rate_pacer.hpp"
 
 using namespace roomcast::worker;
 using namespace std::chrono_literals;
@@ -165,4 +167,63 @@ TEST(SyntheticSource, RendersTheRoomsCamera) {
   ASSERT_TRUE(unknown);
   EXPECT_LT(unknown->open(), 0);
   EXPECT_NE(unknown->offlineReason().find("camera 'cam9' is not in"), std::string::npos);
+}
+
+namespace {
+
+// Frames captured at `fps` with +-jitter_us (alternating) for `seconds`; how many the pacer
+// keeps at `asked` per second.
+int keptFrames(RatePacer& pacer, double fps, std::int64_t jitter_us, double seconds, double asked,
+               std::int64_t start_us = 0) {
+  int kept = 0;
+  const auto n = static_cast<int>(fps * seconds);
+  for (int i = 0; i < n; ++i) {
+    const std::int64_t t = start_us + static_cast<std::int64_t>(i * 1e6 / fps) +
+                           (i % 2 ? jitter_us : -jitter_us);
+    kept += pacer.due(t, asked);
+  }
+  return kept;
+}
+
+}  // namespace
+
+TEST(RatePacer, ThinsAFasterCameraToTheAskedRateOnAverage) {
+  RatePacer p;
+  // 30 fps asked 4 per s for 10 s: 40 (a period after the last kept frame would give 37-38).
+  EXPECT_NEAR(keptFrames(p, 30, 0, 10, 4), 40, 1);
+  RatePacer q;
+  EXPECT_NEAR(keptFrames(q, 30, 0, 10, 15), 150, 1);
+}
+
+TEST(RatePacer, KeepsEveryFrameOfACameraAtTheAskedRateDespiteJitter) {
+  RatePacer p;
+  EXPECT_EQ(keptFrames(p, 15, 4000, 10, 15), 150);  // +-4 ms on a 66.7 ms period
+  RatePacer q;
+  EXPECT_EQ(keptFrames(q, 10, 4000, 10, 15), 100);  // a slower camera: every frame
+}
+
+TEST(RatePacer, NoLimitAndRateChanges) {
+  RatePacer p;
+  EXPECT_EQ(keptFrames(p, 30, 0, 2, 0), 60);  // 0: every frame
+  EXPECT_EQ(keptFrames(p, 30, 0, 2, std::nan("")), 60);
+  // The rate changes mid-stream (the editor's StreamControl): the new one holds at once.
+  RatePacer q;
+  const int first = keptFrames(q, 30, 0, 5, 10);
+  const int second = keptFrames(q, 30, 0, 5, 2, 5'000'000);
+  EXPECT_NEAR(first, 50, 1);
+  EXPECT_NEAR(second, 10, 1);
+}
+
+TEST(RatePacer, AGapDoesNotBurst) {
+  // Two seconds without frames (a pause, a session down): the schedule restarts at the next
+  // frame, it does not let frames through back to back to catch up.
+  RatePacer p;
+  keptFrames(p, 30, 0, 1, 5);
+  const int after = keptFrames(p, 30, 0, 1, 5, 3'000'000);
+  EXPECT_NEAR(after, 5, 1);
+  // and the first frame after the gap is due
+  RatePacer q;
+  q.due(0, 5);
+  EXPECT_TRUE(q.due(10'000'000, 5));
+  EXPECT_FALSE(q.due(10'033'000, 5));
 }

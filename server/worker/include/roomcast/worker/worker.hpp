@@ -34,6 +34,7 @@
 #include "roomcast/worker/capture_source.hpp"
 #include "roomcast/worker/frame_slot.hpp"
 #include "roomcast/worker/latency_stats.hpp"
+#include "roomcast/worker/rate_pacer.hpp"
 #include "roomcast/worker/uplink.hpp"
 
 namespace roomcast::worker {
@@ -153,8 +154,7 @@ class Worker {
   std::atomic<std::uint64_t> views_enrolled_{0}, enrolment_frames_{0};
   int thumbnail_width_px_, jpeg_quality_, report_hypotheses_;
   double thumbnail_fps_;
-  std::int64_t next_thumbnail_us_ = 0;
-  std::int64_t next_head_crop_us_ = 0;
+  RatePacer thumbnail_pacer_, head_crop_pacer_;
   std::ofstream report_out_;
   std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0},
       head_crops_encoded_{0};
