@@ -460,9 +460,15 @@ class ParticleFilter final : public Tracker {
     drawUniform(s);
     if (have_good_ && rng_.uniform(0.0, 1.0) < 0.5) {
       // Half of them with the enrolled size: the last estimate's size may be a look-alike's
-      // (a smaller head further away), and a target-sized ellipse is what outscores it.
+      // (a smaller head further away), and a target-sized ellipse is what outscores it. Their
+      // scale spans the whole range the size may take ([1/k, k], k = scale_range): a head
+      // that comes back nearer the camera than where it was enrolled is 1.5x that size, and
+      // with 0.7-1.6 almost no search sample fitted it while the filter held a look-alike
+      // (classroom seed 2, cam2: not reacquired in the 18 frames left; see README).
       const cv::Size2d axes = enrolledAxes();
-      const double scale = std::exp(rng_.uniform(std::log(0.7), std::log(1.6)));
+      const double k = params_.scale_range >= 1.0 ? params_.scale_range : 0.0;
+      const double lo = k > 0 ? 1.0 / k : 0.7, hi = k > 0 ? k : 1.6;
+      const double scale = std::exp(rng_.uniform(std::log(lo), std::log(hi)));
       s.hx = axes.width * scale;
       s.hy = axes.height * scale;
     }
