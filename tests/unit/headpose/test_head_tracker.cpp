@@ -31,14 +31,17 @@ struct Pair {
     for (std::size_t k = 0; k < idx.size(); ++k) scene.render(f, idx[k], out[k]);
     return out;
   }
+  std::vector<cv::Mat> blank() const {
+    return std::vector<cv::Mat>(2, cv::Mat(cams[0].image_size, CV_8UC3, cv::Scalar(90, 110, 120)));
+  }
+  bool bothSee(const SceneTruth& t) const {
+    return t.cameras[static_cast<std::size_t>(idx[0])].face_visible &&
+           t.cameras[static_cast<std::size_t>(idx[1])].face_visible;
+  }
   // The first frame from `from` where both cameras see the face.
   std::int64_t bothSee(std::int64_t from) const {
-    for (std::int64_t f = from; f < scene.frameCount(); ++f) {
-      const SceneTruth t = scene.truth(f);
-      if (t.cameras[static_cast<std::size_t>(idx[0])].face_visible &&
-          t.cameras[static_cast<std::size_t>(idx[1])].face_visible)
-        return f;
-    }
+    for (std::int64_t f = from; f < scene.frameCount(); ++f)
+      if (bothSee(scene.truth(f))) return f;
     return -1;
   }
   Acquisition acquire(std::int64_t f) const {
@@ -48,6 +51,19 @@ struct Pair {
     return acquireFromPoints(cams, frames(f), pts);
   }
 };
+
+// Manual acquisition at the first frame where both cameras see the face: the frame (-1:
+// none) and the acquisition, for a tracker to start from.
+struct Start {
+  std::int64_t frame = -1;
+  Acquisition acq;
+};
+Start acquireFirst(const Pair& p) {
+  Start s;
+  s.frame = p.bothSee(0);
+  if (s.frame >= 0) s.acq = p.acquire(s.frame);
+  return s;
+}
 
 double angleDeg(const cv::Vec3d& a, const cv::Vec3d& b) {
   return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
@@ -80,21 +96,19 @@ TEST(HeadFrame, ForwardFollowsTheSyntheticFace) {
 
 TEST(HeadTracker, TracksTheSyntheticHeadAfterManualAcquisition) {
   Pair p;
-  const std::int64_t f0 = p.bothSee(0);
-  ASSERT_GE(f0, 0);
-  const Acquisition acq = p.acquire(f0);
-  ASSERT_TRUE(acq.ok) << acq.error;
-  EXPECT_LT(acq.reprojection_rms_px, 0.5);
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  EXPECT_LT(s.acq.reprojection_rms_px, 0.5);
   HeadPoseTracker tracker(p.cams);
-  tracker.setModel(acq.model, acq.pose);
+  tracker.setModel(s.acq.model, s.acq.pose);
   std::vector<double> ang, pos;
   int reliable = 0, both = 0;
-  for (std::int64_t f = f0 + 1; f < f0 + 120; ++f) {
+  for (std::int64_t f = s.frame + 1; f < s.frame + 120; ++f) {
     const HeadPoseResult r = tracker.track(p.frames(f));
     ASSERT_NE(r.status, HeadPoseStatus::kBadInput) << r.error;
     const SceneTruth t = p.scene.truth(f);
-    const bool see = t.cameras[static_cast<std::size_t>(p.idx[0])].face_visible &&
-                     t.cameras[static_cast<std::size_t>(p.idx[1])].face_visible;
+    const bool see = p.bothSee(t);
     both += see;
     if (!r.reliable) continue;
     reliable += see;
@@ -131,16 +145,15 @@ TEST(HeadTracker, BadInputIsAResultAndLeavesTheStateAlone) {
 
 TEST(HeadTracker, LosesTheFaceOnBlankFramesAndRecovers) {
   Pair p;
-  const std::int64_t f0 = p.bothSee(0);
-  ASSERT_GE(f0, 0);
-  const Acquisition acq = p.acquire(f0);
-  ASSERT_TRUE(acq.ok) << acq.error;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  const std::int64_t f0 = s.frame;
   HeadPoseTracker tracker(p.cams);
-  tracker.setModel(acq.model, acq.pose);
+  tracker.setModel(s.acq.model, s.acq.pose);
   for (std::int64_t f = f0 + 1; f < f0 + 10; ++f) tracker.track(p.frames(f));
-  std::vector<cv::Mat> blank(2, cv::Mat(p.cams[0].image_size, CV_8UC3, cv::Scalar(90, 110, 120)));
   for (int k = 0; k < 5; ++k) {
-    const HeadPoseResult r = tracker.track(blank);
+    const HeadPoseResult r = tracker.track(p.blank());
     EXPECT_EQ(r.status, HeadPoseStatus::kLost);
     EXPECT_FALSE(r.reliable);
   }
@@ -178,10 +191,10 @@ TEST(Acquisition, ManualModeRejectsBadPoints) {
 // from the other camera.
 TEST(FacialModel, WarpedTemplatesFollowAFaceThatTurned) {
   Pair p;
-  const std::int64_t f0 = p.bothSee(0);
-  ASSERT_GE(f0, 0);
-  const Acquisition acq = p.acquire(f0);
-  ASSERT_TRUE(acq.ok) << acq.error;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  const Acquisition& acq = s.acq;
   // Later, the face looks at cam2 (6.5-10.5 s of the path).
   const std::int64_t f1 = 8 * 30;
   const SceneTruth t1 = p.scene.truth(f1);
@@ -235,21 +248,19 @@ class RecoveryAfterATurn : public ::testing::TestWithParam<bool> {};
 TEST_P(RecoveryAfterATurn, FindsTheRightHeading) {
   Pair p;
   // Track from where the face looks between the pair (at cam1) ...
-  const std::int64_t f0 = p.bothSee(0);
-  ASSERT_GE(f0, 0);
-  const Acquisition acq = p.acquire(f0);
-  ASSERT_TRUE(acq.ok) << acq.error;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
   TrackerParams params;
   params.use_appearance = GetParam();
   HeadPoseTracker tracker(p.cams, params);
-  tracker.setModel(acq.model, acq.pose);
-  for (std::int64_t f = f0 + 1; f < f0 + 45; ++f) {
+  tracker.setModel(s.acq.model, s.acq.pose);
+  for (std::int64_t f = s.frame + 1; f < s.frame + 45; ++f) {
     tracker.hintPosition(p.scene.truth(f).head_centre_m);
     tracker.track(p.frames(f));
   }
   // ... lose it (blank frames) ...
-  std::vector<cv::Mat> blank(2, cv::Mat(p.cams[0].image_size, CV_8UC3, cv::Scalar(90, 110, 120)));
-  for (int k = 0; k < 3; ++k) EXPECT_FALSE(tracker.track(blank).reliable);
+  for (int k = 0; k < 3; ++k) EXPECT_FALSE(tracker.track(p.blank()).reliable);
   ASSERT_TRUE(tracker.lost());
   // ... and see it again when it looks at cam2 (6.5-10.5 s): some 60 degrees of heading
   // away, more than a metre along the board. The hint is off by 2 cm, as the colour
