@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/paired_devices.hpp"
@@ -24,23 +25,7 @@ namespace {
 constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 const std::string kSecret = "0123456789abcdef-room-secret";
 
-struct FakePeer {
-  std::vector<v1::Envelope> sent;
-  std::vector<std::string> closed;
-  PeerLink link() {
-    return PeerLink{[this](const v1::Envelope& e, bool) {
-                      sent.push_back(e);
-                      return true;
-                    },
-                    [this](const std::string& r) { closed.push_back(r); },
-                    {}};
-  }
-  std::optional<v1::Error::Code> lastError() const {
-    for (auto it = sent.rbegin(); it != sent.rend(); ++it)
-      if (it->has_error()) return it->error().code();
-    return std::nullopt;
-  }
-};
+using fake::FakePeer;
 
 // Counts what reaches the pointer.
 class RecordingInjector final : public roomcast::input::PointerInjector {

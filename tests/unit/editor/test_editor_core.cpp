@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/camera.hpp"
 #include "roomcast/editor/editor_core.hpp"
@@ -21,31 +22,7 @@ namespace {
 constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 constexpr std::int64_t kFrame = 33'333;
 
-struct FakePeer {
-  std::vector<v1::Envelope> sent;
-  std::vector<std::string> closed;
-  PeerLink link() {
-    return PeerLink{[this](const v1::Envelope& e, bool) {
-                      sent.push_back(e);
-                      return true;
-                    },
-                    [this](const std::string& r) { closed.push_back(r); },
-                    {}};
-  }
-  template <typename Pred>
-  std::vector<v1::Envelope> all(Pred pred) const {
-    std::vector<v1::Envelope> out;
-    for (const auto& e : sent)
-      if (pred(e)) out.push_back(e);
-    return out;
-  }
-  std::optional<v1::StreamControl> lastStreamControl() const {
-    std::optional<v1::StreamControl> sc;
-    for (const auto& e : sent)
-      if (e.has_stream_control()) sc = e.stream_control();
-    return sc;
-  }
-};
+using fake::FakePeer;
 
 roomcast::RoomConfig room() {
   auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "fake_peer.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/flood_limit.hpp"
@@ -18,18 +19,7 @@ namespace {
 
 constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 
-struct FakePeer {
-  std::vector<v1::Envelope> sent;
-  std::vector<std::string> closed;
-  PeerLink link() {
-    return PeerLink{[this](const v1::Envelope& e, bool) {
-                      sent.push_back(e);
-                      return true;
-                    },
-                    [this](const std::string& r) { closed.push_back(r); },
-                    {}};
-  }
-};
+using fake::FakePeer;
 
 v1::Envelope ping(std::uint64_t id, std::int64_t t) {
   v1::Envelope e;
