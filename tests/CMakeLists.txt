@@ -1,6 +1,7 @@
 # Tests may use everything. Layout:
 #   unit/<area>/test_*.cpp   one GoogleTest program per file, linked to roomcast_<area>
-#   integration/*.sh         shell tests (get ROOMCAST_BIN_DIR, ROOMCAST_SOURCE_DIR)
+#   integration/*.sh         shell tests (get ROOMCAST_BIN_DIR, ROOMCAST_SOURCE_DIR); lib.sh
+#                            is their shared set-up, sourced, not a test
 #   eval/*.cpp               the roomcast-eval program (one subcommand per file)
 #   bench/*.cpp              Google Benchmark programs (measure, never assert a time)
 # Every test may exit 77 to report a skip (missing hardware or data).
@@ -65,6 +66,8 @@ if(ROOMCAST_BUILD_BENCH)
 endif()
 
 file(GLOB ROOMCAST_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.sh)
+# integration/lib.sh is the set-up the tests source, not a test.
+list(FILTER ROOMCAST_INTEGRATION_TESTS EXCLUDE REGEX "/lib\\.sh$")
 foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
   get_filename_component(test_name ${test_sh} NAME_WE)
   add_test(NAME integration.${test_name} COMMAND bash ${test_sh})

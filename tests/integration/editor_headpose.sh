@@ -7,38 +7,14 @@
 # lecturer's path, that the dashboard shows the head-pose panel, and that SIGTERM still stops
 # the editor cleanly.
 set -uo pipefail
-BIN="${ROOMCAST_BIN_DIR:?}"
-SRC="${ROOMCAST_SOURCE_DIR:?}"
-for p in roomcast-editor roomcast-worker; do
-  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
-done
-command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
-command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
-TMP="$(mktemp -d)"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  sleep 0.5
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 15 "$f"; done; exit 1; }
+. "$(dirname "$0")/lib.sh"
+require_programs roomcast-editor roomcast-worker
+require_tools curl python3
 
-P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s/^  enabled: false # headpose/  enabled: true  # headpose/" \
-  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+make_room -e "s/^  enabled: false # headpose/  enabled: true  # headpose/"
 grep -c "enabled: true  # headpose" "$TMP/room.yaml" > /dev/null || fail "could not set headpose.enabled"
 
-"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none >"$TMP/editor.log" 2>&1 &
-EDITOR_PID=$!
-pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
-  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+start_editor
 grep -c "Head pose on" "$TMP/editor.log" > /dev/null || fail "editor log does not say head pose is on"
 for cam in cam1 cam2 cam3; do
   "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera $cam \
@@ -92,9 +68,5 @@ grep -c "Head pose: head crops from" "$TMP/editor.log" > /dev/null || fail "edit
 grep -c "Head pose: facial model acquired" "$TMP/editor.log" > /dev/null || fail "editor log lacks the acquisition"
 grep -c 'id="hp-panel"' <(curl -sf --max-time 3 "http://127.0.0.1:$P2/") > /dev/null || fail "dashboard lacks the head-pose panel"
 
-kill -TERM $EDITOR_PID
-for _ in $(seq 1 50); do kill -0 $EDITOR_PID 2>/dev/null || break; sleep 0.1; done
-kill -0 $EDITOR_PID 2>/dev/null && fail "editor still running 5 s after SIGTERM"
-wait $EDITOR_PID; rc=$?
-[ $rc -eq 0 ] || fail "editor exit code $rc after SIGTERM"
+stop_editor
 echo "PASS"

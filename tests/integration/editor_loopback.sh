@@ -8,22 +8,9 @@
 # counted in /metrics while the others keep streaming; an insecure key file or a
 # non-loopback listen without a secret stops the editor with file:line: key.
 set -uo pipefail
-BIN="${ROOMCAST_BIN_DIR:?}"
-SRC="${ROOMCAST_SOURCE_DIR:?}"
-for p in roomcast-editor roomcast-worker; do
-  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
-done
-command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
-TMP="$(mktemp -d)"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  sleep 0.5
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 15 "$f"; done; exit 1; }
+. "$(dirname "$0")/lib.sh"
+require_programs roomcast-editor roomcast-worker
+require_tools curl
 
 # Misuse: a missing option and a wrong value both exit 2 with one clear line.
 "$BIN/roomcast-editor" >/dev/null 2>&1; [ $? -eq 2 ] || fail "no arguments should exit 2"
@@ -32,12 +19,9 @@ err=$("$BIN/roomcast-editor" --config "$TMP/bad.yaml" 2>&1 >/dev/null); rc=$?
 [ $rc -eq 2 ] || fail "bad config should exit 2 (got $rc)"
 grep -q "bad.yaml:[0-9]*: director.min_shot_s" <<< "$err" || fail "bad config message lacks file:line: key: $err"
 
-P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
 (umask 077 && head -c 32 /dev/urandom | base64 >"$TMP/room.key")
 (umask 077 && head -c 32 /dev/urandom | base64 >"$TMP/wrong.key")
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" \
-  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+make_room -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|"
 grep -q "^  secret_file: $TMP/room.key" "$TMP/room.yaml" || fail "could not set editor.secret_file"
 
 # A key file others may read, and a non-loopback listen without a key: exit 2, file:line: key.
@@ -51,14 +35,7 @@ err=$("$BIN/roomcast-editor" --config "$TMP/open.yaml" --injector none 2>&1 >/de
 [ $rc -eq 2 ] || fail "non-loopback listen without a secret should exit 2 (got $rc)"
 grep -q "editor.listen 0.0.0.0 is not a loopback address" <<< "$err" || fail "open listen message: $err"
 echo "insecure key and open listen refused: ok"
-"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none >"$TMP/editor.log" 2>&1 &
-EDITOR_PID=$!
-pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
-  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+start_editor
 declare -A WPID
 for cam in cam1 cam2 cam3; do
   "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera $cam --secret-file "$TMP/room.key" \
@@ -68,7 +45,6 @@ for cam in cam1 cam2 cam3; do
 done
 
 state() { curl -sf --max-time 3 "http://127.0.0.1:$P2/api/state"; }
-jq_py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
 ok=0
 for _ in $(seq 1 60); do
   sleep 0.5
@@ -143,10 +119,6 @@ done
 [ $ok = 1 ] || fail "after killing $on_air: on air '$now', its status '$st' ($reason)"
 echo "after killing $on_air: on air $now; $on_air offline ($reason)"
 
-kill -TERM $EDITOR_PID
-for _ in $(seq 1 50); do kill -0 $EDITOR_PID 2>/dev/null || break; sleep 0.1; done
-kill -0 $EDITOR_PID 2>/dev/null && fail "editor still running 5 s after SIGTERM"
-wait $EDITOR_PID; rc=$?
-[ $rc -eq 0 ] || fail "editor exit code $rc after SIGTERM"
+stop_editor
 grep -q "stopped" "$TMP/editor.log" || fail "editor log does not say it stopped"
 echo "PASS"

@@ -6,37 +6,13 @@
 # --revoke ID` ends the running session (exit 3) and removes the device, and so does the
 # dashboard's revoke button (POST /api/handhelds/ID/revoke with X-Requested-With).
 set -uo pipefail
-BIN="${ROOMCAST_BIN_DIR:?}"
-SRC="${ROOMCAST_SOURCE_DIR:?}"
-for p in roomcast-editor roomcast-handheld; do
-  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
-done
-command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
-TMP="$(mktemp -d)"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  sleep 0.3
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 12 "$f"; done; exit 1; }
+. "$(dirname "$0")/lib.sh"
+require_programs roomcast-editor roomcast-handheld
+require_tools curl
 
-P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
-"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
-  >"$TMP/editor.log" 2>&1 &
-EDITOR_PID=$!
-pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
-  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+make_room
+start_editor --devices-file "$TMP/paired"
 state() { curl -sf --max-time 3 "http://127.0.0.1:$P2/api/state"; }
-jq_py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
 vectors() { state | jq_py "s['handhelds']['counters']['vectors']"; }
 HH=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id tablet-1 --name "Tablet 1"
     --source "synthetic:?trajectory=circle&speed_px=4&fps=30")

@@ -7,43 +7,13 @@
 # is refused with a one-line message, a plain worker and a plain HTTP client are refused with
 # a message naming TLS, and the pinned worker stays online throughout.
 set -uo pipefail
-BIN="${ROOMCAST_BIN_DIR:?}"
-SRC="${ROOMCAST_SOURCE_DIR:?}"
-for p in roomcast-editor roomcast-worker roomcast-handheld; do
-  [ -x "$BIN/$p" ] || { echo "SKIP: $p not built"; exit 77; }
-done
-command -v curl >/dev/null || { echo "SKIP: curl missing"; exit 77; }
-command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
-TMP="$(mktemp -d)"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  for _ in $(seq 1 30); do
-    alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
-    [ $alive = 0 ] && break
-    sleep 0.1
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 12 "$f"; done; exit 1; }
+. "$(dirname "$0")/lib.sh"
+require_programs roomcast-editor roomcast-worker roomcast-handheld
+require_tools curl python3
 
-P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-sed -e "s|^  listen: 127.0.0.1:7700.*|  listen: 127.0.0.1:$P1\n  tls: {cert_file: $TMP/tls/editor.crt, key_file: $TMP/tls/editor.key}|" \
-    -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  "$SRC/config/classroom.yaml" >"$TMP/room.yaml"
+make_room -e "s|^  listen: 127.0.0.1:$P1.*|  listen: 127.0.0.1:$P1\n  tls: {cert_file: $TMP/tls/editor.crt, key_file: $TMP/tls/editor.key}|"
 grep -c "tls: {cert_file" "$TMP/room.yaml" >/dev/null || fail "could not add editor.tls to the room file"
-"$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
-  >"$TMP/editor.log" 2>&1 &
-EDITOR_PID=$!
-pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  (exec 3<>/dev/tcp/127.0.0.1/$P1) 2>/dev/null && break
-  kill -0 $EDITOR_PID 2>/dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+start_editor --devices-file "$TMP/paired"
 [ -s "$TMP/tls/editor.crt" ] || fail "no certificate made at $TMP/tls/editor.crt"
 [ "$(stat -c %a "$TMP/tls/editor.key")" = 600 ] || fail "key mode $(stat -c %a "$TMP/tls/editor.key")"
 FP=$(sed -n 's/.*SHA-256 fingerprint \([0-9a-f]\{64\}\).*/\1/p' "$TMP/editor.log" | head -n 1)
@@ -59,7 +29,6 @@ echo "editor made its certificate (key 0600), fingerprint $FP"
 # HTTPS: the certificate names 127.0.0.1, so curl verifies it with --cacert.
 CURL=(curl -sf --max-time 5 --cacert "$TMP/tls/editor.crt")
 state() { "${CURL[@]}" "https://127.0.0.1:$P2/api/state"; }
-jq_py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
 [ "$(state | jq_py "s['tls']['fingerprint_sha256']")" = "$FP" ] || fail "/api/state over HTTPS lacks the fingerprint"
 [ "$(state | jq_py "s['tls']['enabled'] and s['tls']['http']")" = True ] || fail "/api/state tls flags"
 plain_http=$(curl -s --max-time 5 "http://127.0.0.1:$P2/api/state")
