@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -162,6 +164,43 @@ class MuteEditor {
   std::thread thread_;
 };
 
+// An EditorLink to `port` (on p.host, 127.0.0.1 by default) with a version-1 mouse-mode hello
+// from `device_id`, the given backoff and the rest of `p`, started at construction on an
+// io_context of its own that one thread runs until stop() or the destructor. The test thread
+// drives it through link().
+class RunningLink {
+ public:
+  RunningLink(std::uint16_t port, const std::string& device_id, double min_backoff_s,
+              double max_backoff_s, hh::EditorLinkParams p = {})
+      : work_(asio::make_work_guard(io_)) {
+    p.port = port;
+    p.hello.set_protocol_version(1);
+    p.hello.set_device_id(device_id);
+    p.hello.set_mode("mouse");
+    p.min_backoff_s = min_backoff_s;
+    p.max_backoff_s = max_backoff_s;
+    link_ = std::make_shared<hh::EditorLink>(io_, p);
+    link_->start();
+    io_thread_ = std::thread([this] { io_.run(); });
+  }
+  ~RunningLink() { stop(); }
+
+  hh::EditorLink& link() { return *link_; }
+  // Stops the link, lets the io_context run out and joins its thread; safe to call twice.
+  void stop() {
+    if (!io_thread_.joinable()) return;
+    link_->stop();
+    work_.reset();
+    io_thread_.join();
+  }
+
+ private:
+  asio::io_context io_;
+  asio::executor_work_guard<asio::io_context::executor_type> work_;
+  std::shared_ptr<hh::EditorLink> link_;
+  std::thread io_thread_;
+};
+
 // What runAgainst() saw of the link (which dies with its io_context inside).
 struct LinkOutcome {
   std::string failed;
@@ -171,27 +210,16 @@ struct LinkOutcome {
 // Runs a link against `editor` until the editor saw `attempts` connections or 3 s passed;
 // the link must not have stopped by itself.
 LinkOutcome runAgainst(MuteEditor& editor, hh::EditorLinkParams p, int attempts) {
-  asio::io_context io;
-  auto work = asio::make_work_guard(io);
-  p.port = editor.port();
-  p.hello.set_protocol_version(1);
-  p.hello.set_device_id("mute-editor");
-  p.hello.set_mode("mouse");
-  p.min_backoff_s = 0.01;
-  p.max_backoff_s = 0.02;
-  auto link = std::make_shared<hh::EditorLink>(io, p);
-  link->start();
-  std::thread io_thread([&io] { io.run(); });
+  RunningLink running(editor.port(), "mute-editor", 0.01, 0.02, p);
+  hh::EditorLink& link = running.link();
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
   while (std::chrono::steady_clock::now() < until && editor.accepted() < attempts &&
-         link->state() != hh::EditorLink::State::Stopped)
+         link.state() != hh::EditorLink::State::Stopped)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  const bool stopped_by_itself = link->state() == hh::EditorLink::State::Stopped;
-  link->stop();
-  work.reset();
-  io_thread.join();
-  EXPECT_FALSE(stopped_by_itself) << link->failed();
-  return {link->failed(), link->connections()};
+  const bool stopped_by_itself = link.state() == hh::EditorLink::State::Stopped;
+  running.stop();
+  EXPECT_FALSE(stopped_by_itself) << link.failed();
+  return {link.failed(), link.connections()};
 }
 
 }  // namespace
@@ -335,18 +363,8 @@ TEST(EditorLink, SurvivesAnEditorThatKeepsClosingMidStream) {
   // queue of the connection that replaced it (it once popped an empty deque: a double free
   // that killed the handheld now and then when its editor went away).
   LoopbackEditor editor(3, /*half_close=*/true);
-  asio::io_context io;
-  auto work = asio::make_work_guard(io);
-  hh::EditorLinkParams p;
-  p.port = editor.port();
-  p.hello.set_protocol_version(1);
-  p.hello.set_device_id("closing-editor");
-  p.hello.set_mode("mouse");
-  p.min_backoff_s = 0.001;
-  p.max_backoff_s = 0.002;
-  auto link = std::make_shared<hh::EditorLink>(io, p);
-  link->start();
-  std::thread io_thread([&io] { io.run(); });
+  RunningLink running(editor.port(), "closing-editor", 0.001, 0.002);
+  hh::EditorLink& link = running.link();
   v1::Envelope env;
   auto* v = env.mutable_motion_vector();  // a real vector's size: past the short-string buffer
   v->set_capture_time_us(1'765'000'000'000'000);
@@ -356,16 +374,14 @@ TEST(EditorLink, SurvivesAnEditorThatKeepsClosingMidStream) {
   v->set_confidence(0.9f);
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   std::uint64_t seq = 0;
-  while (std::chrono::steady_clock::now() < until && link->connections() < 200) {
+  while (std::chrono::steady_clock::now() < until && link.connections() < 200) {
     v->set_seq(seq++);
-    link->send(env);
+    link.send(env);
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  link->stop();
-  work.reset();
-  io_thread.join();
-  EXPECT_GE(link->connections(), 20u);
-  EXPECT_EQ(link->state(), hh::EditorLink::State::Stopped);
+  running.stop();
+  EXPECT_GE(link.connections(), 20u);
+  EXPECT_EQ(link.state(), hh::EditorLink::State::Stopped);
   const auto sessions = editor.sessions();
   for (const auto& s : sessions) {
     if (s.hello.device_id().empty()) continue;  // closed before the hello was read
