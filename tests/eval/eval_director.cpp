@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_registry.hpp"
+#include "eval_stats.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -36,6 +37,8 @@
 #include "roomcast/worker/worker.hpp"
 
 namespace {
+
+using roomcast::eval::percentile;
 
 namespace asio = boost::asio;
 namespace v1 = roomcast::v1;
@@ -54,17 +57,6 @@ struct Options {
   std::string timeline;  // CSV per scene frame: truth, every camera's report, programme
 };
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  const auto k =
-      static_cast<std::size_t>(std::lround(p / 100.0 * static_cast<double>(v.size() - 1)));
-  return v[std::min(k, v.size() - 1)];
-}
-
-double median(std::vector<double> v) {
-  return percentile(std::move(v), 50);
-}
 
 // The room file the workers read: the given one, or a copy with extra synthetic cameras
 // (along the front wall and the back corners) for load measurements.
@@ -511,9 +503,9 @@ int run(const Options& opt) {
   j["min_shot_s"] = min_shot;
   j["shots_shorter_than_min"] = short_shots;
   j["min_shot_s_configured"] = room.director.min_shot_s;
-  j["reacquire_frames_with_hints"] = rw.frames.empty() ? -1 : median(rw.frames);
+  j["reacquire_frames_with_hints"] = percentile(rw.frames, 50);
   j["reacquire_frames_without_hints"] =
-      opt.skip_without ? -1 : (rwo.frames.empty() ? -1 : median(rwo.frames));
+      opt.skip_without ? -1 : percentile(rwo.frames, 50);
   j["reacquire_episodes_with_hints"] = rw.episodes;
   j["reacquire_episodes_without_hints"] = rwo.episodes;
   j["hints_sent"] = with.hints;

@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_registry.hpp"
+#include "eval_stats.hpp"
 #include "roomcast/common/camera.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/tracking/model_file.hpp"
@@ -35,6 +36,9 @@
 #include "roomcast/worker/worker.hpp"
 
 namespace {
+
+using roomcast::eval::median;
+using roomcast::eval::percentile;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -55,20 +59,6 @@ struct Row {
   double hy = 0;
 };
 
-double median(std::vector<double> v) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  const auto k =
-      static_cast<std::size_t>(std::lround(p / 100.0 * static_cast<double>(v.size() - 1)));
-  return v[std::min(k, v.size() - 1)];
-}
 
 // The videos of the run: <id> -> path, for every video whose id has a calibration file.
 std::map<std::string, std::string> findVideos(const Options& opt) {

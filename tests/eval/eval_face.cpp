@@ -16,6 +16,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "eval_registry.hpp"
+#include "eval_stats.hpp"
 #include "roomcast/common/face_detector.hpp"
 #include "roomcast/common/imu.hpp"
 
@@ -50,12 +51,6 @@ std::vector<cv::Rect> groundTruthBoxes(const fs::path& image) {
     }
   }
   return boxes;
-}
-
-double iou(const cv::Rect& a, const cv::Rect& b) {
-  const double inter = (a & b).area();
-  const double uni = a.area() + b.area() - inter;
-  return uni > 0 ? inter / uni : 0.0;
 }
 
 cv::Point2d apply(const cv::Matx23d& m, const cv::Point2d& p) {
@@ -163,11 +158,8 @@ void drawPlot(const std::vector<double>& angles, const std::vector<double>& stan
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write plot " + path);
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+// The timing medians: the upper middle sample, as this eval has always reported them.
+double median(std::vector<double> v) { return percentile(std::move(v), 50, 0); }
 
 struct Options {
   std::vector<std::string> images;

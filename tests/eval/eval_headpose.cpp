@@ -28,6 +28,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "eval_registry.hpp"
+#include "eval_stats.hpp"
 #include "roomcast/common/face_detector.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
@@ -39,6 +40,8 @@
 #include "roomcast/tracking/tracker.hpp"
 
 namespace {
+
+using roomcast::eval::percentile;
 
 using nlohmann::json;
 using namespace roomcast::headpose;
@@ -177,13 +180,6 @@ struct DirectorRun {
   }
 };
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  const auto k =
-      static_cast<std::size_t>(std::lround(p / 100.0 * static_cast<double>(v.size() - 1)));
-  return v[std::min(k, v.size() - 1)];
-}
 
 double wrapDeg(double a) {
   return std::remainder(a, 360.0);

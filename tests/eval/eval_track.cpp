@@ -21,6 +21,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "eval_registry.hpp"
+#include "eval_stats.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
@@ -35,6 +36,8 @@ using roomcast::tracking::Tracker;
 
 namespace {
 
+using roomcast::eval::iou;
+
 using Clock = std::chrono::steady_clock;
 
 cv::Rect2d boxOf(const Ellipse& e) {
@@ -42,11 +45,6 @@ cv::Rect2d boxOf(const Ellipse& e) {
 }
 Ellipse ellipseOf(const cv::Rect2d& b) {
   return {b.x + b.width / 2, b.y + b.height / 2, b.width / 2, b.height / 2};
-}
-double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
-  const double inter = (a & b).area();
-  const double uni = a.area() + b.area() - inter;
-  return uni > 0 ? inter / uni : 0.0;
 }
 cv::Point2d centre(const cv::Rect2d& b) {
   return {b.x + b.width / 2, b.y + b.height / 2};
@@ -196,9 +194,7 @@ struct Score {
   double success() const { return counted ? static_cast<double>(successes) / counted : 0.0; }
   double centreError() const { return centre_error_n ? centre_error_sum / centre_error_n : 0.0; }
   static double median(std::vector<double> v) {
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    return roomcast::eval::median(std::move(v), std::nan(""));
   }
   nlohmann::json json() const {
     nlohmann::json j;
