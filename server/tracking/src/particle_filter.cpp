@@ -675,23 +675,16 @@ class ParticleFilter final : public Tracker {
 
   bool useTemplate() const { return params_.template_weight > 0; }
 
-  // The grey patch of the box 2 hx x 2 hy around `e` on a kCells x kCells grid, each cell
-  // the sum of four reads (at 1/4 and 3/4 of the cell: a little low-pass against aliasing on
-  // large boxes), zero-mean and unit-norm. False for a flat patch. Measured (roomcast-eval
-  // track, template_weight 1): 12 cells over 8 gave OTB Crossing 0.78 over 0.73 (mean of five
-  // tracker seeds), Girl equal; a box of 1.25 or 0.8 times the ellipse's was worse on both.
-  static int tsize() { return kTemplateSize; }
-  bool patchAt(const Ellipse& e, float* out) const { return greyTemplate(gray_, e, out); }
-
-  // NCC of the patch at `e` with `t`, [-1, 1]; 0 for a flat patch.
+  // NCC of the patch at `e` (greyTemplate, target_model.hpp) with `t`, [-1, 1]; 0 for a flat
+  // patch.
   double templateNcc(const Ellipse& e, const std::vector<float>& t) {
-    if (!patchAt(e, patch_.data())) return 0.0;
+    if (!greyTemplate(gray_, e, patch_.data())) return 0.0;
     return patchNcc(t);
   }
-  // NCC of the last patchAt() with `t`.
+  // NCC of the patch last written to patch_ with `t`.
   double patchNcc(const std::vector<float>& t) const {
     float d = 0.f;
-    for (int i = 0; i < tsize(); ++i) d += patch_[i] * t[i];
+    for (int i = 0; i < kTemplateSize; ++i) d += patch_[i] * t[i];
     return d;
   }
 
@@ -710,8 +703,8 @@ class ParticleFilter final : public Tracker {
     take_template_from_init_ = false;
     if (t.empty()) {
       if (status_ != TrackStatus::Tracking && !from_init) return;
-      t.resize(tsize());
-      if (!patchAt(from_init ? init_positions_[0] : estimate_.ellipse(), t.data())) {
+      t.resize(kTemplateSize);
+      if (!greyTemplate(gray_, from_init ? init_positions_[0] : estimate_.ellipse(), t.data())) {
         t.clear();
         return;
       }
@@ -723,19 +716,20 @@ class ParticleFilter final : public Tracker {
     const double a = params_.template_adapt_alpha;
     if (a <= 0 || status_ != TrackStatus::Tracking || ncc <= params_.template_adapt_min_ncc) return;
     // patch_ holds p(E[S]), unit norm: blend and normalise again.
-    for (int i = 0; i < tsize(); ++i) t[i] = static_cast<float>((1.0 - a) * t[i] + a * patch_[i]);
-    normalizeTemplate(t.data(), tsize(), 0.f);
+    for (int i = 0; i < kTemplateSize; ++i)
+      t[i] = static_cast<float>((1.0 - a) * t[i] + a * patch_[i]);
+    normalizeTemplate(t.data(), kTemplateSize, 0.f);
   }
 
   // templates_ has one entry per model; an empty one starts from the model's enrolled
   // template (template_use_enrolled), else stays empty until taken at run time.
   void seedTemplates() {
-    patch_.resize(tsize());
+    patch_.resize(kTemplateSize);
     if (templates_.size() == models_.size()) return;
     templates_.assign(models_.size(), {});
     if (!params_.template_use_enrolled) return;
     for (std::size_t m = 0; m < models_.size(); ++m)
-      if (static_cast<int>(models_[m].grey_template.size()) == tsize())
+      if (static_cast<int>(models_[m].grey_template.size()) == kTemplateSize)
         templates_[m] = models_[m].grey_template;
   }
 
@@ -818,7 +812,8 @@ class ParticleFilter final : public Tracker {
       if (visible >= params_.min_visible_fraction) {
         best = -1.0;
         // The grey patch once per sample, compared with every view's template.
-        const bool have_patch = lambda > 0 && patchAt(particles_[i].ellipse(), patch_.data());
+        const bool have_patch =
+            lambda > 0 && greyTemplate(gray_, particles_[i].ellipse(), patch_.data());
         for (std::size_t m = 0; m < models_.size(); ++m) {
           const double rho = hist_.bhattacharyya(sqrt_q_[m]);
           // The ring's rho squared: a ring that looks like the target (an ellipse shrunk
