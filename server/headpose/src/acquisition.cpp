@@ -270,14 +270,8 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
     out.error = "the features sit above the head centre: no facing direction";
     return out;
   }
-  RigidTransform pose;
-  const cv::Vec3d f = cv::normalize(face_dir), u(0, 0, 1), r = f.cross(u);
-  for (int k = 0; k < 3; ++k) {
-    pose.R(k, 0) = r[k];
-    pose.R(k, 1) = f[k];
-    pose.R(k, 2) = u[k];
-  }
-  pose.t = C;
+  const cv::Vec3d f = cv::normalize(face_dir), u(0, 0, 1);
+  const RigidTransform pose = poseFromAxes(f.cross(u), f, u, C);
   FeaturePoints model_points;
   for (int i = 0; i < kFeatureCount; ++i) model_points[i] = pose.R.t() * (world[i] - C);
   // Same sanity as the stereo path: eyes apart, mouth off the eye line.

@@ -11,6 +11,7 @@ namespace roomcast::headpose {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 bool finite(const cv::Vec3d& v) {
   return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
@@ -57,15 +58,10 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p, const 
   if (cv::norm(up) < 0.01) return std::nullopt;
   up = cv::normalize(up);
   const cv::Vec3d forward = up.cross(right);
-  RigidTransform pose;
-  for (int r = 0; r < 3; ++r) {
-    pose.R(r, 0) = right[r];
-    pose.R(r, 1) = forward[r];
-    pose.R(r, 2) = up[r];
-  }
   cv::Vec3d centroid(0, 0, 0);
   for (const auto& v : p) centroid += v;
   centroid *= 1.0 / kFeatureCount;
+  RigidTransform pose = poseFromAxes(right, forward, up, centroid);
   pose.t = centroid + pose.R * params.head_centre_in_face_m;
   for (int i = 0; i < kFeatureCount; ++i) model_points[i] = pose.R.t() * (p[i] - pose.t);
   return pose;
@@ -255,6 +251,26 @@ void yawPitchDeg(const RigidTransform& pose, double& yaw_deg, double& pitch_deg)
   const cv::Vec3d f(pose.R(0, 1), pose.R(1, 1), pose.R(2, 1));
   yaw_deg = std::atan2(f[1], f[0]) * kRadToDeg;
   pitch_deg = std::asin(std::clamp(f[2], -1.0, 1.0)) * kRadToDeg;
+}
+
+RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward,
+                            const cv::Vec3d& up, const cv::Vec3d& t) {
+  RigidTransform pose;
+  for (int r = 0; r < 3; ++r) {
+    pose.R(r, 0) = right[r];
+    pose.R(r, 1) = forward[r];
+    pose.R(r, 2) = up[r];
+  }
+  pose.t = t;
+  return pose;
+}
+
+RigidTransform uprightPose(double yaw_deg, double pitch_deg, const cv::Vec3d& t) {
+  const double yaw = yaw_deg * kDegToRad, pitch = pitch_deg * kDegToRad;
+  const cv::Vec3d f(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
+                    std::sin(pitch));
+  const cv::Vec3d r = cv::normalize(f.cross(cv::Vec3d(0, 0, 1))), u = r.cross(f);
+  return poseFromAxes(r, f, u, t);
 }
 
 }  // namespace roomcast::headpose

@@ -69,9 +69,9 @@ const char* statusName(HeadPoseStatus status) {
 HeadPoseTracker::HeadPoseTracker(std::vector<CameraModel> cameras, TrackerParams params)
     : cameras_(std::move(cameras)),
       params_(params),
-      gray_(cameras_.size()),
       texture_(params.texture),
-      rays_(cameras_.size()) {}
+      rays_(cameras_.size()),
+      gray_(cameras_.size()) {}
 
 void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   model_ = std::move(model);
@@ -362,25 +362,6 @@ HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
   }
   return f;
 }
-
-namespace {
-
-RigidTransform uprightPose(double yaw_deg, double pitch_deg, const cv::Vec3d& t) {
-  const double yaw = yaw_deg * kDegToRad, pitch = pitch_deg * kDegToRad;
-  const cv::Vec3d f(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
-                    std::sin(pitch));
-  const cv::Vec3d r = cv::normalize(f.cross(cv::Vec3d(0, 0, 1))), u = r.cross(f);
-  RigidTransform pose;
-  for (int j = 0; j < 3; ++j) {
-    pose.R(j, 0) = r[j];
-    pose.R(j, 1) = f[j];
-    pose.R(j, 2) = u[j];
-  }
-  pose.t = t;
-  return pose;
-}
-
-}  // namespace
 
 double HeadPoseTracker::appearanceScore(const RigidTransform& pose, double shift_px,
                                         RigidTransform* shifted) {

@@ -125,4 +125,11 @@ int updateTemplates(FacialModel& model, std::size_t camera_index, const CameraMo
 // direction, degrees; the synthetic scene's convention.
 void yawPitchDeg(const RigidTransform& pose, double& yaw_deg, double& pitch_deg);
 
+// The head pose whose rotation has the columns right, forward, up (unit, orthogonal: the
+// head frame's axes in the room) and whose origin is `t`.
+RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward,
+                            const cv::Vec3d& up, const cv::Vec3d& t);
+// An upright head (no roll) at `t` facing yaw and pitch (degrees, as yawPitchDeg gives).
+RigidTransform uprightPose(double yaw_deg, double pitch_deg, const cv::Vec3d& t);
+
 }  // namespace roomcast::headpose
