@@ -26,6 +26,7 @@ constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 const std::string kSecret = "0123456789abcdef-room-secret";
 
 using fake::FakePeer;
+using fake::workerHello;
 
 // Counts what reaches the pointer.
 class RecordingInjector final : public roomcast::input::PointerInjector {
@@ -49,21 +50,10 @@ class RecordingInjector final : public roomcast::input::PointerInjector {
 };
 
 roomcast::RoomConfig room() {
-  auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  auto r = fake::classroom();
   r.editor.pairing_max_failures = 3;
   r.editor.pairing_lockout_s = 30;
   return r;
-}
-
-v1::Envelope workerHello(const std::string& cam) {
-  v1::Envelope e;
-  auto* h = e.mutable_worker_hello();
-  h->set_protocol_version(1);
-  h->set_camera_id(cam);
-  h->set_width_px(640);
-  h->set_height_px(480);
-  h->set_fps(30);
-  return e;
 }
 
 v1::Envelope handheldHello(const std::string& id) {

@@ -23,42 +23,13 @@ constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 constexpr std::int64_t kFrame = 33'333;
 
 using fake::FakePeer;
+using fake::trackReport;
+using fake::workerHello;
 
 roomcast::RoomConfig room() {
-  auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  auto r = fake::classroom();
   r.output.programme_fps = 30;
   return r;
-}
-
-v1::Envelope hello(const std::string& cam) {
-  v1::Envelope e;
-  auto* h = e.mutable_worker_hello();
-  h->set_protocol_version(1);
-  h->set_camera_id(cam);
-  h->set_width_px(640);
-  h->set_height_px(480);
-  h->set_fps(30);
-  return e;
-}
-
-v1::Envelope report(const std::string& cam, std::uint64_t seq, std::int64_t t, v1::TrackStatus st,
-                    double rho, double x = 320, double y = 200) {
-  v1::Envelope e;
-  auto* r = e.mutable_track_report();
-  r->set_camera_id(cam);
-  r->set_seq(seq);
-  r->set_capture_time_us(t);
-  r->set_status(st);
-  r->set_width_px(640);
-  r->set_height_px(480);
-  r->mutable_estimate()->set_x_px(static_cast<float>(x));
-  r->mutable_estimate()->set_y_px(static_cast<float>(y));
-  r->mutable_estimate()->set_hx_px(20);
-  r->mutable_estimate()->set_hy_px(26);
-  auto* s = r->add_scores();
-  s->set_view("front");
-  s->set_rho(static_cast<float>(rho));
-  return e;
 }
 
 v1::Envelope fullFrame(const std::string& cam, std::uint64_t seq, std::int64_t t) {
@@ -106,7 +77,7 @@ TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p;
   core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, hello("cam2"), kT0);
+  core.onMessage(1, workerHello("cam2"), kT0);
   ASSERT_GE(p.sent.size(), 2u);
   ASSERT_TRUE(p.sent[0].has_worker_config());
   const auto& cfg = p.sent[0].worker_config();
@@ -138,7 +109,7 @@ TEST(EditorCore, WorkerConfigCarriesEveryTrackerKey) {
   EditorCore core(r, {frontModel()}, {});
   FakePeer p;
   core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, hello("cam1"), kT0);
+  core.onMessage(1, workerHello("cam1"), kT0);
   ASSERT_FALSE(p.sent.empty());
   ASSERT_TRUE(p.sent[0].has_worker_config());
   const auto& t = p.sent[0].worker_config().tracker();
@@ -160,9 +131,9 @@ TEST(EditorCore, PerCameraModelsReplaceTheSharedOnes) {
   core.setCameraTargetModels({{"cam2", {own, back}}});
   FakePeer a, b;
   core.onConnect(1, a.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, hello("cam2"), kT0);
+  core.onMessage(1, workerHello("cam2"), kT0);
   core.onConnect(2, b.link(), "127.0.0.1:5001", kT0);
-  core.onMessage(2, hello("cam3"), kT0);
+  core.onMessage(2, workerHello("cam3"), kT0);
   ASSERT_TRUE(a.sent.at(0).has_worker_config());
   ASSERT_TRUE(b.sent.at(0).has_worker_config());
   const auto& ca = a.sent[0].worker_config();
@@ -179,14 +150,14 @@ TEST(EditorCore, UnknownCameraAndSecondWorkerAreRefused) {
   EditorCore core(room(), {}, {});
   FakePeer a, b, c;
   core.onConnect(1, a.link(), "a", kT0);
-  core.onMessage(1, hello("cam9"), kT0);
+  core.onMessage(1, workerHello("cam9"), kT0);
   ASSERT_FALSE(a.sent.empty());
   EXPECT_EQ(a.sent.back().error().code(), v1::Error::ERROR_UNKNOWN_CAMERA);
   EXPECT_EQ(a.closed.size(), 1u);
   core.onConnect(2, b.link(), "b", kT0);
-  core.onMessage(2, hello("cam1"), kT0);
+  core.onMessage(2, workerHello("cam1"), kT0);
   core.onConnect(3, c.link(), "c", kT0);
-  core.onMessage(3, hello("cam1"), kT0);
+  core.onMessage(3, workerHello("cam1"), kT0);
   EXPECT_TRUE(b.closed.empty());
   ASSERT_EQ(c.closed.size(), 1u);
   EXPECT_NE(c.closed[0].find("already"), std::string::npos);
@@ -212,14 +183,14 @@ TEST(EditorCore, MessagesOutOfPlaceCloseThatPeerOnly) {
   EditorCore core(room(), {}, {});
   FakePeer early, backwards, good;
   core.onConnect(1, early.link(), "a", kT0);
-  core.onMessage(1, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onMessage(1, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
   ASSERT_EQ(early.closed.size(), 1u);
   EXPECT_EQ(early.sent.back().error().code(), v1::Error::ERROR_UNEXPECTED);
 
   core.onConnect(2, good.link(), "b", kT0);
-  core.onMessage(2, hello("cam2"), kT0);
+  core.onMessage(2, workerHello("cam2"), kT0);
   core.onConnect(3, backwards.link(), "c", kT0);
-  core.onMessage(3, hello("cam3"), kT0);
+  core.onMessage(3, workerHello("cam3"), kT0);
   v1::Envelope hint;
   hint.mutable_reinit_hint()->set_camera_id("cam3");
   core.onMessage(3, hint, kT0);
@@ -233,11 +204,11 @@ TEST(EditorCore, BadValuesAreRejectedNotFatal) {
   EditorCore core(room(), {}, {});
   FakePeer p;
   core.onConnect(1, p.link(), "a", kT0);
-  core.onMessage(1, hello("cam1"), kT0);
-  auto bad = report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);
+  core.onMessage(1, workerHello("cam1"), kT0);
+  auto bad = trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);
   bad.mutable_track_report()->mutable_estimate()->set_x_px(std::numeric_limits<float>::quiet_NaN());
   core.onMessage(1, bad, kT0);
-  auto other = report("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
+  auto other = trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
   core.onMessage(1, other, kT0);
   EXPECT_TRUE(p.closed.empty());
   EXPECT_EQ(core.counters().rejected_values, 2u);
@@ -265,16 +236,16 @@ TEST(EditorCore, OnAirCameraAndViewersGetFullFramesOthersDoNot) {
   const char* ids[3] = {"cam1", "cam2", "cam3"};
   for (int i = 0; i < 3; ++i) {
     core.onConnect(i + 1, p[i].link(), "a", kT0);
-    core.onMessage(i + 1, hello(ids[i]), kT0);
+    core.onMessage(i + 1, workerHello(ids[i]), kT0);
   }
   std::int64_t t = kT0;
   // The wide camera is on air from the first hello (nobody tracks yet), for the minimum
   // shot length; then the best tracking camera.
   EXPECT_EQ(core.onAir(), "cam1");
   for (int k = 0; k < 90; ++k, t += kFrame) {
-    core.onMessage(1, report("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 2000);
-    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
-    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
+    core.onMessage(1, trackReport("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 2000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
   }
   EXPECT_EQ(core.onAir(), "cam2");
   ASSERT_TRUE(p[1].lastStreamControl());
@@ -301,14 +272,14 @@ TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
   EditorCore core(r, {frontModel()}, out);
   FakePeer p2, p3;
   core.onConnect(2, p2.link(), "a", kT0);
-  core.onMessage(2, hello("cam2"), kT0);
+  core.onMessage(2, workerHello("cam2"), kT0);
   core.onConnect(3, p3.link(), "b", kT0);
-  core.onMessage(3, hello("cam3"), kT0);
+  core.onMessage(3, workerHello("cam3"), kT0);
   std::int64_t t = kT0;
   int k = 0;
   for (; k < 30; ++k, t += kFrame) {
-    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 1000);
-    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 1000);
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
     core.onMessage(2, fullFrame("cam2", k, t), t + 3000);
   }
   ASSERT_EQ(core.onAir(), "cam2");
@@ -318,8 +289,8 @@ TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
   EXPECT_NEAR(core.latencyMsPercentile(50), 3.0, 0.5);
   // cam3 becomes much better: cut. cam2 keeps sending full frames until cam3's first one.
   for (int j = 0; j < 10; ++j, ++k, t += kFrame) {
-    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
-    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.95), t + 1000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.95), t + 1000);
   }
   ASSERT_EQ(core.onAir(), "cam3");
   EXPECT_TRUE(p3.lastStreamControl()->full_frames());
@@ -342,7 +313,7 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
   const char* ids[3] = {"cam1", "cam2", "cam3"};
   for (int i = 0; i < 3; ++i) {
     core.onConnect(i + 1, p[i].link(), "a", kT0);
-    core.onMessage(i + 1, hello(ids[i]), kT0);
+    core.onMessage(i + 1, workerHello(ids[i]), kT0);
   }
   const cv::Vec3d head{3.8, 1.9, 1.6};
   std::vector<roomcast::CameraModel> cams;
@@ -352,10 +323,10 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
     for (int i = 0; i < 2; ++i) {
       const auto px = cams[i].project(head);
       core.onMessage(i + 1,
-                     report(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
+                     trackReport(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
                      t + 2000);
     }
-    core.onMessage(3, report("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2), t + 6000);
+    core.onMessage(3, trackReport("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2), t + 6000);
   }
   const auto hints = p[2].all([](const v1::Envelope& e) { return e.has_reinit_hint(); });
   ASSERT_GE(hints.size(), 1u);
@@ -373,11 +344,11 @@ TEST(EditorCore, DisconnectedOnAirCameraIsReplaced) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p2, p3;
   core.onConnect(2, p2.link(), "a", kT0);
-  core.onMessage(2, hello("cam2"), kT0);
+  core.onMessage(2, workerHello("cam2"), kT0);
   core.onConnect(3, p3.link(), "b", kT0);
-  core.onMessage(3, hello("cam3"), kT0);
-  core.onMessage(2, report("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
-  core.onMessage(3, report("cam3", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.5), kT0);
+  core.onMessage(3, workerHello("cam3"), kT0);
+  core.onMessage(2, trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onMessage(3, trackReport("cam3", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.5), kT0);
   ASSERT_EQ(core.onAir(), "cam2");
   core.onClose(2, "peer closed the connection", kT0 + 10'000);
   EXPECT_EQ(core.onAir(), "cam3");
@@ -423,7 +394,7 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   core.onClose(1, "gone", kT0);
   EXPECT_EQ(b.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
   // A worker-only message from a handheld is out of place.
-  core.onMessage(2, report("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onMessage(2, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
   EXPECT_EQ(b.closed.size(), 1u);
   std::filesystem::remove_all(dir);
 }

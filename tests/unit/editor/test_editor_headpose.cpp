@@ -18,42 +18,13 @@ constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 constexpr std::int64_t kFrame = 33'333;
 
 using fake::FakePeer;
+using fake::trackReport;
+using fake::workerHello;
 
 roomcast::RoomConfig room() {
-  auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  auto r = fake::classroom();
   r.headpose.enabled = true;
   return r;
-}
-
-v1::Envelope hello(const std::string& cam) {
-  v1::Envelope e;
-  auto* h = e.mutable_worker_hello();
-  h->set_protocol_version(1);
-  h->set_camera_id(cam);
-  h->set_width_px(640);
-  h->set_height_px(480);
-  h->set_fps(30);
-  return e;
-}
-
-v1::Envelope report(const std::string& cam, std::uint64_t seq, std::int64_t t, v1::TrackStatus st,
-                    double rho) {
-  v1::Envelope e;
-  auto* r = e.mutable_track_report();
-  r->set_camera_id(cam);
-  r->set_seq(seq);
-  r->set_capture_time_us(t);
-  r->set_status(st);
-  r->set_width_px(640);
-  r->set_height_px(480);
-  r->mutable_estimate()->set_x_px(320);
-  r->mutable_estimate()->set_y_px(200);
-  r->mutable_estimate()->set_hx_px(20);
-  r->mutable_estimate()->set_hy_px(26);
-  auto* s = r->add_scores();
-  s->set_view("front");
-  s->set_rho(static_cast<float>(rho));
-  return e;
 }
 
 v1::Envelope crop(const std::string& cam, std::uint64_t seq, std::int64_t t, std::uint32_t x) {
@@ -81,13 +52,13 @@ TEST(EditorHeadPose, CropsAreAskedOfTheTwoBestTrackingCamerasAndFollowThePair) {
   const char* ids[3] = {"cam1", "cam2", "cam3"};
   for (int i = 0; i < 3; ++i) {
     core.onConnect(i + 1, p[i].link(), "a", kT0);
-    core.onMessage(i + 1, hello(ids[i]), kT0);
+    core.onMessage(i + 1, workerHello(ids[i]), kT0);
   }
   std::int64_t t = kT0;
   for (int k = 0; k < 10; ++k, t += kFrame) {
-    core.onMessage(1, report("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.5), t + 2000);
-    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
-    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
+    core.onMessage(1, trackReport("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.5), t + 2000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
   }
   ASSERT_TRUE(p[1].lastStreamControl() && p[2].lastStreamControl());
   EXPECT_FALSE(p[0].lastStreamControl()->head_crops());
@@ -99,9 +70,9 @@ TEST(EditorHeadPose, CropsAreAskedOfTheTwoBestTrackingCamerasAndFollowThePair) {
   EXPECT_EQ(s["head_pose"]["pair"], nlohmann::json::array({"cam2", "cam3"}));
   // cam3 loses the head: cam1 takes its place, cam2 keeps its own.
   for (int k = 10; k < 14; ++k, t += kFrame) {
-    core.onMessage(2, report("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
-    core.onMessage(3, report("cam3", k, t, v1::TRACK_STATUS_LOST, 0.2), t + 2000);
-    core.onMessage(1, report("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.5), t + 2000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_LOST, 0.2), t + 2000);
+    core.onMessage(1, trackReport("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.5), t + 2000);
   }
   EXPECT_TRUE(p[0].lastStreamControl()->head_crops());
   EXPECT_TRUE(p[1].lastStreamControl()->head_crops());
@@ -133,8 +104,8 @@ TEST(EditorHeadPose, OffByDefaultNoCropsAsked) {
   EditorCore core(r, {}, {});
   FakePeer p;
   core.onConnect(1, p.link(), "a", kT0);
-  core.onMessage(1, hello("cam2"), kT0);
-  core.onMessage(1, report("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0 + 2000);
+  core.onMessage(1, workerHello("cam2"), kT0);
+  core.onMessage(1, trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0 + 2000);
   ASSERT_TRUE(p.lastStreamControl());
   EXPECT_FALSE(p.lastStreamControl()->head_crops());
   EXPECT_EQ(core.stateJson(kT0)["head_pose"]["enabled"], false);

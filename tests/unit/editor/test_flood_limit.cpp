@@ -20,6 +20,7 @@ namespace {
 constexpr std::int64_t kT0 = 1'700'000'000'000'000;
 
 using fake::FakePeer;
+using fake::workerHello;
 
 v1::Envelope ping(std::uint64_t id, std::int64_t t) {
   v1::Envelope e;
@@ -28,19 +29,8 @@ v1::Envelope ping(std::uint64_t id, std::int64_t t) {
   return e;
 }
 
-v1::Envelope hello(const std::string& cam) {
-  v1::Envelope e;
-  auto* h = e.mutable_worker_hello();
-  h->set_protocol_version(1);
-  h->set_camera_id(cam);
-  h->set_width_px(640);
-  h->set_height_px(480);
-  h->set_fps(30);
-  return e;
-}
-
 roomcast::RoomConfig room(double messages_per_s, double bytes_per_s) {
-  auto r = roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  auto r = fake::classroom();
   r.editor.max_messages_per_s = messages_per_s;
   r.editor.max_bytes_per_s = bytes_per_s;
   return r;
@@ -126,7 +116,7 @@ TEST(FloodLimit, CoreClosesAndCountsTheFloodingPeerOnly) {
   EditorCore core(room(50, 0), {}, {});
   FakePeer worker, flooder;
   core.onConnect(1, worker.link(), "10.77.0.11:4000", kT0);
-  core.onMessage(1, hello("cam1"), kT0);
+  core.onMessage(1, workerHello("cam1"), kT0);
   core.onConnect(2, flooder.link(), "10.77.0.50:4001", kT0);
   // The flooder pings before any hello (allowed, answered) far above 50 messages/s.
   std::int64_t t = kT0;
