@@ -8,6 +8,7 @@
 
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
+#include "roomcast/common/tracker_params.hpp"
 
 namespace roomcast::editor {
 
@@ -525,38 +526,7 @@ v1::WorkerConfig EditorCore::workerConfig(const std::string& camera_id) const {
   v1::WorkerConfig cfg;
   cfg.set_camera_id(camera_id);
   cfg.set_calibration_yaml(calibration_yaml_.at(camera_id));
-  const TrackerSection& t = room_.tracker;
-  auto* p = cfg.mutable_tracker();
-  p->set_num_particles(static_cast<std::uint32_t>(t.num_particles));
-  p->set_weight_sigma(static_cast<float>(t.weight_sigma));
-  p->set_noise_position_px(static_cast<float>(t.noise_position_px));
-  p->set_noise_velocity_px(static_cast<float>(t.noise_velocity_px));
-  p->set_noise_axes_px(static_cast<float>(t.noise_axes_px));
-  p->set_noise_scale_rate(static_cast<float>(t.noise_scale_rate));
-  p->set_kickoff_fraction(static_cast<float>(t.kickoff_fraction));
-  p->set_appearance_k_sigma(static_cast<float>(t.appearance_k_sigma));
-  p->set_bins_per_channel(static_cast<std::uint32_t>(t.bins_per_channel));
-  p->set_adapt_alpha(static_cast<float>(t.adapt_alpha));
-  p->set_adapt_min_rho(static_cast<float>(t.adapt_min_rho));
-  p->set_adapt_front(t.adapt_front);
-  p->set_similarity_smoothing(static_cast<float>(t.similarity_smoothing));
-  p->set_color_space(t.color_space);
-  // Every TrackerSection key travels: a field left out arrives as 0, which the worker takes
-  // literally (no appearance floor, no search samples, no surround, no size range).
-  p->set_appearance_min_rho(static_cast<float>(t.appearance_min_rho));
-  p->set_search_fraction(static_cast<float>(t.search_fraction));
-  p->set_surround_weight(static_cast<float>(t.surround_weight));
-  p->set_tracking_search_fraction(static_cast<float>(t.tracking_search_fraction));
-  p->set_scale_range(static_cast<float>(t.scale_range));
-  p->set_surround_scale(static_cast<float>(t.surround_scale));
-  p->set_surround_background_weight(static_cast<float>(t.surround_background_weight));
-  p->set_background_weighting(static_cast<float>(t.background_weighting));
-  p->set_background_scale(static_cast<float>(t.background_scale));
-  p->set_search_proposal_fraction(static_cast<float>(t.search_proposal_fraction));
-  p->set_proposal_step_px(static_cast<std::uint32_t>(t.proposal_step_px));
-  p->set_template_weight(static_cast<float>(t.template_weight));
-  p->set_template_adapt_alpha(static_cast<float>(t.template_adapt_alpha));
-  p->set_template_adapt_min_ncc(static_cast<float>(t.template_adapt_min_ncc));
+  *cfg.mutable_tracker() = trackerParams(room_.tracker);
   const auto own = camera_target_models_.find(camera_id);
   for (const auto& m : own != camera_target_models_.end() ? own->second : models_)
     *cfg.add_models() = m;

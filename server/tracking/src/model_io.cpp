@@ -1,5 +1,7 @@
 #include "roomcast/tracking/model_io.hpp"
 
+#include "roomcast/common/tracker_params.hpp"
+
 #include <opencv2/core.hpp>
 
 namespace roomcast::tracking {
@@ -102,37 +104,10 @@ std::vector<TargetModel> modelsFromYaml(const std::string& text, const std::stri
   return out;
 }
 
+// Through the wire's form (common/tracker_params.hpp), so that the values are those an
+// editor would send.
 Tracker::Params paramsFromSection(const TrackerSection& s) {
-  Tracker::Params p;
-  p.num_particles = s.num_particles;
-  p.weight_sigma = s.weight_sigma;
-  p.noise_position_px = s.noise_position_px;
-  p.noise_velocity_px = s.noise_velocity_px;
-  p.noise_axes_px = s.noise_axes_px;
-  p.noise_scale_rate = s.noise_scale_rate;
-  p.kickoff_fraction = s.kickoff_fraction;
-  p.appearance_k_sigma = s.appearance_k_sigma;
-  p.layout.bins_c0 = p.layout.bins_c1 = p.layout.bins_c2 = s.bins_per_channel;
-  parseColorSpace(s.color_space, p.layout.color_space);  // the room file checked the choice
-  p.adapt_alpha = s.adapt_alpha;
-  p.adapt_min_rho = s.adapt_min_rho;
-  p.adapt_front = s.adapt_front;
-  p.similarity_smoothing = s.similarity_smoothing;
-  p.appearance_min_rho = s.appearance_min_rho;
-  p.search_fraction = s.search_fraction;
-  p.surround_weight = s.surround_weight;
-  p.scale_range = s.scale_range;
-  p.tracking_search_fraction = s.tracking_search_fraction;
-  p.surround_scale = s.surround_scale;
-  p.surround_background_weight = s.surround_background_weight;
-  p.background_weighting = s.background_weighting;
-  p.background_scale = s.background_scale;
-  p.search_proposal_fraction = s.search_proposal_fraction;
-  p.proposal_step_px = s.proposal_step_px;
-  p.template_weight = s.template_weight;
-  p.template_adapt_alpha = s.template_adapt_alpha;
-  p.template_adapt_min_ncc = s.template_adapt_min_ncc;
-  return p;
+  return paramsFromProto(trackerParams(s));
 }
 
 Tracker::Params paramsFromProto(const v1::TrackerParams& t) {

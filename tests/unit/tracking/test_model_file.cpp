@@ -71,10 +71,11 @@ TEST(Conversions, RoomFileAndWireParameters) {
   s.adapt_alpha = 0.05;
   s.adapt_front = true;
   s.similarity_smoothing = 0.5;
+  // The room file reaches the tracker through the wire's form (float), as an editor sends it.
   const Tracker::Params p = paramsFromSection(s);
   EXPECT_EQ(p.num_particles, 321);
   EXPECT_EQ(p.layout, (HistogramLayout{6, 6, 6, ColorSpace::Hsv}));
-  EXPECT_DOUBLE_EQ(p.adapt_alpha, 0.05);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.adapt_alpha), 0.05f);
   EXPECT_TRUE(p.adapt_front);
   const Tracker::Params q = paramsFromProto(toProto(p));
   EXPECT_EQ(q.num_particles, 321);

@@ -188,14 +188,14 @@ TEST(TemplateCue, KeysTravelThroughTheRoomFileAndTrackerParams) {
       "  search_proposal_fraction: 0.6\n  proposal_step_px: 8\n";
   const roomcast::RoomConfig room = roomcast::parseRoomConfig(yaml, "room.yaml");
   const Tracker::Params p = paramsFromSection(room.tracker);
-  EXPECT_DOUBLE_EQ(p.template_weight, 0.7);
-  EXPECT_DOUBLE_EQ(p.template_adapt_alpha, 0.05);
-  EXPECT_DOUBLE_EQ(p.template_adapt_min_ncc, 0.4);
-  EXPECT_DOUBLE_EQ(p.surround_background_weight, 0.3);
-  EXPECT_DOUBLE_EQ(p.surround_scale, 1.6);
-  EXPECT_DOUBLE_EQ(p.background_weighting, 0.2);
-  EXPECT_DOUBLE_EQ(p.background_scale, 2.5);
-  EXPECT_DOUBLE_EQ(p.search_proposal_fraction, 0.6);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.template_weight), 0.7f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.template_adapt_alpha), 0.05f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.template_adapt_min_ncc), 0.4f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.surround_background_weight), 0.3f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.surround_scale), 1.6f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.background_weighting), 0.2f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.background_scale), 2.5f);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.search_proposal_fraction), 0.6f);
   EXPECT_EQ(p.proposal_step_px, 8);
 
   const Tracker::Params q = paramsFromProto(toProto(p));
