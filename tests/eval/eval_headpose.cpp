@@ -5,7 +5,9 @@
 // every frame is tracked. Reports the median position error (m, head centre), yaw, pitch and
 // 3-D forward-direction errors (deg) over the frames with a reliable pose, the fraction of
 // frames with a reliable pose among those where two cameras (both of a pair) see the face
-// from the front or side (face angle < 75 deg and not hidden), losses, recoveries, ms per frame for
+// from the front or side (face angle < 75 deg and not hidden) -- the frames before the model
+// is acquired included, as frames without a pose (tracked_fraction_after_model leaves them
+// out, as this eval did before) --, losses, recoveries, ms per frame for
 // the pair (tracking only, rendering excluded; one thread), and how often the camera the estimated
 // face looks at most directly is the ground truth's most frontal camera.
 // With --director, also the colour trackers of every room camera (enrolled per camera from
@@ -195,6 +197,7 @@ struct SeedResult {
   long eligible = 0, reliable_eligible = 0, frontal_scored = 0, frontal_hits = 0;
   int recoveries = 0, losses = 0, reacquisitions = 0;
   long hinted = 0;
+  long eligible_before_model = 0;  // frames both see the face before the model is acquired
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
 };
 
@@ -312,6 +315,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     for (int i : idx) seeing += t.cameras[static_cast<std::size_t>(i)].face_visible;
     const bool both = seeing >= 2;
     if (!tracker.hasModel()) {
+      out.eligible_before_model += both;
       if (opt.manual && !both) {
         direct(nullptr);
         continue;
@@ -383,6 +387,22 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       }
       std::cerr << extra << " | ";
     }
+    if (opt.trace) {
+      // The model placed on the true face points (its own head frame), and what the features
+      // give there: whether the templates can measure this frame at all.
+      std::vector<cv::Vec3d> a, b;
+      for (int i = 0; i < kFeatureCount; ++i) {
+        a.push_back(tracker.model().points_m[static_cast<std::size_t>(i)]);
+        b.push_back(t.face_points_m[static_cast<std::size_t>(i)]);
+      }
+      if (const auto truth_pose = fitRigid(a, b, std::vector<double>(kFeatureCount, 1.0))) {
+        const HeadPoseResult o = tracker.probe(*truth_pose, 2 * tracker.params().search_radius_px);
+        int n = 0;
+        for (double v : o.feature_reliability) n += v > 0;
+        std::cerr << fmt::format(" oracle rel {:.2f} feats {} ang_err {:.1f} | ", o.reliability, n,
+                                 angleDeg(o.forward, t.facing));
+      }
+    }
     if (opt.trace)
       std::cerr << fmt::format(
           "frame {} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ang_err {:.1f} truth_angles "
@@ -442,8 +462,15 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   j["angle_error_deg"] = percentile(out.angle, 50);
   j["angle_error_p90_deg"] = percentile(out.angle, 90);
   j["reliable_frames"] = out.pos.size();
-  j["both_see_face_frames"] = out.eligible;
+  // The figure: a reliable pose on the frames where both cameras see the face; the
+  // frames before the model is acquired have none, so they count (as not tracked).
+  const long eligible_all = out.eligible + out.eligible_before_model;
+  j["both_see_face_frames"] = eligible_all;
+  j["both_see_face_frames_before_model"] = out.eligible_before_model;
   j["tracked_fraction"] =
+      eligible_all ? static_cast<double>(out.reliable_eligible) / static_cast<double>(eligible_all)
+                   : 0.0;
+  j["tracked_fraction_after_model"] =
       out.eligible ? static_cast<double>(out.reliable_eligible) / static_cast<double>(out.eligible)
                    : 0.0;
   j["losses"] = out.losses;
@@ -468,7 +495,7 @@ int run(const Options& opt) {
     for (auto v : {&SeedResult::pos, &SeedResult::yaw, &SeedResult::pitch, &SeedResult::angle,
                    &SeedResult::ms})
       (all.*v).insert((all.*v).end(), (r.*v).begin(), (r.*v).end());
-    all.eligible += r.eligible;
+    all.eligible += r.eligible + r.eligible_before_model;
     all.reliable_eligible += r.reliable_eligible;
     all.frontal_scored += r.frontal_scored;
     all.frontal_hits += r.frontal_hits;
@@ -592,7 +619,9 @@ roomcast::eval::Registrar registrar(
       app.add_option("--reacquire-after", opt->reacquire_after,
                      "frames lost before the model is acquired again")
           ->capture_default_str();
-      app.add_flag("--trace", opt->trace, "one line per frame on stderr");
+      app.add_flag("--trace", opt->trace,
+                   "one line per frame on stderr (with the features measured at the true pose: "
+                   "'oracle')");
       app.add_option("--set", opt->set_params,
                      "override a tracker parameter, name=value (repeatable), e.g. "
                      "--set reliability_threshold=0.3");

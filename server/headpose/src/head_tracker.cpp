@@ -601,6 +601,13 @@ HeadPoseResult HeadPoseTracker::makeResult(const Fit& f, HeadPoseStatus status) 
   return r;
 }
 
+HeadPoseResult HeadPoseTracker::probe(const RigidTransform& pose, double radius_px) const {
+  if (!has_model_ || gray_.empty() || gray_.front().empty()) return {};
+  const Fit f = fit(measure(pose, radius_px), pose);
+  return makeResult(f, f.reliability >= params_.reliability_threshold ? HeadPoseStatus::kTracking
+                                                                       : HeadPoseStatus::kLost);
+}
+
 HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
   HeadPoseResult bad;
   bad.status = HeadPoseStatus::kBadInput;

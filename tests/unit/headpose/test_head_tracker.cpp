@@ -165,6 +165,26 @@ TEST(HeadTracker, LosesTheFaceOnBlankFramesAndRecovers) {
   EXPECT_GE(tracker.recoveries(), 1);
 }
 
+TEST(HeadTracker, ProbeMeasuresAtAGivenPoseAndLeavesTheStateAlone) {
+  Pair p;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  HeadPoseTracker tracker(p.cams);
+  tracker.setModel(s.acq.model, s.acq.pose);
+  EXPECT_EQ(tracker.probe(s.acq.pose, 6).status, HeadPoseStatus::kNoModel);  // no frames yet
+  const HeadPoseResult r = tracker.track(p.frames(s.frame + 1));
+  ASSERT_TRUE(r.reliable);
+  // Where the tracker fitted: the features measure again; the head turned 90 degrees: not.
+  EXPECT_TRUE(tracker.probe(r.pose, 6).reliable);
+  RigidTransform turned = r.pose;
+  turned.R = uprightPose(r.yaw_deg + 90, r.pitch_deg, r.pose.t).R;
+  EXPECT_FALSE(tracker.probe(turned, 6).reliable);
+  // The state is the tracker's: the next frame tracks on from its own pose.
+  EXPECT_TRUE(tracker.track(p.frames(s.frame + 2)).reliable);
+  EXPECT_EQ(tracker.recoveries(), 0);
+}
+
 TEST(Acquisition, ManualModeRejectsBadPoints) {
   Pair p;
   const std::int64_t f0 = p.bothSee(0);

@@ -123,6 +123,11 @@ class HeadPoseTracker {
   // frames[c] is camera c's image (CV_8UC3 BGR or CV_8UC1), at the calibrated size.
   HeadPoseResult track(const std::vector<cv::Mat>& frames);
 
+  // Diagnostics: the features measured around `pose` in the frames of the last track()
+  // (search half size radius_px) and the model fitted to them, as a result (kTracking when
+  // the fit reaches reliability_threshold); the tracker's state is unchanged.
+  HeadPoseResult probe(const RigidTransform& pose, double radius_px) const;
+
   int recoveries() const { return recoveries_; }
   bool lost() const { return lost_; }
   const std::vector<CameraModel>& cameras() const { return cameras_; }
