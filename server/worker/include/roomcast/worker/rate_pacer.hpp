@@ -27,7 +27,6 @@ class RatePacer {
     next_due_us_ = t_us - next_due_us_ >= period ? t_us + period : next_due_us_ + period;
     return true;
   }
-  void reset() { next_due_us_ = 0; }
 
  private:
   std::int64_t next_due_us_ = 0;
