@@ -4,6 +4,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
+
 namespace roomcast::tracking {
 
 namespace {
@@ -188,6 +190,9 @@ v1::TargetModel toProto(const TargetModel& m) {
   t.set_bins_c2(static_cast<std::uint32_t>(m.layout.bins_c2));
   t.set_color_space(toString(m.layout.color_space));
   t.mutable_histogram()->Assign(m.histogram.begin(), m.histogram.end());
+  t.set_hx_px(static_cast<float>(m.hx_px));
+  t.set_hy_px(static_cast<float>(m.hy_px));
+  t.mutable_grey_template()->Assign(m.grey_template.begin(), m.grey_template.end());
   return t;
 }
 
@@ -208,6 +213,16 @@ bool fromProto(const v1::TargetModel& t, TargetModel& out, std::string* error) {
     return fail(std::to_string(t.histogram_size()) + " histogram values, " + m.layout.describe() +
                 " needs " + std::to_string(m.layout.size()));
   m.histogram.assign(t.histogram().begin(), t.histogram().end());
+  if (!std::isfinite(t.hx_px()) || !std::isfinite(t.hy_px()) || t.hx_px() < 0 || t.hy_px() < 0)
+    return fail("half axes must be finite and >= 0 (0 = unknown)");
+  m.hx_px = t.hx_px();
+  m.hy_px = t.hy_px();
+  if (t.grey_template_size() != 0 && t.grey_template_size() != kTemplateSize)
+    return fail(std::to_string(t.grey_template_size()) + " grey template values, expected 0 or " +
+                std::to_string(kTemplateSize));
+  for (float v : t.grey_template())
+    if (!std::isfinite(v)) return fail("a grey template value is not finite");
+  m.grey_template.assign(t.grey_template().begin(), t.grey_template().end());
   out = std::move(m);
   return true;
 }

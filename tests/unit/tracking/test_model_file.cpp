@@ -1,9 +1,11 @@
 // Target-model files (FileStorage YAML) and the conversions to the room file and the wire.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "blob_scene.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -103,6 +105,33 @@ TEST(Conversions, TargetModelAndReportOnTheWire) {
   EXPECT_NE(err.find("511"), std::string::npos) << err;
   wrong = toProto(m);
   wrong.set_color_space("lab");
+  EXPECT_FALSE(fromProto(wrong, back, &err));
+
+  // The enrolled size and grey template travel too (a worker fed by the editor bounds its
+  // scale and takes its template from them); bad values are rejected, not trusted.
+  TargetModel sized = m;
+  sized.hx_px = 21.5;
+  sized.hy_px = 27.25;
+  sized.grey_template.assign(kTemplateSize, 0.f);
+  sized.grey_template[0] = 0.5f;
+  sized.grey_template[1] = -0.5f;
+  ASSERT_TRUE(fromProto(toProto(sized), back, &err)) << err;
+  EXPECT_DOUBLE_EQ(back.hx_px, 21.5);
+  EXPECT_DOUBLE_EQ(back.hy_px, 27.25);
+  EXPECT_EQ(back.grey_template, sized.grey_template);
+  wrong = toProto(sized);
+  wrong.set_hy_px(std::nanf(""));
+  EXPECT_FALSE(fromProto(wrong, back, &err));
+  EXPECT_NE(err.find("half axes"), std::string::npos) << err;
+  wrong = toProto(sized);
+  wrong.set_hx_px(-1.f);
+  EXPECT_FALSE(fromProto(wrong, back, &err));
+  wrong = toProto(sized);
+  wrong.mutable_grey_template()->RemoveLast();
+  EXPECT_FALSE(fromProto(wrong, back, &err));
+  EXPECT_NE(err.find("grey template"), std::string::npos) << err;
+  wrong = toProto(sized);
+  wrong.set_grey_template(3, std::numeric_limits<float>::infinity());
   EXPECT_FALSE(fromProto(wrong, back, &err));
 
   TrackResult r;
