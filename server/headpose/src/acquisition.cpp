@@ -292,6 +292,48 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   return out;
 }
 
+namespace {
+
+// The faces in `gray`: the whole frame's. With the head centre known, those on the head
+// (centre inside the square of 3 head heights around its projection); where there are none,
+// those the detector finds in that square enlarged so the head is kDetectHeadPx tall; where
+// that finds none either, the frame's. A lecturer's face seen across a classroom is ~20 px
+// wide, below the cascade's 24-px window (the synthetic classroom, seed 1: cam1 sees the face
+// frontally at frames 580-780 with no detection), and the enlarged square costs far less
+// than an enlarged frame.
+std::vector<cv::Rect> detectFaces(const cv::Mat& gray, const CameraModel& cam,
+                                  UprightFaceDetector& detector,
+                                  const std::optional<cv::Vec3d>& head_centre_m,
+                                  const cv::Vec3d& head_semi_axes_m) {
+  std::vector<cv::Rect> faces = detector.detectStandard(gray);
+  if (!head_centre_m) return faces;
+  constexpr double kDetectHeadPx = 96, kMaxEnlarge = 4;
+  const auto centre = cam.project(*head_centre_m);
+  const double depth = (cam.R * *head_centre_m + cam.t)[2];
+  if (!centre || !(depth > 0)) return faces;
+  const double head_px = 2 * cam.K(1, 1) * head_semi_axes_m[2] / depth;  // head height
+  const double half = 1.5 * head_px;
+  const cv::Rect2d square(centre->x - half, centre->y - half, 2 * half, 2 * half);
+  std::vector<cv::Rect> on_head;
+  for (const cv::Rect& f : faces)
+    if (square.contains(cv::Point2d(f.x + f.width * 0.5, f.y + f.height * 0.5)))
+      on_head.push_back(f);
+  if (!on_head.empty()) return on_head;
+  const double scale = std::min(kDetectHeadPx / std::max(head_px, 1.0), kMaxEnlarge);
+  const cv::Rect roi = cv::Rect(square) & cv::Rect({0, 0}, gray.size());
+  if (scale <= 1.0 || roi.width < 8 || roi.height < 8) return faces;
+  cv::Mat big;
+  cv::resize(gray(roi), big, {}, scale, scale, cv::INTER_LINEAR);
+  for (const cv::Rect& r : detector.detectStandard(big))
+    on_head.emplace_back(roi.x + static_cast<int>(std::lround(r.x / scale)),
+                         roi.y + static_cast<int>(std::lround(r.y / scale)),
+                         std::max(1, static_cast<int>(std::lround(r.width / scale))),
+                         std::max(1, static_cast<int>(std::lround(r.height / scale))));
+  return on_head.empty() ? faces : on_head;
+}
+
+}  // namespace
+
 Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
                              const std::vector<cv::Mat>& frames, UprightFaceDetector& detector,
                              const AcquisitionParams& params,
@@ -310,7 +352,8 @@ Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
       out.error = fmt::format("frame of camera {} is empty or not 8-bit grey/BGR", cameras[c].id);
       return out;
     }
-    std::vector<cv::Rect> faces = detector.detectStandard(gray);
+    const std::vector<cv::Rect> faces =
+        detectFaces(gray, cameras[c], detector, head_centre_m, params.head_semi_axes_m);
     if (faces.empty()) continue;
     const auto largest = std::max_element(faces.begin(), faces.end(),
                                           [](auto& a, auto& b) { return a.area() < b.area(); });

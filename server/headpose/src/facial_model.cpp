@@ -43,17 +43,40 @@ cv::Vec3d FacialModel::featureCentroid() const {
 
 std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p, const ModelParams& params,
                                                   FeaturePoints& model_points) {
+  std::array<bool, kFeatureCount> all;
+  all.fill(true);
+  return headFrameFromPoints(p, all, params, model_points);
+}
+
+std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p,
+                                                  const std::array<bool, kFeatureCount>& measured,
+                                                  const ModelParams& params,
+                                                  FeaturePoints& model_points) {
   for (const auto& v : p)
     if (!finite(v)) return std::nullopt;
-  const cv::Vec3d eyes_left = (p[kLeftEyeOuter] + p[kLeftEyeInner]) * 0.5;
-  const cv::Vec3d eyes_right = (p[kRightEyeOuter] + p[kRightEyeInner]) * 0.5;
-  if (cv::norm(eyes_right - eyes_left) < 0.01) return std::nullopt;
-  cv::Vec3d right = (eyes_right - eyes_left) + (p[kMouthRight] - p[kMouthLeft]);
+  // The left-right pairs whose two corners are measured: right from their differences, up
+  // from the eye pairs' midpoint towards the mouth's.
+  const std::array<std::array<int, 2>, 2> eye_pairs_lr{{{kLeftEyeOuter, kRightEyeOuter},
+                                                         {kLeftEyeInner, kRightEyeInner}}};
+  cv::Vec3d eye_span(0, 0, 0), eyes(0, 0, 0);
+  int eye_pairs = 0;
+  for (const auto& [l, r] : eye_pairs_lr) {
+    if (!measured[static_cast<std::size_t>(l)] || !measured[static_cast<std::size_t>(r)]) continue;
+    eye_span += p[r] - p[l];
+    eyes += (p[l] + p[r]) * 0.5;
+    ++eye_pairs;
+  }
+  const bool mouth = measured[kMouthLeft] && measured[kMouthRight];
+  if (eye_pairs > 0) {
+    eye_span *= 1.0 / eye_pairs;  // the right eye's centre minus the left's
+    if (cv::norm(eye_span) < 0.01) return std::nullopt;
+  }
+  cv::Vec3d right = eye_span + (mouth ? p[kMouthRight] - p[kMouthLeft] : cv::Vec3d(0, 0, 0));
   if (cv::norm(right) < 1e-6) return std::nullopt;
   right = cv::normalize(right);
-  const cv::Vec3d eyes = (eyes_left + eyes_right) * 0.5;
-  const cv::Vec3d mouth = (p[kMouthLeft] + p[kMouthRight]) * 0.5;
-  cv::Vec3d up = eyes - mouth;
+  // Up from the eyes' and the mouth's midpoints; without both, the input frame's z.
+  cv::Vec3d up(0, 0, 1);
+  if (eye_pairs > 0 && mouth) up = eyes * (1.0 / eye_pairs) - (p[kMouthLeft] + p[kMouthRight]) * 0.5;
   up -= right * up.dot(right);
   if (cv::norm(up) < 0.01) return std::nullopt;
   up = cv::normalize(up);

@@ -85,6 +85,9 @@ void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   has_model_ = true;
   lost_ = false;
   lost_frames_ = 0;
+  refine_sum_ = {};
+  refine_count_ = {};
+  refine_frames_seen_ = 0;
   texture_.clear();
 }
 
@@ -241,6 +244,7 @@ HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
     std::sort(corr.rbegin(), corr.rend());
     model_pts.push_back(model_.points_m[static_cast<std::size_t>(i)]);
     world_pts.push_back(*X);
+    f.triangulated[static_cast<std::size_t>(i)] = *X;
     weights.push_back(corr[0] * corr[1]);
     ++f.stereo;
   }
@@ -582,6 +586,46 @@ void HeadPoseTracker::refreshTemplates(const RigidTransform& pose) {
   }
 }
 
+void HeadPoseTracker::refineModel(const Fit& f) {
+  if (!params_.refine_model_from_stereo || f.stereo < params_.refine_min_stereo) return;
+  // Each triangulated feature in the fitted head frame: where the model should have it.
+  const RigidTransform& pose = f.pose;
+  for (int i = 0; i < kFeatureCount; ++i)
+    if (const auto& X = f.triangulated[static_cast<std::size_t>(i)]) {
+      refine_sum_[static_cast<std::size_t>(i)] += pose.R.t() * (*X - pose.t);
+      ++refine_count_[static_cast<std::size_t>(i)];
+    }
+  if (++refine_frames_seen_ < params_.refine_frames) return;
+  // A feature triangulated in a third of the frames takes its mean; the others (a far eye
+  // corner that one camera never sees) keep the model's point and follow the frame.
+  FeaturePoints mean = model_.points_m;
+  std::array<bool, kFeatureCount> measured{};
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    measured[k] = 3 * refine_count_[k] >= params_.refine_frames;
+    if (measured[k]) mean[k] = refine_sum_[k] * (1.0 / refine_count_[k]);
+  }
+  refine_sum_ = {};
+  refine_count_ = {};
+  refine_frames_seen_ = 0;
+  // `mean` is in the current head frame; the frame it defines maps new head -> old head.
+  FeaturePoints points{};
+  const auto frame = headFrameFromPoints(mean, measured, model_.params, points);
+  if (!frame) return;
+  // A re-derivation that moves the head frame a lot is not a refinement: the averaged points
+  // are wrong (features on the wrong corners), not the model.
+  if (cv::norm(frame->t) > 0.05 || cv::norm(rotationVector(frame->R)) > 25 * kDegToRad) return;
+  model_.points_m = points;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const double n = cv::norm(points[static_cast<std::size_t>(i)]);
+    model_.normals[static_cast<std::size_t>(i)] =
+        n > 0 ? points[static_cast<std::size_t>(i)] * (1.0 / n) : cv::Vec3d(0, 1, 0);
+  }
+  pose_.t = pose_.R * frame->t + pose_.t;
+  pose_.R = pose_.R * frame->R;
+  ++refinements_;
+}
+
 HeadPoseResult HeadPoseTracker::makeResult(const Fit& f, HeadPoseStatus status) const {
   HeadPoseResult r;
   r.status = status;
@@ -656,8 +700,13 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
       pose_ = f.pose;
       hint_.reset();
       lost_frames_ = 0;
-      if (f.reliability >= params_.refresh_min_reliability) refreshTemplates(pose_);
-      HeadPoseResult out = makeResult(f, HeadPoseStatus::kTracking);
+      if (f.reliability >= params_.refresh_min_reliability) {
+        refreshTemplates(pose_);
+        refineModel(f);
+      }
+      Fit reported = f;
+      reported.pose = pose_;  // after a refinement, the pose in the refined head frame
+      HeadPoseResult out = makeResult(reported, HeadPoseStatus::kTracking);
       out.appearance = appearance;
       return out;
     }

@@ -95,3 +95,53 @@ TEST(Acquisition, MonocularFromOneFrontalViewAndAHeadCentre) {
   EXPECT_FALSE(acquireMonocular(cams, frames, 0, px, t.head_centre_m + cv::Vec3d(0, 0, 0.5)).ok);
   EXPECT_TRUE(acquireMonocular(cams, frames, 0, px, t.head_centre_m).ok);
 }
+
+// A face smaller than the cascade's window (cam1 sees the lecturer frontally across the room,
+// an eye span of ~11 px, seed 1 frames 580-780): the whole frame has no detection, the
+// enlarged square around the head centre has one. The eye and mouth cues at that size then
+// succeed only now and then (one frame in eight here), so a tracker retries every frame.
+TEST(Acquisition, SmallFaceFoundAroundTheHeadCentre) {
+  const RoomConfig room =
+      loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  SyntheticScene scene(room, 1);
+  const int a = scene.cameraIndex("cam1"), b = scene.cameraIndex("cam3");
+  const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
+  UprightFaceDetector detector;
+  int small = 0, detected = 0, acquired = 0;
+  for (std::int64_t f = 600; f < 760; f += 20) {
+    const SceneTruth t = scene.truth(f);
+    std::vector<cv::Mat> frames(2);
+    scene.render(f, a, frames[0]);
+    scene.render(f, b, frames[1]);
+    if (!detector.detectStandard(frames[0]).empty()) continue;  // not a small face after all
+    ++small;
+    // Without a head centre: no face in cam1, so no reason given for it.
+    const Acquisition blind = acquireAutomatic(cams, frames, detector);
+    EXPECT_FALSE(blind.ok);
+    EXPECT_EQ(blind.error.find("cam1:"), std::string::npos) << blind.error;
+    const std::vector<cv::Point2d> centres{{t.cameras[a].x_px, t.cameras[a].y_px},
+                                           {t.cameras[b].x_px, t.cameras[b].y_px}};
+    const auto head = triangulate(cams, centres);
+    ASSERT_TRUE(head);
+    const Acquisition acq = acquireAutomatic(cams, frames, detector, {}, *head);
+    std::printf("frame %ld: eye span %.0f px: %s\n", f,
+                cv::norm(t.cameras[a].face_points_px[3] - t.cameras[a].face_points_px[0]),
+                acq.ok ? "acquired" : acq.error.c_str());
+    // Found: acquired, or cam1's face had no cues, or its features went on to the model.
+    detected += acq.ok || acq.error.find("cam1:") != std::string::npos ||
+                acq.error.find("feature ") != std::string::npos;
+    if (!acq.ok) continue;
+    ++acquired;
+    const cv::Vec3d forward(acq.pose.R(0, 1), acq.pose.R(1, 1), acq.pose.R(2, 1));
+    const double ang =
+        std::acos(std::clamp(forward.dot(t.facing), -1.0, 1.0)) * 180 / 3.14159265358979;
+    std::printf("  position %.3f m, forward %.1f deg\n", cv::norm(acq.pose.t - t.head_centre_m),
+                ang);
+    EXPECT_LT(cv::norm(acq.pose.t - t.head_centre_m), 0.05);
+    EXPECT_LT(ang, 25.0);
+  }
+  std::printf("small faces %d: detected %d, acquired %d\n", small, detected, acquired);
+  EXPECT_GE(small, 4);
+  EXPECT_EQ(detected, small);
+  EXPECT_GE(acquired, 1);
+}

@@ -20,11 +20,15 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 struct Pair {
+  explicit Pair(std::uint64_t seed = 3, const char* a = "cam2", const char* b = "cam3")
+      : scene(room, seed),
+        idx{scene.cameraIndex(a), scene.cameraIndex(b)},
+        cams{scene.cameras()[static_cast<std::size_t>(idx[0])],
+             scene.cameras()[static_cast<std::size_t>(idx[1])]} {}
   RoomConfig room = loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
-  SyntheticScene scene{room, 3};
-  std::vector<int> idx{scene.cameraIndex("cam2"), scene.cameraIndex("cam3")};
-  std::vector<CameraModel> cams{scene.cameras()[static_cast<std::size_t>(idx[0])],
-                                scene.cameras()[static_cast<std::size_t>(idx[1])]};
+  SyntheticScene scene;
+  std::vector<int> idx;
+  std::vector<CameraModel> cams;
 
   std::vector<cv::Mat> frames(std::int64_t f) const {
     std::vector<cv::Mat> out(idx.size());
@@ -121,6 +125,61 @@ TEST(HeadTracker, TracksTheSyntheticHeadAfterManualAcquisition) {
   EXPECT_GE(reliable, 0.9 * both);
   EXPECT_LT(median(ang), 5.0);
   EXPECT_LT(median(pos), 0.02);
+}
+
+// A model whose head frame is off the face (what a monocular acquisition's guessed heading
+// and head centre give: the points fit the images, the frame does not) is re-derived from the
+// stereo features while tracking; without the refinement the bias stays. cam1 sees the face
+// frontally and cam2 at ~60 degrees there: 4-6 features triangulate.
+TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
+  const Pair p(1, "cam1", "cam2");
+  constexpr std::int64_t kStart = 210, kEnd = 300;
+  const Acquisition acq = p.acquire(kStart);
+  ASSERT_TRUE(acq.ok) << acq.error;
+  // The frame turned 12 degrees about its up axis and moved 2 cm: the same image points.
+  constexpr double kBias = 12 * kPi / 180;
+  RigidTransform bias;
+  bias.R = cv::Matx33d(std::cos(kBias), -std::sin(kBias), 0, std::sin(kBias), std::cos(kBias), 0,
+                       0, 0, 1);
+  bias.t = {0.02, 0.0, 0.0};
+  FacialModel model = acq.model;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    model.points_m[i] = bias.R.t() * (acq.model.points_m[i] - bias.t);
+    model.normals[i] = bias.R.t() * acq.model.normals[i];
+  }
+  RigidTransform start;
+  start.R = acq.pose.R * bias.R;
+  start.t = acq.pose.R * bias.t + acq.pose.t;
+  auto run = [&](bool refine, int& refinements, double& position) {
+    TrackerParams params;
+    params.refine_model_from_stereo = refine;
+    HeadPoseTracker tracker(p.cams, params);
+    tracker.setModel(model, start);
+    std::vector<double> ang, pos;
+    for (std::int64_t f = kStart + 1; f < kEnd; ++f) {
+      const SceneTruth t = p.scene.truth(f);
+      // As the colour trackers give it: the head centre, a little off.
+      tracker.hintPosition(t.head_centre_m + cv::Vec3d(0.01, -0.01, 0.005));
+      const HeadPoseResult r = tracker.track(p.frames(f));
+      if (!r.reliable || f < kStart + 45) continue;
+      ang.push_back(angleDeg(r.forward, t.facing));
+      pos.push_back(cv::norm(r.position_m - t.head_centre_m));
+    }
+    refinements = tracker.refinements();
+    position = median(pos);
+    return median(ang);
+  };
+  int refined = 0, unrefined = 0;
+  double pos_refined = 0, pos_unrefined = 0;
+  const double with = run(true, refined, pos_refined);
+  const double without = run(false, unrefined, pos_unrefined);
+  std::printf("biased frame, after 45 frames: median angle %.1f deg, position %.3f m refined (%d "
+              "refinements); %.1f deg, %.3f m unrefined\n",
+              with, pos_refined, refined, without, pos_unrefined);
+  EXPECT_EQ(unrefined, 0);
+  EXPECT_GE(refined, 1);
+  EXPECT_GE(with, 0.0);  // -1: no reliable frame
+  EXPECT_LT(with, without - 4.0);
 }
 
 TEST(HeadTracker, BadInputIsAResultAndLeavesTheStateAlone) {

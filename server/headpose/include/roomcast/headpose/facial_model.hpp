@@ -83,6 +83,15 @@ struct FacialModel {
 std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& world_points,
                                                   const ModelParams& params,
                                                   FeaturePoints& model_points);
+// The same where only the `measured` points are known (the others, e.g. a model's guess,
+// only follow the frame): right from the left-right pairs measured on both sides (at least
+// one), up from their eye midpoint to the mouth's when an eye pair and the mouth pair are
+// measured, else the input frame's z made orthogonal to right (points given in a head
+// frame: its up, so the pitch stays).
+std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& points,
+                                                  const std::array<bool, kFeatureCount>& measured,
+                                                  const ModelParams& params,
+                                                  FeaturePoints& model_points);
 
 // A model with these head-frame points and no templates yet, for `cameras` cameras.
 FacialModel makeModel(const FeaturePoints& model_points, std::size_t cameras,

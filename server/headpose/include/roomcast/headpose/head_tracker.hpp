@@ -67,6 +67,17 @@ struct TrackerParams {
   // for a reliable pose in it).
   bool warp_templates = true;
   bool share_templates = true;
+  // Beyond the seed: the model's 3-D points and head frame re-derived from stereo. A model
+  // acquired in one view (acquireMonocular: a generic head around the colour trackers' centre,
+  // its heading guessed from where the features sit on it) carries that guess's error.
+  // While the pose is reliable with at least refine_min_stereo triangulated features, their
+  // positions in the head frame are averaged; every refine_frames such frames (each feature
+  // seen in a third of them) the model takes the averaged points and the head frame they
+  // define (headFrameFromPoints: right from the corner pairs, up from the mouth to the eyes),
+  // as a stereo acquisition would.
+  bool refine_model_from_stereo = true;
+  int refine_frames = 15;
+  int refine_min_stereo = 4;
   // Beyond the seed: the head's appearance on an ellipsoid (face_texture.hpp), learnt while
   // reliable. Recovery renders it at upright heads of every heading around the candidate
   // centres and keeps the one that correlates best (appearance score: normalized
@@ -129,6 +140,7 @@ class HeadPoseTracker {
   HeadPoseResult probe(const RigidTransform& pose, double radius_px) const;
 
   int recoveries() const { return recoveries_; }
+  int refinements() const { return refinements_; }  // model re-derivations from stereo
   bool lost() const { return lost_; }
   const std::vector<CameraModel>& cameras() const { return cameras_; }
   const TrackerParams& params() const { return params_; }
@@ -147,11 +159,14 @@ class HeadPoseTracker {
     double reliability = 0;
     std::array<double, kFeatureCount> feature_reliability{};
     int stereo = 0, observations = 0;
+    std::array<std::optional<cv::Vec3d>, kFeatureCount> triangulated;  // room frame
   };
   Measurement measure(const RigidTransform& predicted, double radius_px) const;
   Fit fit(const Measurement& m, const RigidTransform& predicted) const;
   std::optional<Fit> recover();
   void refreshTemplates(const RigidTransform& pose);
+  // Accumulates a reliable fit's triangulated features; re-derives the model when due.
+  void refineModel(const Fit& f);
   // Appearance score of `pose` over the cameras that see the face (-1: no view counts);
   // `shifted`, when given, gets the pose moved by the best 2-D shifts (triangulated).
   double appearanceScore(const RigidTransform& pose, double shift_px,
@@ -177,6 +192,10 @@ class HeadPoseTracker {
   std::optional<cv::Vec3d> hint_;
   int recoveries_ = 0;
   int lost_frames_ = 0;  // frames since the last reliable pose
+  std::array<cv::Vec3d, kFeatureCount> refine_sum_{};  // head frame
+  std::array<int, kFeatureCount> refine_count_{};
+  int refine_frames_seen_ = 0;
+  int refinements_ = 0;
   FaceTexture texture_;
   std::vector<cv::Mat> rays_;  // per camera, CV_32FC3, computed on first use
   std::vector<cv::Mat> gray_;
