@@ -10,6 +10,9 @@
 // out, as this eval did before) --, losses, recoveries, ms per frame for
 // the pair (tracking only, rendering excluded; one thread), and how often the camera the estimated
 // face looks at most directly is the ground truth's most frontal camera.
+// With --pair-auto the pair is the running editor's (editor::chooseHeadPosePair on the colour
+// trackers' front rho, frame by frame; a change means a new tracker and model) and the frames
+// counted are those where two of the room's cameras see the face, whichever pair is chosen.
 // With --director, also the colour trackers of every room camera (enrolled per camera from
 // ground truth, as roomcast-eval track does) feed two offline directors frame by frame: the
 // seed's rho-only rule and the pose-aware score rho + w cos(face angle) (w from
@@ -35,6 +38,7 @@
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/editor/director.hpp"
+#include "roomcast/editor/head_pose_service.hpp"
 #include "roomcast/headpose/acquisition.hpp"
 #include "roomcast/headpose/head_tracker.hpp"
 #include "roomcast/tracking/enrolment.hpp"
@@ -61,6 +65,7 @@ struct Options {
   bool no_refine = false;
   bool fixed_templates = false;
   bool director = false;
+  bool pair_auto = false;  // --pair-auto: the editor's choice of pair, frame by frame
   double face_angle_weight = 0.3;
   bool trace = false;
   bool no_hint = false;
@@ -90,6 +95,18 @@ void applySet(TrackerParams& p, const std::string& kv) {
       {"hint_sigma_m", &p.hint_sigma_m},
       {"prior_position_m", &p.prior_position_m},
       {"prior_rotation_deg", &p.prior_rotation_deg}};
+  if (k == "refine_model_from_stereo") {
+    p.refine_model_from_stereo = v != 0;
+    return;
+  }
+  if (k == "refine_frames") {
+    p.refine_frames = static_cast<int>(v);
+    return;
+  }
+  if (k == "refine_min_stereo") {
+    p.refine_min_stereo = static_cast<int>(v);
+    return;
+  }
   if (auto it = d.find(k); it != d.end()) {
     *it->second = v;
     return;
@@ -195,7 +212,7 @@ struct SeedResult {
   json j;
   std::vector<double> pos, yaw, pitch, angle, ms;
   long eligible = 0, reliable_eligible = 0, frontal_scored = 0, frontal_hits = 0;
-  int recoveries = 0, losses = 0, reacquisitions = 0;
+  int recoveries = 0, losses = 0, reacquisitions = 0, pair_changes = 0, acquisitions = 0, refinements = 0;
   long hinted = 0;
   long eligible_before_model = 0;  // frames both see the face before the model is acquired
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
@@ -206,12 +223,17 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   const roomcast::SyntheticScene scene(room, seed);
   std::vector<int> idx;
   std::vector<roomcast::CameraModel> cams;
-  for (const auto& id : opt.cameras) {
-    const int i = scene.cameraIndex(id);
-    if (i < 0) throw std::runtime_error(fmt::format("camera '{}' is not in {}", id, opt.scene));
-    idx.push_back(i);
-    cams.push_back(scene.cameras()[static_cast<std::size_t>(i)]);
-  }
+  auto usePair = [&](const std::vector<std::string>& pair_ids) {
+    idx.clear();
+    cams.clear();
+    for (const auto& id : pair_ids) {
+      const int i = scene.cameraIndex(id);
+      if (i < 0) throw std::runtime_error(fmt::format("camera '{}' is not in {}", id, opt.scene));
+      idx.push_back(i);
+      cams.push_back(scene.cameras()[static_cast<std::size_t>(i)]);
+    }
+  };
+  if (!opt.pair_auto) usePair(opt.cameras);
   // Default: two loops of the lecturer's path, so that the part of the path seen before an
   // acquisition (which needs a frontal view) is tracked on the second loop.
   const long frames = opt.frames > 0 ? opt.frames : 2 * static_cast<long>(scene.frameCount());
@@ -220,7 +242,10 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   if (opt.fixed_templates) params.template_refresh_alpha = 0;
   params.use_appearance = opt.appearance;
   for (const auto& kv : opt.set_params) applySet(params, kv);
-  HeadPoseTracker tracker(cams, params);
+  // --pair-auto: no tracker until two cameras track; a new one (a new model) per pair change.
+  std::unique_ptr<HeadPoseTracker> tracker;
+  if (!opt.pair_auto) tracker = std::make_unique<HeadPoseTracker>(cams, params);
+  std::array<std::string, 2> pair;
   roomcast::UprightFaceDetector detector;
   std::vector<cv::Mat> images(idx.size());
   // --director: every room camera's colour tracker, enrolled from ground truth.
@@ -278,6 +303,31 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         views.push_back(v);
       }
     }
+    if (opt.pair_auto) {
+      std::vector<std::pair<double, std::string>> tracking;
+      for (const auto& v : views)
+        if (v.tracking) tracking.emplace_back(v.rho_front, v.camera_id);
+      const auto next = roomcast::editor::chooseHeadPosePair(pair, tracking);
+      if (next != pair) {
+        pair = next;
+        ++out.pair_changes;
+        if (opt.trace) std::cerr << fmt::format("frame {} pair '{}' '{}'\n", f, pair[0], pair[1]);
+        if (tracker) {
+          out.recoveries += tracker->recoveries();
+          out.refinements += tracker->refinements();
+        }
+        tracker.reset();
+        idx.clear();
+        cams.clear();
+        if (!pair[0].empty()) {
+          usePair({pair[0], pair[1]});
+          tracker = std::make_unique<HeadPoseTracker>(cams, params);
+        }
+        images.assign(idx.size(), cv::Mat());
+        lost_frames = 0;
+        was_lost = false;
+      }
+    }
     // The pair's frames (already rendered for the colour trackers when they have models).
     for (std::size_t k = 0; k < idx.size(); ++k) {
       const auto c = static_cast<std::size_t>(idx[k]);
@@ -310,11 +360,20 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       dir->rho_hits += dir->rho_only.onAir() == t.most_frontal_camera;
       dir->pose_hits += dir->pose_aware.onAir() == t.most_frontal_camera;
     };
-    // Eligible frames: at least two of the tracker's cameras see the face (front or side).
+    // Eligible frames: at least two of the tracker's cameras (--pair-auto: of the room's
+    // cameras, whichever pair is chosen) see the face (front or side).
     int seeing = 0;
-    for (int i : idx) seeing += t.cameras[static_cast<std::size_t>(i)].face_visible;
+    if (opt.pair_auto)
+      for (const auto& ct : t.cameras) seeing += ct.face_visible;
+    else
+      for (int i : idx) seeing += t.cameras[static_cast<std::size_t>(i)].face_visible;
     const bool both = seeing >= 2;
-    if (!tracker.hasModel()) {
+    if (!tracker) {  // --pair-auto with fewer than two tracking cameras: no pose
+      out.eligible += both;
+      direct(nullptr);
+      continue;
+    }
+    if (!tracker->hasModel()) {
       out.eligible_before_model += both;
       if (opt.manual && !both) {
         direct(nullptr);
@@ -335,30 +394,33 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         direct(nullptr);
         continue;
       }
-      tracker.setModel(acq.model, acq.pose);
-      acquired_at = f;
+      tracker->setModel(acq.model, acq.pose);
+      ++out.acquisitions;
+      if (acquired_at < 0) acquired_at = f;
       acq_rms = acq.reprojection_rms_px;
       direct(nullptr);
       continue;
     }
     // Lost for a while: the model is acquired again (a new frontal view, new templates).
-    if (!opt.manual && tracker.lost() && ++lost_frames >= opt.reacquire_after) {
+    if (!opt.manual && tracker->lost() && ++lost_frames >= opt.reacquire_after) {
       const Acquisition acq = acquireAutomatic(cams, images, detector, {}, head);
       if (acq.ok) {
-        tracker.setModel(acq.model, acq.pose);
+        tracker->setModel(acq.model, acq.pose);
         ++out.reacquisitions;
         lost_frames = 0;
+      } else if (opt.trace) {
+        std::cerr << fmt::format("frame {} reacquisition failed: {}\n", f, acq.error);
       }
     }
-    if (!tracker.lost()) lost_frames = 0;
-    if (head && !opt.no_hint) tracker.hintPosition(*head);
+    if (!tracker->lost()) lost_frames = 0;
+    if (head && !opt.no_hint) tracker->hintPosition(*head);
     const auto t0 = Clock::now();
-    const HeadPoseResult r = tracker.track(images);
+    const HeadPoseResult r = tracker->track(images);
     out.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (r.status == HeadPoseStatus::kBadInput) throw std::runtime_error(r.error);
     direct(&r);
     if (!opt.dump_dir.empty() && f >= opt.dump_from && (opt.dump_to < 0 || f <= opt.dump_to))
-      dumpFrame(opt, f, images, idx, t, tracker, &r);
+      dumpFrame(opt, f, images, idx, t, *tracker, &r);
     if (!r.reliable && !was_lost) ++out.losses;
     was_lost = !r.reliable;
     if (both) {
@@ -392,11 +454,11 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       // give there: whether the templates can measure this frame at all.
       std::vector<cv::Vec3d> a, b;
       for (int i = 0; i < kFeatureCount; ++i) {
-        a.push_back(tracker.model().points_m[static_cast<std::size_t>(i)]);
+        a.push_back(tracker->model().points_m[static_cast<std::size_t>(i)]);
         b.push_back(t.face_points_m[static_cast<std::size_t>(i)]);
       }
       if (const auto truth_pose = fitRigid(a, b, std::vector<double>(kFeatureCount, 1.0))) {
-        const HeadPoseResult o = tracker.probe(*truth_pose, 2 * tracker.params().search_radius_px);
+        const HeadPoseResult o = tracker->probe(*truth_pose, 2 * tracker->params().search_radius_px);
         int n = 0;
         for (double v : o.feature_reliability) n += v > 0;
         std::cerr << fmt::format(" oracle rel {:.2f} feats {} ang_err {:.1f} | ", o.reliability, n,
@@ -432,7 +494,10 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       out.frontal_hits += best == t.most_frontal_camera;
     }
   }
-  out.recoveries = tracker.recoveries();
+  if (tracker) {
+    out.recoveries += tracker->recoveries();
+    out.refinements += tracker->refinements();
+  }
   json& j = out.j;
   if (dir) {
     auto share = [&](long hits) {
@@ -476,6 +541,9 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   j["losses"] = out.losses;
   j["recoveries"] = out.recoveries;
   j["reacquisitions"] = out.reacquisitions;
+  j["acquisitions"] = out.acquisitions;
+  j["refinements"] = out.refinements;
+  if (opt.pair_auto) j["pair_changes"] = out.pair_changes;
   j["hinted_fraction"] = static_cast<double>(out.hinted) / static_cast<double>(frames);
   j["ms_per_frame"] = percentile(out.ms, 50);
   j["ms_per_frame_p95"] = percentile(out.ms, 95);
@@ -508,7 +576,7 @@ int run(const Options& opt) {
   }
   json j;
   j["scene"] = opt.scene;
-  j["cameras"] = opt.cameras;
+  j["cameras"] = opt.pair_auto ? json("auto") : json(opt.cameras);
   j["seeds"] = runs;
   json& s = j["all"];
   s["position_error_m"] = percentile(all.pos, 50);
@@ -540,7 +608,10 @@ int run(const Options& opt) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  std::cout << "head pose, cameras " << fmt::format("{}", fmt::join(opt.cameras, ",")) << ", scene "
+  std::cout << "head pose, cameras "
+            << (opt.pair_auto ? std::string("auto (the editor's pair)")
+                              : fmt::format("{}", fmt::join(opt.cameras, ",")))
+            << ", scene "
             << opt.scene << "\n";
   const char* keys[] = {"position_error_m", "yaw_error_deg",
                         "pitch_error_deg",  "angle_error_deg",
@@ -599,6 +670,11 @@ roomcast::eval::Registrar registrar(
       app.add_option("--cameras", opt->cameras, "the cameras the head-pose tracker uses")
           ->delimiter(',')
           ->capture_default_str();
+      app.add_flag("--pair-auto", opt->pair_auto,
+                   "choose the pair frame by frame as the editor does (the two tracking cameras "
+                   "with the best front rho; a change means a new model), instead of --cameras; "
+                   "the counted frames are then those where two of the room's cameras see the "
+                   "face");
       app.add_option("--frames", opt->frames, "frames per seed (0 = twice the scene's duration)");
       app.add_flag("--manual", opt->manual,
                    "acquire the model from the ground-truth image points (the seed's manual mode)");

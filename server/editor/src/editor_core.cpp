@@ -768,9 +768,7 @@ EditorCore::Peer* EditorCore::workerPeer(const std::string& camera_id) {
 }
 
 void EditorCore::chooseHeadPosePair() {
-  // The two tracking calibrated cameras with the highest front rho; a camera of the current
-  // pair keeps its place while it tracks (a new pair means a new facial model).
-  std::vector<std::pair<double, std::string>> tracking;
+  std::vector<std::pair<double, std::string>> tracking;  // front rho, camera
   for (const auto& id : registry_.ids()) {
     const CameraEntry* e = registry_.entry(id);
     const auto* r = e ? e->latest() : nullptr;
@@ -778,42 +776,7 @@ void EditorCore::chooseHeadPosePair() {
     if (!camera_models_.count(id)) continue;
     tracking.emplace_back(frontRho(*r), id);
   }
-  std::sort(tracking.rbegin(), tracking.rend());
-  auto tracks = [&](const std::string& id) {
-    for (const auto& t : tracking)
-      if (t.second == id) return true;
-    return false;
-  };
-  std::array<std::string, 2> pair = head_pair_;
-  for (auto& p : pair)
-    if (!p.empty() && !tracks(p)) p.clear();
-  for (auto& p : pair) {
-    if (!p.empty()) continue;
-    for (const auto& t : tracking)
-      if (t.second != pair[0] && t.second != pair[1]) {
-        p = t.second;
-        break;
-      }
-  }
-  // A camera outside the pair that beats a member's front rho clearly takes its place (not
-  // on frame noise: every change restarts the acquisition).
-  constexpr double kPairSwitchMargin = 0.1;
-  auto rhoOf = [&](const std::string& id) {
-    for (const auto& t : tracking)
-      if (t.second == id) return t.first;
-    return -1.0;
-  };
-  if (!pair[0].empty() && !pair[1].empty()) {
-    const int worst = rhoOf(pair[0]) < rhoOf(pair[1]) ? 0 : 1;
-    for (const auto& t : tracking)
-      if (t.second != pair[0] && t.second != pair[1] &&
-          t.first > rhoOf(pair[worst]) + kPairSwitchMargin) {
-        pair[worst] = t.second;
-        break;
-      }
-  }
-  if (pair[0].empty() || pair[1].empty()) pair = {"", ""};
-  if (pair[0] > pair[1]) std::swap(pair[0], pair[1]);
+  const std::array<std::string, 2> pair = editor::chooseHeadPosePair(head_pair_, tracking);
   if (pair == head_pair_) return;
   if (pair[0].empty())
     spdlog::info("Head pose: fewer than two calibrated cameras track; head crops off");

@@ -1,6 +1,7 @@
 // The editor's head-pose thread (see head_pose_service.hpp).
 #include "roomcast/editor/head_pose_service.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -21,6 +22,42 @@ bool finiteVec(const cv::Vec3d& v) {
 }
 
 }  // namespace
+
+std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& current,
+                                              std::vector<std::pair<double, std::string>> tracking,
+                                              double switch_margin) {
+  std::sort(tracking.rbegin(), tracking.rend());
+  auto find = [&](const std::string& id) {
+    return std::find_if(tracking.begin(), tracking.end(),
+                        [&](const auto& t) { return t.second == id; });
+  };
+  auto rhoOf = [&](const std::string& id) {
+    const auto it = find(id);
+    return it == tracking.end() ? -1.0 : it->first;
+  };
+  std::array<std::string, 2> pair = current;
+  for (auto& p : pair)
+    if (!p.empty() && find(p) == tracking.end()) p.clear();  // no longer tracks
+  for (auto& p : pair) {
+    if (!p.empty()) continue;
+    for (const auto& t : tracking)
+      if (t.second != pair[0] && t.second != pair[1]) {
+        p = t.second;
+        break;
+      }
+  }
+  if (!pair[0].empty() && !pair[1].empty()) {
+    const int worst = rhoOf(pair[0]) < rhoOf(pair[1]) ? 0 : 1;
+    for (const auto& t : tracking)
+      if (t.second != pair[0] && t.second != pair[1] && t.first > rhoOf(pair[worst]) + switch_margin) {
+        pair[worst] = t.second;
+        break;
+      }
+  }
+  if (pair[0].empty() || pair[1].empty()) return {"", ""};
+  if (pair[0] > pair[1]) std::swap(pair[0], pair[1]);
+  return pair;
+}
 
 struct HeadPoseService::Impl {
   std::uint64_t generation = ~0ULL;

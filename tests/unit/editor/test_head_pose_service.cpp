@@ -111,3 +111,22 @@ TEST(HeadPoseService, CropsThatDoNotFitTheirCameraAreRejectedAndCounted) {
   EXPECT_EQ(s.counters.crops_rejected, 3u);
   EXPECT_EQ(s.counters.pairs, 0u);
 }
+
+TEST(HeadPosePair, TheTwoBestFrontRhoKeepTheirPlaceUnlessClearlyBeaten) {
+  using Pair = std::array<std::string, 2>;
+  // From nothing: the two best, sorted by id.
+  EXPECT_EQ(chooseHeadPosePair({"", ""}, {{0.6, "cam3"}, {0.9, "cam2"}, {0.7, "cam1"}}),
+            (Pair{"cam1", "cam2"}));
+  // A member keeps its place against a camera only a little better ...
+  EXPECT_EQ(chooseHeadPosePair({"cam1", "cam2"}, {{0.7, "cam1"}, {0.9, "cam2"}, {0.75, "cam3"}}),
+            (Pair{"cam1", "cam2"}));
+  // ... and gives it up to one better by more than the margin (the weaker member goes).
+  EXPECT_EQ(chooseHeadPosePair({"cam1", "cam2"}, {{0.6, "cam1"}, {0.9, "cam2"}, {0.75, "cam3"}}),
+            (Pair{"cam2", "cam3"}));
+  // A member that no longer tracks is replaced by the best other camera.
+  EXPECT_EQ(chooseHeadPosePair({"cam1", "cam2"}, {{0.9, "cam2"}, {0.5, "cam3"}}),
+            (Pair{"cam2", "cam3"}));
+  // Fewer than two tracking cameras: no pair.
+  EXPECT_EQ(chooseHeadPosePair({"cam1", "cam2"}, {{0.9, "cam2"}}), (Pair{"", ""}));
+  EXPECT_EQ(chooseHeadPosePair({"", ""}, {}), (Pair{"", ""}));
+}

@@ -41,6 +41,15 @@ struct HeadCrop {
   std::optional<cv::Point2d> head_px;  // the colour tracker's estimate of the same frame
 };
 
+// The pair the head pose runs on: the two tracking calibrated cameras with the highest front
+// rho (`tracking`: front rho and id of each). A camera of `current` keeps its place while it
+// tracks, unless one outside the pair beats the weaker member's front rho by switch_margin (not
+// on frame noise: every change means a new facial model). {"", ""} when fewer than two track;
+// otherwise sorted by id. The EditorCore's choice, and roomcast-eval headpose --pair-auto's.
+std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& current,
+                                              std::vector<std::pair<double, std::string>> tracking,
+                                              double switch_margin = 0.1);
+
 struct HeadPoseServiceParams {
   double pair_window_ms = 34;  // two crops this close in capture time are one moment
   double max_speed_m_s = 3.0;  // a pose that jumped faster than this is rejected
