@@ -93,6 +93,7 @@ void applySet(TrackerParams& p, const std::string& kv) {
       {"recovery_min_reliability", &p.recovery_min_reliability},
       {"recovery_yaw_step_deg", &p.recovery_yaw_step_deg},
       {"hint_sigma_m", &p.hint_sigma_m},
+      {"max_hint_distance_m", &p.max_hint_distance_m},
       {"prior_position_m", &p.prior_position_m},
       {"prior_rotation_deg", &p.prior_rotation_deg}};
   if (k == "refine_model_from_stereo") {
@@ -212,7 +213,8 @@ struct SeedResult {
   json j;
   std::vector<double> pos, yaw, pitch, angle, ms;
   long eligible = 0, reliable_eligible = 0, frontal_scored = 0, frontal_hits = 0;
-  int recoveries = 0, losses = 0, reacquisitions = 0, pair_changes = 0, acquisitions = 0, refinements = 0;
+  int recoveries = 0, losses = 0, reacquisitions = 0, pair_changes = 0, acquisitions = 0,
+      refinements = 0;
   long hinted = 0;
   long eligible_before_model = 0;  // frames both see the face before the model is acquired
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
@@ -458,7 +460,8 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         b.push_back(t.face_points_m[static_cast<std::size_t>(i)]);
       }
       if (const auto truth_pose = fitRigid(a, b, std::vector<double>(kFeatureCount, 1.0))) {
-        const HeadPoseResult o = tracker->probe(*truth_pose, 2 * tracker->params().search_radius_px);
+        const HeadPoseResult o =
+            tracker->probe(*truth_pose, 2 * tracker->params().search_radius_px);
         int n = 0;
         for (double v : o.feature_reliability) n += v > 0;
         std::cerr << fmt::format(" oracle rel {:.2f} feats {} ang_err {:.1f} | ", o.reliability, n,
@@ -611,8 +614,7 @@ int run(const Options& opt) {
   std::cout << "head pose, cameras "
             << (opt.pair_auto ? std::string("auto (the editor's pair)")
                               : fmt::format("{}", fmt::join(opt.cameras, ",")))
-            << ", scene "
-            << opt.scene << "\n";
+            << ", scene " << opt.scene << "\n";
   const char* keys[] = {"position_error_m", "yaw_error_deg",
                         "pitch_error_deg",  "angle_error_deg",
                         "tracked_fraction", "losses",

@@ -49,7 +49,8 @@ std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& 
   if (!pair[0].empty() && !pair[1].empty()) {
     const int worst = rhoOf(pair[0]) < rhoOf(pair[1]) ? 0 : 1;
     for (const auto& t : tracking)
-      if (t.second != pair[0] && t.second != pair[1] && t.first > rhoOf(pair[worst]) + switch_margin) {
+      if (t.second != pair[0] && t.second != pair[1] &&
+          t.first > rhoOf(pair[worst]) + switch_margin) {
         pair[worst] = t.second;
         break;
       }

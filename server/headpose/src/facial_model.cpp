@@ -56,8 +56,8 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p,
     if (!finite(v)) return std::nullopt;
   // The left-right pairs whose two corners are measured: right from their differences, up
   // from the eye pairs' midpoint towards the mouth's.
-  const std::array<std::array<int, 2>, 2> eye_pairs_lr{{{kLeftEyeOuter, kRightEyeOuter},
-                                                         {kLeftEyeInner, kRightEyeInner}}};
+  const std::array<std::array<int, 2>, 2> eye_pairs_lr{
+      {{kLeftEyeOuter, kRightEyeOuter}, {kLeftEyeInner, kRightEyeInner}}};
   cv::Vec3d eye_span(0, 0, 0), eyes(0, 0, 0);
   int eye_pairs = 0;
   for (const auto& [l, r] : eye_pairs_lr) {
@@ -76,7 +76,8 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p,
   right = cv::normalize(right);
   // Up from the eyes' and the mouth's midpoints; without both, the input frame's z.
   cv::Vec3d up(0, 0, 1);
-  if (eye_pairs > 0 && mouth) up = eyes * (1.0 / eye_pairs) - (p[kMouthLeft] + p[kMouthRight]) * 0.5;
+  if (eye_pairs > 0 && mouth)
+    up = eyes * (1.0 / eye_pairs) - (p[kMouthLeft] + p[kMouthRight]) * 0.5;
   up -= right * up.dot(right);
   if (cv::norm(up) < 0.01) return std::nullopt;
   up = cv::normalize(up);

@@ -570,6 +570,9 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   if (!best ||
       best->reliability < std::max(params_.reliability_threshold, params_.recovery_min_reliability))
     return std::nullopt;
+  if (params_.max_hint_distance_m > 0 && hint_ &&
+      cv::norm(best->pose.t - *hint_) > params_.max_hint_distance_m)
+    return std::nullopt;
   return best;
 }
 
@@ -693,7 +696,9 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     double appearance = -1;
     if (params_.use_appearance && f.reliability >= params_.reliability_threshold)
       appearance = appearanceScore(f.pose, 1);
-    if (f.reliability >= params_.reliability_threshold &&
+    const bool off_hint = params_.max_hint_distance_m > 0 && hint_ &&
+                          cv::norm(f.pose.t - *hint_) > params_.max_hint_distance_m;
+    if (f.reliability >= params_.reliability_threshold && !off_hint &&
         !(appearance >= 0 && appearance < params_.appearance_lost_score)) {
       velocity_ = 0.6 * (f.pose.t - pose_.t) + 0.4 * velocity_;
       angular_velocity_ = 0.6 * rotationVector(f.pose.R * pose_.R.t()) + 0.4 * angular_velocity_;

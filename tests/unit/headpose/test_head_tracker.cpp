@@ -139,8 +139,8 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   // The frame turned 12 degrees about its up axis and moved 2 cm: the same image points.
   constexpr double kBias = 12 * kPi / 180;
   RigidTransform bias;
-  bias.R = cv::Matx33d(std::cos(kBias), -std::sin(kBias), 0, std::sin(kBias), std::cos(kBias), 0,
-                       0, 0, 1);
+  bias.R = cv::Matx33d(std::cos(kBias), -std::sin(kBias), 0, std::sin(kBias), std::cos(kBias), 0, 0,
+                       0, 1);
   bias.t = {0.02, 0.0, 0.0};
   FacialModel model = acq.model;
   for (int i = 0; i < kFeatureCount; ++i) {
@@ -173,13 +173,38 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   double pos_refined = 0, pos_unrefined = 0;
   const double with = run(true, refined, pos_refined);
   const double without = run(false, unrefined, pos_unrefined);
-  std::printf("biased frame, after 45 frames: median angle %.1f deg, position %.3f m refined (%d "
-              "refinements); %.1f deg, %.3f m unrefined\n",
-              with, pos_refined, refined, without, pos_unrefined);
+  std::printf(
+      "biased frame, after 45 frames: median angle %.1f deg, position %.3f m refined (%d "
+      "refinements); %.1f deg, %.3f m unrefined\n",
+      with, pos_refined, refined, without, pos_unrefined);
   EXPECT_EQ(unrefined, 0);
   EXPECT_GE(refined, 1);
   EXPECT_GE(with, 0.0);  // -1: no reliable frame
   EXPECT_LT(with, without - 4.0);
+}
+
+// max_hint_distance_m: a pose the colour trackers' head centre contradicts is not reliable.
+TEST(HeadTracker, APoseFarFromTheHintIsNotReliable) {
+  Pair p;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  TrackerParams params;
+  params.max_hint_distance_m = 0.05;
+  HeadPoseTracker tracker(p.cams, params);
+  tracker.setModel(s.acq.model, s.acq.pose);
+  int agreeing = 0, contradicted = 0;
+  for (std::int64_t f = s.frame + 1; f < s.frame + 41; ++f) {
+    const bool far = f > s.frame + 30;
+    const cv::Vec3d off = far ? cv::Vec3d(0.15, 0, 0) : cv::Vec3d(0.01, -0.01, 0.005);
+    ASSERT_TRUE(tracker.hintPosition(p.scene.truth(f).head_centre_m + off));
+    const HeadPoseResult r = tracker.track(p.frames(f));
+    (far ? contradicted : agreeing) += r.reliable;
+  }
+  std::printf("reliable: %d of 30 frames with the hint near, %d of 10 with it 15 cm off\n",
+              agreeing, contradicted);
+  EXPECT_GE(agreeing, 20);
+  EXPECT_EQ(contradicted, 0);
 }
 
 TEST(HeadTracker, BadInputIsAResultAndLeavesTheStateAlone) {

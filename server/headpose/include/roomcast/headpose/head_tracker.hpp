@@ -52,6 +52,14 @@ struct TrackerParams {
   double prior_position_m = 0.05;     // weak pull towards the predicted pose (per frame) ...
   double prior_rotation_deg = 10;     // ... which keeps a one-view frame well-posed
   double hint_sigma_m = 0.03;         // how far the fit trusts a hintPosition() head centre
+  // Beyond the seed: a pose (tracked or recovered) whose head centre lies farther than this
+  // from the frame's hint is not reliable (0 = off): the features hold a wrong model that the
+  // hint cannot pull back (seen on the synthetic classroom: 5-7 cm and 20-26 degrees off at
+  // reliability 0.7 with the colour trackers' centre 1 cm from the truth). Their centre is
+  // 1-3 cm off there. Measured (roomcast-eval headpose --pair-auto, seeds 1-8, 0 vs 0.05):
+  // yaw 5.4/5.4/11.5/5.6/11.6/13.8/14.2/16.6 -> 5.2/4.5/11.9/5.4/7.1/8.7/6.2/8.7 degrees,
+  // tracked fraction 0.72 -> 0.67 on average (server/headpose/README.md).
+  double max_hint_distance_m = 0.05;
   double recovery_radius_px = 60;     // face search around the last or hinted position
   int min_recovery_features = 5;      // a recovery needs this many features measured ...
   // ... and this reliability (every heading is tried: a wrong one must not pass by chance)
