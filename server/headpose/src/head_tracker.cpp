@@ -570,9 +570,6 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   if (!best ||
       best->reliability < std::max(params_.reliability_threshold, params_.recovery_min_reliability))
     return std::nullopt;
-  if (params_.max_hint_distance_m > 0 && hint_ &&
-      cv::norm(best->pose.t - *hint_) > params_.max_hint_distance_m)
-    return std::nullopt;
   return best;
 }
 
@@ -722,7 +719,11 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     angular_velocity_ = {0, 0, 0};
   }
   ++lost_frames_;
-  if (auto r = recover()) {
+  auto r = recover();
+  if (r && params_.max_hint_distance_m > 0 && hint_ &&
+      cv::norm(r->pose.t - *hint_) > params_.max_hint_distance_m)
+    r.reset();  // the colour trackers' centre contradicts it, as in tracking
+  if (r) {
     lost_ = false;
     lost_frames_ = 0;
     ++recoveries_;
