@@ -91,14 +91,20 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p,
   return pose;
 }
 
+FeaturePoints outwardNormals(const FeaturePoints& model_points) {
+  FeaturePoints normals;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const double n = cv::norm(model_points[i]);
+    normals[i] = n > 0 ? model_points[i] * (1.0 / n) : cv::Vec3d(0, 1, 0);
+  }
+  return normals;
+}
+
 FacialModel makeModel(const FeaturePoints& model_points, std::size_t cameras,
                       const ModelParams& params) {
   FacialModel m;
   m.points_m = model_points;
-  for (int i = 0; i < kFeatureCount; ++i) {
-    const double n = cv::norm(model_points[i]);
-    m.normals[i] = n > 0 ? model_points[i] * (1.0 / n) : cv::Vec3d(0, 1, 0);
-  }
+  m.normals = outwardNormals(model_points);
   m.templates.resize(cameras);
   m.face_templates.resize(cameras);
   m.textures.resize(cameras);

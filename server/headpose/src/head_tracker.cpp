@@ -616,11 +616,7 @@ void HeadPoseTracker::refineModel(const Fit& f) {
   // are wrong (features on the wrong corners), not the model.
   if (cv::norm(frame->t) > 0.05 || cv::norm(rotationVector(frame->R)) > 25 * kDegToRad) return;
   model_.points_m = points;
-  for (int i = 0; i < kFeatureCount; ++i) {
-    const double n = cv::norm(points[static_cast<std::size_t>(i)]);
-    model_.normals[static_cast<std::size_t>(i)] =
-        n > 0 ? points[static_cast<std::size_t>(i)] * (1.0 / n) : cv::Vec3d(0, 1, 0);
-  }
+  model_.normals = outwardNormals(points);
   pose_.t = pose_.R * frame->t + pose_.t;
   pose_.R = pose_.R * frame->R;
   ++refinements_;

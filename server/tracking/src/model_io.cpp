@@ -4,8 +4,6 @@
 
 #include <opencv2/core.hpp>
 
-#include <cmath>
-
 namespace roomcast::tracking {
 
 namespace {
@@ -213,16 +211,14 @@ bool fromProto(const v1::TargetModel& t, TargetModel& out, std::string* error) {
     return fail(std::to_string(t.histogram_size()) + " histogram values, " + m.layout.describe() +
                 " needs " + std::to_string(m.layout.size()));
   m.histogram.assign(t.histogram().begin(), t.histogram().end());
-  if (!std::isfinite(t.hx_px()) || !std::isfinite(t.hy_px()) || t.hx_px() < 0 || t.hy_px() < 0)
-    return fail("half axes must be finite and >= 0 (0 = unknown)");
   m.hx_px = t.hx_px();
   m.hy_px = t.hy_px();
-  if (t.grey_template_size() != 0 && t.grey_template_size() != kTemplateSize)
-    return fail(std::to_string(t.grey_template_size()) + " grey template values, expected 0 or " +
-                std::to_string(kTemplateSize));
-  for (float v : t.grey_template())
-    if (!std::isfinite(v)) return fail("a grey template value is not finite");
   m.grey_template.assign(t.grey_template().begin(), t.grey_template().end());
+  // The checks a model file gets (half axes, template size, finite values).
+  if (std::string err = checkModel(m, m.layout); !err.empty()) {
+    if (error) *error = err;
+    return false;
+  }
   out = std::move(m);
   return true;
 }

@@ -93,6 +93,10 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& points,
                                                   const ModelParams& params,
                                                   FeaturePoints& model_points);
 
+// The unit outward direction (head centre -> feature) of each head-frame point: a model's
+// normals.
+FeaturePoints outwardNormals(const FeaturePoints& model_points);
+
 // A model with these head-frame points and no templates yet, for `cameras` cameras.
 FacialModel makeModel(const FeaturePoints& model_points, std::size_t cameras,
                       const ModelParams& params = {});
