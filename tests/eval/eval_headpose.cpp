@@ -69,6 +69,7 @@ struct Options {
   double face_angle_weight = 0.3;
   bool trace = false;
   bool no_hint = false;
+  bool no_views = false;
   bool appearance = false;
   double hint_max_px = 8.0;
   long reacquire_after = 15;
@@ -95,7 +96,14 @@ void applySet(TrackerParams& p, const std::string& kv) {
       {"hint_sigma_m", &p.hint_sigma_m},
       {"max_hint_distance_m", &p.max_hint_distance_m},
       {"prior_position_m", &p.prior_position_m},
-      {"prior_rotation_deg", &p.prior_rotation_deg}};
+      {"prior_rotation_deg", &p.prior_rotation_deg},
+      {"view_front_max_deg", &p.view_front_max_deg},
+      {"view_side_min_deg", &p.view_side_min_deg},
+      {"view_side_max_deg", &p.view_side_max_deg},
+      {"view_back_min_deg", &p.view_back_min_deg},
+      {"view_front_rho_margin", &p.view_front_rho_margin},
+      {"view_order_tolerance_deg", &p.view_order_tolerance_deg},
+  };
   if (k == "refine_model_from_stereo") {
     p.refine_model_from_stereo = v != 0;
     return;
@@ -217,6 +225,7 @@ struct SeedResult {
       refinements = 0;
   long hinted = 0;
   long eligible_before_model = 0;  // frames both see the face before the model is acquired
+  std::map<std::string, long> unreliable;  // counted frames without a reliable pose, by why
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
 };
 
@@ -286,6 +295,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     std::vector<roomcast::editor::CameraView> views;
     std::vector<roomcast::CameraModel> tracking_cams;
     std::vector<cv::Point2d> tracking_px;
+    std::vector<ViewHint> view_hints;  // the tracking colour trackers' best views
     {
       for (std::size_t c = 0; c < colour.size(); ++c) {
         roomcast::editor::CameraView v;
@@ -301,6 +311,12 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
           }
           for (const auto& sc : tr.scores)
             if (sc.view == "front") v.rho_front = sc.rho;
+          if (v.tracking) {
+            ViewHint h{scene.cameras()[c].centre(), tr.best_view};
+            for (const auto& sc : tr.scores)
+              if (sc.view == "front") h.front_rho = sc.rho_smoothed;
+            view_hints.push_back(h);
+          }
         }
         views.push_back(v);
       }
@@ -372,11 +388,13 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     const bool both = seeing >= 2;
     if (!tracker) {  // --pair-auto with fewer than two tracking cameras: no pose
       out.eligible += both;
+      if (both) ++out.unreliable["fewer than two colour trackers track"];
       direct(nullptr);
       continue;
     }
     if (!tracker->hasModel()) {
       out.eligible_before_model += both;
+      if (both) ++out.unreliable["no facial model yet"];
       if (opt.manual && !both) {
         direct(nullptr);
         continue;
@@ -416,6 +434,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     }
     if (!tracker->lost()) lost_frames = 0;
     if (head && !opt.no_hint) tracker->hintPosition(*head);
+    if (!opt.no_views) tracker->hintViews(view_hints);
     const auto t0 = Clock::now();
     const HeadPoseResult r = tracker->track(images);
     out.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
@@ -428,6 +447,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     if (both) {
       ++out.eligible;
       if (r.reliable) ++out.reliable_eligible;
+      if (!r.reliable) ++out.unreliable[r.why_lost];
     }
     if (opt.trace) {
       std::string extra = head ? fmt::format(" hint_err {:.3f}", cv::norm(*head - t.head_centre_m))
@@ -476,7 +496,10 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
           cv::norm(r.position_m - t.head_centre_m), angleDeg(r.forward, t.facing),
           t.cameras[static_cast<std::size_t>(idx[0])].face_angle_deg,
           t.cameras[static_cast<std::size_t>(idx[1])].face_angle_deg, r.face_angle_deg[0],
-          r.face_angle_deg[1], r.recovered ? " recovered" : "");
+          r.face_angle_deg[1],
+          r.recovered          ? " recovered"
+          : r.why_lost.empty() ? ""
+                               : " (" + r.why_lost + ")");
     if (!r.reliable) continue;
     out.pos.push_back(cv::norm(r.position_m - t.head_centre_m));
     out.yaw.push_back(std::abs(wrapDeg(r.yaw_deg - t.head_yaw_deg)));
@@ -542,6 +565,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       out.eligible ? static_cast<double>(out.reliable_eligible) / static_cast<double>(out.eligible)
                    : 0.0;
   j["losses"] = out.losses;
+  j["unreliable_counted_frames"] = out.unreliable;
   j["recoveries"] = out.recoveries;
   j["reacquisitions"] = out.reacquisitions;
   j["acquisitions"] = out.acquisitions;
@@ -694,6 +718,10 @@ roomcast::eval::Registrar registrar(
                    "error recovery with the learnt head appearance (TrackerParams::use_appearance)");
       app.add_flag("--no-hint", opt->no_hint,
                    "do not give the tracker the colour trackers' head centre every frame");
+      app.add_flag(
+          "--no-views", opt->no_views,
+          "do not give the tracker the colour trackers' best views (front/side/back) every "
+          "frame");
       app.add_option("--reacquire-after", opt->reacquire_after,
                      "frames lost before the model is acquired again")
           ->capture_default_str();

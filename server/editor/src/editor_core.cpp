@@ -679,6 +679,15 @@ void EditorCore::handleFrame(Peer& peer, const v1::Frame& frame, std::int64_t no
     c.jpeg = std::make_shared<const std::string>(frame.jpeg());
     if (const auto h = headFor(peer.camera_id, frame.seq()))
       c.head_px = cv::Point2d(h->x + h->width / 2, h->y + h->height / 2);
+    for (const auto& id : registry_.ids()) {
+      const CameraEntry* o = registry_.entry(id);
+      if (o && o->connected && o->latest() && o->latest()->status() == v1::TRACK_STATUS_TRACKING) {
+        HeadCrop::View& v = c.views[id];
+        v.best_view = o->latest()->best_view();
+        for (const auto& sc : o->latest()->scores())
+          if (sc.view() == "front") v.front_rho = sc.rho_smoothed();
+      }
+    }
     head_pose_->offer(std::move(c));
     return;
   }
@@ -825,6 +834,7 @@ nlohmann::json EditorCore::headPoseJson(std::int64_t now_us) const {
   j["current"] = head_pose_current_;
   j["reliable"] = s.reliable;
   j["reliability"] = s.reliability;
+  if (!s.reliable && !s.why_lost.empty()) j["why_lost"] = s.why_lost;
   j["ms"] = s.ms;
   if (s.has_pose) {
     j["age_s"] = static_cast<double>(now_us - s.capture_time_us) * 1e-6;

@@ -206,6 +206,10 @@ void HeadPoseService::run() {
       head_px[static_cast<std::size_t>(k)] = c.head_px;
     }
     const std::int64_t capture_us = s.pending[0]->capture_time_us;
+    std::vector<headpose::ViewHint> views;
+    for (const auto& [id, view] : s.pending[0]->views)
+      for (const CameraModel& cam : cameras_)
+        if (cam.id == id) views.push_back({cam.centre(), view.best_view, view.front_rho});
     s.pending = {};
     if (frames.empty()) {
       std::lock_guard lock(mutex_);
@@ -253,6 +257,7 @@ void HeadPoseService::run() {
       }
     }
     if (head) s.tracker->hintPosition(*head);
+    s.tracker->hintViews(views);
     const headpose::HeadPoseResult r = s.tracker->track(frames);
     if (!s.tracker->lost()) s.lost_pairs = 0;
     const double ms =
@@ -282,9 +287,11 @@ void HeadPoseService::run() {
                     r.position_m[0], r.position_m[1], r.position_m[2]);
       snapshot_.reliable = false;
       snapshot_.status = "lost";
+      snapshot_.why_lost = "absurd pose rejected";
       continue;
     }
     snapshot_.status = headpose::statusName(r.status);
+    snapshot_.why_lost = r.why_lost;
     snapshot_.reliable = r.reliable;
     snapshot_.reliability = r.reliability;
     if (!r.reliable) {

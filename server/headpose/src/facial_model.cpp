@@ -124,9 +124,13 @@ FeaturePixels projectModel(const FacialModel& model, const RigidTransform& pose,
   return out;
 }
 
-double faceCameraAngleDeg(const RigidTransform& pose, const CameraModel& camera) {
+double faceAngleDeg(const RigidTransform& pose, const cv::Vec3d& point_m) {
   const cv::Vec3d forward(pose.R(0, 1), pose.R(1, 1), pose.R(2, 1));
-  return angleDeg(forward, camera.centre() - pose.t);
+  return angleDeg(forward, point_m - pose.t);
+}
+
+double faceCameraAngleDeg(const RigidTransform& pose, const CameraModel& camera) {
+  return faceAngleDeg(pose, camera.centre());
 }
 
 double featureCameraAngleDeg(const FacialModel& model, int feature, const RigidTransform& pose,

@@ -97,6 +97,38 @@ bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
   return true;
 }
 
+int HeadPoseTracker::hintViews(const std::vector<ViewHint>& hints) {
+  view_hints_.clear();
+  for (const ViewHint& h : hints) {
+    if (!finite(h.camera_centre_m)) continue;
+    const double rho =
+        std::isfinite(h.front_rho) ? h.front_rho : std::numeric_limits<double>::quiet_NaN();
+    if (h.view == "front")
+      view_hints_.push_back({h.camera_centre_m, 0.0, params_.view_front_max_deg, rho});
+    else if (h.view == "side")
+      view_hints_.push_back(
+          {h.camera_centre_m, params_.view_side_min_deg, params_.view_side_max_deg, rho});
+    else if (h.view == "back")
+      view_hints_.push_back({h.camera_centre_m, params_.view_back_min_deg, 180.0, rho});
+  }
+  return static_cast<int>(view_hints_.size());
+}
+
+bool HeadPoseTracker::agreesWithViews(const RigidTransform& pose) const {
+  std::vector<double> angles;
+  for (const ViewRange& v : view_hints_) {
+    angles.push_back(faceAngleDeg(pose, v.camera_centre_m));
+    if (angles.back() < v.min_deg || angles.back() > v.max_deg) return false;
+  }
+  // The order of the front rho (NaN compares false: no constraint).
+  for (std::size_t a = 0; a < view_hints_.size(); ++a)
+    for (std::size_t b = 0; b < view_hints_.size(); ++b)
+      if (view_hints_[a].front_rho - view_hints_[b].front_rho > params_.view_front_rho_margin &&
+          angles[a] > angles[b] + params_.view_order_tolerance_deg)
+        return false;
+  return true;
+}
+
 cv::Mat HeadPoseTracker::templateFor(int camera, int feature, const RigidTransform& pose) const {
   const auto c = static_cast<std::size_t>(camera);
   const auto i = static_cast<std::size_t>(feature);
@@ -428,7 +460,7 @@ std::optional<RigidTransform> HeadPoseTracker::appearanceSearch(
       bool seen = false;
       for (const auto& cam : cameras_)
         seen = seen || faceCameraAngleDeg(hyp, cam) < params_.max_feature_angle_deg;
-      if (!seen) continue;
+      if (!seen || !agreesWithViews(hyp)) continue;
       RigidTransform moved;
       const double sc = appearanceScore(hyp, params_.appearance_shift_px, &moved);
       if (sc < 0) continue;
@@ -450,10 +482,11 @@ std::optional<RigidTransform> HeadPoseTracker::appearanceSearch(
       for (int it = 0; it < 3 && moved; ++it) {
         moved = false;
         for (const auto& [dy, dp] : {std::pair{d, 0.0}, {-d, 0.0}, {0.0, d}, {0.0, -d}}) {
+          const RigidTransform hyp =
+              uprightPose(yaw + dy, std::clamp(pitch + dp, -30.0, 30.0), pose.t);
+          if (!agreesWithViews(hyp)) continue;
           RigidTransform q;
-          const double v =
-              appearanceScore(uprightPose(yaw + dy, std::clamp(pitch + dp, -30.0, 30.0), pose.t),
-                              3, &q);
+          const double v = appearanceScore(hyp, 3, &q);
           if (v > sc) {
             sc = v;
             pose = q;
@@ -560,6 +593,7 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
     RigidTransform pose;
     pose.R = rodrigues({0, 0, k * 30.0 * kDegToRad}) * pose_.R;
     pose.t = have_face ? face - pose.R * centroid_m : *hint_;
+    if (!agreesWithViews(pose)) continue;
     const Measurement m = measure(pose, 2 * params_.search_radius_px);
     int features = 0;
     for (const auto& o : m.obs) features += !o.empty();
@@ -681,6 +715,7 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
   }
   Fit last;
   last.pose = pose_;
+  std::string why;  // why the pose is not reliable
   if (!lost_) {
     RigidTransform predicted = pose_;
     predicted.t += velocity_;
@@ -691,12 +726,20 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
       appearance = appearanceScore(f.pose, 1);
     const bool off_hint = params_.max_hint_distance_m > 0 && hint_ &&
                           cv::norm(f.pose.t - *hint_) > params_.max_hint_distance_m;
-    if (f.reliability >= params_.reliability_threshold && !off_hint &&
-        !(appearance >= 0 && appearance < params_.appearance_lost_score)) {
+    if (f.reliability < params_.reliability_threshold)
+      why = "low reliability";
+    else if (off_hint)
+      why = "off the colour trackers' head centre";
+    else if (!agreesWithViews(f.pose))
+      why = "against the colour trackers' views";
+    else if (appearance >= 0 && appearance < params_.appearance_lost_score)
+      why = "appearance does not match";
+    if (why.empty()) {
       velocity_ = 0.6 * (f.pose.t - pose_.t) + 0.4 * velocity_;
       angular_velocity_ = 0.6 * rotationVector(f.pose.R * pose_.R.t()) + 0.4 * angular_velocity_;
       pose_ = f.pose;
       hint_.reset();
+      view_hints_.clear();
       lost_frames_ = 0;
       if (f.reliability >= params_.refresh_min_reliability) {
         refreshTemplates(pose_);
@@ -716,22 +759,32 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
   }
   ++lost_frames_;
   auto r = recover();
+  if (!r && why.empty()) why = "not recovered";
   if (r && params_.max_hint_distance_m > 0 && hint_ &&
-      cv::norm(r->pose.t - *hint_) > params_.max_hint_distance_m)
+      cv::norm(r->pose.t - *hint_) > params_.max_hint_distance_m) {
     r.reset();  // the colour trackers' centre contradicts it, as in tracking
+    if (why.empty()) why = "recovered off the colour trackers' head centre";
+  }
+  if (r && !agreesWithViews(r->pose)) {
+    r.reset();  // so do their views
+    if (why.empty()) why = "recovered against the colour trackers' views";
+  }
   if (r) {
     lost_ = false;
     lost_frames_ = 0;
     ++recoveries_;
     pose_ = r->pose;
     hint_.reset();
+    view_hints_.clear();
     HeadPoseResult out = makeResult(*r, HeadPoseStatus::kTracking);
     out.recovered = true;
     return out;
   }
   hint_.reset();
+  view_hints_.clear();
   HeadPoseResult out = makeResult(last, HeadPoseStatus::kLost);
   out.reliability = last.reliability;
+  out.why_lost = why;
   return out;
 }
 

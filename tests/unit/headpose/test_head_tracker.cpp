@@ -207,6 +207,67 @@ TEST(HeadTracker, APoseFarFromTheHintIsNotReliable) {
   EXPECT_EQ(contradicted, 0);
 }
 
+// What each view allows, and the order of the front rho, on a head at the origin facing +y.
+TEST(HeadTracker, ViewHintsBoundTheFaceAngles) {
+  Pair p;
+  HeadPoseTracker tracker(p.cams);
+  RigidTransform pose;  // identity: right x, forward y, up z
+  const cv::Vec3d ahead(0, 3, 0), beside(3, 0, 0), behind(0, -3, 0);
+  auto agrees = [&](const std::vector<ViewHint>& hints) {
+    EXPECT_EQ(tracker.hintViews(hints), static_cast<int>(hints.size()));
+    return tracker.agreesWithViews(pose);
+  };
+  EXPECT_TRUE(agrees({}));
+  EXPECT_TRUE(agrees({{ahead, "front"}, {beside, "side"}, {behind, "back"}}));
+  EXPECT_FALSE(agrees({{ahead, "back"}}));
+  EXPECT_FALSE(agrees({{behind, "front"}}));
+  EXPECT_FALSE(agrees({{ahead, "side"}}));
+  EXPECT_TRUE(agrees({{beside, "front"}}));  // 90 degrees is still a front view (<= 100)
+  // The higher front rho must be the more frontal camera (beyond the margin and tolerance).
+  EXPECT_TRUE(agrees({{ahead, "front", 0.9}, {beside, "front", 0.5}}));
+  EXPECT_FALSE(agrees({{ahead, "front", 0.5}, {beside, "front", 0.9}}));
+  EXPECT_TRUE(agrees({{ahead, "front", 0.5}, {beside, "front", 0.52}}));  // within the margin
+  EXPECT_TRUE(agrees({{ahead, "front"}, {beside, "front", 0.9}}));        // unknown rho
+}
+
+// The colour trackers' views: a camera that sees the back of the head rules out a pose whose
+// face looks at it, and one that sees the face a pose that turns the back to it.
+TEST(HeadTracker, APoseTheViewsContradictIsNotReliable) {
+  Pair p;
+  const Start s = acquireFirst(p);
+  ASSERT_GE(s.frame, 0);
+  ASSERT_TRUE(s.acq.ok) << s.acq.error;
+  HeadPoseTracker tracker(p.cams);
+  tracker.setModel(s.acq.model, s.acq.pose);
+  int agreeing = 0, contradicted = 0;
+  for (std::int64_t f = s.frame + 1; f < s.frame + 41; ++f) {
+    const SceneTruth t = p.scene.truth(f);
+    std::vector<ViewHint> views;
+    for (std::size_t k = 0; k < p.idx.size(); ++k) {
+      const double a = t.cameras[static_cast<std::size_t>(p.idx[k])].face_angle_deg;
+      views.push_back({p.cams[k].centre(), a < 60 ? "front" : a < 120 ? "side" : "back"});
+    }
+    // A third camera, 3 m in front of the face or behind the head, that says the opposite.
+    const bool wrong = f > s.frame + 30;
+    if (wrong && f % 2)
+      views.push_back({t.head_centre_m + 3.0 * t.facing, "back"});
+    else if (wrong)
+      views.push_back({t.head_centre_m - 3.0 * t.facing, "front"});
+    ASSERT_EQ(tracker.hintViews(views), static_cast<int>(views.size()));
+    const HeadPoseResult r = tracker.track(p.frames(f));
+    (wrong ? contradicted : agreeing) += r.reliable;
+  }
+  std::printf("reliable: %d of 30 frames with true views, %d of 10 with a contradicting one\n",
+              agreeing, contradicted);
+  EXPECT_GE(agreeing, 20);
+  EXPECT_EQ(contradicted, 0);
+  // Unknown views and non-finite centres say nothing.
+  EXPECT_EQ(tracker.hintViews({{p.cams[0].centre(), "top"},
+                               {{std::nan(""), 0, 0}, "front"},
+                               {p.cams[1].centre(), "side"}}),
+            1);
+}
+
 TEST(HeadTracker, BadInputIsAResultAndLeavesTheStateAlone) {
   Pair p;
   HeadPoseTracker tracker(p.cams);

@@ -17,6 +17,7 @@
 #include <array>
 #include <condition_variable>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -39,6 +40,14 @@ struct HeadCrop {
   int full_width_px = 0, full_height_px = 0;
   std::shared_ptr<const std::string> jpeg;
   std::optional<cv::Point2d> head_px;  // the colour tracker's estimate of the same frame
+  // Every tracking camera's best view (front, side, back) and smoothed front rho in its newest
+  // report, by id: what the colour trackers say about the face angle
+  // (HeadPoseTracker::hintViews()).
+  struct View {
+    std::string best_view;
+    double front_rho = std::numeric_limits<double>::quiet_NaN();
+  };
+  std::map<std::string, View> views;
 };
 
 // The pair the head pose runs on: the two tracking calibrated cameras with the highest front
@@ -73,6 +82,7 @@ struct HeadPoseSnapshot {
   bool reliable = false;  // the newest processed pair gave a reliable pose
   std::string status = "no_model";  // no_model, tracking, lost
   double reliability = 0;
+  std::string why_lost;  // status lost: why the newest pair gave no reliable pose
   cv::Vec3d position_m{0, 0, 0};
   cv::Vec3d forward{0, 1, 0};
   cv::Vec3d right{1, 0, 0}, up{0, 0, 1};

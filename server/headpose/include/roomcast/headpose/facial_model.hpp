@@ -108,6 +108,8 @@ FeaturePixels projectModel(const FacialModel& model, const RigidTransform& pose,
 // Angle (degrees) between the face's forward direction and the direction from the head
 // centre to the camera centre: 0 = the camera sees the face frontally.
 double faceCameraAngleDeg(const RigidTransform& pose, const CameraModel& camera);
+// The same towards any point of the room.
+double faceAngleDeg(const RigidTransform& pose, const cv::Vec3d& point_m);
 // Angle (degrees) between a feature's outward normal and the direction to the camera.
 double featureCameraAngleDeg(const FacialModel& model, int feature, const RigidTransform& pose,
                              const CameraModel& camera);

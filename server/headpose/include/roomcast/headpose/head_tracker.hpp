@@ -25,6 +25,7 @@
 // one owner. Bad input (wrong frame count, empty or wrongly sized frames) is a result with
 // status kBadInput, and the state is unchanged.
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,6 +61,28 @@ struct TrackerParams {
   // yaw 5.4/5.4/11.5/5.6/11.6/13.8/14.2/16.6 -> 5.2/4.5/11.9/5.4/7.1/8.7/6.2/8.7 degrees,
   // tracked fraction 0.72 -> 0.67 on average (server/headpose/README.md).
   double max_hint_distance_m = 0.05;
+  // Beyond the seed: what the colour trackers' best target model (front, side, back) says
+  // about the face angle to their camera (hintViews()). A pose, tracked or recovered, whose
+  // face angle to a hinted camera lies outside its view's range is not reliable, and the
+  // recoveries skip such headings. The ranges are wide: the views are a coarse but reliable
+  // cue. Seen on the synthetic classroom (seeds 1 and 5, the tracking cameras' best view
+  // against the true face angle, in 30-degree bins): front 0-90 degrees in 99.6 % of frames
+  // (never beyond 120), side 30-150 in 98 %, back beyond 60 in 99.5 % (never below 60).
+  // Catches the poses whose face looks at a camera that sees the back of the head (an
+  // appearance recovery on the face's outline, a feature fit locked on a wrong heading).
+  double view_front_max_deg = 100;
+  double view_side_min_deg = 20;
+  double view_side_max_deg = 160;
+  double view_back_min_deg = 50;
+  // ... and their front rho (smoothed): a camera whose front rho beats another's by
+  // view_front_rho_margin sees the face more frontally, so a pose that has its face angle
+  // more than view_order_tolerance_deg above the other's is not reliable. Seen there (pairs of
+  // tracking cameras both "front" whose true face angles differ by 20 degrees or more): with
+  // a difference above 0.02 the higher front rho was the more frontal camera in 1019 of 1020
+  // pairs; below 0.02 in 84 %. Catches the heading turned towards the wrong camera of a pair
+  // that both see the face (seed 5: cam1 at 4 and cam3 at 48 degrees, recovered as 38 / 12).
+  double view_front_rho_margin = 0.03;
+  double view_order_tolerance_deg = 20;
   double recovery_radius_px = 60;     // face search around the last or hinted position
   int min_recovery_features = 5;      // a recovery needs this many features measured ...
   // ... and this reliability (every heading is tried: a wrong one must not pass by chance)
@@ -104,6 +127,15 @@ struct TrackerParams {
   FaceTextureParams texture;
 };
 
+// A camera's colour-tracker view (seeds/color-tracking-multi-camera.txt: the best of the
+// person's target models) for HeadPoseTracker::hintViews(). Any camera of the room, not only
+// the tracker's: the face angle is taken to its centre.
+struct ViewHint {
+  cv::Vec3d camera_centre_m{0, 0, 0};
+  std::string view;  // "front", "side" or "back"; another name says nothing
+  double front_rho = std::numeric_limits<double>::quiet_NaN();  // smoothed; NaN: unknown
+};
+
 enum class HeadPoseStatus { kNoModel, kTracking, kLost, kBadInput };
 const char* statusName(HeadPoseStatus status);
 
@@ -121,6 +153,9 @@ struct HeadPoseResult {
   int stereo_features = 0;                  // features measured in >= 2 views
   int observations = 0;                     // feature measurements over all views
   bool recovered = false;                   // tracking resumed this frame through error recovery
+  // kLost: why this frame has no reliable pose ("low reliability", "not recovered", "off the
+  // colour trackers' head centre", "against the colour trackers' views", ...).
+  std::string why_lost;
   double appearance = -1;                   // appearance score at the pose (-1: none)
   std::vector<FeaturePixels> projected_px;  // per camera: the fitted model's features
 };
@@ -138,6 +173,12 @@ class HeadPoseTracker {
   // depth right while a single camera sees the face, and a recovery tries the head there
   // (with one face-template view, or none). NaN is ignored (returns false).
   bool hintPosition(const cv::Vec3d& head_centre_m);
+  // The colour trackers' views of this frame, for the next track() only (see
+  // TrackerParams::view_front_max_deg). Hints with a non-finite centre or an unknown view
+  // are dropped; returns how many are kept.
+  int hintViews(const std::vector<ViewHint>& hints);
+  // Whether `pose` agrees with the current view hints (true without any).
+  bool agreesWithViews(const RigidTransform& pose) const;
 
   // frames[c] is camera c's image (CV_8UC3 BGR or CV_8UC1), at the calibrated size.
   HeadPoseResult track(const std::vector<cv::Mat>& frames);
@@ -198,6 +239,12 @@ class HeadPoseTracker {
   cv::Vec3d velocity_{0, 0, 0};          // m per frame
   cv::Vec3d angular_velocity_{0, 0, 0};  // rotation vector per frame (room frame)
   std::optional<cv::Vec3d> hint_;
+  struct ViewRange {
+    cv::Vec3d camera_centre_m;
+    double min_deg, max_deg;
+    double front_rho;  // NaN: unknown
+  };
+  std::vector<ViewRange> view_hints_;
   int recoveries_ = 0;
   int lost_frames_ = 0;  // frames since the last reliable pose
   std::array<cv::Vec3d, kFeatureCount> refine_sum_{};  // head frame
