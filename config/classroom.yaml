@@ -54,6 +54,7 @@ headpose:                       # 3-D head pose from head crops of the two best 
   crop_scale: 2.0               # crop side = this x the head ellipse's full axis
   max_age_s: 0.5                # an older pose is not current (nor used by the director)
   max_speed_m_s: 3.0            # a pose that jumped faster is rejected (counted)
+  reacquire_after_s: 0          # lost this long: the facial model is acquired anew (0 = at once)
 
 tracker:
   num_particles: 200

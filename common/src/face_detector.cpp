@@ -30,13 +30,24 @@ cv::Matx23d uprightWarp(cv::Size frame, double roll_deg, double scale, cv::Size&
   return out;
 }
 
-std::vector<cv::Rect> UprightFaceDetector::runCascade(const cv::Mat& gray, int min_face_px) {
+std::vector<cv::Rect> UprightFaceDetector::runCascade(const cv::Mat& gray, int min_face_px,
+                                                      int max_face_px) {
   std::vector<cv::Rect> faces;
   if (gray.empty()) return faces;
   const int min_px = std::max(1, min_face_px);
+  const int max_px = max_face_px > 0 ? std::max(min_px, max_face_px) : 0;
   cascade_.detectMultiScale(gray, faces, params_.scale_factor, params_.min_neighbors, 0,
-                            cv::Size(min_px, min_px));
+                            cv::Size(min_px, min_px), cv::Size(max_px, max_px));
   return faces;
+}
+
+std::vector<cv::Rect> UprightFaceDetector::detectSized(const cv::Mat& frame, int min_px,
+                                                       int max_px) {
+  if (frame.empty() || max_px < params_.min_face_px) return {};
+  const int lo = std::max(min_px, params_.min_face_px);
+  if (frame.channels() == 1) return runCascade(frame, lo, max_px);
+  cv::cvtColor(frame, gray_, cv::COLOR_BGR2GRAY);
+  return runCascade(gray_, lo, max_px);
 }
 
 std::vector<cv::Rect> UprightFaceDetector::detectStandard(const cv::Mat& frame) {

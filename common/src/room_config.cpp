@@ -166,6 +166,7 @@ void readHeadPose(const YamlSection& s, HeadPoseSection& h) {
   h.crop_scale = s.getDouble("crop_scale", h.crop_scale, 1, 8);
   h.max_age_s = s.getDouble("max_age_s", h.max_age_s, 0.01, 60);
   h.max_speed_m_s = s.getDouble("max_speed_m_s", h.max_speed_m_s, 0.1, 100);
+  h.reacquire_after_s = s.getDouble("reacquire_after_s", h.reacquire_after_s, 0, 60);
   s.finish();
 }
 

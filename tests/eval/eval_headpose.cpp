@@ -72,7 +72,7 @@ struct Options {
   bool no_views = false;
   bool appearance = false;
   double hint_max_px = 8.0;
-  long reacquire_after = 15;
+  long reacquire_after = 1;  // as the editor (headpose.reacquire_after_s 0)
   std::string dump_dir;  // --dump: PNGs of the pair's head crops with projected features
   long dump_from = 0, dump_to = -1;
   std::vector<std::string> set_params;  // --set name=value: TrackerParams overrides
@@ -220,6 +220,7 @@ double angleDeg(const cv::Vec3d& a, const cv::Vec3d& b) {
 struct SeedResult {
   json j;
   std::vector<double> pos, yaw, pitch, angle, ms;
+  std::vector<double> acq_ms;  // automatic acquisitions (attempts included), per pair
   long eligible = 0, reliable_eligible = 0, frontal_scored = 0, frontal_hits = 0;
   int recoveries = 0, losses = 0, reacquisitions = 0, pair_changes = 0, acquisitions = 0,
       refinements = 0;
@@ -406,7 +407,9 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         for (int i : idx) pts.push_back(t.cameras[static_cast<std::size_t>(i)].face_points_px);
         acq = acquireFromPoints(cams, images, pts);
       } else {
+        const auto a0 = Clock::now();
         acq = acquireAutomatic(cams, images, detector, {}, head);
+        out.acq_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a0).count());
       }
       if (acq.ok) acq_views = acq.views;
       if (!acq.ok) {
@@ -423,7 +426,9 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     }
     // Lost for a while: the model is acquired again (a new frontal view, new templates).
     if (!opt.manual && tracker->lost() && ++lost_frames >= opt.reacquire_after) {
+      const auto a0 = Clock::now();
       const Acquisition acq = acquireAutomatic(cams, images, detector, {}, head);
+      out.acq_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a0).count());
       if (acq.ok) {
         tracker->setModel(acq.model, acq.pose);
         ++out.reacquisitions;
@@ -490,11 +495,11 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     }
     if (opt.trace)
       std::cerr << fmt::format(
-          "frame {} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ang_err {:.1f} truth_angles "
+          "frame {}{} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ang_err {:.1f} truth_angles "
           "{:.0f} {:.0f} est_angles {:.0f} {:.0f}{}\n",
-          f, statusName(r.status), r.reliability, r.observations, r.stereo_features,
-          cv::norm(r.position_m - t.head_centre_m), angleDeg(r.forward, t.facing),
-          t.cameras[static_cast<std::size_t>(idx[0])].face_angle_deg,
+          f, both ? "*" : "", statusName(r.status), r.reliability, r.observations,
+          r.stereo_features, cv::norm(r.position_m - t.head_centre_m),
+          angleDeg(r.forward, t.facing), t.cameras[static_cast<std::size_t>(idx[0])].face_angle_deg,
           t.cameras[static_cast<std::size_t>(idx[1])].face_angle_deg, r.face_angle_deg[0],
           r.face_angle_deg[1],
           r.recovered          ? " recovered"
@@ -574,6 +579,10 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   j["hinted_fraction"] = static_cast<double>(out.hinted) / static_cast<double>(frames);
   j["ms_per_frame"] = percentile(out.ms, 50);
   j["ms_per_frame_p95"] = percentile(out.ms, 95);
+  // Not part of ms_per_frame: a frame with an acquisition attempt costs this besides.
+  j["acquisition_calls"] = out.acq_ms.size();  // the first model and every reacquisition
+  j["acquisition_ms"] = out.acq_ms.empty() ? 0.0 : percentile(out.acq_ms, 50);
+  j["acquisition_ms_p95"] = out.acq_ms.empty() ? 0.0 : percentile(out.acq_ms, 95);
   j["frontal_camera_agreement"] = out.frontal_scored ? static_cast<double>(out.frontal_hits) /
                                                            static_cast<double>(out.frontal_scored)
                                                      : 0.0;
@@ -727,7 +736,7 @@ roomcast::eval::Registrar registrar(
           ->capture_default_str();
       app.add_flag("--trace", opt->trace,
                    "one line per frame on stderr (with the features measured at the true pose: "
-                   "'oracle')");
+                   "'oracle'; 'frame N*' = a counted frame)");
       app.add_option("--set", opt->set_params,
                      "override a tracker parameter, name=value (repeatable), e.g. "
                      "--set reliability_threshold=0.3");

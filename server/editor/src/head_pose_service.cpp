@@ -70,7 +70,7 @@ struct HeadPoseService::Impl {
   std::array<cv::Mat, 2> canvas;                  // grey, calibrated size
   std::int64_t last_reliable_us = 0;
   cv::Vec3d last_position{0, 0, 0};
-  int lost_pairs = 0;
+  std::optional<std::int64_t> lost_since_us;  // capture time of the first pair lost
 };
 
 HeadPoseService::HeadPoseService(std::vector<CameraModel> cameras, HeadPoseServiceParams params)
@@ -225,7 +225,11 @@ void HeadPoseService::run() {
     }
     std::string acq_error;
     bool acquired = false;
-    if (!s.tracker->hasModel() || (s.tracker->lost() && ++s.lost_pairs >= 15)) {
+    if (s.tracker->lost() && !s.lost_since_us) s.lost_since_us = capture_us;
+    const bool reacquire =
+        s.tracker->lost() &&
+        static_cast<double>(capture_us - *s.lost_since_us) >= params_.reacquire_after_s * 1e6;
+    if (!s.tracker->hasModel() || reacquire) {
       if (!s.detector && !s.detector_failed) {
         try {
           s.detector = std::make_unique<UprightFaceDetector>();
@@ -241,7 +245,7 @@ void HeadPoseService::run() {
         if (acq.ok) {
           s.tracker->setModel(acq.model, acq.pose);
           acquired = true;
-          s.lost_pairs = 0;
+          s.lost_since_us.reset();
           spdlog::info("Head pose: facial model acquired from {} view(s) of {}, {}; tracking",
                        acq.views, pair[0], pair[1]);
         } else {
@@ -259,7 +263,7 @@ void HeadPoseService::run() {
     if (head) s.tracker->hintPosition(*head);
     s.tracker->hintViews(views);
     const headpose::HeadPoseResult r = s.tracker->track(frames);
-    if (!s.tracker->lost()) s.lost_pairs = 0;
+    if (!s.tracker->lost()) s.lost_since_us.reset();
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     // Absurd values are rejected, counted, and never published.

@@ -294,42 +294,45 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
 
 namespace {
 
-// The faces in `gray`: the whole frame's. With the head centre known, those on the head
-// (centre inside the square of 3 head heights around its projection); where there are none,
-// those the detector finds in that square enlarged so the head is kDetectHeadPx tall; where
-// that finds none either, the frame's. A lecturer's face seen across a classroom is ~20 px
-// wide, below the cascade's 24-px window (the synthetic classroom, seed 1: cam1 sees the face
-// frontally at frames 580-780 with no detection), and the enlarged square costs far less
-// than an enlarged frame.
+// The faces in `gray`: without a head centre, the whole frame's. With one, only those on the
+// head: the detector runs on the square of 3 head heights around the head's projection,
+// enlarged so the head is kDetectHeadPx tall (at most kMaxEnlarge times). A lecturer's face
+// seen across a classroom is ~20 px wide, below the cascade's 24-px window (the synthetic
+// classroom, seed 1: cam1 sees the face frontally at frames 580-780 with no detection). The
+// square costs a fraction of the frame: a reacquisition is tried on every lost frame, and on
+// the whole frame (then the square, where the frame had no face on the head) it took 276 ms
+// per pair (median, roomcast-eval headpose --pair-auto, seed 1).
 std::vector<cv::Rect> detectFaces(const cv::Mat& gray, const CameraModel& cam,
                                   UprightFaceDetector& detector,
                                   const std::optional<cv::Vec3d>& head_centre_m,
                                   const cv::Vec3d& head_semi_axes_m) {
-  std::vector<cv::Rect> faces = detector.detectStandard(gray);
-  if (!head_centre_m) return faces;
+  if (!head_centre_m) return detector.detectStandard(gray);
   constexpr double kDetectHeadPx = 96, kMaxEnlarge = 4;
   const auto centre = cam.project(*head_centre_m);
   const double depth = (cam.R * *head_centre_m + cam.t)[2];
-  if (!centre || !(depth > 0)) return faces;
+  if (!centre || !(depth > 0)) return {};  // the head is not in front of this camera
   const double head_px = 2 * cam.K(1, 1) * head_semi_axes_m[2] / depth;  // head height
   const double half = 1.5 * head_px;
-  const cv::Rect2d square(centre->x - half, centre->y - half, 2 * half, 2 * half);
-  std::vector<cv::Rect> on_head;
-  for (const cv::Rect& f : faces)
-    if (square.contains(cv::Point2d(f.x + f.width * 0.5, f.y + f.height * 0.5)))
-      on_head.push_back(f);
-  if (!on_head.empty()) return on_head;
-  const double scale = std::min(kDetectHeadPx / std::max(head_px, 1.0), kMaxEnlarge);
-  const cv::Rect roi = cv::Rect(square) & cv::Rect({0, 0}, gray.size());
-  if (scale <= 1.0 || roi.width < 8 || roi.height < 8) return faces;
+  const cv::Rect roi =
+      cv::Rect(cv::Rect2d(centre->x - half, centre->y - half, 2 * half, 2 * half)) &
+      cv::Rect({0, 0}, gray.size());
+  if (roi.width < 8 || roi.height < 8) return {};
+  const double scale = std::clamp(kDetectHeadPx / std::max(head_px, 1.0), 1.0, kMaxEnlarge);
   cv::Mat big;
-  cv::resize(gray(roi), big, {}, scale, scale, cv::INTER_LINEAR);
-  for (const cv::Rect& r : detector.detectStandard(big))
+  if (scale > 1.0)
+    cv::resize(gray(roi), big, {}, scale, scale, cv::INTER_LINEAR);
+  else
+    big = gray(roi);
+  // A face box is some half of the head's height: only sizes of 0.25-1.1 heads are scanned.
+  const double head_big = head_px * scale;
+  std::vector<cv::Rect> on_head;
+  for (const cv::Rect& r : detector.detectSized(big, static_cast<int>(0.25 * head_big),
+                                                static_cast<int>(std::ceil(1.1 * head_big))))
     on_head.emplace_back(roi.x + static_cast<int>(std::lround(r.x / scale)),
                          roi.y + static_cast<int>(std::lround(r.y / scale)),
                          std::max(1, static_cast<int>(std::lround(r.width / scale))),
                          std::max(1, static_cast<int>(std::lround(r.height / scale))));
-  return on_head.empty() ? faces : on_head;
+  return on_head;
 }
 
 }  // namespace

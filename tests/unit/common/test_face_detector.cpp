@@ -98,3 +98,19 @@ TEST(FaceDetector, BadInputIsNoDetection) {
   EXPECT_TRUE(det.detect(cv::Mat(240, 320, CV_8UC3, cv::Scalar::all(0)), std::nan("")).empty());
   EXPECT_TRUE(det.detectStandard(cv::Mat()).empty());
 }
+
+// A size range around the face finds what the standard detector finds; one that excludes
+// its size finds nothing; an empty range or frame is no detection.
+TEST(FaceDetector, SizedDetectionScansOnlyTheGivenSizes) {
+  if (!std::filesystem::exists(kCascade) || !std::filesystem::exists(kVideo)) GTEST_SKIP();
+  cv::Mat frame;
+  cv::Rect face;
+  ASSERT_TRUE(faceFrame(frame, face));
+  UprightFaceDetector det;
+  const auto around = det.detectSized(frame, face.width * 2 / 3, face.width * 3 / 2);
+  ASSERT_EQ(around.size(), 1u);
+  EXPECT_GT((around[0] & face).area(), face.area() / 2);
+  EXPECT_TRUE(det.detectSized(frame, face.width * 2, face.width * 4).empty());
+  EXPECT_TRUE(det.detectSized(frame, 10, 20).empty());  // below min_face_px (24)
+  EXPECT_TRUE(det.detectSized(cv::Mat(), 24, 100).empty());
+}

@@ -63,6 +63,18 @@ TEST(RoomConfig, BadValues) {
   EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  color_space: lab\n").find("not one of"), std::string::npos);
   EXPECT_NE(errorOf("cameras:\n  - id: a\ndirector:\n  wide_camera: zz\n").find("no camera with id 'zz'"),
             std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nheadpose:\n  reacquire_after_s: -1\n")
+                .find("room.yaml:4: headpose.reacquire_after_s: value -1 out of range"),
+            std::string::npos);
+}
+
+TEST(RoomConfig, HeadPoseSection) {
+  auto cfg =
+      parseRoomConfig("cameras:\n  - id: a\nheadpose:\n  enabled: true\n  reacquire_after_s: 0.5\n",
+                      "room.yaml", "/etc/roomcast");
+  EXPECT_TRUE(cfg.headpose.enabled);
+  EXPECT_DOUBLE_EQ(cfg.headpose.reacquire_after_s, 0.5);
+  EXPECT_DOUBLE_EQ(parseRoomConfig(kMinimal, "room.yaml", "/etc").headpose.reacquire_after_s, 0.0);
 }
 
 TEST(RoomConfig, SyntaxErrorHasLine) {

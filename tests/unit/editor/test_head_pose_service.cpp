@@ -3,6 +3,7 @@
 // own thread; crops that do not fit their camera are rejected and counted.
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -86,6 +87,45 @@ TEST(HeadPoseService, TimePairedCropsGiveTheHeadPose) {
   EXPECT_EQ(s.counters.poses_rejected, 0u);
   service.stop();
   service.stop();  // twice is fine
+}
+
+// The colour trackers' views travel with the crops: views that contradict the pose (each
+// camera said to see the other side of the head) leave it unreliable, and say why.
+TEST(HeadPoseService, ViewsThatContradictThePoseLeaveItUnreliable) {
+  Room r;
+  HeadPoseService service(r.cams, {});
+  service.start();
+  service.setPair("cam2", "cam3");
+  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
+  std::uint64_t sent = 0;
+  int reliable_true = 0, reliable_wrong = 0;
+  std::string why;
+  for (std::int64_t f = 200; f < 260; ++f) {
+    const bool wrong = f >= 240;
+    const SceneTruth truth = r.scene.truth(f);
+    std::map<std::string, HeadCrop::View> views;
+    for (const auto& ct : truth.cameras) {
+      const double a = ct.face_angle_deg;
+      views[ct.camera_id].best_view = wrong ? (a < 90 ? "back" : "front")
+                                            : (a < 60    ? "front"
+                                               : a < 120 ? "side"
+                                                         : "back");
+    }
+    const std::int64_t t_us = 1'000'000 + f * 33'333;
+    HeadCrop a = r.crop(f, c2, t_us), b = r.crop(f, c3, t_us + 5'000);
+    a.views = views;
+    b.views = views;
+    service.offer(std::move(a));
+    service.offer(std::move(b));
+    const HeadPoseSnapshot s = waitPairs(service, ++sent);
+    if (s.capture_time_us != t_us && s.reliable) continue;  // not this pair's result
+    (wrong ? reliable_wrong : reliable_true) += s.reliable;
+    if (wrong && !s.reliable && why.empty()) why = s.why_lost;  // the first: the loss
+  }
+  EXPECT_GE(reliable_true, 20) << "of 40 pairs";
+  EXPECT_EQ(reliable_wrong, 0) << "of 20 pairs";
+  EXPECT_NE(why.find("views"), std::string::npos) << why;
+  service.stop();
 }
 
 TEST(HeadPoseService, CropsThatDoNotFitTheirCameraAreRejectedAndCounted) {

@@ -49,16 +49,19 @@ public:
   std::vector<FaceDetection> detect(const cv::Mat& frame, double roll_deg);
   // The unmodified cascade on the frame as it is.
   std::vector<cv::Rect> detectStandard(const cv::Mat& frame);
+  // The same for faces of about a known size only: boxes min_px..max_px wide (min_px at least
+  // Params::min_face_px); far fewer scales to scan where the head's size is known.
+  std::vector<cv::Rect> detectSized(const cv::Mat& frame, int min_px, int max_px);
   // Brute force: the compensated path at `rotations` evenly spaced rolls, merged.
   std::vector<FaceDetection> detectBruteForce(const cv::Mat& frame, int rotations = 12);
 
   const Params& params() const { return params_; }
 
 private:
-  std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px);
-  Params params_;
-  cv::CascadeClassifier cascade_;
-  cv::Mat gray_, canvas_;
+ std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px, int max_face_px = 0);
+ Params params_;
+ cv::CascadeClassifier cascade_;
+ cv::Mat gray_, canvas_;
 };
 
 // Warp that takes the frame to an upright canvas: rotation by -roll_deg about the frame

@@ -127,6 +127,7 @@ struct HeadPoseSection {
   double crop_scale = 2.0;              // crop side = this x the head ellipse's full axis
   double max_age_s = 0.5;               // an older pose is not current (nor used by the director)
   double max_speed_m_s = 3.0;           // a reliable pose that moved faster is rejected
+  double reacquire_after_s = 0.0;       // lost this long: the facial model is acquired anew
 };
 
 struct OutputSection {

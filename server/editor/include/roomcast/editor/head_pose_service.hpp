@@ -62,6 +62,7 @@ std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& 
 struct HeadPoseServiceParams {
   double pair_window_ms = 34;  // two crops this close in capture time are one moment
   double max_speed_m_s = 3.0;  // a pose that jumped faster than this is rejected
+  double reacquire_after_s = 0;  // lost this long: the facial model is acquired anew (0: at once)
   cv::Vec3d room_min_m{-1, -1, -0.5}, room_max_m{20, 20, 4};  // plausible head positions
 };
 

@@ -68,9 +68,9 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
 // Automatic mode: the detector's standard (upright) cascade in each frame, the largest
 // face, findFaceFeatures, then as acquireFromPoints when two or more views have features.
 // With a `head_centre_m` and features in one view only: acquireMonocular on that view. With
-// a `head_centre_m`, only faces on the head count, and where the frame has none there the
-// cascade also runs on the square around the head's projection, enlarged to a head of ~96
-// px (at most 4x): a face across a classroom is below the cascade's 24-px window.
+// a `head_centre_m`, the cascade runs only on the square of three head heights around the
+// head's projection, enlarged to a head of ~96 px (at most 4x): a face across a classroom is
+// below the cascade's 24-px window, and faces off the head are not this head's.
 Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
                              const std::vector<cv::Mat>& frames, UprightFaceDetector& detector,
                              const AcquisitionParams& params = {},
