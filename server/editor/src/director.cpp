@@ -97,7 +97,10 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
       return makeCut(now_us, best,
                      fmt::format("first shot: {} tracks with the best front rho {:.3f}", best,
                                  tracks_.at(best).rho));
-    if (tracks_.at(wide_).online || !anyOnline())
+    // No camera is online yet (the editor started before its workers): no shot, rather than
+    // one on a camera that is not there (it cut away at once, "went offline").
+    if (!anyOnline()) return std::nullopt;
+    if (tracks_.at(wide_).online)
       return makeCut(now_us, wide_,
                      fmt::format("first shot: nobody tracks, wide camera {}", wide_));
     const std::string first = *std::find_if(ids_.begin(), ids_.end(),

@@ -49,6 +49,22 @@ TEST(Director, WideCameraWhenNobodyTracks) {
   EXPECT_EQ(d.onAir(), "cam1");
 }
 
+// The editor starts before its workers: no shot while no camera is online, then the first
+// camera that comes (the wide one is not there yet), and no "went offline" cut after it.
+TEST(Director, NoShotUntilACameraIsOnline) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  auto off = [](const char* id) { return CameraView{id, false, false, 0}; };
+  EXPECT_FALSE(d.update(0, {off("cam1"), off("cam2"), off("cam3")}));
+  EXPECT_EQ(d.onAir(), "");
+  const auto cut = d.update(kFrameUs, {off("cam1"), off("cam2"), view("cam3", false, 0.1)});
+  ASSERT_TRUE(cut);
+  EXPECT_EQ(cut->to, "cam3");
+  EXPECT_NE(cut->reason.find("wide camera cam1 is offline"), std::string::npos) << cut->reason;
+  run(d, 2 * kFrameUs, 30, {view("cam1", false, 0.1), off("cam2"), view("cam3", false, 0.1)});
+  EXPECT_EQ(d.onAir(), "cam3");
+  EXPECT_EQ(d.cuts().size(), 1u);
+}
+
 TEST(Director, ChallengerMustBeatByMarginForHold) {
   Director d(params(), {"cam1", "cam2", "cam3"});
   std::int64_t t = run(d, 0, 90, {view("cam2", true, 0.80), view("cam3", true, 0.70)});
