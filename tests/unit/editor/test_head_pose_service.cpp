@@ -58,6 +58,20 @@ HeadPoseSnapshot waitPairs(const HeadPoseService& s, std::uint64_t pairs) {
   return snap;
 }
 
+// Offers cam2's and cam3's crops of frame `f` taken 5 ms apart (the same moment), with the
+// colour trackers' `views`, and waits for the service's `pairs`-th result.
+HeadPoseSnapshot offerMoment(HeadPoseService& service, const Room& r, std::int64_t f,
+                             std::int64_t t_us, const std::map<std::string, HeadCrop::View>& views,
+                             std::uint64_t pairs) {
+  HeadCrop a = r.crop(f, r.scene.cameraIndex("cam2"), t_us);
+  HeadCrop b = r.crop(f, r.scene.cameraIndex("cam3"), t_us + 5'000);
+  a.views = views;
+  b.views = views;
+  service.offer(std::move(a));
+  service.offer(std::move(b));
+  return waitPairs(service, pairs);
+}
+
 }  // namespace
 
 TEST(HeadPoseService, TimePairedCropsGiveTheHeadPose) {
@@ -65,15 +79,12 @@ TEST(HeadPoseService, TimePairedCropsGiveTheHeadPose) {
   HeadPoseService service(r.cams, {});
   service.start();
   service.setPair("cam2", "cam3");
-  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
   // 7-9 s of the path: the lecturer faces cam2 (a frontal face to acquire from), then turns.
   std::uint64_t sent = 0;
   int reliable = 0, close = 0;
   for (std::int64_t f = 200; f < 270; ++f) {
     const std::int64_t t_us = 1'000'000 + f * 33'333;
-    service.offer(r.crop(f, c2, t_us));
-    service.offer(r.crop(f, c3, t_us + 5'000));  // 5 ms apart: the same moment
-    const HeadPoseSnapshot s = waitPairs(service, ++sent);
+    const HeadPoseSnapshot s = offerMoment(service, r, f, t_us, {}, ++sent);
     if (!s.reliable || s.capture_time_us != t_us) continue;
     ++reliable;
     const SceneTruth truth = r.scene.truth(f);
@@ -96,7 +107,6 @@ TEST(HeadPoseService, ViewsThatContradictThePoseLeaveItUnreliable) {
   HeadPoseService service(r.cams, {});
   service.start();
   service.setPair("cam2", "cam3");
-  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
   std::uint64_t sent = 0;
   int reliable_true = 0, reliable_wrong = 0;
   std::string why;
@@ -112,12 +122,7 @@ TEST(HeadPoseService, ViewsThatContradictThePoseLeaveItUnreliable) {
                                                          : "back");
     }
     const std::int64_t t_us = 1'000'000 + f * 33'333;
-    HeadCrop a = r.crop(f, c2, t_us), b = r.crop(f, c3, t_us + 5'000);
-    a.views = views;
-    b.views = views;
-    service.offer(std::move(a));
-    service.offer(std::move(b));
-    const HeadPoseSnapshot s = waitPairs(service, ++sent);
+    const HeadPoseSnapshot s = offerMoment(service, r, f, t_us, views, ++sent);
     if (s.capture_time_us != t_us && s.reliable) continue;  // not this pair's result
     (wrong ? reliable_wrong : reliable_true) += s.reliable;
     if (wrong && !s.reliable && why.empty()) why = s.why_lost;  // the first: the loss
