@@ -297,6 +297,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     std::vector<roomcast::CameraModel> tracking_cams;
     std::vector<cv::Point2d> tracking_px;
     std::vector<ViewHint> view_hints;  // the tracking colour trackers' best views
+    std::vector<std::optional<cv::Point2d>> estimate_px(colour.size());  // E[S] while tracking
     {
       for (std::size_t c = 0; c < colour.size(); ++c) {
         roomcast::editor::CameraView v;
@@ -309,6 +310,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
           if (v.tracking) {
             tracking_cams.push_back(scene.cameras()[c]);
             tracking_px.emplace_back(tr.estimate.x, tr.estimate.y);
+            estimate_px[c] = tracking_px.back();
           }
           for (const auto& sc : tr.scores)
             if (sc.view == "front") v.rho_front = sc.rho;
@@ -355,12 +357,25 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       else
         scene.render(f, idx[k], images[k]);
     }
-    // The head centre of the colour trackers that track (their E[S] centres triangulated),
-    // when they agree: the head-pose tracker's hint, and the acquisition's head centre.
+    // The head centre (the head-pose tracker's hint, and the acquisition's head centre): as
+    // the editor, the pair's two colour-tracker centres (E[S]) triangulated when both track
+    // and agree; else (a fixed pair one of whose cameras does not track) those of all the
+    // cameras that track, when they agree.
     std::optional<cv::Vec3d> head;
-    if (tracking_cams.size() >= 2)
-      if (auto X = roomcast::triangulate(tracking_cams, tracking_px);
-          X && roomcast::reprojectionRms(tracking_cams, tracking_px, *X) < opt.hint_max_px)
+    std::vector<roomcast::CameraModel> hint_cams;
+    std::vector<cv::Point2d> hint_px;
+    for (int i : idx)
+      if (const auto& e = estimate_px[static_cast<std::size_t>(i)]) {
+        hint_cams.push_back(scene.cameras()[static_cast<std::size_t>(i)]);
+        hint_px.push_back(*e);
+      }
+    if (hint_cams.size() < 2 || hint_cams.size() != idx.size()) {
+      hint_cams = tracking_cams;
+      hint_px = tracking_px;
+    }
+    if (hint_cams.size() >= 2)
+      if (auto X = roomcast::triangulate(hint_cams, hint_px);
+          X && roomcast::reprojectionRms(hint_cams, hint_px, *X) < opt.hint_max_px)
         head = X;
     if (head) ++out.hinted;
     // Both directors see the same colour trackers; the pose-aware one also the face angles
@@ -496,12 +511,12 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     if (opt.trace)
       std::cerr << fmt::format(
           "frame {}{} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ang_err {:.1f} truth_angles "
-          "{:.0f} {:.0f} est_angles {:.0f} {:.0f}{}\n",
+          "{:.0f} {:.0f} est_angles {:.0f} {:.0f} pitch {:.1f} true {:.1f}{}\n",
           f, both ? "*" : "", statusName(r.status), r.reliability, r.observations,
           r.stereo_features, cv::norm(r.position_m - t.head_centre_m),
           angleDeg(r.forward, t.facing), t.cameras[static_cast<std::size_t>(idx[0])].face_angle_deg,
           t.cameras[static_cast<std::size_t>(idx[1])].face_angle_deg, r.face_angle_deg[0],
-          r.face_angle_deg[1],
+          r.face_angle_deg[1], r.pitch_deg, t.head_pitch_deg,
           r.recovered          ? " recovered"
           : r.why_lost.empty() ? ""
                                : " (" + r.why_lost + ")");
