@@ -78,8 +78,9 @@ struct Options {
   std::vector<std::string> set_params;  // --set name=value: TrackerParams overrides
 };
 
-// --set name=value for the numeric TrackerParams the eval is used to tune.
-void applySet(TrackerParams& p, const std::string& kv) {
+// --set name=value for the numeric TrackerParams (and the facial model's colour-centre
+// offset) the eval is used to tune.
+void applySet(TrackerParams& p, AcquisitionParams& a, const std::string& kv) {
   const auto eq = kv.find('=');
   if (eq == std::string::npos) throw std::runtime_error("--set wants name=value: " + kv);
   const std::string k = kv.substr(0, eq);
@@ -94,7 +95,9 @@ void applySet(TrackerParams& p, const std::string& kv) {
       {"recovery_min_reliability", &p.recovery_min_reliability},
       {"recovery_yaw_step_deg", &p.recovery_yaw_step_deg},
       {"hint_sigma_m", &p.hint_sigma_m},
-      {"max_hint_distance_m", &p.max_hint_distance_m},
+      {"max_hint_right_m", &p.max_hint_offset_m[0]},
+      {"max_hint_forward_m", &p.max_hint_offset_m[1]},
+      {"max_hint_up_m", &p.max_hint_offset_m[2]},
       {"prior_position_m", &p.prior_position_m},
       {"prior_rotation_deg", &p.prior_rotation_deg},
       {"view_front_max_deg", &p.view_front_max_deg},
@@ -104,6 +107,15 @@ void applySet(TrackerParams& p, const std::string& kv) {
       {"view_front_rho_margin", &p.view_front_rho_margin},
       {"view_order_tolerance_deg", &p.view_order_tolerance_deg},
   };
+  const std::map<std::string, double*> model{
+      {"colour_centre_right_m", &a.model.colour_centre_in_head_m[0]},
+      {"colour_centre_forward_m", &a.model.colour_centre_in_head_m[1]},
+      {"colour_centre_up_m", &a.model.colour_centre_in_head_m[2]},
+  };
+  if (auto it = model.find(k); it != model.end()) {
+    *it->second = v;
+    return;
+  }
   if (k == "refine_model_from_stereo") {
     p.refine_model_from_stereo = v != 0;
     return;
@@ -253,7 +265,8 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   params.refine_reprojection = !opt.no_refine;
   if (opt.fixed_templates) params.template_refresh_alpha = 0;
   params.use_appearance = opt.appearance;
-  for (const auto& kv : opt.set_params) applySet(params, kv);
+  AcquisitionParams acq_params;
+  for (const auto& kv : opt.set_params) applySet(params, acq_params, kv);
   // --pair-auto: no tracker until two cameras track; a new one (a new model) per pair change.
   std::unique_ptr<HeadPoseTracker> tracker;
   if (!opt.pair_auto) tracker = std::make_unique<HeadPoseTracker>(cams, params);
@@ -420,10 +433,10 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       if (opt.manual) {
         std::vector<std::vector<cv::Point2d>> pts;
         for (int i : idx) pts.push_back(t.cameras[static_cast<std::size_t>(i)].face_points_px);
-        acq = acquireFromPoints(cams, images, pts);
+        acq = acquireFromPoints(cams, images, pts, acq_params);
       } else {
         const auto a0 = Clock::now();
-        acq = acquireAutomatic(cams, images, detector, {}, head);
+        acq = acquireAutomatic(cams, images, detector, acq_params, head);
         out.acq_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a0).count());
       }
       if (acq.ok) acq_views = acq.views;
@@ -442,7 +455,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
     // Lost for a while: the model is acquired again (a new frontal view, new templates).
     if (!opt.manual && tracker->lost() && ++lost_frames >= opt.reacquire_after) {
       const auto a0 = Clock::now();
-      const Acquisition acq = acquireAutomatic(cams, images, detector, {}, head);
+      const Acquisition acq = acquireAutomatic(cams, images, detector, acq_params, head);
       out.acq_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a0).count());
       if (acq.ok) {
         tracker->setModel(acq.model, acq.pose);

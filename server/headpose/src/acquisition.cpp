@@ -208,10 +208,12 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
                             camera_index);
     return out;
   }
-  const cv::Vec3d& C = head_centre_m;
+  cv::Vec3d C = head_centre_m;
   const cv::Vec3d& a = params.head_semi_axes_m;
+  const cv::Vec3d& off = params.model.colour_centre_in_head_m;
   if (!std::isfinite(C[0]) || !std::isfinite(C[1]) || !std::isfinite(C[2]) || !(a[0] > 0) ||
-      !(a[1] > 0) || !(a[2] > 0)) {
+      !(a[1] > 0) || !(a[2] > 0) || !std::isfinite(off[0]) || !std::isfinite(off[1]) ||
+      !std::isfinite(off[2])) {
     out.error = "head centre or head axes not finite/positive";
     return out;
   }
@@ -232,6 +234,7 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   forward = cv::normalize(forward);
   const cv::Vec3d right = cv::normalize(forward.cross(cv::Vec3d(0, 0, 1)));
   const cv::Vec3d up = right.cross(forward);
+  C -= right * off[0] + forward * off[1] + up * off[2];  // the colour centre -> the head's
   auto local = [&](const cv::Vec3d& v) {
     return cv::Vec3d(v.dot(right) / a[0], v.dot(forward) / a[1], v.dot(up) / a[2]);
   };

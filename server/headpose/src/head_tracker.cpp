@@ -91,6 +91,19 @@ void HeadPoseTracker::setModel(FacialModel model, const RigidTransform& pose) {
   texture_.clear();
 }
 
+cv::Vec3d HeadPoseTracker::hintedCentre(const cv::Matx33d& R) const {
+  return *hint_ - R * model_.params.colour_centre_in_head_m;
+}
+
+bool HeadPoseTracker::offHint(const RigidTransform& pose) const {
+  const cv::Vec3d& m = params_.max_hint_offset_m;
+  if (!hint_ || !(m[0] > 0) || !(m[1] > 0) || !(m[2] > 0)) return false;
+  const cv::Vec3d d = pose.R.t() * (pose.t - hintedCentre(pose.R));  // head frame
+  double q = 0;
+  for (int k = 0; k < 3; ++k) q += (d[k] / m[k]) * (d[k] / m[k]);
+  return q > 1;
+}
+
 bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
   if (!finite(head_centre_m)) return false;
   hint_ = head_centre_m;
@@ -325,7 +338,7 @@ HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
     for (int k = 0; k < 3; ++k) r.push_back(dt[k]);
     for (int k = 0; k < 3; ++k) r.push_back(dw[k]);
     if (hint_) {
-      const cv::Vec3d dh = (pose.t - *hint_) * (1.0 / params_.hint_sigma_m);
+      const cv::Vec3d dh = (pose.t - hintedCentre(pose.R)) * (1.0 / params_.hint_sigma_m);
       for (int k = 0; k < 3; ++k) r.push_back(dh[k]);
     }
   };
@@ -513,7 +526,8 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   };
   std::vector<Found> found;
   const cv::Vec3d centroid_m = model_.featureCentroid();
-  const cv::Vec3d around = hint_ ? *hint_ + pose_.R * centroid_m : pose_.apply(centroid_m);
+  const cv::Vec3d around =
+      hint_ ? hintedCentre(pose_.R) + pose_.R * centroid_m : pose_.apply(centroid_m);
   const double s = model_.params.face_template_scale;
   for (std::size_t c = 0; c < cameras_.size(); ++c) {
     const cv::Mat& F = model_.face_templates[c];
@@ -560,7 +574,7 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   // Where the head may be: the hinted centre, the head behind the triangulated face, and the
   // last reliable position while the loss is recent (the head has not gone far).
   std::vector<std::pair<cv::Vec3d, bool>> centres;  // (point, is a face centroid)
-  if (hint_) centres.emplace_back(*hint_, false);
+  if (hint_) centres.emplace_back(hintedCentre(pose_.R), false);
   if (have_face) centres.emplace_back(face, true);
   if (lost_frames_ <= params_.recovery_recent_frames) centres.emplace_back(pose_.t, false);
   if (centres.empty()) return std::nullopt;
@@ -592,7 +606,7 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
   for (int k : {0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6}) {
     RigidTransform pose;
     pose.R = rodrigues({0, 0, k * 30.0 * kDegToRad}) * pose_.R;
-    pose.t = have_face ? face - pose.R * centroid_m : *hint_;
+    pose.t = have_face ? face - pose.R * centroid_m : hintedCentre(pose.R);
     if (!agreesWithViews(pose)) continue;
     const Measurement m = measure(pose, 2 * params_.search_radius_px);
     int features = 0;
@@ -724,8 +738,7 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
     double appearance = -1;
     if (params_.use_appearance && f.reliability >= params_.reliability_threshold)
       appearance = appearanceScore(f.pose, 1);
-    const bool off_hint = params_.max_hint_distance_m > 0 && hint_ &&
-                          cv::norm(f.pose.t - *hint_) > params_.max_hint_distance_m;
+    const bool off_hint = offHint(f.pose);
     if (f.reliability < params_.reliability_threshold)
       why = "low reliability";
     else if (off_hint)
@@ -760,8 +773,7 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
   ++lost_frames_;
   auto r = recover();
   if (!r && why.empty()) why = "not recovered";
-  if (r && params_.max_hint_distance_m > 0 && hint_ &&
-      cv::norm(r->pose.t - *hint_) > params_.max_hint_distance_m) {
+  if (r && offHint(r->pose)) {
     r.reset();  // the colour trackers' centre contradicts it, as in tracking
     if (why.empty()) why = "recovered off the colour trackers' head centre";
   }

@@ -17,6 +17,15 @@ using namespace roomcast::headpose;
 
 namespace {
 
+// Where the colour trackers' centre lies (what hintPosition() takes): in front of and below
+// the head centre, as ModelParams::colour_centre_in_head_m says.
+cv::Vec3d colourCentre(const SceneTruth& t) {
+  const cv::Vec3d f = cv::normalize(t.facing);
+  const cv::Vec3d right = cv::normalize(f.cross(cv::Vec3d(0, 0, 1))), up = right.cross(f);
+  const cv::Vec3d& o = ModelParams{}.colour_centre_in_head_m;
+  return t.head_centre_m + right * o[0] + f * o[1] + up * o[2];
+}
+
 constexpr double kPi = 3.14159265358979323846;
 
 struct Pair {
@@ -129,7 +138,8 @@ TEST(HeadTracker, TracksTheSyntheticHeadAfterManualAcquisition) {
 
 // A model whose head frame is off the face (what a monocular acquisition's guessed heading
 // and head centre give: the points fit the images, the frame does not) is re-derived from the
-// stereo features while tracking; without the refinement the bias stays. cam1 sees the face
+// stereo features while tracking; without the refinement the bias stays, or the colour
+// trackers' centre rules the biased poses out (max_hint_offset_m). cam1 sees the face
 // frontally and cam2 at ~60 degrees there: 4-6 features triangulate.
 TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   const Pair p(1, "cam1", "cam2");
@@ -150,6 +160,8 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   RigidTransform start;
   start.R = acq.pose.R * bias.R;
   start.t = acq.pose.R * bias.t + acq.pose.t;
+  // The median angle error of the reliable frames: after the first refinement (refined), or
+  // after the first 45 frames (unrefined); -1 when there is none.
   auto run = [&](bool refine, int& refinements, double& position) {
     TrackerParams params;
     params.refine_model_from_stereo = refine;
@@ -158,10 +170,10 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
     std::vector<double> ang, pos;
     for (std::int64_t f = kStart + 1; f < kEnd; ++f) {
       const SceneTruth t = p.scene.truth(f);
-      // As the colour trackers give it: the head centre, a little off.
-      tracker.hintPosition(t.head_centre_m + cv::Vec3d(0.01, -0.01, 0.005));
+      // As the colour trackers give it: their centre, a little off.
+      tracker.hintPosition(colourCentre(t) + cv::Vec3d(0.01, -0.01, 0.005));
       const HeadPoseResult r = tracker.track(p.frames(f));
-      if (!r.reliable || f < kStart + 45) continue;
+      if (!r.reliable || (refine ? tracker.refinements() == 0 : f < kStart + 45)) continue;
       ang.push_back(angleDeg(r.forward, t.facing));
       pos.push_back(cv::norm(r.position_m - t.head_centre_m));
     }
@@ -174,30 +186,31 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   const double with = run(true, refined, pos_refined);
   const double without = run(false, unrefined, pos_unrefined);
   std::printf(
-      "biased frame, after 45 frames: median angle %.1f deg, position %.3f m refined (%d "
-      "refinements); %.1f deg, %.3f m unrefined\n",
+      "biased frame: median angle %.1f deg, position %.3f m after the refinement (%d "
+      "refinements); unrefined, after 45 frames: %.1f deg, %.3f m (-1: never reliable)\n",
       with, pos_refined, refined, without, pos_unrefined);
   EXPECT_EQ(unrefined, 0);
   EXPECT_GE(refined, 1);
   EXPECT_GE(with, 0.0);  // -1: no reliable frame
-  EXPECT_LT(with, without - 4.0);
+  EXPECT_LT(with, 7.0);  // the bias is 12 degrees
+  if (without >= 0) EXPECT_LT(with, without - 4.0);
 }
 
-// max_hint_distance_m: a pose the colour trackers' head centre contradicts is not reliable.
+// max_hint_offset_m: a pose the colour trackers' head centre contradicts is not reliable.
 TEST(HeadTracker, APoseFarFromTheHintIsNotReliable) {
   Pair p;
   const Start s = acquireFirst(p);
   ASSERT_GE(s.frame, 0);
   ASSERT_TRUE(s.acq.ok) << s.acq.error;
   TrackerParams params;
-  params.max_hint_distance_m = 0.05;
+  params.max_hint_offset_m = {0.05, 0.05, 0.05};
   HeadPoseTracker tracker(p.cams, params);
   tracker.setModel(s.acq.model, s.acq.pose);
   int agreeing = 0, contradicted = 0;
   for (std::int64_t f = s.frame + 1; f < s.frame + 41; ++f) {
     const bool far = f > s.frame + 30;
     const cv::Vec3d off = far ? cv::Vec3d(0.15, 0, 0) : cv::Vec3d(0.01, -0.01, 0.005);
-    ASSERT_TRUE(tracker.hintPosition(p.scene.truth(f).head_centre_m + off));
+    ASSERT_TRUE(tracker.hintPosition(colourCentre(p.scene.truth(f)) + off));
     const HeadPoseResult r = tracker.track(p.frames(f));
     (far ? contradicted : agreeing) += r.reliable;
   }
@@ -421,7 +434,7 @@ TEST_P(RecoveryAfterATurn, FindsTheRightHeading) {
   HeadPoseTracker tracker(p.cams, params);
   tracker.setModel(s.acq.model, s.acq.pose);
   for (std::int64_t f = s.frame + 1; f < s.frame + 45; ++f) {
-    tracker.hintPosition(p.scene.truth(f).head_centre_m);
+    tracker.hintPosition(colourCentre(p.scene.truth(f)));
     tracker.track(p.frames(f));
   }
   // ... lose it (blank frames) ...
@@ -434,7 +447,7 @@ TEST_P(RecoveryAfterATurn, FindsTheRightHeading) {
   double angle_error = 180;
   for (std::int64_t f = 8 * 30; f < 8 * 30 + 15 && recovered_at < 0; ++f) {
     const SceneTruth t = p.scene.truth(f);
-    tracker.hintPosition(t.head_centre_m + cv::Vec3d(0.015, -0.01, 0.01));
+    tracker.hintPosition(colourCentre(t) + cv::Vec3d(0.015, -0.01, 0.01));
     const HeadPoseResult r = tracker.track(p.frames(f));
     if (!r.reliable) continue;
     recovered_at = static_cast<int>(f);

@@ -53,8 +53,9 @@ Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
                               const AcquisitionParams& params = {});
 
 // One view and a head centre known from elsewhere (the colour trackers' ellipses,
-// triangulated): each feature's ray is intersected with a generic head ellipsoid around
-// `head_centre_m` that faces camera `camera_index`; templates are cut in that view only
+// triangulated; the head centre is taken `model.colour_centre_in_head_m` behind it, the head
+// facing the camera): each feature's ray is intersected with a generic head ellipsoid around
+// that centre that faces camera `camera_index`; templates are cut in that view only
 // (the tracker gives the other cameras theirs once its pose is reliable). One view cannot
 // tell the pitch: the head frame is upright and level (up = room z), its yaw the direction
 // of the features' centroid from the centre, its origin the given centre. The fallback

@@ -50,6 +50,13 @@ struct ModelParams {
   // Head centre relative to the features' centroid in the face frame (right, forward, up),
   // metres: an adult head's centre is about 9 cm behind the eye/mouth corners.
   cv::Vec3d head_centre_in_face_m{0.0, -0.09, 0.01};
+  // The point of the head that the colour trackers' centre marks (their ellipses' centres
+  // triangulated: the hints of hintPosition() and acquireAutomatic()), in the head frame
+  // (right, forward, up) from the head centre, metres. Not the head centre: the trackers hold
+  // the skin and hair they see, so their centre lies in front of and below it. Measured on
+  // the synthetic classroom against the truth: 11 +- 9 mm forward, 1 +- 3 mm sideways,
+  // -13 +- 6 mm up (the same on seeds 1, 3, 8 and 11; server/headpose/README.md (12)).
+  cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
 };
 
 struct FacialModel {

@@ -53,14 +53,17 @@ struct TrackerParams {
   double prior_position_m = 0.05;     // weak pull towards the predicted pose (per frame) ...
   double prior_rotation_deg = 10;     // ... which keeps a one-view frame well-posed
   double hint_sigma_m = 0.03;         // how far the fit trusts a hintPosition() head centre
-  // Beyond the seed: a pose (tracked or recovered) whose head centre lies farther than this
-  // from the frame's hint is not reliable (0 = off): the features hold a wrong model that the
-  // hint cannot pull back (seen on the synthetic classroom: 5-7 cm and 20-26 degrees off at
-  // reliability 0.7 with the colour trackers' centre 1 cm from the truth). Their centre is
-  // 1-3 cm off there. Measured (roomcast-eval headpose --pair-auto, seeds 1-8, 0 vs 0.05):
-  // yaw 5.4/5.4/11.5/5.6/11.6/13.8/14.2/16.6 -> 5.2/4.5/11.9/5.4/7.1/8.7/6.2/8.7 degrees,
-  // tracked fraction 0.72 -> 0.67 on average (server/headpose/README.md).
-  double max_hint_distance_m = 0.05;
+  // Beyond the seed: a pose (tracked or recovered) whose head centre lies outside this
+  // ellipsoid around the centre the frame's hint implies (semi-axes along the pose's right,
+  // forward and up; colour_centre_in_head_m) is not reliable (any axis 0 = off): the features
+  // hold a wrong model that the hint cannot pull back (seen on the synthetic classroom: 5-7 cm
+  // and 20-26 degrees off at reliability 0.7 with the colour trackers' centre 1 cm from the
+  // truth). A wrong heading or pitch of features that sit right in the image moves the head
+  // centre sideways or up and down (9 cm behind them: 20 degrees is 3 cm), and that is where
+  // the hint is exact: measured on the synthetic classroom against the truth, its offset from
+  // the head centre is 11 +- 9 mm forward, 1 +- 3 mm sideways, -13 +- 6 mm up (seeds 1, 3, 8,
+  // 11; server/headpose/README.md (12)).
+  cv::Vec3d max_hint_offset_m{0.03, 0.05, 0.04};
   // Beyond the seed: what the colour trackers' best target model (front, side, back) says
   // about the face angle to their camera (hintViews()). A pose, tracked or recovered, whose
   // face angle to a hinted camera lies outside its view's range is not reliable, and the
@@ -239,6 +242,10 @@ class HeadPoseTracker {
   cv::Vec3d velocity_{0, 0, 0};          // m per frame
   cv::Vec3d angular_velocity_{0, 0, 0};  // rotation vector per frame (room frame)
   std::optional<cv::Vec3d> hint_;
+  // The head centre the hint implies for a head turned by R (colour_centre_in_head_m).
+  cv::Vec3d hintedCentre(const cv::Matx33d& R) const;
+  // Whether the pose's head centre lies outside max_hint_offset_m around the hinted centre.
+  bool offHint(const RigidTransform& pose) const;
   struct ViewRange {
     cv::Vec3d camera_centre_m;
     double min_deg, max_deg;
