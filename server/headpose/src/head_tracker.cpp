@@ -104,9 +104,9 @@ bool HeadPoseTracker::offHint(const RigidTransform& pose) const {
   return q > 1;
 }
 
-bool HeadPoseTracker::hintPosition(const cv::Vec3d& head_centre_m) {
-  if (!finite(head_centre_m)) return false;
-  hint_ = head_centre_m;
+bool HeadPoseTracker::hintPosition(const cv::Vec3d& colour_centre_m) {
+  if (!finite(colour_centre_m)) return false;
+  hint_ = colour_centre_m;
   return true;
 }
 

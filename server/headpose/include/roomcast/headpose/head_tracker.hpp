@@ -171,11 +171,13 @@ class HeadPoseTracker {
   void setModel(FacialModel model, const RigidTransform& pose);
   bool hasModel() const { return has_model_; }
   const FacialModel& model() const { return model_; }
-  // A head-centre position from elsewhere (the colour trackers' ellipses, triangulated) for
-  // the next track() only: the fit is pulled towards it (hint_sigma_m), which keeps the
-  // depth right while a single camera sees the face, and a recovery tries the head there
-  // (with one face-template view, or none). NaN is ignored (returns false).
-  bool hintPosition(const cv::Vec3d& head_centre_m);
+  // The colour trackers' head position (their ellipses' centres, triangulated) for the next
+  // track() only; the head centre lies ModelParams::colour_centre_in_head_m behind it. The
+  // fit is pulled towards that centre (hint_sigma_m), which keeps the depth right while a
+  // single camera sees the face, a pose off it is not reliable (max_hint_offset_m), and a
+  // recovery tries the head there (with one face-template view, or none). NaN is ignored
+  // (returns false).
+  bool hintPosition(const cv::Vec3d& colour_centre_m);
   // The colour trackers' views of this frame, for the next track() only (see
   // TrackerParams::view_front_max_deg). Hints with a non-finite centre or an unknown view
   // are dropped; returns how many are kept.
