@@ -55,6 +55,8 @@ headpose:                       # 3-D head pose from head crops of the two best 
   max_age_s: 0.5                # an older pose is not current (nor used by the director)
   max_speed_m_s: 3.0            # a pose that jumped faster is rejected (counted)
   reacquire_after_s: 0          # lost this long: the facial model is acquired anew (0 = at once)
+  colour_centre_in_head_m: [0.0, 0.011, -0.013]  # the colour trackers' centre from the head's
+                                # (right, forward, up, m): in front of and below it
 
 tracker:
   num_particles: 200

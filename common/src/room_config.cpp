@@ -1,6 +1,7 @@
 #include "roomcast/common/room_config.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -167,6 +168,12 @@ void readHeadPose(const YamlSection& s, HeadPoseSection& h) {
   h.max_age_s = s.getDouble("max_age_s", h.max_age_s, 0.01, 60);
   h.max_speed_m_s = s.getDouble("max_speed_m_s", h.max_speed_m_s, 0.1, 100);
   h.reacquire_after_s = s.getDouble("reacquire_after_s", h.reacquire_after_s, 0, 60);
+  h.colour_centre_in_head_m = vec3(s, "colour_centre_in_head_m", h.colour_centre_in_head_m);
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(h.colour_centre_in_head_m[k]) > 0.1)
+      s.fail("colour_centre_in_head_m",
+             (std::ostringstream() << h.colour_centre_in_head_m[k]).str() +
+                 " m is not within 0.1 m of the head centre (right, forward, up)");
   s.finish();
 }
 

@@ -116,6 +116,7 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
     hp.pair_window_ms = room_.epipolar.pair_window_ms;
     hp.max_speed_m_s = room_.headpose.max_speed_m_s;
     hp.reacquire_after_s = room_.headpose.reacquire_after_s;
+    hp.colour_centre_in_head_m = room_.headpose.colour_centre_in_head_m;
     hp.room_min_m = {-1.0, -1.0, -0.5};
     hp.room_max_m = {room_.scene.room_size_m[0] + 1.0, room_.scene.room_size_m[1] + 1.0,
                      room_.scene.room_size_m[2] + 0.5};

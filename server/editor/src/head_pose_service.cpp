@@ -240,8 +240,10 @@ void HeadPoseService::run() {
         }
       }
       if (s.detector) {
-        const auto acq = headpose::acquireAutomatic(s.tracker->cameras(), frames, *s.detector, {},
-                                                    head);
+        headpose::AcquisitionParams acq_params;
+        acq_params.model.colour_centre_in_head_m = params_.colour_centre_in_head_m;
+        const auto acq =
+            headpose::acquireAutomatic(s.tracker->cameras(), frames, *s.detector, acq_params, head);
         if (acq.ok) {
           s.tracker->setModel(acq.model, acq.pose);
           acquired = true;

@@ -75,6 +75,18 @@ TEST(RoomConfig, HeadPoseSection) {
   EXPECT_TRUE(cfg.headpose.enabled);
   EXPECT_DOUBLE_EQ(cfg.headpose.reacquire_after_s, 0.5);
   EXPECT_DOUBLE_EQ(parseRoomConfig(kMinimal, "room.yaml", "/etc").headpose.reacquire_after_s, 0.0);
+  EXPECT_DOUBLE_EQ(
+      parseRoomConfig(kMinimal, "room.yaml", "/etc").headpose.colour_centre_in_head_m[2], -0.013);
+  cfg = parseRoomConfig(
+      "cameras:\n  - id: a\nheadpose:\n  colour_centre_in_head_m: [0.0, 0.02, -0.01]\n",
+      "room.yaml", "/etc/roomcast");
+  EXPECT_DOUBLE_EQ(cfg.headpose.colour_centre_in_head_m[1], 0.02);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nheadpose:\n  colour_centre_in_head_m: [0, 0.5, 0]\n")
+                .find("room.yaml:4: headpose.colour_centre_in_head_m: 0.5 m is not within 0.1 m"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nheadpose:\n  colour_centre_in_head_m: [0, 0.01]\n")
+                .find("room.yaml:4: headpose.colour_centre_in_head_m: expected 3 numbers"),
+            std::string::npos);
 }
 
 TEST(RoomConfig, SyntaxErrorHasLine) {

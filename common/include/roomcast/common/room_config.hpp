@@ -128,6 +128,9 @@ struct HeadPoseSection {
   double max_age_s = 0.5;               // an older pose is not current (nor used by the director)
   double max_speed_m_s = 3.0;           // a reliable pose that moved faster is rejected
   double reacquire_after_s = 0.0;       // lost this long: the facial model is acquired anew
+  // Where the colour trackers' centre lies from the head centre (right, forward, up, m; each
+  // within 0.1): headpose::ModelParams::colour_centre_in_head_m, whose default this is.
+  cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
 };
 
 struct OutputSection {

@@ -63,6 +63,9 @@ struct HeadPoseServiceParams {
   double pair_window_ms = 34;  // two crops this close in capture time are one moment
   double max_speed_m_s = 3.0;  // a pose that jumped faster than this is rejected
   double reacquire_after_s = 0;  // lost this long: the facial model is acquired anew (0: at once)
+  // Where the colour trackers' centre (the crops' head_px, triangulated) lies from the head
+  // centre, in the head frame (headpose::ModelParams::colour_centre_in_head_m's default).
+  cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
   cv::Vec3d room_min_m{-1, -1, -0.5}, room_max_m{20, 20, 4};  // plausible head positions
 };
 
