@@ -369,14 +369,20 @@ TEST(CalibrationFile, StereoFileInOpenCvStereoCalibSampleFormat) {
 }
 
 TEST(CalibrationFile, FilesWrittenByOpenCvSamplesOnThisMachine) {
-  // Debian's opencv-doc ships the output of OpenCV's calibration and stereo_calib samples.
-  if (!std::filesystem::exists(kOpenCvData + "left_intrinsics.yml") ||
-      !std::filesystem::exists(kOpenCvData + "intrinsics.yml"))
+  // Debian's opencv-doc ships the output of OpenCV's calibration sample (left_intrinsics.yml)
+  // and the intrinsics half of its stereo_calib sample's (intrinsics.yml); extrinsics.yml,
+  // the other half, is not in the package (Debian 12's opencv-doc 4.6): it is there only
+  // where someone ran stereo_calib in that folder.
+  if (!std::filesystem::exists(kOpenCvData + "left_intrinsics.yml"))
     GTEST_SKIP() << "opencv-doc example data not installed";
   const CameraModel single = roomcast::loadCamera(kOpenCvData + "left_intrinsics.yml");
   EXPECT_EQ(single.image_size, cv::Size(640, 480));
   EXPECT_NEAR(single.K(0, 0), 535.9, 0.1);
   EXPECT_EQ(single.distortion.size(), 5u);
+  if (!std::filesystem::exists(kOpenCvData + "intrinsics.yml") ||
+      !std::filesystem::exists(kOpenCvData + "extrinsics.yml"))
+    GTEST_SKIP() << "no stereo_calib output (extrinsics.yml) in " << kOpenCvData
+                 << "; the single-camera file was read";
   const auto [l, r] =
       roomcast::loadStereo(kOpenCvData + "intrinsics.yml", kOpenCvData + "extrinsics.yml");
   EXPECT_EQ(l.distortion.size(), 14u);
