@@ -58,10 +58,10 @@ public:
   const Params& params() const { return params_; }
 
 private:
- std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px, int max_face_px = 0);
- Params params_;
- cv::CascadeClassifier cascade_;
- cv::Mat gray_, canvas_;
+  std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px, int max_face_px = 0);
+  Params params_;
+  cv::CascadeClassifier cascade_;
+  cv::Mat gray_, canvas_;
 };
 
 // Warp that takes the frame to an upright canvas: rotation by -roll_deg about the frame

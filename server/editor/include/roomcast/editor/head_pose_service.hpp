@@ -29,6 +29,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/headpose/facial_model.hpp"
 
 namespace roomcast::editor {
 
@@ -64,8 +65,8 @@ struct HeadPoseServiceParams {
   double max_speed_m_s = 3.0;  // a pose that jumped faster than this is rejected
   double reacquire_after_s = 0;  // lost this long: the facial model is acquired anew (0: at once)
   // Where the colour trackers' centre (the crops' head_px, triangulated) lies from the head
-  // centre, in the head frame (headpose::ModelParams::colour_centre_in_head_m's default).
-  cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
+  // centre, in the head frame.
+  cv::Vec3d colour_centre_in_head_m = headpose::ModelParams{}.colour_centre_in_head_m;
   cv::Vec3d room_min_m{-1, -1, -0.5}, room_max_m{20, 20, 4};  // plausible head positions
 };
 
