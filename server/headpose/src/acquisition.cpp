@@ -12,6 +12,7 @@ namespace roomcast::headpose {
 namespace {
 
 constexpr int kWork = 64;  // the face box is resampled to kWork x kWork for the cues
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 bool finite(const cv::Point2d& p) {
   return std::isfinite(p.x) && std::isfinite(p.y);
@@ -262,27 +263,48 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
     }
     world[static_cast<std::size_t>(i)] = o + d * s;
   }
-  // The head frame: one view cannot tell the face's pitch from where on the head the
-  // features sit, so the head is taken as upright and level (up = room z) with the yaw of
-  // the features' centroid around the given centre; origin at the given centre.
+  // The head frame: upright (no roll), with the yaw of the features' centroid around the
+  // given centre. The pitch, from one view, has two cues: the elevation of that centroid
+  // seen from the centre (the generic face's centroid sits at -head_centre_in_face_m), and
+  // the frame of the six points on the ellipsoid, whose curvature puts the mouth corners
+  // behind the eyes as the face tilts. Both move with the hint's height (some 0.6 and 0.5
+  // degree per mm); the second also with every pixel of the eye-mouth distance, the first
+  // with the generic face's proportions. The pitch is their mean. Measured (roomcast-eval
+  // headpose --pair-auto, median pitch error, seeds 1-12 mean): level head 7.7 deg,
+  // centroid 5.3, ellipsoid frame 5.9, their mean 5.4; unseen seeds 13-16: 7.9, 5.1, 5.4, 4.7.
   cv::Vec3d centroid(0, 0, 0);
   for (const auto& p : world) centroid += p * (1.0 / kFeatureCount);
-  cv::Vec3d face_dir = centroid - C;
+  const cv::Vec3d to_face = centroid - C;
+  cv::Vec3d face_dir = to_face;
   face_dir[2] = 0;
   if (cv::norm(face_dir) < 0.01) {
     out.error = "the features sit above the head centre: no facing direction";
     return out;
   }
-  const cv::Vec3d f = cv::normalize(face_dir), u(0, 0, 1);
-  const RigidTransform pose = poseFromAxes(f.cross(u), f, u, C);
-  FeaturePoints model_points;
-  for (int i = 0; i < kFeatureCount; ++i) model_points[i] = pose.R.t() * (world[i] - C);
-  // Same sanity as the stereo path: eyes apart, mouth off the eye line.
+  const cv::Vec3d f_level = cv::normalize(face_dir), z(0, 0, 1);
+  const cv::Vec3d r = f_level.cross(z);
+  // Also the stereo path's sanity: eyes apart, mouth off the eye line.
   FeaturePoints unused;
-  if (!headFrameFromPoints(world, params.model, unused)) {
+  const auto feature_frame = headFrameFromPoints(world, params.model, unused);
+  if (!feature_frame) {
     out.error = "the features do not form a face on the head ellipsoid";
     return out;
   }
+  const cv::Vec3d g = -params.model.head_centre_in_face_m;  // generic centroid, head frame
+  const double centroid_pitch =
+      std::atan2(to_face[2], cv::norm(face_dir)) - std::atan2(g[2], std::hypot(g[0], g[1]));
+  const double frame_pitch = std::asin(std::clamp(feature_frame->R(2, 1), -1.0, 1.0));
+  const double pitch = 0.5 * (centroid_pitch + frame_pitch);
+  if (!(std::abs(pitch) <= params.max_monocular_pitch_deg * kDegToRad)) {
+    out.error = fmt::format("the features put the face's pitch at {:.0f} deg (more than {:.0f})",
+                            pitch / kDegToRad, params.max_monocular_pitch_deg);
+    return out;
+  }
+  const cv::Vec3d f = f_level * std::cos(pitch) + z * std::sin(pitch);
+  const cv::Vec3d u = r.cross(f);
+  const RigidTransform pose = poseFromAxes(r, f, u, C);
+  FeaturePoints model_points;
+  for (int i = 0; i < kFeatureCount; ++i) model_points[i] = pose.R.t() * (world[i] - C);
   out.model = makeModel(model_points, cameras.size(), params.model);
   out.pose = pose;
   if (updateTemplates(out.model, camera_index, cam, gray, out.pose, 1.0,

@@ -76,11 +76,15 @@ std::optional<RigidTransform> headFrameFromPoints(const FeaturePoints& p,
   right = cv::normalize(right);
   // Up from the eyes' and the mouth's midpoints; without both, the input frame's z.
   cv::Vec3d up(0, 0, 1);
-  if (eye_pairs > 0 && mouth)
-    up = eyes * (1.0 / eye_pairs) - (p[kMouthLeft] + p[kMouthRight]) * 0.5;
+  const bool from_features = eye_pairs > 0 && mouth;
+  if (from_features) up = eyes * (1.0 / eye_pairs) - (p[kMouthLeft] + p[kMouthRight]) * 0.5;
   up -= right * up.dot(right);
   if (cv::norm(up) < 0.01) return std::nullopt;
   up = cv::normalize(up);
+  if (from_features) {  // the mouth-to-eyes direction leans forward of the head's up
+    const double a = params.eye_line_tilt_deg * kDegToRad;
+    up = std::cos(a) * up - std::sin(a) * up.cross(right);
+  }
   const cv::Vec3d forward = up.cross(right);
   cv::Vec3d centroid(0, 0, 0);
   for (const auto& v : p) centroid += v;

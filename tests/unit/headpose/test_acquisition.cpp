@@ -2,6 +2,7 @@
 // never happens there: the frontal Haar cascade fires only within ~20 deg of a camera, and
 // the classroom's cameras are 60-120 deg apart, so failures must say why; the monocular path
 // (one frontal view + the colour trackers' head centre) acquires near the ground truth.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -94,6 +95,53 @@ TEST(Acquisition, MonocularFromOneFrontalViewAndAHeadCentre) {
   EXPECT_FALSE(acquireMonocular(cams, frames, 0, px, {std::nan(""), 0, 0}).ok);
   EXPECT_FALSE(acquireMonocular(cams, frames, 0, px, t.head_centre_m + cv::Vec3d(0, 0, 0.5)).ok);
   EXPECT_TRUE(acquireMonocular(cams, frames, 0, px, t.head_centre_m).ok);
+}
+
+// The monocular pitch: the lecturer looks up at the cameras (some 6 degrees) and nods. From
+// the six true image points of a frontal view and the colour trackers' centre (exact, then
+// 6 mm too high or too low, as the trackers give it: -13 +- 6 mm), the acquired head frame
+// follows the true pitch; a level head would be off by the pitch itself.
+TEST(Acquisition, MonocularPitchFollowsTheFace) {
+  const RoomConfig room =
+      loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  SyntheticScene scene(room, 1);
+  const int a = scene.cameraIndex("cam2"), b = scene.cameraIndex("cam3");
+  const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
+  const cv::Vec3d off = ModelParams{}.colour_centre_in_head_m;
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 1e9 : v[v.size() / 2];
+  };
+  for (const double dz : {0.0, 0.006, -0.006}) {
+    std::vector<double> err, level;
+    for (std::int64_t f = 0; f < scene.frameCount(); f += 7) {
+      const SceneTruth t = scene.truth(f);
+      if (!(t.cameras[a].face_angle_deg < 25) || !t.cameras[a].face_visible) continue;
+      const cv::Vec3d fw = cv::normalize(t.facing);
+      const cv::Vec3d right = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = right.cross(fw);
+      const cv::Vec3d hint =
+          t.head_centre_m + right * off[0] + fw * off[1] + up * off[2] + cv::Vec3d(0, 0, dz);
+      FeaturePixels px;
+      std::copy(t.cameras[a].face_points_px.begin(), t.cameras[a].face_points_px.end(), px.begin());
+      std::vector<cv::Mat> frames(2);
+      scene.render(f, a, frames[0]);
+      scene.render(f, b, frames[1]);
+      const Acquisition acq = acquireMonocular(cams, frames, 0, px, hint);
+      ASSERT_TRUE(acq.ok) << "frame " << f << ": " << acq.error;
+      const double pitch =
+          std::asin(std::clamp(acq.pose.R(2, 1), -1.0, 1.0)) * 180 / 3.14159265358979;
+      err.push_back(std::abs(pitch - t.head_pitch_deg));
+      level.push_back(std::abs(t.head_pitch_deg));
+    }
+    std::printf(
+        "hint %+.0f mm in height: %zu frames, median pitch error %.1f deg (level head: %.1f)\n",
+        dz * 1000, err.size(), median(err), median(level));
+    ASSERT_GE(err.size(), 10u);
+    EXPECT_LT(median(err), dz == 0 ? 2.0 : 5.0);
+    if (dz == 0) {
+      EXPECT_LT(median(err), median(level) - 2.0);
+    }
+  }
 }
 
 // A face smaller than the cascade's window (cam1 sees the lecturer frontally across the room,

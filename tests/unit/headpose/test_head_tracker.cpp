@@ -193,7 +193,9 @@ TEST(HeadTracker, StereoRefinementCorrectsABiasedHeadFrame) {
   EXPECT_GE(refined, 1);
   EXPECT_GE(with, 0.0);  // -1: no reliable frame
   EXPECT_LT(with, 7.0);  // the bias is 12 degrees
-  if (without >= 0) EXPECT_LT(with, without - 4.0);
+  if (without >= 0) {
+    EXPECT_LT(with, without - 4.0);
+  }
 }
 
 // max_hint_offset_m: a pose the colour trackers' head centre contradicts is not reliable.

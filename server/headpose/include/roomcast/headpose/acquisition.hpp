@@ -29,6 +29,9 @@ struct AcquisitionParams {
   cv::Vec3d head_semi_axes_m{0.075, 0.095, 0.115};
   double max_reprojection_px = 3.0;    // RMS over the views of every feature
   double max_template_angle_deg = 70;  // templates are cut only where the feature faces the camera
+  // Monocular acquisition: a face whose estimated pitch is beyond this is not taken (a
+  // feature found off its corner; the upright cascade finds faces within about 30 deg).
+  double max_monocular_pitch_deg = 40;
 };
 
 struct Acquisition {
@@ -56,9 +59,10 @@ Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
 // triangulated; the head centre is taken `model.colour_centre_in_head_m` behind it, the head
 // facing the camera): each feature's ray is intersected with a generic head ellipsoid around
 // that centre that faces camera `camera_index`; templates are cut in that view only
-// (the tracker gives the other cameras theirs once its pose is reliable). One view cannot
-// tell the pitch: the head frame is upright and level (up = room z), its yaw the direction
-// of the features' centroid from the centre, its origin the given centre. The fallback
+// (the tracker gives the other cameras theirs once its pose is reliable). The head frame is
+// upright (no roll), its yaw the direction of the features' centroid from the centre, its
+// pitch the mean of two cues (that centroid's elevation, and the frame the points on the
+// ellipsoid define), its origin the given centre. The fallback
 // when a frontal face detector fires in one view at a time, which is what wide classroom
 // baselines give: a face frontal to one camera is seen from the side or back by the others.
 Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,

@@ -48,8 +48,15 @@ struct ModelParams {
   double face_template_eye_spans = 2.2;
   double face_template_scale = 0.5;
   // Head centre relative to the features' centroid in the face frame (right, forward, up),
-  // metres: an adult head's centre is about 9 cm behind the eye/mouth corners.
-  cv::Vec3d head_centre_in_face_m{0.0, -0.09, 0.01};
+  // metres: an adult head's centre is about 9 cm behind the eye/mouth corners (the synthetic
+  // head's: 8.8 cm behind their centroid, 1.1 cm above it).
+  cv::Vec3d head_centre_in_face_m{0.0, -0.088, 0.011};
+  // How far the direction from the mouth corners' midpoint to the eye corners' leans
+  // forward of the head's up, degrees: the eyes stand further out of the head than the
+  // mouth corners, so a head frame whose up were that direction would read the pitch this
+  // much too low. The synthetic head's: 2.8 (eye corners 2.6 mm in front of the mouth
+  // corners, 54 mm above them).
+  double eye_line_tilt_deg = 2.8;
   // The point of the head that the colour trackers' centre marks (their ellipses' centres
   // triangulated: the hints of hintPosition() and acquireAutomatic()), in the head frame
   // (right, forward, up) from the head centre, metres. Not the head centre: the trackers hold
