@@ -63,7 +63,7 @@ struct Options {
   bool manual = false;
   bool json_out = false;
   bool no_refine = false;
-  bool fixed_templates = false;
+  bool refresh_templates = false;
   bool director = false;
   bool pair_auto = false;  // --pair-auto: the editor's choice of pair, frame by frame
   double face_angle_weight = 0.3;
@@ -94,7 +94,9 @@ void applySet(TrackerParams& p, AcquisitionParams& a, const std::string& kv) {
       {"refresh_min_reliability", &p.refresh_min_reliability},
       {"recovery_min_reliability", &p.recovery_min_reliability},
       {"recovery_yaw_step_deg", &p.recovery_yaw_step_deg},
-      {"hint_sigma_m", &p.hint_sigma_m},
+      {"hint_sigma_right_m", &p.hint_sigma_m[0]},
+      {"hint_sigma_forward_m", &p.hint_sigma_m[1]},
+      {"hint_sigma_up_m", &p.hint_sigma_m[2]},
       {"max_hint_right_m", &p.max_hint_offset_m[0]},
       {"max_hint_forward_m", &p.max_hint_offset_m[1]},
       {"max_hint_up_m", &p.max_hint_offset_m[2]},
@@ -229,6 +231,13 @@ double angleDeg(const cv::Vec3d& a, const cv::Vec3d& b) {
   return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
 }
 
+// A room-frame vector in the true head frame of `t` (right, forward, up; upright head).
+cv::Vec3d inTrueHeadFrame(const cv::Vec3d& v, const roomcast::SceneTruth& t) {
+  const cv::Vec3d fw = cv::normalize(t.facing);
+  const cv::Vec3d rt = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = rt.cross(fw);
+  return {v.dot(rt), v.dot(fw), v.dot(up)};
+}
+
 struct SeedResult {
   json j;
   std::vector<double> pos, yaw, pitch, angle, ms;
@@ -263,7 +272,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
   const long frames = opt.frames > 0 ? opt.frames : 2 * static_cast<long>(scene.frameCount());
   TrackerParams params;
   params.refine_reprojection = !opt.no_refine;
-  if (opt.fixed_templates) params.template_refresh_alpha = 0;
+  if (opt.refresh_templates) params.template_refresh_alpha = 0.1;
   params.use_appearance = opt.appearance;
   AcquisitionParams acq_params;
   for (const auto& kv : opt.set_params) applySet(params, acq_params, kv);
@@ -461,6 +470,15 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         tracker->setModel(acq.model, acq.pose);
         ++out.reacquisitions;
         lost_frames = 0;
+        if (opt.trace) {
+          const cv::Vec3d e = inTrueHeadFrame(acq.pose.t - t.head_centre_m, t) * 1000.0;
+          const cv::Vec3d h =
+              head ? inTrueHeadFrame(*head - t.head_centre_m, t) * 1000.0 : cv::Vec3d(0, 0, 0);
+          std::cerr << fmt::format(
+              "frame {} reacquired ({} view(s)): head centre off by {:.0f} {:.0f} {:.0f} mm "
+              "(right/fwd/up), colour centre {:.0f} {:.0f} {:.0f} mm\n",
+              f, acq.views, e[0], e[1], e[2], h[0], h[1], h[2]);
+        }
       } else if (opt.trace) {
         std::cerr << fmt::format("frame {} reacquisition failed: {}\n", f, acq.error);
       }
@@ -521,18 +539,21 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
                                  angleDeg(o.forward, t.facing));
       }
     }
-    if (opt.trace)
+    if (opt.trace) {
+      const cv::Vec3d d = inTrueHeadFrame(r.position_m - t.head_centre_m, t) * 1000.0;
       std::cerr << fmt::format(
-          "frame {}{} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ang_err {:.1f} truth_angles "
+          "frame {}{} {} rel {:.2f} obs {} stereo {} pos_err {:.3f} ({:.0f} {:.0f} {:.0f} mm "
+          "right/fwd/up) ang_err {:.1f} truth_angles "
           "{:.0f} {:.0f} est_angles {:.0f} {:.0f} pitch {:.1f} true {:.1f}{}\n",
           f, both ? "*" : "", statusName(r.status), r.reliability, r.observations,
-          r.stereo_features, cv::norm(r.position_m - t.head_centre_m),
+          r.stereo_features, cv::norm(r.position_m - t.head_centre_m), d[0], d[1], d[2],
           angleDeg(r.forward, t.facing), t.cameras[static_cast<std::size_t>(idx[0])].face_angle_deg,
           t.cameras[static_cast<std::size_t>(idx[1])].face_angle_deg, r.face_angle_deg[0],
           r.face_angle_deg[1], r.pitch_deg, t.head_pitch_deg,
           r.recovered          ? " recovered"
           : r.why_lost.empty() ? ""
                                : " (" + r.why_lost + ")");
+    }
     if (!r.reliable) continue;
     out.pos.push_back(cv::norm(r.position_m - t.head_centre_m));
     out.yaw.push_back(std::abs(wrapDeg(r.yaw_deg - t.head_yaw_deg)));
@@ -743,8 +764,10 @@ roomcast::eval::Registrar registrar(
                    "acquire the model from the ground-truth image points (the seed's manual mode)");
       app.add_flag("--no-refine", opt->no_refine,
                    "3-D spring fit only, without the 2-D reprojection refinement");
-      app.add_flag("--fixed-templates", opt->fixed_templates,
-                   "never refresh the feature templates (the seed's fixed model)");
+      app.add_flag("--refresh-templates", opt->refresh_templates,
+                   "blend the feature templates at the fitted pose every reliable frame "
+                   "(template_refresh_alpha 0.1; the default is fixed templates, the seed's fixed "
+                   "model)");
       app.add_flag("--director", opt->director,
                    "also compare the rho-only and the pose-aware director (colour trackers of "
                    "every room camera)");

@@ -338,8 +338,8 @@ HeadPoseTracker::Fit HeadPoseTracker::fit(const Measurement& m,
     for (int k = 0; k < 3; ++k) r.push_back(dt[k]);
     for (int k = 0; k < 3; ++k) r.push_back(dw[k]);
     if (hint_) {
-      const cv::Vec3d dh = (pose.t - hintedCentre(pose.R)) * (1.0 / params_.hint_sigma_m);
-      for (int k = 0; k < 3; ++k) r.push_back(dh[k]);
+      const cv::Vec3d dh = pose.R.t() * (pose.t - hintedCentre(pose.R));  // head frame
+      for (int k = 0; k < 3; ++k) r.push_back(dh[k] / params_.hint_sigma_m[k]);
     }
   };
   if (params_.refine_reprojection && all.size() >= 3) {
@@ -625,12 +625,13 @@ void HeadPoseTracker::refreshTemplates(const RigidTransform& pose) {
   for (std::size_t c = 0; c < cameras_.size(); ++c) {
     bool has_any = false;
     for (const auto& t : model_.templates[c]) has_any = has_any || !t.empty();
-    // A camera without templates gets them whole; the others follow slowly.
+    // A camera without templates gets them whole; the others follow slowly, if at all.
     const double alpha = has_any ? params_.template_refresh_alpha : 1.0;
-    if (alpha <= 0) continue;
-    updateTemplates(model_, c, cameras_[c], gray_[c], pose, alpha, params_.max_feature_angle_deg);
+    if (alpha > 0)
+      updateTemplates(model_, c, cameras_[c], gray_[c], pose, alpha, params_.max_feature_angle_deg);
     if (params_.use_appearance)
-      texture_.learn(gray_[c], cameras_[c], pose, texture_.empty() ? 1.0 : alpha);
+      texture_.learn(gray_[c], cameras_[c], pose,
+                     texture_.empty() ? 1.0 : params_.appearance_learn_alpha);
   }
 }
 

@@ -45,14 +45,23 @@ struct TrackerParams {
   double min_correlation = 0.5;         // a view's match below this is no measurement
   double reliability_threshold = 0.25;  // below: lost, error recovery
   double max_feature_angle_deg = 70;    // a feature is searched where its normal faces the camera
-  double template_refresh_alpha = 0.1;  // template blend per reliable frame (0 = fixed templates)
+  // Template blend per reliable frame, at the fitted model's reprojection (0 = fixed: a
+  // camera's templates are cut once, at acquisition or at its first reliable pose, as the
+  // seed's fixed model). Fixed since measured better on the synthetic classroom
+  // (roomcast-eval headpose --pair-auto, means, 0.1 -> 0: seeds 1-6 position 25.2 -> 24.7 mm,
+  // yaw 5.9 -> 4.7, pitch 5.5 -> 5.0 deg, tracked 0.880 -> 0.897; unseen seeds 7-16 25.5 ->
+  // 22.4 mm, 5.8 -> 5.4, 5.3 -> 5.1 deg, 0.889 -> 0.894): a blend at a pose that is off
+  // moves the templates with it.
+  double template_refresh_alpha = 0.0;
   double refresh_min_reliability = 0.45;
   double outlier_distance_m = 0.012;  // 3-D residual beyond which a spring is weakened
   bool refine_reprojection = true;    // step 5
   double pixel_sigma_px = 1.0;        // Huber scale of the 2-D residuals
   double prior_position_m = 0.05;     // weak pull towards the predicted pose (per frame) ...
   double prior_rotation_deg = 10;     // ... which keeps a one-view frame well-posed
-  double hint_sigma_m = 0.03;         // how far the fit trusts a hintPosition() head centre
+  // How far the fit trusts a hintPosition() head centre, along the pose's right, forward and
+  // up (m).
+  cv::Vec3d hint_sigma_m{0.03, 0.03, 0.03};
   // Beyond the seed: a pose (tracked or recovered) whose head centre lies outside this
   // ellipsoid around the centre the frame's hint implies (semi-axes along the pose's right,
   // forward and up; colour_centre_in_head_m) is not reliable (any axis 0 = off): the features
@@ -122,6 +131,7 @@ struct TrackerParams {
   // test), but its recovered poses are some 10 degrees off and the tracker keeps that bias
   // (median angle 4 -> 8 degrees on the manual-acquisition test): see README.
   bool use_appearance = false;
+  double appearance_learn_alpha = 0.1;  // texture blend per reliable frame
   double appearance_shift_px = 8;
   double appearance_min_score = 0.6;
   double appearance_lost_score = 0.35;
