@@ -122,6 +122,14 @@ void applySet(TrackerParams& p, AcquisitionParams& a, const std::string& kv) {
     p.refine_model_from_stereo = v != 0;
     return;
   }
+  if (k == "share_into_bare_cameras") {
+    p.share_into_bare_cameras = v != 0;
+    return;
+  }
+  if (k == "share_templates") {
+    p.share_templates = v != 0;
+    return;
+  }
   if (k == "refine_frames") {
     p.refine_frames = static_cast<int>(v);
     return;

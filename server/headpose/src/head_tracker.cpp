@@ -160,6 +160,11 @@ cv::Mat HeadPoseTracker::templateFor(int camera, int feature, const RigidTransfo
   }
   if (own) return model_.templates[c][i];
   if (!params_.share_templates) return {};
+  if (!params_.share_into_bare_cameras) {
+    bool any_own = false;
+    for (const auto& t : model_.templates[c]) any_own = any_own || !t.empty();
+    if (!any_own) return {};
+  }
   // Another camera's texture: the one cut most frontally (largest tangent-plane scale per
   // pixel of its own camera, relative to the target's).
   std::size_t best = model_.textures.size();

@@ -105,11 +105,17 @@ struct TrackerParams {
   double max_face_reprojection_px = 6;  // face centres of two views must agree this well
   // Beyond the seed: templates are warped to the predicted view (the feature's tangent-plane
   // affine map, facial_model.hpp) before the search, so a face that turned since they were
-  // cut still correlates; and a camera without a template of its own searches with the
-  // best other camera's, warped to its view (a second view, hence stereo, without waiting
-  // for a reliable pose in it).
+  // cut still correlates; and a camera without a template of a feature searches with the
+  // best other camera's, warped to its view (share_templates) -- but only a camera that has
+  // templates of its own (share_into_bare_cameras, off). A bare camera (the second view of a
+  // monocular model) waits for a reliable pose to cut its own: warped across 60 degrees, the
+  // shared templates match a few pixels off, and the side view's matches set the depth that
+  // the frontal view's small eye span hardly tells (seed 1, frame 187: a monocular model 5 mm
+  // from the truth was 32 mm behind it after one frame, cam1's features 4 px off).
+  // server/headpose/README.md (15) has the figures.
   bool warp_templates = true;
   bool share_templates = true;
+  bool share_into_bare_cameras = false;
   // Beyond the seed: the model's 3-D points and head frame re-derived from stereo. A model
   // acquired in one view (acquireMonocular: a generic head around the colour trackers' centre,
   // its heading guessed from where the features sit on it) carries that guess's error.
