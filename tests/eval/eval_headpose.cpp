@@ -92,6 +92,7 @@ void applySet(TrackerParams& p, AcquisitionParams& a, const std::string& kv) {
       {"max_feature_angle_deg", &p.max_feature_angle_deg},
       {"template_refresh_alpha", &p.template_refresh_alpha},
       {"refresh_min_reliability", &p.refresh_min_reliability},
+      {"refine_min_reliability", &p.refine_min_reliability},
       {"recovery_min_reliability", &p.recovery_min_reliability},
       {"recovery_yaw_step_deg", &p.recovery_yaw_step_deg},
       {"hint_sigma_right_m", &p.hint_sigma_m[0]},

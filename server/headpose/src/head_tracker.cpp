@@ -760,10 +760,8 @@ HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {
       hint_.reset();
       view_hints_.clear();
       lost_frames_ = 0;
-      if (f.reliability >= params_.refresh_min_reliability) {
-        refreshTemplates(pose_);
-        refineModel(f);
-      }
+      if (f.reliability >= params_.refresh_min_reliability) refreshTemplates(pose_);
+      if (f.reliability >= params_.refine_min_reliability) refineModel(f);
       Fit reported = f;
       reported.pose = pose_;  // after a refinement, the pose in the refined head frame
       HeadPoseResult out = makeResult(reported, HeadPoseStatus::kTracking);

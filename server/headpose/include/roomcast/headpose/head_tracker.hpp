@@ -53,7 +53,9 @@ struct TrackerParams {
   // 22.4 mm, 5.8 -> 5.4, 5.3 -> 5.1 deg, 0.889 -> 0.894): a blend at a pose that is off
   // moves the templates with it.
   double template_refresh_alpha = 0.0;
-  double refresh_min_reliability = 0.45;
+  // Templates are cut (a camera's first) or refreshed only on frames at least this reliable:
+  // with fixed templates a cut at a pose that is off stays. See server/headpose/README.md (16).
+  double refresh_min_reliability = 0.6;
   double outlier_distance_m = 0.012;  // 3-D residual beyond which a spring is weakened
   bool refine_reprojection = true;    // step 5
   double pixel_sigma_px = 1.0;        // Huber scale of the 2-D residuals
@@ -127,6 +129,7 @@ struct TrackerParams {
   bool refine_model_from_stereo = true;
   int refine_frames = 15;
   int refine_min_stereo = 4;
+  double refine_min_reliability = 0.45;  // ... on frames at least this reliable
   // Beyond the seed: the head's appearance on an ellipsoid (face_texture.hpp), learnt while
   // reliable. Recovery renders it at upright heads of every heading around the candidate
   // centres and keeps the one that correlates best (appearance score: normalized
