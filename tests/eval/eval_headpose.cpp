@@ -481,12 +481,15 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         lost_frames = 0;
         if (opt.trace) {
           const cv::Vec3d e = inTrueHeadFrame(acq.pose.t - t.head_centre_m, t) * 1000.0;
-          const cv::Vec3d h =
-              head ? inTrueHeadFrame(*head - t.head_centre_m, t) * 1000.0 : cv::Vec3d(0, 0, 0);
+          std::string colour = "no colour centre";
+          if (head) {
+            const cv::Vec3d h = inTrueHeadFrame(*head - t.head_centre_m, t) * 1000.0;
+            colour = fmt::format("colour centre {:.0f} {:.0f} {:.0f} mm", h[0], h[1], h[2]);
+          }
           std::cerr << fmt::format(
               "frame {} reacquired ({} view(s)): head centre off by {:.0f} {:.0f} {:.0f} mm "
-              "(right/fwd/up), colour centre {:.0f} {:.0f} {:.0f} mm\n",
-              f, acq.views, e[0], e[1], e[2], h[0], h[1], h[2]);
+              "(right/fwd/up), {}\n",
+              f, acq.views, e[0], e[1], e[2], colour);
         }
       } else if (opt.trace) {
         std::cerr << fmt::format("frame {} reacquisition failed: {}\n", f, acq.error);

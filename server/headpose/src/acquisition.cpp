@@ -12,7 +12,6 @@ namespace roomcast::headpose {
 namespace {
 
 constexpr int kWork = 64;  // the face box is resampled to kWork x kWork for the cues
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 bool finite(const cv::Point2d& p) {
   return std::isfinite(p.x) && std::isfinite(p.y);

@@ -11,7 +11,6 @@ namespace roomcast::headpose {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 bool finite(const cv::Vec3d& v) {
   return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);

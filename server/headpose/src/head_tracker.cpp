@@ -16,8 +16,6 @@ namespace roomcast::headpose {
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
 bool finite(const cv::Point2d& p) {
   return std::isfinite(p.x) && std::isfinite(p.y);
 }
@@ -160,11 +158,7 @@ cv::Mat HeadPoseTracker::templateFor(int camera, int feature, const RigidTransfo
   }
   if (own) return model_.templates[c][i];
   if (!params_.share_templates) return {};
-  if (!params_.share_into_bare_cameras) {
-    bool any_own = false;
-    for (const auto& t : model_.templates[c]) any_own = any_own || !t.empty();
-    if (!any_own) return {};
-  }
+  if (!params_.share_into_bare_cameras && !model_.hasTemplates(c)) return {};
   // Another camera's texture: the one cut most frontally (largest tangent-plane scale per
   // pixel of its own camera, relative to the target's).
   std::size_t best = model_.textures.size();
@@ -628,10 +622,8 @@ std::optional<HeadPoseTracker::Fit> HeadPoseTracker::recover() {
 
 void HeadPoseTracker::refreshTemplates(const RigidTransform& pose) {
   for (std::size_t c = 0; c < cameras_.size(); ++c) {
-    bool has_any = false;
-    for (const auto& t : model_.templates[c]) has_any = has_any || !t.empty();
     // A camera without templates gets them whole; the others follow slowly, if at all.
-    const double alpha = has_any ? params_.template_refresh_alpha : 1.0;
+    const double alpha = model_.hasTemplates(c) ? params_.template_refresh_alpha : 1.0;
     if (alpha > 0)
       updateTemplates(model_, c, cameras_[c], gray_[c], pose, alpha, params_.max_feature_angle_deg);
     if (params_.use_appearance)

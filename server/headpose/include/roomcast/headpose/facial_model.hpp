@@ -86,6 +86,13 @@ struct FacialModel {
     return camera < templates.size() &&
            !templates[camera][static_cast<std::size_t>(feature)].empty();
   }
+  // Whether `camera` has a template of any feature.
+  bool hasTemplates(std::size_t camera) const {
+    if (camera >= templates.size()) return false;
+    for (const auto& t : templates[camera])
+      if (!t.empty()) return true;
+    return false;
+  }
   // Centroid of the feature points in the head frame.
   cv::Vec3d featureCentroid() const;
 };

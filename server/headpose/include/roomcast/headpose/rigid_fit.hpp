@@ -12,6 +12,8 @@
 
 namespace roomcast::headpose {
 
+inline constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
 // x_world = R * x_model + t.
 struct RigidTransform {
   cv::Matx33d R = cv::Matx33d::eye();
