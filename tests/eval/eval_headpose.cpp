@@ -260,6 +260,50 @@ struct SeedResult {
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
 };
 
+// --trace: one line per acquisition, against the truth: the head centre's offset (true head
+// frame), the colour trackers' centre's, the pose's yaw and pitch errors, and per view the
+// mean pixel distance of the acquired model's features (at the acquired pose) from the true
+// ones, with the eye corners' and the mouth corners' mean signed offsets (x, y; what found
+// the brows taken for the eyes: server/headpose/README.md (17)).
+void traceAcquisition(long f, const char* what, const Acquisition& acq,
+                      const roomcast::SceneTruth& t, const std::optional<cv::Vec3d>& head,
+                      const std::vector<roomcast::CameraModel>& cams, const std::vector<int>& idx) {
+  const cv::Vec3d e = inTrueHeadFrame(acq.pose.t - t.head_centre_m, t) * 1000.0;
+  std::string colour = "no colour centre";
+  if (head) {
+    const cv::Vec3d h = inTrueHeadFrame(*head - t.head_centre_m, t) * 1000.0;
+    colour = fmt::format("colour centre {:.0f} {:.0f} {:.0f} mm", h[0], h[1], h[2]);
+  }
+  double yaw = 0, pitch = 0;
+  yawPitchDeg(acq.pose, yaw, pitch);
+  std::string px = " feature px error";
+  for (std::size_t k = 0; k < cams.size() && k < idx.size(); ++k) {
+    const FeaturePixels p = projectModel(acq.model, acq.pose, cams[k]);
+    const auto& truth_px = t.cameras[static_cast<std::size_t>(idx[k])].face_points_px;
+    double sum = 0;
+    int n = 0;
+    for (int i = 0; i < kFeatureCount; ++i)
+      if (std::isfinite(p[i].x) && std::isfinite(truth_px[static_cast<std::size_t>(i)].x)) {
+        sum += cv::norm(p[i] - truth_px[static_cast<std::size_t>(i)]);
+        ++n;
+      }
+    px += n ? fmt::format(" {}:{:.1f}", cams[k].id, sum / n) : fmt::format(" {}:-", cams[k].id);
+    if (n == kFeatureCount) {
+      cv::Point2d de(0, 0), dm(0, 0);
+      for (int i = 0; i < kMouthLeft; ++i)
+        de += (p[i] - truth_px[static_cast<std::size_t>(i)]) * 0.25;
+      for (int i = kMouthLeft; i < kFeatureCount; ++i)
+        dm += (p[i] - truth_px[static_cast<std::size_t>(i)]) * 0.5;
+      px += fmt::format(" [eyes {:+.2f} {:+.2f} mouth {:+.2f} {:+.2f}]", de.x, de.y, dm.x, dm.y);
+    }
+  }
+  std::cerr << fmt::format(
+      "frame {} {} ({} view(s)): head centre off by {:.0f} {:.0f} {:.0f} mm (right/fwd/up), {}, "
+      "yaw error {:.1f} pitch error {:.1f} deg,{}\n",
+      f, what, acq.views, e[0], e[1], e[2], colour, wrapDeg(yaw - t.head_yaw_deg),
+      pitch - t.head_pitch_deg, px);
+}
+
 SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::uint64_t seed) {
   SeedResult out;
   const roomcast::SyntheticScene scene(room, seed);
@@ -465,6 +509,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       }
       tracker->setModel(acq.model, acq.pose);
       ++out.acquisitions;
+      if (opt.trace) traceAcquisition(f, "acquired", acq, t, head, cams, idx);
       if (acquired_at < 0) acquired_at = f;
       acq_rms = acq.reprojection_rms_px;
       direct(nullptr);
@@ -479,18 +524,7 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
         tracker->setModel(acq.model, acq.pose);
         ++out.reacquisitions;
         lost_frames = 0;
-        if (opt.trace) {
-          const cv::Vec3d e = inTrueHeadFrame(acq.pose.t - t.head_centre_m, t) * 1000.0;
-          std::string colour = "no colour centre";
-          if (head) {
-            const cv::Vec3d h = inTrueHeadFrame(*head - t.head_centre_m, t) * 1000.0;
-            colour = fmt::format("colour centre {:.0f} {:.0f} {:.0f} mm", h[0], h[1], h[2]);
-          }
-          std::cerr << fmt::format(
-              "frame {} reacquired ({} view(s)): head centre off by {:.0f} {:.0f} {:.0f} mm "
-              "(right/fwd/up), {}\n",
-              f, acq.views, e[0], e[1], e[2], colour);
-        }
+        if (opt.trace) traceAcquisition(f, "reacquired", acq, t, head, cams, idx);
       } else if (opt.trace) {
         std::cerr << fmt::format("frame {} reacquisition failed: {}\n", f, acq.error);
       }

@@ -19,11 +19,12 @@ bool finite(const cv::Point2d& p) {
 
 // The darkest blob of `band` (a region of the resampled face), its leftmost and rightmost
 // points in resampled-face pixels. Pixels below the `fraction` quantile count as dark; the
-// blob closest to `expect` (weighted by area) wins.
+// blob closest to `expect` (weighted by area) wins. With `eye_below` (an eye band): how far
+// below that blob's centroid the eye lies when the blob is the eyebrow (0 when not seen).
 std::optional<std::pair<cv::Point2d, cv::Point2d>> darkBlobEnds(const cv::Mat& face,
                                                                 const cv::Rect& band,
-                                                                double fraction,
-                                                                cv::Point2d expect) {
+                                                                double fraction, cv::Point2d expect,
+                                                                double* eye_below = nullptr) {
   const cv::Mat roi = face(band);
   std::vector<uchar> values(roi.begin<uchar>(), roi.end<uchar>());
   if (values.size() < 16) return std::nullopt;
@@ -60,7 +61,25 @@ std::optional<std::pair<cv::Point2d, cv::Point2d>> darkBlobEnds(const cv::Mat& f
       }
     return cv::Point2d(x + band.x, (count ? sy / count : 0) + band.y);
   };
-  return std::pair{endAt(x0), endAt(x1)};
+  auto ends = std::pair{endAt(x0), endAt(x1)};
+  if (!eye_below) return ends;
+  // An eyebrow over the eye: the darkest, widest blob of an eye band is often the brow, and
+  // the eye is a dark blob below it, within its columns and no wider (the eye's dark part at a
+  // classroom's 15-20 px faces is its iris), at most 0.16 of the face lower: the nearest
+  // such blob.
+  *eye_below = 0;
+  const double by = centroids.at<double>(best, 1);
+  double drop = 0.16 * kWork;
+  for (int l = 1; l < n; ++l) {
+    if (l == best || stats.at<int>(l, cv::CC_STAT_AREA) < 3) continue;
+    const double cx = centroids.at<double>(l, 0), d = centroids.at<double>(l, 1) - by;
+    if (cx < x0 || cx > x1 || stats.at<int>(l, cv::CC_STAT_TOP) <= by || d > drop ||
+        stats.at<int>(l, cv::CC_STAT_WIDTH) > stats.at<int>(best, cv::CC_STAT_WIDTH))
+      continue;
+    drop = d;
+    *eye_below = d;
+  }
+  return ends;
 }
 
 }  // namespace
@@ -74,7 +93,7 @@ cv::Mat toGray(const cv::Mat& frame) {
   return g;
 }
 
-std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face_in) {
+std::optional<FaceFeatures> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face_in) {
   if (gray.empty() || gray.type() != CV_8UC1) return std::nullopt;
   const cv::Rect face = face_in & cv::Rect(0, 0, gray.cols, gray.rows);
   if (face.width < 12 || face.height < 12 || face != face_in) return std::nullopt;
@@ -86,8 +105,9 @@ std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rec
   const cv::Rect band_l(W(0.08), W(0.24), W(0.42), W(0.32));
   const cv::Rect band_r(W(0.50), W(0.24), W(0.42), W(0.32));
   const cv::Rect band_m(W(0.20), W(0.62), W(0.60), W(0.30));
-  const auto eye_l = darkBlobEnds(f, band_l, 0.15, cv::Point2d(W(0.30), W(0.42)));
-  const auto eye_r = darkBlobEnds(f, band_r, 0.15, cv::Point2d(W(0.70), W(0.42)));
+  double below_l = 0, below_r = 0;
+  const auto eye_l = darkBlobEnds(f, band_l, 0.15, cv::Point2d(W(0.30), W(0.42)), &below_l);
+  const auto eye_r = darkBlobEnds(f, band_r, 0.15, cv::Point2d(W(0.70), W(0.42)), &below_r);
   const auto mouth = darkBlobEnds(f, band_m, 0.12, cv::Point2d(W(0.50), W(0.76)));
   if (!eye_l || !eye_r || !mouth) return std::nullopt;
   const double eye_span = eye_r->second.x - eye_l->first.x;
@@ -107,13 +127,17 @@ std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rec
     return cv::Point2d(face.x + (p.x + 0.5) * face.width / kWork - 0.5,
                        face.y + (p.y + 0.5) * face.height / kWork - 0.5);
   };
-  FeaturePixels out;
-  out[kRightEyeOuter] = back(eye_l->first);
-  out[kRightEyeInner] = back(eye_l->second);
-  out[kLeftEyeInner] = back(eye_r->first);
-  out[kLeftEyeOuter] = back(eye_r->second);
-  out[kMouthRight] = back(mouth->first);
-  out[kMouthLeft] = back(mouth->second);
+  FaceFeatures out;
+  out.px[kRightEyeOuter] = back(eye_l->first);
+  out.px[kRightEyeInner] = back(eye_l->second);
+  out.px[kLeftEyeInner] = back(eye_r->first);
+  out.px[kLeftEyeOuter] = back(eye_r->second);
+  out.px[kMouthRight] = back(mouth->first);
+  out.px[kMouthLeft] = back(mouth->second);
+  // The brows of an upright face are level: one eye's brow stands for both when the other
+  // eye's blob was the eye itself, or merged with its brow.
+  const int brows = (below_l > 0) + (below_r > 0);
+  if (brows > 0) out.eye_row_offset_px = (below_l + below_r) / brows * face.height / kWork;
   return out;
 }
 
@@ -201,7 +225,7 @@ Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
 Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
                              const std::vector<cv::Mat>& frames, std::size_t camera_index,
                              const FeaturePixels& features_px, const cv::Vec3d& head_centre_m,
-                             const AcquisitionParams& params) {
+                             const AcquisitionParams& params, double eye_row_offset_px) {
   Acquisition out;
   if (frames.size() != cameras.size() || camera_index >= cameras.size()) {
     out.error = fmt::format("{} frames for {} cameras, view {}", frames.size(), cameras.size(),
@@ -238,12 +262,16 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   auto local = [&](const cv::Vec3d& v) {
     return cv::Vec3d(v.dot(right) / a[0], v.dot(forward) / a[1], v.dot(up) / a[2]);
   };
-  FeaturePoints world;
-  for (int i = 0; i < kFeatureCount; ++i) {
-    const cv::Point2d& px = features_px[static_cast<std::size_t>(i)];
+  if (!std::isfinite(eye_row_offset_px) || eye_row_offset_px < 0) {
+    out.error = "eye row offset not finite/non-negative";
+    return out;
+  }
+  // Where the ray through a pixel meets the generic head; nullopt (and out.error) when it
+  // does not come near it.
+  auto onHead = [&](const cv::Point2d& px, int i) -> std::optional<cv::Vec3d> {
     if (!finite(px)) {
       out.error = fmt::format("feature {} has no pixel", featureName(i));
-      return out;
+      return std::nullopt;
     }
     const cv::Vec3d d = cam.rayDirection(px);
     const cv::Vec3d ol = local(o - C), dl = local(d);
@@ -254,13 +282,28 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
     if (!(s > 0)) {
       out.error =
           fmt::format("feature {}: the head centre is behind camera {}", featureName(i), cam.id);
-      return out;
+      return std::nullopt;
     }
     if (cv::norm(ol + dl * s) > 1.3) {  // a face detection that is not on this head
       out.error = fmt::format("feature {} is off the head around the given centre", featureName(i));
-      return out;
+      return std::nullopt;
     }
-    world[static_cast<std::size_t>(i)] = o + d * s;
+    return o + d * s;
+  };
+  // The model's points (where its templates are cut), and those the pose is read from: the
+  // same, but the eye features moved down to the eyes' row when they are the brows' ends
+  // (eye_row_offset_px, findFaceFeatures).
+  FeaturePoints world, pose_points;
+  for (int i = 0; i < kFeatureCount; ++i) {
+    const cv::Point2d& px = features_px[static_cast<std::size_t>(i)];
+    const auto X = onHead(px, i);
+    if (!X) return out;
+    world[static_cast<std::size_t>(i)] = pose_points[static_cast<std::size_t>(i)] = *X;
+    if (eye_row_offset_px > 0 && i < kMouthLeft) {  // the four eye corners
+      const auto E = onHead(px + cv::Point2d(0, eye_row_offset_px), i);
+      if (!E) return out;
+      pose_points[static_cast<std::size_t>(i)] = *E;
+    }
   }
   // The head frame: upright (no roll), with the yaw of the features' centroid around the
   // given centre. The pitch, from one view, has two cues: the elevation of that centroid
@@ -271,8 +314,11 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   // with the generic face's proportions. The pitch is their mean. Measured (roomcast-eval
   // headpose --pair-auto, median pitch error, seeds 1-12 mean): level head 7.7 deg,
   // centroid 5.3, ellipsoid frame 5.9, their mean 5.4; unseen seeds 13-16: 7.9, 5.1, 5.4, 4.7.
+  // Both read the eyes' row: with the brows' ends taken for the eye corners (1.5-2 px above
+  // them on the synthetic classroom's faces) the pitch read 5 deg high. See
+  // server/headpose/README.md (17).
   cv::Vec3d centroid(0, 0, 0);
-  for (const auto& p : world) centroid += p * (1.0 / kFeatureCount);
+  for (const auto& p : pose_points) centroid += p * (1.0 / kFeatureCount);
   const cv::Vec3d to_face = centroid - C;
   cv::Vec3d face_dir = to_face;
   face_dir[2] = 0;
@@ -284,7 +330,7 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   const cv::Vec3d r = f_level.cross(z);
   // Also the stereo path's sanity: eyes apart, mouth off the eye line.
   FeaturePoints unused;
-  const auto feature_frame = headFrameFromPoints(world, params.model, unused);
+  const auto feature_frame = headFrameFromPoints(pose_points, params.model, unused);
   if (!feature_frame) {
     out.error = "the features do not form a face on the head ellipsoid";
     return out;
@@ -371,6 +417,7 @@ Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
     return out;
   }
   std::vector<std::vector<cv::Point2d>> points(cameras.size());
+  std::vector<double> eye_row_offset_px(cameras.size(), 0.0);
   int found = 0;
   std::string why;
   for (std::size_t c = 0; c < cameras.size(); ++c) {
@@ -389,7 +436,8 @@ Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
       why += fmt::format(" {}: face without eye/mouth cues;", cameras[c].id);
       continue;
     }
-    points[c].assign(features->begin(), features->end());
+    points[c].assign(features->px.begin(), features->px.end());
+    eye_row_offset_px[c] = features->eye_row_offset_px;
     ++found;
   }
   if (found == 1 && head_centre_m) {
@@ -397,7 +445,8 @@ Acquisition acquireAutomatic(const std::vector<CameraModel>& cameras,
       if (points[c].size() == static_cast<std::size_t>(kFeatureCount)) {
         FeaturePixels px;
         std::copy(points[c].begin(), points[c].end(), px.begin());
-        return acquireMonocular(cameras, frames, c, px, *head_centre_m, params);
+        return acquireMonocular(cameras, frames, c, px, *head_centre_m, params,
+                                eye_row_offset_px[c]);
       }
   }
   if (found < 2) {

@@ -144,6 +144,76 @@ TEST(Acquisition, MonocularPitchFollowsTheFace) {
   }
 }
 
+// The eye bands' darkest blobs are often the brows (the synthetic classroom's faces, 15-20 px
+// wide: a dark bar 1.5-2 px above the eye, the eye's own dark part its iris). Their ends
+// stay the eye features (they track well); findFaceFeatures says how far below them the eyes
+// lie, and the monocular acquisition reads the pitch there: with the brows taken for the
+// eyes it read some 5 degrees high (server/headpose/README.md (17)). Frontal views of two
+// seeds, the cascade's faces, the colour trackers' centre from the truth.
+TEST(Acquisition, EyeRowBelowTheBrows) {
+  const RoomConfig room =
+      loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+  UprightFaceDetector detector;
+  const cv::Vec3d off = ModelParams{}.colour_centre_in_head_m;
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 1e9 : v[v.size() / 2];
+  };
+  std::vector<double> dy_features, dy_row, pitch_features, pitch_row;
+  int brows = 0;
+  for (std::uint64_t seed : {1, 2}) {
+    SyntheticScene scene(room, seed);
+    for (const char* id : {"cam1", "cam2", "cam3"}) {
+      const int a = scene.cameraIndex(id), b = (a + 1) % 3;
+      const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
+      for (std::int64_t f = 0; f < scene.frameCount(); f += 10) {
+        const SceneTruth t = scene.truth(f);
+        if (!(t.cameras[a].face_angle_deg < 20) || !t.cameras[a].face_visible) continue;
+        std::vector<cv::Mat> frames(2);
+        scene.render(f, a, frames[0]);
+        scene.render(f, b, frames[1]);
+        const cv::Mat gray = toGray(frames[0]);
+        const auto faces = detector.detectStandard(gray);
+        if (faces.empty()) continue;
+        const auto largest = std::max_element(faces.begin(), faces.end(),
+                                              [](auto& x, auto& y) { return x.area() < y.area(); });
+        const auto found = findFaceFeatures(gray, *largest);
+        if (!found) continue;
+        double dy = 0;
+        for (int i = 0; i < kMouthLeft; ++i)
+          dy += (found->px[i].y - t.cameras[a].face_points_px[static_cast<std::size_t>(i)].y) / 4;
+        if (std::abs(dy) > 4) continue;  // another feature taken for an eye: not this test's
+        brows += found->eye_row_offset_px > 0;
+        dy_features.push_back(dy);
+        dy_row.push_back(dy + found->eye_row_offset_px);
+        const cv::Vec3d fw = cv::normalize(t.facing);
+        const cv::Vec3d right = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = right.cross(fw);
+        const cv::Vec3d hint = t.head_centre_m + right * off[0] + fw * off[1] + up * off[2];
+        for (const bool at_row : {false, true}) {
+          const Acquisition acq = acquireMonocular(cams, frames, 0, found->px, hint, {},
+                                                   at_row ? found->eye_row_offset_px : 0.0);
+          if (!acq.ok) continue;
+          const double pitch =
+              std::asin(std::clamp(acq.pose.R(2, 1), -1.0, 1.0)) * 180 / 3.14159265358979;
+          (at_row ? pitch_row : pitch_features).push_back(pitch - t.head_pitch_deg);
+        }
+      }
+    }
+  }
+  std::printf(
+      "%zu faces (%d with the brows found), medians: eye features %+.2f px from the true "
+      "corners' row (+ = below), the eye row %+.2f; monocular pitch error %+.1f deg at the "
+      "features, %+.1f at the eye row\n",
+      dy_features.size(), brows, median(dy_features), median(dy_row), median(pitch_features),
+      median(pitch_row));
+  ASSERT_GE(dy_features.size(), 12u);
+  EXPECT_GE(brows, static_cast<int>(dy_features.size()) / 3);
+  EXPECT_LT(std::abs(median(dy_row)), std::abs(median(dy_features)));
+  EXPECT_LT(std::abs(median(dy_row)), 1.0);
+  ASSERT_GE(pitch_row.size(), 8u);
+  EXPECT_LT(std::abs(median(pitch_row)), std::abs(median(pitch_features)));
+}
+
 // A face smaller than the cascade's window (cam1 sees the lecturer frontally across the room,
 // an eye span of ~11 px, seed 1 frames 580-780): the whole frame has no detection, the
 // enlarged square around the head centre has one. The eye and mouth cues at that size then

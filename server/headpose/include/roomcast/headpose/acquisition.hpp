@@ -43,10 +43,21 @@ struct Acquisition {
   int views = 0;  // cameras that contributed
 };
 
-// The six features inside a face box of a grey image (CV_8U), in the model's order, or
-// nullopt when the cues are not there (no two eye blobs, no mouth). The face must be
-// roughly upright and seen from the front or the side.
-std::optional<FeaturePixels> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face);
+// The six features found in a face (findFaceFeatures).
+struct FaceFeatures {
+  FeaturePixels px;  // in the model's order
+  // How far (pixels) below the eye features the eyes' row lies: an eye band's darkest blob is
+  // often the brow, and its ends are then the eye features (they track well; the eye's own
+  // dark part at a classroom's 15-20 px faces is its iris, narrower than the eye), with the
+  // eye below them. 0 when the blobs were the eyes. The pose is read at the eyes' row
+  // (acquireMonocular).
+  double eye_row_offset_px = 0;
+};
+
+// The six features inside a face box of a grey image (CV_8U), or nullopt when the cues are
+// not there (no two eye blobs, no mouth). The face must be roughly upright and seen from the
+// front or the side.
+std::optional<FaceFeatures> findFaceFeatures(const cv::Mat& gray, const cv::Rect& face);
 
 // Manual mode. points_px[c] holds the six features in camera c (NaN or an empty vector =
 // not seen); at least two views must see every feature. frames[c]: CV_8UC3 BGR or CV_8UC1.
@@ -65,10 +76,12 @@ Acquisition acquireFromPoints(const std::vector<CameraModel>& cameras,
 // ellipsoid define), its origin the given centre. The fallback
 // when a frontal face detector fires in one view at a time, which is what wide classroom
 // baselines give: a face frontal to one camera is seen from the side or back by the others.
+// `eye_row_offset_px` (FaceFeatures): the eye features are the brows' ends and the eyes lie
+// that far below them; the model keeps the given points, the pose is read at the eyes.
 Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
                              const std::vector<cv::Mat>& frames, std::size_t camera_index,
                              const FeaturePixels& features_px, const cv::Vec3d& head_centre_m,
-                             const AcquisitionParams& params = {});
+                             const AcquisitionParams& params = {}, double eye_row_offset_px = 0);
 
 // Automatic mode: the detector's standard (upright) cascade in each frame, the largest
 // face, findFaceFeatures, then as acquireFromPoints when two or more views have features.

@@ -126,7 +126,12 @@ struct TrackerParams {
   // seen in a third of them) the model takes the averaged points and the head frame they
   // define (headFrameFromPoints: right from the corner pairs, up from the mouth to the eyes),
   // as a stereo acquisition would.
-  bool refine_model_from_stereo = true;
+  // Off by default since the monocular acquisition reads the pitch at the eyes' row
+  // (acquisition.hpp, FaceFeatures): it was there to correct that pitch, and now costs more
+  // than it brings (roomcast-eval headpose --pair-auto, seeds 1-16 means, on -> off: yaw 4.67
+  // -> 4.07, pitch 4.57 -> 4.44 deg, tracked 0.931 -> 0.936; averaged points in the fitted
+  // frame without re-deriving it: 4.22, 4.51, 0.934). See server/headpose/README.md (17).
+  bool refine_model_from_stereo = false;
   int refine_frames = 15;
   int refine_min_stereo = 4;
   double refine_min_reliability = 0.45;  // ... on frames at least this reliable
