@@ -120,8 +120,15 @@ std::optional<FaceFeatures> findFaceFeatures(const cv::Mat& gray, const cv::Rect
   // this are an eyebrow or a shadow taken for an eye.
   const double eye_mid_x = (eye_l->first.x + eye_r->second.x) / 2;
   const double mouth_mid_x = (mouth->first.x + mouth->second.x) / 2;
+  // And the eyes about as wide: the upright cascade fires within some 20 degrees of frontal,
+  // where the eyes (about 23 degrees either side of the face's centre line on the head) are
+  // foreshortened by cos 43 / cos 3 = 0.73 at most. A narrower one is a blob that merged
+  // with the hairline or broke up. See server/headpose/README.md (18).
+  const double width_l = eye_l->second.x - eye_l->first.x;
+  const double width_r = eye_r->second.x - eye_r->first.x;
   if (std::abs(eye_l->first.y - eye_r->second.y) > 0.08 * eye_span ||
-      std::abs(mouth_mid_x - eye_mid_x) > 0.12 * eye_span)
+      std::abs(mouth_mid_x - eye_mid_x) > 0.12 * eye_span ||
+      std::min(width_l, width_r) < 0.7 * std::max(width_l, width_r))
     return std::nullopt;
   auto back = [&](const cv::Point2d& p) {
     return cv::Point2d(face.x + (p.x + 0.5) * face.width / kWork - 0.5,
