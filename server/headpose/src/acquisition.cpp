@@ -19,8 +19,9 @@ bool finite(const cv::Point2d& p) {
 
 // The darkest blob of `band` (a region of the resampled face), its leftmost and rightmost
 // points in resampled-face pixels. Pixels below the `fraction` quantile count as dark; the
-// blob closest to `expect` (weighted by area) wins. With `eye_below` (an eye band): how far
-// below that blob's centroid the eye lies when the blob is the eyebrow (0 when not seen).
+// blob closest to `expect` (weighted by area) wins. With `eye_below` (an eye band): blobs
+// that reach the band's top or sides do not count, and how far below the winner's centroid
+// the eye lies when the winner is the eyebrow (0 when not seen).
 std::optional<std::pair<cv::Point2d, cv::Point2d>> darkBlobEnds(const cv::Mat& face,
                                                                 const cv::Rect& band,
                                                                 double fraction, cv::Point2d expect,
@@ -39,6 +40,14 @@ std::optional<std::pair<cv::Point2d, cv::Point2d>> darkBlobEnds(const cv::Mat& f
   for (int l = 1; l < n; ++l) {
     const int area = stats.at<int>(l, cv::CC_STAT_AREA);
     if (area < 3) continue;
+    // In an eye band, a blob that reaches its top or either side is hair (the temple, the
+    // fringe) or the nose's shadow, not an eye or a brow.
+    if (eye_below) {
+      const int left = stats.at<int>(l, cv::CC_STAT_LEFT);
+      if (left == 0 || left + stats.at<int>(l, cv::CC_STAT_WIDTH) == band.width ||
+          stats.at<int>(l, cv::CC_STAT_TOP) == 0)
+        continue;
+    }
     const cv::Point2d c(centroids.at<double>(l, 0) + band.x, centroids.at<double>(l, 1) + band.y);
     const double d = cv::norm(c - expect) / kWork;
     const double score = area * std::exp(-d * d / (2 * 0.12 * 0.12));
