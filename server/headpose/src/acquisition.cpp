@@ -257,6 +257,10 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
     out.error = "head centre or head axes not finite/positive";
     return out;
   }
+  if (!std::isfinite(eye_row_offset_px) || eye_row_offset_px < 0) {
+    out.error = "eye row offset not finite/non-negative";
+    return out;
+  }
   const cv::Mat gray = toGray(frames[camera_index]);
   if (gray.empty()) {
     out.error =
@@ -278,10 +282,6 @@ Acquisition acquireMonocular(const std::vector<CameraModel>& cameras,
   auto local = [&](const cv::Vec3d& v) {
     return cv::Vec3d(v.dot(right) / a[0], v.dot(forward) / a[1], v.dot(up) / a[2]);
   };
-  if (!std::isfinite(eye_row_offset_px) || eye_row_offset_px < 0) {
-    out.error = "eye row offset not finite/non-negative";
-    return out;
-  }
   // Where the ray through a pixel meets the generic head; nullopt (and out.error) when it
   // does not come near it.
   auto onHead = [&](const cv::Point2d& px, int i) -> std::optional<cv::Vec3d> {

@@ -17,6 +17,31 @@
 using namespace roomcast;
 using namespace roomcast::headpose;
 
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 1e9 : v[v.size() / 2];
+}
+
+// Where the colour trackers' centre lies for this truth (ModelParams::colour_centre_in_head_m
+// from the true head centre, in the true upright head frame).
+cv::Vec3d colourCentreOf(const SceneTruth& t) {
+  const cv::Vec3d off = ModelParams{}.colour_centre_in_head_m;
+  const cv::Vec3d fw = cv::normalize(t.facing);
+  const cv::Vec3d right = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = right.cross(fw);
+  return t.head_centre_m + right * off[0] + fw * off[1] + up * off[2];
+}
+
+// The acquired head frame's pitch, degrees.
+double pitchDeg(const Acquisition& acq) {
+  double yaw = 0, pitch = 0;
+  yawPitchDeg(acq.pose, yaw, pitch);
+  return pitch;
+}
+
+}  // namespace
+
 TEST(Acquisition, AutomaticOnTheSyntheticClassroom) {
   const RoomConfig room =
       loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
@@ -107,20 +132,12 @@ TEST(Acquisition, MonocularPitchFollowsTheFace) {
   SyntheticScene scene(room, 1);
   const int a = scene.cameraIndex("cam2"), b = scene.cameraIndex("cam3");
   const std::vector<CameraModel> cams{scene.cameras()[a], scene.cameras()[b]};
-  const cv::Vec3d off = ModelParams{}.colour_centre_in_head_m;
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 1e9 : v[v.size() / 2];
-  };
   for (const double dz : {0.0, 0.006, -0.006}) {
     std::vector<double> err, level;
     for (std::int64_t f = 0; f < scene.frameCount(); f += 7) {
       const SceneTruth t = scene.truth(f);
       if (!(t.cameras[a].face_angle_deg < 25) || !t.cameras[a].face_visible) continue;
-      const cv::Vec3d fw = cv::normalize(t.facing);
-      const cv::Vec3d right = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = right.cross(fw);
-      const cv::Vec3d hint =
-          t.head_centre_m + right * off[0] + fw * off[1] + up * off[2] + cv::Vec3d(0, 0, dz);
+      const cv::Vec3d hint = colourCentreOf(t) + cv::Vec3d(0, 0, dz);
       FeaturePixels px;
       std::copy(t.cameras[a].face_points_px.begin(), t.cameras[a].face_points_px.end(), px.begin());
       std::vector<cv::Mat> frames(2);
@@ -128,9 +145,7 @@ TEST(Acquisition, MonocularPitchFollowsTheFace) {
       scene.render(f, b, frames[1]);
       const Acquisition acq = acquireMonocular(cams, frames, 0, px, hint);
       ASSERT_TRUE(acq.ok) << "frame " << f << ": " << acq.error;
-      const double pitch =
-          std::asin(std::clamp(acq.pose.R(2, 1), -1.0, 1.0)) * 180 / 3.14159265358979;
-      err.push_back(std::abs(pitch - t.head_pitch_deg));
+      err.push_back(std::abs(pitchDeg(acq) - t.head_pitch_deg));
       level.push_back(std::abs(t.head_pitch_deg));
     }
     std::printf(
@@ -154,11 +169,6 @@ TEST(Acquisition, EyeRowBelowTheBrows) {
   const RoomConfig room =
       loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
   UprightFaceDetector detector;
-  const cv::Vec3d off = ModelParams{}.colour_centre_in_head_m;
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 1e9 : v[v.size() / 2];
-  };
   std::vector<double> dy_features, dy_row, pitch_features, pitch_row;
   int brows = 0;
   for (std::uint64_t seed : {1, 2}) {
@@ -186,16 +196,12 @@ TEST(Acquisition, EyeRowBelowTheBrows) {
         brows += found->eye_row_offset_px > 0;
         dy_features.push_back(dy);
         dy_row.push_back(dy + found->eye_row_offset_px);
-        const cv::Vec3d fw = cv::normalize(t.facing);
-        const cv::Vec3d right = cv::normalize(fw.cross(cv::Vec3d(0, 0, 1))), up = right.cross(fw);
-        const cv::Vec3d hint = t.head_centre_m + right * off[0] + fw * off[1] + up * off[2];
+        const cv::Vec3d hint = colourCentreOf(t);
         for (const bool at_row : {false, true}) {
           const Acquisition acq = acquireMonocular(cams, frames, 0, found->px, hint, {},
                                                    at_row ? found->eye_row_offset_px : 0.0);
           if (!acq.ok) continue;
-          const double pitch =
-              std::asin(std::clamp(acq.pose.R(2, 1), -1.0, 1.0)) * 180 / 3.14159265358979;
-          (at_row ? pitch_row : pitch_features).push_back(pitch - t.head_pitch_deg);
+          (at_row ? pitch_row : pitch_features).push_back(pitchDeg(acq) - t.head_pitch_deg);
         }
       }
     }
