@@ -145,6 +145,8 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   t.template_adapt_alpha = s.getDouble("template_adapt_alpha", t.template_adapt_alpha, 0, 1);
   t.template_adapt_min_ncc =
       s.getDouble("template_adapt_min_ncc", t.template_adapt_min_ncc, -1, 1);
+  t.correlation_learning_rate =
+      s.getDouble("correlation_learning_rate", t.correlation_learning_rate, 0, 0.5);
   t.models = resolve(base, s.getString("models", ""));
   s.finish();
 }

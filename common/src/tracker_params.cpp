@@ -33,6 +33,7 @@ v1::TrackerParams trackerParams(const TrackerSection& t) {
   p.set_proposal_step_px(static_cast<std::uint32_t>(t.proposal_step_px));
   p.set_template_weight(static_cast<float>(t.template_weight));
   p.set_template_adapt_alpha(static_cast<float>(t.template_adapt_alpha));
+  p.set_correlation_learning_rate(static_cast<float>(t.correlation_learning_rate));
   p.set_template_adapt_min_ncc(static_cast<float>(t.template_adapt_min_ncc));
   return p;
 }

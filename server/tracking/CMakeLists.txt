@@ -4,6 +4,7 @@ add_library(roomcast_tracking STATIC
   src/color_histogram.cpp
   src/target_model.cpp
   src/particle_filter.cpp
+  src/correlation_filter.cpp
   src/model_io.cpp
   src/model_file.cpp
   src/enrolment.cpp

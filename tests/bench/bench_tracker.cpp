@@ -1,8 +1,8 @@
 // One update of the colour particle filter for N = 100 / 200 / 400 (and N = 200 with the
-// template cue, template_weight 1) on 640x480 frames of the synthetic classroom (camera
-// cam2, the head tracked), and OpenCV CSRT's update on the same frames as the baseline. Each
-// roomcast run reports `csrt_over_roomcast`: CSRT's time per update divided by roomcast's,
-// both measured in this process.
+// template cue, template_weight 1, and with the layout cue, correlation_learning_rate 0.02) on
+// 640x480 frames of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's
+// update on the same frames as the baseline. Each roomcast run reports `csrt_over_roomcast`: CSRT's
+// time per update divided by roomcast's, both measured in this process.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -75,12 +75,14 @@ double csrtMs() {
   return ms;
 }
 
-// range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room).
+// range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room);
+// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off).
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
   p.num_particles = static_cast<int>(state.range(0));
   if (state.range(1) > 0) p.template_weight = static_cast<double>(state.range(1)) / 10.0;
+  p.correlation_learning_rate = static_cast<double>(state.range(2)) / 100.0;
   auto tracker = Tracker::create(p, {c.model});
   const auto& t0 = c.truth[0];
   tracker->initAround({{t0.x_px, t0.y_px, t0.hx_px, t0.hy_px}}, 1.0);
@@ -100,11 +102,12 @@ void BM_RoomcastUpdate(benchmark::State& state) {
   state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
 }
 BENCHMARK(BM_RoomcastUpdate)
-    ->ArgNames({"N", "template_x10"})
-    ->Args({100, 0})
-    ->Args({200, 0})
-    ->Args({400, 0})
-    ->Args({200, 10})
+    ->ArgNames({"N", "template_x10", "correlation_x100"})
+    ->Args({100, 0, 0})
+    ->Args({200, 0, 0})
+    ->Args({400, 0, 0})
+    ->Args({200, 10, 0})
+    ->Args({200, 0, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -83,6 +83,8 @@ class RoomcastSubject : public Subject {
     return {{"status", roomcast::tracking::toString(last_.status)},
             {"found_fraction", last_.found_fraction},
             {"template_ncc", last_.template_ncc},
+            {"correlation_locked", last_.correlation_locked},
+            {"correlation_psr", last_.correlation_psr},
             {"best_view", last_.best_view},
             {"rho", rho}};
   }
@@ -375,6 +377,11 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
       {"template_adapt_min_ncc", &p.template_adapt_min_ncc},
       {"noise_velocity_px", &p.noise_velocity_px},
       {"velocity_damping", &p.velocity_damping},
+      {"correlation_learning_rate", &p.correlation_learning_rate},
+      {"correlation_sample_fraction", &p.correlation_sample_fraction},
+      {"correlation_min_psr", &p.correlation_min_psr},
+      {"correlation_learn_psr", &p.correlation_learn_psr},
+      {"correlation_rho_margin", &p.correlation_rho_margin},
   };
   if (auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;
@@ -391,6 +398,7 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
     return true;
   }
   const std::map<std::string, int*> ints = {{"num_particles", &p.num_particles},
+                                            {"correlation_lock_frames", &p.correlation_lock_frames},
                                             {"bins_c0", &p.layout.bins_c0},
                                             {"bins_c1", &p.layout.bins_c1},
                                             {"bins_c2", &p.layout.bins_c2}};

@@ -143,6 +143,8 @@ Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
   if (t.has_template_weight()) p.template_weight = t.template_weight();
   if (t.has_template_adapt_alpha()) p.template_adapt_alpha = t.template_adapt_alpha();
   if (t.has_template_adapt_min_ncc()) p.template_adapt_min_ncc = t.template_adapt_min_ncc();
+  if (t.has_correlation_learning_rate())
+    p.correlation_learning_rate = t.correlation_learning_rate();
   return p;
 }
 
@@ -177,6 +179,7 @@ v1::TrackerParams toProto(const Tracker::Params& p) {
   t.set_template_weight(static_cast<float>(p.template_weight));
   t.set_template_adapt_alpha(static_cast<float>(p.template_adapt_alpha));
   t.set_template_adapt_min_ncc(static_cast<float>(p.template_adapt_min_ncc));
+  t.set_correlation_learning_rate(static_cast<float>(p.correlation_learning_rate));
   return t;
 }
 

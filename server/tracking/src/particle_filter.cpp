@@ -11,6 +11,8 @@
 
 #include "roomcast/tracking/tracker.hpp"
 
+#include "roomcast/tracking/correlation_filter.hpp"
+
 namespace roomcast::tracking {
 
 const char* toString(TrackStatus status) {
@@ -70,7 +72,8 @@ class ParticleFilter final : public Tracker {
       : params_(params),
         rng_(params.seed),
         indexer_(params.layout),
-        hist_(params.layout.size(), params.max_pixels_per_ellipse) {
+        hist_(params.layout.size(), params.max_pixels_per_ellipse),
+        cf_(correlationParams(params)) {
     installModels(std::move(models));
     particles_.resize(params_.num_particles);
     scratch_.resize(params_.num_particles);
@@ -109,6 +112,8 @@ class ParticleFilter final : public Tracker {
     ring_base_pending_ = false;
     templates_.clear();
     take_template_from_init_ = false;
+    unlockCorrelation();
+    cf_ref_rho_ = 0;
     resetBackground();
     resetBackgroundHistogram();
   }
@@ -121,6 +126,7 @@ class ParticleFilter final : public Tracker {
     pending_init_ = Init::Around;
     ring_base_pending_ = true;
     take_template_from_init_ = true;
+    cf_lock_on_init_ = positions.size() == 1;
     init_positions_ = positions;
     init_sigma_ = position_sigma_px;
     return true;
@@ -211,6 +217,7 @@ class ParticleFilter final : public Tracker {
       if (hint_) result.hint_applied = applyHint();
       for (int i = 0; i < n; ++i)
         if (!fresh_[i]) propagate(particles_[i]);
+      if (cf_locked_) followCorrelation(*bgr);
     }
     hint_.reset();
 
@@ -233,12 +240,14 @@ class ParticleFilter final : public Tracker {
 
     measure();
     estimate();
+    if (cf_locked_) takeCorrelationEstimate();
     coverEllipse(*bgr, estimate_.ellipse());  // E[S] may lie between clusters of samples
     scoreEstimate(result);
     updateStatus(result);
     adapt(result);
     updateTemplate(result);
     hypotheses(result);
+    learnCorrelation(*bgr, result);
 
     result.status = status_;
     result.estimate = estimate_;
@@ -883,7 +892,7 @@ class ParticleFilter final : public Tracker {
   void updateStatus(TrackResult& result) {
     const int n = params_.num_particles;
     result.found_fraction = static_cast<double>(found_) / n;
-    const bool found = found_ >= params_.kickoff_fraction * n;
+    const bool found = found_ >= params_.kickoff_fraction * n || cf_locked_;
     if (found) {
       status_ = TrackStatus::Tracking;
       good_ = estimate_;
@@ -907,6 +916,116 @@ class ParticleFilter final : public Tracker {
       q[u] = static_cast<float>((1.0 - a) * q[u] + a * p_scratch_[u]);
     sqrt_q_[m] = sqrtHistogram(q);
     if (weighted_) wq_[m] = weightedSqrtHistogram(q, bg_v_);
+  }
+
+  // ---- the layout cue (correlation_filter.hpp) ----
+  static CorrelationFilter::Params correlationParams(const Params& p) {
+    CorrelationFilter::Params c;
+    c.learning_rate = p.correlation_learning_rate;
+    return c;
+  }
+  static cv::Rect2d boxOf(const EllipseState& s) {
+    return {s.x - s.hx, s.y - s.hy, 2 * s.hx, 2 * s.hy};
+  }
+  void unlockCorrelation() {
+    cf_locked_ = false;
+    cf_support_ = 0;
+    cf_lock_on_init_ = false;
+    cf_.clear();
+  }
+  // While locked: the filter finds the target around its last box; a fraction of the samples
+  // is drawn there, so the colour filter stays with the target and takes over where it is
+  // left when the lock is lost (psr below correlation_min_psr: the target is hidden or has
+  // changed faster than the filter learns).
+  void followCorrelation(const cv::Mat& bgr) {
+    cf_det_ = cf_.detect(bgr, cf_box_);
+    if (!cf_det_.ok || cf_det_.psr < params_.correlation_min_psr) {
+      unlockCorrelation();
+      return;
+    }
+    cf_velocity_ = {cf_det_.box.x + cf_det_.box.width / 2 - (cf_box_.x + cf_box_.width / 2),
+                    cf_det_.box.y + cf_det_.box.height / 2 - (cf_box_.y + cf_box_.height / 2)};
+    cf_box_ = cf_det_.box;
+    const int k =
+        static_cast<int>(std::lround(params_.correlation_sample_fraction * params_.num_particles));
+    const double hx = cf_box_.width / 2, hy = cf_box_.height / 2;
+    const double sigma = 0.1 * std::min(hx, hy);
+    for (int i : pickDistinct(k)) {
+      EllipseState& s = particles_[i];
+      const double scale = 1.0 + rng_.gaussian(0.05);
+      s.x = cf_box_.x + hx + rng_.gaussian(sigma);
+      s.y = cf_box_.y + hy + rng_.gaussian(sigma);
+      s.vx = cf_velocity_.x;
+      s.vy = cf_velocity_.y;
+      s.hx = hx * scale;
+      s.hy = hy * scale;
+      s.scale_rate = 0;
+      constrain(s);
+      fresh_[i] = 1;
+    }
+  }
+  // While locked, E[S] is the filter's box: colour alone shrinks the ellipse onto the face
+  // and leaves a head that turned away for a skin-coloured patch.
+  void takeCorrelationEstimate() {
+    estimate_.x = cf_box_.x + cf_box_.width / 2;
+    estimate_.y = cf_box_.y + cf_box_.height / 2;
+    estimate_.hx = cf_box_.width / 2;
+    estimate_.hy = cf_box_.height / 2;
+    estimate_.vx = cf_velocity_.x;
+    estimate_.vy = cf_velocity_.y;
+    estimate_.scale_rate = cf_det_.scale - 1.0;
+  }
+  double bestRho() const { return *std::max_element(rho_models_.begin(), rho_models_.end()); }
+  // The lock: learns the target while locked and the match is clear, and lets go of a box
+  // that no longer looks like the target. It locks where the colour filter has tracked for
+  // correlation_lock_frames frames in a row with rho within correlation_rho_margin of what
+  // the target showed while locked before (at once on an initAround() ellipse), so that a
+  // look-alike the colour filter settled on while the target was hidden does not get the
+  // lock: the colour filter's own search moves back to the target when it returns.
+  void learnCorrelation(const cv::Mat& bgr, TrackResult& result) {
+    if (params_.correlation_learning_rate <= 0) return;
+    const double rho = bestRho();
+    if (cf_locked_) {
+      // A box that looks less like every model than the background does on average is not
+      // the target (an occluder the filter has started to learn): let go, do not learn it.
+      bool like_target = false;
+      for (std::size_t m = 0; m < models_.size(); ++m)
+        if (rho_models_[m] >= mu_[m]) like_target = true;
+      if (!like_target) {
+        unlockCorrelation();
+        return;
+      }
+      if (cf_det_.psr >= params_.correlation_learn_psr) cf_.update(bgr, cf_box_);
+      result.correlation_psr = cf_det_.psr;
+      result.correlation_locked = true;
+      return;
+    }
+    const bool from_init = cf_lock_on_init_;
+    cf_lock_on_init_ = false;
+    EllipseState at = estimate_;
+    if (from_init) {
+      at.x = init_positions_[0].x;
+      at.y = init_positions_[0].y;
+      at.hx = init_positions_[0].hx;
+      at.hy = init_positions_[0].hy;
+    } else {
+      const bool colour_found =
+          found_ >= params_.kickoff_fraction * params_.num_particles &&
+          rho > threshold_[result.best_model] &&
+          (cf_ref_rho_ <= 0 || rho >= cf_ref_rho_ - params_.correlation_rho_margin);
+      cf_support_ = colour_found ? cf_support_ + 1 : 0;
+      if (cf_support_ < params_.correlation_lock_frames) return;
+    }
+    cf_box_ = boxOf(at);
+    cf_velocity_ = {0, 0};
+    cf_locked_ = cf_.init(bgr, cf_box_);
+    cf_support_ = 0;
+    cf_det_ = {};
+    if (cf_locked_ && (from_init || cf_ref_rho_ <= 0)) {
+      rhoAt(at.ellipse(), rho_models_);
+      cf_ref_rho_ = bestRho();
+    }
+    result.correlation_locked = cf_locked_;
   }
 
   // Greedy clustering of the weighted samples, heaviest first: a sample joins the first
@@ -1006,6 +1125,16 @@ class ParticleFilter final : public Tracker {
   std::vector<std::vector<float>> wq_;
   bool weighted_ = false;
 
+  // The layout cue: the filter, whether it holds the target, its box and last detection.
+  CorrelationFilter cf_;
+  bool cf_locked_ = false;
+  bool cf_lock_on_init_ = false;  // lock on the initAround() ellipse on the next frame
+  int cf_support_ = 0;            // frames in a row the colour filter has found the target
+  cv::Rect2d cf_box_;
+  cv::Point2d cf_velocity_;
+  double cf_ref_rho_ = 0;  // rho of the target while locked (moving mean; 0: never locked)
+  CorrelationFilter::Detection cf_det_;
+
   TrackStatus status_ = TrackStatus::Searching;
   int found_ = 0;
   EllipseState estimate_, good_;
@@ -1059,6 +1188,14 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
       !(p.template_adapt_min_ncc >= -1 && p.template_adapt_min_ncc <= 1))
     return "template_weight must be in [0, 10], template_adapt_alpha in [0, 1] and "
            "template_adapt_min_ncc in [-1, 1]";
+  if (!(p.correlation_learning_rate >= 0 && p.correlation_learning_rate <= 0.5) ||
+      p.correlation_lock_frames < 1 ||
+      !(p.correlation_sample_fraction >= 0 && p.correlation_sample_fraction <= 1) ||
+      !(p.correlation_min_psr >= 0) || !(p.correlation_learn_psr >= 0) ||
+      !(p.correlation_rho_margin >= 0 && p.correlation_rho_margin <= 1))
+    return "correlation_learning_rate must be in [0, 0.5], correlation_lock_frames >= 1, "
+           "correlation_sample_fraction and correlation_rho_margin in [0, 1], the psr "
+           "thresholds >= 0";
   return checkModels(models, p.layout);
 }
 

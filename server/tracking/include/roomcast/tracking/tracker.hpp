@@ -65,6 +65,8 @@ struct TrackResult {
   double found_fraction = 0;     // fraction of samples meeting the appearance condition
   bool hint_applied = false;     // a reinit hint was used for this frame
   double template_ncc = 0;       // NCC of E[S] against the template (0: no template yet)
+  bool correlation_locked = false;  // the layout cue holds the target (E[S] is its box)
+  double correlation_psr = 0;       // its peak-to-sidelobe ratio on this frame (0: not locked)
   double update_ms = 0;          // time spent in update()
   std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
@@ -146,6 +148,20 @@ class Tracker {
     // makeTargetModel(), so by roomcast-enroll and the eval) starts with it instead of taking
     // one at run time; views without one still take theirs at run time. false: ignore them.
     bool template_use_enrolled = true;
+    // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
+    // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
+    // at correlation_learning_rate. It locks on where the colour filter has tracked the target
+    // for correlation_lock_frames frames in a row (at once on a single initAround() ellipse);
+    // while locked, E[S] is its box, correlation_sample_fraction of the samples are drawn
+    // there and the status is tracking; it learns while its peak-to-sidelobe ratio is at least
+    // correlation_learn_psr and lets go below correlation_min_psr. Colour still finds the
+    // target, gives rho, the best view and the appearance condition. 0 = off.
+    double correlation_learning_rate = 0.0;
+    int correlation_lock_frames = 3;
+    double correlation_sample_fraction = 0.25;
+    double correlation_min_psr = 5.0;
+    double correlation_learn_psr = 8.0;
+    double correlation_rho_margin = 0.1;
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled

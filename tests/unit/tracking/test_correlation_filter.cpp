@@ -1,0 +1,194 @@
+// The layout cue: the correlation filter alone (finds a shifted and a growing target, its
+// peak-to-sidelobe ratio falls when the target is gone, bad input), and in the tracker
+// (correlation_learning_rate): it keeps a head that turned away, whose colours no longer
+// match the model, against a patch of the face's colour that colour alone prefers. Also the
+// key travels through the room file and TrackerParams.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "blob_scene.hpp"
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/tracking/correlation_filter.hpp"
+#include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/tracker.hpp"
+
+using namespace roomcast::tracking;
+
+namespace {
+
+const cv::Size kSize{320, 240};
+
+cv::Rect2d boxOf(const Ellipse& e) {
+  return {e.x - e.hx, e.y - e.hy, 2 * e.hx, 2 * e.hy};
+}
+cv::Point2d centre(const cv::Rect2d& b) {
+  return {b.x + b.width / 2, b.y + b.height / 2};
+}
+
+cv::Mat headFrame(const Ellipse& e, cv::RNG& rng, bool back = false, bool head = true) {
+  cv::Mat img = blob::background(kSize, 5);
+  if (head) blob::drawHead(img, e, back);
+  blob::addNoise(img, rng);
+  return img;
+}
+
+}  // namespace
+
+TEST(CorrelationFilter, FindsAShiftedTarget) {
+  cv::RNG rng(1);
+  const Ellipse at{150, 120, 18, 23};
+  CorrelationFilter cf;
+  ASSERT_TRUE(cf.init(headFrame(at, rng), boxOf(at)));
+  const Ellipse moved{at.x + 6, at.y - 4, at.hx, at.hy};
+  // One detection moves most of the way (the Hann window pulls to the centre); the next frames,
+  // as the tracker runs it, settle within half a cell (cells of about 4 px here: the parabola
+  // through the peak's neighbours is the sub-cell step).
+  cv::Rect2d box = boxOf(at);
+  auto d = cf.detect(headFrame(moved, rng), box);
+  ASSERT_TRUE(d.ok);
+  EXPECT_GT(centre(d.box).x - at.x, 3.0);
+  EXPECT_LT(centre(d.box).y - at.y, -2.0);
+  for (int i = 0; i < 3; ++i) {
+    box = d.box;
+    d = cf.detect(headFrame(moved, rng), box);
+    ASSERT_TRUE(d.ok);
+  }
+  EXPECT_NEAR(centre(d.box).x, moved.x, 2.0);
+  EXPECT_NEAR(centre(d.box).y, moved.y, 2.0);
+  EXPECT_GT(d.psr, 10.0);
+}
+
+TEST(CorrelationFilter, FollowsAGrowingTarget) {
+  cv::RNG rng(2);
+  Ellipse e{150, 120, 14, 18};
+  CorrelationFilter cf;
+  ASSERT_TRUE(cf.init(headFrame(e, rng), boxOf(e)));
+  cv::Rect2d box = boxOf(e);
+  for (int i = 0; i < 12; ++i) {  // 2 % per frame, 27 % in all
+    e.hx *= 1.02;
+    e.hy *= 1.02;
+    e.x += 1;
+    const cv::Mat f = headFrame(e, rng);
+    const auto d = cf.detect(f, box);
+    ASSERT_TRUE(d.ok);
+    box = d.box;
+    cf.update(f, box);
+  }
+  EXPECT_NEAR(box.width, 2 * e.hx, 0.1 * 2 * e.hx);
+  EXPECT_NEAR(centre(box).x, e.x, 2.0);
+  EXPECT_NEAR(centre(box).y, e.y, 2.0);
+}
+
+TEST(CorrelationFilter, PeakToSidelobeFallsWhenTheTargetIsGone) {
+  cv::RNG rng(3);
+  const Ellipse e{150, 120, 18, 23};
+  CorrelationFilter cf;
+  ASSERT_TRUE(cf.init(headFrame(e, rng), boxOf(e)));
+  const auto there = cf.detect(headFrame(e, rng), boxOf(e));
+  const auto gone = cf.detect(headFrame(e, rng, false, false), boxOf(e));
+  ASSERT_TRUE(there.ok && gone.ok);
+  EXPECT_GT(there.peak, 2 * gone.peak);
+  EXPECT_LT(gone.psr, 0.5 * there.psr);
+}
+
+TEST(CorrelationFilter, RejectsBadInput) {
+  cv::RNG rng(4);
+  const Ellipse e{150, 120, 18, 23};
+  const cv::Mat f = headFrame(e, rng);
+  CorrelationFilter cf;
+  EXPECT_FALSE(cf.init(cv::Mat(), boxOf(e)));
+  EXPECT_FALSE(cf.init(f, {10, 10, 1, 1}));
+  EXPECT_FALSE(cf.init(f, {std::numeric_limits<double>::quiet_NaN(), 10, 20, 20}));
+  cv::Mat grey;
+  cv::cvtColor(f, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_FALSE(cf.init(grey, boxOf(e)));
+  EXPECT_FALSE(cf.ready());
+  EXPECT_FALSE(cf.detect(f, boxOf(e)).ok);  // not initialised
+  ASSERT_TRUE(cf.init(f, boxOf(e)));
+  EXPECT_FALSE(cf.detect(cv::Mat(), boxOf(e)).ok);
+  EXPECT_FALSE(cf.detect(f, {0, 0, 0, 5}).ok);
+  // A box mostly outside the frame: borders repeat, no crash, a result.
+  EXPECT_TRUE(cf.detect(f, {-30, -30, 36, 46}).ok);
+}
+
+namespace {
+
+// The head moves along blob::pathAt; from frame 20 it has turned away (all hair), and a patch
+// of the face's colour stands still beside its path: colour alone prefers the patch.
+cv::Mat turnFrame(int i, cv::RNG& rng) {
+  cv::Mat img = blob::background(kSize, 5);
+  cv::ellipse(img, cv::Point(60, 190), cv::Size(16, 20), 0, 0, 360, cv::Scalar(120, 160, 225),
+              cv::FILLED);
+  blob::drawHead(img, blob::pathAt(i, kSize), i >= 20);
+  blob::addNoise(img, rng);
+  return img;
+}
+
+// Frames from 30 to 90 where E[S] is within 6 px of the head.
+int framesOnTurnedHead(double learning_rate) {
+  cv::RNG rng(7);
+  const Ellipse start = blob::pathAt(0, kSize);
+  TargetModel m;
+  EXPECT_TRUE(makeTargetModel("front", turnFrame(0, rng), start, {}, m));
+  Tracker::Params p;
+  p.correlation_learning_rate = learning_rate;
+  auto t = Tracker::create(p, {m});
+  t->initAround({start}, 1.0);
+  int on = 0;
+  for (int i = 0; i <= 90; ++i) {
+    const auto r = t->update(turnFrame(i, rng));
+    const Ellipse truth = blob::pathAt(i, kSize);
+    if (i >= 30 && std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y) < 6) ++on;
+    if (learning_rate > 0 && i >= 30) {
+      EXPECT_TRUE(r.correlation_locked) << "frame " << i;
+      EXPECT_EQ(r.status, TrackStatus::Tracking) << "frame " << i;
+    }
+  }
+  return on;
+}
+
+}  // namespace
+
+TEST(LayoutCue, KeepsAHeadThatTurnedAwayAgainstAPatchOfTheFacesColour) {
+  const int with = framesOnTurnedHead(0.02);
+  const int without = framesOnTurnedHead(0.0);
+  EXPECT_GE(with, 55) << "of 61";
+  EXPECT_LT(without, with);
+}
+
+TEST(LayoutCue, OffByDefaultAndNeverLocksWhenOff) {
+  EXPECT_EQ(Tracker::Params{}.correlation_learning_rate, 0.0);
+  cv::RNG rng(8);
+  const Ellipse start = blob::pathAt(0, kSize);
+  TargetModel m;
+  ASSERT_TRUE(makeTargetModel("front", turnFrame(0, rng), start, {}, m));
+  auto t = Tracker::create(Tracker::Params{}, {m});
+  t->initAround({start}, 1.0);
+  for (int i = 0; i < 10; ++i) {
+    const auto r = t->update(turnFrame(i, rng));
+    EXPECT_FALSE(r.correlation_locked);
+    EXPECT_EQ(r.correlation_psr, 0.0);
+  }
+}
+
+TEST(LayoutCue, KeyTravelsThroughTheRoomFileAndTrackerParams) {
+  const std::string yaml = "cameras:\n  - id: a\ntracker:\n  correlation_learning_rate: 0.03\n";
+  const Tracker::Params p = paramsFromSection(roomcast::parseRoomConfig(yaml, "room.yaml").tracker);
+  EXPECT_FLOAT_EQ(static_cast<float>(p.correlation_learning_rate), 0.03f);
+  EXPECT_FLOAT_EQ(static_cast<float>(paramsFromProto(toProto(p)).correlation_learning_rate), 0.03f);
+  EXPECT_EQ(paramsFromProto(roomcast::v1::TrackerParams{}).correlation_learning_rate, 0.0);
+  try {
+    roomcast::parseRoomConfig("cameras:\n  - id: a\ntracker:\n  correlation_learning_rate: 2\n",
+                              "room.yaml");
+    FAIL() << "accepted correlation_learning_rate 2";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("room.yaml:4: tracker.correlation_learning_rate"),
+              std::string::npos)
+        << e.what();
+  }
+  Tracker::Params bad;
+  bad.correlation_learning_rate = -1;
+  EXPECT_NE(Tracker::validate(bad, {}).find("correlation_learning_rate"), std::string::npos);
+}
