@@ -80,13 +80,16 @@ class RoomcastSubject : public Subject {
   nlohmann::json detail() const override {
     nlohmann::json rho = nlohmann::json::object();
     for (const auto& s : last_.scores) rho[s.view] = {s.rho, s.rho_smoothed, s.threshold};
+    nlohmann::json hyps = nlohmann::json::array();
+    for (const auto& h : last_.hypotheses) hyps.push_back({h.x, h.y, h.hx, h.hy, h.weight, h.rho});
     return {{"status", roomcast::tracking::toString(last_.status)},
             {"found_fraction", last_.found_fraction},
             {"template_ncc", last_.template_ncc},
             {"correlation_locked", last_.correlation_locked},
             {"correlation_psr", last_.correlation_psr},
             {"best_view", last_.best_view},
-            {"rho", rho}};
+            {"rho", rho},
+            {"hypotheses", hyps}};
   }
 
  private:
@@ -382,6 +385,7 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
       {"correlation_min_psr", &p.correlation_min_psr},
       {"correlation_learn_psr", &p.correlation_learn_psr},
       {"correlation_rho_margin", &p.correlation_rho_margin},
+      {"correlation_takeover_margin", &p.correlation_takeover_margin},
   };
   if (auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;

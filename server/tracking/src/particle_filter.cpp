@@ -113,6 +113,7 @@ class ParticleFilter final : public Tracker {
     templates_.clear();
     take_template_from_init_ = false;
     unlockCorrelation();
+    cf_lock_on_init_ = false;
     cf_ref_rho_ = 0;
     resetBackground();
     resetBackgroundHistogram();
@@ -930,7 +931,7 @@ class ParticleFilter final : public Tracker {
   void unlockCorrelation() {
     cf_locked_ = false;
     cf_support_ = 0;
-    cf_lock_on_init_ = false;
+    cf_takeover_ = 0;
     cf_.clear();
   }
   // While locked: the filter finds the target around its last box; a fraction of the samples
@@ -977,15 +978,38 @@ class ParticleFilter final : public Tracker {
   }
   double bestRho() const { return *std::max_element(rho_models_.begin(), rho_models_.end()); }
   // The lock: learns the target while locked and the match is clear, and lets go of a box
-  // that no longer looks like the target. It locks where the colour filter has tracked for
-  // correlation_lock_frames frames in a row with rho within correlation_rho_margin of what
-  // the target showed while locked before (at once on an initAround() ellipse), so that a
-  // look-alike the colour filter settled on while the target was hidden does not get the
-  // lock: the colour filter's own search moves back to the target when it returns.
+  // that no longer looks like the target. It locks at once on an initAround() ellipse, else
+  // where the colour filter has tracked for correlation_lock_frames frames in a row with rho
+  // within correlation_rho_margin of the target's rho at the first lock (a look-alike the
+  // colour filter settled on while the target was hidden should not get it). And while
+  // locked, a cluster of samples elsewhere that looks that much like the target and holds
+  // correlation_takeover_margin more of the samples' weight than the locked box (the colour
+  // filter's own judgement, surround terms included), for as many frames in a row, takes the
+  // lock: the target came back while the filter held a look-alike. The reference rho stops
+  // a head that turned away (rho 0.2-0.3 on OTB Girl) from losing its lock to a patch of the
+  // face's colour (0.78) that colour alone prefers.
   void learnCorrelation(const cv::Mat& bgr, TrackResult& result) {
     if (params_.correlation_learning_rate <= 0) return;
     const double rho = bestRho();
-    if (cf_locked_) {
+    const double ref = cf_ref_rho_ - params_.correlation_rho_margin;
+    const Hypothesis* takeover = nullptr;
+    if (cf_locked_ && params_.correlation_takeover_margin > 0) {
+      const double cx = cf_box_.x + cf_box_.width / 2, cy = cf_box_.y + cf_box_.height / 2;
+      const double near = std::max(cf_box_.width, cf_box_.height) / 2;
+      double here = 0;
+      for (int i = 0; i < params_.num_particles; ++i)
+        if (std::hypot(particles_[i].x - cx, particles_[i].y - cy) <= near) here += weights_[i];
+      const Hypothesis* better = nullptr;
+      for (const Hypothesis& h : result.hypotheses)
+        if (std::hypot(h.x - cx, h.y - cy) > near && h.rho >= ref &&
+            h.weight >= here + params_.correlation_takeover_margin) {
+          better = &h;
+          break;
+        }
+      cf_takeover_ = better ? cf_takeover_ + 1 : 0;
+      if (cf_takeover_ >= params_.correlation_lock_frames) takeover = better;
+    }
+    if (cf_locked_ && !takeover) {
       // A box that looks less like every model than the background does on average is not
       // the target (an occluder the filter has started to learn): let go, do not learn it.
       bool like_target = false;
@@ -1002,27 +1026,26 @@ class ParticleFilter final : public Tracker {
     }
     const bool from_init = cf_lock_on_init_;
     cf_lock_on_init_ = false;
-    EllipseState at = estimate_;
+    Ellipse at = estimate_.ellipse();
     if (from_init) {
-      at.x = init_positions_[0].x;
-      at.y = init_positions_[0].y;
-      at.hx = init_positions_[0].hx;
-      at.hy = init_positions_[0].hy;
+      at = init_positions_[0];
+    } else if (takeover) {
+      at = {takeover->x, takeover->y, takeover->hx, takeover->hy};
     } else {
-      const bool colour_found =
-          found_ >= params_.kickoff_fraction * params_.num_particles &&
-          rho > threshold_[result.best_model] &&
-          (cf_ref_rho_ <= 0 || rho >= cf_ref_rho_ - params_.correlation_rho_margin);
+      const bool colour_found = found_ >= params_.kickoff_fraction * params_.num_particles &&
+                                rho > threshold_[result.best_model] &&
+                                (cf_ref_rho_ <= 0 || rho >= ref);
       cf_support_ = colour_found ? cf_support_ + 1 : 0;
       if (cf_support_ < params_.correlation_lock_frames) return;
     }
-    cf_box_ = boxOf(at);
+    cf_box_ = {at.x - at.hx, at.y - at.hy, 2 * at.hx, 2 * at.hy};
     cf_velocity_ = {0, 0};
     cf_locked_ = cf_.init(bgr, cf_box_);
     cf_support_ = 0;
+    cf_takeover_ = 0;
     cf_det_ = {};
     if (cf_locked_ && (from_init || cf_ref_rho_ <= 0)) {
-      rhoAt(at.ellipse(), rho_models_);
+      rhoAt(at, rho_models_);
       cf_ref_rho_ = bestRho();
     }
     result.correlation_locked = cf_locked_;
@@ -1130,9 +1153,10 @@ class ParticleFilter final : public Tracker {
   bool cf_locked_ = false;
   bool cf_lock_on_init_ = false;  // lock on the initAround() ellipse on the next frame
   int cf_support_ = 0;            // frames in a row the colour filter has found the target
+  int cf_takeover_ = 0;           // frames in a row a cluster elsewhere took the weight
+  double cf_ref_rho_ = 0;         // rho at the first lock (0: never locked since reset())
   cv::Rect2d cf_box_;
   cv::Point2d cf_velocity_;
-  double cf_ref_rho_ = 0;  // rho of the target while locked (moving mean; 0: never locked)
   CorrelationFilter::Detection cf_det_;
 
   TrackStatus status_ = TrackStatus::Searching;
@@ -1192,10 +1216,10 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
       p.correlation_lock_frames < 1 ||
       !(p.correlation_sample_fraction >= 0 && p.correlation_sample_fraction <= 1) ||
       !(p.correlation_min_psr >= 0) || !(p.correlation_learn_psr >= 0) ||
-      !(p.correlation_rho_margin >= 0 && p.correlation_rho_margin <= 1))
+      !(p.correlation_rho_margin >= 0 && p.correlation_rho_margin <= 1) ||
+      !(p.correlation_takeover_margin >= 0 && p.correlation_takeover_margin <= 1))
     return "correlation_learning_rate must be in [0, 0.5], correlation_lock_frames >= 1, "
-           "correlation_sample_fraction and correlation_rho_margin in [0, 1], the psr "
-           "thresholds >= 0";
+           "correlation_sample_fraction and the margins in [0, 1] and the psr thresholds >= 0";
   return checkModels(models, p.layout);
 }
 
