@@ -9,9 +9,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "roomcast/tracking/tracker.hpp"
-
 #include "roomcast/tracking/correlation_filter.hpp"
+#include "roomcast/tracking/tracker.hpp"
 
 namespace roomcast::tracking {
 
@@ -924,9 +923,6 @@ class ParticleFilter final : public Tracker {
     CorrelationFilter::Params c;
     c.learning_rate = p.correlation_learning_rate;
     return c;
-  }
-  static cv::Rect2d boxOf(const EllipseState& s) {
-    return {s.x - s.hx, s.y - s.hy, 2 * s.hx, 2 * s.hy};
   }
   void unlockCorrelation() {
     cf_locked_ = false;
