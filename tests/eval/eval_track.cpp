@@ -386,6 +386,7 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
       {"correlation_learn_psr", &p.correlation_learn_psr},
       {"correlation_rho_margin", &p.correlation_rho_margin},
       {"correlation_takeover_margin", &p.correlation_takeover_margin},
+      {"correlation_reach_rate", &p.correlation_reach_rate},
   };
   if (auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;

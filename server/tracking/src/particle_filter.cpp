@@ -114,6 +114,8 @@ class ParticleFilter final : public Tracker {
     unlockCorrelation();
     cf_lock_on_init_ = false;
     cf_ref_rho_ = 0;
+    cf_last_box_ = {};
+    cf_last_frame_ = 0;
     resetBackground();
     resetBackgroundHistogram();
   }
@@ -976,8 +978,9 @@ class ParticleFilter final : public Tracker {
   // The lock: learns the target while locked and the match is clear, and lets go of a box
   // that no longer looks like the target. It locks at once on an initAround() ellipse, else
   // where the colour filter has tracked for correlation_lock_frames frames in a row with rho
-  // within correlation_rho_margin of the target's rho at the first lock (a look-alike the
-  // colour filter settled on while the target was hidden should not get it). And while
+  // within correlation_rho_margin of the target's rho at the first lock and within reach of
+  // where the lock last held it (a look-alike the colour filter settled on while the target
+  // was hidden should not get it: the lock would keep it when the target comes back). And while
   // locked, a cluster of samples elsewhere that looks that much like the target and holds
   // correlation_takeover_margin more of the samples' weight than the locked box (the colour
   // filter's own judgement, surround terms included), for as many frames in a row, takes the
@@ -1015,6 +1018,8 @@ class ParticleFilter final : public Tracker {
         unlockCorrelation();
         return;
       }
+      cf_last_box_ = cf_box_;
+      cf_last_frame_ = frame_index_;
       if (cf_det_.psr >= params_.correlation_learn_psr) cf_.update(bgr, cf_box_);
       result.correlation_psr = cf_det_.psr;
       result.correlation_locked = true;
@@ -1028,11 +1033,27 @@ class ParticleFilter final : public Tracker {
     } else if (takeover) {
       at = {takeover->x, takeover->y, takeover->hx, takeover->hy};
     } else {
+      // Where the target can have gone since the lock last held it, at most
+      // correlation_reach_rate box widths per frame.
+      const double reach =
+          std::hypot(cf_last_box_.width, cf_last_box_.height) +
+          params_.correlation_reach_rate * cf_last_box_.width * (frame_index_ - cf_last_frame_);
+      const bool reachable = params_.correlation_reach_rate <= 0 || cf_ref_rho_ <= 0 ||
+                             std::hypot(at.x - (cf_last_box_.x + cf_last_box_.width / 2),
+                                        at.y - (cf_last_box_.y + cf_last_box_.height / 2)) <= reach;
       const bool colour_found = found_ >= params_.kickoff_fraction * params_.num_particles &&
                                 rho > threshold_[result.best_model] &&
-                                (cf_ref_rho_ <= 0 || rho >= ref);
+                                (cf_ref_rho_ <= 0 || rho >= ref) && reachable;
       cf_support_ = colour_found ? cf_support_ + 1 : 0;
       if (cf_support_ < params_.correlation_lock_frames) return;
+    }
+    if (!from_init && cf_last_box_.area() > 0) {
+      // The filter's box keeps its shape: relock with the shape the lock last had (a colour
+      // ellipse that has not settled yet is often too narrow), at the colour filter's size.
+      const double s = std::sqrt(at.hx * at.hy);
+      const double aspect = std::sqrt(cf_last_box_.height / cf_last_box_.width);
+      at.hx = s / aspect;
+      at.hy = s * aspect;
     }
     cf_box_ = {at.x - at.hx, at.y - at.hy, 2 * at.hx, 2 * at.hy};
     cf_velocity_ = {0, 0};
@@ -1151,6 +1172,8 @@ class ParticleFilter final : public Tracker {
   int cf_support_ = 0;            // frames in a row the colour filter has found the target
   int cf_takeover_ = 0;           // frames in a row a cluster elsewhere took the weight
   double cf_ref_rho_ = 0;         // rho at the first lock (0: never locked since reset())
+  cv::Rect2d cf_last_box_;        // the box on the last frame the lock held
+  std::int64_t cf_last_frame_ = 0;
   cv::Rect2d cf_box_;
   cv::Point2d cf_velocity_;
   CorrelationFilter::Detection cf_det_;

@@ -192,3 +192,33 @@ TEST(LayoutCue, KeyTravelsThroughTheRoomFileAndTrackerParams) {
   bad.correlation_learning_rate = -1;
   EXPECT_NE(Tracker::validate(bad, {}).find("correlation_learning_rate"), std::string::npos);
 }
+
+TEST(LayoutCue, DoesNotLockOnALookAlikeFarFromWhereTheTargetWasLost) {
+  // The head stands at `at`, is hidden from frame 10 to 60, and a second head of the same
+  // colours stands 200 px away all along: colour takes it while the head is hidden; the lock
+  // may not (it could not have walked there in the time).
+  const Ellipse at{70, 120, 18, 23}, other{270, 120, 18, 23};
+  auto make = [&](int i, cv::RNG& rng) {
+    cv::Mat img = blob::background(kSize, 5);
+    blob::drawHead(img, other);
+    if (i < 10 || i >= 60) blob::drawHead(img, at);
+    blob::addNoise(img, rng);
+    return img;
+  };
+  cv::RNG rng(9);
+  TargetModel m;
+  ASSERT_TRUE(makeTargetModel("front", make(0, rng), at, {}, m));
+  Tracker::Params p;
+  p.correlation_learning_rate = 0.02;
+  auto t = Tracker::create(p, {m});
+  t->initAround({at}, 1.0);
+  int locked_on_other = 0, hidden_locked = 0;
+  for (int i = 0; i < 60; ++i) {
+    const auto r = t->update(make(i, rng));
+    if (i < 8) EXPECT_TRUE(r.correlation_locked) << "frame " << i;
+    if (i >= 15 && r.correlation_locked) ++hidden_locked;
+    if (r.correlation_locked && std::abs(r.estimate.x - other.x) < 20) ++locked_on_other;
+  }
+  EXPECT_EQ(locked_on_other, 0);
+  EXPECT_EQ(hidden_locked, 0);
+}

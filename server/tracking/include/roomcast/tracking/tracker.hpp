@@ -154,7 +154,9 @@ class Tracker {
     // 1.0 but lowers the synthetic classroom, see README). It locks at once on a single
     // initAround() ellipse, else where the colour filter has tracked the target for
     // correlation_lock_frames frames in a row with rho within correlation_rho_margin of the
-    // rho at the first lock. While locked, E[S] is its box, correlation_sample_fraction of the
+    // rho at the first lock, within reach of where the lock last held it (its box's diagonal
+    // plus correlation_reach_rate box widths per frame since), in the shape the lock last had.
+    // While locked, E[S] is its box, correlation_sample_fraction of the
     // samples are drawn there and the status is tracking; it learns while its peak-to-sidelobe
     // ratio is >= correlation_learn_psr and lets go below correlation_min_psr or when its box
     // looks less like every model than the mean background ellipse. A cluster of samples
@@ -168,6 +170,7 @@ class Tracker {
     double correlation_learn_psr = 8.0;
     double correlation_rho_margin = 0.05;
     double correlation_takeover_margin = 0.2;  // 0 = the lock is never taken over
+    double correlation_reach_rate = 0.05;      // relock reach, box widths per frame (0 = any)
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled
