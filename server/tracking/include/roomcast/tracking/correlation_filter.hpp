@@ -62,16 +62,16 @@ class CorrelationFilter {
  private:
   // The window around `box` resampled to the feature grid; features_ holds the channels.
   void extract(const cv::Mat& bgr, const cv::Rect2d& box);
-  void transform();  // spectra_ <- DFT of features_ (CCS packed)
+  void transform();  // spectra_ <- DFT of features_ (full complex spectra, CV_32FC2)
   void learn(double rate);
 
   Params params_;
   bool ready_ = false;
   cv::Size cells_;                  // feature grid (DFT-friendly sizes)
   cv::Size2d window_rel_{1, 1};     // the window's sides / the box's
-  cv::Mat label_;                   // G, CCS packed
-  std::vector<cv::Mat> numerator_;  // N_l, CCS packed
-  cv::Mat denominator_;             // D, CCS packed (real parts)
+  cv::Mat label_;                   // G (CV_32FC2)
+  std::vector<cv::Mat> numerator_;  // N_l (CV_32FC2)
+  cv::Mat denominator_;             // D, real, in both channels (CV_32FC2)
   cv::Mat hann_;
   // Scratch.
   cv::Mat patch_, grey_, lab_, gx_, gy_, mag_, angle_;

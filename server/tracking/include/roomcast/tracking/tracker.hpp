@@ -151,18 +151,18 @@ class Tracker {
     // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
     // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
     // at correlation_learning_rate (0 = off, the default: it lifts OTB Girl and Crossing to
-    // 1.0 but lowers the synthetic classroom, see README). It locks at once on a single
-    // initAround() ellipse, else where the colour filter has tracked the target for
-    // correlation_lock_frames frames in a row with rho within correlation_rho_margin of the
-    // rho at the first lock, within reach of where the lock last held it (its box's diagonal
-    // plus correlation_reach_rate box widths per frame since), in the shape the lock last had.
-    // While locked, E[S] is its box, correlation_sample_fraction of the
-    // samples are drawn there and the status is tracking; it learns while its peak-to-sidelobe
-    // ratio is >= correlation_learn_psr and lets go below correlation_min_psr or when its box
-    // looks less like every model than the mean background ellipse. A cluster of samples
-    // elsewhere with rho that near the first lock's and correlation_takeover_margin more of the
-    // weight than the locked box, for correlation_lock_frames frames, takes the lock. Colour
-    // still gives rho, the best view and the appearance condition.
+    // 1.0 but doubles the time of an update and lowers the synthetic classroom a little; see
+    // README). It locks at once on a single initAround() ellipse, else where the colour filter
+    // has tracked the target for correlation_lock_frames frames in a row with rho within
+    // correlation_rho_margin of the rho at the first lock, within reach of where the lock last
+    // held it (its box's diagonal plus correlation_reach_rate box widths per frame since), in
+    // the shape the lock last had. While locked, E[S] is its box, correlation_sample_fraction
+    // of the samples are drawn there and the status is tracking; it learns while its
+    // peak-to-sidelobe ratio is >= correlation_learn_psr and lets go below correlation_min_psr
+    // or when its box looks less like every model than the mean background ellipse. A cluster
+    // of samples elsewhere with rho that near the first lock's and correlation_takeover_margin
+    // more of the weight than the locked box, for correlation_lock_frames frames, takes the
+    // lock. Colour still gives rho, the best view and the appearance condition.
     double correlation_learning_rate = 0.0;
     int correlation_lock_frames = 3;
     double correlation_sample_fraction = 0.25;
