@@ -403,6 +403,8 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
     return true;
   }
   const std::map<std::string, int*> ints = {{"num_particles", &p.num_particles},
+                                            {"correlation_scale_every", &p.correlation_scale_every},
+                                            {"correlation_learn_every", &p.correlation_learn_every},
                                             {"correlation_lock_frames", &p.correlation_lock_frames},
                                             {"bins_c0", &p.layout.bins_c0},
                                             {"bins_c1", &p.layout.bins_c1},

@@ -33,6 +33,9 @@ expect_usage_error "unknown parameter 'lopp'" --source "file:$T/x.avi?lopp=1" --
 expect_usage_error "camera 'cam9' is not in" --source "synthetic:$SRC/config/classroom.yaml?camera=cam9" --editor 127.0.0.1:7700
 expect_usage_error "needs target models" --source "file:$T/x.avi" --no-editor
 expect_usage_error "either --editor" --source "file:$T/x.avi"
+expect_usage_error "expected x,y,hx,hy" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,0,5
+expect_usage_error "expected x,y,hx,hy" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,5
+expect_usage_error "needs target models" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,5,6
 expect_usage_error "is not HOST:PORT" --source "synthetic:$SRC/config/classroom.yaml?camera=cam1" --editor nowhere
 "$W" --help >/dev/null
 
@@ -56,5 +59,19 @@ awk -v n=$FRAMES '
         if (valid != n) { print "FAIL: " n - valid " lines with an unknown status"; exit 1 }
         printf "standalone: %d frames, %d tracking\n", n, tracking;
         if (tracking < n / 2) { print "FAIL: tracking in fewer than half of the frames"; exit 1 } }' "$T/out.jsonl"
+# --start-ellipse: the tracker starts around the head of the first frame (from the ground
+# truth), so it is tracking from frame 0; a centre outside the frame is misuse.
+start=$(python3 -c '
+import json, sys
+c = [c for c in json.loads(open(sys.argv[1]).readline())["cameras"] if c["id"] == "cam1"][0]
+print("%.1f,%.1f,%.1f,%.1f" % (c["x_px"], c["y_px"], c["hx_px"], c["hy_px"]))' "$T/scene/groundtruth.jsonl")
+expect_usage_error "outside the" --source "file:$T/scene/cam1.avi" --model "$T/person.yml" --no-editor \
+  --start-ellipse 5000,10,10,12
+"$W" --source "file:$T/scene/cam1.avi" --model "$T/person.yml" --no-editor --start-ellipse "$start" \
+  --report-file "$T/start.jsonl" --log-level info 2>"$T/start.log" >/dev/null
+grep -q "starts around" "$T/start.log" || { echo "FAIL: no start line in the log"; cat "$T/start.log"; exit 1; }
+head -n 3 "$T/start.jsonl" | grep -c '"status":"tracking"' | grep -q '^3$' ||
+  { echo "FAIL: not tracking on the first 3 frames with --start-ellipse $start"; head -n 3 "$T/start.jsonl"; exit 1; }
+echo "start-ellipse $start: tracking from frame 0"
 grep -q '"frames_dropped": 0' "$T/stats.json" || { echo "FAIL: a file read without realtime dropped frames"; cat "$T/stats.json"; exit 1; }
 echo "PASS"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -39,6 +40,19 @@ bool wellFormed(const Ellipse& e, double min_axis_px) {
   return std::isfinite(e.x) && std::isfinite(e.y) && std::isfinite(e.hx) && std::isfinite(e.hy) &&
          e.hx >= min_axis_px && e.hy >= min_axis_px && std::abs(e.x) < 1e7 && std::abs(e.y) < 1e7 &&
          e.hx < 1e7 && e.hy < 1e7;
+}
+
+bool parseEllipse(const std::string& text, Ellipse& out) {
+  Ellipse e;
+  char c1 = 0, c2 = 0, c3 = 0;
+  std::istringstream s(text);
+  if (!(s >> e.x >> c1 >> e.y >> c2 >> e.hx >> c3 >> e.hy) || c1 != ',' || c2 != ',' || c3 != ',' ||
+      !wellFormed(e, 1.0))
+    return false;
+  s >> std::ws;
+  if (!s.eof()) return false;
+  out = e;
+  return true;
 }
 
 cv::Rect boundingRect(const Ellipse& e, cv::Size image) {

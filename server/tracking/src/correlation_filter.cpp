@@ -1,6 +1,7 @@
 #include "roomcast/tracking/correlation_filter.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -83,7 +84,7 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   // Orientation histograms per cell, each pixel split between its two nearest bins.
   cv::cartToPolar(gx_, gy_, mag_, angle_);  // angle in [0, 2 pi)
   constexpr float kBinsPerRad = static_cast<float>(kOrientations / CV_PI);
-  std::vector<float*> rows(kOrientations);
+  std::array<float*, kOrientations> rows{};
   for (int v = 0; v < ph; ++v) {
     const float* pm = mag_.ptr<float>(v);
     const float* pa = angle_.ptr<float>(v);
@@ -159,14 +160,13 @@ void CorrelationFilter::learn(double rate) {
     energy += product_;
   }
   // D is real: keep it in both channels so that complex spectra divide by it elementwise.
-  cv::Mat d[2];
-  cv::split(energy, d);
-  cv::Mat both;
-  cv::merge(std::vector<cv::Mat>{d[0], d[0]}, both);
+  const int from_to[] = {0, 1};
+  cv::mixChannels(&energy, 1, &energy, 1, from_to, 1);
   if (rate >= 1.0)
-    both.copyTo(denominator_);
+    energy.copyTo(denominator_);
   else
-    cv::addWeighted(denominator_, 1.0 - rate, both, rate, 0.0, denominator_);
+    cv::addWeighted(denominator_, 1.0 - rate, energy, rate, 0.0, denominator_);
+  divisor_ = denominator_ + cv::Scalar(params_.lambda, params_.lambda);
 }
 
 void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -177,15 +177,16 @@ void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
   learn(params_.learning_rate);
 }
 
-CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box) {
+CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box,
+                                                       bool scales) {
   Detection best;
   if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2) ||
       !std::isfinite(box.x) || !std::isfinite(box.y))
     return best;
   const int cw = cells_.width, ch = cells_.height;
-  cv::Mat divisor = denominator_ + cv::Scalar(params_.lambda, params_.lambda);
   double best_score = -1e300;
-  for (const double s : {1.0 / params_.scale_step, 1.0, params_.scale_step}) {
+  for (const double s : {1.0, 1.0 / params_.scale_step, params_.scale_step}) {
+    if (!scales && s != 1.0) continue;
     const cv::Rect2d b = scaled(box, s);
     extract(bgr, b);
     transform();
@@ -194,7 +195,7 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
       cv::mulSpectrums(numerator_[l], spectra_[l], product_, 0, false);
       response_spec_ += product_;
     }
-    cv::divide(response_spec_, divisor, response_spec_);
+    cv::divide(response_spec_, divisor_, response_spec_);
     cv::idft(response_spec_, response_, cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
     double peak = 0;
     cv::Point at;

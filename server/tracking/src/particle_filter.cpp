@@ -216,7 +216,15 @@ class ParticleFilter final : public Tracker {
           fresh_[i] = 1;
         }
       }
-      if (hint_) result.hint_applied = applyHint();
+      if (hint_) {
+        result.hint_applied = applyHint();
+        // The editor sends hints to a camera that it thinks has lost the target or holds a
+        // look-alike: a lock the hint disagrees with lets go, and the relock may be anywhere.
+        if (result.hint_applied && cf_locked_ && hintMisses(cf_box_)) {
+          unlockCorrelation();
+          cf_last_box_ = {};
+        }
+      }
       for (int i = 0; i < n; ++i)
         if (!fresh_[i]) propagate(particles_[i]);
       if (cf_locked_) followCorrelation(*bgr);
@@ -578,6 +586,18 @@ class ParticleFilter final : public Tracker {
     return true;
   }
 
+  // Whether `box` lies well off the hint: its centre more than 3 sigma plus half its diagonal
+  // from the line, or from the point (sigma: the covariance's larger axis).
+  bool hintMisses(const cv::Rect2d& box) const {
+    const Hint& h = *hint_;
+    const double cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+    const double half = std::hypot(box.width, box.height) / 2;
+    if (h.line) return std::abs(h.a * cx + h.b * cy + h.c) > 3 * h.sigma + half;
+    const double xx = h.l11 * h.l11, yy = h.l21 * h.l21 + h.l22 * h.l22, xy = h.l11 * h.l21;
+    const double big = 0.5 * (xx + yy) + std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+    return std::hypot(cx - h.point.x, cy - h.point.y) > 3 * std::sqrt(big) + half;
+  }
+
   void propagate(EllipseState& s) {
     const double d = params_.velocity_damping;
     s.x += s.vx + rng_.gaussian(params_.noise_position_px);
@@ -685,6 +705,9 @@ class ParticleFilter final : public Tracker {
   }
 
   bool useTemplate() const { return params_.template_weight > 0; }
+  // The two layout cues exclude each other: a lock learnt at run time would hold a look-alike
+  // against the template cue's enrolled layout (it moves the samples only a few at a time).
+  bool useCorrelation() const { return params_.correlation_learning_rate > 0 && !useTemplate(); }
 
   // NCC of the patch at `e` (greyTemplate, target_model.hpp) with `t`, [-1, 1]; 0 for a flat
   // patch.
@@ -805,7 +828,8 @@ class ParticleFilter final : public Tracker {
     const double inv2s2 = 1.0 / (2.0 * params_.weight_sigma * params_.weight_sigma);
     found_ = 0;
     double max_log = -std::numeric_limits<double>::infinity();
-    const double ring = ringScale();
+    // While the layout cue is locked its box gives the size: no ring terms (half the time).
+    const double ring = cf_locked_ ? 0.0 : ringScale();
     const double gamma = params_.surround_weight;
     const double gamma_bg = sqrt_bg_.empty() ? 0.0 : params_.surround_background_weight;
     // The template cue only while tracking: searching, the template may be stale.
@@ -937,7 +961,8 @@ class ParticleFilter final : public Tracker {
   // left when the lock is lost (psr below correlation_min_psr: the target is hidden or has
   // changed faster than the filter learns).
   void followCorrelation(const cv::Mat& bgr) {
-    cf_det_ = cf_.detect(bgr, cf_box_);
+    // The three scales every correlation_scale_every frames (the size changes slowly).
+    cf_det_ = cf_.detect(bgr, cf_box_, frame_index_ % params_.correlation_scale_every == 0);
     if (!cf_det_.ok || cf_det_.psr < params_.correlation_min_psr) {
       unlockCorrelation();
       return;
@@ -988,7 +1013,7 @@ class ParticleFilter final : public Tracker {
   // a head that turned away (rho 0.2-0.3 on OTB Girl) from losing its lock to a patch of the
   // face's colour (0.78) that colour alone prefers.
   void learnCorrelation(const cv::Mat& bgr, TrackResult& result) {
-    if (params_.correlation_learning_rate <= 0) return;
+    if (!useCorrelation()) return;
     const double rho = bestRho();
     const double ref = cf_ref_rho_ - params_.correlation_rho_margin;
     const Hypothesis* takeover = nullptr;
@@ -999,12 +1024,24 @@ class ParticleFilter final : public Tracker {
       for (int i = 0; i < params_.num_particles; ++i)
         if (std::hypot(particles_[i].x - cx, particles_[i].y - cy) <= near) here += weights_[i];
       const Hypothesis* better = nullptr;
+      bool clearly = false;
       for (const Hypothesis& h : result.hypotheses)
         if (std::hypot(h.x - cx, h.y - cy) > near && h.rho >= ref &&
             h.weight >= here + params_.correlation_takeover_margin) {
           better = &h;
+          // Looks more like the target than the box at the first lock did: that lock was on a
+          // look-alike, and so was its reference.
+          clearly = h.rho >= cf_ref_rho_ + params_.correlation_rho_margin;
           break;
         }
+      if (clearly) {
+        // Let go and forget it: the colour filter goes to the target at once, and the lock
+        // follows where it has settled (and with the size the ring terms give).
+        unlockCorrelation();
+        cf_last_box_ = {};
+        cf_ref_rho_ = 0;
+        return;
+      }
       cf_takeover_ = better ? cf_takeover_ + 1 : 0;
       if (cf_takeover_ >= params_.correlation_lock_frames) takeover = better;
     }
@@ -1020,7 +1057,9 @@ class ParticleFilter final : public Tracker {
       }
       cf_last_box_ = cf_box_;
       cf_last_frame_ = frame_index_;
-      if (cf_det_.psr >= params_.correlation_learn_psr) cf_.update(bgr, cf_box_);
+      if (cf_det_.psr >= params_.correlation_learn_psr &&
+          frame_index_ % params_.correlation_learn_every == 0)
+        cf_.update(bgr, cf_box_);
       result.correlation_psr = cf_det_.psr;
       result.correlation_locked = true;
       return;
@@ -1029,16 +1068,25 @@ class ParticleFilter final : public Tracker {
     cf_lock_on_init_ = false;
     Ellipse at = estimate_.ellipse();
     if (from_init) {
+      // Only on an ellipse that meets the appearance condition: a start on the background
+      // would be held and reported as tracking.
       at = init_positions_[0];
+      rhoAt(at, rho_models_);
+      bool looks = false;
+      for (std::size_t m = 0; m < models_.size(); ++m)
+        looks = looks || rho_models_[m] > threshold_[m];
+      if (!looks) return;
     } else if (takeover) {
-      at = {takeover->x, takeover->y, takeover->hx, takeover->hy};
+      // While locked the samples' sizes are the lock's and carry no ring terms (the face's
+      // colour would shrink them): the new place keeps the lock's size.
+      at = {takeover->x, takeover->y, cf_box_.width / 2, cf_box_.height / 2};
     } else {
       // Where the target can have gone since the lock last held it, at most
       // correlation_reach_rate box widths per frame.
       const double reach =
           std::hypot(cf_last_box_.width, cf_last_box_.height) +
           params_.correlation_reach_rate * cf_last_box_.width * (frame_index_ - cf_last_frame_);
-      const bool reachable = params_.correlation_reach_rate <= 0 || cf_ref_rho_ <= 0 ||
+      const bool reachable = params_.correlation_reach_rate <= 0 || cf_last_box_.area() <= 0 ||
                              std::hypot(at.x - (cf_last_box_.x + cf_last_box_.width / 2),
                                         at.y - (cf_last_box_.y + cf_last_box_.height / 2)) <= reach;
       const bool colour_found = found_ >= params_.kickoff_fraction * params_.num_particles &&
@@ -1236,8 +1284,10 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
       !(p.correlation_sample_fraction >= 0 && p.correlation_sample_fraction <= 1) ||
       !(p.correlation_min_psr >= 0) || !(p.correlation_learn_psr >= 0) ||
       !(p.correlation_rho_margin >= 0 && p.correlation_rho_margin <= 1) ||
-      !(p.correlation_takeover_margin >= 0 && p.correlation_takeover_margin <= 1))
-    return "correlation_learning_rate must be in [0, 0.5], correlation_lock_frames >= 1, "
+      !(p.correlation_takeover_margin >= 0 && p.correlation_takeover_margin <= 1) ||
+      p.correlation_scale_every < 1 || p.correlation_learn_every < 1)
+    return "correlation_learning_rate must be in [0, 0.5], correlation_lock_frames, "
+           "correlation_scale_every and correlation_learn_every >= 1, "
            "correlation_sample_fraction and the margins in [0, 1] and the psr thresholds >= 0";
   return checkModels(models, p.layout);
 }

@@ -204,10 +204,7 @@ int main(int argc, char** argv) {
       return misuse("give one --frame and one --view per --ellipse");
     for (std::size_t i = 0; i < ellipses.size(); ++i) {
       Ellipse e;
-      char c1, c2, c3;
-      std::istringstream s(ellipses[i]);
-      if (!(s >> e.x >> c1 >> e.y >> c2 >> e.hx >> c3 >> e.hy) || c1 != ',' || c2 != ',' ||
-          c3 != ',' || !roomcast::tracking::wellFormed(e, 1.0))
+      if (!roomcast::tracking::parseEllipse(ellipses[i], e))
         return misuse("--ellipse '" + ellipses[i] + "': expected x,y,hx,hy with axes >= 1");
       if (frames[i] < 0) return misuse("--frame must be >= 0");
       entries.push_back({frames[i], e, views[i]});

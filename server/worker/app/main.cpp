@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "roomcast-worker: capture and track one camera, stream to the editor (or --no-editor)"};
   std::string source_uri, editor, camera_id, model_file, room_file, report_file, stats_file,
-      secret_file, auto_enrol_file;
+      start_ellipse, secret_file, auto_enrol_file;
   double auto_enrol_views_s = 120.0;
   std::string log_level = "info";
   bool no_editor = false, list_devices = false, tls = false;
@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera_id, "camera id (as in the room file)");
   app.add_option("--model", model_file,
                  "target-model file (roomcast-enroll); the editor's models replace it");
+  app.add_option("--start-ellipse", start_ellipse,
+                 "x,y,hx,hy: the head on the first frame (with --model); tracking starts there "
+                 "instead of searching, and the background is measured away from it");
   app.add_option("--auto-enrol", auto_enrol_file,
                  "no models yet: enrol the person from this camera (front from a detected face, "
                  "side and back as they turn), track with the models and write them to FILE");
@@ -150,6 +153,12 @@ int main(int argc, char** argv) {
     return usage("--auto-enrol builds the models: it excludes --model (and the room file's "
                  "tracker.models)");
   if (!(auto_enrol_views_s > 0)) return usage("--auto-enrol-views-s must be positive");
+  roomcast::tracking::Ellipse start{};
+  if (!start_ellipse.empty()) {
+    if (!roomcast::tracking::parseEllipse(start_ellipse, start))
+      return usage("--start-ellipse '" + start_ellipse + "': expected x,y,hx,hy with axes >= 1");
+    if (models.empty()) return usage("--start-ellipse needs target models (--model FILE)");
+  }
   if (no_editor && models.empty() && auto_enrol_file.empty())
     return usage("--no-editor needs target models (--model FILE) or --auto-enrol FILE");
 
@@ -162,6 +171,13 @@ int main(int argc, char** argv) {
   if (camera_id.empty()) camera_id = "cam";
   options.camera_id = camera_id;
   options.report_file = report_file;
+  if (!start_ellipse.empty()) {
+    if (info.width_px > 0 && info.height_px > 0 &&
+        (start.x < 0 || start.y < 0 || start.x >= info.width_px || start.y >= info.height_px))
+      return usage("--start-ellipse '" + start_ellipse + "': the centre is outside the " +
+                   std::to_string(info.width_px) + "x" + std::to_string(info.height_px) + " frame");
+    options.start_ellipse = start;
+  }
   options.local_models = std::move(models);
   options.auto_enrol_file = auto_enrol_file;
   options.auto_enrol_views_s = auto_enrol_views_s;

@@ -116,8 +116,15 @@ void Worker::start() {
     if (!report_out_) throw std::runtime_error("cannot write report file " + options_.report_file);
   }
   active_params_ = options_.tracker_params;
-  if (!options_.local_models.empty())
+  if (!options_.local_models.empty()) {
     rebuildTracker(options_.tracker_params, options_.local_models, "--model");
+    if (tracker_ && options_.start_ellipse) {
+      const tracking::Ellipse& e = *options_.start_ellipse;
+      tracker_->initAround({e}, 0.15 * e.hx);
+      spdlog::info("Tracker of {} starts around {:.1f},{:.1f} (half axes {:.1f} x {:.1f})",
+                   options_.camera_id, e.x, e.y, e.hx, e.hy);
+    }
+  }
   if (!options_.auto_enrol_file.empty() && options_.local_models.empty()) {
     // Throws when a cascade is missing: the caller reports it as misuse.
     enroller_ = std::make_unique<tracking::AutoEnroller>(tracking::AutoEnrolParams{},
@@ -415,6 +422,14 @@ void Worker::processFrame(const Frame& frame) {
     tracking::fillReport(result, *r);
     while (r->hypotheses_size() > report_hypotheses_) r->mutable_hypotheses()->RemoveLast();
     update_ms_x1000_.add(static_cast<std::int64_t>(std::lround(result.update_ms * 1000.0)));
+    if (!warned_threshold_ && result.frame_ok && result.threshold >= 1.0) {
+      // rho is at most 1: the background grid held much of the target.
+      warned_threshold_ = true;
+      spdlog::warn(
+          "Appearance threshold {:.2f} on {}: no sample can reach it, the target will "
+          "not be found; the person fills much of the frame (give --start-ellipse)",
+          result.threshold, options_.camera_id);
+    }
   } else {
     r->set_status(v1::TRACK_STATUS_UNSPECIFIED);
   }

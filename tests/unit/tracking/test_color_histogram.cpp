@@ -121,3 +121,19 @@ TEST(EllipseHistogram, EllipsesPartlyOrWhollyOutsideAndDegenerateAxes) {
   EXPECT_TRUE(ellipseHistogram(img, {500, 500, 10, 10}).empty());
   EXPECT_TRUE(ellipseHistogram(cv::Mat(), {50, 50, 10, 10}).empty());
 }
+
+TEST(ParseEllipse, TakesXYHxHyAndRejectsTheRest) {
+  Ellipse e;
+  ASSERT_TRUE(parseEllipse("320,180.5,22,28", e));
+  EXPECT_DOUBLE_EQ(e.x, 320);
+  EXPECT_DOUBLE_EQ(e.y, 180.5);
+  EXPECT_DOUBLE_EQ(e.hx, 22);
+  EXPECT_DOUBLE_EQ(e.hy, 28);
+  ASSERT_TRUE(parseEllipse(" 1,2,3,4 ", e));
+  for (const char* bad :
+       {"", "1,2,3", "1,2,3,4,5", "1;2;3;4", "1,2,0.5,4", "1,2,3,nan", "1,2,3,4x", "a,b,c,d"}) {
+    Ellipse keep{7, 7, 7, 7};
+    EXPECT_FALSE(parseEllipse(bad, keep)) << bad;
+    EXPECT_DOUBLE_EQ(keep.x, 7) << bad;  // untouched on failure
+  }
+}

@@ -158,13 +158,16 @@ TEST(LayoutCue, KeepsAHeadThatTurnedAwayAgainstAPatchOfTheFacesColour) {
   EXPECT_LT(without, with);
 }
 
-TEST(LayoutCue, OffByDefaultAndNeverLocksWhenOff) {
-  EXPECT_EQ(Tracker::Params{}.correlation_learning_rate, 0.0);
+TEST(LayoutCue, OnByDefaultAndNeverLocksWhenOff) {
+  EXPECT_GT(Tracker::Params{}.correlation_learning_rate, 0.0);
+  EXPECT_GT(roomcast::TrackerSection{}.correlation_learning_rate, 0.0);
   cv::RNG rng(8);
   const Ellipse start = blob::pathAt(0, kSize);
   TargetModel m;
   ASSERT_TRUE(makeTargetModel("front", turnFrame(0, rng), start, {}, m));
-  auto t = Tracker::create(Tracker::Params{}, {m});
+  Tracker::Params off;
+  off.correlation_learning_rate = 0;
+  auto t = Tracker::create(off, {m});
   t->initAround({start}, 1.0);
   for (int i = 0; i < 10; ++i) {
     const auto r = t->update(turnFrame(i, rng));
@@ -178,7 +181,8 @@ TEST(LayoutCue, KeyTravelsThroughTheRoomFileAndTrackerParams) {
   const Tracker::Params p = paramsFromSection(roomcast::parseRoomConfig(yaml, "room.yaml").tracker);
   EXPECT_FLOAT_EQ(static_cast<float>(p.correlation_learning_rate), 0.03f);
   EXPECT_FLOAT_EQ(static_cast<float>(paramsFromProto(toProto(p)).correlation_learning_rate), 0.03f);
-  EXPECT_EQ(paramsFromProto(roomcast::v1::TrackerParams{}).correlation_learning_rate, 0.0);
+  EXPECT_EQ(paramsFromProto(roomcast::v1::TrackerParams{}).correlation_learning_rate,
+            Tracker::Params{}.correlation_learning_rate);  // an editor that does not send it
   try {
     roomcast::parseRoomConfig("cameras:\n  - id: a\ntracker:\n  correlation_learning_rate: 2\n",
                               "room.yaml");
@@ -221,4 +225,70 @@ TEST(LayoutCue, DoesNotLockOnALookAlikeFarFromWhereTheTargetWasLost) {
   }
   EXPECT_EQ(locked_on_other, 0);
   EXPECT_EQ(hidden_locked, 0);
+}
+
+// Two heads of the same colours; the tracker was started on the wrong one. The editor's hint
+// at the other (its cameras agree on it) releases the lock, and the filter follows the hint
+// and locks there; a hint that agrees with the lock leaves it.
+TEST(LayoutCue, AHintThatDisagreesReleasesTheLock) {
+  const Ellipse target{70, 120, 18, 23}, wrong{250, 120, 18, 23};
+  auto make = [&](cv::RNG& rng) {
+    cv::Mat img = blob::background(kSize, 5);
+    blob::drawHead(img, target);
+    blob::drawHead(img, wrong);
+    blob::addNoise(img, rng);
+    return img;
+  };
+  cv::RNG rng(4);
+  TargetModel m;
+  ASSERT_TRUE(makeTargetModel("front", make(rng), target, {}, m));
+  auto t = Tracker::create(Tracker::Params{}, {m});
+  t->initAround({wrong}, 1.0);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(t->update(make(rng)).correlation_locked);
+  // Agrees: through the locked head.
+  ASSERT_TRUE(t->hintPoint({wrong.x + 3, wrong.y}, cv::Matx22d(25, 0, 0, 25), 0.8, {18, 23}));
+  TrackResult r = t->update(make(rng));
+  EXPECT_TRUE(r.hint_applied);
+  EXPECT_TRUE(r.correlation_locked);
+  EXPECT_NEAR(r.estimate.x, wrong.x, 5.0);
+  // Disagrees: the editor says the target is at the other head, as it does while its cameras
+  // disagree with this one (hint_rate_hz 10, about every 2nd frame, with 0.7 of the samples).
+  ASSERT_TRUE(t->hintPoint({target.x + 3, target.y - 2}, cv::Matx22d(25, 0, 0, 25), 0.7, {18, 23}));
+  r = t->update(make(rng));
+  EXPECT_TRUE(r.hint_applied);
+  EXPECT_FALSE(r.correlation_locked);
+  for (int i = 1; i < 20; ++i) {
+    if (i % 2 == 0 && (!r.correlation_locked || std::abs(r.estimate.x - target.x) > 20))
+      t->hintPoint({target.x + 3, target.y - 2}, cv::Matx22d(25, 0, 0, 25), 0.7, {18, 23});
+    r = t->update(make(rng));
+  }
+  EXPECT_TRUE(r.correlation_locked);
+  EXPECT_EQ(r.status, TrackStatus::Tracking);
+  EXPECT_NEAR(r.estimate.x, target.x, 5.0);
+  EXPECT_NEAR(r.estimate.y, target.y, 5.0);
+}
+
+// A start that does not look like the target (the background) is not locked: the lock would
+// hold it and report tracking. Nor is anything locked with the template cue on.
+TEST(LayoutCue, NoLockOnAStartOffTheTargetNorWithTheTemplateCue) {
+  blob::Scene scene;
+  auto t = Tracker::create(Tracker::Params{}, {blob::model("front")});
+  t->initAround({{30, 30, 18, 23}}, 2.0);
+  for (int i = 0; i < 5; ++i) {  // the head away: only the start could be locked
+    const TrackResult r = t->update(scene.frame(i, false));
+    EXPECT_FALSE(r.correlation_locked) << i;
+    EXPECT_NE(r.status, TrackStatus::Tracking) << i;
+  }
+  t->initAround({blob::pathAt(5, scene.size)}, 2.0);
+  EXPECT_TRUE(t->update(scene.frame(5)).correlation_locked);  // on the head it does
+
+  Tracker::Params with_template;
+  with_template.template_weight = 1.0;
+  auto u = Tracker::create(with_template, {blob::model("front")});
+  u->initAround({blob::pathAt(0, scene.size)}, 2.0);
+  for (int i = 0; i < 5; ++i) {
+    const TrackResult r = u->update(scene.frame(i));
+    EXPECT_EQ(r.status, TrackStatus::Tracking);
+    EXPECT_FALSE(r.correlation_locked) << i;
+  }
 }

@@ -41,6 +41,9 @@ struct Ellipse {
 
 // True when the centre and axes are finite and both axes are at least `min_axis_px`.
 bool wellFormed(const Ellipse& e, double min_axis_px = 0.5);
+// "x,y,hx,hy" (pixels, as the tools take it on the command line), well formed with both axes
+// at least 1 px and nothing after it; false otherwise.
+bool parseEllipse(const std::string& text, Ellipse& out);
 // The pixels the ellipse covers, clipped to `image` (may be empty).
 cv::Rect boundingRect(const Ellipse& e, cv::Size image);
 

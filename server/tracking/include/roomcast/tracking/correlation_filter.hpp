@@ -53,7 +53,7 @@ class CorrelationFilter {
   void clear() { ready_ = false; }
 
   // The best match around `box` (the window may reach outside the frame: borders repeat).
-  Detection detect(const cv::Mat& bgr, const cv::Rect2d& box);
+  Detection detect(const cv::Mat& bgr, const cv::Rect2d& box, bool scales = true);
   // Learns `box` at learning_rate (after init()).
   void update(const cv::Mat& bgr, const cv::Rect2d& box);
 
@@ -72,6 +72,7 @@ class CorrelationFilter {
   cv::Mat label_;                   // G (CV_32FC2)
   std::vector<cv::Mat> numerator_;  // N_l (CV_32FC2)
   cv::Mat denominator_;             // D, real, in both channels (CV_32FC2)
+  cv::Mat divisor_;                 // D + lambda, what detect() divides by
   cv::Mat hann_;
   // Scratch.
   cv::Mat patch_, grey_, lab_, gx_, gy_, mag_, angle_;

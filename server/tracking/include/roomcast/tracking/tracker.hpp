@@ -150,20 +150,26 @@ class Tracker {
     bool template_use_enrolled = true;
     // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
     // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
-    // at correlation_learning_rate (0 = off, the default: it lifts OTB Girl and Crossing to
-    // 1.0 but doubles the time of an update and lowers the synthetic classroom a little; see
-    // README). It locks at once on a single initAround() ellipse, else where the colour filter
-    // has tracked the target for correlation_lock_frames frames in a row with rho within
-    // correlation_rho_margin of the rho at the first lock, within reach of where the lock last
-    // held it (its box's diagonal plus correlation_reach_rate box widths per frame since), in
-    // the shape the lock last had. While locked, E[S] is its box, correlation_sample_fraction
-    // of the samples are drawn there and the status is tracking; it learns while its
-    // peak-to-sidelobe ratio is >= correlation_learn_psr and lets go below correlation_min_psr
-    // or when its box looks less like every model than the mean background ellipse. A cluster
-    // of samples elsewhere with rho that near the first lock's and correlation_takeover_margin
-    // more of the weight than the locked box, for correlation_lock_frames frames, takes the
-    // lock. Colour still gives rho, the best view and the appearance condition.
-    double correlation_learning_rate = 0.0;
+    // at correlation_learning_rate (0 = off; on by default: it lifts OTB Girl and Crossing to
+    // 1.0, where colour alone loses a head that turned away; see README). It is off while the
+    // template cue is on (template_weight > 0): the two layout cues exclude each other. It
+    // locks at once on a single initAround() ellipse that meets the appearance condition, else
+    // where the colour filter has tracked the target for correlation_lock_frames frames in a
+    // row with rho within correlation_rho_margin of the rho at the first lock, within reach of
+    // where the lock last held it (its box's diagonal plus correlation_reach_rate box widths
+    // per frame since), in the shape the lock last had. While locked, E[S] is its box,
+    // correlation_sample_fraction of the samples are drawn there, the colour filter skips its
+    // ring terms (the box gives the size) and the status is tracking; it tries three scales on
+    // every correlation_scale_every-th frame, learns on every correlation_learn_every-th frame
+    // while its peak-to-sidelobe ratio is >= correlation_learn_psr, and lets go below
+    // correlation_min_psr or when its box looks less like every model than the mean background
+    // ellipse. A cluster of samples elsewhere with rho that near the first lock's and
+    // correlation_takeover_margin more of the weight than the locked box, for
+    // correlation_lock_frames frames, takes the lock; one that looks more like the target than
+    // the first lock did (by correlation_rho_margin) releases it at once (that lock was on a
+    // look-alike), and so does an editor's hint whose line or point misses the locked box by
+    // more than 3 sigma. Colour still gives rho, the best view and the appearance condition.
+    double correlation_learning_rate = 0.02;
     int correlation_lock_frames = 3;
     double correlation_sample_fraction = 0.25;
     double correlation_min_psr = 5.0;
@@ -171,6 +177,8 @@ class Tracker {
     double correlation_rho_margin = 0.05;
     double correlation_takeover_margin = 0.2;  // 0 = the lock is never taken over
     double correlation_reach_rate = 0.05;      // relock reach, box widths per frame (0 = any)
+    int correlation_scale_every = 3;           // the three scales on every k-th frame, else one
+    int correlation_learn_every = 2;           // learn on every k-th frame (sparse updates, as ECO)
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled

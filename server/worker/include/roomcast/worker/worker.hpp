@@ -45,6 +45,10 @@ struct WorkerOptions {
   std::string report_file;               // JSON lines, one per frame; empty = none
   tracking::Tracker::Params tracker_params;
   std::vector<tracking::TargetModel> local_models;  // --model; the editor's replace them
+  // --start-ellipse: where the head is on the first frame. The --model tracker starts
+  // around it and measures the background away from it; without it the tracker searches the
+  // whole frame, and a head that fills much of the frame raises its own threshold.
+  std::optional<tracking::Ellipse> start_ellipse;
   // Automatic enrolment (--auto-enrol FILE): with no target models from --model or the
   // editor, the person is enrolled from this camera — the front model from a detected
   // frontal face, side and back as they turn away (tracking::AutoEnroller). Tracking starts
@@ -141,6 +145,7 @@ class Worker {
   std::unique_ptr<tracking::Tracker> tracker_;
   tracking::Tracker::Params active_params_;  // --room's, or the editor's once it sends some
   bool editor_models_ = false;               // the editor's target models are in use
+  bool warned_threshold_ = false;            // the unreachable-threshold warning was logged
   std::vector<tracking::TargetModel> enrolled_models_;  // in use when the editor has none
 
   // Enrolment thread state, and what it hands to the tracking thread.
