@@ -1,6 +1,5 @@
-// One update of the colour particle filter with the defaults (the layout cue on,
-// correlation_learning_rate 0.02) for N = 100 / 200 / 400, and for N = 200 with the layout
-// cue off and with the template cue (template_weight 1, which turns the layout cue off) on
+// One update of the colour particle filter for N = 100 / 200 / 400 (and N = 200 with the
+// template cue, template_weight 1, and with the layout cue, correlation_learning_rate 0.02) on
 // 640x480 frames of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's
 // update on the same frames as the baseline. Each roomcast run reports `csrt_over_roomcast`: CSRT's
 // time per update divided by roomcast's, both measured in this process.
@@ -77,7 +76,7 @@ double csrtMs() {
 }
 
 // range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room);
-// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off, 2 = the default).
+// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off).
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
@@ -104,11 +103,11 @@ void BM_RoomcastUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_RoomcastUpdate)
     ->ArgNames({"N", "template_x10", "correlation_x100"})
-    ->Args({100, 0, 2})
-    ->Args({200, 0, 2})
-    ->Args({400, 0, 2})
+    ->Args({100, 0, 0})
     ->Args({200, 0, 0})
-    ->Args({200, 10, 2})
+    ->Args({400, 0, 0})
+    ->Args({200, 10, 0})
+    ->Args({200, 0, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

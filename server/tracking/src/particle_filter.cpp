@@ -250,9 +250,13 @@ class ParticleFilter final : public Tracker {
 
     measure();
     estimate();
+    // rho, the best view and the smoothing are the colour filter's, at its own estimate: the
+    // lock's box holds the whole head and scores lower than an ellipse fitted to its colours,
+    // which would skew the comparison of cameras (the editor's best view).
+    const Ellipse colour_estimate = estimate_.ellipse();
+    coverEllipse(*bgr, colour_estimate);  // E[S] may lie between clusters of samples
+    scoreEstimate(result, colour_estimate);
     if (cf_locked_) takeCorrelationEstimate();
-    coverEllipse(*bgr, estimate_.ellipse());  // E[S] may lie between clusters of samples
-    scoreEstimate(result);
     updateStatus(result);
     adapt(result);
     updateTemplate(result);
@@ -293,6 +297,7 @@ class ParticleFilter final : public Tracker {
     sqrt_q_.clear();
     for (const auto& m : models_) sqrt_q_.push_back(sqrtHistogram(m.histogram));
     rho_models_.assign(models_.size(), 0.0);
+    box_rho_.assign(models_.size(), 0.0);
     axis_lo_ = 0.0;
     axis_hi_ = 1e9;
     if (params_.scale_range >= 1.0) {
@@ -896,8 +901,8 @@ class ParticleFilter final : public Tracker {
     have_estimate_ = true;
   }
 
-  void scoreEstimate(TrackResult& result) {
-    rhoAt(estimate_.ellipse(), rho_models_);
+  void scoreEstimate(TrackResult& result, const Ellipse& at) {
+    rhoAt(at, rho_models_);
     const double s = params_.similarity_smoothing;
     if (smoothed_.size() != models_.size())
       smoothed_ = rho_models_;
@@ -1048,9 +1053,11 @@ class ParticleFilter final : public Tracker {
     if (cf_locked_ && !takeover) {
       // A box that looks less like every model than the background does on average is not
       // the target (an occluder the filter has started to learn): let go, do not learn it.
+      coverEllipse(bgr, estimate_.ellipse());
+      rhoAt(estimate_.ellipse(), box_rho_);
       bool like_target = false;
       for (std::size_t m = 0; m < models_.size(); ++m)
-        if (rho_models_[m] >= mu_[m]) like_target = true;
+        if (box_rho_[m] >= mu_[m]) like_target = true;
       if (!like_target) {
         unlockCorrelation();
         return;
@@ -1216,6 +1223,7 @@ class ParticleFilter final : public Tracker {
   // The layout cue: the filter, whether it holds the target, its box and last detection.
   CorrelationFilter cf_;
   bool cf_locked_ = false;
+  std::vector<double> box_rho_;   // rho of the locked box per model
   bool cf_lock_on_init_ = false;  // lock on the initAround() ellipse on the next frame
   int cf_support_ = 0;            // frames in a row the colour filter has found the target
   int cf_takeover_ = 0;           // frames in a row a cluster elsewhere took the weight

@@ -158,9 +158,9 @@ TEST(LayoutCue, KeepsAHeadThatTurnedAwayAgainstAPatchOfTheFacesColour) {
   EXPECT_LT(without, with);
 }
 
-TEST(LayoutCue, OnByDefaultAndNeverLocksWhenOff) {
-  EXPECT_GT(Tracker::Params{}.correlation_learning_rate, 0.0);
-  EXPECT_GT(roomcast::TrackerSection{}.correlation_learning_rate, 0.0);
+TEST(LayoutCue, OffByDefaultAndNeverLocksWhenOff) {
+  EXPECT_EQ(Tracker::Params{}.correlation_learning_rate, 0.0);
+  EXPECT_EQ(roomcast::TrackerSection{}.correlation_learning_rate, 0.0);
   cv::RNG rng(8);
   const Ellipse start = blob::pathAt(0, kSize);
   TargetModel m;
@@ -242,7 +242,9 @@ TEST(LayoutCue, AHintThatDisagreesReleasesTheLock) {
   cv::RNG rng(4);
   TargetModel m;
   ASSERT_TRUE(makeTargetModel("front", make(rng), target, {}, m));
-  auto t = Tracker::create(Tracker::Params{}, {m});
+  Tracker::Params p;
+  p.correlation_learning_rate = 0.02;
+  auto t = Tracker::create(p, {m});
   t->initAround({wrong}, 1.0);
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(t->update(make(rng)).correlation_locked);
   // Agrees: through the locked head.
@@ -272,7 +274,9 @@ TEST(LayoutCue, AHintThatDisagreesReleasesTheLock) {
 // hold it and report tracking. Nor is anything locked with the template cue on.
 TEST(LayoutCue, NoLockOnAStartOffTheTargetNorWithTheTemplateCue) {
   blob::Scene scene;
-  auto t = Tracker::create(Tracker::Params{}, {blob::model("front")});
+  Tracker::Params p;
+  p.correlation_learning_rate = 0.02;
+  auto t = Tracker::create(p, {blob::model("front")});
   t->initAround({{30, 30, 18, 23}}, 2.0);
   for (int i = 0; i < 5; ++i) {  // the head away: only the start could be locked
     const TrackResult r = t->update(scene.frame(i, false));
@@ -282,7 +286,7 @@ TEST(LayoutCue, NoLockOnAStartOffTheTargetNorWithTheTemplateCue) {
   t->initAround({blob::pathAt(5, scene.size)}, 2.0);
   EXPECT_TRUE(t->update(scene.frame(5)).correlation_locked);  // on the head it does
 
-  Tracker::Params with_template;
+  Tracker::Params with_template = p;
   with_template.template_weight = 1.0;
   auto u = Tracker::create(with_template, {blob::model("front")});
   u->initAround({blob::pathAt(0, scene.size)}, 2.0);

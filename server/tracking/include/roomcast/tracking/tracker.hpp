@@ -150,8 +150,10 @@ class Tracker {
     bool template_use_enrolled = true;
     // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
     // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
-    // at correlation_learning_rate (0 = off; on by default: it lifts OTB Girl and Crossing to
-    // 1.0, where colour alone loses a head that turned away; see README). It is off while the
+    // at correlation_learning_rate (0 = off, the default; 0.02 lifts OTB Girl and Crossing to
+    // 1.0, where colour alone loses a head that turned away, but the editor's best view by
+    // front rho gets worse: a locked filter scores a head that turned away higher; see
+    // README). It is off while the
     // template cue is on (template_weight > 0): the two layout cues exclude each other. It
     // locks at once on a single initAround() ellipse that meets the appearance condition, else
     // where the colour filter has tracked the target for correlation_lock_frames frames in a
@@ -169,7 +171,7 @@ class Tracker {
     // the first lock did (by correlation_rho_margin) releases it at once (that lock was on a
     // look-alike), and so does an editor's hint whose line or point misses the locked box by
     // more than 3 sigma. Colour still gives rho, the best view and the appearance condition.
-    double correlation_learning_rate = 0.02;
+    double correlation_learning_rate = 0.0;
     int correlation_lock_frames = 3;
     double correlation_sample_fraction = 0.25;
     double correlation_min_psr = 5.0;
