@@ -35,7 +35,7 @@ expect_usage_error "needs target models" --source "file:$T/x.avi" --no-editor
 expect_usage_error "either --editor" --source "file:$T/x.avi"
 expect_usage_error "expected x,y,hx,hy" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,0,5
 expect_usage_error "expected x,y,hx,hy" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,5
-expect_usage_error "needs target models" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,5,6
+expect_usage_error "start-ellipse needs target models" --source "file:$T/x.avi" --no-editor --start-ellipse 10,20,5,6
 expect_usage_error "is not HOST:PORT" --source "synthetic:$SRC/config/classroom.yaml?camera=cam1" --editor nowhere
 "$W" --help >/dev/null
 
