@@ -250,10 +250,11 @@ class ParticleFilter final : public Tracker {
 
     measure();
     estimate();
-    // rho, the best view and the smoothing are the colour filter's, at its own estimate: the
-    // lock's box holds the whole head and scores lower than an ellipse fitted to its colours,
-    // which would skew the comparison of cameras (the editor's best view).
-    const Ellipse colour_estimate = estimate_.ellipse();
+    // rho, the best view and the smoothing are the colour filter's, at its own estimate (the
+    // samples the lock drew at its box left out): the editor compares cameras by front rho
+    // within a few hundredths, and the box, or an estimate pulled towards it, scores a head
+    // that turned away otherwise than the colour filter does (see README).
+    const Ellipse colour_estimate = cf_locked_ ? colourEstimate() : estimate_.ellipse();
     coverEllipse(*bgr, colour_estimate);  // E[S] may lie between clusters of samples
     scoreEstimate(result, colour_estimate);
     if (cf_locked_) takeCorrelationEstimate();
@@ -901,6 +902,23 @@ class ParticleFilter final : public Tracker {
     have_estimate_ = true;
   }
 
+  // The weighted mean of the samples the lock did not draw this frame (E[S] if it drew all).
+  Ellipse colourEstimate() const {
+    double w = 0, x = 0, y = 0, hx = 0, hy = 0;
+    for (int i = 0; i < params_.num_particles; ++i) {
+      if (fresh_[i] == kPinned) continue;
+      const double wi = weights_[i];
+      const EllipseState& p = particles_[i];
+      w += wi;
+      x += wi * p.x;
+      y += wi * p.y;
+      hx += wi * p.hx;
+      hy += wi * p.hy;
+    }
+    if (!(w > 0)) return estimate_.ellipse();
+    return {x / w, y / w, hx / w, hy / w};
+  }
+
   void scoreEstimate(TrackResult& result, const Ellipse& at) {
     rhoAt(at, rho_models_);
     const double s = params_.similarity_smoothing;
@@ -990,7 +1008,7 @@ class ParticleFilter final : public Tracker {
       s.hy = hy * scale;
       s.scale_rate = 0;
       constrain(s);
-      fresh_[i] = 1;
+      fresh_[i] = kPinned;
     }
   }
   // While locked, E[S] is the filter's box: colour alone shrinks the ellipse onto the face
@@ -1186,7 +1204,8 @@ class ParticleFilter final : public Tracker {
 
   std::vector<EllipseState> particles_, scratch_;
   std::vector<double> weights_, rho_best_, cumulative_, rho_models_;
-  std::vector<char> fresh_, tiles_;
+  std::vector<char> fresh_, tiles_;  // fresh_: 1 drawn anew this frame, kPinned by the lock
+  static constexpr char kPinned = 2;
   std::vector<float> p_scratch_;
   std::vector<int> order_, pick_;
   std::vector<Cluster> clusters_;

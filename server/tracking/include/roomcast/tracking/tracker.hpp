@@ -151,9 +151,8 @@ class Tracker {
     // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
     // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
     // at correlation_learning_rate (0 = off, the default; 0.02 lifts OTB Girl and Crossing to
-    // 1.0, where colour alone loses a head that turned away, but the editor's best view by
-    // front rho gets worse: a locked filter scores a head that turned away higher; see
-    // README). It is off while the
+    // 1.0, where colour alone loses a head that turned away, at 1.0-1.3 ms per update against
+    // 0.86-0.98 ms; see README). It is off while the
     // template cue is on (template_weight > 0): the two layout cues exclude each other. It
     // locks at once on a single initAround() ellipse that meets the appearance condition, else
     // where the colour filter has tracked the target for correlation_lock_frames frames in a
