@@ -220,10 +220,7 @@ class ParticleFilter final : public Tracker {
         result.hint_applied = applyHint();
         // The editor sends hints to a camera that it thinks has lost the target or holds a
         // look-alike: a lock the hint disagrees with lets go, and the relock may be anywhere.
-        if (result.hint_applied && cf_locked_ && hintMisses(cf_box_)) {
-          unlockCorrelation();
-          cf_last_box_ = {};
-        }
+        if (result.hint_applied && cf_locked_ && hintMisses(cf_box_)) forgetCorrelation(false);
       }
       for (int i = 0; i < n; ++i)
         if (!fresh_[i]) propagate(particles_[i]);
@@ -979,6 +976,13 @@ class ParticleFilter final : public Tracker {
     cf_takeover_ = 0;
     cf_.clear();
   }
+  // Lets go and forgets where the lock held (the relock may be anywhere), and with
+  // `reference` also the first lock's rho (it was taken on a look-alike).
+  void forgetCorrelation(bool reference) {
+    unlockCorrelation();
+    cf_last_box_ = {};
+    if (reference) cf_ref_rho_ = 0;
+  }
   // While locked: the filter finds the target around its last box; a fraction of the samples
   // is drawn there, so the colour filter stays with the target and takes over where it is
   // left when the lock is lost (psr below correlation_min_psr: the target is hidden or has
@@ -1060,9 +1064,7 @@ class ParticleFilter final : public Tracker {
       if (clearly) {
         // Let go and forget it: the colour filter goes to the target at once, and the lock
         // follows where it has settled (and with the size the ring terms give).
-        unlockCorrelation();
-        cf_last_box_ = {};
-        cf_ref_rho_ = 0;
+        forgetCorrelation(true);
         return;
       }
       cf_takeover_ = better ? cf_takeover_ + 1 : 0;
@@ -1135,7 +1137,7 @@ class ParticleFilter final : public Tracker {
     cf_takeover_ = 0;
     cf_det_ = {};
     if (cf_locked_ && (from_init || cf_ref_rho_ <= 0)) {
-      rhoAt(at, rho_models_);
+      if (!from_init) rhoAt(at, rho_models_);  // from_init: measured at `at` above
       cf_ref_rho_ = bestRho();
     }
     result.correlation_locked = cf_locked_;
