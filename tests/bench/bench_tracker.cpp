@@ -1,7 +1,9 @@
-// One update of the colour particle filter for N = 100 / 200 / 400 (and N = 200 with the
-// template cue, template_weight 1, and with the layout cue, correlation_learning_rate 0.02) on
+// One update of the colour particle filter with the defaults (the layout cue on,
+// correlation_learning_rate 0.02) for N = 100 / 200 / 400, and for N = 200 with the layout
+// cue off and with the template cue (template_weight 1, which turns the layout cue off) on
 // 640x480 frames of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's
-// update on the same frames as the baseline. Each roomcast run reports `csrt_over_roomcast`: CSRT's
+// update on the same frames as the baseline; and the layout cue's filter alone (detect at one and
+// at three scales, update). Each roomcast run reports `csrt_over_roomcast`: CSRT's
 // time per update divided by roomcast's, both measured in this process.
 #include <benchmark/benchmark.h>
 
@@ -13,6 +15,7 @@
 
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
+#include "roomcast/tracking/correlation_filter.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
@@ -76,7 +79,7 @@ double csrtMs() {
 }
 
 // range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room);
-// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off).
+// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off, 2 = the default).
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
@@ -103,12 +106,44 @@ void BM_RoomcastUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_RoomcastUpdate)
     ->ArgNames({"N", "template_x10", "correlation_x100"})
-    ->Args({100, 0, 0})
-    ->Args({200, 0, 0})
-    ->Args({400, 0, 0})
-    ->Args({200, 10, 0})
+    ->Args({100, 0, 2})
     ->Args({200, 0, 2})
+    ->Args({400, 0, 2})
+    ->Args({200, 0, 0})
+    ->Args({200, 10, 2})
     ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The layout cue alone, on the head's box: range(0) = 1 for detect() at scale 1, 3 for detect()
+// at three scales, 0 for update() (learning at the truth's box).
+void BM_CorrelationFilter(benchmark::State& state) {
+  const Clip& c = clip();
+  CorrelationFilter cf;
+  auto box = [&](std::size_t i) {
+    const auto& t = c.truth[i];
+    return cv::Rect2d(t.x_px - t.hx_px, t.y_px - t.hy_px, 2 * t.hx_px, 2 * t.hy_px);
+  };
+  cf.init(c.frames[0], box(0));
+  std::size_t i = 1;
+  double psr = 0;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      cf.update(c.frames[i], box(i));
+    } else {
+      const auto d = cf.detect(c.frames[i], box(i - 1), state.range(0) == 3);
+      psr += d.psr;
+      benchmark::DoNotOptimize(d);
+    }
+    i = i + 1 < c.frames.size() ? i + 1 : 1;
+  }
+  if (state.range(0) != 0) state.counters["psr"] = psr / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_CorrelationFilter)
+    ->ArgName("scales")
+    ->Arg(1)
+    ->Arg(3)
+    ->Arg(0)
+    ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
 void BM_CsrtUpdate(benchmark::State& state) {

@@ -149,6 +149,24 @@ EllipseHistogram::EllipseHistogram(int num_bins, int max_pixels)
   ring_touched_.reserve(hist_.size());
 }
 
+namespace {
+// Adds w to bin u of h and stamps the bins it touches; false for a bin outside the layout (a
+// bin image of another layout: ignored rather than overrun). Always inlined: as a call per
+// pixel it kept the running totals in memory, a third of the histograms' time.
+[[gnu::always_inline]] inline bool addToBin(std::vector<float>& h,
+                                            std::vector<std::uint32_t>& stamp,
+                                            std::vector<std::uint16_t>& touched, std::uint32_t gen,
+                                            std::uint16_t u, float w) {
+  if (u >= h.size()) return false;
+  if (stamp[u] != gen) {
+    stamp[u] = gen;
+    touched.push_back(u);
+  }
+  h[u] += w;
+  return true;
+}
+}  // namespace
+
 double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double ring_scale) {
   for (std::uint16_t u : touched_) hist_[u] = 0.f;
   for (std::uint16_t u : ring_touched_) ring_[u] = 0.f;
@@ -181,18 +199,6 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   const float inv_hx2 = static_cast<float>(1.0 / (e.hx * e.hx));
   const double inv_hy2 = 1.0 / (e.hy * e.hy);
   const float cx = static_cast<float>(e.x);
-  const int n = static_cast<int>(hist_.size());
-
-  auto add = [n](std::vector<float>& h, std::vector<std::uint32_t>& stamp,
-                 std::vector<std::uint16_t>& touched, std::uint32_t gen, std::uint16_t u, float w) {
-    if (u >= n) return false;  // a bin image of another layout: ignore rather than overrun
-    if (stamp[u] != gen) {
-      stamp[u] = gen;
-      touched.push_back(u);
-    }
-    h[u] += w;
-    return true;
-  };
 
   // Rows on a grid of `stride` starting at the (outer) top; the first visible row keeps
   // that phase so a partly visible ellipse samples the same rows as a whole one.
@@ -216,7 +222,7 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
         const float dx = static_cast<float>(i) - cx;
         const float w = row_weight - dx * dx * inv_hx2;
         if (w <= 0.f) continue;
-        if (add(hist_, stamp_, touched_, generation_, row[i], w)) total += w;
+        if (addToBin(hist_, stamp_, touched_, generation_, row[i], w)) total += w;
       }
     }
     if (!ring || (row_index & 1)) continue;  // ring rows on the coarser grid
@@ -229,9 +235,9 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
     const int lo1 = inner_half >= 0 ? static_cast<int>(std::ceil(e.x - inner_half)) - 1 : hi1;
     const int hi0 = inner_half >= 0 ? static_cast<int>(std::floor(e.x + inner_half)) + 1 : hi1 + 1;
     for (int i = lo0; i <= std::min(lo1, hi1); i += ring_stride)
-      if (add(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
+      if (addToBin(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
     for (int i = std::max(hi0, lo0); i <= hi1; i += ring_stride)
-      if (add(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
+      if (addToBin(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
   }
   total_ = total;
   ring_total_ = ring_total;

@@ -71,11 +71,21 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   const cv::Matx23d m(sx, 0, cx - ww / 2 + 0.5 * sx - 0.5, 0, sy, cy - wh / 2 + 0.5 * sy - 0.5);
   cv::warpAffine(bgr, patch_, m, {pw, ph}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                  cv::BORDER_REPLICATE);
-
   cv::cvtColor(patch_, grey_, cv::COLOR_BGR2GRAY);
   grey_.convertTo(grey_, CV_32F, 1.0 / 255);
-  cv::Sobel(grey_, gx_, CV_32F, 1, 0, 1);
-  cv::Sobel(grey_, gy_, CV_32F, 0, 1, 1);
+  // Central differences (Sobel with ksize 1, borders reflected: 0 on the patch's rim).
+  gx_.create(ph, pw, CV_32F);
+  gy_.create(ph, pw, CV_32F);
+  for (int v = 0; v < ph; ++v) {
+    const float* g = grey_.ptr<float>(v);
+    const float* up = grey_.ptr<float>(v > 0 ? v - 1 : std::min(1, ph - 1));
+    const float* down = grey_.ptr<float>(v + 1 < ph ? v + 1 : std::max(0, ph - 2));
+    float* dx = gx_.ptr<float>(v);
+    float* dy = gy_.ptr<float>(v);
+    dx[0] = dx[pw - 1] = 0.f;
+    for (int u = 1; u + 1 < pw; ++u) dx[u] = g[u + 1] - g[u - 1];
+    for (int u = 0; u < pw; ++u) dy[u] = down[u] - up[u];
+  }
 
   const int cw = cells_.width, ch = cells_.height;
   features_.resize(kChannels);
@@ -104,38 +114,39 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   }
   // Normalised by the gradient energy of the 2x2 cells up to and left of each cell.
   energy_.create(cells_, CV_32F);
-  for (int y = 0; y < ch; ++y)
+  energy_.setTo(0);
+  for (int b = 0; b < kOrientations; ++b) cv::accumulateSquare(features_[b], energy_);
+  norm_.create(1, cw, CV_32F);
+  for (int y = 0; y < ch; ++y) {
+    const float* e0 = energy_.ptr<float>(std::max(0, y - 1));
+    const float* e1 = energy_.ptr<float>(y);
+    float* inv = norm_.ptr<float>(0);
     for (int x = 0; x < cw; ++x) {
-      float e = 0;
-      for (int b = 0; b < kOrientations; ++b) {
-        const float h = features_[b].at<float>(y, x);
-        e += h * h;
-      }
-      energy_.at<float>(y, x) = e;
+      const int x0 = std::max(0, x - 1);
+      inv[x] = 1.0f / (std::sqrt(e1[x] + e0[x] + e1[x0] + e0[x0]) + 1e-3f);
     }
-  for (int y = 0; y < ch; ++y)
-    for (int x = 0; x < cw; ++x) {
-      const int y0 = std::max(0, y - 1), x0 = std::max(0, x - 1);
-      const float e = energy_.at<float>(y, x) + energy_.at<float>(y0, x) +
-                      energy_.at<float>(y, x0) + energy_.at<float>(y0, x0);
-      const float inv = 1.0f / (std::sqrt(e) + 1e-3f);
-      for (int b = 0; b < kOrientations; ++b) {
-        float& h = features_[b].at<float>(y, x);
-        h = std::min(h * inv, kHogClip);
+    for (int b = 0; b < kOrientations; ++b) {
+      float* h = features_[b].ptr<float>(y);
+      for (int x = 0; x < cw; ++x) {
+        const float v = h[x] * inv[x];
+        h[x] = v < kHogClip ? v : kHogClip;
       }
     }
+  }
   // Mean grey, a and b per cell (centred on 0).
   cv::resize(grey_, features_[kOrientations], cells_, 0, 0, cv::INTER_AREA);
   features_[kOrientations] -= 0.5;
-  cv::resize(patch_, lab_, cells_, 0, 0, cv::INTER_AREA);  // the cells' mean colour, then Lab
-  cv::cvtColor(lab_, lab_, cv::COLOR_BGR2Lab);
+  // The cells' mean colour, then Lab (in float: OpenCV's 8-bit Lab is eight times slower here).
+  cv::resize(patch_, lab_, cells_, 0, 0, cv::INTER_AREA);
+  lab_.convertTo(lab_float_, CV_32F, 1.0 / 255);
+  cv::cvtColor(lab_float_, lab_float_, cv::COLOR_BGR2Lab);  // a, b in about [-127, 127]
   for (int y = 0; y < ch; ++y) {
-    const cv::Vec3b* p = lab_.ptr<cv::Vec3b>(y);
+    const cv::Vec3f* p = lab_float_.ptr<cv::Vec3f>(y);
     float* fa = features_[kOrientations + 1].ptr<float>(y);
     float* fb = features_[kOrientations + 2].ptr<float>(y);
     for (int x = 0; x < cw; ++x) {
-      fa[x] = (p[x][1] - 128.0f) / 255.0f;
-      fb[x] = (p[x][2] - 128.0f) / 255.0f;
+      fa[x] = p[x][1] / 255.0f;
+      fb[x] = p[x][2] / 255.0f;
     }
   }
   for (auto& f : features_) cv::multiply(f, hann_, f);

@@ -831,8 +831,9 @@ class ParticleFilter final : public Tracker {
     const double inv2s2 = 1.0 / (2.0 * params_.weight_sigma * params_.weight_sigma);
     found_ = 0;
     double max_log = -std::numeric_limits<double>::infinity();
-    // While the layout cue is locked its box gives the size: no ring terms (half the time).
-    const double ring = cf_locked_ ? 0.0 : ringScale();
+    // The ring terms also while the layout cue is locked: without them the samples shrink
+    // onto the face, whose rho ranks the cameras worse (the editor's best view; see README).
+    const double ring = ringScale();
     const double gamma = params_.surround_weight;
     const double gamma_bg = sqrt_bg_.empty() ? 0.0 : params_.surround_background_weight;
     // The template cue only while tracking: searching, the template may be stale.
@@ -1104,8 +1105,8 @@ class ParticleFilter final : public Tracker {
         looks = looks || rho_models_[m] > threshold_[m];
       if (!looks) return;
     } else if (takeover) {
-      // While locked the samples' sizes are the lock's and carry no ring terms (the face's
-      // colour would shrink them): the new place keeps the lock's size.
+      // The new place keeps the lock's size (its scale search followed the head; a cluster's
+      // mean may be a few samples that shrank onto the face).
       at = {takeover->x, takeover->y, cf_box_.width / 2, cf_box_.height / 2};
     } else {
       // Where the target can have gone since the lock last held it, at most

@@ -158,9 +158,10 @@ TEST(LayoutCue, KeepsAHeadThatTurnedAwayAgainstAPatchOfTheFacesColour) {
   EXPECT_LT(without, with);
 }
 
-TEST(LayoutCue, OffByDefaultAndNeverLocksWhenOff) {
-  EXPECT_EQ(Tracker::Params{}.correlation_learning_rate, 0.0);
-  EXPECT_EQ(roomcast::TrackerSection{}.correlation_learning_rate, 0.0);
+TEST(LayoutCue, OnByDefaultAndNeverLocksWhenOff) {
+  EXPECT_GT(Tracker::Params{}.correlation_learning_rate, 0.0);
+  EXPECT_EQ(roomcast::TrackerSection{}.correlation_learning_rate,
+            Tracker::Params{}.correlation_learning_rate);
   cv::RNG rng(8);
   const Ellipse start = blob::pathAt(0, kSize);
   TargetModel m;
@@ -174,6 +175,61 @@ TEST(LayoutCue, OffByDefaultAndNeverLocksWhenOff) {
     EXPECT_FALSE(r.correlation_locked);
     EXPECT_EQ(r.correlation_psr, 0.0);
   }
+}
+
+namespace {
+
+// A head along blob::pathAt seen from the side from frame 10 on: the face a narrow ellipse at
+// one edge of the hair.
+cv::Mat sideFrame(int i, cv::RNG& rng) {
+  cv::Mat img = blob::background(kSize, 5);
+  const Ellipse e = blob::pathAt(i, kSize);
+  if (i < 10) {
+    blob::drawHead(img, e);
+  } else {
+    blob::drawHead(img, e, true);
+    cv::ellipse(img, cv::Point(cvRound(e.x + 0.65 * e.hx), cvRound(e.y + 0.25 * e.hy)),
+                cv::Size(cvRound(0.3 * e.hx), cvRound(0.6 * e.hy)), 0, 0, 360,
+                cv::Scalar(120, 160, 225), cv::FILLED);
+  }
+  blob::addNoise(img, rng);
+  return img;
+}
+
+// Mean front rho over frames 30-80, from the start on the frontal head.
+double frontRhoOfTheSideView(double learning_rate) {
+  cv::RNG rng(5);
+  const Ellipse start = blob::pathAt(0, kSize);
+  TargetModel m;
+  EXPECT_TRUE(makeTargetModel("front", sideFrame(0, rng), start, {}, m));
+  Tracker::Params p;
+  p.correlation_learning_rate = learning_rate;
+  auto t = Tracker::create(p, {m});
+  t->initAround({start}, 1.0);
+  double sum = 0;
+  int n = 0;
+  for (int i = 0; i <= 80; ++i) {
+    const auto r = t->update(sideFrame(i, rng));
+    if (i < 30) continue;
+    EXPECT_EQ(r.correlation_locked, learning_rate > 0) << "frame " << i;
+    sum += r.scores[0].rho;
+    ++n;
+  }
+  return sum / n;
+}
+
+}  // namespace
+
+// The editor ranks cameras by front rho within a few hundredths: a lock must not raise the rho
+// of a head seen from the side (the samples it does not draw keep the colour filter's ring
+// terms, so they do not shrink onto the visible part of the face).
+TEST(LayoutCue, DoesNotRaiseTheFrontRhoOfAHeadSeenFromTheSide) {
+  const double off = frontRhoOfTheSideView(0.0);
+  const double on = frontRhoOfTheSideView(0.02);
+  EXPECT_LT(off, 0.98);  // the side view is not the front
+  // Noise seeds 1-8: on - off within +-0.004; without the ring terms while locked +0.019
+  // to +0.025.
+  EXPECT_LT(on, off + 0.012) << "cue off " << off;
 }
 
 TEST(LayoutCue, KeyTravelsThroughTheRoomFileAndTrackerParams) {
@@ -219,7 +275,9 @@ TEST(LayoutCue, DoesNotLockOnALookAlikeFarFromWhereTheTargetWasLost) {
   int locked_on_other = 0, hidden_locked = 0;
   for (int i = 0; i < 60; ++i) {
     const auto r = t->update(make(i, rng));
-    if (i < 8) EXPECT_TRUE(r.correlation_locked) << "frame " << i;
+    if (i < 8) {
+      EXPECT_TRUE(r.correlation_locked) << "frame " << i;
+    }
     if (i >= 15 && r.correlation_locked) ++hidden_locked;
     if (r.correlation_locked && std::abs(r.estimate.x - other.x) < 20) ++locked_on_other;
   }

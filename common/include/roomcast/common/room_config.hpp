@@ -103,7 +103,7 @@ struct TrackerSection {
   int proposal_step_px = 4;                 // cell of the colour proposal map
   double template_weight = 0.0;             // grey NCC template cue per view (0 = off)
   double template_adapt_alpha = 0.02;       // template adaptation rate while tracking
-  double correlation_learning_rate = 0.0;   // correlation-filter layout cue (0 = off)
+  double correlation_learning_rate = 0.02;  // correlation-filter layout cue (0 = off)
   double template_adapt_min_ncc = 0.3;      // ... only while ncc(E[S]) is above this
   std::string models;                   // resolved path of the target-model file
 };

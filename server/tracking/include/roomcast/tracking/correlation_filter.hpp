@@ -75,9 +75,9 @@ class CorrelationFilter {
   cv::Mat divisor_;                 // D + lambda, what detect() divides by
   cv::Mat hann_;
   // Scratch.
-  cv::Mat patch_, grey_, lab_, gx_, gy_, mag_, angle_;
+  cv::Mat patch_, grey_, lab_, lab_float_, gx_, gy_, mag_, angle_;
   std::vector<cv::Mat> features_, spectra_;
-  cv::Mat energy_, response_spec_, product_, response_;
+  cv::Mat energy_, norm_, response_spec_, product_, response_;
 };
 
 }  // namespace roomcast::tracking

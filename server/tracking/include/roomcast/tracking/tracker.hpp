@@ -150,17 +150,17 @@ class Tracker {
     bool template_use_enrolled = true;
     // Layout cue (beyond the paper; correlation_filter.hpp): a correlation filter on gradient
     // orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online
-    // at correlation_learning_rate (0 = off, the default; 0.02 lifts OTB Girl and Crossing to
-    // 1.0, where colour alone loses a head that turned away, at 1.0-1.3 ms per update against
-    // 0.86-0.98 ms; see README). It is off while the
-    // template cue is on (template_weight > 0): the two layout cues exclude each other. It
+    // at correlation_learning_rate (0 = off; the default 0.02 lifts OTB Girl and Crossing from
+    // 0.58 and 0.33 to 1.0, where colour alone loses a head that turned away, at about 1.5
+    // times the time per update; see README). It is off while the template cue is on
+    // (template_weight > 0): the two layout cues exclude each other. It
     // locks at once on a single initAround() ellipse that meets the appearance condition, else
     // where the colour filter has tracked the target for correlation_lock_frames frames in a
     // row with rho within correlation_rho_margin of the rho at the first lock, within reach of
     // where the lock last held it (its box's diagonal plus correlation_reach_rate box widths
     // per frame since), in the shape the lock last had. While locked, E[S] is its box,
-    // correlation_sample_fraction of the samples are drawn there, the colour filter skips its
-    // ring terms (the box gives the size) and the status is tracking; it tries three scales on
+    // correlation_sample_fraction of the samples are drawn there (rho and the best view come
+    // from the others) and the status is tracking; it tries three scales on
     // every correlation_scale_every-th frame, learns on every correlation_learn_every-th frame
     // while its peak-to-sidelobe ratio is >= correlation_learn_psr, and lets go below
     // correlation_min_psr or when its box looks less like every model than the mean background
@@ -170,7 +170,7 @@ class Tracker {
     // the first lock did (by correlation_rho_margin) releases it at once (that lock was on a
     // look-alike), and so does an editor's hint whose line or point misses the locked box by
     // more than 3 sigma. Colour still gives rho, the best view and the appearance condition.
-    double correlation_learning_rate = 0.0;
+    double correlation_learning_rate = 0.02;
     int correlation_lock_frames = 3;
     double correlation_sample_fraction = 0.25;
     double correlation_min_psr = 5.0;
