@@ -1105,9 +1105,9 @@ class ParticleFilter final : public Tracker {
         looks = looks || rho_models_[m] > threshold_[m];
       if (!looks) return;
     } else if (takeover) {
-      // The new place keeps the lock's size (its scale search followed the head; a cluster's
-      // mean may be a few samples that shrank onto the face).
-      at = {takeover->x, takeover->y, cf_box_.width / 2, cf_box_.height / 2};
+      // At the cluster's size (the lock's shape is applied below): the lock may have held a
+      // look-alike or an occluder of another size while the target was away.
+      at = {takeover->x, takeover->y, takeover->hx, takeover->hy};
     } else {
       // Where the target can have gone since the lock last held it, at most
       // correlation_reach_rate box widths per frame.
