@@ -136,7 +136,7 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   // Mean grey, a and b per cell (centred on 0).
   cv::resize(grey_, features_[kOrientations], cells_, 0, 0, cv::INTER_AREA);
   features_[kOrientations] -= 0.5;
-  // The cells' mean colour, then Lab (in float: OpenCV's 8-bit Lab is eight times slower here).
+  // The cells' mean colour, then Lab, converted in float.
   cv::resize(patch_, lab_, cells_, 0, 0, cv::INTER_AREA);
   lab_.convertTo(lab_float_, CV_32F, 1.0 / 255);
   cv::cvtColor(lab_float_, lab_float_, cv::COLOR_BGR2Lab);  // a, b in about [-127, 127]
