@@ -166,7 +166,8 @@ class Tracker {
     // correlation_min_psr or when its box looks less like every model than the mean background
     // ellipse. A cluster of samples elsewhere with rho that near the first lock's and
     // correlation_takeover_margin more of the weight than the locked box, for
-    // correlation_lock_frames frames, takes the lock; one that looks more like the target than
+    // correlation_lock_frames frames, takes the lock (at the cluster's size, in the lock's
+    // shape); one that looks more like the target than
     // the first lock did (by correlation_rho_margin) releases it at once (that lock was on a
     // look-alike), and so does an editor's hint whose line or point misses the locked box by
     // more than 3 sigma. Colour still gives rho, the best view and the appearance condition.
