@@ -160,7 +160,9 @@ void CorrelationFilter::transform() {
 
 void CorrelationFilter::learn(double rate) {
   numerator_.resize(spectra_.size());
-  cv::Mat energy = cv::Mat::zeros(cells_, CV_32FC2);
+  spectral_energy_.create(cells_, CV_32FC2);
+  spectral_energy_.setTo(0);
+  cv::Mat& energy = spectral_energy_;
   for (std::size_t l = 0; l < spectra_.size(); ++l) {
     cv::mulSpectrums(label_, spectra_[l], product_, 0, true);  // G conj(F_l)
     if (rate >= 1.0)

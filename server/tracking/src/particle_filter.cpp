@@ -883,38 +883,39 @@ class ParticleFilter final : public Tracker {
   }
 
   void estimate() {
-    EllipseState e{};
-    e.x = e.y = e.vx = e.vy = e.hx = e.hy = e.scale_rate = 0;
-    for (int i = 0; i < params_.num_particles; ++i) {
-      const double w = weights_[i];
-      const EllipseState& s = particles_[i];
-      e.x += w * s.x;
-      e.y += w * s.y;
-      e.vx += w * s.vx;
-      e.vy += w * s.vy;
-      e.hx += w * s.hx;
-      e.hy += w * s.hy;
-      e.scale_rate += w * s.scale_rate;
-    }
-    estimate_ = e;
+    double w = 0;
+    estimate_ = weightedSum(false, w);  // the weights sum to 1
     have_estimate_ = true;
   }
 
   // The weighted mean of the samples the lock did not draw this frame (E[S] if it drew all).
   Ellipse colourEstimate() const {
-    double w = 0, x = 0, y = 0, hx = 0, hy = 0;
-    for (int i = 0; i < params_.num_particles; ++i) {
-      if (fresh_[i] == kPinned) continue;
-      const double wi = weights_[i];
-      const EllipseState& p = particles_[i];
-      w += wi;
-      x += wi * p.x;
-      y += wi * p.y;
-      hx += wi * p.hx;
-      hy += wi * p.hy;
-    }
+    double w = 0;
+    const EllipseState s = weightedSum(true, w);
     if (!(w > 0)) return estimate_.ellipse();
-    return {x / w, y / w, hx / w, hy / w};
+    return {s.x / w, s.y / w, s.hx / w, s.hy / w};
+  }
+
+  // Sum of w_i s_i over the samples (without those the lock pinned, with skip_pinned);
+  // `w` gets the sum of their weights.
+  EllipseState weightedSum(bool skip_pinned, double& w) const {
+    EllipseState e{};
+    e.x = e.y = e.vx = e.vy = e.hx = e.hy = e.scale_rate = 0;
+    w = 0;
+    for (int i = 0; i < params_.num_particles; ++i) {
+      if (skip_pinned && fresh_[i] == kPinned) continue;
+      const double wi = weights_[i];
+      const EllipseState& s = particles_[i];
+      w += wi;
+      e.x += wi * s.x;
+      e.y += wi * s.y;
+      e.vx += wi * s.vx;
+      e.vy += wi * s.vy;
+      e.hx += wi * s.hx;
+      e.hy += wi * s.hy;
+      e.scale_rate += wi * s.scale_rate;
+    }
+    return e;
   }
 
   void scoreEstimate(TrackResult& result, const Ellipse& at) {

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "blob_scene.hpp"
 #include "roomcast/common/room_config.hpp"
@@ -126,16 +127,23 @@ cv::Mat turnFrame(int i, cv::RNG& rng) {
   return img;
 }
 
-// Frames from 30 to 90 where E[S] is within 6 px of the head.
-int framesOnTurnedHead(double learning_rate) {
-  cv::RNG rng(7);
+// A tracker with the front model enrolled from `first` at the head of blob::pathAt's frame 0,
+// started there.
+std::unique_ptr<Tracker> startedOnTheHead(const cv::Mat& first, double learning_rate) {
   const Ellipse start = blob::pathAt(0, kSize);
   TargetModel m;
-  EXPECT_TRUE(makeTargetModel("front", turnFrame(0, rng), start, {}, m));
+  EXPECT_TRUE(makeTargetModel("front", first, start, {}, m));
   Tracker::Params p;
   p.correlation_learning_rate = learning_rate;
   auto t = Tracker::create(p, {m});
   t->initAround({start}, 1.0);
+  return t;
+}
+
+// Frames from 30 to 90 where E[S] is within 6 px of the head.
+int framesOnTurnedHead(double learning_rate) {
+  cv::RNG rng(7);
+  auto t = startedOnTheHead(turnFrame(0, rng), learning_rate);
   int on = 0;
   for (int i = 0; i <= 90; ++i) {
     const auto r = t->update(turnFrame(i, rng));
@@ -199,13 +207,7 @@ cv::Mat sideFrame(int i, cv::RNG& rng) {
 // Mean front rho over frames 30-80, from the start on the frontal head.
 double frontRhoOfTheSideView(double learning_rate) {
   cv::RNG rng(5);
-  const Ellipse start = blob::pathAt(0, kSize);
-  TargetModel m;
-  EXPECT_TRUE(makeTargetModel("front", sideFrame(0, rng), start, {}, m));
-  Tracker::Params p;
-  p.correlation_learning_rate = learning_rate;
-  auto t = Tracker::create(p, {m});
-  t->initAround({start}, 1.0);
+  auto t = startedOnTheHead(sideFrame(0, rng), learning_rate);
   double sum = 0;
   int n = 0;
   for (int i = 0; i <= 80; ++i) {

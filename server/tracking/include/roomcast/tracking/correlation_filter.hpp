@@ -77,7 +77,7 @@ class CorrelationFilter {
   // Scratch.
   cv::Mat patch_, grey_, lab_, lab_float_, gx_, gy_, mag_, angle_;
   std::vector<cv::Mat> features_, spectra_;
-  cv::Mat energy_, norm_, response_spec_, product_, response_;
+  cv::Mat energy_, norm_, spectral_energy_, response_spec_, product_, response_;
 };
 
 }  // namespace roomcast::tracking
