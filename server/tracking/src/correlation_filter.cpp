@@ -26,6 +26,24 @@ double parabolaOffset(double left, double centre, double right) {
   return std::clamp(0.5 * (left - right) / d, -0.5, 0.5);
 }
 
+// `m` is a spectrum in OpenCV's packed CCS layout (cv::dft of a real matrix) whose imaginary
+// parts are 0, such as sum_l |F_l|^2: copies each real part into its imaginary slot, so that
+// dividing a CCS spectrum by `m` elementwise divides each complex value by a real one.
+void spreadRealParts(cv::Mat& m) {
+  const int rows = m.rows, cols = m.cols;
+  // Columns 1 .. cols - 1 (or cols - 2 when cols is even) of every row: Re, Im pairs.
+  for (int y = 0; y < rows; ++y) {
+    float* row = m.ptr<float>(y);
+    for (int x = 1; x + 1 < cols; x += 2) row[x + 1] = row[x];
+  }
+  // Column 0, and the last column when cols is even: Re, Im pairs down rows 1, 2, ...
+  auto pairs_down = [&](int x) {
+    for (int y = 1; y + 1 < rows; y += 2) m.at<float>(y + 1, x) = m.at<float>(y, x);
+  };
+  pairs_down(0);
+  if (cols > 1 && cols % 2 == 0) pairs_down(cols - 1);
+}
+
 }  // namespace
 
 bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -45,21 +63,30 @@ bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   window_rel_ = {cw * kCellPx / (k * box.width), ch * kCellPx / (k * box.height)};
   cv::createHanningWindow(hann_, cells_, CV_32F);
 
-  const double sigma = params_.sigma_factor * params_.cells_across;
-  cv::Mat g(cells_, CV_32F);
-  for (int y = 0; y < ch; ++y)
-    for (int x = 0; x < cw; ++x) {
-      const double dx = std::min(x, cw - x), dy = std::min(y, ch - y);  // peak at (0, 0)
-      g.at<float>(y, x) =
-          static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma)));
-    }
-  cv::dft(g, label_, cv::DFT_COMPLEX_OUTPUT);
+  makeLabel(0, 0, label_);
+  detected_ = false;
 
   extract(bgr, box);
   transform();
-  learn(1.0);
+  learn(spectra_, label_, 1.0);
   ready_ = true;
   return true;
+}
+
+void CorrelationFilter::makeLabel(double shift_x, double shift_y, cv::Mat& out) {
+  const int cw = cells_.width, ch = cells_.height;
+  const double sigma = params_.sigma_factor * params_.cells_across;
+  label_space_.create(cells_, CV_32F);
+  for (int y = 0; y < ch; ++y) {
+    // The distance to the peak, which wraps around (the correlation is circular).
+    const double dy = std::remainder(y - shift_y, static_cast<double>(ch));
+    float* row = label_space_.ptr<float>(y);
+    for (int x = 0; x < cw; ++x) {
+      const double dx = std::remainder(x - shift_x, static_cast<double>(cw));
+      row[x] = static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma)));
+    }
+  }
+  cv::dft(label_space_, out);
 }
 
 void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -154,32 +181,30 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
 
 void CorrelationFilter::transform() {
   spectra_.resize(features_.size());
-  for (std::size_t l = 0; l < features_.size(); ++l)
-    cv::dft(features_[l], spectra_[l], cv::DFT_COMPLEX_OUTPUT);
+  for (std::size_t l = 0; l < features_.size(); ++l) cv::dft(features_[l], spectra_[l]);
 }
 
-void CorrelationFilter::learn(double rate) {
-  numerator_.resize(spectra_.size());
-  spectral_energy_.create(cells_, CV_32FC2);
+void CorrelationFilter::learn(const std::vector<cv::Mat>& spectra, const cv::Mat& label,
+                              double rate) {
+  numerator_.resize(spectra.size());
+  spectral_energy_.create(cells_, CV_32FC1);
   spectral_energy_.setTo(0);
   cv::Mat& energy = spectral_energy_;
-  for (std::size_t l = 0; l < spectra_.size(); ++l) {
-    cv::mulSpectrums(label_, spectra_[l], product_, 0, true);  // G conj(F_l)
+  for (std::size_t l = 0; l < spectra.size(); ++l) {
+    cv::mulSpectrums(label, spectra[l], product_, 0, true);  // G conj(F_l)
     if (rate >= 1.0)
       product_.copyTo(numerator_[l]);
     else
       cv::addWeighted(numerator_[l], 1.0 - rate, product_, rate, 0.0, numerator_[l]);
-    cv::mulSpectrums(spectra_[l], spectra_[l], product_, 0, true);  // |F_l|^2
+    cv::mulSpectrums(spectra[l], spectra[l], product_, 0, true);  // |F_l|^2
     energy += product_;
   }
-  // D is real: keep it in both channels so that complex spectra divide by it elementwise.
-  const int from_to[] = {0, 1};
-  cv::mixChannels(&energy, 1, &energy, 1, from_to, 1);
+  spreadRealParts(energy);
   if (rate >= 1.0)
     energy.copyTo(denominator_);
   else
     cv::addWeighted(denominator_, 1.0 - rate, energy, rate, 0.0, denominator_);
-  divisor_ = denominator_ + cv::Scalar(params_.lambda, params_.lambda);
+  divisor_ = denominator_ + cv::Scalar(params_.lambda);
 }
 
 void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -187,12 +212,22 @@ void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
     return;
   extract(bgr, box);
   transform();
-  learn(params_.learning_rate);
+  learn(spectra_, label_, params_.learning_rate);
+  detected_ = false;
+}
+
+bool CorrelationFilter::learnDetected() {
+  if (!ready_ || !detected_) return false;
+  makeLabel(detected_shift_.x, detected_shift_.y, shifted_label_);
+  learn(detected_spectra_, shifted_label_, params_.learning_rate);
+  detected_ = false;
+  return true;
 }
 
 CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box,
                                                        bool scales) {
   Detection best;
+  detected_ = false;
   if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2) ||
       !std::isfinite(box.x) || !std::isfinite(box.y))
     return best;
@@ -203,7 +238,7 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
     const cv::Rect2d b = scaled(box, s);
     extract(bgr, b);
     transform();
-    response_spec_ = cv::Mat::zeros(cells_, CV_32FC2);
+    response_spec_ = cv::Mat::zeros(cells_, CV_32FC1);
     for (std::size_t l = 0; l < spectra_.size(); ++l) {
       cv::mulSpectrums(numerator_[l], spectra_[l], product_, 0, false);
       response_spec_ += product_;
@@ -249,6 +284,9 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
     best.psr = sd > 1e-12 ? (peak - mean) / sd : 0;
     best.scale = s;
     best.box = {b.x + dx * ww / cw, b.y + dy * wh / ch, b.width, b.height};
+    std::swap(spectra_, detected_spectra_);  // the next scale's transform() writes spectra_
+    detected_shift_ = {dx, dy};
+    detected_ = true;
   }
   return best;
 }

@@ -56,28 +56,42 @@ class CorrelationFilter {
   Detection detect(const cv::Mat& bgr, const cv::Rect2d& box, bool scales = true);
   // Learns `box` at learning_rate (after init()).
   void update(const cv::Mat& bgr, const cv::Rect2d& box);
+  // Learns, at learning_rate, the window the last detect() chose with the label's peak where
+  // that detect() found the target: update() at the detected box without resampling the frame
+  // again (the window differs from the detected box's by the offset detect() found, a fraction
+  // of a cell for a target that moves a few pixels a frame). False, learning nothing, when
+  // detect() found nothing or the filter has learned or restarted since.
+  bool learnDetected();
 
   const Params& params() const { return params_; }
 
  private:
   // The window around `box` resampled to the feature grid; features_ holds the channels.
   void extract(const cv::Mat& bgr, const cv::Rect2d& box);
-  void transform();  // spectra_ <- DFT of features_ (full complex spectra, CV_32FC2)
-  void learn(double rate);
+  void transform();  // spectra_ <- DFT of features_ (OpenCV's packed CCS spectra, CV_32FC1)
+  // N <- (1 - rate) N + rate `label` conj(F), D alike, from the spectra F of one window.
+  void learn(const std::vector<cv::Mat>& spectra, const cv::Mat& label, double rate);
+  // The spectrum of the Gaussian label peaking at (shift_x, shift_y) cells (0, 0: centred).
+  void makeLabel(double shift_x, double shift_y, cv::Mat& out);
 
   Params params_;
   bool ready_ = false;
   cv::Size cells_;                  // feature grid (DFT-friendly sizes)
   cv::Size2d window_rel_{1, 1};     // the window's sides / the box's
-  cv::Mat label_;                   // G (CV_32FC2)
-  std::vector<cv::Mat> numerator_;  // N_l (CV_32FC2)
-  cv::Mat denominator_;             // D, real, in both channels (CV_32FC2)
+  cv::Mat label_;                   // G (CCS, as every spectrum here)
+  std::vector<cv::Mat> numerator_;  // N_l
+  cv::Mat denominator_;             // D, real, in each Re and Im slot
   cv::Mat divisor_;                 // D + lambda, what detect() divides by
   cv::Mat hann_;
+  // The last detect()'s chosen window: its spectra and where in it the target was (cells).
+  bool detected_ = false;
+  std::vector<cv::Mat> detected_spectra_;
+  cv::Point2d detected_shift_;
   // Scratch.
   cv::Mat patch_, grey_, lab_, lab_float_, gx_, gy_, mag_, angle_;
   std::vector<cv::Mat> features_, spectra_;
   cv::Mat energy_, norm_, spectral_energy_, response_spec_, product_, response_;
+  cv::Mat label_space_, shifted_label_;
 };
 
 }  // namespace roomcast::tracking
