@@ -145,33 +145,40 @@ EllipseHistogram::EllipseHistogram(int num_bins, int max_pixels)
       stamp_(hist_.size(), 0u),
       ring_stamp_(hist_.size(), 0u),
       max_pixels_(max_pixels) {
-  touched_.reserve(hist_.size());
-  ring_touched_.reserve(hist_.size());
+  touched_.resize(hist_.size());
+  ring_touched_.resize(hist_.size());
 }
 
 namespace {
-// Adds w to bin u of h and stamps the bins it touches; false for a bin outside the layout (a
-// bin image of another layout: ignored rather than overrun). Always inlined: as a call per
-// pixel it kept the running totals in memory, a third of the histograms' time.
-[[gnu::always_inline]] inline bool addToBin(std::vector<float>& h,
-                                            std::vector<std::uint32_t>& stamp,
-                                            std::vector<std::uint16_t>& touched, std::uint32_t gen,
-                                            std::uint16_t u, float w) {
-  if (u >= h.size()) return false;
-  if (stamp[u] != gen) {
-    stamp[u] = gen;
-    touched.push_back(u);
+// One histogram being accumulated, held in locals so that the per-pixel update keeps its
+// pointers and running total in registers (through the members, every store to a bin made the
+// compiler reload them). add() ignores a bin outside the layout (a bin image of another
+// layout: ignored rather than overrun) and stamps the bins it touches.
+struct Accumulator {
+  float* hist;
+  std::uint32_t* stamp;
+  std::uint16_t* touched;
+  int count;
+  std::uint32_t generation;
+  std::uint32_t bins;
+  float total;
+
+  [[gnu::always_inline]] void add(std::uint16_t u, float w) {
+    if (u >= bins) return;
+    if (stamp[u] != generation) {
+      stamp[u] = generation;
+      touched[count++] = u;
+    }
+    hist[u] += w;
+    total += w;
   }
-  h[u] += w;
-  return true;
-}
+};
 }  // namespace
 
 double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double ring_scale) {
-  for (std::uint16_t u : touched_) hist_[u] = 0.f;
-  for (std::uint16_t u : ring_touched_) ring_[u] = 0.f;
-  touched_.clear();
-  ring_touched_.clear();
+  for (int i = 0; i < n_touched_; ++i) hist_[touched_[i]] = 0.f;
+  for (int i = 0; i < n_ring_touched_; ++i) ring_[ring_touched_[i]] = 0.f;
+  n_touched_ = n_ring_touched_ = 0;
   sqrt_ready_ = ring_sqrt_ready_ = false;
   vsum_for_ = nullptr;
   total_ = ring_total_ = 0.0;
@@ -205,7 +212,10 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
   int j = static_cast<int>(std::ceil(e.y - outer * e.hy));
   const int j_end = std::min(bins.rows - 1, static_cast<int>(std::floor(e.y + outer * e.hy)));
   if (j < 0) j += ((-j + stride - 1) / stride) * stride;
-  float total = 0.f, ring_total = 0.f;
+  const auto bins_count = static_cast<std::uint32_t>(hist_.size());
+  Accumulator inner{hist_.data(), stamp_.data(), touched_.data(), 0, generation_, bins_count, 0.f};
+  Accumulator outer_ring{
+      ring_.data(), ring_stamp_.data(), ring_touched_.data(), 0, generation_, bins_count, 0.f};
   int row_index = 0;
   for (; j <= j_end; j += stride, ++row_index) {
     const double dy = j - e.y;
@@ -222,7 +232,7 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
         const float dx = static_cast<float>(i) - cx;
         const float w = row_weight - dx * dx * inv_hx2;
         if (w <= 0.f) continue;
-        if (addToBin(hist_, stamp_, touched_, generation_, row[i], w)) total += w;
+        inner.add(row[i], w);
       }
     }
     if (!ring || (row_index & 1)) continue;  // ring rows on the coarser grid
@@ -234,13 +244,13 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
     const int hi1 = std::min(bins.cols - 1, static_cast<int>(std::floor(e.x + outer_half)));
     const int lo1 = inner_half >= 0 ? static_cast<int>(std::ceil(e.x - inner_half)) - 1 : hi1;
     const int hi0 = inner_half >= 0 ? static_cast<int>(std::floor(e.x + inner_half)) + 1 : hi1 + 1;
-    for (int i = lo0; i <= std::min(lo1, hi1); i += ring_stride)
-      if (addToBin(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
-    for (int i = std::max(hi0, lo0); i <= hi1; i += ring_stride)
-      if (addToBin(ring_, ring_stamp_, ring_touched_, generation_, row[i], 1.f)) ring_total += 1.f;
+    for (int i = lo0; i <= std::min(lo1, hi1); i += ring_stride) outer_ring.add(row[i], 1.f);
+    for (int i = std::max(hi0, lo0); i <= hi1; i += ring_stride) outer_ring.add(row[i], 1.f);
   }
-  total_ = total;
-  ring_total_ = ring_total;
+  n_touched_ = inner.count;
+  n_ring_touched_ = outer_ring.count;
+  total_ = inner.total;
+  ring_total_ = outer_ring.total;
   if (total_ <= 0.0) return 0.0;
   // The kernel's mass over the whole ellipse is pi hx hy / 2 (per sampled pixel: / stride^2).
   const double full_mass = area / 2.0 / (sx * sy);
@@ -250,26 +260,24 @@ double EllipseHistogram::compute(const cv::Mat& bins, const Ellipse& e, double r
 double EllipseHistogram::ringBhattacharyya(const std::vector<float>& sqrt_q) const {
   if (ring_total_ <= 0.0 || sqrt_q.size() != ring_.size()) return 0.0;
   if (!ring_sqrt_ready_) {
-    sqrt_ring_.resize(ring_touched_.size());
-    for (std::size_t i = 0; i < ring_touched_.size(); ++i)
-      sqrt_ring_[i] = std::sqrt(ring_[ring_touched_[i]]);
+    sqrt_ring_.resize(static_cast<std::size_t>(n_ring_touched_));
+    for (int i = 0; i < n_ring_touched_; ++i) sqrt_ring_[i] = std::sqrt(ring_[ring_touched_[i]]);
     ring_sqrt_ready_ = true;
   }
   float s = 0.f;
-  for (std::size_t i = 0; i < ring_touched_.size(); ++i)
-    s += sqrt_ring_[i] * sqrt_q[ring_touched_[i]];
+  for (int i = 0; i < n_ring_touched_; ++i) s += sqrt_ring_[i] * sqrt_q[ring_touched_[i]];
   return std::min(1.0, static_cast<double>(s) / std::sqrt(ring_total_));
 }
 
 double EllipseHistogram::bhattacharyya(const std::vector<float>& sqrt_q) const {
   if (total_ <= 0.0 || sqrt_q.size() != hist_.size()) return 0.0;
   if (!sqrt_ready_) {
-    sqrt_hist_.resize(touched_.size());
-    for (std::size_t i = 0; i < touched_.size(); ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
+    sqrt_hist_.resize(static_cast<std::size_t>(n_touched_));
+    for (int i = 0; i < n_touched_; ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
     sqrt_ready_ = true;
   }
   float s = 0.f;
-  for (std::size_t i = 0; i < touched_.size(); ++i) s += sqrt_hist_[i] * sqrt_q[touched_[i]];
+  for (int i = 0; i < n_touched_; ++i) s += sqrt_hist_[i] * sqrt_q[touched_[i]];
   return std::min(1.0, static_cast<double>(s) / std::sqrt(total_));
 }
 
@@ -277,19 +285,19 @@ double EllipseHistogram::weightedBhattacharyya(const std::vector<float>& wq,
                                                const std::vector<float>& v) const {
   if (total_ <= 0.0 || wq.size() != hist_.size() || v.size() != hist_.size()) return 0.0;
   if (!sqrt_ready_) {
-    sqrt_hist_.resize(touched_.size());
-    for (std::size_t i = 0; i < touched_.size(); ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
+    sqrt_hist_.resize(static_cast<std::size_t>(n_touched_));
+    for (int i = 0; i < n_touched_; ++i) sqrt_hist_[i] = std::sqrt(hist_[touched_[i]]);
     sqrt_ready_ = true;
   }
   if (vsum_for_ != v.data()) {  // sum v_u h_u, once per histogram for all models
     float s = 0.f;
-    for (std::uint16_t u : touched_) s += v[u] * hist_[u];
+    for (int i = 0; i < n_touched_; ++i) s += v[touched_[i]] * hist_[touched_[i]];
     vsum_ = s;
     vsum_for_ = v.data();
   }
   if (vsum_ <= 0.0) return 0.0;
   float s = 0.f;
-  for (std::size_t i = 0; i < touched_.size(); ++i) s += sqrt_hist_[i] * wq[touched_[i]];
+  for (int i = 0; i < n_touched_; ++i) s += sqrt_hist_[i] * wq[touched_[i]];
   return std::min(1.0, static_cast<double>(s) / std::sqrt(vsum_));
 }
 
@@ -297,14 +305,14 @@ void EllipseHistogram::ringNormalized(std::vector<float>& out) const {
   out.assign(ring_.size(), 0.f);
   if (ring_total_ <= 0.0) return;
   const float inv = static_cast<float>(1.0 / ring_total_);
-  for (std::uint16_t u : ring_touched_) out[u] = ring_[u] * inv;
+  for (int i = 0; i < n_ring_touched_; ++i) out[ring_touched_[i]] = ring_[ring_touched_[i]] * inv;
 }
 
 void EllipseHistogram::normalized(std::vector<float>& out) const {
   out.assign(hist_.size(), 0.f);
   if (total_ <= 0.0) return;
   const float inv = static_cast<float>(1.0 / total_);
-  for (std::uint16_t u : touched_) out[u] = hist_[u] * inv;
+  for (int i = 0; i < n_touched_; ++i) out[touched_[i]] = hist_[touched_[i]] * inv;
 }
 
 // ---------------------------------------------------------------- free functions

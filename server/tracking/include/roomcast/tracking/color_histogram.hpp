@@ -102,7 +102,8 @@ class EllipseHistogram {
  private:
   std::vector<float> hist_, ring_;
   std::vector<std::uint32_t> stamp_, ring_stamp_;
-  std::vector<std::uint16_t> touched_, ring_touched_;
+  std::vector<std::uint16_t> touched_, ring_touched_;  // the first n_touched_ ... are in use
+  int n_touched_ = 0, n_ring_touched_ = 0;
   // sqrt of the touched bins, filled by the first bhattacharyya() after compute(), so that
   // comparing one histogram with several models takes one square root per bin, not one per
   // bin and model.
