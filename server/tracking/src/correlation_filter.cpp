@@ -64,7 +64,6 @@ bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   cv::createHanningWindow(hann_, cells_, CV_32F);
 
   makeLabel(0, 0, label_);
-  detected_ = false;
 
   extract(bgr, box);
   transform();
@@ -213,21 +212,11 @@ void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
   extract(bgr, box);
   transform();
   learn(spectra_, label_, params_.learning_rate);
-  detected_ = false;
-}
-
-bool CorrelationFilter::learnDetected() {
-  if (!ready_ || !detected_) return false;
-  makeLabel(detected_shift_.x, detected_shift_.y, shifted_label_);
-  learn(detected_spectra_, shifted_label_, params_.learning_rate);
-  detected_ = false;
-  return true;
 }
 
 CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box,
                                                        bool scales) {
   Detection best;
-  detected_ = false;
   if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2) ||
       !std::isfinite(box.x) || !std::isfinite(box.y))
     return best;
@@ -284,9 +273,6 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
     best.psr = sd > 1e-12 ? (peak - mean) / sd : 0;
     best.scale = s;
     best.box = {b.x + dx * ww / cw, b.y + dy * wh / ch, b.width, b.height};
-    std::swap(spectra_, detected_spectra_);  // the next scale's transform() writes spectra_
-    detected_shift_ = {dx, dy};
-    detected_ = true;
   }
   return best;
 }

@@ -1087,8 +1087,8 @@ class ParticleFilter final : public Tracker {
       cf_last_box_ = cf_box_;
       cf_last_frame_ = frame_index_;
       if (cf_det_.psr >= params_.correlation_learn_psr &&
-          frame_index_ % params_.correlation_learn_every == 0 && !cf_.learnDetected())
-        cf_.update(bgr, cf_box_);  // (the box is this frame's detection: learnDetected() holds)
+          frame_index_ % params_.correlation_learn_every == 0)
+        cf_.update(bgr, cf_box_);
       result.correlation_psr = cf_det_.psr;
       result.correlation_locked = true;
       return;

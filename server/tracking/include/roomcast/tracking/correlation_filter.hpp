@@ -56,12 +56,6 @@ class CorrelationFilter {
   Detection detect(const cv::Mat& bgr, const cv::Rect2d& box, bool scales = true);
   // Learns `box` at learning_rate (after init()).
   void update(const cv::Mat& bgr, const cv::Rect2d& box);
-  // Learns, at learning_rate, the window the last detect() chose with the label's peak where
-  // that detect() found the target: update() at the detected box without resampling the frame
-  // again (the window differs from the detected box's by the offset detect() found, a fraction
-  // of a cell for a target that moves a few pixels a frame). False, learning nothing, when
-  // detect() found nothing or the filter has learned or restarted since.
-  bool learnDetected();
 
   const Params& params() const { return params_; }
 
@@ -83,15 +77,11 @@ class CorrelationFilter {
   cv::Mat denominator_;             // D, real, in each Re and Im slot
   cv::Mat divisor_;                 // D + lambda, what detect() divides by
   cv::Mat hann_;
-  // The last detect()'s chosen window: its spectra and where in it the target was (cells).
-  bool detected_ = false;
-  std::vector<cv::Mat> detected_spectra_;
-  cv::Point2d detected_shift_;
   // Scratch.
   cv::Mat patch_, grey_, lab_, lab_float_, gx_, gy_, mag_, angle_;
   std::vector<cv::Mat> features_, spectra_;
   cv::Mat energy_, norm_, spectral_energy_, response_spec_, product_, response_;
-  cv::Mat label_space_, shifted_label_;
+  cv::Mat label_space_;
 };
 
 }  // namespace roomcast::tracking

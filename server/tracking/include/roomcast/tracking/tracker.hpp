@@ -175,7 +175,7 @@ class Tracker {
     int correlation_lock_frames = 3;
     double correlation_sample_fraction = 0.25;
     double correlation_min_psr = 5.0;
-    double correlation_learn_psr = 7.0;
+    double correlation_learn_psr = 8.0;
     double correlation_rho_margin = 0.05;
     double correlation_takeover_margin = 0.2;  // 0 = the lock is never taken over
     double correlation_reach_rate = 0.05;      // relock reach, box widths per frame (0 = any)
