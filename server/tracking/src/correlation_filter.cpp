@@ -63,29 +63,21 @@ bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   window_rel_ = {cw * kCellPx / (k * box.width), ch * kCellPx / (k * box.height)};
   cv::createHanningWindow(hann_, cells_, CV_32F);
 
-  makeLabel(0, 0, label_);
+  const double sigma = params_.sigma_factor * params_.cells_across;
+  cv::Mat g(cells_, CV_32F);
+  for (int y = 0; y < ch; ++y)
+    for (int x = 0; x < cw; ++x) {
+      const double dx = std::min(x, cw - x), dy = std::min(y, ch - y);  // peak at (0, 0)
+      g.at<float>(y, x) =
+          static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma)));
+    }
+  cv::dft(g, label_);
 
   extract(bgr, box);
   transform();
-  learn(spectra_, label_, 1.0);
+  learn(1.0);
   ready_ = true;
   return true;
-}
-
-void CorrelationFilter::makeLabel(double shift_x, double shift_y, cv::Mat& out) {
-  const int cw = cells_.width, ch = cells_.height;
-  const double sigma = params_.sigma_factor * params_.cells_across;
-  label_space_.create(cells_, CV_32F);
-  for (int y = 0; y < ch; ++y) {
-    // The distance to the peak, which wraps around (the correlation is circular).
-    const double dy = std::remainder(y - shift_y, static_cast<double>(ch));
-    float* row = label_space_.ptr<float>(y);
-    for (int x = 0; x < cw; ++x) {
-      const double dx = std::remainder(x - shift_x, static_cast<double>(cw));
-      row[x] = static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma)));
-    }
-  }
-  cv::dft(label_space_, out);
 }
 
 void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -183,19 +175,18 @@ void CorrelationFilter::transform() {
   for (std::size_t l = 0; l < features_.size(); ++l) cv::dft(features_[l], spectra_[l]);
 }
 
-void CorrelationFilter::learn(const std::vector<cv::Mat>& spectra, const cv::Mat& label,
-                              double rate) {
-  numerator_.resize(spectra.size());
+void CorrelationFilter::learn(double rate) {
+  numerator_.resize(spectra_.size());
   spectral_energy_.create(cells_, CV_32FC1);
   spectral_energy_.setTo(0);
   cv::Mat& energy = spectral_energy_;
-  for (std::size_t l = 0; l < spectra.size(); ++l) {
-    cv::mulSpectrums(label, spectra[l], product_, 0, true);  // G conj(F_l)
+  for (std::size_t l = 0; l < spectra_.size(); ++l) {
+    cv::mulSpectrums(label_, spectra_[l], product_, 0, true);  // G conj(F_l)
     if (rate >= 1.0)
       product_.copyTo(numerator_[l]);
     else
       cv::addWeighted(numerator_[l], 1.0 - rate, product_, rate, 0.0, numerator_[l]);
-    cv::mulSpectrums(spectra[l], spectra[l], product_, 0, true);  // |F_l|^2
+    cv::mulSpectrums(spectra_[l], spectra_[l], product_, 0, true);  // |F_l|^2
     energy += product_;
   }
   spreadRealParts(energy);
@@ -211,7 +202,7 @@ void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
     return;
   extract(bgr, box);
   transform();
-  learn(spectra_, label_, params_.learning_rate);
+  learn(params_.learning_rate);
 }
 
 CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box,

@@ -162,9 +162,9 @@ int framesOnTurnedHead(double learning_rate, std::uint64_t noise_seed, int* lock
 // Over ten noise draws. The lock's psr on the turned head is 6-8, below correlation_learn_psr
 // (8), so the filter does not learn the back of the head, and on some draws (4 of these 10)
 // the psr falls below correlation_min_psr within 30 frames and the head is lost: a weakness
-// (see README; learning from psr 7 keeps it on all of draws 1-12, but lowered the editor's best
-// view by about 0.04). Where the lock holds it keeps the head to the end; without the cue the
-// head is never kept.
+// (see README: learning from psr 6 or 7 keeps it on every draw, but psr 7 lowered the editor's
+// best view by about 0.04). Where the lock holds it keeps the head to the end; without the cue
+// the head is never kept.
 TEST(LayoutCue, KeepsAHeadThatTurnedAwayAgainstAPatchOfTheFacesColour) {
   int kept = 0;
   for (std::uint64_t noise = 1; noise <= 10; ++noise) {

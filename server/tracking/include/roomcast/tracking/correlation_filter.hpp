@@ -63,10 +63,7 @@ class CorrelationFilter {
   // The window around `box` resampled to the feature grid; features_ holds the channels.
   void extract(const cv::Mat& bgr, const cv::Rect2d& box);
   void transform();  // spectra_ <- DFT of features_ (OpenCV's packed CCS spectra, CV_32FC1)
-  // N <- (1 - rate) N + rate `label` conj(F), D alike, from the spectra F of one window.
-  void learn(const std::vector<cv::Mat>& spectra, const cv::Mat& label, double rate);
-  // The spectrum of the Gaussian label peaking at (shift_x, shift_y) cells (0, 0: centred).
-  void makeLabel(double shift_x, double shift_y, cv::Mat& out);
+  void learn(double rate);
 
   Params params_;
   bool ready_ = false;
@@ -81,7 +78,6 @@ class CorrelationFilter {
   cv::Mat patch_, grey_, lab_, lab_float_, gx_, gy_, mag_, angle_;
   std::vector<cv::Mat> features_, spectra_;
   cv::Mat energy_, norm_, spectral_energy_, response_spec_, product_, response_;
-  cv::Mat label_space_;
 };
 
 }  // namespace roomcast::tracking
