@@ -44,13 +44,21 @@ void spreadRealParts(cv::Mat& m) {
   if (cols > 1 && cols % 2 == 0) pairs_down(cols - 1);
 }
 
+// A box the filter can work on: finite, at least 2x2 px, and not absurdly large or far (the
+// window's integer grid is computed from it).
+bool usable(const cv::Rect2d& box) {
+  constexpr double kFar = 1e6;
+  return std::isfinite(box.x) && std::isfinite(box.y) && box.width >= 2 && box.height >= 2 &&
+         box.width <= kFar && box.height <= kFar && std::abs(box.x) <= kFar &&
+         std::abs(box.y) <= kFar;
+}
+
 }  // namespace
 
 bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   ready_ = false;
-  if (bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2) ||
-      !std::isfinite(box.x) || !std::isfinite(box.y))
-    return false;
+  ++detections_;  // an earlier detection is another filter's (update(bgr, d) re-extracts)
+  if (bgr.empty() || bgr.type() != CV_8UC3 || !usable(box)) return false;
   // Patch pixels per frame pixel, so that sqrt(w h) spans cells_across cells.
   const double k = params_.cells_across * kCellPx / std::sqrt(box.width * box.height);
   const double side = 1.0 + params_.padding;
@@ -63,34 +71,68 @@ bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   window_rel_ = {cw * kCellPx / (k * box.width), ch * kCellPx / (k * box.height)};
   cv::createHanningWindow(hann_, cells_, CV_32F);
 
-  const double sigma = params_.sigma_factor * params_.cells_across;
-  cv::Mat g(cells_, CV_32F);
-  for (int y = 0; y < ch; ++y)
-    for (int x = 0; x < cw; ++x) {
-      const double dx = std::min(x, cw - x), dy = std::min(y, ch - y);  // peak at (0, 0)
-      g.at<float>(y, x) =
-          static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma)));
-    }
-  cv::dft(g, label_);
-
   extract(bgr, box);
   transform();
-  learn(1.0);
+  makeLabel(box);
+  learn(spectra_, 1.0);
   ready_ = true;
   return true;
 }
 
+void CorrelationFilter::makeLabel(const cv::Rect2d& box) {
+  // The box's centre in the window, in cells from the window's centre: the window lies on
+  // whole frame pixels, so it is up to half a pixel off the box.
+  const int cw = cells_.width, ch = cells_.height;
+  const double ox = (box.x + box.width / 2 - (window_.x + window_.width / 2)) * cw / window_.width;
+  const double oy =
+      (box.y + box.height / 2 - (window_.y + window_.height / 2)) * ch / window_.height;
+  const double sigma = params_.sigma_factor * params_.cells_across;
+  auto gauss = [&](int i, int n, double o) {
+    const double d = (i <= n / 2 ? i : i - n) - o;  // the peak at (0, 0), wrapping round
+    return static_cast<float>(std::exp(-0.5 * d * d / (sigma * sigma)));
+  };
+  label_gx_.resize(static_cast<std::size_t>(cw));
+  for (int x = 0; x < cw; ++x) label_gx_[x] = gauss(x, cw, ox);
+  label_img_.create(cells_, CV_32F);
+  for (int y = 0; y < ch; ++y) {
+    const float gy = gauss(y, ch, oy);
+    float* row = label_img_.ptr<float>(y);
+    for (int x = 0; x < cw; ++x) row[x] = gy * label_gx_[x];
+  }
+  cv::dft(label_img_, label_);
+}
+
 void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   const int pw = cells_.width * kCellPx, ph = cells_.height * kCellPx;
-  const double ww = box.width * window_rel_.width, wh = box.height * window_rel_.height;
-  const double cx = box.x + box.width / 2, cy = box.y + box.height / 2;
-  // Patch pixel (u, v) <- frame (cx - ww/2 + (u + 0.5) ww/pw - 0.5, ...).
-  const double sx = ww / pw, sy = wh / ph;
-  const cv::Matx23d m(sx, 0, cx - ww / 2 + 0.5 * sx - 0.5, 0, sy, cy - wh / 2 + 0.5 * sy - 0.5);
-  cv::warpAffine(bgr, patch_, m, {pw, ph}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_REPLICATE);
-  cv::cvtColor(patch_, grey_, cv::COLOR_BGR2GRAY);
-  grey_.convertTo(grey_, CV_32F, 1.0 / 255);
+  // The window on whole frame pixels: its sides rounded, its centre within half a pixel of
+  // the box's (makeLabel() and detect() use where it is). Inside the frame it is resampled
+  // by cv::resize: the grey level at the patch's pixels, for the gradients, and the colour on
+  // 2x2 points per cell, for the cells' mean colour. Where it reaches outside the frame
+  // warpAffine samples the same points, borders repeated.
+  const int ww = static_cast<int>(std::lround(std::max(2.0, box.width * window_rel_.width)));
+  const int wh = static_cast<int>(std::lround(std::max(2.0, box.height * window_rel_.height)));
+  const int wx = static_cast<int>(std::lround(box.x + box.width / 2 - ww / 2.0));
+  const int wy = static_cast<int>(std::lround(box.y + box.height / 2 - wh / 2.0));
+  window_ = cv::Rect2d(wx, wy, ww, wh);
+  const cv::Rect window(wx, wy, ww, wh);
+  const cv::Size colour_grid(2 * cells_.width, 2 * cells_.height);
+  if ((window & cv::Rect(0, 0, bgr.cols, bgr.rows)) == window) {
+    const cv::Mat roi = bgr(window);
+    cv::cvtColor(roi, roi_grey_, cv::COLOR_BGR2GRAY);
+    cv::resize(roi_grey_, patch_, {pw, ph}, 0, 0, cv::INTER_LINEAR);
+    cv::resize(roi, colour_, colour_grid, 0, 0, cv::INTER_LINEAR);
+  } else {
+    // cv::resize's grid: target pixel (u, v) <- window (u + 0.5) w / n - 0.5, ...
+    auto map = [&](cv::Size n) {
+      const double sx = static_cast<double>(ww) / n.width, sy = static_cast<double>(wh) / n.height;
+      return cv::Matx23d(sx, 0, wx + 0.5 * sx - 0.5, 0, sy, wy + 0.5 * sy - 0.5);
+    };
+    const int flags = cv::INTER_LINEAR | cv::WARP_INVERSE_MAP;
+    cv::warpAffine(bgr, colour_, map({pw, ph}), {pw, ph}, flags, cv::BORDER_REPLICATE);
+    cv::cvtColor(colour_, patch_, cv::COLOR_BGR2GRAY);
+    cv::warpAffine(bgr, colour_, map(colour_grid), colour_grid, flags, cv::BORDER_REPLICATE);
+  }
+  patch_.convertTo(grey_, CV_32F, 1.0 / 255);
   // Central differences (Sobel with ksize 1, borders reflected: 0 on the patch's rim).
   gx_.create(ph, pw, CV_32F);
   gy_.create(ph, pw, CV_32F);
@@ -154,8 +196,8 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   // Mean grey, a and b per cell (centred on 0).
   cv::resize(grey_, features_[kOrientations], cells_, 0, 0, cv::INTER_AREA);
   features_[kOrientations] -= 0.5;
-  // The cells' mean colour, then Lab, converted in float.
-  cv::resize(patch_, lab_, cells_, 0, 0, cv::INTER_AREA);
+  // The cells' mean colour (of their 2x2 points), then Lab, converted in float.
+  cv::resize(colour_, lab_, cells_, 0, 0, cv::INTER_AREA);
   lab_.convertTo(lab_float_, CV_32F, 1.0 / 255);
   cv::cvtColor(lab_float_, lab_float_, cv::COLOR_BGR2Lab);  // a, b in about [-127, 127]
   for (int y = 0; y < ch; ++y) {
@@ -175,18 +217,18 @@ void CorrelationFilter::transform() {
   for (std::size_t l = 0; l < features_.size(); ++l) cv::dft(features_[l], spectra_[l]);
 }
 
-void CorrelationFilter::learn(double rate) {
-  numerator_.resize(spectra_.size());
+void CorrelationFilter::learn(const std::vector<cv::Mat>& spectra, double rate) {
+  numerator_.resize(spectra.size());
   spectral_energy_.create(cells_, CV_32FC1);
   spectral_energy_.setTo(0);
   cv::Mat& energy = spectral_energy_;
-  for (std::size_t l = 0; l < spectra_.size(); ++l) {
-    cv::mulSpectrums(label_, spectra_[l], product_, 0, true);  // G conj(F_l)
+  for (std::size_t l = 0; l < spectra.size(); ++l) {
+    cv::mulSpectrums(label_, spectra[l], product_, 0, true);  // G conj(F_l)
     if (rate >= 1.0)
       product_.copyTo(numerator_[l]);
     else
       cv::addWeighted(numerator_[l], 1.0 - rate, product_, rate, 0.0, numerator_[l]);
-    cv::mulSpectrums(spectra_[l], spectra_[l], product_, 0, true);  // |F_l|^2
+    cv::mulSpectrums(spectra[l], spectra[l], product_, 0, true);  // |F_l|^2
     energy += product_;
   }
   spreadRealParts(energy);
@@ -198,19 +240,28 @@ void CorrelationFilter::learn(double rate) {
 }
 
 void CorrelationFilter::update(const cv::Mat& bgr, const cv::Rect2d& box) {
-  if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2))
-    return;
+  if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !usable(box)) return;
   extract(bgr, box);
   transform();
-  learn(params_.learning_rate);
+  makeLabel(box);
+  learn(spectra_, params_.learning_rate);
+}
+
+void CorrelationFilter::update(const cv::Mat& bgr, const Detection& d) {
+  if (!ready_ || !d.ok) return;
+  if (d.id != detections_ || detected_in_ != bgr.data || !(d.shift <= params_.reuse_cells)) {
+    update(bgr, d.box);
+    return;
+  }
+  window_ = detected_window_;
+  makeLabel(d.box);
+  learn(detected_spectra_, params_.learning_rate);
 }
 
 CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const cv::Rect2d& box,
                                                        bool scales) {
   Detection best;
-  if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !(box.width >= 2) || !(box.height >= 2) ||
-      !std::isfinite(box.x) || !std::isfinite(box.y))
-    return best;
+  if (!ready_ || bgr.empty() || bgr.type() != CV_8UC3 || !usable(box)) return best;
   const int cw = cells_.width, ch = cells_.height;
   double best_score = -1e300;
   for (const double s : {1.0, 1.0 / params_.scale_step, params_.scale_step}) {
@@ -258,12 +309,21 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
     const double mean = count > 0 ? sum / count : 0;
     const double sd = count > 1 ? std::sqrt(std::max(0.0, sum2 / count - mean * mean)) : 0;
 
-    const double ww = b.width * window_rel_.width, wh = b.height * window_rel_.height;
+    // The peak is where the target's centre lies in the window (makeLabel()).
+    const double x = window_.x + window_.width / 2 + dx * window_.width / cw;
+    const double y = window_.y + window_.height / 2 + dy * window_.height / ch;
     best.ok = true;
     best.peak = peak;
     best.psr = sd > 1e-12 ? (peak - mean) / sd : 0;
     best.scale = s;
-    best.box = {b.x + dx * ww / cw, b.y + dy * wh / ch, b.width, b.height};
+    best.shift = std::hypot(dx, dy);
+    best.box = {x - b.width / 2, y - b.height / 2, b.width, b.height};
+    std::swap(spectra_, detected_spectra_);  // kept for update(bgr, best)
+    detected_window_ = window_;
+  }
+  if (best.ok) {
+    best.id = ++detections_;
+    detected_in_ = bgr.data;
   }
   return best;
 }

@@ -1088,7 +1088,7 @@ class ParticleFilter final : public Tracker {
       cf_last_frame_ = frame_index_;
       if (cf_det_.psr >= params_.correlation_learn_psr &&
           frame_index_ % params_.correlation_learn_every == 0)
-        cf_.update(bgr, cf_box_);
+        cf_.update(bgr, cf_det_);  // cf_box_ is its box
       result.correlation_psr = cf_det_.psr;
       result.correlation_locked = true;
       return;

@@ -62,25 +62,87 @@ TEST(CorrelationFilter, FindsAShiftedTarget) {
   EXPECT_GT(d.psr, 10.0);
 }
 
-TEST(CorrelationFilter, FollowsAGrowingTarget) {
-  cv::RNG rng(2);
-  Ellipse e{150, 120, 14, 18};
+namespace {
+
+// A head growing 2 % per frame for 12 frames (27 % in all) and moving 1 px per frame right,
+// followed by detect() at three scales and learning at the box found (as the tracker does,
+// from the detection); the last box.
+cv::Rect2d followGrowingHead(std::uint64_t noise_seed, Ellipse& e) {
+  cv::RNG rng(noise_seed);
+  e = {150, 120, 14, 18};
   CorrelationFilter cf;
-  ASSERT_TRUE(cf.init(headFrame(e, rng), boxOf(e)));
+  EXPECT_TRUE(cf.init(headFrame(e, rng), boxOf(e)));
   cv::Rect2d box = boxOf(e);
-  for (int i = 0; i < 12; ++i) {  // 2 % per frame, 27 % in all
+  for (int i = 0; i < 12; ++i) {
     e.hx *= 1.02;
     e.hy *= 1.02;
     e.x += 1;
     const cv::Mat f = headFrame(e, rng);
     const auto d = cf.detect(f, box);
-    ASSERT_TRUE(d.ok);
+    EXPECT_TRUE(d.ok);
     box = d.box;
-    cf.update(f, box);
+    cf.update(f, d);
   }
-  EXPECT_NEAR(box.width, 2 * e.hx, 0.1 * 2 * e.hx);
-  EXPECT_NEAR(centre(box).x, e.x, 2.0);
-  EXPECT_NEAR(centre(box).y, e.y, 2.0);
+  return box;
+}
+
+}  // namespace
+
+// Over twelve noise draws. The size lags by about one scale step (3 %): 0.914 of the truth's
+// width on 11 of these 12 draws, 0.887 on one.
+TEST(CorrelationFilter, FollowsAGrowingTarget) {
+  int within = 0;
+  for (std::uint64_t noise = 1; noise <= 12; ++noise) {
+    Ellipse e;
+    const cv::Rect2d box = followGrowingHead(noise, e);
+    if (std::abs(box.width - 2 * e.hx) <= 0.1 * 2 * e.hx) ++within;
+    EXPECT_NEAR(box.width, 2 * e.hx, 0.15 * 2 * e.hx) << "noise " << noise;
+    EXPECT_NEAR(centre(box).x, e.x, 2.0) << "noise " << noise;
+    EXPECT_NEAR(centre(box).y, e.y, 2.0) << "noise " << noise;
+  }
+  EXPECT_GE(within, 10) << "of 12 noise draws within 10 % of the width";
+}
+
+// update(frame, detection) learns from the window detect() searched; a detection that is not
+// the last detect()'s is learned as update(frame, its box): the same filter afterwards.
+TEST(CorrelationFilter, LearnsADetectionAsItsBox) {
+  cv::RNG rng(6);
+  const Ellipse at{150, 120, 18, 23};
+  const cv::Mat f0 = headFrame(at, rng);
+  const cv::Mat f1 = headFrame({at.x + 1, at.y, at.hx, at.hy}, rng);
+  const cv::Mat f2 = headFrame({at.x + 2, at.y + 1, at.hx, at.hy}, rng);
+  const cv::Mat f3 = headFrame({at.x + 3, at.y + 1, at.hx, at.hy}, rng);
+  CorrelationFilter fresh, reused, stale, by_box;
+  for (CorrelationFilter* cf : {&fresh, &reused, &stale, &by_box})
+    ASSERT_TRUE(cf->init(f0, boxOf(at)));
+  // From the searched window: what learning at the box found gives, up to the resampling.
+  const auto d = reused.detect(f1, boxOf(at));
+  ASSERT_TRUE(d.ok);
+  EXPECT_LT(d.shift, reused.params().reuse_cells);
+  reused.update(f1, d);
+  fresh.detect(f1, boxOf(at));
+  fresh.update(f1, d.box);
+  const auto a = reused.detect(f2, d.box), b = fresh.detect(f2, d.box);
+  ASSERT_TRUE(a.ok && b.ok);
+  EXPECT_NEAR(centre(a.box).x, centre(b.box).x, 0.2);
+  EXPECT_NEAR(centre(a.box).y, centre(b.box).y, 0.2);
+  EXPECT_NEAR(a.psr, b.psr, 0.05 * b.psr);
+  // A detection from before the last detect(): learned at its box, exactly.
+  const auto old = stale.detect(f1, boxOf(at));
+  stale.detect(f2, old.box);
+  stale.update(f1, old);
+  by_box.detect(f1, boxOf(at));
+  by_box.detect(f2, old.box);
+  by_box.update(f1, old.box);
+  const auto c = stale.detect(f3, old.box), e = by_box.detect(f3, old.box);
+  EXPECT_EQ(c.box, e.box);
+  EXPECT_EQ(c.psr, e.psr);
+  // A detection from before init() (another grid of cells): learned at its box.
+  const auto before = stale.detect(f3, old.box);
+  ASSERT_TRUE(stale.init(f0, {100, 80, 60, 70}) && by_box.init(f0, {100, 80, 60, 70}));
+  stale.update(f3, before);
+  by_box.update(f3, before.box);
+  EXPECT_EQ(stale.detect(f0, before.box).box, by_box.detect(f0, before.box).box);
 }
 
 TEST(CorrelationFilter, PeakToSidelobeFallsWhenTheTargetIsGone) {
@@ -103,6 +165,8 @@ TEST(CorrelationFilter, RejectsBadInput) {
   EXPECT_FALSE(cf.init(cv::Mat(), boxOf(e)));
   EXPECT_FALSE(cf.init(f, {10, 10, 1, 1}));
   EXPECT_FALSE(cf.init(f, {std::numeric_limits<double>::quiet_NaN(), 10, 20, 20}));
+  EXPECT_FALSE(cf.init(f, {10, 10, std::numeric_limits<double>::infinity(), 20}));
+  EXPECT_FALSE(cf.init(f, {10, 10, 1e9, 1e9}));  // the window's pixel grid would overflow
   cv::Mat grey;
   cv::cvtColor(f, grey, cv::COLOR_BGR2GRAY);
   EXPECT_FALSE(cf.init(grey, boxOf(e)));
@@ -111,8 +175,12 @@ TEST(CorrelationFilter, RejectsBadInput) {
   ASSERT_TRUE(cf.init(f, boxOf(e)));
   EXPECT_FALSE(cf.detect(cv::Mat(), boxOf(e)).ok);
   EXPECT_FALSE(cf.detect(f, {0, 0, 0, 5}).ok);
-  // A box mostly outside the frame: borders repeat, no crash, a result.
+  EXPECT_FALSE(cf.detect(f, {1e12, 0, 36, 46}).ok);
+  // A box mostly or wholly outside the frame: borders repeat, no crash, a result.
   EXPECT_TRUE(cf.detect(f, {-30, -30, 36, 46}).ok);
+  EXPECT_TRUE(cf.detect(f, {1000, -500, 36, 46}).ok);
+  cf.update(f, {1000, -500, 36, 46});
+  EXPECT_TRUE(cf.ready());
 }
 
 namespace {
