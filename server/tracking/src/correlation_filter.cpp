@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include <opencv2/core/hal/hal.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace roomcast::tracking {
@@ -70,6 +71,7 @@ bool CorrelationFilter::init(const cv::Mat& bgr, const cv::Rect2d& box) {
   // The window's sides relative to the box's (the DFT sizes round them up a little).
   window_rel_ = {cw * kCellPx / (k * box.width), ch * kCellPx / (k * box.height)};
   cv::createHanningWindow(hann_, cells_, CV_32F);
+  makePlans();
 
   extract(bgr, box);
   transform();
@@ -99,7 +101,7 @@ void CorrelationFilter::makeLabel(const cv::Rect2d& box) {
     float* row = label_img_.ptr<float>(y);
     for (int x = 0; x < cw; ++x) row[x] = gy * label_gx_[x];
   }
-  cv::dft(label_img_, label_);
+  forward(label_img_, label_);
 }
 
 void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
@@ -212,9 +214,21 @@ void CorrelationFilter::extract(const cv::Mat& bgr, const cv::Rect2d& box) {
   for (auto& f : features_) cv::multiply(f, hann_, f);
 }
 
+void CorrelationFilter::makePlans() {
+  // What cv::dft and cv::idft build on each call (the same transforms), built once per grid.
+  dft_ = cv::hal::DFT2D::create(cells_.width, cells_.height, CV_32F, 1, 1, 0);
+  idft_ = cv::hal::DFT2D::create(cells_.width, cells_.height, CV_32F, 1, 1,
+                                 CV_HAL_DFT_INVERSE | CV_HAL_DFT_SCALE);
+}
+
+void CorrelationFilter::forward(const cv::Mat& image, cv::Mat& spectrum) const {
+  spectrum.create(cells_, CV_32FC1);
+  dft_->apply(image.data, image.step, spectrum.data, spectrum.step);
+}
+
 void CorrelationFilter::transform() {
   spectra_.resize(features_.size());
-  for (std::size_t l = 0; l < features_.size(); ++l) cv::dft(features_[l], spectra_[l]);
+  for (std::size_t l = 0; l < features_.size(); ++l) forward(features_[l], spectra_[l]);
 }
 
 void CorrelationFilter::learn(const std::vector<cv::Mat>& spectra, double rate) {
@@ -275,7 +289,8 @@ CorrelationFilter::Detection CorrelationFilter::detect(const cv::Mat& bgr, const
       response_spec_ += product_;
     }
     cv::divide(response_spec_, divisor_, response_spec_);
-    cv::idft(response_spec_, response_, cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
+    response_.create(cells_, CV_32FC1);
+    idft_->apply(response_spec_.data, response_spec_.step, response_.data, response_.step);
     double peak = 0;
     cv::Point at;
     cv::minMaxLoc(response_, nullptr, &peak, nullptr, &at);

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/hal.hpp>
 
 namespace roomcast::tracking {
 
@@ -74,7 +75,10 @@ class CorrelationFilter {
   // The window around `box` resampled to the feature grid; features_ holds the channels and
   // window_ where the window lay.
   void extract(const cv::Mat& bgr, const cv::Rect2d& box);
-  void transform();  // spectra_ <- DFT of features_ (OpenCV's packed CCS spectra, CV_32FC1)
+  void makePlans();
+  // The DFT of a CV_32FC1 image of cells_ (OpenCV's packed CCS spectrum, CV_32FC1).
+  void forward(const cv::Mat& image, cv::Mat& spectrum) const;
+  void transform();                       // spectra_ <- DFT of features_
   void makeLabel(const cv::Rect2d& box);  // label_ <- G, its peak at the box in window_
   void learn(const std::vector<cv::Mat>& spectra, double rate);
 
@@ -88,6 +92,7 @@ class CorrelationFilter {
   cv::Mat denominator_;             // D, real, in each Re and Im slot
   cv::Mat divisor_;                 // D + lambda, what detect() divides by
   cv::Mat hann_;
+  cv::Ptr<cv::hal::DFT2D> dft_, idft_;  // the transforms' plans for cells_ (makePlans())
   // The last detect()'s best scale: its window and spectra, its id and frame.
   cv::Rect2d detected_window_;
   std::vector<cv::Mat> detected_spectra_;
