@@ -264,7 +264,10 @@ if [ $NETEM = 1 ]; then
 else
   kill -USR1 "$WIRE_PID"
 fi
-lab watch --seconds 15 --camera cam3 --interval 1 > "$TMP/lossy.json"
+# 30 s: the link comes back lossy after the editor has dropped cam3 (idle timeout), and the
+# worker reconnects through it first (a lost WorkerConfig costs a 5 s timeout and a retry);
+# in 15 s it had not always got back, and was offline, not degraded, the whole window.
+lab watch --seconds 30 --camera cam3 --interval 1 > "$TMP/lossy.json"
 if [ $NETEM = 1 ]; then
   tc -n "${NS_W[3]}" qdisc del dev eth0 root
   tc -n "$NS_SW" qdisc del dev w3 root
