@@ -387,6 +387,7 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
       {"correlation_rho_margin", &p.correlation_rho_margin},
       {"correlation_takeover_margin", &p.correlation_takeover_margin},
       {"correlation_reach_rate", &p.correlation_reach_rate},
+      {"correlation_resize_ratio", &p.correlation_resize_ratio},
   };
   if (auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;
@@ -402,13 +403,15 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
     p.seed = static_cast<std::uint64_t>(v);
     return true;
   }
-  const std::map<std::string, int*> ints = {{"num_particles", &p.num_particles},
-                                            {"correlation_scale_every", &p.correlation_scale_every},
-                                            {"correlation_learn_every", &p.correlation_learn_every},
-                                            {"correlation_lock_frames", &p.correlation_lock_frames},
-                                            {"bins_c0", &p.layout.bins_c0},
-                                            {"bins_c1", &p.layout.bins_c1},
-                                            {"bins_c2", &p.layout.bins_c2}};
+  const std::map<std::string, int*> ints = {
+      {"num_particles", &p.num_particles},
+      {"correlation_scale_every", &p.correlation_scale_every},
+      {"correlation_learn_every", &p.correlation_learn_every},
+      {"correlation_lock_frames", &p.correlation_lock_frames},
+      {"correlation_resize_frames", &p.correlation_resize_frames},
+      {"bins_c0", &p.layout.bins_c0},
+      {"bins_c1", &p.layout.bins_c1},
+      {"bins_c2", &p.layout.bins_c2}};
   if (auto it = ints.find(name); it != ints.end()) {
     *it->second = static_cast<int>(v);
     return true;

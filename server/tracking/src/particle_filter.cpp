@@ -1084,6 +1084,12 @@ class ParticleFilter final : public Tracker {
         unlockCorrelation();
         return;
       }
+      const double psr = cf_det_.psr;
+      if (resizeYoungLock(bgr)) {
+        result.correlation_locked = cf_locked_;
+        result.correlation_psr = cf_locked_ ? psr : 0;
+        return;
+      }
       cf_last_box_ = cf_box_;
       cf_last_frame_ = frame_index_;
       if (cf_det_.psr >= params_.correlation_learn_psr &&
@@ -1137,12 +1143,40 @@ class ParticleFilter final : public Tracker {
     cf_locked_ = cf_.init(bgr, cf_box_);
     cf_support_ = 0;
     cf_takeover_ = 0;
+    cf_resize_ = 0;
+    cf_young_until_ = from_init ? -1 : frame_index_ + params_.correlation_resize_frames;
     cf_det_ = {};
     if (cf_locked_ && (from_init || cf_ref_rho_ <= 0)) {
       if (!from_init) rhoAt(at, rho_models_);  // from_init: measured at `at` above
       cf_ref_rho_ = bestRho();
     }
     result.correlation_locked = cf_locked_;
+  }
+
+  // A young lock whose size the colour filter has disagreed with for correlation_lock_frames
+  // frames in a row starts again where the colour filter is, at its size, in the lock's shape
+  // (see Params::correlation_resize_frames). True when it did (or could not, and let go).
+  bool resizeYoungLock(const cv::Mat& bgr) {
+    if (frame_index_ > cf_young_until_) return false;
+    const Ellipse colour = colourEstimate();
+    const double ratio =
+        std::sqrt(colour.hx * colour.hy / (cf_box_.width / 2 * cf_box_.height / 2));
+    const double limit = params_.correlation_resize_ratio;
+    cf_resize_ = std::isfinite(ratio) && (ratio > limit || ratio * limit < 1) ? cf_resize_ + 1 : 0;
+    if (cf_resize_ < params_.correlation_lock_frames) return false;
+    const double w = cf_box_.width * ratio, h = cf_box_.height * ratio;
+    const cv::Rect2d box = {colour.x - w / 2, colour.y - h / 2, w, h};
+    cf_resize_ = 0;
+    if (!cf_.init(bgr, box)) {  // not a box the filter takes (init() has cleared it)
+      unlockCorrelation();
+      return true;
+    }
+    cf_box_ = box;
+    cf_det_ = {};
+    takeCorrelationEstimate();
+    cf_last_box_ = cf_box_;
+    cf_last_frame_ = frame_index_;
+    return true;
   }
 
   // Greedy clustering of the weighted samples, heaviest first: a sample joins the first
@@ -1250,6 +1284,8 @@ class ParticleFilter final : public Tracker {
   bool cf_lock_on_init_ = false;  // lock on the initAround() ellipse on the next frame
   int cf_support_ = 0;            // frames in a row the colour filter has found the target
   int cf_takeover_ = 0;           // frames in a row a cluster elsewhere took the weight
+  int cf_resize_ = 0;             // frames in a row the colour size differed (young lock)
+  std::int64_t cf_young_until_ = -1;  // the lock may take the colour size until this frame
   double cf_ref_rho_ = 0;         // rho at the first lock (0: never locked since reset())
   cv::Rect2d cf_last_box_;        // the box on the last frame the lock held
   std::int64_t cf_last_frame_ = 0;
@@ -1316,10 +1352,13 @@ std::string Tracker::validate(const Params& p, const std::vector<TargetModel>& m
       !(p.correlation_min_psr >= 0) || !(p.correlation_learn_psr >= 0) ||
       !(p.correlation_rho_margin >= 0 && p.correlation_rho_margin <= 1) ||
       !(p.correlation_takeover_margin >= 0 && p.correlation_takeover_margin <= 1) ||
-      p.correlation_scale_every < 1 || p.correlation_learn_every < 1)
+      p.correlation_scale_every < 1 || p.correlation_learn_every < 1 ||
+      p.correlation_resize_frames < 0 ||
+      !(p.correlation_resize_ratio >= 1 && p.correlation_resize_ratio <= 4))
     return "correlation_learning_rate must be in [0, 0.5], correlation_lock_frames, "
            "correlation_scale_every and correlation_learn_every >= 1, "
-           "correlation_sample_fraction and the margins in [0, 1] and the psr thresholds >= 0";
+           "correlation_sample_fraction and the margins in [0, 1], the psr thresholds >= 0, "
+           "correlation_resize_frames >= 0 and correlation_resize_ratio in [1, 4]";
   return checkModels(models, p.layout);
 }
 

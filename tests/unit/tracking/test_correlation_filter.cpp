@@ -438,3 +438,61 @@ TEST(LayoutCue, NoLockOnAStartOffTheTargetNorWithTheTemplateCue) {
     EXPECT_FALSE(r.correlation_locked) << i;
   }
 }
+
+namespace {
+
+// A head stands still; a board hides it from frame 10 and slides off it from frame 40 (2 px per
+// frame: the head is wholly visible again from frame 58). The lock lets go while it is hidden
+// and locks again on its visible part. Returns the estimate at frame 90 (the lock's box when
+// it holds) and in `locked` whether the lock held there.
+Ellipse afterComingOut(const Ellipse& head, int resize_frames, std::uint64_t noise_seed,
+                       bool* locked) {
+  auto make = [&](int i, cv::RNG& rng) {
+    cv::Mat img = blob::background(kSize, 5);
+    blob::drawHead(img, head);
+    if (i >= 10) {
+      const int left = i < 40 ? 125 : 125 + 2 * (i - 40);
+      cv::rectangle(img, cv::Rect(left, 80, 80, 80), cv::Scalar(95, 110, 105), cv::FILLED);
+    }
+    blob::addNoise(img, rng);
+    return img;
+  };
+  cv::RNG rng(noise_seed);
+  TargetModel m;
+  EXPECT_TRUE(makeTargetModel("front", make(0, rng), head, {}, m));
+  Tracker::Params p;
+  p.correlation_resize_frames = resize_frames;
+  p.seed = noise_seed;
+  auto t = Tracker::create(p, {m});
+  t->initAround({head}, 1.0);
+  TrackResult r;
+  for (int i = 0; i <= 90; ++i) r = t->update(make(i, rng));
+  *locked = r.correlation_locked;
+  return r.estimate.ellipse();
+}
+
+}  // namespace
+
+// The relock starts on the half of the head that is out; the scale search hardly grows it
+// (its steps are 3 %, and the peaks hardly tell them apart), so without the young lock's
+// resize the box stays at 0.69-0.77 of the head's size (noise draws 1-6), as on classroom
+// seeds 4 and 7 (see README). With it, 0.92-0.98.
+TEST(LayoutCue, AYoungLockTakesTheSizeOfAHeadThatCameOutFromBehindAnOccluder) {
+  const Ellipse head{150, 120, 18, 23};
+  auto size = [&](const Ellipse& e) { return std::sqrt(e.hx * e.hy / (head.hx * head.hy)); };
+  for (std::uint64_t noise = 1; noise <= 6; ++noise) {
+    bool locked = false;
+    const Ellipse e =
+        afterComingOut(head, Tracker::Params{}.correlation_resize_frames, noise, &locked);
+    EXPECT_TRUE(locked) << "noise " << noise;
+    EXPECT_GT(size(e), 0.88) << "noise " << noise;
+    EXPECT_LT(size(e), 1.12) << "noise " << noise;
+    EXPECT_LT(std::hypot(e.x - head.x, e.y - head.y), 4.0) << "noise " << noise;
+  }
+  for (std::uint64_t noise = 1; noise <= 2; ++noise) {  // the case is the one it mends
+    bool locked = false;
+    const Ellipse e = afterComingOut(head, 0, noise, &locked);
+    EXPECT_TRUE(locked) << "noise " << noise;
+    EXPECT_LT(size(e), 0.85) << "noise " << noise;
+  }
+}

@@ -181,6 +181,16 @@ class Tracker {
     double correlation_reach_rate = 0.05;      // relock reach, box widths per frame (0 = any)
     int correlation_scale_every = 3;           // the three scales on every k-th frame, else one
     int correlation_learn_every = 2;           // learn on every k-th frame (sparse updates, as ECO)
+    // A young lock's size (beyond the paper): in its first correlation_resize_frames frames, a
+    // lock that did not start on an initAround() ellipse starts again where the colour filter
+    // is (the mean of the samples the lock did not draw), at its size sqrt(hx hy), in the
+    // lock's own shape, when that size has differed from the box's by more than the factor
+    // correlation_resize_ratio for correlation_lock_frames frames in a row. A relock on a head
+    // that is still coming out from behind an occluder starts on its visible part, and the
+    // scale search follows a size that changes a little per frame, not a box 30 % too small
+    // (see README). 0 frames = off.
+    int correlation_resize_frames = 30;
+    double correlation_resize_ratio = 1.2;
     double velocity_damping = 0.9;     // v <- damping * v + noise
     int background_frames = 1;         // frames that measure mu, sigma at start-up
     int max_pixels_per_ellipse = 400;  // larger ellipses are subsampled
