@@ -45,6 +45,8 @@ director:
   switch_hold_s: 0.4            # ... over this long, ahead of it throughout
   wide_camera: cam1             # on air when nobody tracks
   lost_grace_s: 0.5
+  degraded_hold_s: 10           # a camera degraded (late, lossy, slow) this recently gives way
+                                # to one that is not, while that one tracks
   face_angle_weight: 0.0        # with a head pose (headpose.enabled): score rho + w cos(face-camera
                                 # angle); 0 = rho only (measured: no gain on the synthetic classroom)
 

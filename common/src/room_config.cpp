@@ -109,6 +109,7 @@ void readDirector(const YamlSection& s, DirectorSection& d) {
   d.wide_camera = s.getString("wide_camera", d.wide_camera);
   d.lost_grace_s = s.getDouble("lost_grace_s", d.lost_grace_s, 0, 60);
   d.face_angle_weight = s.getDouble("face_angle_weight", d.face_angle_weight, 0, 10);
+  d.degraded_hold_s = s.getDouble("degraded_hold_s", d.degraded_hold_s, 0, 3600);
   s.finish();
 }
 

@@ -161,7 +161,7 @@ def main():
         return 1
 
     # watch
-    statuses, frames, failed = [], [], 0
+    statuses, frames, on_air, failed = [], [], [], 0
     prev_frames = None
     end = time.monotonic() + a.seconds
     last = None
@@ -173,6 +173,8 @@ def main():
             if prev_frames is not None:
                 frames.append(f - prev_frames)
             prev_frames = f
+            if not on_air or on_air[-1] != last.get("on_air"):
+                on_air.append(last.get("on_air"))
             if a.camera:
                 c = env_for(last)["cam"](a.camera)
                 entry = f"{c['status']}" + (f" ({c['reason']})" if c["reason"] else "")
@@ -187,6 +189,7 @@ def main():
     print(json.dumps({"statuses": [e for _, e in statuses],
                       "frames_per_interval_min": min(frames) if frames else None,
                       "frames_per_interval_max": max(frames) if frames else None,
+                      "frames_per_interval": frames, "on_air": on_air,
                       "intervals": len(frames), "interval_s": a.interval,
                       "failed_polls": failed,
                       "online_at_end": env_for(last)["online"]() if last else None}))

@@ -267,6 +267,7 @@ fi
 # 30 s: the link comes back lossy after the editor has dropped cam3 (idle timeout), and the
 # worker reconnects through it first (a lost WorkerConfig costs a 5 s timeout and a retry);
 # in 15 s it had not always got back, and was offline, not degraded, the whole window.
+t_lossy=$(now)
 lab watch --seconds 30 --camera cam3 --interval 1 > "$TMP/lossy.json"
 if [ $NETEM = 1 ]; then
   tc -n "${NS_W[3]}" qdisc del dev eth0 root
@@ -285,7 +286,17 @@ echo "link down 10 s: cam3 went $(py_field "$TMP/down.json" "' -> '.join(d['stat
   "max $(py_field "$TMP/down.json" "d['frames_per_interval_max']")"
 echo "20 % loss + 100 ms: cam3 went $(py_field "$TMP/lossy.json" "' -> '.join(d['statuses'])");" \
   "programme frames per second min $(py_field "$TMP/lossy.json" "d['frames_per_interval_min']")," \
-  "max $(py_field "$TMP/lossy.json" "d['frames_per_interval_max']")"
+  "max $(py_field "$TMP/lossy.json" "d['frames_per_interval_max']")," \
+  "per second $(py_field "$TMP/lossy.json" "d['frames_per_interval']"), on air" \
+  "$(py_field "$TMP/lossy.json" "' -> '.join(map(str, d['on_air']))")"
+# The director's cuts meanwhile (a degraded camera gives way to a healthy one that tracks).
+python3 - "$TMP/editor2.log" "$t_lossy" << 'PY'
+import datetime, re, sys
+for line in open(sys.argv[1], errors="replace"):
+    m = re.match(r"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}) .*(Cut .*)", line)
+    if m and datetime.datetime.strptime(m.group(1), "%Y-%m-%dT%H:%M:%S.%f").timestamp() >= float(sys.argv[2]):
+        print(f"  editor {m.group(1)[11:]}: {m.group(2)}")
+PY
 [ "$(py_field "$TMP/down.json" "int(d['statuses'][-1].startswith('offline'))")" = 1 ] \
   || fail "cam3 is not offline while its link is down"
 [ "$(py_field "$TMP/lossy.json" "int(any(x.startswith('degraded') for x in d['statuses']))")" = 1 ] \

@@ -45,13 +45,28 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   for (auto& [id, t] : tracks_) {
     t.online = false;
     t.tracking = false;
+    t.degraded = false;
+  }
+  // Degraded: now, or within degraded_hold_s (a camera whose delay hovers about the
+  // registry's limit flips between online and degraded every few seconds). While a camera
+  // that is not degraded tracks, a degraded one counts as not tracking.
+  const auto degraded_hold_us = static_cast<std::int64_t>(params_.degraded_hold_s * 1e6);
+  bool healthy_tracks = false;
+  for (const auto& v : views) {
+    auto it = tracks_.find(v.camera_id);
+    if (it == tracks_.end() || !v.online) continue;
+    Track& t = it->second;
+    if (v.degraded) t.last_degraded_us = now_us;
+    t.degraded = t.last_degraded_us && now_us - *t.last_degraded_us <= degraded_hold_us;
+    if (v.tracking && !t.degraded) healthy_tracks = true;
   }
   for (const auto& v : views) {
     auto it = tracks_.find(v.camera_id);
     if (it == tracks_.end()) continue;  // not a camera of this room
     Track& t = it->second;
     t.online = v.online;
-    t.tracking = v.online && v.tracking;
+    t.degraded = t.degraded && v.online;
+    t.tracking = v.online && v.tracking && !(t.degraded && healthy_tracks);
     t.rho = std::clamp(v.rho_front, 0.0, 1.0);
     t.score = t.rho;
     if (const auto a = face_angle_deg_.find(v.camera_id);
@@ -176,9 +191,11 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
                       best, t.rho, on_air_, on.rho, params_.switch_hold_s,
                       best_mean - best_on_mean, params_.switch_margin));
     const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;
-    return makeCut(now_us, best,
-                   fmt::format("{} lost the target; {} tracks (front rho {:.3f}) for {:.2f} s",
-                               on_air_, best, t.rho, held_s));
+    return makeCut(
+        now_us, best,
+        fmt::format("{} {}; {} tracks (front rho {:.3f}) for {:.2f} s", on_air_,
+                    on.degraded ? "is degraded (late, lossy or slow)" : "lost the target", best,
+                    t.rho, held_s));
   }
   if (!usable && on_air_ != wide_ && tracks_.at(wide_).online && bestTracking(false).empty())
     return makeCut(

@@ -27,6 +27,7 @@ DirectorParams directorParams(const RoomConfig& room) {
   p.switch_margin = room.director.switch_margin;
   p.switch_hold_s = room.director.switch_hold_s;
   p.lost_grace_s = room.director.lost_grace_s;
+  p.degraded_hold_s = room.director.degraded_hold_s;
   p.wide_camera = room.director.wide_camera;
   // Pose-aware scoring only with a head pose (headpose.enabled) to score with.
   p.face_angle_weight = room.headpose.enabled ? room.director.face_angle_weight : 0.0;
@@ -719,7 +720,9 @@ void EditorCore::direct(std::int64_t now_us) {
     const CameraEntry* e = registry_.entry(id);
     CameraView v;
     v.camera_id = id;
-    v.online = registry_.health(id, now_us).state != CameraState::Offline;
+    const CameraState state = registry_.health(id, now_us).state;
+    v.online = state != CameraState::Offline;
+    v.degraded = state == CameraState::Degraded;
     if (const auto* r = e->latest()) {
       v.tracking = r->status() == v1::TRACK_STATUS_TRACKING;
       v.rho_front = frontRho(*r);

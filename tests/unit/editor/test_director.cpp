@@ -217,3 +217,64 @@ TEST(Director, WaitsForTheBetterChallengerInsteadOfCuttingTwice) {
   EXPECT_EQ(d.onAir(), "cam3");
   for (const auto& c : d.cuts()) EXPECT_NE(c.to, "cam1") << c.reason;
 }
+
+namespace {
+CameraView degraded(const std::string& id, bool tracking, double rho) {
+  CameraView v = view(id, tracking, rho);
+  v.degraded = true;
+  return v;
+}
+}  // namespace
+
+// A degraded camera's frames reach the programme late or not at all (the fault lab: 1-5 fps
+// while the director held a late camera whose rho won). While a healthy camera tracks, the
+// degraded one loses its shot as a camera that lost the target does, and cannot win one.
+TEST(Director, ADegradedCameraGivesWayToAHealthyOneThatTracks) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  std::int64_t t = run(d, 0, 90, {view("cam2", true, 0.7), view("cam3", true, 0.95)});
+  ASSERT_EQ(d.onAir(), "cam3");
+  // cam3 becomes degraded, still with the best rho: cam2 takes over after grace and hold.
+  const std::int64_t from = t;
+  t = run(d, t, 60, {view("cam2", true, 0.7), degraded("cam3", true, 0.95)});
+  EXPECT_EQ(d.onAir(), "cam2");
+  const auto& cut = d.cuts().back();
+  EXPECT_NE(cut.reason.find("cam3 is degraded"), std::string::npos) << cut.reason;
+  EXPECT_LE(cut.time_us - from, 500'000 + 400'000 + 2 * kFrameUs);
+  // While it stays degraded it does not come back, however far its rho leads.
+  t = run(d, t, 150, {view("cam2", true, 0.7), degraded("cam3", true, 0.99)});
+  EXPECT_EQ(d.onAir(), "cam2");
+  // Its delay hovers about the registry's limit: degraded and online by turns, 2 s each,
+  // for 20 s. It counts as degraded throughout (degraded_hold_s): no cut back.
+  for (int i = 0; i < 5; ++i) {
+    t = run(d, t, 60, {view("cam2", true, 0.7), view("cam3", true, 0.99)});
+    t = run(d, t, 60, {view("cam2", true, 0.7), degraded("cam3", true, 0.99)});
+  }
+  EXPECT_EQ(d.onAir(), "cam2");
+  EXPECT_EQ(d.cuts().size(), 2u);
+  // Healthy for good: after degraded_hold_s it wins the shot back as any challenger does.
+  const std::int64_t healthy = t;
+  t = run(d, t, 270, {view("cam2", true, 0.7), view("cam3", true, 0.95)});
+  EXPECT_EQ(d.onAir(), "cam2");
+  t = run(d, t, 60, {view("cam2", true, 0.7), view("cam3", true, 0.95)});
+  EXPECT_EQ(d.onAir(), "cam3");
+  EXPECT_GE(d.cuts().back().time_us - healthy, 10'000'000);
+}
+
+TEST(Director, DegradedCamerasStillCompeteWhenNoHealthyOneTracks) {
+  Director d(params(), {"cam1", "cam2", "cam3"});
+  // The first shot: the healthy tracker, though the degraded one's rho is higher.
+  auto cut = d.update(
+      0, {view("cam1", false, 0.2), view("cam2", true, 0.7), degraded("cam3", true, 0.95)});
+  ASSERT_TRUE(cut);
+  EXPECT_EQ(cut->to, "cam2");
+  // cam2 loses the target: the degraded camera that tracks is better than the wide shot.
+  std::int64_t t =
+      run(d, kFrameUs, 90,
+          {view("cam1", false, 0.2), view("cam2", false, 0.3), degraded("cam3", true, 0.95)});
+  EXPECT_EQ(d.onAir(), "cam3");
+  // All degraded: rho decides, as before.
+  t = run(
+      d, t, 90,
+      {degraded("cam1", false, 0.2), degraded("cam2", true, 0.99), degraded("cam3", true, 0.80)});
+  EXPECT_EQ(d.onAir(), "cam2");
+}

@@ -72,6 +72,7 @@ struct DirectorSection {
   std::string wide_camera;              // default: the first camera marked wide, else first
   double lost_grace_s = 0.5;            // on-air camera may lose the target this long
   double face_angle_weight = 0.0;       // score rho + w cos(face angle) with a head pose; 0 = off
+  double degraded_hold_s = 10.0;        // degraded this recently: gives way to healthy cameras
 };
 
 struct TrackerSection {

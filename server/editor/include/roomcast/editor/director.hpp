@@ -7,11 +7,17 @@
 // update of that span and by `switch_margin` on average over it (per frame the front rho of
 // a frontal and a 45-degree view differ by only a few hundredths, about as much as the
 // frame-to-frame noise, so a margin required at every single frame kept resetting the hold
-// and held the wrong camera for seconds). No shot is shorter than `min_shot_s`, the on-air camera may lose the target for `lost_grace_s`
-// before it stops counting as tracking, and a configured wide camera is on air when nobody
-// tracks. Every cut is kept with its reason. With a head pose (server/headpose) and
-// `face_angle_weight` > 0, a tracking camera scores rho + weight * cos(face angle), so the
-// camera the face looks at wins (setFaceAngles); without one, rho alone.
+// and held the wrong camera for seconds). No shot is shorter than `min_shot_s`, the on-air camera
+// may lose the target for `lost_grace_s` before it stops counting as tracking, and a configured
+// wide camera is on air when nobody tracks. Every cut is kept with its reason. With a head pose
+// (server/headpose) and `face_angle_weight` > 0, a tracking camera scores rho + weight * cos(face
+// angle), so the camera the face looks at wins (setFaceAngles); without one, rho alone. A degraded
+// camera (online, but its reports and frames come late, lossy or slow) counts as not tracking while
+// a camera that is not degraded tracks: its frames would reach the programme late or not at
+// all, so it neither challenges a healthy camera nor stays on air against one (it loses the
+// shot as a camera that lost the target does, after lost_grace_s and the hold); among
+// degraded cameras only, rho decides as before. A camera degraded within degraded_hold_s
+// counts as degraded (the registry's state flips while a delay hovers about its limit).
 //
 // Pure computation on a timeline given by the caller (editor-time microseconds, usually
 // the newest capture time), so scripted report sequences test it exactly. Lifecycle:
@@ -34,6 +40,7 @@ struct DirectorParams {
   double lost_grace_s = 0.5;
   std::string wide_camera;         // empty: the first camera
   double face_angle_weight = 0.0;  // weight of cos(face angle) in the score; 0 = rho only
+  double degraded_hold_s = 10.0;   // a camera degraded this recently still counts as degraded
 };
 
 // What the director knows of one camera at one moment.
@@ -42,6 +49,7 @@ struct CameraView {
   bool online = false;    // connected and delivering reports
   bool tracking = false;  // its tracker reports TRACKING
   double rho_front = 0;   // rho of E[S] against the front model, [0, 1]
+  bool degraded = false;  // online, but its reports come late, lossy or slow (CameraRegistry)
 };
 
 struct Cut {
@@ -78,7 +86,9 @@ class Director {
  private:
   struct Track {
     bool online = false;
-    bool tracking = false;
+    bool tracking = false;  // tracks, and is not degraded while a healthy camera tracks
+    bool degraded = false;  // degraded now or within degraded_hold_s
+    std::optional<std::int64_t> last_degraded_us;
     double rho = 0;
     double score = 0;  // rho, plus the frontal term when a head pose is known
     std::optional<std::int64_t> last_tracking_us;
