@@ -1162,7 +1162,14 @@ class ParticleFilter final : public Tracker {
     const double ratio =
         std::sqrt(colour.hx * colour.hy / (cf_box_.width / 2 * cf_box_.height / 2));
     const double limit = params_.correlation_resize_ratio;
-    cf_resize_ = std::isfinite(ratio) && (ratio > limit || ratio * limit < 1) ? cf_resize_ + 1 : 0;
+    // Only a colour estimate over the box: one between two clusters (the target and a
+    // look-alike) is no size of either.
+    const bool over_box = std::hypot(colour.x - (cf_box_.x + cf_box_.width / 2),
+                                     colour.y - (cf_box_.y + cf_box_.height / 2)) <=
+                          std::max(cf_box_.width, cf_box_.height) / 2;
+    cf_resize_ = over_box && std::isfinite(ratio) && (ratio > limit || ratio * limit < 1)
+                     ? cf_resize_ + 1
+                     : 0;
     if (cf_resize_ < params_.correlation_lock_frames) return false;
     const double w = cf_box_.width * ratio, h = cf_box_.height * ratio;
     const cv::Rect2d box = {colour.x - w / 2, colour.y - h / 2, w, h};

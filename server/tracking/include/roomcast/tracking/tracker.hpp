@@ -185,7 +185,8 @@ class Tracker {
     // lock that did not start on an initAround() ellipse starts again where the colour filter
     // is (the mean of the samples the lock did not draw), at its size sqrt(hx hy), in the
     // lock's own shape, when that size has differed from the box's by more than the factor
-    // correlation_resize_ratio for correlation_lock_frames frames in a row. A relock on a head
+    // correlation_resize_ratio for correlation_lock_frames frames in a row (and that mean lies
+    // within half the box's larger side of its centre). A relock on a head
     // that is still coming out from behind an occluder starts on its visible part, and the
     // scale search follows a size that changes a little per frame, not a box 30 % too small
     // (see README). 0 frames = off.
