@@ -65,7 +65,6 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     if (it == tracks_.end()) continue;  // not a camera of this room
     Track& t = it->second;
     t.online = v.online;
-    t.degraded = t.degraded && v.online;
     t.tracking = v.online && v.tracking && !(t.degraded && healthy_tracks);
     t.rho = std::clamp(v.rho_front, 0.0, 1.0);
     t.score = t.rho;

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 
-#include <opencv2/core/hal/hal.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace roomcast::tracking {

@@ -259,7 +259,7 @@ class ParticleFilter final : public Tracker {
     adapt(result);
     updateTemplate(result);
     hypotheses(result);
-    learnCorrelation(*bgr, result);
+    learnCorrelation(*bgr, result, colour_estimate);
 
     result.status = status_;
     result.estimate = estimate_;
@@ -1041,7 +1041,8 @@ class ParticleFilter final : public Tracker {
   // lock: the target came back while the filter held a look-alike. The reference rho stops
   // a head that turned away (rho 0.2-0.3 on OTB Girl) from losing its lock to a patch of the
   // face's colour (0.78) that colour alone prefers.
-  void learnCorrelation(const cv::Mat& bgr, TrackResult& result) {
+  // `colour` is the colour filter's estimate this frame (colourEstimate() while locked).
+  void learnCorrelation(const cv::Mat& bgr, TrackResult& result, const Ellipse& colour) {
     if (!useCorrelation()) return;
     const double rho = bestRho();
     const double ref = cf_ref_rho_ - params_.correlation_rho_margin;
@@ -1085,7 +1086,7 @@ class ParticleFilter final : public Tracker {
         return;
       }
       const double psr = cf_det_.psr;
-      if (resizeYoungLock(bgr)) {
+      if (resizeYoungLock(bgr, colour)) {
         result.correlation_locked = cf_locked_;
         result.correlation_psr = cf_locked_ ? psr : 0;
         return;
@@ -1156,9 +1157,8 @@ class ParticleFilter final : public Tracker {
   // A young lock whose size the colour filter has disagreed with for correlation_lock_frames
   // frames in a row starts again where the colour filter is, at its size, in the lock's shape
   // (see Params::correlation_resize_frames). True when it did (or could not, and let go).
-  bool resizeYoungLock(const cv::Mat& bgr) {
+  bool resizeYoungLock(const cv::Mat& bgr, const Ellipse& colour) {
     if (frame_index_ > cf_young_until_) return false;
-    const Ellipse colour = colourEstimate();
     const double ratio =
         std::sqrt(colour.hx * colour.hy / (cf_box_.width / 2 * cf_box_.height / 2));
     const double limit = params_.correlation_resize_ratio;
