@@ -3,8 +3,8 @@
 // --imu the device roll comes from gravity; --mode face reports the upright face instead.
 #include <unistd.h>
 #include <atomic>
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -145,9 +145,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   } else {
-    spdlog::warn("not paired ({} does not exist): the editor will refuse this handheld; pair it "
-                 "with --pair CODE (the code is on the editor's console and dashboard)",
-                 token_file);
+    spdlog::warn(
+        "not paired ({} does not exist): the editor will refuse this handheld; pair it "
+        "with --pair CODE (the code is on the editor's console and dashboard)",
+        token_file);
   }
   if (!buttons_script.empty()) {
     try {

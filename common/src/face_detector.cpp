@@ -63,7 +63,8 @@ std::vector<FaceDetection> UprightFaceDetector::detect(const cv::Mat& frame, dou
   roll_deg = std::remainder(roll_deg, 360.0);
   if (std::abs(roll_deg) < params_.skip_below_deg) {
     for (const cv::Rect& r : detectStandard(frame))
-      out.push_back({cv::RotatedRect((r.tl() + r.br()) * 0.5, cv::Size2f(r.size()), 0.f), roll_deg});
+      out.push_back(
+          {cv::RotatedRect((r.tl() + r.br()) * 0.5, cv::Size2f(r.size()), 0.f), roll_deg});
     return out;
   }
   if (frame.channels() == 1) {
@@ -79,7 +80,8 @@ std::vector<FaceDetection> UprightFaceDetector::detect(const cv::Mat& frame, dou
                            ? std::sqrt(params_.max_canvas_area_ratio / area_ratio)
                            : 1.0;
   const cv::Matx23d warp = uprightWarp(frame.size(), roll_deg, scale, canvas);
-  cv::warpAffine(gray_, canvas_, warp, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::warpAffine(gray_, canvas_, warp, canvas, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 cv::Scalar(0));
   const int min_px = static_cast<int>(std::lround(params_.min_face_px * std::min(1.0, scale)));
   cv::Matx23d inverse;
   cv::invertAffineTransform(warp, inverse);
@@ -96,7 +98,8 @@ std::vector<FaceDetection> UprightFaceDetector::detect(const cv::Mat& frame, dou
   return out;
 }
 
-std::vector<FaceDetection> UprightFaceDetector::detectBruteForce(const cv::Mat& frame, int rotations) {
+std::vector<FaceDetection> UprightFaceDetector::detectBruteForce(const cv::Mat& frame,
+                                                                 int rotations) {
   std::vector<FaceDetection> all;
   rotations = std::max(1, rotations);
   const double saved_skip = params_.skip_below_deg;

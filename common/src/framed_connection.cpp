@@ -43,59 +43,60 @@ void FramedConnection::armIdleTimer() {
 }
 
 void FramedConnection::doRead() {
-  stream_.async_read_some(
-      asio::buffer(read_buf_), [self = shared_from_this()](const error_code& ec, std::size_t n) {
-        if (!self->isOpen()) return;
-        if (ec) {
-          self->closeNow(ec == asio::error::eof || ec == asio::ssl::error::stream_truncated
-                             ? "peer closed the connection"
-                             : ec.message());
-          return;
-        }
-        if (self->closing_) {
-          // Draining until the peer closes (or the linger ends): nothing is delivered.
-          std::lock_guard lock(self->mutex_);
-          self->stats_.bytes_in += n;
-        }
-        if (self->closing_) return self->doRead();
-        bool first = false;
-        {
-          std::lock_guard lock(self->mutex_);
-          first = self->stats_.bytes_in == 0;
-          self->stats_.bytes_in += n;
-        }
-        if (first && !self->stream_.isTls() && looksLikeTlsRecord(self->read_buf_.data(), n)) {
-          // Answering with an Error frame would only confuse the peer's TLS stack: just close.
-          spdlog::warn("Connection from {} speaks TLS, but this end is plain; closing it", self->peer_);
-          self->closeNow("the peer speaks TLS on a plain connection (enable TLS on both ends, "
-                         "or on neither)");
-          return;
-        }
-        self->armIdleTimer();
-        if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
-          self->sendErrorAndClose(roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
-                                  "frame longer than " + std::to_string(self->options_.max_message_bytes) +
-                                      " bytes");
-          return self->doRead();  // drains
-        }
-        roomcast::v1::Envelope env;
-        for (;;) {
-          auto st = self->decoder_.next(env);
-          if (st == FrameDecoder::Status::NeedMore) break;
-          if (st == FrameDecoder::Status::Error) {
-            self->sendErrorAndClose(roomcast::v1::Error::ERROR_MALFORMED, "unparsable envelope");
-            return self->doRead();  // drains
-          }
-          {
-            std::lock_guard lock(self->mutex_);
-            ++self->stats_.messages_in;
-          }
-          if (self->on_message_) self->on_message_(env);
-          if (!self->isOpen()) return;
-          if (self->closing_) break;
-        }
-        self->doRead();
-      });
+  stream_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](const error_code& ec,
+                                                                               std::size_t n) {
+    if (!self->isOpen()) return;
+    if (ec) {
+      self->closeNow(ec == asio::error::eof || ec == asio::ssl::error::stream_truncated
+                         ? "peer closed the connection"
+                         : ec.message());
+      return;
+    }
+    if (self->closing_) {
+      // Draining until the peer closes (or the linger ends): nothing is delivered.
+      std::lock_guard lock(self->mutex_);
+      self->stats_.bytes_in += n;
+    }
+    if (self->closing_) return self->doRead();
+    bool first = false;
+    {
+      std::lock_guard lock(self->mutex_);
+      first = self->stats_.bytes_in == 0;
+      self->stats_.bytes_in += n;
+    }
+    if (first && !self->stream_.isTls() && looksLikeTlsRecord(self->read_buf_.data(), n)) {
+      // Answering with an Error frame would only confuse the peer's TLS stack: just close.
+      spdlog::warn("Connection from {} speaks TLS, but this end is plain; closing it", self->peer_);
+      self->closeNow(
+          "the peer speaks TLS on a plain connection (enable TLS on both ends, "
+          "or on neither)");
+      return;
+    }
+    self->armIdleTimer();
+    if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
+      self->sendErrorAndClose(
+          roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
+          "frame longer than " + std::to_string(self->options_.max_message_bytes) + " bytes");
+      return self->doRead();  // drains
+    }
+    roomcast::v1::Envelope env;
+    for (;;) {
+      auto st = self->decoder_.next(env);
+      if (st == FrameDecoder::Status::NeedMore) break;
+      if (st == FrameDecoder::Status::Error) {
+        self->sendErrorAndClose(roomcast::v1::Error::ERROR_MALFORMED, "unparsable envelope");
+        return self->doRead();  // drains
+      }
+      {
+        std::lock_guard lock(self->mutex_);
+        ++self->stats_.messages_in;
+      }
+      if (self->on_message_) self->on_message_(env);
+      if (!self->isOpen()) return;
+      if (self->closing_) break;
+    }
+    self->doRead();
+  });
 }
 
 bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppable) {
@@ -109,7 +110,8 @@ bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppab
     queued_bytes_ += entry.bytes.size();
     queue_.push_back(std::move(entry));
     // Slow peer: drop the oldest droppable entries that are not being written.
-    for (std::size_t i = writing_ ? 1 : 0; queued_bytes_ > options_.max_queue_bytes && i < queue_.size();) {
+    for (std::size_t i = writing_ ? 1 : 0;
+         queued_bytes_ > options_.max_queue_bytes && i < queue_.size();) {
       if (queue_[i].droppable) {
         queued_bytes_ -= queue_[i].bytes.size();
         queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
@@ -129,7 +131,8 @@ bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppab
                [self = shared_from_this()] { self->closeNow("peer too slow: send queue full"); });
     return false;
   }
-  if (start_write) asio::post(stream_.get_executor(), [self = shared_from_this()] { self->doWrite(); });
+  if (start_write)
+    asio::post(stream_.get_executor(), [self = shared_from_this()] { self->doWrite(); });
   return true;
 }
 
@@ -170,7 +173,8 @@ void FramedConnection::doWrite() {
                     });
 }
 
-void FramedConnection::sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message) {
+void FramedConnection::sendErrorAndClose(roomcast::v1::Error::Code code,
+                                         const std::string& message) {
   roomcast::v1::Envelope env;
   env.mutable_error()->set_code(code);
   env.mutable_error()->set_message(message);
@@ -246,7 +250,8 @@ bool parseHostPort(const std::string& text, std::string& host, std::uint16_t& po
   const auto colon = text.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 >= text.size()) return false;
   host = text.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+    host = host.substr(1, host.size() - 2);
   unsigned long p = 0;
   for (std::size_t i = colon + 1; i < text.size(); ++i) {
     if (text[i] < '0' || text[i] > '9') return false;

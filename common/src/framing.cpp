@@ -6,10 +6,14 @@ namespace roomcast {
 
 std::string_view frameErrorName(FrameError error) {
   switch (error) {
-    case FrameError::None: return "none";
-    case FrameError::TooLarge: return "frame too large";
-    case FrameError::Truncated: return "truncated frame";
-    case FrameError::Unparsable: return "unparsable envelope";
+    case FrameError::None:
+      return "none";
+    case FrameError::TooLarge:
+      return "frame too large";
+    case FrameError::Truncated:
+      return "truncated frame";
+    case FrameError::Unparsable:
+      return "unparsable envelope";
   }
   return "unknown";
 }

@@ -21,7 +21,8 @@ AxisMap::AxisMap(const std::string& spec) {
       part = part.substr(1);
     }
     if (part.size() != 1 || part[0] < 'x' || part[0] > 'z')
-      throw std::invalid_argument("axis map '" + spec + "': expected x, y or z, got '" + part + "'");
+      throw std::invalid_argument("axis map '" + spec + "': expected x, y or z, got '" + part +
+                                  "'");
     const int a = part[0] - 'x';
     if (used[a]) throw std::invalid_argument("axis map '" + spec + "': axis used twice");
     used[a] = true;
@@ -46,7 +47,9 @@ std::unique_ptr<ImuSource> makeImuSource(const std::string& uri) {
 }
 
 CsvImuSource::CsvImuSource(std::string path) : path_(std::move(path)) {}
-CsvImuSource::~CsvImuSource() { close(); }
+CsvImuSource::~CsvImuSource() {
+  close();
+}
 
 bool CsvImuSource::open() {
   rows_.clear();
@@ -102,10 +105,14 @@ std::optional<ImuReading> CsvImuSource::read() {
   return rows_[next_++];
 }
 
-void CsvImuSource::close() { rows_.clear(); }
+void CsvImuSource::close() {
+  rows_.clear();
+}
 
 IioImuSource::IioImuSource(std::string device_dir) : dir_(std::move(device_dir)) {}
-IioImuSource::~IioImuSource() { close(); }
+IioImuSource::~IioImuSource() {
+  close();
+}
 
 std::optional<double> IioImuSource::attribute(const std::string& name) const {
   std::ifstream in(dir_ + "/" + name);
@@ -140,7 +147,8 @@ std::optional<ImuReading> IioImuSource::read() {
   if (!open_) return std::nullopt;
   const char* axes[3] = {"x", "y", "z"};
   ImuReading r;
-  r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  r.time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
   for (int i = 0; i < 3; ++i) {
     auto raw = attribute(std::string("in_accel_") + axes[i] + "_raw");
     if (!raw) {
@@ -157,7 +165,9 @@ std::optional<ImuReading> IioImuSource::read() {
   return r;
 }
 
-void IioImuSource::close() { open_ = false; }
+void IioImuSource::close() {
+  open_ = false;
+}
 
 GravityFilter::GravityFilter(Params params, AxisMap axes) : params_(params), axes_(axes) {}
 
@@ -185,7 +195,9 @@ void GravityFilter::update(const ImuReading& reading) {
   if (m > 1e-9) down_ /= m;
 }
 
-double GravityFilter::rollDeg() const { return rollFromGravity(down_).value_or(0.0); }
+double GravityFilter::rollDeg() const {
+  return rollFromGravity(down_).value_or(0.0);
+}
 
 std::optional<double> rollFromGravity(const cv::Vec3d& down, double min_in_plane) {
   const double in_plane = std::hypot(down[0], down[1]);

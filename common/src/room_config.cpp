@@ -37,22 +37,24 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.max_messages_per_s = s.getDouble("max_messages_per_s", e.max_messages_per_s, 0, 1e7);
   // Unset, the byte budget grows with max_message_bytes: one allowed message always fits.
   e.max_bytes_per_s = s.getDouble(
-      "max_bytes_per_s", std::max(e.max_bytes_per_s, 2.0 * static_cast<double>(e.max_message_bytes)),
-      0, 1e11);
-  if (s.has("max_bytes_per_s") && e.max_bytes_per_s > 0 && e.max_bytes_per_s < static_cast<double>(e.max_message_bytes))
-    s.fail("max_bytes_per_s", (std::ostringstream() << e.max_bytes_per_s
-                                  << " is below editor.max_message_bytes ("
-                                  << e.max_message_bytes
-                                  << "): one allowed message would break the limit (0 turns "
-                                     "it off)").str());
+      "max_bytes_per_s",
+      std::max(e.max_bytes_per_s, 2.0 * static_cast<double>(e.max_message_bytes)), 0, 1e11);
+  if (s.has("max_bytes_per_s") && e.max_bytes_per_s > 0 &&
+      e.max_bytes_per_s < static_cast<double>(e.max_message_bytes))
+    s.fail("max_bytes_per_s",
+           (std::ostringstream() << e.max_bytes_per_s << " is below editor.max_message_bytes ("
+                                 << e.max_message_bytes
+                                 << "): one allowed message would break the limit (0 turns "
+                                    "it off)")
+               .str());
   e.secret_file = resolve(base, s.getString("secret_file", ""));
   if (!e.secret_file.empty())
     e.secret_file_where =
         s.file() + ":" + std::to_string(s.lineOf("secret_file")) + ": " + s.keyPath("secret_file");
   e.http_token_file = resolve(base, s.getString("http_token_file", ""));
   if (!e.http_token_file.empty())
-    e.http_token_file_where = s.file() + ":" + std::to_string(s.lineOf("http_token_file")) +
-                              ": " + s.keyPath("http_token_file");
+    e.http_token_file_where = s.file() + ":" + std::to_string(s.lineOf("http_token_file")) + ": " +
+                              s.keyPath("http_token_file");
   e.metrics_public = s.getBool("metrics_public", e.metrics_public);
   e.devices_file = resolve(base, s.getString("devices_file", ""));
   e.pairing_code_s = s.getDouble("pairing_code_s", e.pairing_code_s, 10, 86400);
@@ -144,8 +146,7 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   t.proposal_step_px = static_cast<int>(s.getInt("proposal_step_px", t.proposal_step_px, 1, 64));
   t.template_weight = s.getDouble("template_weight", t.template_weight, 0, 10);
   t.template_adapt_alpha = s.getDouble("template_adapt_alpha", t.template_adapt_alpha, 0, 1);
-  t.template_adapt_min_ncc =
-      s.getDouble("template_adapt_min_ncc", t.template_adapt_min_ncc, -1, 1);
+  t.template_adapt_min_ncc = s.getDouble("template_adapt_min_ncc", t.template_adapt_min_ncc, -1, 1);
   t.correlation_learning_rate =
       s.getDouble("correlation_learning_rate", t.correlation_learning_rate, 0, 0.5);
   t.models = resolve(base, s.getString("models", ""));
@@ -159,8 +160,7 @@ void readEpipolar(const YamlSection& s, EpipolarSection& e) {
   e.hint_fraction = s.getDouble("hint_fraction", e.hint_fraction, 0.01, 1);
   e.pair_window_ms = s.getDouble("pair_window_ms", e.pair_window_ms, 0, 10000);
   e.disagreement_sigmas = s.getDouble("disagreement_sigmas", e.disagreement_sigmas, 0, 1000);
-  e.disagreement_fraction =
-      s.getDouble("disagreement_fraction", e.disagreement_fraction, 0.01, 1);
+  e.disagreement_fraction = s.getDouble("disagreement_fraction", e.disagreement_fraction, 0.01, 1);
   s.finish();
 }
 
@@ -183,7 +183,8 @@ void readHeadPose(const YamlSection& s, HeadPoseSection& h) {
 void readOutput(const YamlSection& s, OutputSection& o) {
   o.programme_fps = s.getDouble("programme_fps", o.programme_fps, 1, 240);
   o.jpeg_quality = static_cast<int>(s.getInt("jpeg_quality", o.jpeg_quality, 1, 100));
-  o.thumbnail_width_px = static_cast<int>(s.getInt("thumbnail_width_px", o.thumbnail_width_px, 16, 4096));
+  o.thumbnail_width_px =
+      static_cast<int>(s.getInt("thumbnail_width_px", o.thumbnail_width_px, 16, 4096));
   o.thumbnail_fps = s.getDouble("thumbnail_fps", o.thumbnail_fps, 0.1, 60);
   o.reframe = s.getBool("reframe", o.reframe);
   o.reframe_zoom = s.getDouble("reframe_zoom", o.reframe_zoom, 1, 8);
@@ -281,8 +282,8 @@ CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera) {
   if (!camera.pose)
     throw std::runtime_error(room.file + ": camera '" + camera.id +
                              "' has neither a calibration file nor a synthetic pose");
-  return lookAtCamera(camera.id, camera.pose->position_m, camera.pose->look_at_m, camera.pose->hfov_deg,
-                      {room.scene.width_px, room.scene.height_px});
+  return lookAtCamera(camera.id, camera.pose->position_m, camera.pose->look_at_m,
+                      camera.pose->hfov_deg, {room.scene.width_px, room.scene.height_px});
 }
 
 RoomConfig loadRoomConfig(const std::string& path) {

@@ -73,7 +73,8 @@ std::string certificateFileFingerprint(const std::string& pem_file) {
   std::unique_ptr<BIO, BioFree> bio(BIO_new_file(pem_file.c_str(), "r"));
   if (!bio) throw std::runtime_error(pem_file + ": cannot read the certificate");
   std::unique_ptr<X509, X509Free> cert(PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr));
-  if (!cert) throw std::runtime_error(pem_file + ": not a PEM certificate (" + opensslError() + ")");
+  if (!cert)
+    throw std::runtime_error(pem_file + ": not a PEM certificate (" + opensslError() + ")");
   return certificateFingerprint(cert.get());
 }
 
@@ -114,7 +115,8 @@ bool ensureSelfSignedCertificate(const std::string& cert_file, const std::string
   X509_NAME_add_entry_by_txt(name, "O", MBSTRING_ASC,
                              reinterpret_cast<const unsigned char*>("roomcast"), -1, -1, 0);
   X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
-                             reinterpret_cast<const unsigned char*>(common_name.c_str()), -1, -1, 0);
+                             reinterpret_cast<const unsigned char*>(common_name.c_str()), -1, -1,
+                             0);
   X509_set_issuer_name(cert.get(), name);
   X509V3_CTX v3;
   X509V3_set_ctx_nodb(&v3);
@@ -126,7 +128,8 @@ bool ensureSelfSignedCertificate(const std::string& cert_file, const std::string
     san += (san.empty() ? "" : ",") + std::string(aec ? "DNS:" : "IP:") + n;
   }
   for (const auto& [nid, value] :
-       {std::pair{NID_subject_alt_name, san}, std::pair{NID_basic_constraints, std::string("critical,CA:FALSE")}}) {
+       {std::pair{NID_subject_alt_name, san},
+        std::pair{NID_basic_constraints, std::string("critical,CA:FALSE")}}) {
     if (X509_EXTENSION* ext = X509V3_EXT_conf_nid(nullptr, &v3, nid, value.c_str())) {
       X509_add_ext(cert.get(), ext, -1);
       X509_EXTENSION_free(ext);
@@ -171,7 +174,8 @@ std::shared_ptr<ssl::context> makeTlsServerContext(const std::string& cert_file,
   ctx->use_private_key_file(key_file, ssl::context::pem, ec);
   if (ec) throw std::runtime_error(key_file + ": not a usable key: " + tlsErrorText(ec));
   if (SSL_CTX_check_private_key(ctx->native_handle()) != 1)
-    throw std::runtime_error(key_file + ": the key does not belong to the certificate " + cert_file);
+    throw std::runtime_error(key_file + ": the key does not belong to the certificate " +
+                             cert_file);
   return ctx;
 }
 
@@ -246,29 +250,33 @@ void asyncTlsClientHandshake(
         return true;
       },
       ignored);
-  tls->async_handshake(ssl::stream_base::client, [stream, v, handler = std::move(handler)](
-                                                     const error_code& ec) {
-    if (!ec) return handler("", v->seen, false);
-    std::string why;
-    if (v->pin_mismatch) {
-      why = "the editor's TLS certificate has SHA-256 fingerprint " + v->seen +
-            ", not the pinned " + v->pin +
-            ": refusing (another editor, a new certificate, or someone in between)";
-    } else if (v->untrusted) {
-      why = "the editor's TLS certificate (SHA-256 " + v->seen + ") is not trusted by this "
-            "host's CA store (" + v->untrusted_reason + "): if it matches the fingerprint the "
-            "editor logs, pin it with --tls-fingerprint " + v->seen;
-    } else if (v->wrong_name) {
-      why = "the editor's TLS certificate (SHA-256 " + v->seen + ") is not for " + v->host +
-            ": connect by the name in the certificate, or pin it with --tls-fingerprint";
-    } else if (!v->certificate_seen) {
-      why = "no TLS from the editor (" + tlsErrorText(ec) +
-            "): is it a plain editor? Set editor.tls in its room file, or drop --tls";
-    } else {
-      why = "TLS handshake failed: " + tlsErrorText(ec);
-    }
-    handler(why, v->seen, v->pin_mismatch || v->untrusted || v->wrong_name);
-  });
+  tls->async_handshake(
+      ssl::stream_base::client, [stream, v, handler = std::move(handler)](const error_code& ec) {
+        if (!ec) return handler("", v->seen, false);
+        std::string why;
+        if (v->pin_mismatch) {
+          why = "the editor's TLS certificate has SHA-256 fingerprint " + v->seen +
+                ", not the pinned " + v->pin +
+                ": refusing (another editor, a new certificate, or someone in between)";
+        } else if (v->untrusted) {
+          why = "the editor's TLS certificate (SHA-256 " + v->seen +
+                ") is not trusted by this "
+                "host's CA store (" +
+                v->untrusted_reason +
+                "): if it matches the fingerprint the "
+                "editor logs, pin it with --tls-fingerprint " +
+                v->seen;
+        } else if (v->wrong_name) {
+          why = "the editor's TLS certificate (SHA-256 " + v->seen + ") is not for " + v->host +
+                ": connect by the name in the certificate, or pin it with --tls-fingerprint";
+        } else if (!v->certificate_seen) {
+          why = "no TLS from the editor (" + tlsErrorText(ec) +
+                "): is it a plain editor? Set editor.tls in its room file, or drop --tls";
+        } else {
+          why = "TLS handshake failed: " + tlsErrorText(ec);
+        }
+        handler(why, v->seen, v->pin_mismatch || v->untrusted || v->wrong_name);
+      });
 }
 
 }  // namespace roomcast

@@ -37,7 +37,8 @@ YamlSection YamlSection::loadString(const std::string& text, const std::string& 
     throw ConfigError(origin, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  if (!root.IsMap()) throw ConfigError(origin, root.Mark().line + 1, "", "expected a map at top level");
+  if (!root.IsMap())
+    throw ConfigError(origin, root.Mark().line + 1, "", "expected a map at top level");
   return YamlSection(root, "", file);
 }
 
@@ -190,13 +191,15 @@ std::pair<std::string, int> YamlSection::getEndpoint(const std::string& key,
   }
   if (port < 0 || port > 65535) fail(key, "bad port in '" + v + "'");
   std::string host = v.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+    host = host.substr(1, host.size() - 2);
   return {host, port};
 }
 
 YamlSection YamlSection::child(const std::string& key) const {
   YAML::Node n = node(key);
-  if (!n.IsDefined() || n.IsNull()) return YamlSection(YAML::Node(YAML::NodeType::Map), keyPath(key), file_);
+  if (!n.IsDefined() || n.IsNull())
+    return YamlSection(YAML::Node(YAML::NodeType::Map), keyPath(key), file_);
   if (!n.IsMap()) fail(key, "expected a map of settings, got '" + scalarText(n) + "'");
   return YamlSection(n, keyPath(key), file_);
 }

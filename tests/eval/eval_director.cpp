@@ -57,7 +57,6 @@ struct Options {
   std::string timeline;  // CSV per scene frame: truth, every camera's report, programme
 };
 
-
 // The room file the workers read: the given one, or a copy with extra synthetic cameras
 // (along the front wall and the back corners) for load measurements.
 std::string roomFileWithCameras(const std::string& path, int cameras, const std::string& dir) {
@@ -495,7 +494,7 @@ int run(const Options& opt) {
   j["seed"] = opt.seed;
   j["cameras"] = opt.cameras > 0 ? std::min<std::size_t>(static_cast<std::size_t>(opt.cameras),
                                                          room.cameras.size())
-                                  : room.cameras.size();
+                                 : room.cameras.size();
   j["frames"] = scored;
   j["programme_frames"] = with.programme.size();
   j["on_most_frontal"] = scored ? static_cast<double>(frontal) / static_cast<double>(scored) : 0.0;
@@ -504,8 +503,7 @@ int run(const Options& opt) {
   j["shots_shorter_than_min"] = short_shots;
   j["min_shot_s_configured"] = room.director.min_shot_s;
   j["reacquire_frames_with_hints"] = percentile(rw.frames, 50);
-  j["reacquire_frames_without_hints"] =
-      opt.skip_without ? -1 : percentile(rwo.frames, 50);
+  j["reacquire_frames_without_hints"] = opt.skip_without ? -1 : percentile(rwo.frames, 50);
   j["reacquire_episodes_with_hints"] = rw.episodes;
   j["reacquire_episodes_without_hints"] = rwo.episodes;
   j["hints_sent"] = with.hints;
@@ -574,8 +572,9 @@ const roomcast::eval::Registrar registrar(
       app.add_option("--seed", opt->seed, "scene seed")->capture_default_str();
       app.add_flag("--json", opt->json_out, "one JSON object on stdout");
       app.add_option("--frames", opt->frames, "frames per run (default: the scene's duration)");
-      app.add_option("--cameras", opt->cameras,
-                     "run this many cameras (extra synthetic ones are added; fewer: the first ones)")
+      app.add_option(
+             "--cameras", opt->cameras,
+             "run this many cameras (extra synthetic ones are added; fewer: the first ones)")
           ->check(CLI::Range(0, 8));
       app.add_option("--viewers", opt->viewers, "MJPEG viewers of /stream.mjpg during the run")
           ->check(CLI::Range(0, 500));

@@ -132,11 +132,15 @@ int runVideo(const std::string& path, int max_frames, bool json) {
   roomcast::tracking::AutoEnroller enroller({}, Tracker::Params{});
   cv::Mat img;
   while ((max_frames <= 0 || enroller.frames() < max_frames) && cap.read(img)) enroller.feed(img);
-  nlohmann::json out = {{"video", path}, {"frames", enroller.frames()},
-                        {"front_found", enroller.hasFront()}, {"front_level", enroller.frontLevel()}};
+  nlohmann::json out = {{"video", path},
+                        {"frames", enroller.frames()},
+                        {"front_found", enroller.hasFront()},
+                        {"front_level", enroller.frontLevel()}};
   nlohmann::json views = nlohmann::json::array();
   for (const auto& v : enroller.views())
-    views.push_back({{"view", v.view}, {"frame", v.frame}, {"ellipse", {v.ellipse.x, v.ellipse.y, v.ellipse.hx, v.ellipse.hy}},
+    views.push_back({{"view", v.view},
+                     {"frame", v.frame},
+                     {"ellipse", {v.ellipse.x, v.ellipse.y, v.ellipse.hx, v.ellipse.hy}},
                      {"front_rho", v.front_rho}});
   out["views"] = views;
   if (enroller.trackerStatus())
@@ -146,7 +150,8 @@ int runVideo(const std::string& path, int max_frames, bool json) {
 }
 
 roomcast::eval::Registrar registrar(
-    "enrol", "automatic enrolment from a detected face: synthetic classroom (--scene) or a clip (--video)",
+    "enrol",
+    "automatic enrolment from a detected face: synthetic classroom (--scene) or a clip (--video)",
     [](CLI::App& app) -> roomcast::eval::Runner {
       auto scene = std::make_shared<std::string>();
       auto video = std::make_shared<std::string>();
@@ -157,17 +162,20 @@ roomcast::eval::Registrar registrar(
       app.add_option("--camera", *camera, "--scene: only this camera");
       auto* o_scene = app.add_option("--scene", *scene, "room file of the synthetic classroom")
                           ->check(CLI::ExistingFile);
-      auto* o_video = app.add_option("--video", *video, "a clip (e.g. Megamind.avi)")->check(CLI::ExistingFile);
+      auto* o_video =
+          app.add_option("--video", *video, "a clip (e.g. Megamind.avi)")->check(CLI::ExistingFile);
       o_scene->excludes(o_video);
       app.add_option("--seed", *seed, "scene seed")->capture_default_str();
-      app.add_option("--frames", *frames, "at most this many frames (0 = all)")->capture_default_str();
+      app.add_option("--frames", *frames, "at most this many frames (0 = all)")
+          ->capture_default_str();
       app.add_flag("--json", *json, "print one JSON object");
       return [=]() -> int {
         if (scene->empty() && video->empty()) {
           std::cerr << "roomcast-eval enrol: give --scene ROOM.yaml or --video CLIP\n";
           return 2;
         }
-        return scene->empty() ? runVideo(*video, *frames, *json) : runScene(*scene, *seed, *frames, *json, *camera);
+        return scene->empty() ? runVideo(*video, *frames, *json)
+                              : runScene(*scene, *seed, *frames, *json, *camera);
       };
     });
 

@@ -59,7 +59,6 @@ struct Row {
   double hy = 0;
 };
 
-
 // The videos of the run: <id> -> path, for every video whose id has a calibration file.
 std::map<std::string, std::string> findVideos(const Options& opt) {
   fs::path dir = opt.videos;
@@ -134,7 +133,8 @@ int run(const Options& opt) {
   std::map<std::string, roomcast::CameraModel> cams;
   for (const auto& [id, path] : videos)
     cams[id] = roomcast::loadCamera((fs::path(opt.calibrations) / (id + ".yml")).string(), id);
-  const fs::path tmp = fs::temp_directory_path() / fmt::format("roomcast-eval-epipolar-{}", ::getpid());
+  const fs::path tmp =
+      fs::temp_directory_path() / fmt::format("roomcast-eval-epipolar-{}", ::getpid());
   fs::create_directories(tmp);
   std::map<std::string, std::map<std::int64_t, Row>> rows;
   try {

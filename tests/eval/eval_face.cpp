@@ -46,8 +46,10 @@ std::vector<cv::Rect> groundTruthBoxes(const fs::path& image) {
     const auto end = text.find("</image>", pos);
     const std::string block = text.substr(pos, end - pos);
     std::regex box_re("<box top='(-?\\d+)' left='(-?\\d+)' width='(\\d+)' height='(\\d+)'");
-    for (auto it = std::sregex_iterator(block.begin(), block.end(), box_re); it != std::sregex_iterator(); ++it) {
-      boxes.emplace_back(std::stoi((*it)[2]), std::stoi((*it)[1]), std::stoi((*it)[3]), std::stoi((*it)[4]));
+    for (auto it = std::sregex_iterator(block.begin(), block.end(), box_re);
+         it != std::sregex_iterator(); ++it) {
+      boxes.emplace_back(std::stoi((*it)[2]), std::stoi((*it)[1]), std::stoi((*it)[3]),
+                         std::stoi((*it)[4]));
     }
   }
   return boxes;
@@ -58,7 +60,8 @@ cv::Point2d apply(const cv::Matx23d& m, const cv::Point2d& p) {
 }
 
 bool matches(const RefFace& ref, const cv::Point2d& centre, double size) {
-  return cv::norm(ref.centre - centre) < 0.5 * ref.size && size > 0.5 * ref.size && size < 2.0 * ref.size;
+  return cv::norm(ref.centre - centre) < 0.5 * ref.size && size > 0.5 * ref.size &&
+         size < 2.0 * ref.size;
 }
 
 // Content rotated counter-clockwise by `angle_deg` on an enlarged canvas (nothing cropped).
@@ -112,7 +115,8 @@ std::vector<RefFace> referenceFaces(UprightFaceDetector& det, const cv::Mat& img
                                     const std::vector<cv::Rect>& gt) {
   std::vector<RefFace> refs;
   for (const cv::Rect& r : det.detectStandard(img)) {
-    if (!gt.empty() && std::none_of(gt.begin(), gt.end(), [&](const cv::Rect& g) { return iou(g, r) > 0.3; }))
+    if (!gt.empty() &&
+        std::none_of(gt.begin(), gt.end(), [&](const cv::Rect& g) { return iou(g, r) > 0.3; }))
       continue;  // a false positive of the standard detector is not a face to find
     refs.push_back({(r.tl() + r.br()) * 0.5, static_cast<double>(r.width)});
   }
@@ -127,8 +131,8 @@ void drawPlot(const std::vector<double>& angles, const std::vector<double>& stan
   auto py = [&](double v) { return T + (1.0 - v) * (H - T - B); };
   for (int a = -180; a <= 180; a += 45) {
     cv::line(img, {int(px(a)), T}, {int(px(a)), H - B}, cv::Scalar(225, 225, 225));
-    cv::putText(img, std::to_string(a), {int(px(a)) - 14, H - B + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+    cv::putText(img, std::to_string(a), {int(px(a)) - 14, H - B + 22}, cv::FONT_HERSHEY_SIMPLEX,
+                0.5, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   }
   for (int i = 0; i <= 10; i += 2) {
     const double v = i / 10.0;
@@ -146,20 +150,22 @@ void drawPlot(const std::vector<double>& angles, const std::vector<double>& stan
   };
   curve(standard, cv::Scalar(40, 40, 220));
   curve(compensated, cv::Scalar(40, 160, 40));
-  cv::putText(img, "Face detection rate vs in-plane rotation (deg)", {L, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
-              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, "Face detection rate vs in-plane rotation (deg)", {L, 30},
+              cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   const int lx = int(px(60)), ly = int(py(0.62));
   cv::line(img, {lx, ly}, {lx + 30, ly}, cv::Scalar(40, 40, 220), 2);
-  cv::putText(img, "standard Viola-Jones", {lx + 38, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  cv::putText(img, "standard Viola-Jones", {lx + 38, ly + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::line(img, {lx, ly + 22}, {lx + 30, ly + 22}, cv::Scalar(40, 160, 40), 2);
-  cv::putText(img, "IMU compensated", {lx + 38, ly + 27}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  cv::putText(img, "IMU compensated", {lx + 38, ly + 27}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write plot " + path);
 }
 
 // The timing medians: the upper middle sample, as this eval has always reported them.
-double median(std::vector<double> v) { return percentile(std::move(v), 50, 0); }
+double median(std::vector<double> v) {
+  return percentile(std::move(v), 50, 0);
+}
 
 struct Options {
   std::vector<std::string> images;
@@ -193,14 +199,16 @@ int run(const Options& o) {
     if (img.cols > o.max_width) {
       const double s = static_cast<double>(o.max_width) / img.cols;
       cv::resize(img, img, cv::Size(), s, s, cv::INTER_AREA);
-      for (auto& b : gt) b = cv::Rect(int(b.x * s), int(b.y * s), int(b.width * s), int(b.height * s));
+      for (auto& b : gt)
+        b = cv::Rect(int(b.x * s), int(b.y * s), int(b.width * s), int(b.height * s));
     }
     const auto refs = referenceFaces(det, img, gt);
     if (refs.empty()) continue;
     ++images_used;
     reference_faces += static_cast<int>(refs.size());
     for (std::size_t i = 0; i < angles.size(); ++i)
-      scoreFrame(det, img, refs, angles[i], simulatedImuRoll(angles[i], o.noise_deg, rng), per_angle[i]);
+      scoreFrame(det, img, refs, angles[i], simulatedImuRoll(angles[i], o.noise_deg, rng),
+                 per_angle[i]);
     cv::Mat small;
     cv::resize(img, small, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
     timing_frames.push_back(small);
@@ -260,7 +268,8 @@ int run(const Options& o) {
       const double roll = any_roll(rng);
       cv::Matx23d warp;
       cv::Mat rotated = rotateContent(f, roll, warp);
-      cv::resize(rotated, rotated, cv::Size(320, 240), 0, 0, cv::INTER_AREA);  // a 320x240 device frame
+      cv::resize(rotated, rotated, cv::Size(320, 240), 0, 0,
+                 cv::INTER_AREA);  // a 320x240 device frame
       auto t0 = Clock::now();
       auto a = det.detectStandard(rotated);
       auto t1 = Clock::now();
@@ -276,7 +285,8 @@ int run(const Options& o) {
       t_brute.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
     }
   }
-  const double ms_std = median(t_standard), ms_comp = median(t_compensated), ms_brute = median(t_brute);
+  const double ms_std = median(t_standard), ms_comp = median(t_compensated),
+               ms_brute = median(t_brute);
 
   if (!o.plot.empty()) drawPlot(angles, standard, compensated, o.plot);
 
@@ -299,38 +309,54 @@ int run(const Options& o) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  std::printf("faces: %d reference faces (found upright by the standard detector) in %d images, IMU noise %.1f deg\n",
-              reference_faces, images_used, o.noise_deg);
+  std::printf(
+      "faces: %d reference faces (found upright by the standard detector) in %d images, IMU noise "
+      "%.1f deg\n",
+      reference_faces, images_used, o.noise_deg);
   std::printf("%8s %10s %12s\n", "angle", "standard", "compensated");
   for (std::size_t i = 0; i < angles.size(); ++i)
     std::printf("%8.0f %10.3f %12.3f\n", angles[i], standard[i], compensated[i]);
   for (auto& [name, v] : sequences.items())
-    std::printf("sequence %-32s frames %3d  standard %.3f  compensated %.3f\n", name.c_str(), v["frames"].get<int>(),
-                v["standard"].get<double>(), v["compensated"].get<double>());
-  std::printf("cost at 320x240 (median ms): standard %.2f  compensated %.2f (%.2fx)  brute force 12 rotations %.2f (%.2fx)\n",
-              ms_std, ms_comp, ms_std > 0 ? ms_comp / ms_std : 0.0, ms_brute, ms_std > 0 ? ms_brute / ms_std : 0.0);
+    std::printf("sequence %-32s frames %3d  standard %.3f  compensated %.3f\n", name.c_str(),
+                v["frames"].get<int>(), v["standard"].get<double>(),
+                v["compensated"].get<double>());
+  std::printf(
+      "cost at 320x240 (median ms): standard %.2f  compensated %.2f (%.2fx)  brute force 12 "
+      "rotations %.2f (%.2fx)\n",
+      ms_std, ms_comp, ms_std > 0 ? ms_comp / ms_std : 0.0, ms_brute,
+      ms_std > 0 ? ms_brute / ms_std : 0.0);
   if (!o.plot.empty()) std::printf("plot: %s\n", o.plot.c_str());
   return 0;
 }
 
-Registrar reg("face", "ego-motion compensated face detection vs the standard detector (rotated photos, Megamind.avi)",
-              [](CLI::App& app) -> Runner {
-                auto o = std::make_shared<Options>();
-                app.add_option("--image", o->images, "face photographs (rotated in-plane)")->required()->check(CLI::ExistingFile);
-                app.add_option("--video", o->video, "a video with a face in every frame (Megamind.avi)")->capture_default_str();
-                app.add_option("--video-frames", o->video_frames, "frames of the video to use")->capture_default_str();
-                app.add_option("--step-deg", o->step_deg, "rotation step")->capture_default_str()->check(CLI::Range(1.0, 180.0));
-                app.add_option("--noise-deg", o->noise_deg, "simulated IMU angle noise (std)")->capture_default_str();
-                app.add_option("--max-width", o->max_width, "photos wider than this are scaled down")->capture_default_str();
-                app.add_option("--seed", o->seed, "noise seed")->capture_default_str();
-                app.add_option("--max-canvas-ratio", o->max_canvas_ratio,
-                               "upright canvas at most this many times the frame's pixels")
-                    ->capture_default_str()
-                    ->check(CLI::Range(1.0, 4.0));
-                app.add_option("--plot", o->plot, "write the detection-rate plot (PNG)");
-                app.add_flag("--json", o->json, "print one JSON object");
-                return [o] { return run(*o); };
-              });
+Registrar reg(
+    "face",
+    "ego-motion compensated face detection vs the standard detector (rotated photos, Megamind.avi)",
+    [](CLI::App& app) -> Runner {
+      auto o = std::make_shared<Options>();
+      app.add_option("--image", o->images, "face photographs (rotated in-plane)")
+          ->required()
+          ->check(CLI::ExistingFile);
+      app.add_option("--video", o->video, "a video with a face in every frame (Megamind.avi)")
+          ->capture_default_str();
+      app.add_option("--video-frames", o->video_frames, "frames of the video to use")
+          ->capture_default_str();
+      app.add_option("--step-deg", o->step_deg, "rotation step")
+          ->capture_default_str()
+          ->check(CLI::Range(1.0, 180.0));
+      app.add_option("--noise-deg", o->noise_deg, "simulated IMU angle noise (std)")
+          ->capture_default_str();
+      app.add_option("--max-width", o->max_width, "photos wider than this are scaled down")
+          ->capture_default_str();
+      app.add_option("--seed", o->seed, "noise seed")->capture_default_str();
+      app.add_option("--max-canvas-ratio", o->max_canvas_ratio,
+                     "upright canvas at most this many times the frame's pixels")
+          ->capture_default_str()
+          ->check(CLI::Range(1.0, 4.0));
+      app.add_option("--plot", o->plot, "write the detection-rate plot (PNG)");
+      app.add_flag("--json", o->json, "print one JSON object");
+      return [o] { return run(*o); };
+    });
 
 }  // namespace
 }  // namespace roomcast::eval

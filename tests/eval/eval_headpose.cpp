@@ -73,7 +73,7 @@ struct Options {
   bool appearance = false;
   double hint_max_px = 8.0;
   long reacquire_after = 1;  // as the editor (headpose.reacquire_after_s 0)
-  std::string dump_dir;  // --dump: PNGs of the pair's head crops with projected features
+  std::string dump_dir;      // --dump: PNGs of the pair's head crops with projected features
   long dump_from = 0, dump_to = -1;
   std::vector<std::string> set_params;  // --set name=value: TrackerParams overrides
 };
@@ -183,8 +183,7 @@ void dumpFrame(const Options& opt, long frame, const std::vector<cv::Mat>& image
         if (std::isfinite(p.x))
           cv::drawMarker(big, at(p), r->reliable ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0),
                          cv::MARKER_CROSS, 9, 1);
-    cv::putText(big,
-                fmt::format("f{} {} angle {:.0f}", frame, ct.camera_id, ct.face_angle_deg),
+    cv::putText(big, fmt::format("f{} {} angle {:.0f}", frame, ct.camera_id, ct.face_angle_deg),
                 {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {255, 255, 255}, 1);
     if (r)
       cv::putText(big,
@@ -231,7 +230,6 @@ struct DirectorRun {
   }
 };
 
-
 double wrapDeg(double a) {
   return std::remainder(a, 360.0);
 }
@@ -255,7 +253,7 @@ struct SeedResult {
   int recoveries = 0, losses = 0, reacquisitions = 0, pair_changes = 0, acquisitions = 0,
       refinements = 0;
   long hinted = 0;
-  long eligible_before_model = 0;  // frames both see the face before the model is acquired
+  long eligible_before_model = 0;          // frames both see the face before the model is acquired
   std::map<std::string, long> unreliable;  // counted frames without a reliable pose, by why
   long dir_scored = 0, dir_rho = 0, dir_pose = 0;
 };
@@ -820,8 +818,9 @@ roomcast::eval::Registrar registrar(
       app.add_option("--face-angle-weight", opt->face_angle_weight,
                      "w in the pose-aware score rho + w cos(face angle)")
           ->capture_default_str();
-      app.add_flag("--appearance", opt->appearance,
-                   "error recovery with the learnt head appearance (TrackerParams::use_appearance)");
+      app.add_flag(
+          "--appearance", opt->appearance,
+          "error recovery with the learnt head appearance (TrackerParams::use_appearance)");
       app.add_flag("--no-hint", opt->no_hint,
                    "do not give the tracker the colour trackers' head centre every frame");
       app.add_flag(

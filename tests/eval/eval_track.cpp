@@ -218,14 +218,11 @@ struct Score {
 // Runs every tracker in lockstep over one sequence. `frame_at(i, out)` delivers frame i.
 // Trackers start on `start` with the true box; success counts frames after it where the
 // head is at least half visible.
-std::map<std::string, Score> runSequence(int frames, int start,
-                                         const std::function<void(int, cv::Mat&)>& frame_at,
-                                         const std::vector<Truth>& truth,
-                                         const Tracker::Params& params,
-                                         const std::vector<TargetModel>& models,
-                                         const std::vector<std::string>& names,
-                                         std::ostream* per_frame = nullptr,
-                                         const std::string& label = "") {
+std::map<std::string, Score> runSequence(
+    int frames, int start, const std::function<void(int, cv::Mat&)>& frame_at,
+    const std::vector<Truth>& truth, const Tracker::Params& params,
+    const std::vector<TargetModel>& models, const std::vector<std::string>& names,
+    std::ostream* per_frame = nullptr, const std::string& label = "") {
   std::map<std::string, std::unique_ptr<Subject>> subjects;
   std::map<std::string, Score> scores;
   std::map<std::string, std::optional<cv::Rect2d>> last;
@@ -393,8 +390,7 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
     *it->second = v;
     return true;
   }
-  const std::map<std::string, bool*> bools = {
-      {"template_use_enrolled", &p.template_use_enrolled}};
+  const std::map<std::string, bool*> bools = {{"template_use_enrolled", &p.template_use_enrolled}};
   if (auto it = bools.find(name); it != bools.end()) {
     *it->second = v != 0;
     return true;

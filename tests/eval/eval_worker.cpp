@@ -152,8 +152,8 @@ class FakeEditor {
             roomcast::editorAuthMac(secret_, a.identity(), counter_, nonce_));
         conn_->send(ch);
       } else if (roomcast::constantTimeEqual(
-                     a.mac(), roomcast::clientAuthMac(secret_, "worker", a.identity(), nonce_,
-                                                      counter_))) {
+                     a.mac(),
+                     roomcast::clientAuthMac(secret_, "worker", a.identity(), nonce_, counter_))) {
         authenticated = true;
       } else {
         conn_->close("wrong proof");
@@ -176,9 +176,14 @@ class FakeEditor {
       received_latency.add(now - e.track_report().capture_time_us());
     } else if (e.has_frame()) {
       switch (e.frame().kind()) {
-        case v1::FRAME_KIND_FULL: ++full; break;
-        case v1::FRAME_KIND_HEAD_CROP: ++crops; break;
-        default: ++thumbnails;
+        case v1::FRAME_KIND_FULL:
+          ++full;
+          break;
+        case v1::FRAME_KIND_HEAD_CROP:
+          ++crops;
+          break;
+        default:
+          ++thumbnails;
       }
     } else if (e.has_camera_status()) {
       ++statuses;
@@ -339,8 +344,12 @@ int run(const Options& o) {
           std::string("editor") + (ask.empty() ? "" : "+" + ask) + (over_tls ? "+tls" : "");
       const std::string stats = (tmp / (mode + ".json")).string();
       std::vector<std::string> args = {
-          "--editor", "127.0.0.1:" + std::to_string(editor.port()), "--camera", o.camera, "--source",
-          source, "--duration-s", seconds, "--stats-file", stats, "--log-level", "warn",
+          "--editor",      "127.0.0.1:" + std::to_string(editor.port()),
+          "--camera",      o.camera,
+          "--source",      source,
+          "--duration-s",  seconds,
+          "--stats-file",  stats,
+          "--log-level",   "warn",
           "--secret-file", key_file};
       if (over_tls) args.insert(args.end(), {"--tls-fingerprint", fingerprint});
       const auto r = runWorker(exe, args, stats);
@@ -370,9 +379,9 @@ int run(const Options& o) {
   auto count = [](const json& r, const char* key) {
     return r.contains(key) ? std::to_string(r[key].get<std::uint64_t>()) : std::string("-");
   };
-  std::printf("%-22s %6s %8s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%",
-              "cpu%-rnd", "track%", "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames",
-              "thumbs", "full", "crops");
+  std::printf("%-22s %6s %8s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%", "cpu%-rnd",
+              "track%", "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames", "thumbs",
+              "full", "crops");
   for (const auto& r : rows) {
     std::printf(
         "%-22s %6.1f %8.1f %7.1f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s %6s\n",
@@ -394,7 +403,8 @@ int run(const Options& o) {
   std::printf(
       "cpu%%: whole worker process (one core = 100); cpu%%-rnd: without the capture thread, which "
       "renders "
-      "the synthetic scene (the camera's work); track%%: the tracking thread.\np50/p99: capture to report queued on the socket "
+      "the synthetic scene (the camera's work); track%%: the tracking thread.\np50/p99: capture to "
+      "report queued on the socket "
       "(no-editor: "
       "to report line written); rx: capture to report received by the fake editor.\n");
   return 0;

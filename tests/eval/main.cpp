@@ -14,9 +14,11 @@ std::vector<Command>& commands() {
 }  // namespace roomcast::eval
 
 int main(int argc, char** argv) {
-  CLI::App app{"roomcast-eval: measure roomcast's algorithms and system on synthetic and real data"};
+  CLI::App app{
+      "roomcast-eval: measure roomcast's algorithms and system on synthetic and real data"};
   std::string log_level = "warn";
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->capture_default_str();
   app.require_subcommand(1);
   std::map<CLI::App*, roomcast::eval::Runner> runners;
   for (auto& cmd : roomcast::eval::commands()) {

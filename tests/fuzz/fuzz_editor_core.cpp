@@ -89,7 +89,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                       if (e.has_auth_challenge()) last_nonce = e.auth_challenge().nonce();
                       return true;
                     },
-                    [](const std::string&) {}, {}};
+                    [](const std::string&) {},
+                    {}};
   };
   std::int64_t t = 1'700'000'000'000'000;
   std::size_t pos = 1;

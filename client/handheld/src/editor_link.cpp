@@ -72,13 +72,13 @@ void EditorLink::connect() {
   if (params_.handshake_timeout_s > 0) {
     handshake_timer_.expires_after(
         std::chrono::microseconds(static_cast<std::int64_t>(params_.handshake_timeout_s * 1e6)));
-    handshake_timer_.async_wait([self = shared_from_this(), gen = generation_](
-                                    const boost::system::error_code& ec) {
-      if (ec || gen != self->generation_ || self->state_ == State::Stopped || self->ready_)
-        return;
-      self->disconnect(fmt::format("no answer from the editor within {} s",
-                                   self->params_.handshake_timeout_s));
-    });
+    handshake_timer_.async_wait(
+        [self = shared_from_this(), gen = generation_](const boost::system::error_code& ec) {
+          if (ec || gen != self->generation_ || self->state_ == State::Stopped || self->ready_)
+            return;
+          self->disconnect(fmt::format("no answer from the editor within {} s",
+                                       self->params_.handshake_timeout_s));
+        });
   }
   resolver_.async_resolve(
       params_.host, std::to_string(params_.port),
@@ -90,36 +90,33 @@ void EditorLink::connect() {
           return;
         }
         auto socket = std::make_shared<tcp::socket>(self->io_);
-        asio::async_connect(*socket, results,
-                            [self, socket](const boost::system::error_code& ec2, const tcp::endpoint&) {
-                              if (self->state_ == State::Stopped) return;
-                              if (ec2) {
-                                self->disconnect(ec2.message());
-                                return;
-                              }
-                              if (!self->tls_context_)
-                                return self->startSession(
-                                    std::make_shared<MaybeTlsStream>(std::move(*socket)));
-                              auto stream = std::make_shared<MaybeTlsStream>(std::move(*socket),
-                                                                             *self->tls_context_);
-                              self->stream_ = stream;  // stop() closes it during the handshake
-                              asyncTlsClientHandshake(
-                                  stream, self->params_.host, self->params_.tls,
-                                  [self, stream, gen = self->generation_](
-                                      const std::string& error, const std::string&,
-                                      bool refused) {
-                                    if (self->state_ == State::Stopped ||
-                                        gen != self->generation_)
-                                      return;
-                                    // A certificate that fails the pin, the CA store or the
-                                    // name stays so: retrying would not help. Anything else
-                                    // (an editor restarting mid-handshake, one not yet
-                                    // switched to TLS) is retried with backoff.
-                                    if (refused) return self->fail(error);
-                                    if (!error.empty()) return self->disconnect(error);
-                                    self->startSession(stream);
-                                  });
-                            });
+        asio::async_connect(
+            *socket, results,
+            [self, socket](const boost::system::error_code& ec2, const tcp::endpoint&) {
+              if (self->state_ == State::Stopped) return;
+              if (ec2) {
+                self->disconnect(ec2.message());
+                return;
+              }
+              if (!self->tls_context_)
+                return self->startSession(std::make_shared<MaybeTlsStream>(std::move(*socket)));
+              auto stream =
+                  std::make_shared<MaybeTlsStream>(std::move(*socket), *self->tls_context_);
+              self->stream_ = stream;  // stop() closes it during the handshake
+              asyncTlsClientHandshake(
+                  stream, self->params_.host, self->params_.tls,
+                  [self, stream, gen = self->generation_](const std::string& error,
+                                                          const std::string&, bool refused) {
+                    if (self->state_ == State::Stopped || gen != self->generation_) return;
+                    // A certificate that fails the pin, the CA store or the
+                    // name stays so: retrying would not help. Anything else
+                    // (an editor restarting mid-handshake, one not yet
+                    // switched to TLS) is retried with backoff.
+                    if (refused) return self->fail(error);
+                    if (!error.empty()) return self->disconnect(error);
+                    self->startSession(stream);
+                  });
+            });
       });
 }
 
@@ -149,8 +146,8 @@ void EditorLink::onConnected() {
     r->set_code(params_.pair_code);
     enqueue(encodeFrame(env), true);
   } else if (!params_.token.empty()) {
-    spdlog::debug("connected to editor {}:{}; authenticating device {}", params_.host,
-                  params_.port, params_.hello.device_id());
+    spdlog::debug("connected to editor {}:{}; authenticating device {}", params_.host, params_.port,
+                  params_.hello.device_id());
     sendAuthStart();
   } else {
     sendHello();
@@ -177,9 +174,9 @@ void EditorLink::sendHello() {
                !stream_->isTls()                 ? ""
                : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
                                                  : " over TLS (certificate fingerprint pinned)",
-               params_.token.empty() ? "" : ", authenticated",
-               params_.hello.device_id(), params_.hello.mode(), params_.hello.width_px(),
-               params_.hello.height_px(), params_.hello.fps());
+               params_.token.empty() ? "" : ", authenticated", params_.hello.device_id(),
+               params_.hello.mode(), params_.hello.width_px(), params_.hello.height_px(),
+               params_.hello.fps());
   v1::Envelope env;
   *env.mutable_handheld_hello() = params_.hello;
   ++pending_;
@@ -303,9 +300,8 @@ void EditorLink::writeNext() {
 
 void EditorLink::readMore() {
   stream_->async_read_some(
-      asio::buffer(read_buf_),
-      [self = shared_from_this(), gen = generation_, s = stream_](
-          const boost::system::error_code& ec, std::size_t n) {
+      asio::buffer(read_buf_), [self = shared_from_this(), gen = generation_, s = stream_](
+                                   const boost::system::error_code& ec, std::size_t n) {
         if (gen != self->generation_ || self->state_ != State::Connected) return;
         if (ec) {
           self->disconnect(ec == asio::error::eof ? "connection closed" : ec.message());

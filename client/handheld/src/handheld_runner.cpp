@@ -31,8 +31,9 @@ DeviceToken readTokenFile(const std::string& path) {
     t.token = fromHex(hex, ok);
   }
   if (!ok || t.device_id.empty() || t.token.size() < kMinSecretBytes)
-    throw std::runtime_error(path + ": expected '<device id>' and '<token hex>' lines (pair again "
-                                    "with --pair CODE)");
+    throw std::runtime_error(path +
+                             ": expected '<device id>' and '<token hex>' lines (pair again "
+                             "with --pair CODE)");
   return t;
 }
 
@@ -43,7 +44,7 @@ void writeTokenFile(const std::string& path, const DeviceToken& token) {
 std::string defaultTokenFile() {
   const char* xdg = std::getenv("XDG_CONFIG_HOME");
   const char* home = std::getenv("HOME");
-  const std::string base = xdg && *xdg ? std::string(xdg)
+  const std::string base = xdg && *xdg     ? std::string(xdg)
                            : home && *home ? std::string(home) + "/.config"
                                            : std::string(".");
   return base + "/roomcast/handheld.token";
@@ -137,8 +138,8 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   }
   link->start();
   std::thread io_thread([&io] { io.run(); });
-  spdlog::info("source {} open: {}x{} at {:.1f} fps, mode {}{}; streaming to {}:{}",
-               source->uri(), frame.gray.cols, frame.gray.rows, source->fps(), options_.mode,
+  spdlog::info("source {} open: {}x{} at {:.1f} fps, mode {}{}; streaming to {}:{}", source->uri(),
+               frame.gray.cols, frame.gray.rows, source->fps(), options_.mode,
                imu ? ", IMU " + imu->uri() : std::string(), options_.editor_host,
                options_.editor_port);
 

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
       "helps lost cameras through epipolar geometry, serves the edited programme (MJPEG), "
       "the dashboard and the API, and moves the pointer for handhelds"};
   std::string config_path, models_file, injector, log_level = "info", secret_file, devices_file,
-      revoke;
+                                                  revoke;
   bool list_paired = false;
   app.add_option("--config", config_path, "room file (YAML)")->required()->check(CLI::ExistingFile);
   app.add_option("--models", models_file,
@@ -54,9 +54,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!revoke.empty() || list_paired) {
-    const std::string path = !devices_file.empty()           ? devices_file
-                             : !room.editor.devices_file.empty() ? room.editor.devices_file
-                                                                 : roomcast::editor::PairedDevices::defaultPath();
+    const std::string path = !devices_file.empty() ? devices_file
+                             : !room.editor.devices_file.empty()
+                                 ? room.editor.devices_file
+                                 : roomcast::editor::PairedDevices::defaultPath();
     roomcast::editor::PairedDevices devices(path);
     if (auto err = devices.load(); !err.empty()) {
       std::cerr << "roomcast-editor: " << err << "\n";

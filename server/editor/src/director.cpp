@@ -187,8 +187,8 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
           now_us, best,
           fmt::format("{} front rho {:.3f} beat {} ({:.3f}): ahead for {:.2f} s, by {:.3f} on "
                       "average (more than {:.3f})",
-                      best, t.rho, on_air_, on.rho, params_.switch_hold_s,
-                      best_mean - best_on_mean, params_.switch_margin));
+                      best, t.rho, on_air_, on.rho, params_.switch_hold_s, best_mean - best_on_mean,
+                      params_.switch_margin));
     const double held_s = static_cast<double>(now_us - *t.beating_since_us) * 1e-6;
     return makeCut(
         now_us, best,

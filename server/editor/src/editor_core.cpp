@@ -130,9 +130,10 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
     }
     head_pose_ = std::make_unique<HeadPoseService>(std::move(cams), hp);
     head_pose_->start();
-    spdlog::info("Head pose on: head crops from the two best tracking cameras, {} per s; "
-                 "director face_angle_weight {:.2f}",
-                 room_.headpose.crop_fps, directorParams(room_).face_angle_weight);
+    spdlog::info(
+        "Head pose on: head crops from the two best tracking cameras, {} per s; "
+        "director face_angle_weight {:.2f}",
+        room_.headpose.crop_fps, directorParams(room_).face_angle_weight);
   }
   if (mouse_) {
     // Called synchronously from inside MouseService calls, which the core makes with its
@@ -235,8 +236,7 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, std::int64_t now_
       if (peer.role != Role::Unknown)
         return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                              "second hello on one connection");
-      if (!auth_.room_secret.empty() &&
-          !(peer.auth == Auth::Done && peer.auth_role == "worker"))
+      if (!auth_.room_secret.empty() && !(peer.auth == Auth::Done && peer.auth_role == "worker"))
         return authFailure(id, peer,
                            "worker hello without authentication: this editor needs the room "
                            "secret (roomcast-worker --secret-file)",
@@ -356,8 +356,9 @@ void EditorCore::handleAuth(PeerId id, Peer& peer, const v1::AuthResponse& a) {
     if (!a.mac().empty())
       return authFailure(id, peer, "AuthResponse with a proof before the challenge");
     if (a.counter_nonce().size() != kAuthNonceBytes)
-      return authFailure(id, peer, fmt::format("counter_nonce must be {} bytes, got {}",
-                                               kAuthNonceBytes, a.counter_nonce().size()));
+      return authFailure(id, peer,
+                         fmt::format("counter_nonce must be {} bytes, got {}", kAuthNonceBytes,
+                                     a.counter_nonce().size()));
     if (a.identity().empty() || a.identity().size() > 128)
       return authFailure(id, peer, "identity must have 1 to 128 bytes");
     std::string key;
@@ -367,9 +368,9 @@ void EditorCore::handleAuth(PeerId id, Peer& peer, const v1::AuthResponse& a) {
                            "this editor has no room secret (editor.secret_file): give it the "
                            "worker's key, or start the worker without --secret-file");
       if (!registry_.known(a.identity()))
-        return authFailure(id, peer,
-                           fmt::format("camera '{}' is not in the room file {}", a.identity(),
-                                       room_.file));
+        return authFailure(
+            id, peer,
+            fmt::format("camera '{}' is not in the room file {}", a.identity(), room_.file));
       key = auth_.room_secret;
     } else if (a.role() == "handheld") {
       const PairedDevice* d = auth_.devices ? auth_.devices->find(a.identity()) : nullptr;
@@ -399,9 +400,8 @@ void EditorCore::handleAuth(PeerId id, Peer& peer, const v1::AuthResponse& a) {
   // Second message: the peer's proof over the editor's nonce.
   if (a.role() != peer.auth_role || a.identity() != peer.auth_identity)
     return authFailure(id, peer, "role or identity changed during authentication");
-  if (!constantTimeEqual(a.mac(), clientAuthMac(peer.auth_key, peer.auth_role,
-                                                peer.auth_identity, peer.nonce,
-                                                peer.counter_nonce)))
+  if (!constantTimeEqual(a.mac(), clientAuthMac(peer.auth_key, peer.auth_role, peer.auth_identity,
+                                                peer.nonce, peer.counter_nonce)))
     return authFailure(id, peer,
                        peer.auth_role == "worker"
                            ? "wrong proof: the worker's key is not the room secret"
@@ -424,10 +424,10 @@ void EditorCore::refreshPairingCode(std::int64_t now_us) {
   }
   pairing_code_ = randomDigits(6);
   pairing_expires_us_ = now_us + static_cast<std::int64_t>(room_.editor.pairing_code_s * 1e6);
-  spdlog::info("Pairing code {} for handhelds, valid {:.0f} s: roomcast-handheld --pair {} "
-               "--editor HOST:{}",
-               pairing_code_, room_.editor.pairing_code_s, pairing_code_,
-               room_.editor.listen_port);
+  spdlog::info(
+      "Pairing code {} for handhelds, valid {:.0f} s: roomcast-handheld --pair {} "
+      "--editor HOST:{}",
+      pairing_code_, room_.editor.pairing_code_s, pairing_code_, room_.editor.listen_port);
 }
 
 std::string EditorCore::pairingCode(std::int64_t now_us) {
@@ -436,8 +436,7 @@ std::string EditorCore::pairingCode(std::int64_t now_us) {
   return now_us < pairing_locked_until_us_ ? std::string() : pairing_code_;
 }
 
-void EditorCore::handlePair(PeerId id, Peer& peer, const v1::PairRequest& r,
-                            std::int64_t now_us) {
+void EditorCore::handlePair(PeerId id, Peer& peer, const v1::PairRequest& r, std::int64_t now_us) {
   if (peer.role != Role::Unknown || peer.auth != Auth::None)
     return protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                          "PairRequest after authentication began");
@@ -494,8 +493,8 @@ void EditorCore::handlePair(PeerId id, Peer& peer, const v1::PairRequest& r,
   resp->set_token(d.token);
   resp->set_message("paired with room " + room_.name);
   if (peer.link.send) peer.link.send(env, false);
-  spdlog::info("Paired handheld {} ({}) from {}, saved in {}; it authenticates next",
-               d.id, PairedDevices::cleanName(d.name), peer.address, auth_.devices->path());
+  spdlog::info("Paired handheld {} ({}) from {}, saved in {}; it authenticates next", d.id,
+               PairedDevices::cleanName(d.name), peer.address, auth_.devices->path());
   refreshPairingCode(now_us);
 }
 
@@ -594,7 +593,8 @@ void EditorCore::handleHandheldHello(PeerId id, Peer& peer, const v1::HandheldHe
     // It reports faces, never motion: it must not hold (or queue for) the pointer.
     auto* st = env.mutable_handheld_status();
     st->set_state(v1::HandheldStatus::STATE_WAITING);
-    st->set_message("face mode: face observations are shown in /api/state; the pointer is not moved");
+    st->set_message(
+        "face mode: face observations are shown in /api/state; the pointer is not moved");
     st->set_injector(mouse_ ? mouse_->injectorName() : "none");
     peer.link.send(env, false);
     spdlog::info("Handheld {} ({}, mode face) connected from {}: reports faces", peer.name,
@@ -805,8 +805,8 @@ void EditorCore::chooseHeadPosePair() {
 void EditorCore::applyHeadPose(std::int64_t now_us) {
   const HeadPoseSnapshot s = head_pose_->snapshot();
   const double age_s = static_cast<double>(now_us - s.capture_time_us) * 1e-6;
-  const bool current = s.has_pose && s.reliable && age_s <= room_.headpose.max_age_s &&
-                       s.pair == head_pair_;
+  const bool current =
+      s.has_pose && s.reliable && age_s <= room_.headpose.max_age_s && s.pair == head_pair_;
   if (current != head_pose_current_) {
     head_pose_current_ = current;
     if (current)
@@ -816,9 +816,10 @@ void EditorCore::applyHeadPose(std::int64_t now_us) {
       spdlog::info("Head pose: none current ({}); the director scores rho alone", s.status);
   }
   if (s.counters.poses_rejected > head_pose_rejected_logged_) {
-    spdlog::warn("Head pose: {} absurd pose(s) rejected (not finite, outside the room or too "
-                 "fast); {} in all",
-                 s.counters.poses_rejected - head_pose_rejected_logged_, s.counters.poses_rejected);
+    spdlog::warn(
+        "Head pose: {} absurd pose(s) rejected (not finite, outside the room or too "
+        "fast); {} in all",
+        s.counters.poses_rejected - head_pose_rejected_logged_, s.counters.poses_rejected);
     head_pose_rejected_logged_ = s.counters.poses_rejected;
   }
   director_.setFaceAngles(current ? s.face_angle_deg : std::map<std::string, double>{});
@@ -831,8 +832,8 @@ nlohmann::json EditorCore::headPoseJson(std::int64_t now_us) const {
   if (!head_pose_) return j;
   const HeadPoseSnapshot s = head_pose_->snapshot();
   auto vec = [](const cv::Vec3d& v) {
-    return json::array({std::round(v[0] * 1e4) / 1e4, std::round(v[1] * 1e4) / 1e4,
-                        std::round(v[2] * 1e4) / 1e4});
+    return json::array(
+        {std::round(v[0] * 1e4) / 1e4, std::round(v[1] * 1e4) / 1e4, std::round(v[2] * 1e4) / 1e4});
   };
   j["pair"] = json::array({head_pair_[0], head_pair_[1]});
   j["status"] = s.status;
@@ -921,9 +922,10 @@ void EditorCore::onClose(PeerId id, const std::string& reason, std::int64_t now_
   if (peer.auth == Auth::Challenged && !peer.closing) {
     // The client hung up on the editor's proof: its key differs from ours.
     ++counters_.auth_failures;
-    spdlog::warn("Connection {} from {} ({} {}) left during authentication ({}): its key "
-                 "differs from this editor's",
-                 id, peer.address, peer.auth_role, peer.auth_identity, reason);
+    spdlog::warn(
+        "Connection {} from {} ({} {}) left during authentication ({}): its key "
+        "differs from this editor's",
+        id, peer.address, peer.auth_role, peer.auth_identity, reason);
   }
   if (peer.link.bytes_in) {
     const std::uint64_t total = peer.link.bytes_in();
@@ -1181,9 +1183,12 @@ nlohmann::json EditorCore::stateJson(std::int64_t now_us) const {
     json entry = {{"name", p.name}, {"device_id", p.auth_identity}, {"faces", p.faces}};
     if (p.last_face) {
       const auto& f = *p.last_face;
-      entry["last"] = {{"x_px", f.x_px()},         {"y_px", f.y_px()},
-                       {"width_px", f.width_px()}, {"height_px", f.height_px()},
-                       {"angle_deg", f.angle_deg()}, {"roll_deg", f.roll_deg()},
+      entry["last"] = {{"x_px", f.x_px()},
+                       {"y_px", f.y_px()},
+                       {"width_px", f.width_px()},
+                       {"height_px", f.height_px()},
+                       {"angle_deg", f.angle_deg()},
+                       {"roll_deg", f.roll_deg()},
                        {"age_s", static_cast<double>(now_us - p.last_face_us) * 1e-6}};
     }
     face_handhelds.push_back(std::move(entry));

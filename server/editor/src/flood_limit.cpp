@@ -17,14 +17,13 @@ FloodLimit::Verdict FloodLimit::admit(std::size_t wire_bytes, std::int64_t now_u
   last_us_ = std::max(last_us_, now_us);
   // Refill, each bucket capped at one second of its rate.
   if (params_.max_messages_per_s > 0) {
-    message_tokens_ = std::min(params_.max_messages_per_s,
-                               message_tokens_ + dt_s * params_.max_messages_per_s);
+    message_tokens_ =
+        std::min(params_.max_messages_per_s, message_tokens_ + dt_s * params_.max_messages_per_s);
     if (message_tokens_ < 1.0) return Verdict::TooManyMessages;
     message_tokens_ -= 1.0;
   }
   if (params_.max_bytes_per_s > 0) {
-    byte_tokens_ =
-        std::min(params_.max_bytes_per_s, byte_tokens_ + dt_s * params_.max_bytes_per_s);
+    byte_tokens_ = std::min(params_.max_bytes_per_s, byte_tokens_ + dt_s * params_.max_bytes_per_s);
     // A single message larger than a second's budget can never pass: that is a flood too
     // (editor.max_message_bytes bounds one message; this bounds the rate).
     if (byte_tokens_ < static_cast<double>(wire_bytes)) return Verdict::TooManyBytes;

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "roomcast/common/face_detector.hpp"
 #include "roomcast/headpose/acquisition.hpp"
@@ -67,7 +67,7 @@ struct HeadPoseService::Impl {
   std::unique_ptr<UprightFaceDetector> detector;
   bool detector_failed = false;
   std::array<std::optional<HeadCrop>, 2> pending;  // newest crop per pair camera, unpaired
-  std::array<cv::Mat, 2> canvas;                  // grey, calibrated size
+  std::array<cv::Mat, 2> canvas;                   // grey, calibrated size
   std::int64_t last_reliable_us = 0;
   cv::Vec3d last_position{0, 0, 0};
   std::optional<std::int64_t> lost_since_us;  // capture time of the first pair lost
@@ -157,9 +157,9 @@ void HeadPoseService::run() {
         for (std::size_t c = 0; c < cameras_.size(); ++c)
           if (!pair[k].empty() && cameras_[c].id == pair[k]) s.index[k] = static_cast<int>(c);
       if (s.index[0] >= 0 && s.index[1] >= 0) {
-        s.tracker = std::make_unique<headpose::HeadPoseTracker>(std::vector<CameraModel>{
-            cameras_[static_cast<std::size_t>(s.index[0])],
-            cameras_[static_cast<std::size_t>(s.index[1])]});
+        s.tracker = std::make_unique<headpose::HeadPoseTracker>(
+            std::vector<CameraModel>{cameras_[static_cast<std::size_t>(s.index[0])],
+                                     cameras_[static_cast<std::size_t>(s.index[1])]});
         spdlog::info("Head pose: tracking with cameras {} and {} (model acquired anew)", pair[0],
                      pair[1]);
       }
@@ -183,7 +183,8 @@ void HeadPoseService::run() {
     std::vector<std::optional<cv::Point2d>> head_px(2);
     for (int k = 0; k < 2; ++k) {
       const HeadCrop& c = *s.pending[static_cast<std::size_t>(k)];
-      const CameraModel& cam = cameras_[static_cast<std::size_t>(s.index[static_cast<std::size_t>(k)])];
+      const CameraModel& cam =
+          cameras_[static_cast<std::size_t>(s.index[static_cast<std::size_t>(k)])];
       cv::Mat crop;
       if (c.jpeg) {
         const cv::Mat buf(1, static_cast<int>(c.jpeg->size()), CV_8U,

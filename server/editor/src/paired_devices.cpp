@@ -76,8 +76,7 @@ std::string PairedDevices::load() {
     d.token = fromHex(hex, ok);
     if (!ok || d.token.size() < kMinSecretBytes)
       return path_ + ":" + std::to_string(n) + ": the token is not hex of 16 bytes or more";
-    if (auto err = checkId(d.id); !err.empty())
-      return path_ + ":" + std::to_string(n) + ": " + err;
+    if (auto err = checkId(d.id); !err.empty()) return path_ + ":" + std::to_string(n) + ": " + err;
     devices.push_back(std::move(d));
   }
   devices_ = std::move(devices);

@@ -152,12 +152,14 @@ void Server::doAccept() {
             "this editor requires TLS: start the client with --tls --tls-fingerprint FP (the "
             "fingerprint is in the editor's log and on its dashboard)");
         asyncTlsServerAccept(
-            stream, std::chrono::milliseconds(static_cast<long>(options_.handshake_timeout_s * 1000)),
+            stream,
+            std::chrono::milliseconds(static_cast<long>(options_.handshake_timeout_s * 1000)),
             encodeFrame(refusal), [this, stream, opts, peer](const std::string& error) {
               if (stopped_) return;
               if (!error.empty()) {
                 ++tls_refused_;
-                spdlog::warn("Connection from {} closed: {}; the other sessions go on", peer, error);
+                spdlog::warn("Connection from {} closed: {}; the other sessions go on", peer,
+                             error);
                 return;
               }
               startSession(std::make_shared<FramedConnection>(std::move(*stream), opts));

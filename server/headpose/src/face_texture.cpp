@@ -51,9 +51,9 @@ int FaceTexture::learn(const cv::Mat& gray, const CameraModel& camera, const Rig
   for (int r = 0; r < rows_; ++r)
     for (int c = 0; c < cols_; ++c) {
       const cv::Vec3d p = texelPoint(r, c);
-      const cv::Vec3d n = pose.R * cv::normalize(cv::Vec3d(p[0] / (a[0] * a[0]),
-                                                           p[1] / (a[1] * a[1]),
-                                                           p[2] / (a[2] * a[2])));
+      const cv::Vec3d n =
+          pose.R * cv::normalize(
+                       cv::Vec3d(p[0] / (a[0] * a[0]), p[1] / (a[1] * a[1]), p[2] / (a[2] * a[2])));
       const cv::Vec3d X = pose.apply(p);
       const double cosv = n.dot(cv::normalize(o - X));
       if (cosv < min_cos) continue;
@@ -94,11 +94,11 @@ std::optional<HeadRendering> FaceTexture::render(const CameraModel& camera,
         x1 = std::max(x1, p->x);
         y1 = std::max(y1, p->y);
       }
-  const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)),
-                                          static_cast<int>(std::floor(y0))),
-                                cv::Point(static_cast<int>(std::ceil(x1)) + 1,
-                                          static_cast<int>(std::ceil(y1)) + 1)) &
-                       cv::Rect(0, 0, camera.image_size.width, camera.image_size.height);
+  const cv::Rect box =
+      cv::Rect(
+          cv::Point(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0))),
+          cv::Point(static_cast<int>(std::ceil(x1)) + 1, static_cast<int>(std::ceil(y1)) + 1)) &
+      cv::Rect(0, 0, camera.image_size.width, camera.image_size.height);
   if (box.width < 4 || box.height < 4) return std::nullopt;
   HeadRendering out;
   out.box = box;

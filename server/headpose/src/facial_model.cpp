@@ -182,8 +182,7 @@ cv::Mat warpAbout(const cv::Mat& src, const cv::Matx22d& M, cv::Size dst_size) {
 cv::Mat warpedTemplate(const FacialModel& model, std::size_t source_camera, int feature,
                        const cv::Matx22d& target) {
   const auto i = static_cast<std::size_t>(feature);
-  if (source_camera >= model.textures.size() || model.textures[source_camera][i].empty())
-    return {};
+  if (source_camera >= model.textures.size() || model.textures[source_camera][i].empty()) return {};
   const cv::Mat& tex = model.textures[source_camera][i];
   const cv::Matx22d& J = model.texture_jacobians[source_camera][i];
   // Target pixel offset d -> plane offset target^-1 d -> texture pixel offset J target^-1 d.
@@ -290,8 +289,8 @@ void yawPitchDeg(const RigidTransform& pose, double& yaw_deg, double& pitch_deg)
   pitch_deg = std::asin(std::clamp(f[2], -1.0, 1.0)) * kRadToDeg;
 }
 
-RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward,
-                            const cv::Vec3d& up, const cv::Vec3d& t) {
+RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward, const cv::Vec3d& up,
+                            const cv::Vec3d& t) {
   RigidTransform pose;
   for (int r = 0; r < 3; ++r) {
     pose.R(r, 0) = right[r];

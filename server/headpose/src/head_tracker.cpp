@@ -424,8 +424,7 @@ double HeadPoseTracker::appearanceScore(const RigidTransform& pose, double shift
     if (rays_[c].empty()) rays_[c] = pixelRays(cam, image);
     const auto R = texture_.render(cam, pose, &rays_[c]);
     if (!R || R->known < params_.appearance_min_pixels) continue;
-    const cv::Rect search(R->box.x - s, R->box.y - s, R->box.width + 2 * s,
-                          R->box.height + 2 * s);
+    const cv::Rect search(R->box.x - s, R->box.y - s, R->box.width + 2 * s, R->box.height + 2 * s);
     if ((search & image) != search) continue;
     cv::Mat img, res;
     gray_[c](search).convertTo(img, CV_32F);
@@ -691,7 +690,7 @@ HeadPoseResult HeadPoseTracker::probe(const RigidTransform& pose, double radius_
   if (!has_model_ || gray_.empty() || gray_.front().empty()) return {};
   const Fit f = fit(measure(pose, radius_px), pose);
   return makeResult(f, f.reliability >= params_.reliability_threshold ? HeadPoseStatus::kTracking
-                                                                       : HeadPoseStatus::kLost);
+                                                                      : HeadPoseStatus::kLost);
 }
 
 HeadPoseResult HeadPoseTracker::track(const std::vector<cv::Mat>& frames) {

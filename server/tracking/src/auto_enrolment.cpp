@@ -43,18 +43,19 @@ AutoEnroller::AutoEnroller(AutoEnrolParams params, Tracker::Params tracker,
 
 bool AutoEnroller::confirmed(const cv::Mat& bgr, const cv::Rect& face) {
   if (eyes_ && face.width >= params_.min_eye_face_px) {
-    const cv::Rect upper = cv::Rect(face.x, face.y, face.width, face.height / 2) &
-                           cv::Rect(0, 0, bgr.cols, bgr.rows);
+    const cv::Rect upper =
+        cv::Rect(face.x, face.y, face.width, face.height / 2) & cv::Rect(0, 0, bgr.cols, bgr.rows);
     if (upper.area() <= 0) return false;
     // An eye is about a fifth of the face wide; the eye cascade's window is 20 px: enlarge.
     cv::Mat region = bgr(upper);
-    if (upper.width < 160) cv::resize(region, region, cv::Size(), 160.0 / upper.width, 160.0 / upper.width);
+    if (upper.width < 160)
+      cv::resize(region, region, cv::Size(), 160.0 / upper.width, 160.0 / upper.width);
     if (eyes_->detectStandard(region).empty()) return false;
   }
   if (!confirm_) return true;
-  const cv::Rect around = cv::Rect(face.x - face.width / 2, face.y - face.height / 2,
-                                   2 * face.width, 2 * face.height) &
-                          cv::Rect(0, 0, bgr.cols, bgr.rows);
+  const cv::Rect around =
+      cv::Rect(face.x - face.width / 2, face.y - face.height / 2, 2 * face.width, 2 * face.height) &
+      cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (around.area() <= 0) return false;
   for (cv::Rect f : confirm_->detectStandard(bgr(around))) {
     f.x += around.x;
@@ -140,9 +141,10 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
   if (first_gray_.size() == gray.size()) {
     cv::Mat diff;
     cv::absdiff(gray, first_gray_, diff);
-    const cv::Rect box = cv::Rect(static_cast<int>(head.x - head.hx), static_cast<int>(head.y - head.hy),
-                                  static_cast<int>(2 * head.hx), static_cast<int>(2 * head.hy)) &
-                         cv::Rect(0, 0, gray.cols, gray.rows);
+    const cv::Rect box =
+        cv::Rect(static_cast<int>(head.x - head.hx), static_cast<int>(head.y - head.hy),
+                 static_cast<int>(2 * head.hx), static_cast<int>(2 * head.hy)) &
+        cv::Rect(0, 0, gray.cols, gray.rows);
     const double here = box.area() > 0 ? cv::mean(diff(box))[0] : 0.0;
     const double everywhere = cv::mean(diff)[0];
     if (here < params_.min_motion_ratio * std::max(everywhere, 0.5)) {
@@ -165,8 +167,9 @@ void AutoEnroller::lookForFront(const cv::Mat& bgr) {
 
 bool AutoEnroller::faceOnHead(const cv::Mat& bgr, const Ellipse& head) {
   // The head's box, widened: the face may sit off the colour centre (hair above it).
-  const cv::Rect box(static_cast<int>(head.x - 1.5 * head.hx), static_cast<int>(head.y - 1.5 * head.hy),
-                     static_cast<int>(3.0 * head.hx), static_cast<int>(3.0 * head.hy));
+  const cv::Rect box(static_cast<int>(head.x - 1.5 * head.hx),
+                     static_cast<int>(head.y - 1.5 * head.hy), static_cast<int>(3.0 * head.hx),
+                     static_cast<int>(3.0 * head.hy));
   const cv::Rect roi = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (roi.width < params_.min_face_px || roi.height < params_.min_face_px) return false;
   const cv::Mat head_img = bgr(roi);
@@ -192,8 +195,9 @@ void AutoEnroller::capture(const std::string& view, const cv::Mat& bgr, const El
     views_.push_back(ev);
   // Keep the order front, side, back whatever order they were captured in.
   const auto rank = [](const std::string& v) { return v == "front" ? 0 : v == "side" ? 1 : 2; };
-  std::stable_sort(models_.begin(), models_.end(),
-                   [&](const TargetModel& a, const TargetModel& b) { return rank(a.view) < rank(b.view); });
+  std::stable_sort(models_.begin(), models_.end(), [&](const TargetModel& a, const TargetModel& b) {
+    return rank(a.view) < rank(b.view);
+  });
   tracker_->setModels(models_);
 }
 

@@ -1287,14 +1287,14 @@ class ParticleFilter final : public Tracker {
   // The layout cue: the filter, whether it holds the target, its box and last detection.
   CorrelationFilter cf_;
   bool cf_locked_ = false;
-  std::vector<double> box_rho_;   // rho of the locked box per model
-  bool cf_lock_on_init_ = false;  // lock on the initAround() ellipse on the next frame
-  int cf_support_ = 0;            // frames in a row the colour filter has found the target
-  int cf_takeover_ = 0;           // frames in a row a cluster elsewhere took the weight
-  int cf_resize_ = 0;             // frames in a row the colour size differed (young lock)
+  std::vector<double> box_rho_;       // rho of the locked box per model
+  bool cf_lock_on_init_ = false;      // lock on the initAround() ellipse on the next frame
+  int cf_support_ = 0;                // frames in a row the colour filter has found the target
+  int cf_takeover_ = 0;               // frames in a row a cluster elsewhere took the weight
+  int cf_resize_ = 0;                 // frames in a row the colour size differed (young lock)
   std::int64_t cf_young_until_ = -1;  // the lock may take the colour size until this frame
-  double cf_ref_rho_ = 0;         // rho at the first lock (0: never locked since reset())
-  cv::Rect2d cf_last_box_;        // the box on the last frame the lock held
+  double cf_ref_rho_ = 0;             // rho at the first lock (0: never locked since reset())
+  cv::Rect2d cf_last_box_;            // the box on the last frame the lock held
   std::int64_t cf_last_frame_ = 0;
   cv::Rect2d cf_box_;
   cv::Point2d cf_velocity_;

@@ -33,10 +33,10 @@ bool greyTemplate(const cv::Mat& grey, const Ellipse& e, float* out) {
   int xs[2 * kCells], ys[2 * kCells];
   const double cw = e.hx / kCells, ch = e.hy / kCells;  // half a cell
   for (int j = 0; j < 2 * kCells; ++j) {
-    xs[j] = std::clamp(static_cast<int>(std::lround(e.x - e.hx + (j + 0.5) * cw)), 0,
-                       grey.cols - 1);
-    ys[j] = std::clamp(static_cast<int>(std::lround(e.y - e.hy + (j + 0.5) * ch)), 0,
-                       grey.rows - 1);
+    xs[j] =
+        std::clamp(static_cast<int>(std::lround(e.x - e.hx + (j + 0.5) * cw)), 0, grey.cols - 1);
+    ys[j] =
+        std::clamp(static_cast<int>(std::lround(e.y - e.hy + (j + 0.5) * ch)), 0, grey.rows - 1);
   }
   for (int r = 0; r < kCells; ++r) {
     const std::uint8_t* a = grey.ptr<std::uint8_t>(ys[2 * r]);

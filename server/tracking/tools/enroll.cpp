@@ -144,10 +144,11 @@ int main(int argc, char** argv) {
         enroller.feed(img);
         for (; views < enroller.views().size(); ++views) {
           const auto& v = enroller.views()[views];
-          spdlog::info("Enrolled view {} from frame {} (ellipse {:.0f},{:.0f} {:.0f}x{:.0f}, front rho "
-                       "{:.3f} of {:.3f})",
-                       v.view, v.frame, v.ellipse.x, v.ellipse.y, v.ellipse.hx, v.ellipse.hy,
-                       v.front_rho, enroller.frontLevel());
+          spdlog::info(
+              "Enrolled view {} from frame {} (ellipse {:.0f},{:.0f} {:.0f}x{:.0f}, front rho "
+              "{:.3f} of {:.3f})",
+              v.view, v.frame, v.ellipse.x, v.ellipse.y, v.ellipse.hx, v.ellipse.hy, v.front_rho,
+              enroller.frontLevel());
         }
       }
       if (!enroller.hasFront()) {

@@ -150,8 +150,9 @@ int main(int argc, char** argv) {
     if (!problem.empty()) return usage(model_file + ": " + problem);
   }
   if (!auto_enrol_file.empty() && !models.empty())
-    return usage("--auto-enrol builds the models: it excludes --model (and the room file's "
-                 "tracker.models)");
+    return usage(
+        "--auto-enrol builds the models: it excludes --model (and the room file's "
+        "tracker.models)");
   if (!(auto_enrol_views_s > 0)) return usage("--auto-enrol-views-s must be positive");
   roomcast::tracking::Ellipse start{};
   if (!start_ellipse.empty()) {

@@ -190,7 +190,7 @@ void Uplink::onConnected(MaybeTlsStream stream) {
   pings_sent_ = 0;
   updateReady();
   spdlog::info("Connected to editor {}:{}{}; {}", params_.host, params_.port,
-               !tls                             ? ""
+               !tls                              ? ""
                : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
                                                  : " over TLS (certificate fingerprint pinned)",
                params_.secret.empty() ? "sending hello" : "authenticating");
@@ -314,7 +314,9 @@ void Uplink::onMessage(std::uint64_t gen, const v1::Envelope& e) {
       if (ch.nonce().size() != kAuthNonceBytes ||
           !constantTimeEqual(ch.mac(), editorAuthMac(params_.secret, params_.camera_id,
                                                      counter_nonce_, ch.nonce()))) {
-        return protocolError(v1::Error::ERROR_AUTH, "the editor did not prove the room secret (this worker's --secret-file differs, or it is not the room's editor)");
+        return protocolError(v1::Error::ERROR_AUTH,
+                             "the editor did not prove the room secret (this worker's "
+                             "--secret-file differs, or it is not the room's editor)");
       }
       v1::Envelope env;
       auto* auth = env.mutable_auth_response();

@@ -64,14 +64,14 @@ Worker::Worker(WorkerOptions options, std::unique_ptr<CaptureSource> source)
       head_crop_fps_.store(c.head_crop_fps());
       head_crop_scale_.store(c.head_crop_scale() > 0 ? c.head_crop_scale() : 2.0);
       if (c.head_crops() != head_crops_.load())
-        spdlog::info("Editor {} head crops ({}){}", c.head_crops() ? "wants" : "no longer wants",
-                     c.reason().empty() ? "no reason given" : c.reason(),
-                     c.head_crops() ? fmt::format(": {:.1f} x the head, {} per s",
-                                                  head_crop_scale_.load(),
-                                                  c.head_crop_fps() > 0
-                                                      ? fmt::format("{:.0f}", c.head_crop_fps())
-                                                      : std::string("every frame"))
-                                    : std::string());
+        spdlog::info(
+            "Editor {} head crops ({}){}", c.head_crops() ? "wants" : "no longer wants",
+            c.reason().empty() ? "no reason given" : c.reason(),
+            c.head_crops()
+                ? fmt::format(": {:.1f} x the head, {} per s", head_crop_scale_.load(),
+                              c.head_crop_fps() > 0 ? fmt::format("{:.0f}", c.head_crop_fps())
+                                                    : std::string("every frame"))
+                : std::string());
       head_crops_.store(c.head_crops());
     };
     h.on_session = [this](bool up) {
@@ -127,8 +127,8 @@ void Worker::start() {
   }
   if (!options_.auto_enrol_file.empty() && options_.local_models.empty()) {
     // Throws when a cascade is missing: the caller reports it as misuse.
-    enroller_ = std::make_unique<tracking::AutoEnroller>(tracking::AutoEnrolParams{},
-                                                         active_params_);
+    enroller_ =
+        std::make_unique<tracking::AutoEnroller>(tracking::AutoEnrolParams{}, active_params_);
     enrolling_.store(true);
     spdlog::info("Automatic enrolment on {}: looking for a frontal face; models go to {}",
                  options_.camera_id, options_.auto_enrol_file);
@@ -363,8 +363,9 @@ void Worker::applyPending() {
         editor_models_ = false;
         rebuildTracker(active_params_, enrolled_models_, "automatic enrolment (editor parameters)");
       } else if (!tracker_) {
-        spdlog::info(enrolling_.load() ? "Editor sent no target models; enrolling automatically"
-                               : "Editor sent no target models; waiting for them before tracking");
+        spdlog::info(enrolling_.load()
+                         ? "Editor sent no target models; enrolling automatically"
+                         : "Editor sent no target models; waiting for them before tracking");
       }
       if (enrolling_.load()) {
         std::lock_guard lock(enrol_mutex_);
@@ -508,8 +509,9 @@ void Worker::enrolmentLoop() {
       continue;
     }
     // Media time for a file read as fast as it is consumed, the capture clock otherwise.
-    const double t_s = info_.live ? frame->capture_mono_us * 1e-6
-                                  : static_cast<double>(frame->seq) / (info_.fps > 0 ? info_.fps : 30.0);
+    const double t_s = info_.live
+                           ? frame->capture_mono_us * 1e-6
+                           : static_cast<double>(frame->seq) / (info_.fps > 0 ? info_.fps : 30.0);
     if (!enroller_->feed(frame->bgr(), t_s)) continue;
     ++enrolment_frames_;
     const auto& views = enroller_->views();

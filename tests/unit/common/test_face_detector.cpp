@@ -47,7 +47,8 @@ TEST(FaceDetector, UprightWarpKeepsTheWholeFrame) {
   for (double roll : {0.0, 15.0, 45.0, 90.0, -135.0, 180.0}) {
     cv::Size canvas;
     const cv::Matx23d w = uprightWarp({320, 240}, roll, 1.0, canvas);
-    for (cv::Point2d p : {cv::Point2d(0, 0), cv::Point2d(319, 0), cv::Point2d(0, 239), cv::Point2d(319, 239)}) {
+    for (cv::Point2d p :
+         {cv::Point2d(0, 0), cv::Point2d(319, 0), cv::Point2d(0, 239), cv::Point2d(319, 239)}) {
       const double x = w(0, 0) * p.x + w(0, 1) * p.y + w(0, 2);
       const double y = w(1, 0) * p.x + w(1, 1) * p.y + w(1, 2);
       EXPECT_GE(x, -0.5) << roll;
@@ -75,7 +76,8 @@ TEST(FaceDetector, CompensationFindsRotatedFaceWhereStandardFails) {
                             w(1, 0) * centre.x + w(1, 1) * centre.y + w(1, 2));
     auto standard = det.detectStandard(rotated);
     bool standard_hit = false;
-    for (auto& r : standard) standard_hit |= cv::norm(cv::Point2d(r.tl() + r.br()) * 0.5 - moved) < face.width * 0.5;
+    for (auto& r : standard)
+      standard_hit |= cv::norm(cv::Point2d(r.tl() + r.br()) * 0.5 - moved) < face.width * 0.5;
     EXPECT_FALSE(standard_hit) << roll;
     auto found = det.detect(rotated, roll + 2.0);  // a 2 degree IMU error
     ASSERT_FALSE(found.empty()) << roll;

@@ -60,7 +60,8 @@ TEST(FramedConnection, MessagesArriveInOrder) {
   for (int i = 0; i < 100; ++i) ASSERT_TRUE(client->send(ping(i)));
   for (int i = 0; i < 50 && lb.received.size() < 100; ++i) lb.runFor(std::chrono::milliseconds(10));
   ASSERT_EQ(lb.received.size(), 100u);
-  for (int i = 0; i < 100; ++i) EXPECT_EQ(lb.received[i].clock_ping().id(), static_cast<std::uint64_t>(i));
+  for (int i = 0; i < 100; ++i)
+    EXPECT_EQ(lb.received[i].clock_ping().id(), static_cast<std::uint64_t>(i));
 }
 
 TEST(FramedConnection, OversizedFrameClosesOnlyThatConnection) {

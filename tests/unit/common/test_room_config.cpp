@@ -55,14 +55,19 @@ TEST(RoomConfig, MissingRequiredKey) {
 }
 
 TEST(RoomConfig, BadValues) {
-  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  num_particles: 0\n").find("room.yaml:4: tracker.num_particles: value 0 out of range"),
+  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  num_particles: 0\n")
+                .find("room.yaml:4: tracker.num_particles: value 0 out of range"),
             std::string::npos);
-  EXPECT_NE(errorOf("cameras:\n  - id: a\n  - id: a\n").find("duplicate camera id"), std::string::npos);
-  EXPECT_NE(errorOf("cameras:\n  - id: a\neditor:\n  listen: nowhere\n").find("editor.listen: expected HOST:PORT"),
+  EXPECT_NE(errorOf("cameras:\n  - id: a\n  - id: a\n").find("duplicate camera id"),
             std::string::npos);
-  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  color_space: lab\n").find("not one of"), std::string::npos);
-  EXPECT_NE(errorOf("cameras:\n  - id: a\ndirector:\n  wide_camera: zz\n").find("no camera with id 'zz'"),
+  EXPECT_NE(errorOf("cameras:\n  - id: a\neditor:\n  listen: nowhere\n")
+                .find("editor.listen: expected HOST:PORT"),
             std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  color_space: lab\n").find("not one of"),
+            std::string::npos);
+  EXPECT_NE(
+      errorOf("cameras:\n  - id: a\ndirector:\n  wide_camera: zz\n").find("no camera with id 'zz'"),
+      std::string::npos);
   EXPECT_NE(errorOf("cameras:\n  - id: a\nheadpose:\n  reacquire_after_s: -1\n")
                 .find("room.yaml:4: headpose.reacquire_after_s: value -1 out of range"),
             std::string::npos);

@@ -98,14 +98,14 @@ std::shared_ptr<ClientResult> tlsConnect(Server& server, asio::ssl::context& ctx
   asio::ip::tcp::socket s(server.io);
   s.connect(server.acceptor.local_endpoint());
   result->stream = std::make_shared<MaybeTlsStream>(std::move(s), ctx);
-  roomcast::asyncTlsClientHandshake(result->stream, "127.0.0.1", options,
-                                    [result](const std::string& e, const std::string& fp,
-                                             bool refused) {
-                                      result->done = true;
-                                      result->error = e;
-                                      result->fingerprint = fp;
-                                      result->refused = refused;
-                                    });
+  roomcast::asyncTlsClientHandshake(
+      result->stream, "127.0.0.1", options,
+      [result](const std::string& e, const std::string& fp, bool refused) {
+        result->done = true;
+        result->error = e;
+        result->fingerprint = fp;
+        result->refused = refused;
+      });
   return result;
 }
 
@@ -146,7 +146,8 @@ TEST(Tls, SelfSignedCertificateIsMadeOnceWithAPrivateKey) {
   EXPECT_NO_THROW(roomcast::makeTlsServerContext(c.cert, c.key));
   // A key without its certificate is not replaced silently.
   fs::remove(c.cert);
-  EXPECT_THROW(roomcast::ensureSelfSignedCertificate(c.cert, c.key, {"127.0.0.1"}), std::runtime_error);
+  EXPECT_THROW(roomcast::ensureSelfSignedCertificate(c.cert, c.key, {"127.0.0.1"}),
+               std::runtime_error);
 }
 
 TEST(Tls, KeyReadableByOthersIsRefused) {
@@ -171,7 +172,8 @@ TEST(Tls, PinnedFingerprintConnectsAndCarriesFrames) {
   ASSERT_TRUE(r->done);
   ASSERT_EQ(r->error, "");
   EXPECT_EQ(r->fingerprint, c.fingerprint);
-  auto client = std::make_shared<FramedConnection>(std::move(*r->stream), FramedConnection::Options{});
+  auto client =
+      std::make_shared<FramedConnection>(std::move(*r->stream), FramedConnection::Options{});
   EXPECT_TRUE(client->isTls());
   std::vector<v1::Envelope> echoed;
   client->start([&](const v1::Envelope& e) { echoed.push_back(e); }, [](const std::string&) {});
@@ -194,7 +196,7 @@ TEST(Tls, WrongPinIsRefusedWithBothFingerprints) {
   EXPECT_NE(r->error.find("not the pinned " + wrong), std::string::npos) << r->error;
   EXPECT_NE(r->error.find(c.fingerprint), std::string::npos) << r->error;
   EXPECT_EQ(r->error.find('\n'), std::string::npos);  // one line
-  EXPECT_TRUE(r->refused);  // the same editor fails the pin again
+  EXPECT_TRUE(r->refused);                            // the same editor fails the pin again
   EXPECT_TRUE(server.sessions.empty());
 }
 
@@ -222,7 +224,8 @@ TEST(Tls, PlainClientOfATlsServerGetsAPlainErrorAndOthersGoOn) {
   auto r = tlsConnect(server, *ctx, {true, c.fingerprint});
   server.runUntil([&] { return r->done && !server.sessions.empty(); });
   ASSERT_EQ(r->error, "");
-  auto good = std::make_shared<FramedConnection>(std::move(*r->stream), FramedConnection::Options{});
+  auto good =
+      std::make_shared<FramedConnection>(std::move(*r->stream), FramedConnection::Options{});
   std::vector<v1::Envelope> echoed;
   good->start([&](const v1::Envelope& e) { echoed.push_back(e); }, [](const std::string&) {});
 
@@ -237,7 +240,8 @@ TEST(Tls, PlainClientOfATlsServerGetsAPlainErrorAndOthersGoOn) {
   plain->send(ping(1));
   server.runUntil([&] { return !server.refused.empty() && !plain_closed.empty(); });
   ASSERT_EQ(server.refused.size(), 1u);
-  EXPECT_NE(server.refused[0].find("plain (non-TLS) client"), std::string::npos) << server.refused[0];
+  EXPECT_NE(server.refused[0].find("plain (non-TLS) client"), std::string::npos)
+      << server.refused[0];
   ASSERT_EQ(plain_got.size(), 1u);
   EXPECT_EQ(plain_got[0].error().code(), v1::Error::ERROR_TLS_REQUIRED);
 
@@ -267,13 +271,16 @@ TEST(Tls, TlsClientOfAPlainServerIsClosedWithAReasonOnBothSides) {
 // editor.tls in the room file: paths resolved, errors named by file, line and key.
 TEST(Tls, RoomFileKeys) {
   const std::string base = "cameras:\n  - id: cam1\neditor:\n  tls:\n";
-  auto cfg = roomcast::parseRoomConfig(base + "    cert_file: tls/e.crt\n    key_file: tls/e.key\n    http: false\n",
-                                       "room.yaml", "/etc/roomcast");
+  auto cfg = roomcast::parseRoomConfig(
+      base + "    cert_file: tls/e.crt\n    key_file: tls/e.key\n    http: false\n", "room.yaml",
+      "/etc/roomcast");
   EXPECT_EQ(cfg.editor.tls_cert_file, "/etc/roomcast/tls/e.crt");
   EXPECT_EQ(cfg.editor.tls_key_file, "/etc/roomcast/tls/e.key");
   EXPECT_FALSE(cfg.editor.tls_http);
   EXPECT_TRUE(cfg.editor.tls_create);
-  EXPECT_EQ(roomcast::parseRoomConfig("cameras:\n  - id: cam1\n", "room.yaml", "/etc").editor.tls_cert_file, "");
+  EXPECT_EQ(roomcast::parseRoomConfig("cameras:\n  - id: cam1\n", "room.yaml", "/etc")
+                .editor.tls_cert_file,
+            "");
   auto errorOf = [](const std::string& text) -> std::string {
     try {
       roomcast::parseRoomConfig(text, "room.yaml", "/etc/roomcast");
@@ -282,9 +289,11 @@ TEST(Tls, RoomFileKeys) {
     }
     return "";
   };
-  EXPECT_EQ(errorOf(base + "    cert_file: e.crt\n"), "room.yaml:5: editor.tls.key_file: required key is missing");
+  EXPECT_EQ(errorOf(base + "    cert_file: e.crt\n"),
+            "room.yaml:5: editor.tls.key_file: required key is missing");
   EXPECT_EQ(errorOf(base + "    cert_file: e.crt\n    key_file: e.key\n    htps: true\n"),
             "room.yaml:7: editor.tls.htps: unknown key");
-  EXPECT_NE(errorOf(base + "    cert_file: e.pem\n    key_file: e.pem\n").find("editor.tls.key_file: must differ"),
+  EXPECT_NE(errorOf(base + "    cert_file: e.pem\n    key_file: e.pem\n")
+                .find("editor.tls.key_file: must differ"),
             std::string::npos);
 }

@@ -34,9 +34,9 @@ inline roomcast::v1::Envelope workerHello(const std::string& cam) {
 
 // A track report of a 640x480 camera: status `st`, the estimate at (x, y) with half axes
 // 20 x 26 px, one score (front, `rho`).
-inline roomcast::v1::Envelope trackReport(const std::string& cam, std::uint64_t seq,
-                                          std::int64_t t, roomcast::v1::TrackStatus st,
-                                          double rho, double x = 320, double y = 200) {
+inline roomcast::v1::Envelope trackReport(const std::string& cam, std::uint64_t seq, std::int64_t t,
+                                          roomcast::v1::TrackStatus st, double rho, double x = 320,
+                                          double y = 200) {
   roomcast::v1::Envelope e;
   auto* r = e.mutable_track_report();
   r->set_camera_id(cam);

@@ -107,8 +107,7 @@ TEST(Director, NoisyLeadByTheMarginOnAverageCutsAfterTheHold) {
   Director e(params(), {"cam1", "cam2", "cam3"});
   t = run(e, 0, 90, {view("cam2", true, 0.80), view("cam3", true, 0.70)});
   for (int k = 0; k < 60; ++k)
-    t = run(e, t, 1,
-            {view("cam2", true, 0.80), view("cam3", true, k % 10 == 9 ? 0.79 : 0.85)});
+    t = run(e, t, 1, {view("cam2", true, 0.80), view("cam3", true, k % 10 == 9 ? 0.79 : 0.85)});
   EXPECT_EQ(e.onAir(), "cam2");
 }
 
@@ -208,8 +207,8 @@ TEST(Director, FirstShotAvoidsAnOfflineWideCamera) {
 // being stuck there for the minimum shot length.
 TEST(Director, WaitsForTheBetterChallengerInsteadOfCuttingTwice) {
   Director d(params(), {"cam1", "cam2", "cam3"});
-  std::int64_t t = run(d, 0, 90, {view("cam1", true, 0.80), view("cam2", true, 0.90),
-                                  view("cam3", true, 0.60)});
+  std::int64_t t =
+      run(d, 0, 90, {view("cam1", true, 0.80), view("cam2", true, 0.90), view("cam3", true, 0.60)});
   ASSERT_EQ(d.onAir(), "cam2");
   // cam2 fades; cam1 beats it first, cam3 (much better) 0.1 s later.
   t = run(d, t, 3, {view("cam1", true, 0.85), view("cam2", true, 0.50), view("cam3", true, 0.60)});

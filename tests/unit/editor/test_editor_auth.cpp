@@ -84,8 +84,7 @@ bool authenticate(EditorCore& core, PeerId id, FakePeer& p, const std::string& r
   core.onMessage(id, a, t);
   if (p.sent.size() == before || !p.sent.back().has_auth_challenge()) return false;
   const auto ch = p.sent.back().auth_challenge();
-  const bool editor_ok =
-      ch.mac() == roomcast::editorAuthMac(key, identity, counter, ch.nonce());
+  const bool editor_ok = ch.mac() == roomcast::editorAuthMac(key, identity, counter, ch.nonce());
   v1::Envelope b;
   b.mutable_auth_response()->set_role(role);
   b.mutable_auth_response()->set_identity(identity);

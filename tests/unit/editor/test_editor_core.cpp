@@ -208,7 +208,8 @@ TEST(EditorCore, BadValuesAreRejectedNotFatal) {
   auto bad = trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);
   bad.mutable_track_report()->mutable_estimate()->set_x_px(std::numeric_limits<float>::quiet_NaN());
   core.onMessage(1, bad, kT0);
-  auto other = trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
+  auto other =
+      trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
   core.onMessage(1, other, kT0);
   EXPECT_TRUE(p.closed.empty());
   EXPECT_EQ(core.counters().rejected_values, 2u);
@@ -322,9 +323,9 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
   for (int k = 0; k < 5; ++k, t += kFrame) {
     for (int i = 0; i < 2; ++i) {
       const auto px = cams[i].project(head);
-      core.onMessage(i + 1,
-                     trackReport(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
-                     t + 2000);
+      core.onMessage(
+          i + 1, trackReport(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
+          t + 2000);
     }
     core.onMessage(3, trackReport("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2), t + 6000);
   }
@@ -409,7 +410,8 @@ TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
   for (const char* id : {"cam-phone", "mouse-phone", "odd-phone"})
     devices.add({id, id, std::string(32, id[0]), 0});
   EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
-  auto connect = [&core](PeerId id, FakePeer& p, const std::string& device, const std::string& mode) {
+  auto connect = [&core](PeerId id, FakePeer& p, const std::string& device,
+                         const std::string& mode) {
     core.onConnect(id, p.link(), device, kT0);
     authenticateHandheld(core, id, p, device, std::string(32, device[0]));
     v1::Envelope h;

@@ -180,10 +180,9 @@ TEST(EpipolarCoordinator, TrackingCameraThatDisagreesWithTheOthersIsHinted) {
   EpipolarCoordinator coord(EpipolarParams{}, cams);
   auto wrong = observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0);
   wrong.x_px -= 120;  // the look-alike, 120 px to the left
-  const auto hints =
-      coord.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
-                       wrong,
-                       observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
+  const auto hints = coord.update(
+      0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0), wrong,
+          observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
   ASSERT_EQ(hints.size(), 1u);
   EXPECT_EQ(hints[0].camera_id(), "cam2");
   EXPECT_EQ(hints[0].kind(), v1::ReinitHint::KIND_POINT);
@@ -192,20 +191,18 @@ TEST(EpipolarCoordinator, TrackingCameraThatDisagreesWithTheOthersIsHinted) {
   EXPECT_NEAR(hints[0].y_px(), truth->y, 1.0);
 
   EpipolarCoordinator agreeing(EpipolarParams{}, cams);
-  EXPECT_TRUE(agreeing
-                  .update(0, {observe(cam(cams, "cam1"), kHead, kRadius,
-                                      v1::TRACK_STATUS_TRACKING, 0),
-                              observe(cam(cams, "cam2"), kHead, kRadius,
-                                      v1::TRACK_STATUS_TRACKING, 0),
-                              observe(cam(cams, "cam3"), kHead, kRadius,
-                                      v1::TRACK_STATUS_TRACKING, 0)})
-                  .empty());
+  EXPECT_TRUE(
+      agreeing
+          .update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                      observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
+                      observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)})
+          .empty());
 
   // Only one other camera: nobody can tell which of the two is right.
   EpipolarCoordinator two(EpipolarParams{}, cams);
   EXPECT_TRUE(
-      two.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
-                     wrong})
+      two.update(0,
+                 {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0), wrong})
           .empty());
 
   EpipolarParams off;
@@ -213,9 +210,9 @@ TEST(EpipolarCoordinator, TrackingCameraThatDisagreesWithTheOthersIsHinted) {
   EpipolarCoordinator disabled(off, cams);
   EXPECT_TRUE(
       disabled
-          .update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
-                      wrong,
-                      observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)})
+          .update(0,
+                  {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0), wrong,
+                   observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)})
           .empty());
 }
 
@@ -226,10 +223,9 @@ TEST(EpipolarCoordinator, DisagreementHintMovesMostSamples) {
   EpipolarCoordinator coord(EpipolarParams{}, cams);
   auto wrong = observe(cam(cams, "cam2"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0);
   wrong.x_px -= 120;
-  const auto hints =
-      coord.update(0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0),
-                       wrong,
-                       observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
+  const auto hints = coord.update(
+      0, {observe(cam(cams, "cam1"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0), wrong,
+          observe(cam(cams, "cam3"), kHead, kRadius, v1::TRACK_STATUS_TRACKING, 0)});
   ASSERT_EQ(hints.size(), 1u);
   EXPECT_FLOAT_EQ(hints[0].fraction(), 0.7f);
 }

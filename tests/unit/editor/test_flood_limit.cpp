@@ -156,7 +156,8 @@ TEST(FloodLimit, CoreByteBudget) {
   core.onConnect(1, p.link(), "10.77.0.50:4001", kT0);
   v1::Envelope big = ping(1, kT0);
   // A ping carrying an unknown field of 40 kB: answered like any ping, but it costs bytes.
-  big.GetReflection()->MutableUnknownFields(&big)->AddLengthDelimited(1000, std::string(40000, 'x'));
+  big.GetReflection()->MutableUnknownFields(&big)->AddLengthDelimited(1000,
+                                                                      std::string(40000, 'x'));
   ASSERT_GT(big.ByteSizeLong(), 40000u);
   core.onMessage(1, big, kT0);
   core.onMessage(1, big, kT0 + 1000);

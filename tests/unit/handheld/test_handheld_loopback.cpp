@@ -18,10 +18,10 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/framing.hpp"
+#include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
-#include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
 #include "roomcast/handheld/imu_feed.hpp"
 #include "roomcast/handheld/synthetic_source.hpp"
@@ -510,8 +510,9 @@ TEST(HandheldLoopback, ImuDrivesTheRotation) {
   o.mode = "rotation";
   o.imu_uri = "csv:" + csv;
   o.imu_filter_s = 0.05;
-  o.source_uri = "synthetic:?trajectory=rotate&rotation_deg=20&rotation_period_frames=300"
-                 "&speed_px=0&fps=100&frames=300&seed=2";
+  o.source_uri =
+      "synthetic:?trajectory=rotate&rotation_deg=20&rotation_period_frames=300"
+      "&speed_px=0&fps=100&frames=300&seed=2";
   std::atomic<bool> stop{false};
   hh::HandheldRunner runner(o);
   ASSERT_EQ(runner.run(stop), 0);

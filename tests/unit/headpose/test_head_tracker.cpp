@@ -473,4 +473,6 @@ TEST_P(RecoveryAfterATurn, FindsTheRightHeading) {
 }
 
 INSTANTIATE_TEST_SUITE_P(HeadTracker, RecoveryAfterATurn, ::testing::Values(false, true),
-                         [](const auto& info) { return info.param ? "Appearance" : "FeaturesOnly"; });
+                         [](const auto& info) {
+                           return info.param ? "Appearance" : "FeaturesOnly";
+                         });

@@ -67,9 +67,9 @@ TEST(RevokeRoute, RefusedWithoutPostHeaderOrToken) {
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "XMLHttpRequest").status, 403);
   // Off loopback the token is needed first, as for every path.
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "roomcast", false).status, 401);
-  EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke?token=s3cret-token", "roomcast", false)
-                .status,
-            200);
+  EXPECT_EQ(
+      f.send("POST", "/api/handhelds/tablet-1/revoke?token=s3cret-token", "roomcast", false).status,
+      200);
   EXPECT_EQ(f.revoked, (std::vector<std::string>{"tablet-1"}));
 }
 

@@ -101,8 +101,7 @@ TEST(ParticleFilter, KeepsTheSizeOfAHeadWithLongHairFromAKnownStart) {
     // Hair: the whole head and a curtain down to the shoulders, then the face.
     cv::ellipse(img, cv::Point(cvRound(x), 120), cv::Size(20, 26), 0, 0, 360,
                 cv::Scalar(30, 40, 70), cv::FILLED);
-    cv::rectangle(img, cv::Rect(cvRound(x) - 26, 120, 52, 50), cv::Scalar(30, 40, 70),
-                  cv::FILLED);
+    cv::rectangle(img, cv::Rect(cvRound(x) - 26, 120, 52, 50), cv::Scalar(30, 40, 70), cv::FILLED);
     cv::ellipse(img, cv::Point(cvRound(x), 126), cv::Size(14, 18), 0, 0, 360,
                 cv::Scalar(120, 160, 225), cv::FILLED);
     blob::addNoise(img, rng);

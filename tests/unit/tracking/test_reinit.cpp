@@ -132,7 +132,8 @@ TEST(Reinit, SearchWhileTrackingMovesFromALookAlikeToTheTarget) {
   roomcast::tracking::TargetModel model;
   ASSERT_TRUE(roomcast::tracking::makeTargetModel("front", enrol, target, {}, model));
 
-  auto run = [&](double proposal, double tracking_search = Tracker::Params{}.tracking_search_fraction,
+  auto run = [&](double proposal,
+                 double tracking_search = Tracker::Params{}.tracking_search_fraction,
                  std::uint64_t seed = Tracker::Params{}.seed) {
     Tracker::Params p;
     p.search_proposal_fraction = proposal;

@@ -115,8 +115,8 @@ TEST(TemplateCue, EnrolmentStoresTheBoxsGreyTemplateAndTheModelFileKeepsIt) {
   EXPECT_NE(checkModel(bad, m.layout).find("grey template"), std::string::npos);
   // A flat box has no template.
   TargetModel flat;
-  ASSERT_TRUE(makeTargetModel("front", cv::Mat(kSize, CV_8UC3, cv::Scalar(90, 90, 90)), kTarget,
-                              {}, flat));
+  ASSERT_TRUE(
+      makeTargetModel("front", cv::Mat(kSize, CV_8UC3, cv::Scalar(90, 90, 90)), kTarget, {}, flat));
   EXPECT_TRUE(flat.grey_template.empty());
 }
 

@@ -178,8 +178,8 @@ int keptFrames(RatePacer& pacer, double fps, std::int64_t jitter_us, double seco
   int kept = 0;
   const auto n = static_cast<int>(fps * seconds);
   for (int i = 0; i < n; ++i) {
-    const std::int64_t t = start_us + static_cast<std::int64_t>(i * 1e6 / fps) +
-                           (i % 2 ? jitter_us : -jitter_us);
+    const std::int64_t t =
+        start_us + static_cast<std::int64_t>(i * 1e6 / fps) + (i % 2 ? jitter_us : -jitter_us);
     kept += pacer.due(t, asked);
   }
   return kept;

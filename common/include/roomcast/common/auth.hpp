@@ -10,8 +10,8 @@
 
 namespace roomcast {
 
-constexpr std::size_t kAuthNonceBytes = 32;   // AuthChallenge.nonce, AuthResponse.counter_nonce
-constexpr std::size_t kMinSecretBytes = 16;   // shorter room secrets are refused
+constexpr std::size_t kAuthNonceBytes = 32;  // AuthChallenge.nonce, AuthResponse.counter_nonce
+constexpr std::size_t kMinSecretBytes = 16;  // shorter room secrets are refused
 
 std::string hmacSha256(const std::string& key, const std::string& data);
 // The client's proof: HMAC(key, "roomcast-v1" || role || identity || nonce || counter_nonce).

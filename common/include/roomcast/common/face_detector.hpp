@@ -24,9 +24,10 @@ struct FaceDetection {
 };
 
 class UprightFaceDetector {
-public:
+ public:
   struct Params {
-    std::string cascade_path = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+    std::string cascade_path =
+        "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
     double scale_factor = 1.1;
     int min_neighbors = 3;
     int min_face_px = 24;
@@ -57,7 +58,7 @@ public:
 
   const Params& params() const { return params_; }
 
-private:
+ private:
   std::vector<cv::Rect> runCascade(const cv::Mat& gray, int min_face_px, int max_face_px = 0);
   Params params_;
   cv::CascadeClassifier cascade_;

@@ -40,7 +40,7 @@
 namespace roomcast {
 
 class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
-public:
+ public:
   struct Options {
     std::size_t max_message_bytes = kDefaultMaxFrameBytes;
     std::size_t max_queue_bytes = 16u * 1024u * 1024u;
@@ -73,7 +73,7 @@ public:
   boost::asio::any_io_executor executor() { return stream_.get_executor(); }
   bool isTls() const { return stream_.isTls(); }
 
-private:
+ private:
   struct Entry {
     std::string bytes;
     bool droppable;
@@ -83,7 +83,7 @@ private:
   void armIdleTimer();
   void closeNow(const std::string& reason);
   void closeGracefully(const std::string& reason);  // see the header comment
-  void shutdownSend();                               // the queue is flushed: FIN, then drain
+  void shutdownSend();                              // the queue is flushed: FIN, then drain
   void sendErrorAndClose(roomcast::v1::Error::Code code, const std::string& message);
 
   MaybeTlsStream stream_;

@@ -36,7 +36,7 @@ std::string encodeFrame(const roomcast::v1::Envelope& envelope);
 // returns Status::NeedMore. After an error the decoder stays in that error (the connection
 // is to be closed). Not thread-safe: one decoder per connection, used by its owner only.
 class FrameDecoder {
-public:
+ public:
   enum class Status { Message, NeedMore, Error };
 
   explicit FrameDecoder(std::size_t max_bytes = kDefaultMaxFrameBytes);
@@ -57,7 +57,7 @@ public:
   std::size_t maxBytes() const { return max_bytes_; }
   std::uint64_t framesDecoded() const { return frames_decoded_; }
 
-private:
+ private:
   bool checkHeaders();
 
   std::size_t max_bytes_;

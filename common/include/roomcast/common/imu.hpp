@@ -31,12 +31,12 @@ struct ImuReading {
 
 // Signed axis permutation from IMU axes to camera axes. Throws std::invalid_argument.
 class AxisMap {
-public:
+ public:
   AxisMap() = default;
   explicit AxisMap(const std::string& spec);
   cv::Vec3d toCamera(const cv::Vec3d& imu) const;
 
-private:
+ private:
   int axis_[3] = {0, 1, 2};
   double sign_[3] = {1, 1, 1};
 };
@@ -44,7 +44,7 @@ private:
 // A source of IMU readings. Lifecycle: open() validates, read() returns the next reading or
 // nullopt at the end (replay) / on error (error() says why); close() is safe twice.
 class ImuSource {
-public:
+ public:
   virtual ~ImuSource() = default;
   virtual bool open() = 0;
   virtual std::optional<ImuReading> read() = 0;
@@ -57,7 +57,7 @@ public:
 std::unique_ptr<ImuSource> makeImuSource(const std::string& uri);
 
 class CsvImuSource : public ImuSource {
-public:
+ public:
   explicit CsvImuSource(std::string path);
   ~CsvImuSource() override;
   bool open() override;
@@ -65,7 +65,7 @@ public:
   void close() override;
   const std::string& error() const override { return error_; }
 
-private:
+ private:
   std::string path_;
   std::vector<ImuReading> rows_;
   std::size_t next_ = 0;
@@ -73,7 +73,7 @@ private:
 };
 
 class IioImuSource : public ImuSource {
-public:
+ public:
   explicit IioImuSource(std::string device_dir);
   ~IioImuSource() override;
   bool open() override;
@@ -81,7 +81,7 @@ public:
   void close() override;
   const std::string& error() const override { return error_; }
 
-private:
+ private:
   std::optional<double> attribute(const std::string& name) const;
   std::string dir_;
   double accel_scale_[3] = {1, 1, 1};
@@ -93,7 +93,7 @@ private:
 
 // Gravity estimate in camera axes (pointing DOWN, unit length once initialised).
 class GravityFilter {
-public:
+ public:
   struct Params {
     double time_constant_s = 0.3;  // low-pass time constant of the accelerometer
     bool use_gyro = true;          // complementary filter when the gyro is present
@@ -105,7 +105,7 @@ public:
   cv::Vec3d down() const { return down_; }
   double rollDeg() const;
 
-private:
+ private:
   Params params_;
   AxisMap axes_;
   cv::Vec3d down_{0, 1, 0};

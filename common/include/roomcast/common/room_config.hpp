@@ -23,7 +23,7 @@ struct EditorSection {
   int http_port = 8080;
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
   double handshake_timeout_s = 5.0;
-  double idle_timeout_s = 10.0;         // a silent connection is closed after this
+  double idle_timeout_s = 10.0;  // a silent connection is closed after this
   // Per-connection flood limits (one second of burst); a peer over either is closed and
   // counted. 0 = off.
   double max_messages_per_s = 1000.0;
@@ -31,23 +31,23 @@ struct EditorSection {
   // Room secret (HMAC key) every worker proves; empty = workers are not authenticated, which
   // the editor allows on a loopback editor.listen only.
   std::string secret_file;
-  std::string secret_file_where;        // "room.yaml:12: editor.secret_file", for messages
-  std::string http_token_file;          // token required on non-loopback HTTP addresses
+  std::string secret_file_where;  // "room.yaml:12: editor.secret_file", for messages
+  std::string http_token_file;    // token required on non-loopback HTTP addresses
   std::string http_token_file_where;
-  bool metrics_public = false;          // /metrics without the token (for a scraper)
+  bool metrics_public = false;  // /metrics without the token (for a scraper)
   // Paired handhelds (id, token); empty = $STATE_DIRECTORY/paired-handhelds under systemd,
   // else paired-handhelds in the working folder.
   std::string devices_file;
-  double pairing_code_s = 300.0;        // a pairing code is valid this long
-  int pairing_max_failures = 5;         // wrong codes before pairing pauses ...
-  double pairing_lockout_s = 60.0;      // ... for this long (then a new code)
+  double pairing_code_s = 300.0;    // a pairing code is valid this long
+  int pairing_max_failures = 5;     // wrong codes before pairing pauses ...
+  double pairing_lockout_s = 60.0;  // ... for this long (then a new code)
   // editor.tls: TLS for the workers' and handhelds' port (and editor.http unless http: false).
   // Off while cert_file is empty.
-  std::string tls_cert_file;            // PEM certificate (chain)
-  std::string tls_key_file;             // PEM key, mode 0600 or 0640
-  std::string tls_where;                // "room.yaml:30: editor.tls", for messages
-  bool tls_http = true;                 // HTTPS on editor.http too
-  bool tls_create = true;               // write a self-signed pair when both files are absent
+  std::string tls_cert_file;  // PEM certificate (chain)
+  std::string tls_key_file;   // PEM key, mode 0600 or 0640
+  std::string tls_where;      // "room.yaml:30: editor.tls", for messages
+  bool tls_http = true;       // HTTPS on editor.http too
+  bool tls_create = true;     // write a self-signed pair when both files are absent
 };
 
 struct SyntheticPose {
@@ -58,21 +58,21 @@ struct SyntheticPose {
 
 struct CameraSection {
   std::string id;
-  std::string calibration;              // resolved path of the OpenCV YAML calibration
-  std::string source;                   // source hint for the worker, e.g. "v4l2:/dev/video0"
-  bool wide = false;                    // the establishing shot when nobody tracks
-  std::optional<SyntheticPose> pose;    // for the synthetic classroom
-  cv::Vec3d color_gain{1, 1, 1};        // synthetic per-camera B, G, R gain
+  std::string calibration;            // resolved path of the OpenCV YAML calibration
+  std::string source;                 // source hint for the worker, e.g. "v4l2:/dev/video0"
+  bool wide = false;                  // the establishing shot when nobody tracks
+  std::optional<SyntheticPose> pose;  // for the synthetic classroom
+  cv::Vec3d color_gain{1, 1, 1};      // synthetic per-camera B, G, R gain
 };
 
 struct DirectorSection {
-  double min_shot_s = 2.0;              // no shot shorter than this
-  double switch_margin = 0.03;          // a challenger's rho must exceed the on-air one by this
-  double switch_hold_s = 0.4;           // ... continuously for this long
-  std::string wide_camera;              // default: the first camera marked wide, else first
-  double lost_grace_s = 0.5;            // on-air camera may lose the target this long
-  double face_angle_weight = 0.0;       // score rho + w cos(face angle) with a head pose; 0 = off
-  double degraded_hold_s = 10.0;        // degraded this recently: gives way to healthy cameras
+  double min_shot_s = 2.0;         // no shot shorter than this
+  double switch_margin = 0.03;     // a challenger's rho must exceed the on-air one by this
+  double switch_hold_s = 0.4;      // ... continuously for this long
+  std::string wide_camera;         // default: the first camera marked wide, else first
+  double lost_grace_s = 0.5;       // on-air camera may lose the target this long
+  double face_angle_weight = 0.0;  // score rho + w cos(face angle) with a head pose; 0 = off
+  double degraded_hold_s = 10.0;   // degraded this recently: gives way to healthy cameras
 };
 
 struct TrackerSection {
@@ -90,11 +90,11 @@ struct TrackerSection {
   bool adapt_front = false;
   double similarity_smoothing = 0.7;
   std::string color_space = "bgr";
-  double appearance_min_rho = 0.5;      // the appearance condition also needs rho above this
-  double search_fraction = 0.1;         // searching/lost: samples redrawn over the image per frame
-  double surround_weight = 0.5;         // weight uses rho - w * rho(surrounding ring); 0 = off
-  double tracking_search_fraction = 0.2;   // ... and while tracking (look-alikes)
-  double scale_range = 2.0;             // half axes within [1/k, k] x enrolled axes; 0 = off
+  double appearance_min_rho = 0.5;  // the appearance condition also needs rho above this
+  double search_fraction = 0.1;     // searching/lost: samples redrawn over the image per frame
+  double surround_weight = 0.5;     // weight uses rho - w * rho(surrounding ring); 0 = off
+  double tracking_search_fraction = 0.2;  // ... and while tracking (look-alikes)
+  double scale_range = 2.0;               // half axes within [1/k, k] x enrolled axes; 0 = off
   // Beyond the paper (server/tracking/README.md explains and measures each):
   double surround_scale = 1.5;              // outer radius of the ring, in half axes
   double surround_background_weight = 0.5;  // ring that looks more like target than background
@@ -106,30 +106,30 @@ struct TrackerSection {
   double template_adapt_alpha = 0.02;       // template adaptation rate while tracking
   double correlation_learning_rate = 0.02;  // correlation-filter layout cue (0 = off)
   double template_adapt_min_ncc = 0.3;      // ... only while ncc(E[S]) is above this
-  std::string models;                   // resolved path of the target-model file
+  std::string models;                       // resolved path of the target-model file
 };
 
 struct EpipolarSection {
   bool enabled = true;
-  double hint_rate_hz = 10.0;           // per lost camera
+  double hint_rate_hz = 10.0;  // per lost camera
   double line_sigma_px = 6.0;
-  double hint_fraction = 0.3;           // fraction of samples placed on the hint
-  double pair_window_ms = 34.0;         // reports within this are "the same moment"
+  double hint_fraction = 0.3;    // fraction of samples placed on the hint
+  double pair_window_ms = 34.0;  // reports within this are "the same moment"
   // A tracking camera this many line_sigma_px (and two head radii) away from where the other,
   // agreeing cameras put the head is hinted too (0 = only searching/lost cameras) ...
   double disagreement_sigmas = 5.0;
-  double disagreement_fraction = 0.7;   // ... with this fraction of its samples
+  double disagreement_fraction = 0.7;  // ... with this fraction of its samples
 };
 
 // headpose: 3-D head pose in the editor (server/headpose) from head crops of the two best
 // tracking cameras (README: "Head pose").
 struct HeadPoseSection {
   bool enabled = false;
-  double crop_fps = 15.0;               // head crops per second per camera (0 = every frame)
-  double crop_scale = 2.0;              // crop side = this x the head ellipse's full axis
-  double max_age_s = 0.5;               // an older pose is not current (nor used by the director)
-  double max_speed_m_s = 3.0;           // a reliable pose that moved faster is rejected
-  double reacquire_after_s = 0.0;       // lost this long: the facial model is acquired anew
+  double crop_fps = 15.0;          // head crops per second per camera (0 = every frame)
+  double crop_scale = 2.0;         // crop side = this x the head ellipse's full axis
+  double max_age_s = 0.5;          // an older pose is not current (nor used by the director)
+  double max_speed_m_s = 3.0;      // a reliable pose that moved faster is rejected
+  double reacquire_after_s = 0.0;  // lost this long: the facial model is acquired anew
   // Where the colour trackers' centre lies from the head centre (right, forward, up, m; each
   // within 0.1): headpose::ModelParams::colour_centre_in_head_m, whose default this is.
   cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
@@ -140,7 +140,7 @@ struct OutputSection {
   int jpeg_quality = 80;
   int thumbnail_width_px = 320;
   double thumbnail_fps = 4.0;
-  bool reframe = false;                 // digital pan/zoom around the head
+  bool reframe = false;  // digital pan/zoom around the head
   double reframe_zoom = 2.0;
   double reframe_smoothing_s = 0.5;
   int max_viewers = 64;
@@ -148,18 +148,18 @@ struct OutputSection {
 
 struct RecordingSection {
   bool enabled = false;
-  std::string dir = "recordings";       // resolved against the room file
+  std::string dir = "recordings";  // resolved against the room file
   double segment_s = 60.0;
 };
 
 struct MouseSection {
-  double gain = 4.0;                    // pointer px per handheld camera px
-  double accel_exponent = 1.3;          // speed curve: v_out = gain * v^exp
+  double gain = 4.0;            // pointer px per handheld camera px
+  double accel_exponent = 1.3;  // speed curve: v_out = gain * v^exp
   double max_speed_px_s = 4000.0;
   double max_accel_px_s2 = 40000.0;
-  double watchdog_ms = 500.0;           // no vector this long: stop and release buttons
-  std::string injector = "auto";        // auto, uinput, xtest, none
-  bool invert_x = true;                 // camera moves right -> image moves left
+  double watchdog_ms = 500.0;     // no vector this long: stop and release buttons
+  std::string injector = "auto";  // auto, uinput, xtest, none
+  bool invert_x = true;           // camera moves right -> image moves left
   bool invert_y = true;
   double accel_ref_speed_px_s = 100.0;  // handheld speed at which the curve's gain is `gain`
   double reject_vector_px = 500.0;      // a vector longer than this (camera px) is rejected
@@ -172,16 +172,16 @@ struct SceneSection {
   int height_px = 480;
   double fps = 30.0;
   double duration_s = 20.0;
-  double noise_sigma = 3.0;             // sensor noise, 8-bit levels
+  double noise_sigma = 3.0;  // sensor noise, 8-bit levels
   bool distractor = true;
   bool occluder = true;
-  cv::Vec3d room_size_m{8, 6, 3};       // x, y, z extent, origin at a floor corner
-  cv::Vec2d pillar_xy_m{1.85, 2.3};     // floor position of the occluding pillar (room frame)
-  double pillar_radius_m = 0.17;        // the pillar runs from floor to ceiling
+  cv::Vec3d room_size_m{8, 6, 3};    // x, y, z extent, origin at a floor corner
+  cv::Vec2d pillar_xy_m{1.85, 2.3};  // floor position of the occluding pillar (room frame)
+  double pillar_radius_m = 0.17;     // the pillar runs from floor to ceiling
 };
 
 struct RoomConfig {
-  std::string file;                     // the room file this came from
+  std::string file;  // the room file this came from
   std::string name = "room";
   EditorSection editor;
   std::vector<CameraSection> cameras;

@@ -35,9 +35,9 @@ struct CameraTruth {
 struct SceneTruth {
   std::int64_t frame = 0;
   double time_s = 0;
-  cv::Vec3d head_centre_m;       // room frame
-  cv::Vec3d facing;              // unit vector the face looks along (room frame)
-  double head_yaw_deg = 0;       // facing's azimuth in the room's x-y plane
+  cv::Vec3d head_centre_m;  // room frame
+  cv::Vec3d facing;         // unit vector the face looks along (room frame)
+  double head_yaw_deg = 0;  // facing's azimuth in the room's x-y plane
   double head_pitch_deg = 0;
   // 3-D facial feature points in the room frame: left eye outer/inner corner, right eye
   // inner/outer corner, mouth left/right corner (the head-pose issue's features).
@@ -48,7 +48,7 @@ struct SceneTruth {
 };
 
 class SyntheticScene {
-public:
+ public:
   SyntheticScene(const RoomConfig& room, std::uint64_t seed);
   ~SyntheticScene();
   SyntheticScene(const SyntheticScene&) = delete;
@@ -64,7 +64,7 @@ public:
   void render(std::int64_t frame, int camera_index, cv::Mat& out) const;
   SceneTruth truth(std::int64_t frame) const;
 
-private:
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

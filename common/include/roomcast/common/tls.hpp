@@ -27,8 +27,8 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <vector>
 #include <utility>  // Boost 1.74 asio/awaitable.hpp uses std::exchange without it
+#include <vector>
 
 #include <boost/asio.hpp>
 #include <boost/asio/ssl.hpp>
@@ -70,7 +70,9 @@ struct TlsClientOptions {
 };
 
 // The lowest layer of a stream: the socket itself, or a Beast tcp_stream's socket.
-inline boost::asio::ip::tcp::socket& lowestSocket(boost::asio::ip::tcp::socket& s) { return s; }
+inline boost::asio::ip::tcp::socket& lowestSocket(boost::asio::ip::tcp::socket& s) {
+  return s;
+}
 template <class Stream>
 auto lowestSocket(Stream& s) -> decltype(s.socket()) {
   return s.socket();
@@ -174,33 +176,32 @@ void asyncTlsServerAccept(std::shared_ptr<BasicMaybeTlsStream<NextLayer>> stream
           // so shut down our side and drain until it closes (bounded by the timer).
           st->drained = true;
           st->drained_reason = "a plain (non-TLS) client on this TLS port";
-          asio::async_write(
-              stream->socket(), asio::buffer(st->plain_reply),
-              [stream, st, finish](const error_code& wec, std::size_t) {
-                if (wec) return finish(st->drained_reason);
-                error_code ignored;
-                stream->socket().shutdown(asio::socket_base::shutdown_send, ignored);
-                auto drain = std::make_shared<std::function<void()>>();
-                *drain = [stream, st, finish, drain] {
-                  stream->socket().async_read_some(
-                      asio::buffer(st->discard), [st, finish, drain](const error_code& rec, std::size_t) {
-                        if (rec || st->done) {
-                          *drain = nullptr;  // break the cycle
-                          finish(st->drained_reason);  // no-op once done
-                          return;
-                        }
-                        (*drain)();
-                      });
-                };
-                (*drain)();
-              });
+          asio::async_write(stream->socket(), asio::buffer(st->plain_reply),
+                            [stream, st, finish](const error_code& wec, std::size_t) {
+                              if (wec) return finish(st->drained_reason);
+                              error_code ignored;
+                              stream->socket().shutdown(asio::socket_base::shutdown_send, ignored);
+                              auto drain = std::make_shared<std::function<void()>>();
+                              *drain = [stream, st, finish, drain] {
+                                stream->socket().async_read_some(
+                                    asio::buffer(st->discard),
+                                    [st, finish, drain](const error_code& rec, std::size_t) {
+                                      if (rec || st->done) {
+                                        *drain = nullptr;            // break the cycle
+                                        finish(st->drained_reason);  // no-op once done
+                                        return;
+                                      }
+                                      (*drain)();
+                                    });
+                              };
+                              (*drain)();
+                            });
           return;
         }
-        stream->tls()->async_handshake(asio::ssl::stream_base::server,
-                                       [stream, st, finish](const error_code& hec) {
-                                         finish(hec ? "TLS handshake failed: " + tlsErrorText(hec)
-                                                    : std::string());
-                                       });
+        stream->tls()->async_handshake(
+            asio::ssl::stream_base::server, [stream, st, finish](const error_code& hec) {
+              finish(hec ? "TLS handshake failed: " + tlsErrorText(hec) : std::string());
+            });
       });
 }
 
@@ -210,10 +211,10 @@ void asyncTlsServerAccept(std::shared_ptr<BasicMaybeTlsStream<NextLayer>> stream
 // untrusted chain, another name) — the same editor will fail it again, so a client need not
 // retry; false for every other failure (the connection closed or reset mid-handshake, no TLS
 // from the editor, a timeout), which an editor that restarts or is reconfigured can cure.
-void asyncTlsClientHandshake(std::shared_ptr<MaybeTlsStream> stream, const std::string& host,
-                             const TlsClientOptions& options,
-                             std::function<void(const std::string& error,
-                                                const std::string& fingerprint, bool refused)>
-                                 handler);
+void asyncTlsClientHandshake(
+    std::shared_ptr<MaybeTlsStream> stream, const std::string& host,
+    const TlsClientOptions& options,
+    std::function<void(const std::string& error, const std::string& fingerprint, bool refused)>
+        handler);
 
 }  // namespace roomcast

@@ -15,13 +15,13 @@
 namespace roomcast {
 
 class ConfigError : public std::runtime_error {
-public:
+ public:
   ConfigError(const std::string& file, int line, const std::string& key, const std::string& what);
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
 
-private:
+ private:
   std::string file_;
   int line_;
   std::string key_;
@@ -30,7 +30,7 @@ private:
 // A view of one YAML map. Reads keys with types and defaults, remembers which keys were
 // read, and finish() reports any key nobody read as unknown. Cheap to copy.
 class YamlSection {
-public:
+ public:
   YamlSection(YAML::Node node, std::string path, std::shared_ptr<const std::string> file);
 
   // Loads a file; throws ConfigError (line 0 for I/O, the parser's line for syntax errors).
@@ -67,7 +67,7 @@ public:
   const std::string& path() const { return path_; }
   std::string keyPath(const std::string& key) const;
 
-private:
+ private:
   YAML::Node node(const std::string& key) const;
 
   YAML::Node node_;

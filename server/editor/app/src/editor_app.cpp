@@ -86,7 +86,8 @@ EditorApp::EditorApp(RoomConfig room, Options options)
                                        ? room_.editor.devices_file
                                        : editor::PairedDevices::defaultPath();
   devices_ = std::make_unique<editor::PairedDevices>(devices_path);
-  if (auto err = devices_->load(); !err.empty()) throw std::runtime_error("editor.devices_file " + err);
+  if (auto err = devices_->load(); !err.empty())
+    throw std::runtime_error("editor.devices_file " + err);
   spdlog::info("{} paired handhelds in {}", devices_->list().size(), devices_path);
   auth.devices = devices_.get();
   core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get(),
@@ -106,7 +107,8 @@ void EditorApp::setUpTls() {
   if (e.tls_cert_file.empty()) return;
   try {
     char host[256] = "roomcast-editor";
-    if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "roomcast-editor");
+    if (::gethostname(host, sizeof host - 1) != 0)
+      std::snprintf(host, sizeof host, "roomcast-editor");
     // Names for clients that check the name instead of pinning: this host, loopback, and the
     // addresses the editor listens on when they are specific.
     std::vector<std::string> names{host, "localhost", "127.0.0.1", "::1"};
@@ -114,17 +116,19 @@ void EditorApp::setUpTls() {
       if (h != "0.0.0.0" && h != "::" && std::find(names.begin(), names.end(), h) == names.end())
         names.push_back(h);
     if (e.tls_create && ensureSelfSignedCertificate(e.tls_cert_file, e.tls_key_file, names))
-      spdlog::info("TLS: no certificate yet: wrote a self-signed one for {} to {} (key {}, mode "
-                   "0600); clients pin its fingerprint",
-                   host, e.tls_cert_file, e.tls_key_file);
+      spdlog::info(
+          "TLS: no certificate yet: wrote a self-signed one for {} to {} (key {}, mode "
+          "0600); clients pin its fingerprint",
+          host, e.tls_cert_file, e.tls_key_file);
     tls_ = makeTlsServerContext(e.tls_cert_file, e.tls_key_file);
     tls_fingerprint_ = certificateFileFingerprint(e.tls_cert_file);
   } catch (const std::exception& ex) {
     throw std::runtime_error(e.tls_where + ": " + ex.what());
   }
-  spdlog::info("TLS certificate {} SHA-256 fingerprint {} (workers and handhelds: --tls "
-               "--tls-fingerprint {})",
-               e.tls_cert_file, tls_fingerprint_, tls_fingerprint_);
+  spdlog::info(
+      "TLS certificate {} SHA-256 fingerprint {} (workers and handhelds: --tls "
+      "--tls-fingerprint {})",
+      e.tls_cert_file, tls_fingerprint_, tls_fingerprint_);
 }
 
 EditorApp::~EditorApp() {
@@ -169,9 +173,10 @@ std::string EditorApp::start() {
     callbacks.revoke_handheld = [this](const std::string& id) -> std::string {
       spdlog::info("Dashboard asks to revoke handheld {}", id);
       if (core_->revokeHandheld(id, wallTimeUs())) return {};
-      return fmt::format("handheld '{}' is not paired (or the devices file could not be "
-                         "written: see the editor's log)",
-                         id);
+      return fmt::format(
+          "handheld '{}' is not paired (or the devices file could not be "
+          "written: see the editor's log)",
+          id);
     };
     callbacks.metrics = [this](http::PrometheusText& text) {
       appendMetrics(text);
@@ -195,8 +200,8 @@ std::string EditorApp::start() {
   spdlog::info(
       "Editor for room {} listening for workers and handhelds on {}:{}{}{}", room_.name, so.host,
       server_->port(),
-      http_ ? fmt::format(", dashboard at http{}://{}:{}/", tls_ && room_.editor.tls_http ? "s" : "",
-                          http_->host(), http_->port())
+      http_ ? fmt::format(", dashboard at http{}://{}:{}/",
+                          tls_ && room_.editor.tls_http ? "s" : "", http_->host(), http_->port())
             : "",
       tls_ ? " (TLS)" : "");
   return {};

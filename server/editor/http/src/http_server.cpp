@@ -94,7 +94,8 @@ HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
   options.handler.room_name = room.name;
   for (const auto& camera : room.cameras) options.handler.camera_ids.push_back(camera.id);
   if (!room.editor.http_token_file.empty()) {
-    options.handler.token = readToken(room.editor.http_token_file, room.editor.http_token_file_where);
+    options.handler.token =
+        readToken(room.editor.http_token_file, room.editor.http_token_file_where);
   } else if (!isLoopbackHost(room.editor.http_host)) {
     // The dashboard shows the pairing code and the streams show the room: not for anyone on
     // the network.

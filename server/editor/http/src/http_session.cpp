@@ -86,15 +86,17 @@ void HttpSession::start() {
                                       : local.address().to_string()) +
              ":" + std::to_string(local.port());
     const std::string body = "This server speaks HTTPS: use https://" + host + "/\n";
-    std::string reply = "HTTP/1.1 400 Bad Request\r\nContent-Type: text/plain\r\nConnection: "
-                        "close\r\nContent-Length: " +
-                        std::to_string(body.size()) + "\r\n\r\n" + body;
+    std::string reply =
+        "HTTP/1.1 400 Bad Request\r\nContent-Type: text/plain\r\nConnection: "
+        "close\r\nContent-Length: " +
+        std::to_string(body.size()) + "\r\n\r\n" + body;
     // The aliasing pointer keeps the session alive while the handshake runs.
     asyncTlsServerAccept(std::shared_ptr<Stream>(self, &self->stream_), self->timeouts_.idle,
                          std::move(reply), [self](const std::string& error) {
                            if (self->mode_ == Mode::Closed) return;
                            if (!error.empty()) {
-                             spdlog::info("HTTPS connection from {} closed: {}", self->peer_, error);
+                             spdlog::info("HTTPS connection from {} closed: {}", self->peer_,
+                                          error);
                              self->close();
                              return;
                            }
@@ -211,8 +213,8 @@ void HttpSession::startStream(HttpReply reply) {
   mode_ = Mode::Stream;
   stream_name_ = reply.stream;
   stats_->countRequest(200);
-  reply_ = std::move(reply);  // holds the viewer place until close()
-  stream_.next().expires_never();    // the stream's writes are timed by timer_
+  reply_ = std::move(reply);       // holds the viewer place until close()
+  stream_.next().expires_never();  // the stream's writes are timed by timer_
   beast::error_code ec;
   stream_.socket().set_option(tcp::no_delay(true), ec);
   if (timeouts_.stream_send_buffer_bytes > 0) {

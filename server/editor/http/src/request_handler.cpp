@@ -137,8 +137,8 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
     return reply;
   }
   const std::string path = request.target.substr(0, request.target.find('?'));
-  if (const auto parts = splitPath(path); parts.size() == 4 && parts[0] == "api" &&
-                                          parts[1] == "handhelds" && parts[3] == "revoke")
+  if (const auto parts = splitPath(path);
+      parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
     return revokeReply(request, parts[2]);
   HttpReply reply = route(request.method, path);
   if (request.method == "HEAD") {

@@ -41,10 +41,10 @@ struct EditorLinkParams {
   roomcast::v1::HandheldHello hello;
   double min_backoff_s = 0.2;
   double max_backoff_s = 5.0;
-  std::size_t max_queued = 8;  // frames waiting behind the one in flight
-  std::string token;           // per-device token (raw bytes); empty = no authentication
-  std::string pair_code;       // pair first with this 6-digit code (then `token` is set)
-  TlsClientOptions tls;        // --tls / --tls-fingerprint
+  std::size_t max_queued = 8;         // frames waiting behind the one in flight
+  std::string token;                  // per-device token (raw bytes); empty = no authentication
+  std::string pair_code;              // pair first with this 6-digit code (then `token` is set)
+  TlsClientOptions tls;               // --tls / --tls-fingerprint
   double handshake_timeout_s = 10.0;  // connect to hello; 0 = no limit
 };
 
@@ -113,8 +113,8 @@ class EditorLink : public std::enable_shared_from_this<EditorLink> {
   std::atomic<std::uint64_t> sent_{0}, dropped_{0}, connections_{0};
   std::atomic<int> pending_{0};  // frames queued or in flight, for idle()
   enum class Phase { Pairing, Auth, Ready };
-  Phase phase_ = Phase::Ready;     // io thread only
-  std::string counter_nonce_;      // io thread only
+  Phase phase_ = Phase::Ready;      // io thread only
+  std::string counter_nonce_;       // io thread only
   std::atomic<bool> ready_{false};  // the hello went out: vectors may follow
   mutable std::mutex fail_mutex_;
   std::string failed_;

@@ -32,8 +32,8 @@ struct HandheldOptions {
   std::string editor_host = "127.0.0.1";
   std::uint16_t editor_port = 7700;
   std::string source_uri;
-  std::string mode = "mouse";  // mouse (translation), rotation or face
-  std::string imu_uri;         // csv:PATH or iio:DIR; empty = no IMU
+  std::string mode = "mouse";      // mouse (translation), rotation or face
+  std::string imu_uri;             // csv:PATH or iio:DIR; empty = no IMU
   std::string imu_axes = "x,y,z";  // IMU-to-camera axis map
   double imu_filter_s = 0.1;       // gravity low-pass time constant (lag vs hand shake)
   int face_every = 3;              // face mode: detect on every n-th frame

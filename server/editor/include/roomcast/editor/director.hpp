@@ -92,7 +92,7 @@ class Director {
     double rho = 0;
     double score = 0;  // rho, plus the frontal term when a head pose is known
     std::optional<std::int64_t> last_tracking_us;
-    std::optional<std::int64_t> beating_since_us;  // continuously beating the on-air camera
+    std::optional<std::int64_t> beating_since_us;   // continuously beating the on-air camera
     std::optional<std::int64_t> tracking_since_us;  // tracking without a break since
     struct Sample {
       std::int64_t time_us;
@@ -103,8 +103,7 @@ class Director {
   };
   // Whether `id` has beaten the on-air camera over the last switch_hold_s (see above); its
   // mean score and the on-air camera's over that span in `mean`, `on_mean`.
-  bool ledForHold(const std::string& id, std::int64_t now_us, double& mean,
-                  double& on_mean) const;
+  bool ledForHold(const std::string& id, std::int64_t now_us, double& mean, double& on_mean) const;
   bool onAirUsable(std::int64_t now_us) const;
   Cut makeCut(std::int64_t now_us, const std::string& to, std::string reason);
 

@@ -86,13 +86,13 @@ struct EditorCounters {
   std::uint64_t stream_controls = 0;
   std::uint64_t handshake_timeouts = 0;
   std::uint64_t motion_vectors = 0;
-  std::uint64_t ingress_bytes = 0;  // all peers, since start
-  std::uint64_t auth_ok = 0;          // peers that proved their key
-  std::uint64_t auth_failures = 0;    // wrong proof, unknown device or camera, no key here
-  std::uint64_t unauthenticated = 0;  // closed for a hello without authentication
-  std::uint64_t pairings = 0;         // handhelds paired
-  std::uint64_t pairing_failures = 0; // wrong or expired codes, pairing paused
-  std::uint64_t flood_closed = 0;     // peers closed for exceeding editor.max_*_per_s
+  std::uint64_t ingress_bytes = 0;     // all peers, since start
+  std::uint64_t auth_ok = 0;           // peers that proved their key
+  std::uint64_t auth_failures = 0;     // wrong proof, unknown device or camera, no key here
+  std::uint64_t unauthenticated = 0;   // closed for a hello without authentication
+  std::uint64_t pairings = 0;          // handhelds paired
+  std::uint64_t pairing_failures = 0;  // wrong or expired codes, pairing paused
+  std::uint64_t flood_closed = 0;      // peers closed for exceeding editor.max_*_per_s
 };
 
 class EditorCore {
@@ -166,7 +166,7 @@ class EditorCore {
     std::int64_t connected_us = 0;
     std::optional<bool> full_frames_sent;  // last StreamControl
     std::optional<bool> head_crops_sent;
-    FloodLimit flood;                      // editor.max_messages_per_s / max_bytes_per_s
+    FloodLimit flood;  // editor.max_messages_per_s / max_bytes_per_s
     bool closing = false;
   };
 

@@ -32,8 +32,9 @@ struct EpipolarParams {
   double hint_fraction = 0.3;  // fraction of the lost camera's samples placed on the hint
   // A camera that reports tracking, but this many line_sigma_px (and at least two of its
   // head radii) away from where the other, mutually consistent cameras put the head (three
-  // or more tracking cameras), is hinted too: it most likely settled on a look-alike while the person was hidden from
-  // it (the classroom's pillar and second person). 0 = only searching/lost cameras.
+  // or more tracking cameras), is hinted too: it most likely settled on a look-alike while the
+  // person was hidden from it (the classroom's pillar and second person). 0 = only searching/lost
+  // cameras.
   double disagreement_sigmas = 5.0;
   double disagreement_fraction = 0.7;  // ... with this fraction of its samples on the hint
 };

@@ -61,8 +61,8 @@ std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& 
                                               double switch_margin = 0.1);
 
 struct HeadPoseServiceParams {
-  double pair_window_ms = 34;  // two crops this close in capture time are one moment
-  double max_speed_m_s = 3.0;  // a pose that jumped faster than this is rejected
+  double pair_window_ms = 34;    // two crops this close in capture time are one moment
+  double max_speed_m_s = 3.0;    // a pose that jumped faster than this is rejected
   double reacquire_after_s = 0;  // lost this long: the facial model is acquired anew (0: at once)
   // Where the colour trackers' centre (the crops' head_px, triangulated) lies from the head
   // centre, in the head frame.
@@ -71,10 +71,10 @@ struct HeadPoseServiceParams {
 };
 
 struct HeadPoseCounters {
-  std::uint64_t crops = 0;          // offered
-  std::uint64_t crops_dropped = 0;  // replaced by a newer crop before the thread took them
-  std::uint64_t crops_rejected = 0; // undecodable, wrong size, off the pair
-  std::uint64_t pairs = 0;          // time-paired crop sets processed
+  std::uint64_t crops = 0;           // offered
+  std::uint64_t crops_dropped = 0;   // replaced by a newer crop before the thread took them
+  std::uint64_t crops_rejected = 0;  // undecodable, wrong size, off the pair
+  std::uint64_t pairs = 0;           // time-paired crop sets processed
   std::uint64_t acquisitions = 0, acquisition_failures = 0;
   std::uint64_t reliable = 0, lost = 0;
   std::uint64_t poses_rejected = 0;  // absurd results (not finite, outside the room, too fast)
@@ -83,8 +83,8 @@ struct HeadPoseCounters {
 };
 
 struct HeadPoseSnapshot {
-  bool has_pose = false;  // at least one reliable pose so far
-  bool reliable = false;  // the newest processed pair gave a reliable pose
+  bool has_pose = false;            // at least one reliable pose so far
+  bool reliable = false;            // the newest processed pair gave a reliable pose
   std::string status = "no_model";  // no_model, tracking, lost
   double reliability = 0;
   std::string why_lost;  // status lost: why the newest pair gave no reliable pose

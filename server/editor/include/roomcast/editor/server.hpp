@@ -9,8 +9,8 @@
 // Lifecycle: construct with an io_context, listen() binds (returns the error, e.g. address
 // in use), start() begins accepting; stop() closes the acceptor and every session (from
 // any thread: it posts to the io_context). With Options::tls every accepted socket first
-// passes asyncTlsServerAccept (common/tls.hpp); a failure closes that socket only. All handlers run on the io_context, which the
-// owner runs on one thread (the core is driven from there).
+// passes asyncTlsServerAccept (common/tls.hpp); a failure closes that socket only. All handlers run
+// on the io_context, which the owner runs on one thread (the core is driven from there).
 
 #include <atomic>
 #include <cstdint>

@@ -23,7 +23,7 @@ namespace roomcast::headpose {
 
 struct FaceTextureParams {
   cv::Vec3d semi_axes_m{0.075, 0.095, 0.115};  // right, forward, up: an adult head
-  double step_deg = 4;                          // texel spacing (about a pixel at 4 m)
+  double step_deg = 4;                         // texel spacing (about a pixel at 4 m)
   // Texels cover |azimuth| <= az_max_deg and this elevation range: the face, not the hair
   // around it (the hair looks alike at every heading and would let any heading score).
   double az_max_deg = 76;

@@ -79,7 +79,7 @@ struct FacialModel {
   // expects: a face turned 60 degrees is foreshortened by half, in this camera or another.
   std::vector<std::array<cv::Mat, kFeatureCount>> textures;
   std::vector<std::array<cv::Matx22d, kFeatureCount>> texture_jacobians;
-  int template_px = 7;                  // side of the feature templates
+  int template_px = 7;  // side of the feature templates
   ModelParams params;
 
   bool hasTemplate(std::size_t camera, int feature) const {
@@ -163,8 +163,8 @@ void yawPitchDeg(const RigidTransform& pose, double& yaw_deg, double& pitch_deg)
 
 // The head pose whose rotation has the columns right, forward, up (unit, orthogonal: the
 // head frame's axes in the room) and whose origin is `t`.
-RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward,
-                            const cv::Vec3d& up, const cv::Vec3d& t);
+RigidTransform poseFromAxes(const cv::Vec3d& right, const cv::Vec3d& forward, const cv::Vec3d& up,
+                            const cv::Vec3d& t);
 // An upright head (no roll) at `t` facing yaw and pitch (degrees, as yawPitchDeg gives).
 RigidTransform uprightPose(double yaw_deg, double pitch_deg, const cv::Vec3d& t);
 

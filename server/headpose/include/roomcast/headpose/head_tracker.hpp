@@ -97,12 +97,12 @@ struct TrackerParams {
   // that both see the face (seed 5: cam1 at 4 and cam3 at 48 degrees, recovered as 38 / 12).
   double view_front_rho_margin = 0.03;
   double view_order_tolerance_deg = 20;
-  double recovery_radius_px = 60;     // face search around the last or hinted position
-  int min_recovery_features = 5;      // a recovery needs this many features measured ...
+  double recovery_radius_px = 60;  // face search around the last or hinted position
+  int min_recovery_features = 5;   // a recovery needs this many features measured ...
   // ... and this reliability (every heading is tried: a wrong one must not pass by chance)
   double recovery_min_reliability = 0.5;
-  double recovery_yaw_step_deg = 15;  // appearance recovery: upright heads, headings this apart
-  int recovery_recent_frames = 15;    // ... around the last position while lost this briefly
+  double recovery_yaw_step_deg = 15;    // appearance recovery: upright heads, headings this apart
+  int recovery_recent_frames = 15;      // ... around the last position while lost this briefly
   double min_face_correlation = 0.5;    // whole-face template match to count
   double max_face_reprojection_px = 6;  // face centres of two views must agree this well
   // Beyond the seed: templates are warped to the predicted view (the feature's tangent-plane
@@ -149,7 +149,7 @@ struct TrackerParams {
   double appearance_shift_px = 8;
   double appearance_min_score = 0.6;
   double appearance_lost_score = 0.35;
-  int appearance_min_pixels = 40;  // a view counts with this many known pixels
+  int appearance_min_pixels = 40;   // a view counts with this many known pixels
   int appearance_min_features = 4;  // a recovery's feature fit then needs this many features
   FaceTextureParams texture;
 };
@@ -177,9 +177,9 @@ struct HeadPoseResult {
   double yaw_deg = 0, pitch_deg = 0;
   std::vector<double> face_angle_deg;  // per camera
   std::array<double, kFeatureCount> feature_reliability{};
-  int stereo_features = 0;                  // features measured in >= 2 views
-  int observations = 0;                     // feature measurements over all views
-  bool recovered = false;                   // tracking resumed this frame through error recovery
+  int stereo_features = 0;  // features measured in >= 2 views
+  int observations = 0;     // feature measurements over all views
+  bool recovered = false;   // tracking resumed this frame through error recovery
   // kLost: why this frame has no reliable pose ("low reliability", "not recovered", "off the
   // colour trackers' head centre", "against the colour trackers' views", ...).
   std::string why_lost;
@@ -279,7 +279,7 @@ class HeadPoseTracker {
   };
   std::vector<ViewRange> view_hints_;
   int recoveries_ = 0;
-  int lost_frames_ = 0;  // frames since the last reliable pose
+  int lost_frames_ = 0;                                // frames since the last reliable pose
   std::array<cv::Vec3d, kFeatureCount> refine_sum_{};  // head frame
   std::array<int, kFeatureCount> refine_count_{};
   int refine_frames_seen_ = 0;

@@ -13,9 +13,9 @@
 // was last seen on the tracked head: once the tracker loses confidence the chain breaks
 // (whatever it tracks afterwards may be someone else) until the face shows again.
 // The front model needs detections spread over time on a region that moved (see
-// min_motion_ratio). A detection counts only when its centre is skin-coloured (see min_skin_fraction) a
-// second cascade confirms it (confirm_cascade) and, for faces large enough, an eye shows in
-// its upper half.
+// min_motion_ratio). A detection counts only when its centre is skin-coloured (see
+// min_skin_fraction) a second cascade confirms it (confirm_cascade) and, for faces large enough, an
+// eye shows in its upper half.
 //
 // Works offline (roomcast-enroll --auto over a clip) and live (feed frames as they come;
 // models() is usable at any time). Pure computation on frames; one thread; not copyable.
@@ -39,31 +39,30 @@ struct AutoEnrolParams {
   double head_hy = 0.75;
   double head_up = 0.12;
   int min_face_px = 24;
-  int min_neighbors = 5;          // stricter than live detection: a few good frames suffice
+  int min_neighbors = 5;  // stricter than live detection: a few good frames suffice
   // A face box's inner half must be at least this fraction skin-coloured (YCrCb Cr in
   // [133, 173], Cb in [77, 127], the classic broad range): drops the cascade's false
   // positives on boards, posters and text, which would otherwise enrol a wall.
   double min_skin_fraction = 0.3;
   // A second, differently trained cascade must find the same face (IoU > 0.4 around it):
   // the two make different mistakes (floor boards, text), so agreement is rarely wrong.
-  std::string confirm_cascade =
-      "/usr/share/opencv4/haarcascades/haarcascade_frontalface_alt2.xml";
+  std::string confirm_cascade = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_alt2.xml";
   // And an eye must be found in the box's upper half (Haar eye cascade, on the region
   // enlarged); faces narrower than min_eye_face_px are too small to check this way and rely
   // on the other checks.
   std::string eye_cascade = "/usr/share/opencv4/haarcascades/haarcascade_eye.xml";
   int min_eye_face_px = 48;
-  int front_frames = 5;           // frontal detections averaged into the front model
-  double sample_every_s = 0.2;    // time between those detections (spread over ~1 s)
+  int front_frames = 5;         // frontal detections averaged into the front model
+  double sample_every_s = 0.2;  // time between those detections (spread over ~1 s)
   // Between the first and the last of them the face region must have changed: mean absolute
   // grey difference in the head box at least this many times the whole frame's. Static
   // look-alikes (a poster, a pattern on the wall) never pass; a person does once they move.
   double min_motion_ratio = 2.0;
-  double max_jump = 1.5;          // successive detections further apart (x face width) restart
+  double max_jump = 1.5;            // successive detections further apart (x face width) restart
   double confident_fraction = 0.2;  // tracker: at least this sample fraction meets appearance
-  double side_drop = 0.08;        // front rho this far under the front level: side view
-  double back_drop = 0.2;         // this far under: back view (the lowest such frame wins)
-  double face_check_s = 0.1;      // time between face checks on the tracked head
+  double side_drop = 0.08;          // front rho this far under the front level: side view
+  double back_drop = 0.2;           // this far under: back view (the lowest such frame wins)
+  double face_check_s = 0.1;        // time between face checks on the tracked head
   // Side and back only within this long of the face last seen on the head: a turn takes a
   // second or two, and a long chain is likely to have drifted onto something else.
   double max_s_since_face = 2.5;
@@ -118,8 +117,8 @@ class AutoEnroller {
   std::unique_ptr<Tracker> tracker_;
   std::vector<TargetModel> front_samples_;
   std::vector<Ellipse> front_ellipses_;
-  cv::Mat first_gray_;   // the frame of the first front sample of the current run
-  double now_s_ = 0;  // time of the frame being fed
+  cv::Mat first_gray_;  // the frame of the first front sample of the current run
+  double now_s_ = 0;    // time of the frame being fed
   double last_sample_s_ = -1e9;
   double last_face_check_s_ = -1e9;
   std::vector<TargetModel> models_;

@@ -43,11 +43,11 @@ class CorrelationFilter {
 
   struct Detection {
     bool ok = false;
-    cv::Rect2d box;    // in the frame
-    double peak = 0;   // response at the peak (about 1 on the frame the filter learned)
-    double psr = 0;    // (peak - mean) / std of the response outside the peak's neighbourhood
-    double scale = 1;  // the chosen scale, relative to the box detect() was given
-    double shift = 0;  // the peak's distance from the searched window's centre, in cells
+    cv::Rect2d box;        // in the frame
+    double peak = 0;       // response at the peak (about 1 on the frame the filter learned)
+    double psr = 0;        // (peak - mean) / std of the response outside the peak's neighbourhood
+    double scale = 1;      // the chosen scale, relative to the box detect() was given
+    double shift = 0;      // the peak's distance from the searched window's centre, in cells
     std::uint64_t id = 0;  // which detect() call found it (see update(bgr, detection))
   };
 

@@ -61,14 +61,14 @@ struct TrackResult {
   std::vector<ModelScore> scores;      // one per model, in model order
   int best_model = -1;                 // index into scores (highest smoothed rho)
   std::string best_view;
-  double threshold = 0;          // appearance threshold of the best model
-  double found_fraction = 0;     // fraction of samples meeting the appearance condition
-  bool hint_applied = false;     // a reinit hint was used for this frame
-  double template_ncc = 0;       // NCC of E[S] against the template (0: no template yet)
+  double threshold = 0;             // appearance threshold of the best model
+  double found_fraction = 0;        // fraction of samples meeting the appearance condition
+  bool hint_applied = false;        // a reinit hint was used for this frame
+  double template_ncc = 0;          // NCC of E[S] against the template (0: no template yet)
   bool correlation_locked = false;  // the layout cue holds the target (E[S] is its box)
   double correlation_psr = 0;       // its peak-to-sidelobe ratio on this frame (0: not locked)
-  double update_ms = 0;          // time spent in update()
-  std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
+  double update_ms = 0;             // time spent in update()
+  std::int64_t frame_index = 0;     // frames seen by this tracker, from 0
 };
 
 class Tracker {

@@ -9,7 +9,8 @@
 // connection dropped. With Params::tls the connection is TLS (common/tls.hpp: a pinned
 // fingerprint, else the host's CA store); a failed handshake, e.g. a pin that differs, is
 // logged in one line like any unreachable editor. A lost or unreachable editor is retried
-// with exponential backoff and jitter, logged once per outage. The pipeline keeps capturing and tracking meanwhile.
+// with exponential backoff and jitter, logged once per outage. The pipeline keeps capturing and
+// tracking meanwhile.
 //
 // Lifecycle: construct, setHello(), start() once, stop() (also from the destructor).
 // Threads: handlers run on the Uplink's io thread and must be quick (they hand work to the
@@ -40,7 +41,7 @@ class Uplink {
     std::string host = "127.0.0.1";
     std::uint16_t port = 7700;
     std::string camera_id;
-    std::string secret;  // room secret (HMAC key); empty = no authentication
+    std::string secret;    // room secret (HMAC key); empty = no authentication
     TlsClientOptions tls;  // --tls / --tls-fingerprint: TLS under the framing
     Backoff::Params backoff;
     double connect_timeout_s = 3.0;

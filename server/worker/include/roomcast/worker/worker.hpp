@@ -154,8 +154,8 @@ class Worker {
   std::atomic<bool> enrolling_{false};
   std::mutex enrol_mutex_;
   std::optional<std::vector<tracking::TargetModel>> enrolled_pending_;
-  std::optional<tracking::Ellipse> enrolled_head_;            // where the newest view was
-  std::optional<tracking::Tracker::Params> enrol_restart_;    // the editor changed the layout
+  std::optional<tracking::Ellipse> enrolled_head_;          // where the newest view was
+  std::optional<tracking::Tracker::Params> enrol_restart_;  // the editor changed the layout
   std::atomic<std::uint64_t> views_enrolled_{0}, enrolment_frames_{0};
   int thumbnail_width_px_, jpeg_quality_, report_hypotheses_;
   double thumbnail_fps_;
@@ -165,8 +165,7 @@ class Worker {
       head_crops_encoded_{0};
 
   LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
-  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0},
-      cpu_enrolment_s_{0};
+  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0}, cpu_enrolment_s_{0};
 };
 
 }  // namespace roomcast::worker

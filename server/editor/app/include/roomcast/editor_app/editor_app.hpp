@@ -11,9 +11,9 @@
 // the HTTP server's own thread(s), the recorder's thread. Lifecycle: construct (stores the
 // room and options, loads the target models, the room secret and the paired handhelds:
 // throws std::runtime_error naming a bad model, key or devices file, or a non-loopback
-// editor.listen without a room secret), start() binds and starts the threads (returns "" or a one-line error, e.g.
-// "127.0.0.1:7700: Address already in use"), wait() blocks until stop() or a signal,
-// stop() closes every session and joins (safe twice; the destructor calls it).
+// editor.listen without a room secret), start() binds and starts the threads (returns "" or a
+// one-line error, e.g. "127.0.0.1:7700: Address already in use"), wait() blocks until stop() or a
+// signal, stop() closes every session and joins (safe twice; the destructor calls it).
 
 #include <atomic>
 #include <condition_variable>

@@ -44,8 +44,7 @@ ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& overrid
 // to `per_view` frames). Empty when the scene never shows a view. `camera_index` >= 0
 // enrols from that camera's frames only, -1 from every camera's.
 std::vector<roomcast::v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room,
-                                                               std::uint64_t seed,
-                                                               int per_view = 6,
+                                                               std::uint64_t seed, int per_view = 6,
                                                                int camera_index = -1);
 
 }  // namespace roomcast::editor_app

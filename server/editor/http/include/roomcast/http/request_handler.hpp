@@ -38,11 +38,11 @@ struct HttpCallbacks {
 };
 
 struct HttpRequest {
-  std::string method;         // "GET", "HEAD", ...
-  std::string target;         // "/cameras/cam1/stream.mjpg?token=..."
-  std::string authorization;  // the Authorization header, if any
-  std::string requested_with; // the X-Requested-With header (required on POST)
-  bool peer_loopback = true;  // the client connects from 127.0.0.0/8 or ::1
+  std::string method;          // "GET", "HEAD", ...
+  std::string target;          // "/cameras/cam1/stream.mjpg?token=..."
+  std::string authorization;   // the Authorization header, if any
+  std::string requested_with;  // the X-Requested-With header (required on POST)
+  bool peer_loopback = true;   // the client connects from 127.0.0.0/8 or ::1
 };
 
 struct HttpReply {
