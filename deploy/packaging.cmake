@@ -34,6 +34,10 @@ install(FILES "${ROOMCAST_DEPLOY_DIR}/systemd/roomcast-modules.conf"
 install(FILES "${ROOMCAST_DEPLOY_DIR}/README.md" DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/roomcast
         RENAME deploy.md)
 install(FILES "${CMAKE_SOURCE_DIR}/proto/roomcast.proto" DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/roomcast)
+# The licences: roomcast's own (Apache-2.0) and, in Debian's copyright format, those of the
+# libraries the programs link (deploy/debian/copyright says what that means for the binaries).
+install(FILES "${CMAKE_SOURCE_DIR}/LICENSE" "${ROOMCAST_DEPLOY_DIR}/debian/copyright"
+        DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/roomcast)
 
 # CPack: one Debian package, roomcast_<version>_<arch>.deb, prefix /usr (so /etc/roomcast).
 set(ROOMCAST_PACKAGE_MAINTAINER "roomcast developers <roomcast@localhost>"

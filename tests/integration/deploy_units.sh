@@ -41,7 +41,8 @@ for f in "$units/roomcast-editor.service" "$units/roomcast-worker@.service" \
          "$stage/usr/lib/modules-load.d/roomcast.conf" \
          "$stage/etc/roomcast/room.yaml.example" "$stage/etc/roomcast/worker-cam1.env.example" \
          "$stage/etc/roomcast/editor.env.example" \
-         "$stage/usr/share/doc/roomcast/README.md" "$stage/usr/share/doc/roomcast/deploy.md"; do
+         "$stage/usr/share/doc/roomcast/README.md" "$stage/usr/share/doc/roomcast/deploy.md" \
+         "$stage/usr/share/doc/roomcast/LICENSE" "$stage/usr/share/doc/roomcast/copyright"; do
   [[ -s "$f" ]] || fail "missing after install: ${f#"$stage"}"
 done
 cmp -s "$stage/etc/roomcast/room.yaml.example" "${ROOMCAST_SOURCE_DIR:?}/config/classroom.yaml" ||
