@@ -4,6 +4,7 @@
 #                            is their shared set-up, sourced, not a test
 #   eval/*.cpp               the roomcast-eval program (one subcommand per file)
 #   bench/*.cpp              Google Benchmark programs (measure, never assert a time)
+#   style/*.sh               checks on the sources themselves (clang-format)
 # Every test may exit 77 to report a skip (missing hardware or data).
 
 set(ROOMCAST_ALL_LIBS roomcast_common)
@@ -74,6 +75,11 @@ foreach(test_sh IN LISTS ROOMCAST_INTEGRATION_TESTS)
   set_tests_properties(integration.${test_name} PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS integration)
 endforeach()
+
+# The C++ sources follow .clang-format (tests/style/clang_format.sh).
+add_test(NAME style.clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/clang_format.sh)
+set_tests_properties(style.clang_format PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS style)
 
 # The multi-host fault lab (tests/lab/run.sh: network namespaces, needs root, else 77) and a
 # short soak (tests/lab/soak.sh, 45 s here; run it for 10 minutes by hand). RUN_SERIAL: the
