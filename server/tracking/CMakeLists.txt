@@ -7,7 +7,6 @@ add_library(roomcast_tracking STATIC
   src/correlation_filter.cpp
   src/model_io.cpp
   src/model_file.cpp
-  src/enrolment.cpp
   src/auto_enrolment.cpp)
 target_include_directories(roomcast_tracking PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_tracking PUBLIC roomcast_common ${OpenCV_LIBS})

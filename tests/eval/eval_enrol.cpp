@@ -13,12 +13,12 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "eval_enrolment.hpp"
 #include "eval_registry.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/tracking/auto_enrolment.hpp"
-#include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_io.hpp"
 
 namespace {
@@ -90,13 +90,8 @@ int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool
     cj["views"] = views;
     cj["front_level"] = enroller.frontLevel();
     // The reference: the same tracker with models enrolled from the ground truth.
-    std::vector<TargetModel> gt_models;
-    for (const auto& ef : roomcast::tracking::chooseEnrolmentFrames(truth, ci)) {
-      scene.render(ef.frame, ci, img);
-      TargetModel m;
-      if (roomcast::tracking::makeTargetModel(ef.view, img, ef.ellipse, params.layout, m))
-        gt_models.push_back(std::move(m));
-    }
+    const std::vector<TargetModel> gt_models =
+        roomcast::eval::modelsOf(roomcast::eval::enrolFromTruth(scene, truth, ci, params.layout));
     if (enroller.hasFront())
       cj["success_auto_models"] = trackingSuccess(scene, ci, frames, params, enroller.models());
     if (!gt_models.empty())

@@ -32,6 +32,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "eval_enrolment.hpp"
 #include "eval_registry.hpp"
 #include "eval_stats.hpp"
 #include "roomcast/common/face_detector.hpp"
@@ -41,7 +42,6 @@
 #include "roomcast/editor/head_pose_service.hpp"
 #include "roomcast/headpose/acquisition.hpp"
 #include "roomcast/headpose/head_tracker.hpp"
-#include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
@@ -345,14 +345,8 @@ SeedResult runSeed(const Options& opt, const roomcast::RoomConfig& room, std::ui
       truth.push_back(scene.truth(f));
     for (std::size_t c = 0; c < scene.cameras().size(); ++c) {
       ids.push_back(scene.cameras()[c].id);
-      std::vector<roomcast::tracking::TargetModel> models;
-      for (const auto& ef : roomcast::tracking::chooseEnrolmentFrames(truth, static_cast<int>(c))) {
-        cv::Mat img;
-        scene.render(ef.frame, static_cast<int>(c), img);
-        roomcast::tracking::TargetModel m;
-        if (roomcast::tracking::makeTargetModel(ef.view, img, ef.ellipse, tparams.layout, m))
-          models.push_back(std::move(m));
-      }
+      std::vector<roomcast::tracking::TargetModel> models = roomcast::eval::modelsOf(
+          roomcast::eval::enrolFromTruth(scene, truth, static_cast<int>(c), tparams.layout));
       colour.push_back(models.empty()
                            ? nullptr
                            : roomcast::tracking::Tracker::create(tparams, std::move(models)));

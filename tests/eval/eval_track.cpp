@@ -20,12 +20,12 @@
 #include <opencv2/tracking.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "eval_enrolment.hpp"
 #include "eval_registry.hpp"
 #include "eval_stats.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
-#include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
@@ -440,14 +440,10 @@ int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool
     // Enrol this camera's models from the frames where it sees the face front/side/back.
     std::vector<TargetModel> models;
     nlohmann::json enrolled = nlohmann::json::array();
-    for (const auto& ef : roomcast::tracking::chooseEnrolmentFrames(truth, static_cast<int>(c))) {
-      cv::Mat img;
-      scene.render(ef.frame, static_cast<int>(c), img);
-      TargetModel m;
-      if (roomcast::tracking::makeTargetModel(ef.view, img, ef.ellipse, params.layout, m)) {
-        models.push_back(std::move(m));
-        enrolled.push_back({{"view", ef.view}, {"frame", ef.frame}});
-      }
+    for (auto& e :
+         roomcast::eval::enrolFromTruth(scene, truth, static_cast<int>(c), params.layout)) {
+      enrolled.push_back({{"view", e.frame.view}, {"frame", e.frame.frame}});
+      models.push_back(std::move(e.model));
     }
     if (models.empty()) {
       spdlog::warn("Camera {} never sees the head whole: skipped", id);

@@ -21,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "eval_enrolment.hpp"
 #include "eval_registry.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
@@ -28,7 +29,6 @@
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/common/tls.hpp"
-#include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/worker/latency_stats.hpp"
@@ -66,14 +66,8 @@ std::vector<roomcast::tracking::TargetModel> enrol(
   const std::int64_t frames =
       std::min<std::int64_t>(scene.frameCount(), static_cast<std::int64_t>(scene.fps() * 10));
   for (std::int64_t f = 0; f < frames; ++f) truth.push_back(scene.truth(f));
-  std::vector<roomcast::tracking::TargetModel> models;
-  for (const auto& pick : roomcast::tracking::chooseEnrolmentFrames(truth, cam)) {
-    cv::Mat img;
-    scene.render(pick.frame, cam, img);
-    roomcast::tracking::TargetModel m;
-    if (roomcast::tracking::makeTargetModel(pick.view, img, pick.ellipse, params.layout, m))
-      models.push_back(std::move(m));
-  }
+  std::vector<roomcast::tracking::TargetModel> models =
+      roomcast::eval::modelsOf(roomcast::eval::enrolFromTruth(scene, truth, cam, params.layout));
   if (models.empty())
     throw std::runtime_error("no frame of " + o.camera + " shows the head well enough to enrol");
   return models;

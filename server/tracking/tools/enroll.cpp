@@ -17,9 +17,9 @@
 
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
+#include "roomcast/common/scene_enrolment.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/tracking/auto_enrolment.hpp"
-#include "roomcast/tracking/enrolment.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 
@@ -191,10 +191,10 @@ int main(int argc, char** argv) {
     if (camera_index < 0) return misuse(groundtruth + ": no camera '" + camera + "'");
     if (video.empty())
       video = (std::filesystem::path(groundtruth).parent_path() / (camera + ".avi")).string();
-    for (const auto& f : roomcast::tracking::chooseEnrolmentFrames(truth, camera_index)) {
+    for (const auto& f : roomcast::chooseEnrolmentFrames(truth, camera_index)) {
       spdlog::info("Enrolling view {} of camera {} from frame {} (face angle {:.0f} deg)", f.view,
                    camera, f.frame, f.face_angle_deg);
-      entries.push_back({static_cast<long>(f.frame), f.ellipse, f.view});
+      entries.push_back({static_cast<long>(f.frame), {f.x_px, f.y_px, f.hx_px, f.hy_px}, f.view});
     }
     if (entries.empty()) return misuse("camera " + camera + " never sees the whole head");
   } else {

@@ -1,8 +1,8 @@
-#include "roomcast/tracking/enrolment.hpp"
+#include "roomcast/common/scene_enrolment.hpp"
 
 #include <cmath>
 
-namespace roomcast::tracking {
+namespace roomcast {
 
 std::vector<EnrolmentFrame> chooseEnrolmentFrames(const std::vector<SceneTruth>& truth,
                                                   int camera_index, double min_visible,
@@ -31,12 +31,10 @@ std::vector<EnrolmentFrame> chooseEnrolmentFrames(const std::vector<SceneTruth>&
       }
     }
     if (best)
-      out.push_back({w.view,
-                     best_frame,
-                     {best->x_px, best->y_px, best->hx_px, best->hy_px},
+      out.push_back({w.view, best_frame, best->x_px, best->y_px, best->hx_px, best->hy_px,
                      best->face_angle_deg});
   }
   return out;
 }
 
-}  // namespace roomcast::tracking
+}  // namespace roomcast

@@ -1,22 +1,23 @@
 #pragma once
-// Choosing enrolment frames from ground truth: for one camera of the synthetic classroom,
-// the frames where that camera sees the head wholly and from the front, the side and the
-// back (smallest |face angle - 0/90/180 deg|). Used by roomcast-enroll --groundtruth and by
-// roomcast-eval track. Pure computation.
+// Choosing enrolment frames from ground truth (the synthetic classroom's, or a
+// groundtruth.jsonl it wrote): for one camera, the frames where that camera sees the head
+// wholly and from the front, the side and the back (smallest |face angle - 0/90/180 deg|).
+// The one rule behind roomcast-enroll --groundtruth and the evals that enrol from the truth.
+// Pure computation.
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "roomcast/common/synthetic_scene.hpp"
-#include "roomcast/tracking/color_histogram.hpp"
 
-namespace roomcast::tracking {
+namespace roomcast {
 
 struct EnrolmentFrame {
   std::string view;  // "front", "side" or "back"
   std::int64_t frame = 0;
-  Ellipse ellipse;
+  double x_px = 0, y_px = 0;    // the head ellipse's centre in that frame
+  double hx_px = 0, hy_px = 0;  // ... and its half axes
   double face_angle_deg = 0;
 };
 
@@ -26,4 +27,4 @@ std::vector<EnrolmentFrame> chooseEnrolmentFrames(const std::vector<SceneTruth>&
                                                   int camera_index, double min_visible = 0.99,
                                                   double min_axis_px = 4.0);
 
-}  // namespace roomcast::tracking
+}  // namespace roomcast
