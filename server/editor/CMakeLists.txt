@@ -1,11 +1,13 @@
 # server/editor: the virtual editor.
 #   roomcast_editor      ingest, director, epipolar coordinator, programme, sessions (library)
-#   http/                roomcast_http: dashboard, MJPEG streams, API, metrics, recorder
+#   http/                roomcast_http: dashboard, MJPEG streams, API, metrics
+#   recording/           roomcast_recording: the programme's recording in segments
 #   input/               roomcast_input: the mouse service and pointer injectors
 #   app/                 roomcast_editor_app + the roomcast-editor program: wires them together
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/http/CMakeLists.txt")
   add_subdirectory(http)
 endif()
+add_subdirectory(recording)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/input/CMakeLists.txt" AND NOT TARGET roomcast_input)
   add_subdirectory(input)
 endif()

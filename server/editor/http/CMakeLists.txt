@@ -1,6 +1,6 @@
-# roomcast_http: the editor's HTTP output (dashboard, MJPEG streams, /api/state, /metrics),
-# the frame hub that feeds it and the programme recorder. Depends on roomcast_common,
-# Boost.Beast/Asio (header-only) and OpenCV; nothing else under server/.
+# roomcast_http: the editor's HTTP output (dashboard, MJPEG streams, /api/state, /metrics)
+# and the frame hub that feeds it. Depends on roomcast_common, Boost.Beast/Asio (header-only)
+# and OpenCV; nothing else under server/.
 file(GLOB ROOMCAST_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 
 # The dashboard page is compiled into the library (no file to install, nothing loaded).
@@ -27,6 +27,6 @@ foreach(tool_src IN LISTS ROOMCAST_HTTP_TOOLS)
   get_filename_component(tool ${tool_src} NAME_WE)
   string(REPLACE "_" "-" tool_name "roomcast-${tool}")
   add_executable(${tool_name} ${tool_src})
-  target_link_libraries(${tool_name} PRIVATE roomcast_http CLI11::CLI11)
+  target_link_libraries(${tool_name} PRIVATE roomcast_http roomcast_recording CLI11::CLI11)
   install(TARGETS ${tool_name} RUNTIME DESTINATION bin)
 endforeach()

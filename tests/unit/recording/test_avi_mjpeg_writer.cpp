@@ -9,10 +9,10 @@
 #include <opencv2/videoio.hpp>
 
 #include "roomcast/common/image_codec.hpp"
-#include "roomcast/http/avi_mjpeg_writer.hpp"
+#include "roomcast/recording/avi_mjpeg_writer.hpp"
 
-using roomcast::http::AviMjpegWriter;
-using roomcast::http::jpegSize;
+using roomcast::recording::AviMjpegWriter;
+using roomcast::recording::jpegSize;
 
 namespace fs = std::filesystem;
 

@@ -9,9 +9,9 @@
 #include <opencv2/videoio.hpp>
 
 #include "roomcast/common/image_codec.hpp"
-#include "roomcast/http/recorder.hpp"
+#include "roomcast/recording/recorder.hpp"
 
-using namespace roomcast::http;
+using namespace roomcast::recording;
 namespace fs = std::filesystem;
 
 namespace {

@@ -187,7 +187,8 @@ std::string EditorApp::start() {
       return fmt::format("editor.http {}:{}: {}", ho.host, ho.port, ec.message());
   }
   if (options_.recording.value_or(room_.recording.enabled)) {
-    recorder_ = std::make_unique<http::Recorder>(http::Recorder::optionsFrom(room_), hub_);
+    recorder_ =
+        std::make_unique<recording::Recorder>(recording::Recorder::optionsFrom(room_), hub_);
     if (int rc = recorder_->start(); rc < 0)
       return fmt::format("recording.dir {}: {}", room_.recording.dir, std::strerror(-rc));
   }

@@ -22,11 +22,12 @@
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/http/http_server.hpp"
-#include "roomcast/http/recorder.hpp"
 #include "roomcast/http/series_history.hpp"
+#include "roomcast/recording/recorder.hpp"
 
 using namespace roomcast;
 using namespace roomcast::http;
+using namespace roomcast::recording;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "roomcast/http/avi_mjpeg_writer.hpp"
+#include "roomcast/recording/avi_mjpeg_writer.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <unistd.h>
 
-namespace roomcast::http {
+namespace roomcast::recording {
 
 namespace {
 
@@ -220,4 +220,4 @@ int AviMjpegWriter::close() {
   return result;
 }
 
-}  // namespace roomcast::http
+}  // namespace roomcast::recording

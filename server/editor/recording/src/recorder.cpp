@@ -1,4 +1,4 @@
-#include "roomcast/http/recorder.hpp"
+#include "roomcast/recording/recorder.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -11,9 +11,9 @@
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/clock.hpp"
-#include "roomcast/http/avi_mjpeg_writer.hpp"
+#include "roomcast/recording/avi_mjpeg_writer.hpp"
 
-namespace roomcast::http {
+namespace roomcast::recording {
 
 namespace fs = std::filesystem;
 
@@ -258,4 +258,4 @@ void Recorder::appendMetrics(PrometheusText& text) const {
                static_cast<double>(s.errors));
 }
 
-}  // namespace roomcast::http
+}  // namespace roomcast::recording

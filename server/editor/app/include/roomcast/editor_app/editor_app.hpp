@@ -36,8 +36,8 @@
 #include "roomcast/http/frame_hub.hpp"
 #include "roomcast/http/http_server.hpp"
 #include "roomcast/http/prometheus_text.hpp"
-#include "roomcast/http/recorder.hpp"
 #include "roomcast/input/mouse_service.hpp"
+#include "roomcast/recording/recorder.hpp"
 
 namespace roomcast::editor_app {
 
@@ -98,7 +98,7 @@ class EditorApp {
   boost::asio::io_context io_;
   std::unique_ptr<editor::Server> server_;
   std::unique_ptr<http::HttpServer> http_;
-  std::unique_ptr<http::Recorder> recorder_;
+  std::unique_ptr<recording::Recorder> recorder_;
   http::Histogram latency_{http::Histogram::latencyBoundsS()};
   std::atomic<std::uint64_t> programme_frames_{0};
   std::thread io_thread_;

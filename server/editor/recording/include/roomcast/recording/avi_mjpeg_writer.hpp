@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-namespace roomcast::http {
+namespace roomcast::recording {
 
 struct JpegSize {
   int width = 0;
@@ -59,4 +59,4 @@ class AviMjpegWriter {
   long movi_fourcc_pos_ = 0;
 };
 
-}  // namespace roomcast::http
+}  // namespace roomcast::recording

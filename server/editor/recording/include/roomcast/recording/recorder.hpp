@@ -26,7 +26,11 @@
 #include "roomcast/http/frame_hub.hpp"
 #include "roomcast/http/prometheus_text.hpp"
 
-namespace roomcast::http {
+namespace roomcast::recording {
+
+using http::Frame;
+using http::FrameHub;
+using http::PrometheusText;
 
 class Recorder {
  public:
@@ -89,4 +93,4 @@ class Recorder {
   bool open_failing_ = false;
 };
 
-}  // namespace roomcast::http
+}  // namespace roomcast::recording
