@@ -33,10 +33,8 @@ class UprightFaceDetector {
     int min_face_px = 24;
     // The rotated canvas holds at most this many times the frame's pixels; a larger canvas
     // (oblique rolls: up to 2.04x for 4:3 at 45 deg) is scaled down to it, which bounds the
-    // cost at the price of faces close to min_face_px at oblique rolls. Measured on the
-    // face photographs (roomcast-eval face, 2026-12-13): 1.3 -> 1.15-1.22x the standard
-    // detector's time but 0.944 at 30 deg; 1.8 -> 1.27x and >= 0.958 at every angle;
-    // unscaled (2.1) -> 1.34x, >= 0.958.
+    // cost at the price of faces close to min_face_px at oblique rolls (the choice of 1.8:
+    // docs/notes/headers.md; measure with roomcast-eval face).
     double max_canvas_area_ratio = 1.8;
     // Rolls smaller than this are not compensated: the cascade itself tolerates about
     // +-15 deg, and IMU noise around 0 must not make the upright case worse.

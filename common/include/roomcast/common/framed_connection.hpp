@@ -15,8 +15,8 @@
 // Error saying why) instead of a reset: no message is delivered any more, what is queued is
 // flushed, then the send side is shut (FIN) and whatever the peer still sends is read and
 // discarded until it closes too, for at most Options::linger. Closing a socket that has
-// unread input makes the kernel send a reset and drop unsent output, which lost the Error
-// a flooding peer was sent.
+// unread input makes the kernel send a reset and drop unsent output, and with it the Error
+// a flooding peer is sent.
 //
 // Lifecycle: construct with a connected socket or stream (make_shared), start() once, close() any
 // number of times (also from the handlers). Handlers run on the socket's executor. send()

@@ -6,8 +6,8 @@
 // on-air camera for `switch_hold_s` (hysteresis): tracking throughout, ahead of it at every
 // update of that span and by `switch_margin` on average over it (per frame the front rho of
 // a frontal and a 45-degree view differ by only a few hundredths, about as much as the
-// frame-to-frame noise, so a margin required at every single frame kept resetting the hold
-// and held the wrong camera for seconds). No shot is shorter than `min_shot_s`, the on-air camera
+// frame-to-frame noise, so a margin required at every single frame would keep resetting the
+// hold). No shot is shorter than `min_shot_s`, the on-air camera
 // may lose the target for `lost_grace_s` before it stops counting as tracking, and a configured
 // wide camera is on air when nobody tracks. Every cut is kept with its reason. With a head pose
 // (server/headpose) and `face_angle_weight` > 0, a tracking camera scores rho + weight * cos(face
@@ -16,7 +16,7 @@
 // a camera that is not degraded tracks: its frames would reach the programme late or not at
 // all, so it neither challenges a healthy camera nor stays on air against one (it loses the
 // shot as a camera that lost the target does, after lost_grace_s and the hold); among
-// degraded cameras only, rho decides as before. A camera degraded within degraded_hold_s
+// degraded cameras only, rho alone decides. A camera degraded within degraded_hold_s
 // counts as degraded (the registry's state flips while a delay hovers about its limit).
 //
 // Pure computation on a timeline given by the caller (editor-time microseconds, usually

@@ -60,9 +60,9 @@ struct ModelParams {
   // The point of the head that the colour trackers' centre marks (their ellipses' centres
   // triangulated: the hints of hintPosition() and acquireAutomatic()), in the head frame
   // (right, forward, up) from the head centre, metres. Not the head centre: the trackers hold
-  // the skin and hair they see, so their centre lies in front of and below it. Measured on
-  // the synthetic classroom against the truth: 11 +- 9 mm forward, 1 +- 3 mm sideways,
-  // -13 +- 6 mm up (the same on seeds 1, 3, 8 and 11; server/headpose/README.md (12)).
+  // the skin and hair they see, so their centre lies in front of and below it. The default
+  // is the offset measured on the synthetic classroom against the truth (docs/notes/headpose.md,
+  // (12)); the room file's headpose.colour_centre_in_head_m sets it for the editor.
   cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
 };
 

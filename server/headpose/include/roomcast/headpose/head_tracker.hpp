@@ -10,9 +10,9 @@
 //   5. (beyond the seed) refined on the 2-D measurements of every view (weighted
 //      Gauss-Newton on the reprojection error): wide classroom baselines see many features
 //      in one view only, where step 3 has nothing to triangulate,
-//   6. the model is reprojected to set the next search windows; templates follow slowly
-//      (blend at the reprojected, not the matched, positions) while tracking is reliable,
-//      and cameras that had none get theirs;
+//   6. the model is reprojected to set the next search windows; a camera without templates
+//      cuts its own at its first reliable pose (fixed by default, as the seed's model;
+//      template_refresh_alpha > 0 blends them at the reprojected positions while reliable);
 //   7. overall reliability (sum of feature reliabilities / 6) below reliability_threshold
 //      -> error recovery: the low-resolution whole-face template is searched in every view,
 //      the face centres triangulated, a few head orientations tried; tracking resumes when
@@ -22,8 +22,9 @@
 //
 // Units: metres, degrees, distorted pixels. Lifecycle: construct with the cameras, give it
 // a model (setModel, from acquisition.hpp), then track() every frame set. Not thread-safe:
-// one owner. Bad input (wrong frame count, empty or wrongly sized frames) is a result with
-// status kBadInput, and the state is unchanged.
+// one owner (in the editor, HeadPoseService's thread). Bad input (wrong frame count,
+// empty or wrongly sized frames) is a result with status kBadInput, and the state is
+// unchanged. Why each "beyond the seed" step below: docs/notes/headpose.md.
 
 #include <limits>
 #include <optional>
@@ -47,14 +48,10 @@ struct TrackerParams {
   double max_feature_angle_deg = 70;    // a feature is searched where its normal faces the camera
   // Template blend per reliable frame, at the fitted model's reprojection (0 = fixed: a
   // camera's templates are cut once, at acquisition or at its first reliable pose, as the
-  // seed's fixed model). Fixed since measured better on the synthetic classroom
-  // (roomcast-eval headpose --pair-auto, means, 0.1 -> 0: seeds 1-6 position 25.2 -> 24.7 mm,
-  // yaw 5.9 -> 4.7, pitch 5.5 -> 5.0 deg, tracked 0.880 -> 0.897; unseen seeds 7-16 25.5 ->
-  // 22.4 mm, 5.8 -> 5.4, 5.3 -> 5.1 deg, 0.889 -> 0.894): a blend at a pose that is off
-  // moves the templates with it.
+  // seed's fixed model): a blend at a pose that is off moves the templates with it.
   double template_refresh_alpha = 0.0;
   // Templates are cut (a camera's first) or refreshed only on frames at least this reliable:
-  // with fixed templates a cut at a pose that is off stays. See server/headpose/README.md (16).
+  // with fixed templates a cut at a pose that is off stays.
   double refresh_min_reliability = 0.6;
   double outlier_distance_m = 0.012;  // 3-D residual beyond which a spring is weakened
   bool refine_reprojection = true;    // step 5
@@ -67,22 +64,17 @@ struct TrackerParams {
   // Beyond the seed: a pose (tracked or recovered) whose head centre lies outside this
   // ellipsoid around the centre the frame's hint implies (semi-axes along the pose's right,
   // forward and up; colour_centre_in_head_m) is not reliable (any axis 0 = off): the features
-  // hold a wrong model that the hint cannot pull back (seen on the synthetic classroom: 5-7 cm
-  // and 20-26 degrees off at reliability 0.7 with the colour trackers' centre 1 cm from the
-  // truth). A wrong heading or pitch of features that sit right in the image moves the head
-  // centre sideways or up and down (9 cm behind them: 20 degrees is 3 cm), and that is where
-  // the hint is exact: measured on the synthetic classroom against the truth, its offset from
-  // the head centre is 11 +- 9 mm forward, 1 +- 3 mm sideways, -13 +- 6 mm up (seeds 1, 3, 8,
-  // 11; server/headpose/README.md (12)).
+  // can hold a wrong model with high reliability that the hint's pull cannot bring back. A
+  // wrong heading or pitch of features that sit right in the image moves the head centre
+  // sideways or up and down (9 cm behind them: 20 degrees is 3 cm), and that is where the
+  // hint is exact; along the face's forward direction it is loose. Hence an ellipsoid, tight
+  // across and loose along.
   cv::Vec3d max_hint_offset_m{0.03, 0.05, 0.04};
   // Beyond the seed: what the colour trackers' best target model (front, side, back) says
   // about the face angle to their camera (hintViews()). A pose, tracked or recovered, whose
   // face angle to a hinted camera lies outside its view's range is not reliable, and the
   // recoveries skip such headings. The ranges are wide: the views are a coarse but reliable
-  // cue. Seen on the synthetic classroom (seeds 1 and 5, the tracking cameras' best view
-  // against the true face angle, in 30-degree bins): front 0-90 degrees in 99.6 % of frames
-  // (never beyond 120), side 30-150 in 98 %, back beyond 60 in 99.5 % (never below 60).
-  // Catches the poses whose face looks at a camera that sees the back of the head (an
+  // cue. Catches the poses whose face looks at a camera that sees the back of the head (an
   // appearance recovery on the face's outline, a feature fit locked on a wrong heading).
   double view_front_max_deg = 100;
   double view_side_min_deg = 20;
@@ -90,11 +82,8 @@ struct TrackerParams {
   double view_back_min_deg = 50;
   // ... and their front rho (smoothed): a camera whose front rho beats another's by
   // view_front_rho_margin sees the face more frontally, so a pose that has its face angle
-  // more than view_order_tolerance_deg above the other's is not reliable. Seen there (pairs of
-  // tracking cameras both "front" whose true face angles differ by 20 degrees or more): with
-  // a difference above 0.02 the higher front rho was the more frontal camera in 1019 of 1020
-  // pairs; below 0.02 in 84 %. Catches the heading turned towards the wrong camera of a pair
-  // that both see the face (seed 5: cam1 at 4 and cam3 at 48 degrees, recovered as 38 / 12).
+  // more than view_order_tolerance_deg above the other's is not reliable. Catches the heading
+  // turned towards the wrong camera of a pair that both see the face.
   double view_front_rho_margin = 0.03;
   double view_order_tolerance_deg = 20;
   double recovery_radius_px = 60;  // face search around the last or hinted position
@@ -112,9 +101,7 @@ struct TrackerParams {
   // templates of its own (share_into_bare_cameras, off). A bare camera (the second view of a
   // monocular model) waits for a reliable pose to cut its own: warped across 60 degrees, the
   // shared templates match a few pixels off, and the side view's matches set the depth that
-  // the frontal view's small eye span hardly tells (seed 1, frame 187: a monocular model 5 mm
-  // from the truth was 32 mm behind it after one frame, cam1's features 4 px off).
-  // server/headpose/README.md (15) has the figures.
+  // the frontal view's small eye span hardly tells.
   bool warp_templates = true;
   bool share_templates = true;
   bool share_into_bare_cameras = false;
@@ -126,11 +113,9 @@ struct TrackerParams {
   // seen in a third of them) the model takes the averaged points and the head frame they
   // define (headFrameFromPoints: right from the corner pairs, up from the mouth to the eyes),
   // as a stereo acquisition would.
-  // Off by default since the monocular acquisition reads the pitch at the eyes' row
-  // (acquisition.hpp, FaceFeatures): it was there to correct that pitch, and now costs more
-  // than it brings (roomcast-eval headpose --pair-auto, seeds 1-16 means, on -> off: yaw 4.67
-  // -> 4.07, pitch 4.57 -> 4.44 deg, tracked 0.931 -> 0.936; averaged points in the fitted
-  // frame without re-deriving it: 4.22, 4.51, 0.934). See server/headpose/README.md (17).
+  // Off by default: the monocular acquisition reads the pitch at the eyes' row
+  // (acquisition.hpp, FaceFeatures), which is what this corrected, and with it on the
+  // synthetic classroom's figures are worse.
   bool refine_model_from_stereo = false;
   int refine_frames = 15;
   int refine_min_stereo = 4;
@@ -142,8 +127,7 @@ struct TrackerParams {
   // recovery needs appearance_min_score. While tracking, a pose whose appearance score
   // falls below appearance_lost_score is not reliable (the features have slid off).
   // Off by default: it recovers the right heading where the feature search does not (unit
-  // test), but its recovered poses are some 10 degrees off and the tracker keeps that bias
-  // (median angle 4 -> 8 degrees on the manual-acquisition test): see README.
+  // test), but its recovered poses are some 10 degrees off and the tracker keeps that bias.
   bool use_appearance = false;
   double appearance_learn_alpha = 0.1;  // texture blend per reliable frame
   double appearance_shift_px = 8;

@@ -24,10 +24,8 @@ struct TargetModel {
   std::vector<float> grey_template;
 };
 
-// The template cue's grid: the box 2 hx x 2 hy around an ellipse on kTemplateCells^2 cells.
-// Measured (roomcast-eval track, template_weight 1): 12 cells over 8 gave OTB Crossing 0.78
-// over 0.73 (mean of five tracker seeds), Girl equal; a box of 1.25 or 0.8 times the
-// ellipse's was worse on both.
+// The template cue's grid: the box 2 hx x 2 hy around an ellipse on kTemplateCells^2 cells
+// (why 12 cells and that box: docs/notes/headers.md).
 inline constexpr int kTemplateCells = 12;
 inline constexpr int kTemplateSize = kTemplateCells * kTemplateCells;
 

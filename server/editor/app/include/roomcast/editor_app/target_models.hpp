@@ -7,8 +7,7 @@
 // over several frames where that camera sees the head fully. Per camera, because cameras
 // differ in colour response (the synthetic classroom's color_gain; real cameras' white
 // balance): a front model enrolled in one camera matches the face seen by another camera
-// worse than the back of the head seen by the first (measured on the classroom: cam2 at
-// face angle 4 deg scored rho 0.69 against cam1's front model, cam1 at 57 deg 0.93), so the
+// worse than the back of the head seen by the first can (docs/notes/headers.md), so the
 // seed's "highest rho against the front model" would pick the camera with the most similar
 // colours, not the most frontal one. A view a camera never shows is taken from the
 // all-camera enrolment. So `roomcast-editor --config config/classroom.yaml` (and the demo)
