@@ -7,9 +7,11 @@
 #   style/*.sh               checks on the sources themselves (clang-format)
 # Every test may exit 77 to report a skip (missing hardware or data).
 
+include(GoogleTest)
+
 set(ROOMCAST_ALL_LIBS roomcast_common)
 foreach(lib IN ITEMS roomcast_tracking roomcast_headpose roomcast_face roomcast_worker
-                     roomcast_editor roomcast_input roomcast_http roomcast_editor_app
+                     roomcast_editor roomcast_input roomcast_http roomcast_recording roomcast_editor_app
                      roomcast_motion roomcast_handheld)
   if(TARGET ${lib})
     list(APPEND ROOMCAST_ALL_LIBS ${lib})
@@ -40,9 +42,14 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
                                          GTest::gmock)
     target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     list(APPEND ROOMCAST_UNIT_EXES ${exe})
-    add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
-    set_tests_properties(unit.${area}.${test_name} PROPERTIES
-      SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS unit)
+    # One CTest test per GoogleTest case (unit.<area>.<file>.<Suite>.<Case>), listed when
+    # CTest runs, so a GTEST_SKIP() shows as skipped, not passed; a program may also exit 77.
+    gtest_discover_tests(${exe}
+      TEST_PREFIX "unit.${area}.${test_name}."
+      DISCOVERY_MODE PRE_TEST
+      DISCOVERY_TIMEOUT 60
+      PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" SKIP_RETURN_CODE 77 TIMEOUT 300
+                 LABELS unit)
   endforeach()
 endforeach()
 

@@ -86,10 +86,11 @@ TEST(UinputDevice, EventsReachTheKernelDevice) {
 }
 
 int main(int argc, char** argv) {
-  if (!uinputUsable()) {
+  testing::InitGoogleTest(&argc, argv);
+  // Listing the tests (CTest's discovery, --gtest_list_tests) needs no device.
+  if (!testing::GTEST_FLAG(list_tests) && !uinputUsable()) {
     std::printf("SKIP: /dev/uinput is missing or not writable here\n");
     return 77;
   }
-  testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }
