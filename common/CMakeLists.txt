@@ -1,8 +1,11 @@
 # roomcast_common: wire framing, config, geometry & calibration, image codec helpers,
 # logging and the synthetic classroom. Depends on proto and third-party libraries only.
-file(GLOB ROOMCAST_COMMON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# src/scene/: the synthetic classroom's parts, with internal headers (included as "scene/...").
+file(GLOB ROOMCAST_COMMON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/scene/*.cpp)
 add_library(roomcast_common STATIC ${ROOMCAST_COMMON_SOURCES})
-target_include_directories(roomcast_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(roomcast_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(roomcast_common
   PUBLIC roomcast_proto ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
          Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
