@@ -52,6 +52,31 @@ std::size_t largestImageBytes(const std::vector<CameraModel>& cameras) {
   return max_bytes;
 }
 
+// Colour (with the camera's colour gain) of primitive q where the ray d hits it at distance t.
+// A local free function, so that the compiler inlines it into the render's pixel loop.
+cv::Vec3f shade(const PreparedPrimitive& q, const cv::Vec3f& d, float t, const cv::Vec3d& gain) {
+  const Primitive& p = *q.prim;
+  cv::Vec3f n;
+  cv::Vec3f colour = q.colour;
+  if (!p.capsule) {
+    const cv::Vec3f local = q.o_local + (q.m * d) * t;  // on the unit sphere
+    n = q.normal * local;
+    if (p.material == Material::kHead) {
+      const double az = std::atan2(local[0], local[1]);
+      const double el = std::asin(std::clamp(static_cast<double>(local[2]), -1.0, 1.0));
+      colour = cv::Vec3f(scene::mul(scene::headAlbedo(scene::personLook(p.person), az, el), gain));
+    }
+  } else {
+    const cv::Vec3f qa = q.oa + d * t;  // hit point relative to the segment start
+    const float h = std::clamp(qa.dot(q.ba) / q.baba, 0.0f, 1.0f);
+    n = qa - q.ba * h;
+  }
+  n *= 1.0f / std::sqrt(n.dot(n));
+  const float s =
+      0.36f + 0.45f * std::max(0.0f, n.dot(scene::kLightF)) + 0.3f * std::max(0.0f, -n.dot(d));
+  return colour * s;
+}
+
 }  // namespace
 
 struct SyntheticScene::Impl {
@@ -144,31 +169,6 @@ struct SyntheticScene::Impl {
     return out;
   }
 
-  // Colour (with the camera's gain) of primitive q where the ray d hits it at distance t.
-  cv::Vec3f shade(const PreparedPrimitive& q, const cv::Vec3f& d, float t, std::size_t ci) const {
-    const Primitive& p = *q.prim;
-    cv::Vec3f n;
-    cv::Vec3f colour = q.colour;
-    if (!p.capsule) {
-      const cv::Vec3f local = q.o_local + (q.m * d) * t;  // on the unit sphere
-      n = q.normal * local;
-      if (p.material == Material::kHead) {
-        const double az = std::atan2(local[0], local[1]);
-        const double el = std::asin(std::clamp(static_cast<double>(local[2]), -1.0, 1.0));
-        colour = cv::Vec3f(
-            scene::mul(scene::headAlbedo(scene::personLook(p.person), az, el), gains[ci]));
-      }
-    } else {
-      const cv::Vec3f qa = q.oa + d * t;  // hit point relative to the segment start
-      const float h = std::clamp(qa.dot(q.ba) / q.baba, 0.0f, 1.0f);
-      n = qa - q.ba * h;
-    }
-    n *= 1.0f / std::sqrt(n.dot(n));
-    const float s =
-        0.36f + 0.45f * std::max(0.0f, n.dot(scene::kLightF)) + 0.3f * std::max(0.0f, -n.dot(d));
-    return colour * s;
-  }
-
   // Scratch buffers of the thread that renders (render() may run on several threads at once).
   struct Scratch {
     std::vector<float> depth;
@@ -224,7 +224,7 @@ struct SyntheticScene::Impl {
         auto* orow = out.ptr<cv::Vec3b>(v);
         for (int u = all.x; u < all.x + all.width; ++u) {
           if (irow[u] == 255) continue;
-          const cv::Vec3f c = shade(prep.prims[irow[u]], rrow[u], zrow[u], ci);
+          const cv::Vec3f c = shade(prep.prims[irow[u]], rrow[u], zrow[u], gains[ci]);
           orow[u] = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]),
                               cv::saturate_cast<uchar>(c[2]));
         }
