@@ -10,6 +10,9 @@ target_link_libraries(roomcast_common
   PUBLIC roomcast_proto ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
          Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 set_target_properties(roomcast_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The internal headers (src/, e.g. scene/primitive.hpp) for common's own unit tests only.
+add_library(roomcast_common_internal INTERFACE)
+target_include_directories(roomcast_common_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 # Programs that belong to common's job (one .cpp each under tools/).
 file(GLOB ROOMCAST_COMMON_TOOLS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)

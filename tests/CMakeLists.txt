@@ -37,6 +37,10 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
     add_executable(${exe} ${test_src})
     target_link_libraries(${exe} PRIVATE roomcast_${area} roomcast_common GTest::gtest GTest::gtest_main
                                          GTest::gmock)
+    # A library may let its own unit tests include its internal headers (roomcast_<area>_internal).
+    if(TARGET roomcast_${area}_internal)
+      target_link_libraries(${exe} PRIVATE roomcast_${area}_internal)
+    endif()
     target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     list(APPEND ROOMCAST_UNIT_EXES ${exe})
     add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
