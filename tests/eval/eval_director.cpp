@@ -345,7 +345,7 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
   result.ingress_bytes = editor.core().counters().ingress_bytes;
   result.hints = editor.core().counters().hints_sent;
   for (auto& w : workers) w->stop();
-  editor.core().tick(roomcast::wallTimeUs());  // count the bytes of the last moments
+  editor.core().tick(roomcast::editor::EditorTime::now());  // count the bytes of the last moments
   result.ingress_bytes = std::max(result.ingress_bytes, editor.core().counters().ingress_bytes);
   editor.stop();
   return result;

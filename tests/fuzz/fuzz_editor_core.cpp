@@ -26,6 +26,12 @@ using namespace roomcast::editor;
 namespace {
 
 const std::string kToken(32, 't');
+constexpr std::int64_t kStartUs = 1'700'000'000'000'000;
+
+// Editor (wall) time `t`; the monotonic clock started with the run.
+EditorTime at(std::int64_t t) {
+  return {t, t - kStartUs};
+}
 
 struct Fixture {
   roomcast::RoomConfig room;
@@ -58,15 +64,15 @@ void authenticate(EditorCore& core, PeerId id, std::int64_t t, std::string& last
   e.mutable_auth_response()->set_identity("fuzz-phone");
   e.mutable_auth_response()->set_counter_nonce(counter);
   last_nonce.clear();
-  core.onMessage(id, e, t);
+  core.onMessage(id, e, at(t));
   if (last_nonce.empty()) return;  // refused (already authenticated, closing, ...)
   e.mutable_auth_response()->set_mac(
       roomcast::clientAuthMac(kToken, "handheld", "fuzz-phone", last_nonce, counter));
-  core.onMessage(id, e, t);
+  core.onMessage(id, e, at(t));
   v1::Envelope h;
   h.mutable_handheld_hello()->set_device_id("fuzz-phone");
   h.mutable_handheld_hello()->set_fps(30);
-  core.onMessage(id, h, t);
+  core.onMessage(id, h, at(t));
 }
 
 }  // namespace
@@ -92,7 +98,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                     [](const std::string&) {},
                     {}};
   };
-  std::int64_t t = 1'700'000'000'000'000;
+  std::int64_t t = kStartUs;
   std::size_t pos = 1;
   while (pos + 3 <= size) {
     const std::uint8_t who = data[pos];
@@ -101,24 +107,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::size_t n = std::min(len, size - pos);
     const int peer = who % kPeers;
     if (!open[peer]) {
-      core.onConnect(static_cast<PeerId>(peer), link(peer), "fuzz", t);
+      core.onConnect(static_cast<PeerId>(peer), link(peer), "fuzz", at(t));
       open[peer] = true;
     }
     if (who == 0xff) {
       authenticate(core, static_cast<PeerId>(peer), t, last_nonce);
     } else if (who >= 0xf0) {  // the peer goes away
-      core.onClose(static_cast<PeerId>(peer), "fuzz close", t);
+      core.onClose(static_cast<PeerId>(peer), "fuzz close", at(t));
       open[peer] = false;
     } else {
       v1::Envelope env;
-      if (env.ParseFromArray(data + pos, static_cast<int>(n))) core.onMessage(peer, env, t);
+      if (env.ParseFromArray(data + pos, static_cast<int>(n))) core.onMessage(peer, env, at(t));
     }
     pos += n;
     t += 5'000 + (who & 0x0f) * 40'000;  // up to ~0.6 s per record
-    core.tick(t);
+    core.tick(at(t));
   }
-  (void)core.stateJson(t);
+  (void)core.stateJson(at(t));
   for (int i = 0; i < kPeers; ++i)
-    if (open[i]) core.onClose(static_cast<PeerId>(i), "fuzz end", t);
+    if (open[i]) core.onClose(static_cast<PeerId>(i), "fuzz end", at(t));
   return 0;
 }

@@ -4,8 +4,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include "roomcast/common/clock.hpp"
-
 namespace roomcast::editor {
 
 namespace asio = boost::asio;
@@ -29,12 +27,12 @@ void Session::start() {
     auto c = weak.lock();
     return c ? c->stats().bytes_in : 0;
   };
-  core_.onConnect(id_, std::move(link), connection_->peer(), wallTimeUs());
+  core_.onConnect(id_, std::move(link), connection_->peer(), EditorTime::now());
   auto self = shared_from_this();
   connection_->start(
-      [this, self](const v1::Envelope& env) { core_.onMessage(id_, env, wallTimeUs()); },
+      [this, self](const v1::Envelope& env) { core_.onMessage(id_, env, EditorTime::now()); },
       [this, self](const std::string& reason) {
-        core_.onClose(id_, reason, wallTimeUs());
+        core_.onClose(id_, reason, EditorTime::now());
         manager_.erase(self);
       });
 }
@@ -178,7 +176,7 @@ void Server::doTick() {
   tick_timer_.expires_after(std::chrono::microseconds(static_cast<long>(options_.tick_s * 1e6)));
   tick_timer_.async_wait([this](const error_code& ec) {
     if (ec || stopped_) return;
-    core_.tick(wallTimeUs());
+    core_.tick(EditorTime::now());
     doTick();
   });
 }

@@ -4,7 +4,7 @@
 // `closed`, and which has no bytes_in (the core then counts no wire bytes). The peer must
 // outlive the core's use of the link. Single-threaded, like the tests that use it.
 // Also the messages and the room every editor test starts from: the example classroom, a
-// worker's hello and a track report.
+// worker's hello and a track report; and the time the tests drive the core with.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -14,6 +14,11 @@
 #include "roomcast/editor/editor_core.hpp"
 
 namespace fake {
+
+// Both of the editor's clocks at `t` (the tests run wall and monotonic time together).
+inline roomcast::editor::EditorTime at(std::int64_t t) {
+  return {t, t};
+}
 
 // The example room (config/classroom.yaml of the source tree).
 inline roomcast::RoomConfig classroom() {

@@ -81,7 +81,7 @@ bool authenticate(EditorCore& core, PeerId id, FakePeer& p, const std::string& r
   a.mutable_auth_response()->set_identity(identity);
   a.mutable_auth_response()->set_counter_nonce(counter);
   const std::size_t before = p.sent.size();
-  core.onMessage(id, a, t);
+  core.onMessage(id, a, fake::at(t));
   if (p.sent.size() == before || !p.sent.back().has_auth_challenge()) return false;
   const auto ch = p.sent.back().auth_challenge();
   const bool editor_ok = ch.mac() == roomcast::editorAuthMac(key, identity, counter, ch.nonce());
@@ -90,7 +90,7 @@ bool authenticate(EditorCore& core, PeerId id, FakePeer& p, const std::string& r
   b.mutable_auth_response()->set_identity(identity);
   b.mutable_auth_response()->set_mac(
       roomcast::clientAuthMac(key, role, identity, ch.nonce(), counter));
-  core.onMessage(id, b, t);
+  core.onMessage(id, b, fake::at(t));
   return editor_ok;
 }
 
@@ -108,9 +108,9 @@ struct TempDir {
 TEST(EditorAuth, WorkerWithTheRoomSecretIsServedAndTheEditorProvesItself) {
   EditorCore core(room(), {}, {}, nullptr, EditorAuth{kSecret, nullptr});
   FakePeer p;
-  core.onConnect(1, p.link(), "a", kT0);
+  core.onConnect(1, p.link(), "a", fake::at(kT0));
   EXPECT_TRUE(authenticate(core, 1, p, "worker", "cam1", kSecret, kT0));
-  core.onMessage(1, workerHello("cam1"), kT0);
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
   ASSERT_TRUE(p.sent.back().has_worker_config() || p.sent.back().has_stream_control());
   EXPECT_TRUE(p.closed.empty());
   EXPECT_EQ(core.counters().auth_ok, 1u);
@@ -119,31 +119,31 @@ TEST(EditorAuth, WorkerWithTheRoomSecretIsServedAndTheEditorProvesItself) {
 TEST(EditorAuth, WrongKeyNoAuthAndAnotherCameraAreClosedAndCounted) {
   EditorCore core(room(), {}, {}, nullptr, EditorAuth{kSecret, nullptr});
   FakePeer wrong, none, other, good;
-  core.onConnect(1, wrong.link(), "a", kT0);
+  core.onConnect(1, wrong.link(), "a", fake::at(kT0));
   // A fake worker cannot check the editor's proof with the wrong key...
   EXPECT_FALSE(authenticate(core, 1, wrong, "worker", "cam1", "not-the-room-secret!", kT0));
   // ... and its own proof fails.
   EXPECT_EQ(wrong.closed.size(), 1u);
   EXPECT_EQ(wrong.lastError(), v1::Error::ERROR_AUTH);
-  core.onConnect(2, none.link(), "b", kT0);
-  core.onMessage(2, workerHello("cam2"), kT0);
+  core.onConnect(2, none.link(), "b", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
   EXPECT_EQ(none.closed.size(), 1u);
   EXPECT_EQ(none.lastError(), v1::Error::ERROR_AUTH);
   // Authenticated as cam1, hello as cam3: refused.
-  core.onConnect(3, other.link(), "c", kT0);
+  core.onConnect(3, other.link(), "c", fake::at(kT0));
   authenticate(core, 3, other, "worker", "cam1", kSecret, kT0);
-  core.onMessage(3, workerHello("cam3"), kT0);
+  core.onMessage(3, workerHello("cam3"), fake::at(kT0));
   EXPECT_EQ(other.closed.size(), 1u);
   // Everyone else keeps going.
-  core.onConnect(4, good.link(), "d", kT0);
+  core.onConnect(4, good.link(), "d", fake::at(kT0));
   authenticate(core, 4, good, "worker", "cam2", kSecret, kT0);
-  core.onMessage(4, workerHello("cam2"), kT0);
+  core.onMessage(4, workerHello("cam2"), fake::at(kT0));
   EXPECT_TRUE(good.closed.empty());
   const auto c = core.counters();
   EXPECT_EQ(c.auth_failures, 2u);
   EXPECT_EQ(c.unauthenticated, 1u);
   EXPECT_EQ(c.auth_ok, 2u);
-  const auto state = core.stateJson(kT0);
+  const auto state = core.stateJson(fake::at(kT0));
   EXPECT_EQ(state["auth"]["failures"], 2);
   EXPECT_EQ(state["auth"]["unauthenticated"], 1);
 }
@@ -155,29 +155,29 @@ TEST(EditorAuth, MalformedAuthMessagesAreRefused) {
   e.mutable_auth_response()->set_role("worker");
   e.mutable_auth_response()->set_identity("cam1");
   e.mutable_auth_response()->set_counter_nonce("short");
-  core.onConnect(1, a.link(), "a", kT0);
-  core.onMessage(1, e, kT0);
+  core.onConnect(1, a.link(), "a", fake::at(kT0));
+  core.onMessage(1, e, fake::at(kT0));
   EXPECT_EQ(a.closed.size(), 1u);
   e.mutable_auth_response()->set_counter_nonce(std::string(32, 'x'));
   e.mutable_auth_response()->set_role("admin");
-  core.onConnect(2, b.link(), "b", kT0);
-  core.onMessage(2, e, kT0);
+  core.onConnect(2, b.link(), "b", fake::at(kT0));
+  core.onMessage(2, e, fake::at(kT0));
   EXPECT_EQ(b.closed.size(), 1u);
   e.mutable_auth_response()->set_role("worker");
   e.mutable_auth_response()->set_identity("cam9");  // not in the room
-  core.onConnect(3, c.link(), "c", kT0);
-  core.onMessage(3, e, kT0);
+  core.onConnect(3, c.link(), "c", fake::at(kT0));
+  core.onMessage(3, e, fake::at(kT0));
   EXPECT_EQ(c.closed.size(), 1u);
 }
 
 TEST(EditorAuth, WithoutARoomSecretWorkersSendTheirHelloDirectly) {
   EditorCore core(room(), {}, {});
   FakePeer p, q;
-  core.onConnect(1, p.link(), "a", kT0);
-  core.onMessage(1, workerHello("cam1"), kT0);
+  core.onConnect(1, p.link(), "a", fake::at(kT0));
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
   EXPECT_TRUE(p.closed.empty());
   // A worker that wants to authenticate is told this editor has no secret.
-  core.onConnect(2, q.link(), "b", kT0);
+  core.onConnect(2, q.link(), "b", fake::at(kT0));
   EXPECT_FALSE(authenticate(core, 2, q, "worker", "cam2", kSecret, kT0));
   EXPECT_EQ(q.lastError(), v1::Error::ERROR_AUTH);
 }
@@ -194,46 +194,46 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
 
   // Not paired: its hello is refused and its vectors never reach the pointer.
   FakePeer stranger;
-  core.onConnect(1, stranger.link(), "s", kT0);
-  core.onMessage(1, handheldHello("phone"), kT0);
-  core.onMessage(1, motion(20), kT0);
-  core.onMessage(1, motion(20), kT0);
+  core.onConnect(1, stranger.link(), "s", fake::at(kT0));
+  core.onMessage(1, handheldHello("phone"), fake::at(kT0));
+  core.onMessage(1, motion(20), fake::at(kT0));
+  core.onMessage(1, motion(20), fake::at(kT0));
   EXPECT_EQ(stranger.lastError(), v1::Error::ERROR_AUTH);
   EXPECT_EQ(moves, 0);
   EXPECT_EQ(mouse.counters().vectors, 0u);
   // Claiming a device that is not paired fails at the first step.
   FakePeer claim;
-  core.onConnect(2, claim.link(), "c", kT0);
+  core.onConnect(2, claim.link(), "c", fake::at(kT0));
   EXPECT_FALSE(authenticate(core, 2, claim, "handheld", "phone", std::string(32, 'k'), kT0));
   EXPECT_EQ(claim.closed.size(), 1u);
 
   // Pairing with the code shown on the console.
-  const std::string code = core.pairingCode(kT0);
+  const std::string code = core.pairingCode(fake::at(kT0));
   ASSERT_EQ(code.size(), 6u);
   FakePeer phone;
-  core.onConnect(3, phone.link(), "p", kT0);
+  core.onConnect(3, phone.link(), "p", fake::at(kT0));
   v1::Envelope pr;
   pr.mutable_pair_request()->set_device_id("phone");
   pr.mutable_pair_request()->set_name("Front row phone");
   pr.mutable_pair_request()->set_code(code);
-  core.onMessage(3, pr, kT0);
+  core.onMessage(3, pr, fake::at(kT0));
   ASSERT_TRUE(phone.sent.back().has_pair_response());
   ASSERT_TRUE(phone.sent.back().pair_response().ok());
   const std::string token = phone.sent.back().pair_response().token();
   EXPECT_EQ(token.size(), 32u);
-  EXPECT_NE(core.pairingCode(kT0), code);  // a code pairs one device
+  EXPECT_NE(core.pairingCode(fake::at(kT0)), code);  // a code pairs one device
   ASSERT_NE(devices.find("phone"), nullptr);
   struct stat st {};
   ASSERT_EQ(::stat(devices.path().c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0600u);
 
   EXPECT_TRUE(authenticate(core, 3, phone, "handheld", "phone", token, kT0));
-  core.onMessage(3, handheldHello("phone"), kT0);
+  core.onMessage(3, handheldHello("phone"), fake::at(kT0));
   ASSERT_TRUE(phone.sent.back().has_handheld_status());
   EXPECT_EQ(phone.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
-  core.onMessage(3, motion(20), kT0);
+  core.onMessage(3, motion(20), fake::at(kT0));
   EXPECT_GT(moves, 0);
-  auto state = core.stateJson(kT0);
+  auto state = core.stateJson(fake::at(kT0));
   ASSERT_EQ(state["paired_handhelds"].size(), 1u);
   EXPECT_EQ(state["paired_handhelds"][0]["id"], "phone");
   EXPECT_EQ(state["paired_handhelds"][0]["connected"], true);
@@ -241,33 +241,33 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
 
   // A reconnection with a stale token is refused.
   FakePeer stale;
-  core.onConnect(4, stale.link(), "p2", kT0);
+  core.onConnect(4, stale.link(), "p2", fake::at(kT0));
   EXPECT_TRUE(authenticate(core, 4, stale, "handheld", "phone", std::string(32, 'z'), kT0) ==
               false);
   EXPECT_EQ(stale.closed.size(), 1u);
 
   // Revoked: the session closes and the device is gone from the file.
-  EXPECT_TRUE(core.revokeHandheld("phone", kT0));
+  EXPECT_TRUE(core.revokeHandheld("phone", fake::at(kT0)));
   EXPECT_EQ(phone.closed.size(), 1u);
   PairedDevices reread(devices.path());
   ASSERT_EQ(reread.load(), "");
   EXPECT_EQ(reread.find("phone"), nullptr);
-  EXPECT_FALSE(core.revokeHandheld("phone", kT0));
+  EXPECT_FALSE(core.revokeHandheld("phone", fake::at(kT0)));
 }
 
 TEST(EditorAuth, WrongPairingCodesPausePairing) {
   TempDir dir;
   PairedDevices devices((dir.path / "paired").string());
   EditorCore core(room(), {}, {}, nullptr, EditorAuth{"", &devices});
-  const std::string code = core.pairingCode(kT0);
+  const std::string code = core.pairingCode(fake::at(kT0));
   const std::string wrong = code == "000000" ? "111111" : "000000";
   auto pair = [&](PeerId id, const std::string& c, std::int64_t t) {
     FakePeer p;
-    core.onConnect(id, p.link(), "x", t);
+    core.onConnect(id, p.link(), "x", fake::at(t));
     v1::Envelope pr;
     pr.mutable_pair_request()->set_device_id("tablet");
     pr.mutable_pair_request()->set_code(c);
-    core.onMessage(id, pr, t);
+    core.onMessage(id, pr, fake::at(t));
     EXPECT_EQ(p.closed.size(), p.sent.back().pair_response().ok() ? 0u : 1u);
     return std::make_pair(p.sent.at(0).pair_response().ok(), p.lastError());
   };
@@ -276,15 +276,15 @@ TEST(EditorAuth, WrongPairingCodesPausePairing) {
   auto r = pair(20, code, kT0 + 1'000'000);
   EXPECT_FALSE(r.first);
   EXPECT_EQ(r.second, v1::Error::ERROR_RATE_LIMIT);
-  EXPECT_EQ(core.pairingCode(kT0 + 1'000'000), "");
+  EXPECT_EQ(core.pairingCode(fake::at(kT0 + 1'000'000)), "");
   EXPECT_EQ(core.counters().pairing_failures, 4u);
   // After the pause a new code works.
   const std::int64_t later = kT0 + 31'000'000;
-  const std::string fresh = core.pairingCode(later);
+  const std::string fresh = core.pairingCode(fake::at(later));
   ASSERT_EQ(fresh.size(), 6u);
   EXPECT_TRUE(pair(30, fresh, later).first);
   // An expired code is refused.
-  const std::string next = core.pairingCode(later);
+  const std::string next = core.pairingCode(fake::at(later));
   EXPECT_FALSE(pair(31, next, later + 301'000'000).first);
 }
 
@@ -361,33 +361,33 @@ TEST(EditorAuth, AbsurdHandheldValuesAreRejectedAndCounted) {
       std::make_unique<RecordingInjector>(&moves));
   EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
   FakePeer p;
-  core.onConnect(1, p.link(), "p", kT0);
+  core.onConnect(1, p.link(), "p", fake::at(kT0));
   ASSERT_TRUE(authenticate(core, 1, p, "handheld", "phone", std::string(32, 'p'), kT0));
-  core.onMessage(1, handheldHello("phone"), kT0);
+  core.onMessage(1, handheldHello("phone"), fake::at(kT0));
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  core.onMessage(1, motion(nan), kT0);
-  core.onMessage(1, motion(inf), kT0);
-  core.onMessage(1, motion(1e9f), kT0);
+  core.onMessage(1, motion(nan), fake::at(kT0));
+  core.onMessage(1, motion(inf), fake::at(kT0));
+  core.onMessage(1, motion(1e9f), fake::at(kT0));
   v1::Envelope imu;
   imu.mutable_imu_sample()->set_ay(nan);
-  core.onMessage(1, imu, kT0);
+  core.onMessage(1, imu, fake::at(kT0));
   imu.mutable_imu_sample()->set_ay(9.8f);
   imu.mutable_imu_sample()->set_gz(1e6f);
-  core.onMessage(1, imu, kT0);
+  core.onMessage(1, imu, fake::at(kT0));
   v1::Envelope face;
   face.mutable_face_observation()->set_x_px(inf);
-  core.onMessage(1, face, kT0);
+  core.onMessage(1, face, fake::at(kT0));
   face.mutable_face_observation()->set_x_px(10);
   face.mutable_face_observation()->set_roll_deg(nan);
-  core.onMessage(1, face, kT0);
+  core.onMessage(1, face, fake::at(kT0));
   EXPECT_EQ(moves, 0);
   EXPECT_EQ(core.counters().rejected_values, 7u);
   EXPECT_TRUE(p.closed.empty());
   // A sane sample and vector still go through.
   imu.mutable_imu_sample()->set_gz(0.5f);
-  core.onMessage(1, imu, kT0);
-  core.onMessage(1, motion(5), kT0);
+  core.onMessage(1, imu, fake::at(kT0));
+  core.onMessage(1, motion(5), fake::at(kT0));
   EXPECT_EQ(core.counters().rejected_values, 7u);
   EXPECT_GT(moves, 0);
 }

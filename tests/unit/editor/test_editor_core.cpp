@@ -64,11 +64,11 @@ void authenticateHandheld(EditorCore& core, PeerId id, FakePeer& p, const std::s
   e.mutable_auth_response()->set_role("handheld");
   e.mutable_auth_response()->set_identity(device);
   e.mutable_auth_response()->set_counter_nonce(counter);
-  core.onMessage(id, e, kT0);
+  core.onMessage(id, e, fake::at(kT0));
   ASSERT_TRUE(p.sent.back().has_auth_challenge());
   e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(
       token, "handheld", device, p.sent.back().auth_challenge().nonce(), counter));
-  core.onMessage(id, e, kT0);
+  core.onMessage(id, e, fake::at(kT0));
 }
 
 }  // namespace
@@ -76,8 +76,8 @@ void authenticateHandheld(EditorCore& core, PeerId id, FakePeer& p, const std::s
 TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, workerHello("cam2"), kT0);
+  core.onConnect(1, p.link(), "127.0.0.1:5000", fake::at(kT0));
+  core.onMessage(1, workerHello("cam2"), fake::at(kT0));
   ASSERT_GE(p.sent.size(), 2u);
   ASSERT_TRUE(p.sent[0].has_worker_config());
   const auto& cfg = p.sent[0].worker_config();
@@ -108,8 +108,8 @@ TEST(EditorCore, WorkerConfigCarriesEveryTrackerKey) {
   r.tracker.scale_range = 1.8;
   EditorCore core(r, {frontModel()}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, workerHello("cam1"), kT0);
+  core.onConnect(1, p.link(), "127.0.0.1:5000", fake::at(kT0));
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
   ASSERT_FALSE(p.sent.empty());
   ASSERT_TRUE(p.sent[0].has_worker_config());
   const auto& t = p.sent[0].worker_config().tracker();
@@ -130,10 +130,10 @@ TEST(EditorCore, PerCameraModelsReplaceTheSharedOnes) {
   back.set_view("back");
   core.setCameraTargetModels({{"cam2", {own, back}}});
   FakePeer a, b;
-  core.onConnect(1, a.link(), "127.0.0.1:5000", kT0);
-  core.onMessage(1, workerHello("cam2"), kT0);
-  core.onConnect(2, b.link(), "127.0.0.1:5001", kT0);
-  core.onMessage(2, workerHello("cam3"), kT0);
+  core.onConnect(1, a.link(), "127.0.0.1:5000", fake::at(kT0));
+  core.onMessage(1, workerHello("cam2"), fake::at(kT0));
+  core.onConnect(2, b.link(), "127.0.0.1:5001", fake::at(kT0));
+  core.onMessage(2, workerHello("cam3"), fake::at(kT0));
   ASSERT_TRUE(a.sent.at(0).has_worker_config());
   ASSERT_TRUE(b.sent.at(0).has_worker_config());
   const auto& ca = a.sent[0].worker_config();
@@ -149,15 +149,15 @@ TEST(EditorCore, PerCameraModelsReplaceTheSharedOnes) {
 TEST(EditorCore, UnknownCameraAndSecondWorkerAreRefused) {
   EditorCore core(room(), {}, {});
   FakePeer a, b, c;
-  core.onConnect(1, a.link(), "a", kT0);
-  core.onMessage(1, workerHello("cam9"), kT0);
+  core.onConnect(1, a.link(), "a", fake::at(kT0));
+  core.onMessage(1, workerHello("cam9"), fake::at(kT0));
   ASSERT_FALSE(a.sent.empty());
   EXPECT_EQ(a.sent.back().error().code(), v1::Error::ERROR_UNKNOWN_CAMERA);
   EXPECT_EQ(a.closed.size(), 1u);
-  core.onConnect(2, b.link(), "b", kT0);
-  core.onMessage(2, workerHello("cam1"), kT0);
-  core.onConnect(3, c.link(), "c", kT0);
-  core.onMessage(3, workerHello("cam1"), kT0);
+  core.onConnect(2, b.link(), "b", fake::at(kT0));
+  core.onMessage(2, workerHello("cam1"), fake::at(kT0));
+  core.onConnect(3, c.link(), "c", fake::at(kT0));
+  core.onMessage(3, workerHello("cam1"), fake::at(kT0));
   EXPECT_TRUE(b.closed.empty());
   ASSERT_EQ(c.closed.size(), 1u);
   EXPECT_NE(c.closed[0].find("already"), std::string::npos);
@@ -166,11 +166,11 @@ TEST(EditorCore, UnknownCameraAndSecondWorkerAreRefused) {
 TEST(EditorCore, ClockPingIsAnsweredAtOnce) {
   EditorCore core(room(), {}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "a", kT0);
+  core.onConnect(1, p.link(), "a", fake::at(kT0));
   v1::Envelope ping;
   ping.mutable_clock_ping()->set_id(42);
   ping.mutable_clock_ping()->set_t0_us(123);
-  core.onMessage(1, ping, kT0 + 7);  // allowed before the hello
+  core.onMessage(1, ping, fake::at(kT0 + 7));  // allowed before the hello
   ASSERT_EQ(p.sent.size(), 1u);
   ASSERT_TRUE(p.sent[0].has_clock_pong());
   EXPECT_EQ(p.sent[0].clock_pong().id(), 42u);
@@ -182,18 +182,18 @@ TEST(EditorCore, ClockPingIsAnsweredAtOnce) {
 TEST(EditorCore, MessagesOutOfPlaceCloseThatPeerOnly) {
   EditorCore core(room(), {}, {});
   FakePeer early, backwards, good;
-  core.onConnect(1, early.link(), "a", kT0);
-  core.onMessage(1, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onConnect(1, early.link(), "a", fake::at(kT0));
+  core.onMessage(1, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), fake::at(kT0));
   ASSERT_EQ(early.closed.size(), 1u);
   EXPECT_EQ(early.sent.back().error().code(), v1::Error::ERROR_UNEXPECTED);
 
-  core.onConnect(2, good.link(), "b", kT0);
-  core.onMessage(2, workerHello("cam2"), kT0);
-  core.onConnect(3, backwards.link(), "c", kT0);
-  core.onMessage(3, workerHello("cam3"), kT0);
+  core.onConnect(2, good.link(), "b", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  core.onConnect(3, backwards.link(), "c", fake::at(kT0));
+  core.onMessage(3, workerHello("cam3"), fake::at(kT0));
   v1::Envelope hint;
   hint.mutable_reinit_hint()->set_camera_id("cam3");
-  core.onMessage(3, hint, kT0);
+  core.onMessage(3, hint, fake::at(kT0));
   ASSERT_EQ(backwards.closed.size(), 1u);
   EXPECT_NE(backwards.closed[0].find("from the editor"), std::string::npos);
   EXPECT_TRUE(good.closed.empty());
@@ -203,27 +203,27 @@ TEST(EditorCore, MessagesOutOfPlaceCloseThatPeerOnly) {
 TEST(EditorCore, BadValuesAreRejectedNotFatal) {
   EditorCore core(room(), {}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "a", kT0);
-  core.onMessage(1, workerHello("cam1"), kT0);
+  core.onConnect(1, p.link(), "a", fake::at(kT0));
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
   auto bad = trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);
   bad.mutable_track_report()->mutable_estimate()->set_x_px(std::numeric_limits<float>::quiet_NaN());
-  core.onMessage(1, bad, kT0);
+  core.onMessage(1, bad, fake::at(kT0));
   auto other =
       trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9);  // not this worker's camera
-  core.onMessage(1, other, kT0);
+  core.onMessage(1, other, fake::at(kT0));
   EXPECT_TRUE(p.closed.empty());
   EXPECT_EQ(core.counters().rejected_values, 2u);
-  const auto state = core.stateJson(kT0);
+  const auto state = core.stateJson(fake::at(kT0));
   EXPECT_EQ(state["cameras"][0]["counters"]["rejected"], 1);
 }
 
 TEST(EditorCore, HandshakeTimeoutClosesSilentPeers) {
   EditorCore core(room(), {}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "a", kT0);
-  core.tick(kT0 + 1'000'000);
+  core.onConnect(1, p.link(), "a", fake::at(kT0));
+  core.tick(fake::at(kT0 + 1'000'000));
   EXPECT_TRUE(p.closed.empty());
-  core.tick(kT0 + 6'000'000);
+  core.tick(fake::at(kT0 + 6'000'000));
   ASSERT_EQ(p.closed.size(), 1u);
   EXPECT_NE(p.closed[0].find("no hello"), std::string::npos);
 }
@@ -236,17 +236,20 @@ TEST(EditorCore, OnAirCameraAndViewersGetFullFramesOthersDoNot) {
   FakePeer p[3];
   const char* ids[3] = {"cam1", "cam2", "cam3"};
   for (int i = 0; i < 3; ++i) {
-    core.onConnect(i + 1, p[i].link(), "a", kT0);
-    core.onMessage(i + 1, workerHello(ids[i]), kT0);
+    core.onConnect(i + 1, p[i].link(), "a", fake::at(kT0));
+    core.onMessage(i + 1, workerHello(ids[i]), fake::at(kT0));
   }
   std::int64_t t = kT0;
   // The wide camera is on air from the first hello (nobody tracks yet), for the minimum
   // shot length; then the best tracking camera.
   EXPECT_EQ(core.onAir(), "cam1");
   for (int k = 0; k < 90; ++k, t += kFrame) {
-    core.onMessage(1, trackReport("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 2000);
-    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 2000);
-    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7), t + 2000);
+    core.onMessage(1, trackReport("cam1", k, t, v1::TRACK_STATUS_TRACKING, 0.6),
+                   fake::at(t + 2000));
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9),
+                   fake::at(t + 2000));
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.7),
+                   fake::at(t + 2000));
   }
   EXPECT_EQ(core.onAir(), "cam2");
   ASSERT_TRUE(p[1].lastStreamControl());
@@ -255,33 +258,38 @@ TEST(EditorCore, OnAirCameraAndViewersGetFullFramesOthersDoNot) {
   EXPECT_FALSE(p[0].lastStreamControl()->full_frames());
   EXPECT_FALSE(p[2].lastStreamControl()->full_frames());
   cam3_viewers = 1;
-  core.viewersChanged(t);
+  core.viewersChanged(fake::at(t));
   EXPECT_TRUE(p[2].lastStreamControl()->full_frames());
   EXPECT_EQ(p[2].lastStreamControl()->reason(), "viewer");
   cam3_viewers = 0;
-  core.viewersChanged(t);
+  core.viewersChanged(fake::at(t));
   EXPECT_FALSE(p[2].lastStreamControl()->full_frames());
 }
 
 TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
   std::vector<ProgrammeFrame> programme;
   EditorOutputs out;
-  out.programme = [&](const ProgrammeFrame& f) { programme.push_back(f); };
+  out.programme = [&](const ProgrammeFrame& f) {
+    programme.push_back(f);
+    return f.capture_time_us + 3000;  // it left 3 ms after its capture
+  };
   auto r = room();
   r.director.min_shot_s = 0.5;
   r.director.switch_hold_s = 0.1;
   EditorCore core(r, {frontModel()}, out);
   FakePeer p2, p3;
-  core.onConnect(2, p2.link(), "a", kT0);
-  core.onMessage(2, workerHello("cam2"), kT0);
-  core.onConnect(3, p3.link(), "b", kT0);
-  core.onMessage(3, workerHello("cam3"), kT0);
+  core.onConnect(2, p2.link(), "a", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  core.onConnect(3, p3.link(), "b", fake::at(kT0));
+  core.onMessage(3, workerHello("cam3"), fake::at(kT0));
   std::int64_t t = kT0;
   int k = 0;
   for (; k < 30; ++k, t += kFrame) {
-    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9), t + 1000);
-    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
-    core.onMessage(2, fullFrame("cam2", k, t), t + 3000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9),
+                   fake::at(t + 1000));
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.6),
+                   fake::at(t + 1000));
+    core.onMessage(2, fullFrame("cam2", k, t), fake::at(t + 3000));
   }
   ASSERT_EQ(core.onAir(), "cam2");
   ASSERT_GE(programme.size(), 25u);
@@ -290,16 +298,18 @@ TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
   EXPECT_NEAR(core.latencyMsPercentile(50), 3.0, 0.5);
   // cam3 becomes much better: cut. cam2 keeps sending full frames until cam3's first one.
   for (int j = 0; j < 10; ++j, ++k, t += kFrame) {
-    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.6), t + 1000);
-    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.95), t + 1000);
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.6),
+                   fake::at(t + 1000));
+    core.onMessage(3, trackReport("cam3", k, t, v1::TRACK_STATUS_TRACKING, 0.95),
+                   fake::at(t + 1000));
   }
   ASSERT_EQ(core.onAir(), "cam3");
   EXPECT_TRUE(p3.lastStreamControl()->full_frames());
   EXPECT_TRUE(p2.lastStreamControl()->full_frames());  // still feeding the programme
   EXPECT_EQ(p2.lastStreamControl()->reason(), "on air");
-  core.onMessage(2, fullFrame("cam2", k, t), t + 3000);
+  core.onMessage(2, fullFrame("cam2", k, t), fake::at(t + 3000));
   EXPECT_EQ(programme.back().camera_id, "cam2");
-  core.onMessage(3, fullFrame("cam3", k, t), t + 3000);
+  core.onMessage(3, fullFrame("cam3", k, t), fake::at(t + 3000));
   EXPECT_EQ(programme.back().camera_id, "cam3");
   EXPECT_FALSE(p2.lastStreamControl()->full_frames());
   const auto cuts = core.cuts();
@@ -313,8 +323,8 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
   FakePeer p[3];
   const char* ids[3] = {"cam1", "cam2", "cam3"};
   for (int i = 0; i < 3; ++i) {
-    core.onConnect(i + 1, p[i].link(), "a", kT0);
-    core.onMessage(i + 1, workerHello(ids[i]), kT0);
+    core.onConnect(i + 1, p[i].link(), "a", fake::at(kT0));
+    core.onMessage(i + 1, workerHello(ids[i]), fake::at(kT0));
   }
   const cv::Vec3d head{3.8, 1.9, 1.6};
   std::vector<roomcast::CameraModel> cams;
@@ -325,9 +335,10 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
       const auto px = cams[i].project(head);
       core.onMessage(
           i + 1, trackReport(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y),
-          t + 2000);
+          fake::at(t + 2000));
     }
-    core.onMessage(3, trackReport("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2), t + 6000);
+    core.onMessage(3, trackReport("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2),
+                   fake::at(t + 6000));
   }
   const auto hints = p[2].all([](const v1::Envelope& e) { return e.has_reinit_hint(); });
   ASSERT_GE(hints.size(), 1u);
@@ -344,16 +355,16 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
 TEST(EditorCore, DisconnectedOnAirCameraIsReplaced) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p2, p3;
-  core.onConnect(2, p2.link(), "a", kT0);
-  core.onMessage(2, workerHello("cam2"), kT0);
-  core.onConnect(3, p3.link(), "b", kT0);
-  core.onMessage(3, workerHello("cam3"), kT0);
-  core.onMessage(2, trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
-  core.onMessage(3, trackReport("cam3", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.5), kT0);
+  core.onConnect(2, p2.link(), "a", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  core.onConnect(3, p3.link(), "b", fake::at(kT0));
+  core.onMessage(3, workerHello("cam3"), fake::at(kT0));
+  core.onMessage(2, trackReport("cam2", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), fake::at(kT0));
+  core.onMessage(3, trackReport("cam3", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.5), fake::at(kT0));
   ASSERT_EQ(core.onAir(), "cam2");
-  core.onClose(2, "peer closed the connection", kT0 + 10'000);
+  core.onClose(2, "peer closed the connection", fake::at(kT0 + 10'000));
   EXPECT_EQ(core.onAir(), "cam3");
-  const auto state = core.stateJson(kT0 + 10'000);
+  const auto state = core.stateJson(fake::at(kT0 + 10'000));
   EXPECT_EQ(state["cameras"][1]["status"], "offline");
   EXPECT_NE(state["cameras"][1]["reason"].get<std::string>().find("disconnected"),
             std::string::npos);
@@ -376,26 +387,26 @@ TEST(EditorCore, HandheldsTakeTurnsWithThePointer) {
   h.mutable_handheld_hello()->set_device_id("phone-a");
   h.mutable_handheld_hello()->set_name("A");
   h.mutable_handheld_hello()->set_fps(30);
-  core.onConnect(1, a.link(), "a", kT0);
+  core.onConnect(1, a.link(), "a", fake::at(kT0));
   authenticateHandheld(core, 1, a, "phone-a", std::string(32, 'a'));
-  core.onMessage(1, h, kT0);
+  core.onMessage(1, h, fake::at(kT0));
   h.mutable_handheld_hello()->set_device_id("phone-b");
   h.mutable_handheld_hello()->set_name("B");
-  core.onConnect(2, b.link(), "b", kT0);
+  core.onConnect(2, b.link(), "b", fake::at(kT0));
   authenticateHandheld(core, 2, b, "phone-b", std::string(32, 'b'));
-  core.onMessage(2, h, kT0);
+  core.onMessage(2, h, fake::at(kT0));
   ASSERT_TRUE(a.sent.back().has_handheld_status());
   EXPECT_EQ(a.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
   EXPECT_EQ(b.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_WAITING);
   v1::Envelope mv;
   mv.mutable_motion_vector()->set_dx_px(3);
   mv.mutable_motion_vector()->set_confidence(1);
-  core.onMessage(1, mv, kT0);
+  core.onMessage(1, mv, fake::at(kT0));
   EXPECT_EQ(mouse.counters().vectors, 1u);
-  core.onClose(1, "gone", kT0);
+  core.onClose(1, "gone", fake::at(kT0));
   EXPECT_EQ(b.sent.back().handheld_status().state(), v1::HandheldStatus::STATE_CONTROLLING);
   // A worker-only message from a handheld is out of place.
-  core.onMessage(2, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), kT0);
+  core.onMessage(2, trackReport("cam1", 0, kT0, v1::TRACK_STATUS_TRACKING, 0.9), fake::at(kT0));
   EXPECT_EQ(b.closed.size(), 1u);
   std::filesystem::remove_all(dir);
 }
@@ -412,14 +423,14 @@ TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
   EditorCore core(room(), {}, {}, &mouse, EditorAuth{"", &devices});
   auto connect = [&core](PeerId id, FakePeer& p, const std::string& device,
                          const std::string& mode) {
-    core.onConnect(id, p.link(), device, kT0);
+    core.onConnect(id, p.link(), device, fake::at(kT0));
     authenticateHandheld(core, id, p, device, std::string(32, device[0]));
     v1::Envelope h;
     h.mutable_handheld_hello()->set_device_id(device);
     h.mutable_handheld_hello()->set_name(device);
     h.mutable_handheld_hello()->set_mode(mode);
     h.mutable_handheld_hello()->set_fps(30);
-    core.onMessage(id, h, kT0);
+    core.onMessage(id, h, fake::at(kT0));
   };
   FakePeer face, mousey, odd;
   connect(1, face, "cam-phone", "face");
@@ -436,17 +447,17 @@ TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
   f.mutable_face_observation()->set_width_px(48);
   f.mutable_face_observation()->set_height_px(48);
   f.mutable_face_observation()->set_roll_deg(30);
-  core.onMessage(1, f, kT0 + kFrame);
-  core.onMessage(1, f, kT0 + 2 * kFrame);
+  core.onMessage(1, f, fake::at(kT0 + kFrame));
+  core.onMessage(1, f, fake::at(kT0 + 2 * kFrame));
   v1::Envelope mv;
   mv.mutable_motion_vector()->set_dx_px(3);
   mv.mutable_motion_vector()->set_confidence(1);
   const auto rejected = core.counters().rejected_values;
-  core.onMessage(1, mv, kT0 + 3 * kFrame);
+  core.onMessage(1, mv, fake::at(kT0 + 3 * kFrame));
   EXPECT_EQ(core.counters().rejected_values, rejected + 1);
   EXPECT_EQ(mouse.counters().vectors, 0u);
   EXPECT_TRUE(face.closed.empty());
-  const auto state = core.stateJson(kT0 + 3 * kFrame);
+  const auto state = core.stateJson(fake::at(kT0 + 3 * kFrame));
   ASSERT_EQ(state["face_handhelds"].size(), 1u);
   EXPECT_EQ(state["face_handhelds"][0]["name"], "cam-phone");
   EXPECT_EQ(state["face_handhelds"][0]["faces"], 2);
@@ -455,9 +466,9 @@ TEST(EditorCore, FaceModeHandheldReportsFacesAndNeverHoldsThePointer) {
   ASSERT_EQ(state["handhelds"]["sessions"].size(), 1u);
   EXPECT_EQ(state["handhelds"]["sessions"][0]["name"], "mouse-phone");
   // Leaving does not disturb the pointer's holder.
-  core.onClose(1, "gone", kT0 + 4 * kFrame);
+  core.onClose(1, "gone", fake::at(kT0 + 4 * kFrame));
   EXPECT_EQ(mouse.controller(), std::optional<roomcast::input::SessionId>(2));
-  EXPECT_TRUE(core.stateJson(kT0 + 4 * kFrame)["face_handhelds"].empty());
+  EXPECT_TRUE(core.stateJson(fake::at(kT0 + 4 * kFrame))["face_handhelds"].empty());
   // An unknown mode is a protocol error for that peer.
   connect(3, odd, "odd-phone", "joystick");
   EXPECT_EQ(odd.closed.size(), 1u);

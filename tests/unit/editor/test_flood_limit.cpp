@@ -115,15 +115,15 @@ TEST(FloodLimit, RoomFileKeysWithFileLine) {
 TEST(FloodLimit, CoreClosesAndCountsTheFloodingPeerOnly) {
   EditorCore core(room(50, 0), {}, {});
   FakePeer worker, flooder;
-  core.onConnect(1, worker.link(), "10.77.0.11:4000", kT0);
-  core.onMessage(1, workerHello("cam1"), kT0);
-  core.onConnect(2, flooder.link(), "10.77.0.50:4001", kT0);
+  core.onConnect(1, worker.link(), "10.77.0.11:4000", fake::at(kT0));
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
+  core.onConnect(2, flooder.link(), "10.77.0.50:4001", fake::at(kT0));
   // The flooder pings before any hello (allowed, answered) far above 50 messages/s.
   std::int64_t t = kT0;
   int answered_before = 0;
   for (int i = 0; i < 500 && flooder.closed.empty(); ++i) {
     t += 100;  // 10 000 messages/s
-    core.onMessage(2, ping(i, t), t);
+    core.onMessage(2, ping(i, t), fake::at(t));
   }
   ASSERT_EQ(flooder.closed.size(), 1u);
   EXPECT_NE(flooder.closed[0].find("flood"), std::string::npos) << flooder.closed[0];
@@ -135,14 +135,14 @@ TEST(FloodLimit, CoreClosesAndCountsTheFloodingPeerOnly) {
   EXPECT_EQ(flooder.sent.back().error().code(), v1::Error::ERROR_RATE_LIMIT);
   // Nothing more is answered on the closed connection.
   const auto sent_after_close = flooder.sent.size();
-  core.onMessage(2, ping(999, t + 1), t + 1);
+  core.onMessage(2, ping(999, t + 1), fake::at(t + 1));
   EXPECT_EQ(flooder.sent.size(), sent_after_close);
   EXPECT_EQ(core.counters().flood_closed, 1u);
   EXPECT_EQ(core.counters().protocol_errors, 0u);
-  EXPECT_EQ(core.stateJson(t)["ingest"]["flood_closed"], 1);
+  EXPECT_EQ(core.stateJson(fake::at(t))["ingest"]["flood_closed"], 1);
   // The worker at a sane rate (30 pings/s for 3 s) keeps its session and is answered.
   const std::size_t before = worker.sent.size();
-  for (int i = 0; i < 90; ++i) core.onMessage(1, ping(i, t + i * 33'333), t + i * 33'333);
+  for (int i = 0; i < 90; ++i) core.onMessage(1, ping(i, t + i * 33'333), fake::at(t + i * 33'333));
   EXPECT_TRUE(worker.closed.empty());
   int pongs = 0;
   for (std::size_t i = before; i < worker.sent.size(); ++i)
@@ -153,16 +153,16 @@ TEST(FloodLimit, CoreClosesAndCountsTheFloodingPeerOnly) {
 TEST(FloodLimit, CoreByteBudget) {
   EditorCore core(room(0, 100000), {}, {});
   FakePeer p;
-  core.onConnect(1, p.link(), "10.77.0.50:4001", kT0);
+  core.onConnect(1, p.link(), "10.77.0.50:4001", fake::at(kT0));
   v1::Envelope big = ping(1, kT0);
   // A ping carrying an unknown field of 40 kB: answered like any ping, but it costs bytes.
   big.GetReflection()->MutableUnknownFields(&big)->AddLengthDelimited(1000,
                                                                       std::string(40000, 'x'));
   ASSERT_GT(big.ByteSizeLong(), 40000u);
-  core.onMessage(1, big, kT0);
-  core.onMessage(1, big, kT0 + 1000);
+  core.onMessage(1, big, fake::at(kT0));
+  core.onMessage(1, big, fake::at(kT0 + 1000));
   EXPECT_TRUE(p.closed.empty());
-  core.onMessage(1, big, kT0 + 2000);  // 120 kB within 2 ms
+  core.onMessage(1, big, fake::at(kT0 + 2000));  // 120 kB within 2 ms
   ASSERT_EQ(p.closed.size(), 1u);
   EXPECT_NE(p.closed[0].find("bytes/s"), std::string::npos) << p.closed[0];
   EXPECT_EQ(core.counters().flood_closed, 1u);

@@ -46,6 +46,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
     latency_.observe(static_cast<double>(out_us - f.capture_time_us) * 1e-6);
     programme_frames_.fetch_add(1);
     if (options_.on_programme) options_.on_programme(f, out_us);
+    return out_us;
   };
   out.report = options_.on_report;
   out.camera_full = [this](const std::string& cam, const editor::JpegFrame& f) {
@@ -98,7 +99,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   // turns it into StreamControl.
   hub_.setConsumersObserver([this](const std::string& stream, int) {
     if (stream == http::kProgrammeStream) return;
-    asio::post(io_, [this] { core_->viewersChanged(wallTimeUs()); });
+    asio::post(io_, [this] { core_->viewersChanged(editor::EditorTime::now()); });
   });
 }
 
@@ -156,7 +157,7 @@ std::string EditorApp::start() {
     if (room_.editor.tls_http) ho.tls = tls_;
     http::HttpCallbacks callbacks;
     callbacks.state = [this] {
-      nlohmann::json state = core_->stateJson(wallTimeUs());
+      nlohmann::json state = core_->stateJson(editor::EditorTime::now());
       state["tls"] = {{"enabled", tls_ != nullptr},
                       {"http", tls_ != nullptr && room_.editor.tls_http},
                       {"fingerprint_sha256", tls_fingerprint_},
@@ -172,7 +173,7 @@ std::string EditorApp::start() {
     };
     callbacks.revoke_handheld = [this](const std::string& id) -> std::string {
       spdlog::info("Dashboard asks to revoke handheld {}", id);
-      if (core_->revokeHandheld(id, wallTimeUs())) return {};
+      if (core_->revokeHandheld(id, editor::EditorTime::now())) return {};
       return fmt::format(
           "handheld '{}' is not paired (or the devices file could not be "
           "written: see the editor's log)",
@@ -242,9 +243,8 @@ int EditorApp::httpPort() const {
 }
 
 void EditorApp::appendMetrics(http::PrometheusText& text) const {
-  const std::int64_t now = wallTimeUs();
   const auto counters = core_->counters();
-  for (const auto& m : core_->cameraMetrics(now)) {
+  for (const auto& m : core_->cameraMetrics(editor::EditorTime::now())) {
     const http::Labels cam{{"camera", m.id}};
     text.gauge("roomcast_camera_up", "1 when the camera's worker is online or degraded",
                m.state == editor::CameraState::Offline ? 0 : 1, cam);

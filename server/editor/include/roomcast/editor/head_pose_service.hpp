@@ -1,6 +1,6 @@
 #pragma once
 // HeadPoseService: the editor's 3-D head pose (server/headpose) on a thread of its own.
-// The EditorCore chooses the two best tracking calibrated cameras, asks their workers for
+// The Direction chooses the two best tracking calibrated cameras, asks their workers for
 // head crops (StreamControl.head_crops) and hands every accepted crop to offer(); the
 // service pairs the newest crops of the two cameras that were taken within pair_window_ms
 // of each other, pastes each into a grey canvas of the calibrated size at its offset,
@@ -55,7 +55,7 @@ struct HeadCrop {
 // rho (`tracking`: front rho and id of each). A camera of `current` keeps its place while it
 // tracks, unless one outside the pair beats the weaker member's front rho by switch_margin (not
 // on frame noise: every change means a new facial model). {"", ""} when fewer than two track;
-// otherwise sorted by id. The EditorCore's choice, and roomcast-eval headpose --pair-auto's.
+// otherwise sorted by id. The Direction's choice, and roomcast-eval headpose --pair-auto's.
 std::array<std::string, 2> chooseHeadPosePair(const std::array<std::string, 2>& current,
                                               std::vector<std::pair<double, std::string>> tracking,
                                               double switch_margin = 0.1);

@@ -6,7 +6,7 @@
 // editor notices the change (reloadIfChanged) and closes that handheld's session.
 //
 // Lifecycle: construct with the path (nothing is read), load() reads the file (absent = no
-// devices yet). Not thread-safe: the EditorCore calls it under its own mutex.
+// devices yet). Not thread-safe: the PeerAuthenticator calls it under the EditorCore's mutex.
 
 #include <cstdint>
 #include <ctime>

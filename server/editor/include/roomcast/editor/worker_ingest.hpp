@@ -1,0 +1,64 @@
+#pragma once
+// WorkerIngest: what the workers send. A WorkerHello (admitted by the PeerAuthenticator) is
+// checked against the room and the CameraRegistry and answered with the WorkerConfig: this
+// camera's calibration, the room's tracker parameters, the target models (the camera's own
+// when it has some), thumbnail and JPEG settings. TrackReports, Frames (thumbnail, full, head
+// crop) and CameraStatus are validated into the registry (bad values are rejected and counted,
+// the worker stays) and passed on: reports and full frames to the Direction, full frames and
+// thumbnails to their viewers (EditorOutputs), head crops to the head pose (Direction).
+//
+// Lifecycle: constructed by the EditorCore; setCameraTargetModels() before workers connect.
+// Not thread-safe: the core calls it under its mutex on the network thread.
+
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <roomcast/proto/roomcast.pb.h>
+
+#include "roomcast/common/room_config.hpp"
+#include "roomcast/editor/camera_registry.hpp"
+#include "roomcast/editor/direction.hpp"
+#include "roomcast/editor/editor_outputs.hpp"
+#include "roomcast/editor/editor_time.hpp"
+#include "roomcast/editor/peer_table.hpp"
+
+namespace roomcast::editor {
+
+class WorkerIngest {
+ public:
+  // Everything but `models` is borrowed for the ingest's lifetime. Throws naming a
+  // calibration file that cannot be read.
+  WorkerIngest(const RoomConfig& room, std::vector<roomcast::v1::TargetModel> models,
+               CameraRegistry& registry, PeerTable& peers, Direction& direction,
+               const EditorOutputs& outputs);
+
+  // See EditorCore::setCameraTargetModels.
+  void setCameraTargetModels(
+      std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera);
+
+  void onHello(PeerId id, Peer& peer, const roomcast::v1::WorkerHello& hello, EditorTime now);
+  void onReport(Peer& peer, const roomcast::v1::TrackReport& report, EditorTime now);
+  void onFrame(Peer& peer, const roomcast::v1::Frame& frame, EditorTime now);
+  void onStatus(Peer& peer, const roomcast::v1::CameraStatus& status);
+  // The worker left: its camera is offline until it reconnects.
+  void onClose(const Peer& peer, const std::string& reason, EditorTime now);
+
+  // What a worker of `camera_id` is told when its hello is served.
+  roomcast::v1::WorkerConfig workerConfig(const std::string& camera_id) const;
+  const std::vector<roomcast::v1::TargetModel>& models() const { return models_; }
+
+ private:
+  const RoomConfig& room_;
+  std::vector<roomcast::v1::TargetModel> models_;
+  std::map<std::string, std::vector<roomcast::v1::TargetModel>> camera_target_models_;
+  std::map<std::string, std::string> calibration_yaml_;
+  CameraRegistry& registry_;
+  PeerTable& peers_;
+  Direction& direction_;
+  const EditorOutputs& outputs_;
+  bool warned_no_models_ = false;
+};
+
+}  // namespace roomcast::editor

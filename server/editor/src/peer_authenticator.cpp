@@ -1,0 +1,230 @@
+#include "roomcast/editor/peer_authenticator.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/auth.hpp"
+
+namespace roomcast::editor {
+
+namespace v1 = roomcast::v1;
+
+PeerAuthenticator::PeerAuthenticator(const RoomConfig& room, EditorAuth auth, PeerTable& peers,
+                                     EditorCounters& counters)
+    : room_(room), auth_(std::move(auth)), peers_(peers), counters_(counters) {
+  if (auth_.devices) pairing_.emplace(PairingCode::Params::fromConfig(room_.editor));
+}
+
+void PeerAuthenticator::refuse(PeerId id, Peer& peer, const std::string& message,
+                               bool unauthenticated) {
+  ++(unauthenticated ? counters_.unauthenticated : counters_.auth_failures);
+  spdlog::warn("Refused connection {} from {}{}: {}; closed", id, peer.address,
+               peer.auth_identity.empty() ? "" : " (" + peer.auth_identity + ")", message);
+  PeerTable::closeWithError(peer, v1::Error::ERROR_AUTH, message);
+}
+
+bool PeerAuthenticator::admitWorkerHello(PeerId id, Peer& peer, const v1::WorkerHello& hello) {
+  if (!auth_.room_secret.empty() && !(peer.auth == AuthStage::Done && peer.auth_role == "worker")) {
+    refuse(id, peer,
+           "worker hello without authentication: this editor needs the room "
+           "secret (roomcast-worker --secret-file)",
+           true);
+    return false;
+  }
+  if (peer.auth == AuthStage::Done && peer.auth_identity != hello.camera_id()) {
+    refuse(id, peer,
+           fmt::format("authenticated as '{}', hello for camera '{}'", peer.auth_identity,
+                       hello.camera_id()));
+    return false;
+  }
+  return true;
+}
+
+bool PeerAuthenticator::admitHandheldHello(PeerId id, Peer& peer, const v1::HandheldHello& hello) {
+  if (!(peer.auth == AuthStage::Done && peer.auth_role == "handheld")) {
+    refuse(id, peer,
+           "handheld hello without authentication: pair it first "
+           "(roomcast-handheld --pair CODE, the code is on the editor's "
+           "console and dashboard)",
+           true);
+    return false;
+  }
+  if (peer.auth_identity != hello.device_id()) {
+    refuse(id, peer,
+           fmt::format("authenticated as '{}', hello for device '{}'", peer.auth_identity,
+                       hello.device_id()));
+    return false;
+  }
+  return true;
+}
+
+void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResponse& a) {
+  if (peer.role != PeerRole::Unknown || peer.auth == AuthStage::Done)
+    return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                                "AuthResponse after authentication");
+  if (peer.auth == AuthStage::None) {
+    // First message: who the peer claims to be and its nonce; the editor proves itself.
+    if (!a.mac().empty()) return refuse(id, peer, "AuthResponse with a proof before the challenge");
+    if (a.counter_nonce().size() != kAuthNonceBytes)
+      return refuse(id, peer,
+                    fmt::format("counter_nonce must be {} bytes, got {}", kAuthNonceBytes,
+                                a.counter_nonce().size()));
+    if (a.identity().empty() || a.identity().size() > 128)
+      return refuse(id, peer, "identity must have 1 to 128 bytes");
+    std::string key;
+    if (a.role() == "worker") {
+      if (auth_.room_secret.empty())
+        return refuse(id, peer,
+                      "this editor has no room secret (editor.secret_file): give it the "
+                      "worker's key, or start the worker without --secret-file");
+      if (!room_.camera(a.identity()))
+        return refuse(
+            id, peer,
+            fmt::format("camera '{}' is not in the room file {}", a.identity(), room_.file));
+      key = auth_.room_secret;
+    } else if (a.role() == "handheld") {
+      const PairedDevice* d = auth_.devices ? auth_.devices->find(a.identity()) : nullptr;
+      if (!d)
+        return refuse(id, peer,
+                      fmt::format("handheld '{}' is not paired (or was revoked): pair it "
+                                  "with roomcast-handheld --pair CODE",
+                                  a.identity()));
+      key = d->token;
+    } else {
+      return refuse(id, peer, fmt::format("unknown role '{}'", a.role()));
+    }
+    peer.auth = AuthStage::Challenged;
+    peer.auth_role = a.role();
+    peer.auth_identity = a.identity();
+    peer.auth_key = std::move(key);
+    peer.counter_nonce = a.counter_nonce();
+    peer.nonce = randomBytes(kAuthNonceBytes);
+    v1::Envelope env;
+    auto* ch = env.mutable_auth_challenge();
+    ch->set_nonce(peer.nonce);
+    ch->set_mac(editorAuthMac(peer.auth_key, peer.auth_identity, peer.counter_nonce, peer.nonce));
+    ch->set_realm(room_.name);
+    if (peer.link.send) peer.link.send(env, false);
+    return;
+  }
+  // Second message: the peer's proof over the editor's nonce.
+  if (a.role() != peer.auth_role || a.identity() != peer.auth_identity)
+    return refuse(id, peer, "role or identity changed during authentication");
+  if (!constantTimeEqual(a.mac(), clientAuthMac(peer.auth_key, peer.auth_role, peer.auth_identity,
+                                                peer.nonce, peer.counter_nonce)))
+    return refuse(id, peer,
+                  peer.auth_role == "worker"
+                      ? "wrong proof: the worker's key is not the room secret"
+                      : "wrong proof: the handheld's token does not match (pair again)");
+  peer.auth = AuthStage::Done;
+  peer.auth_key.clear();
+  ++counters_.auth_ok;
+  spdlog::info("{} {} from {} authenticated; waiting for its hello",
+               peer.auth_role == "worker" ? "Worker" : "Handheld", peer.auth_identity,
+               peer.address);
+}
+
+void PeerAuthenticator::onPairRequest(PeerId id, Peer& peer, const v1::PairRequest& r,
+                                      EditorTime now) {
+  if (peer.role != PeerRole::Unknown || peer.auth != AuthStage::None)
+    return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
+                                "PairRequest after authentication began");
+  auto refusePairing = [&](v1::Error::Code code, const std::string& why) {
+    v1::Envelope env;
+    env.mutable_pair_response()->set_ok(false);
+    env.mutable_pair_response()->set_message(why);
+    if (peer.link.send) peer.link.send(env, false);
+    ++counters_.pairing_failures;
+    spdlog::warn("Pairing refused for connection {} from {} (device '{}'): {}; closed", id,
+                 peer.address, PairedDevices::cleanName(r.device_id()), why);
+    PeerTable::closeWithError(peer, code, why);
+  };
+  if (!auth_.devices)
+    return refusePairing(v1::Error::ERROR_AUTH, "this editor does not pair handhelds");
+  if (pairing_->paused(now.mono_us))
+    return refusePairing(
+        v1::Error::ERROR_RATE_LIMIT,
+        fmt::format("too many wrong pairing codes: pairing paused for {:.0f} s more",
+                    pairing_->pausedForS(now.mono_us)));
+  if (auto err = PairedDevices::checkId(r.device_id()); !err.empty())
+    return refusePairing(v1::Error::ERROR_BAD_VALUE, err);
+  if (!pairing_->check(r.code(), now.mono_us))
+    return refusePairing(v1::Error::ERROR_AUTH, "wrong or expired pairing code");
+  PairedDevice d;
+  d.id = r.device_id();
+  d.name = r.name().empty() ? r.device_id() : r.name();
+  d.token = randomBytes(kAuthNonceBytes);
+  d.paired_unix_s = now.wall_us / 1'000'000;
+  try {
+    auth_.devices->add(d);
+  } catch (const std::exception& e) {
+    spdlog::error("Cannot save the paired handheld {}: {}", d.id, e.what());
+    return refusePairing(v1::Error::ERROR_UNEXPECTED, "the editor cannot save the pairing");
+  }
+  ++counters_.pairings;
+  pairing_->consume();
+  v1::Envelope env;
+  auto* resp = env.mutable_pair_response();
+  resp->set_ok(true);
+  resp->set_token(d.token);
+  resp->set_message("paired with room " + room_.name);
+  if (peer.link.send) peer.link.send(env, false);
+  spdlog::info("Paired handheld {} ({}) from {}, saved in {}; it authenticates next", d.id,
+               PairedDevices::cleanName(d.name), peer.address, auth_.devices->path());
+  pairing_->current(now.mono_us);  // the next code, shown at once
+}
+
+void PeerAuthenticator::onClose(PeerId id, const Peer& peer, const std::string& reason) {
+  if (peer.auth != AuthStage::Challenged || peer.closing) return;
+  // The client hung up on the editor's proof: its key differs from ours.
+  ++counters_.auth_failures;
+  spdlog::warn(
+      "Connection {} from {} ({} {}) left during authentication ({}): its key "
+      "differs from this editor's",
+      id, peer.address, peer.auth_role, peer.auth_identity, reason);
+}
+
+void PeerAuthenticator::tick(EditorTime now) {
+  if (!auth_.devices) return;
+  pairing_->current(now.mono_us);
+  if (now.mono_us < next_devices_check_us_) return;
+  next_devices_check_us_ = now.mono_us + 1'000'000;
+  std::string error;
+  if (auth_.devices->reloadIfChanged(error)) {
+    spdlog::info("Paired handhelds reloaded from {}: {} devices", auth_.devices->path(),
+                 auth_.devices->list().size());
+    closeRevokedHandhelds();
+  } else if (!error.empty()) {
+    spdlog::warn("Cannot reload the paired handhelds: {}; keeping the previous list", error);
+  }
+}
+
+std::string PeerAuthenticator::pairingCode(EditorTime now) {
+  return pairing_ ? pairing_->current(now.mono_us) : std::string();
+}
+
+void PeerAuthenticator::closeRevokedHandhelds() {
+  for (auto& [pid, peer] : peers_.all()) {
+    if (peer.closing || peer.auth_role != "handheld" || peer.auth == AuthStage::None) continue;
+    if (auth_.devices && auth_.devices->find(peer.auth_identity)) continue;
+    refuse(pid, peer, fmt::format("handheld '{}' was revoked", peer.auth_identity));
+  }
+}
+
+bool PeerAuthenticator::revoke(const std::string& id) {
+  if (!auth_.devices) return false;
+  bool ok = false;
+  try {
+    ok = auth_.devices->revoke(id);
+  } catch (const std::exception& e) {
+    spdlog::error("Cannot revoke handheld {}: {}", id, e.what());
+    return false;
+  }
+  if (ok) {
+    spdlog::info("Revoked handheld {}; its session (if any) is closed", id);
+    closeRevokedHandhelds();
+  }
+  return ok;
+}
+
+}  // namespace roomcast::editor

@@ -1,0 +1,127 @@
+#include "roomcast/editor/worker_ingest.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "roomcast/common/tracker_params.hpp"
+
+namespace roomcast::editor {
+
+namespace v1 = roomcast::v1;
+
+WorkerIngest::WorkerIngest(const RoomConfig& room, std::vector<v1::TargetModel> models,
+                           CameraRegistry& registry, PeerTable& peers, Direction& direction,
+                           const EditorOutputs& outputs)
+    : room_(room),
+      models_(std::move(models)),
+      registry_(registry),
+      peers_(peers),
+      direction_(direction),
+      outputs_(outputs) {
+  for (const auto& c : room_.cameras) {
+    CameraModel m = cameraModel(room_, c);  // throws naming the calibration file
+    m.id = c.id;
+    calibration_yaml_[c.id] = cameraToYaml(m);
+  }
+}
+
+v1::WorkerConfig WorkerIngest::workerConfig(const std::string& camera_id) const {
+  v1::WorkerConfig cfg;
+  cfg.set_camera_id(camera_id);
+  cfg.set_calibration_yaml(calibration_yaml_.at(camera_id));
+  *cfg.mutable_tracker() = trackerParams(room_.tracker);
+  const auto own = camera_target_models_.find(camera_id);
+  for (const auto& m : own != camera_target_models_.end() ? own->second : models_)
+    *cfg.add_models() = m;
+  cfg.set_thumbnail_width_px(static_cast<std::uint32_t>(room_.output.thumbnail_width_px));
+  cfg.set_thumbnail_fps(static_cast<float>(room_.output.thumbnail_fps));
+  cfg.set_jpeg_quality(static_cast<std::uint32_t>(room_.output.jpeg_quality));
+  cfg.set_report_hypotheses(5);
+  return cfg;
+}
+
+void WorkerIngest::setCameraTargetModels(
+    std::map<std::string, std::vector<v1::TargetModel>> per_camera) {
+  camera_target_models_ = std::move(per_camera);
+}
+
+void WorkerIngest::onHello(PeerId id, Peer& peer, const v1::WorkerHello& hello, EditorTime now) {
+  if (hello.protocol_version() > 1)
+    return peers_.protocolError(
+        id, peer, v1::Error::ERROR_UNEXPECTED,
+        fmt::format("protocol version {} (this editor speaks 1)", hello.protocol_version()));
+  if (!registry_.known(hello.camera_id()))
+    return peers_.protocolError(
+        id, peer, v1::Error::ERROR_UNKNOWN_CAMERA,
+        fmt::format("camera '{}' is not in the room file {}", hello.camera_id(), room_.file));
+  if (auto err = registry_.connect(hello, now.wall_us); !err.empty())
+    return peers_.protocolError(id, peer, v1::Error::ERROR_BAD_VALUE, "worker refused: " + err);
+  peer.role = PeerRole::Worker;
+  peer.camera_id = hello.camera_id();
+  peers_.bindWorker(peer.camera_id, id);
+  v1::Envelope env;
+  *env.mutable_worker_config() = workerConfig(peer.camera_id);
+  peer.link.send(env, false);
+  spdlog::info("Worker for {} connected from {} ({}x{} at {:.0f} fps, {}{}): config sent",
+               peer.camera_id, peer.address, hello.width_px(), hello.height_px(), hello.fps(),
+               hello.source_uri(), hello.jpeg_passthrough() ? ", JPEG passthrough" : "");
+  if (models_.empty() && !warned_no_models_) {
+    warned_no_models_ = true;
+    spdlog::warn(
+        "No target models (tracker.models is not set): workers cannot track; enrol the "
+        "person with roomcast-enroll and name the file in the room file");
+  }
+  direction_.onWorkerJoined(now);
+}
+
+void WorkerIngest::onReport(Peer& peer, const v1::TrackReport& report, EditorTime now) {
+  if (!report.camera_id().empty() && report.camera_id() != peer.camera_id)
+    return peers_.rejectValue(peer, "report", "for another camera '" + report.camera_id() + "'");
+  const CameraEntry* e = registry_.entry(peer.camera_id);
+  const auto old_status = e && e->latest() ? e->latest()->status() : v1::TRACK_STATUS_UNSPECIFIED;
+  if (auto err = registry_.addReport(peer.camera_id, report, now.wall_us); !err.empty())
+    return peers_.rejectValue(peer, "report", err);
+  if (outputs_.report) outputs_.report(*registry_.entry(peer.camera_id)->latest());
+  if (report.status() != old_status)
+    spdlog::debug("Camera {} is {} (front rho {:.3f})", peer.camera_id,
+                  trackStatusName(report.status()), frontRho(report));
+  direction_.onReport(report, now);
+}
+
+void WorkerIngest::onFrame(Peer& peer, const v1::Frame& frame, EditorTime now) {
+  if (!frame.camera_id().empty() && frame.camera_id() != peer.camera_id)
+    return peers_.rejectValue(peer, "frame", "for another camera '" + frame.camera_id() + "'");
+  if (auto err = registry_.addFrame(peer.camera_id, frame, now.wall_us); !err.empty())
+    return peers_.rejectValue(peer, "frame", err);
+  const CameraEntry* e = registry_.entry(peer.camera_id);
+  if (frame.kind() == v1::FRAME_KIND_HEAD_CROP) return direction_.onHeadCrop(peer.camera_id, frame);
+  if (frame.kind() == v1::FRAME_KIND_THUMBNAIL) {
+    if (outputs_.camera_thumbnail) outputs_.camera_thumbnail(peer.camera_id, *e->thumbnail);
+    return;
+  }
+  if (outputs_.camera_full) outputs_.camera_full(peer.camera_id, *e->full);
+  direction_.onFullFrame(peer.camera_id, frame.seq(), now);
+}
+
+void WorkerIngest::onStatus(Peer& peer, const v1::CameraStatus& st) {
+  if (!st.camera_id().empty() && st.camera_id() != peer.camera_id)
+    return peers_.rejectValue(peer, "camera status", "for another camera '" + st.camera_id() + "'");
+  const auto* before = registry_.entry(peer.camera_id);
+  const auto old_state = before && before->worker_status ? before->worker_status->state()
+                                                         : v1::SOURCE_STATE_UNSPECIFIED;
+  if (auto err = registry_.addStatus(peer.camera_id, st); !err.empty())
+    return peers_.rejectValue(peer, "camera status", err);
+  if (st.state() != old_state)
+    spdlog::info("Camera {} source is {}{}", peer.camera_id,
+                 v1::SourceState_Name(st.state()).substr(13),
+                 st.reason().empty() ? "" : ": " + st.reason());
+}
+
+void WorkerIngest::onClose(const Peer& peer, const std::string& reason, EditorTime now) {
+  registry_.disconnect(peer.camera_id, reason);
+  spdlog::warn("Worker for {} disconnected ({}): camera offline until it reconnects",
+               peer.camera_id, reason);
+  direction_.onWorkerLeft(peer.camera_id, now);
+}
+
+}  // namespace roomcast::editor
