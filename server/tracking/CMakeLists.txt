@@ -3,8 +3,16 @@
 add_library(roomcast_tracking STATIC
   src/color_histogram.cpp
   src/target_model.cpp
+  src/tracker.cpp
   src/particle_filter.cpp
+  src/search_proposal.cpp
+  src/background_model.cpp
+  src/template_cue.cpp
   src/correlation_filter.cpp
+  src/correlation_lock.cpp
+  src/histogram_tile_cache.cpp
+  src/sample_clusterer.cpp
+  src/reinit_hint.cpp
   src/model_io.cpp
   src/model_file.cpp
   src/enrolment.cpp

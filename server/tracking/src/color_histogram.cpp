@@ -317,6 +317,15 @@ void EllipseHistogram::normalized(std::vector<float>& out) const {
 
 // ---------------------------------------------------------------- free functions
 
+void modelRhos(EllipseHistogram& hist, const cv::Mat& bins, const Ellipse& e,
+               const std::vector<std::vector<float>>& sqrt_q, double min_visible,
+               std::vector<double>& rho) {
+  rho.resize(sqrt_q.size());
+  const double visible = hist.compute(bins, e);
+  for (std::size_t m = 0; m < sqrt_q.size(); ++m)
+    rho[m] = visible >= min_visible ? hist.bhattacharyya(sqrt_q[m]) : 0.0;
+}
+
 std::vector<float> ellipseHistogram(const cv::Mat& bgr, const Ellipse& e,
                                     const HistogramLayout& layout) {
   if (bgr.empty() || bgr.type() != CV_8UC3 || !layout.valid()) return {};

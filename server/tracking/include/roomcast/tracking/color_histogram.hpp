@@ -116,6 +116,13 @@ class EllipseHistogram {
   int max_pixels_ = 0;
 };
 
+// rho of the ellipse `e` over `bins` against each model, given the models' sqrt histograms:
+// rho[m] for sqrt_q[m] (rho resized to match), all 0 when less than `min_visible` of the
+// ellipse's kernel mass lies in the image. `hist` is left holding e's histogram.
+void modelRhos(EllipseHistogram& hist, const cv::Mat& bins, const Ellipse& e,
+               const std::vector<std::vector<float>>& sqrt_q, double min_visible,
+               std::vector<double>& rho);
+
 // Convenience for enrolment and tests: the normalised kernel histogram of an ellipse in a
 // BGR frame (CV_8UC3). Empty vector when the ellipse is malformed or outside the frame.
 std::vector<float> ellipseHistogram(const cv::Mat& bgr, const Ellipse& e,
