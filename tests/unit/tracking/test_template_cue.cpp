@@ -1,7 +1,8 @@
 // The template cue (template_weight): a grey NCC template of the target per view, on top of
 // the colour score while tracking. Colour alone has no layout and follows the exposure; the
 // template sees the layout and ignores gain and offset. Also: the new tracker keys travel
-// through the room file and TrackerParams.
+// through the room file and TrackerParams, and the cue alone (TemplateCue: which template a
+// view starts from, when one is taken and how it adapts).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,7 @@
 #include "blob_scene.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/template_cue.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
 using namespace roomcast::tracking;
@@ -226,4 +228,85 @@ TEST(TemplateCue, RoomFileErrorsNameFileLineAndKey) {
     EXPECT_NE(std::string(e.what()).find("room.yaml:4: tracker.template_weight"), std::string::npos)
         << e.what();
   }
+}
+
+namespace {
+
+cv::Mat greyFrame(cv::RNG& rng, bool shadow) {
+  cv::Mat grey;
+  cv::cvtColor(frame(rng, shadow, false), grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+}  // namespace
+
+TEST(TemplateCueAlone, StartsFromTheEnrolledTemplateUnlessToldNot) {
+  const TargetModel m = model();
+  ASSERT_EQ(static_cast<int>(m.grey_template.size()), kTemplateSize);
+  Tracker::Params p;
+  p.template_weight = 1.0;
+  TemplateCue cue(p);
+  EXPECT_TRUE(cue.enabled());
+  cue.seed({m});
+  ASSERT_TRUE(cue.anyTemplate());
+  EXPECT_EQ(cue.templateOf(0), m.grey_template);
+  // The enrolled patch matches itself.
+  cv::RNG rng(99);
+  ASSERT_TRUE(cue.samplePatch(greyFrame(rng, false), kTarget));
+  EXPECT_GT(cue.patchNcc(0), 0.95);
+  p.template_use_enrolled = false;
+  TemplateCue own(p);
+  own.seed({m});
+  EXPECT_FALSE(own.anyTemplate());
+  EXPECT_FALSE(own.hasTemplate(0));
+}
+
+TEST(TemplateCueAlone, TakesAViewsTemplateFromTheInitEllipseOrWhileTracking) {
+  TargetModel m = model();
+  m.grey_template.clear();  // an older model file
+  Tracker::Params p;
+  p.template_weight = 1.0;
+  cv::RNG rng(3);
+  const cv::Mat grey = greyFrame(rng, false);
+  const Ellipse off{kTarget.x + 40, kTarget.y, kTarget.hx, kTarget.hy};
+
+  TemplateCue cue(p);
+  // Searching, no init ellipse: nothing to take.
+  EXPECT_EQ(cue.update(grey, {m}, 0, false, kTarget, nullptr), 0.0);
+  EXPECT_FALSE(cue.hasTemplate(0));
+  // The frame initAround() starts on: from the init ellipse, not the estimate.
+  cue.takeFromInitNext(true);
+  EXPECT_EQ(cue.update(grey, {m}, 0, false, off, &kTarget), 1.0);
+  ASSERT_TRUE(cue.hasTemplate(0));
+  EXPECT_GT(cue.update(grey, {m}, 0, true, kTarget, &kTarget), 0.95);
+  EXPECT_LT(cue.update(grey, {m}, 0, true, off, &kTarget), 0.5);
+
+  // While tracking, from the estimate; clear() forgets it.
+  TemplateCue later(p);
+  EXPECT_EQ(later.update(grey, {m}, 0, true, kTarget, nullptr), 1.0);
+  EXPECT_TRUE(later.hasTemplate(0));
+  later.clear();
+  later.seed({m});
+  EXPECT_FALSE(later.anyTemplate());
+}
+
+TEST(TemplateCueAlone, AdaptsTowardsTheEstimateWhileItMatches) {
+  TargetModel m = model();
+  Tracker::Params p;
+  p.template_weight = 1.0;
+  p.template_adapt_alpha = 0.5;
+  TemplateCue cue(p);
+  cv::RNG rng(4);
+  const cv::Mat shadowed = greyFrame(rng, true);
+  const double first = cue.update(shadowed, {m}, 0, true, kTarget, nullptr);
+  const double second = cue.update(shadowed, {m}, 0, true, kTarget, nullptr);
+  EXPECT_GT(second, first);  // half-way to the shadowed patch
+  // Not while searching.
+  TemplateCue fixed(p);
+  const double a = fixed.update(shadowed, {m}, 0, false, kTarget, nullptr);
+  EXPECT_EQ(fixed.update(shadowed, {m}, 0, false, kTarget, nullptr), a);
+  // Off: nothing.
+  TemplateCue off(Tracker::Params{});
+  EXPECT_FALSE(off.enabled());
+  EXPECT_EQ(off.update(shadowed, {m}, 0, true, kTarget, nullptr), 0.0);
 }
