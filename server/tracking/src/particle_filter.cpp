@@ -23,7 +23,6 @@ ParticleFilter::ParticleFilter(const Params& params, std::vector<TargetModel> mo
   particles_.resize(params_.num_particles);
   scratch_.resize(params_.num_particles);
   weights_.assign(params_.num_particles, 1.0 / params_.num_particles);
-  rho_best_.assign(params_.num_particles, 0.0);
   fresh_.assign(params_.num_particles, 0);
   cumulative_.resize(params_.num_particles);
 }
@@ -478,7 +477,6 @@ void ParticleFilter::measure() {
       }
     }
     found_ += meets ? 1 : 0;
-    rho_best_[i] = best;
     weights_[i] = -(1.0 - best) * inv2s2;  // log weight for now
     max_log = std::max(max_log, weights_[i]);
   }

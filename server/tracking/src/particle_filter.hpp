@@ -101,7 +101,7 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   double axis_lo_ = 0.0, axis_hi_ = 1e9;  // from the models' enrolled axes and scale_range
 
   std::vector<EllipseState> particles_, scratch_;
-  std::vector<double> weights_, rho_best_, cumulative_, rho_models_;
+  std::vector<double> weights_, cumulative_, rho_models_;
   std::vector<char> fresh_;
   std::vector<float> p_scratch_;
   std::vector<int> pick_;
