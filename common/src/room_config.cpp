@@ -7,6 +7,8 @@
 #include <set>
 #include <sstream>
 
+#include "roomcast/common/tracker_params.hpp"
+
 namespace roomcast {
 
 namespace {
@@ -116,39 +118,7 @@ void readDirector(const YamlSection& s, DirectorSection& d) {
 }
 
 void readTracker(const YamlSection& s, TrackerSection& t, const std::string& base) {
-  t.num_particles = static_cast<int>(s.getInt("num_particles", t.num_particles, 10, 100000));
-  t.weight_sigma = s.getDouble("weight_sigma", t.weight_sigma, 1e-3, 10);
-  t.noise_position_px = s.getDouble("noise_position_px", t.noise_position_px, 0, 1000);
-  t.noise_velocity_px = s.getDouble("noise_velocity_px", t.noise_velocity_px, 0, 1000);
-  t.noise_axes_px = s.getDouble("noise_axes_px", t.noise_axes_px, 0, 1000);
-  t.noise_scale_rate = s.getDouble("noise_scale_rate", t.noise_scale_rate, 0, 1);
-  t.kickoff_fraction = s.getDouble("kickoff_fraction", t.kickoff_fraction, 0.001, 1);
-  t.appearance_k_sigma = s.getDouble("appearance_k_sigma", t.appearance_k_sigma, 0, 20);
-  t.bins_per_channel = static_cast<int>(s.getInt("bins_per_channel", t.bins_per_channel, 2, 64));
-  t.adapt_alpha = s.getDouble("adapt_alpha", t.adapt_alpha, 0, 1);
-  t.adapt_min_rho = s.getDouble("adapt_min_rho", t.adapt_min_rho, 0, 1);
-  t.adapt_front = s.getBool("adapt_front", t.adapt_front);
-  t.similarity_smoothing = s.getDouble("similarity_smoothing", t.similarity_smoothing, 0, 0.999);
-  t.color_space = s.getChoice("color_space", t.color_space, {"bgr", "hsv"});
-  t.appearance_min_rho = s.getDouble("appearance_min_rho", t.appearance_min_rho, 0, 1);
-  t.search_fraction = s.getDouble("search_fraction", t.search_fraction, 0, 1);
-  t.surround_weight = s.getDouble("surround_weight", t.surround_weight, 0, 1);
-  t.tracking_search_fraction =
-      s.getDouble("tracking_search_fraction", t.tracking_search_fraction, 0, 1);
-  t.scale_range = s.getDouble("scale_range", t.scale_range, 0, 100);
-  t.surround_scale = s.getDouble("surround_scale", t.surround_scale, 1, 4);
-  t.surround_background_weight =
-      s.getDouble("surround_background_weight", t.surround_background_weight, 0, 1);
-  t.background_weighting = s.getDouble("background_weighting", t.background_weighting, 0, 1);
-  t.background_scale = s.getDouble("background_scale", t.background_scale, 1.05, 4);
-  t.search_proposal_fraction =
-      s.getDouble("search_proposal_fraction", t.search_proposal_fraction, 0, 1);
-  t.proposal_step_px = static_cast<int>(s.getInt("proposal_step_px", t.proposal_step_px, 1, 64));
-  t.template_weight = s.getDouble("template_weight", t.template_weight, 0, 10);
-  t.template_adapt_alpha = s.getDouble("template_adapt_alpha", t.template_adapt_alpha, 0, 1);
-  t.template_adapt_min_ncc = s.getDouble("template_adapt_min_ncc", t.template_adapt_min_ncc, -1, 1);
-  t.correlation_learning_rate =
-      s.getDouble("correlation_learning_rate", t.correlation_learning_rate, 0, 0.5);
+  readTrackerParams(s, t);
   t.models = resolve(base, s.getString("models", ""));
   s.finish();
 }

@@ -12,7 +12,8 @@ ConfigError::ConfigError(const std::string& file, int line, const std::string& k
                          (key.empty() ? std::string() : key + ": ") + what),
       file_(file),
       line_(line),
-      key_(key) {}
+      key_(key),
+      problem_(what) {}
 
 YamlSection::YamlSection(YAML::Node node, std::string path, std::shared_ptr<const std::string> file)
     : node_(std::move(node)),

@@ -104,83 +104,52 @@ std::vector<TargetModel> modelsFromYaml(const std::string& text, const std::stri
   return out;
 }
 
-// Through the wire's form (common/tracker_params.hpp), so that the values are those an
-// editor would send.
+TrackerSection toSection(const Tracker::Params& p) {
+  TrackerSection s;
+#define ROOMCAST_TRACKER_PARAMS_COPY(name, ...) s.name = p.name;
+  ROOMCAST_TRACKER_MEMBER_PARAMS(ROOMCAST_TRACKER_PARAMS_COPY)
+#undef ROOMCAST_TRACKER_PARAMS_COPY
+  // The room file and the wire carry one bin count for all channels.
+  s.bins_per_channel = p.layout.bins_c0;
+  s.color_space = toString(p.layout.color_space);
+  return s;
+}
+
+Tracker::Params toParams(const TrackerSection& s) {
+  Tracker::Params p;
+#define ROOMCAST_TRACKER_PARAMS_COPY(name, ...) p.name = s.name;
+  ROOMCAST_TRACKER_MEMBER_PARAMS(ROOMCAST_TRACKER_PARAMS_COPY)
+#undef ROOMCAST_TRACKER_PARAMS_COPY
+  p.layout.bins_c0 = p.layout.bins_c1 = p.layout.bins_c2 = s.bins_per_channel;
+  parseColorSpace(s.color_space, p.layout.color_space);  // checked where the section was read
+  return p;
+}
+
+// Through the wire's form, so that the values are those an editor would send.
 Tracker::Params paramsFromSection(const TrackerSection& s) {
   return paramsFromProto(trackerParams(s));
 }
 
 Tracker::Params paramsFromProto(const v1::TrackerParams& t) {
-  Tracker::Params p;
-  if (t.num_particles() > 0) p.num_particles = static_cast<int>(t.num_particles());
-  if (t.weight_sigma() > 0) p.weight_sigma = t.weight_sigma();
-  p.noise_position_px = t.noise_position_px();
-  p.noise_velocity_px = t.noise_velocity_px();
-  p.noise_axes_px = t.noise_axes_px();
-  p.noise_scale_rate = t.noise_scale_rate();
-  if (t.kickoff_fraction() > 0) p.kickoff_fraction = t.kickoff_fraction();
-  p.appearance_k_sigma = t.appearance_k_sigma();
-  if (t.bins_per_channel() > 0)
-    p.layout.bins_c0 = p.layout.bins_c1 = p.layout.bins_c2 = static_cast<int>(t.bins_per_channel());
-  if (!t.color_space().empty()) parseColorSpace(t.color_space(), p.layout.color_space);
-  p.adapt_alpha = t.adapt_alpha();
-  p.adapt_min_rho = t.adapt_min_rho();
-  p.adapt_front = t.adapt_front();
-  p.similarity_smoothing = t.similarity_smoothing();
-  p.appearance_min_rho = t.appearance_min_rho();
-  p.search_fraction = t.search_fraction();
-  p.surround_weight = t.surround_weight();
-  p.scale_range = t.scale_range();
-  p.tracking_search_fraction = t.tracking_search_fraction();
-  // Optional fields: absent keeps the default (an editor from before they existed).
-  if (t.has_surround_scale()) p.surround_scale = t.surround_scale();
-  if (t.has_surround_background_weight())
-    p.surround_background_weight = t.surround_background_weight();
-  if (t.has_background_weighting()) p.background_weighting = t.background_weighting();
-  if (t.has_background_scale()) p.background_scale = t.background_scale();
-  if (t.has_search_proposal_fraction()) p.search_proposal_fraction = t.search_proposal_fraction();
-  if (t.has_proposal_step_px()) p.proposal_step_px = static_cast<int>(t.proposal_step_px());
-  if (t.has_template_weight()) p.template_weight = t.template_weight();
-  if (t.has_template_adapt_alpha()) p.template_adapt_alpha = t.template_adapt_alpha();
-  if (t.has_template_adapt_min_ncc()) p.template_adapt_min_ncc = t.template_adapt_min_ncc();
-  if (t.has_correlation_learning_rate())
-    p.correlation_learning_rate = t.correlation_learning_rate();
-  return p;
+  return toParams(trackerSection(t));
 }
 
 v1::TrackerParams toProto(const Tracker::Params& p) {
-  v1::TrackerParams t;
-  t.set_num_particles(static_cast<std::uint32_t>(p.num_particles));
-  t.set_weight_sigma(static_cast<float>(p.weight_sigma));
-  t.set_noise_position_px(static_cast<float>(p.noise_position_px));
-  t.set_noise_velocity_px(static_cast<float>(p.noise_velocity_px));
-  t.set_noise_axes_px(static_cast<float>(p.noise_axes_px));
-  t.set_noise_scale_rate(static_cast<float>(p.noise_scale_rate));
-  t.set_kickoff_fraction(static_cast<float>(p.kickoff_fraction));
-  t.set_appearance_k_sigma(static_cast<float>(p.appearance_k_sigma));
-  // The wire carries one bin count for all channels (the room file's bins_per_channel).
-  t.set_bins_per_channel(static_cast<std::uint32_t>(p.layout.bins_c0));
-  t.set_adapt_alpha(static_cast<float>(p.adapt_alpha));
-  t.set_adapt_min_rho(static_cast<float>(p.adapt_min_rho));
-  t.set_adapt_front(p.adapt_front);
-  t.set_similarity_smoothing(static_cast<float>(p.similarity_smoothing));
-  t.set_color_space(toString(p.layout.color_space));
-  t.set_appearance_min_rho(static_cast<float>(p.appearance_min_rho));
-  t.set_search_fraction(static_cast<float>(p.search_fraction));
-  t.set_surround_weight(static_cast<float>(p.surround_weight));
-  t.set_scale_range(static_cast<float>(p.scale_range));
-  t.set_tracking_search_fraction(static_cast<float>(p.tracking_search_fraction));
-  t.set_surround_scale(static_cast<float>(p.surround_scale));
-  t.set_surround_background_weight(static_cast<float>(p.surround_background_weight));
-  t.set_background_weighting(static_cast<float>(p.background_weighting));
-  t.set_background_scale(static_cast<float>(p.background_scale));
-  t.set_search_proposal_fraction(static_cast<float>(p.search_proposal_fraction));
-  t.set_proposal_step_px(static_cast<std::uint32_t>(p.proposal_step_px));
-  t.set_template_weight(static_cast<float>(p.template_weight));
-  t.set_template_adapt_alpha(static_cast<float>(p.template_adapt_alpha));
-  t.set_template_adapt_min_ncc(static_cast<float>(p.template_adapt_min_ncc));
-  t.set_correlation_learning_rate(static_cast<float>(p.correlation_learning_rate));
-  return t;
+  return trackerParams(toSection(p));
+}
+
+std::string checkParams(const Tracker::Params& p) {
+  if (std::string err = checkTrackerParams(toSection(p)); !err.empty()) return err;
+  // The table checks bins_c0 (as bins_per_channel); the other two channels here.
+  if (!p.layout.valid()) return "histogram layout " + p.layout.describe() + " is invalid";
+  return "";
+}
+
+bool setParam(Tracker::Params& p, std::string_view assignment, std::string& error) {
+  TrackerSection s = toSection(p);
+  if (!setTrackerParam(s, assignment, error)) return false;
+  p = toParams(s);
+  return true;
 }
 
 v1::TargetModel toProto(const TargetModel& m) {

@@ -5,6 +5,7 @@
 // its name. Relative paths are resolved against the room file's folder. loadRoomConfig()
 // throws ConfigError (file, line, key); programs print it and exit 2.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/tracker_param_table.hpp"
 #include "roomcast/common/yaml_reader.hpp"
 
 namespace roomcast {
@@ -75,38 +77,13 @@ struct DirectorSection {
   double degraded_hold_s = 10.0;   // degraded this recently: gives way to healthy cameras
 };
 
+// The room file's `tracker:` section: one member per row of the tracker parameter table
+// (tracker_param_table.hpp: type, name and default; tracker_params.hpp reads and checks them).
 struct TrackerSection {
-  int num_particles = 200;
-  double weight_sigma = 0.1;
-  double noise_position_px = 4.0;
-  double noise_velocity_px = 1.5;
-  double noise_axes_px = 0.8;
-  double noise_scale_rate = 0.01;
-  double kickoff_fraction = 0.1;
-  double appearance_k_sigma = 2.0;
-  int bins_per_channel = 8;
-  double adapt_alpha = 0.0;
-  double adapt_min_rho = 0.8;
-  bool adapt_front = false;
-  double similarity_smoothing = 0.7;
-  std::string color_space = "bgr";
-  double appearance_min_rho = 0.5;  // the appearance condition also needs rho above this
-  double search_fraction = 0.1;     // searching/lost: samples redrawn over the image per frame
-  double surround_weight = 0.5;     // weight uses rho - w * rho(surrounding ring); 0 = off
-  double tracking_search_fraction = 0.2;  // ... and while tracking (look-alikes)
-  double scale_range = 2.0;               // half axes within [1/k, k] x enrolled axes; 0 = off
-  // Beyond the paper (server/tracking/README.md explains and measures each):
-  double surround_scale = 1.5;              // outer radius of the ring, in half axes
-  double surround_background_weight = 0.5;  // ring that looks more like target than background
-  double background_weighting = 0.0;        // CBWH background-weighted histograms (0 = off)
-  double background_scale = 2.0;            // outer radius of the target's background ring
-  double search_proposal_fraction = 0.8;    // search samples drawn from the colour proposal
-  int proposal_step_px = 4;                 // cell of the colour proposal map
-  double template_weight = 0.0;             // grey NCC template cue per view (0 = off)
-  double template_adapt_alpha = 0.02;       // template adaptation rate while tracking
-  double correlation_learning_rate = 0.02;  // correlation-filter layout cue (0 = off)
-  double template_adapt_min_ncc = 0.3;      // ... only while ncc(E[S]) is above this
-  std::string models;                       // resolved path of the target-model file
+#define ROOMCAST_TRACKER_SECTION_MEMBER(name, type, def, ...) type name = def;
+  ROOMCAST_TRACKER_PARAMS(ROOMCAST_TRACKER_SECTION_MEMBER)
+#undef ROOMCAST_TRACKER_SECTION_MEMBER
+  std::string models;  // resolved path of the target-model file
 };
 
 struct EpipolarSection {

@@ -20,11 +20,13 @@ class ConfigError : public std::runtime_error {
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
+  const std::string& problem() const { return problem_; }  // `what` without file, line, key
 
  private:
   std::string file_;
   int line_;
   std::string key_;
+  std::string problem_;
 };
 
 // A view of one YAML map. Reads keys with types and defaults, remembers which keys were
