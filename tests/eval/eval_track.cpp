@@ -332,87 +332,12 @@ nlohmann::json toJson(const std::map<std::string, Score>& scores) {
 }
 
 // --param NAME=VALUE: one tracker parameter over the room file's or the defaults, for
-// experiments without editing a room file. False (and `err`) for an unknown name or value.
+// experiments without editing a room file: any key of the room file's tracker: section
+// (docs/tracker-parameters.md), checked as there. False (and `err`) for an unknown name or a
+// bad value.
 bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
-  const auto eq = kv.find('=');
-  if (eq == std::string::npos) {
-    err = "--param wants NAME=VALUE, got '" + kv + "'";
-    return false;
-  }
-  const std::string name = kv.substr(0, eq), value = kv.substr(eq + 1);
-  if (name == "color_space") {
-    if (roomcast::tracking::parseColorSpace(value, p.layout.color_space)) return true;
-    err = "color_space must be bgr or hsv";
-    return false;
-  }
-  double v = 0;
-  try {
-    std::size_t used = 0;
-    v = std::stod(value, &used);
-    if (used != value.size()) throw std::invalid_argument(value);
-  } catch (const std::exception&) {
-    err = "--param " + name + ": '" + value + "' is not a number";
-    return false;
-  }
-  const std::map<std::string, double*> doubles = {
-      {"weight_sigma", &p.weight_sigma},
-      {"noise_position_px", &p.noise_position_px},
-      {"noise_axes_px", &p.noise_axes_px},
-      {"noise_scale_rate", &p.noise_scale_rate},
-      {"appearance_min_rho", &p.appearance_min_rho},
-      {"surround_weight", &p.surround_weight},
-      {"surround_scale", &p.surround_scale},
-      {"tracking_search_fraction", &p.tracking_search_fraction},
-      {"search_fraction", &p.search_fraction},
-      {"search_proposal_fraction", &p.search_proposal_fraction},
-      {"similarity_smoothing", &p.similarity_smoothing},
-      {"adapt_alpha", &p.adapt_alpha},
-      {"adapt_min_rho", &p.adapt_min_rho},
-      {"scale_range", &p.scale_range},
-      {"background_weighting", &p.background_weighting},
-      {"background_scale", &p.background_scale},
-      {"surround_background_weight", &p.surround_background_weight},
-      {"template_weight", &p.template_weight},
-      {"template_adapt_alpha", &p.template_adapt_alpha},
-      {"template_adapt_min_ncc", &p.template_adapt_min_ncc},
-      {"noise_velocity_px", &p.noise_velocity_px},
-      {"velocity_damping", &p.velocity_damping},
-      {"correlation_learning_rate", &p.correlation_learning_rate},
-      {"correlation_sample_fraction", &p.correlation_sample_fraction},
-      {"correlation_min_psr", &p.correlation_min_psr},
-      {"correlation_learn_psr", &p.correlation_learn_psr},
-      {"correlation_rho_margin", &p.correlation_rho_margin},
-      {"correlation_takeover_margin", &p.correlation_takeover_margin},
-      {"correlation_reach_rate", &p.correlation_reach_rate},
-      {"correlation_resize_ratio", &p.correlation_resize_ratio},
-  };
-  if (auto it = doubles.find(name); it != doubles.end()) {
-    *it->second = v;
-    return true;
-  }
-  const std::map<std::string, bool*> bools = {{"template_use_enrolled", &p.template_use_enrolled}};
-  if (auto it = bools.find(name); it != bools.end()) {
-    *it->second = v != 0;
-    return true;
-  }
-  if (name == "seed") {
-    p.seed = static_cast<std::uint64_t>(v);
-    return true;
-  }
-  const std::map<std::string, int*> ints = {
-      {"num_particles", &p.num_particles},
-      {"correlation_scale_every", &p.correlation_scale_every},
-      {"correlation_learn_every", &p.correlation_learn_every},
-      {"correlation_lock_frames", &p.correlation_lock_frames},
-      {"correlation_resize_frames", &p.correlation_resize_frames},
-      {"bins_c0", &p.layout.bins_c0},
-      {"bins_c1", &p.layout.bins_c1},
-      {"bins_c2", &p.layout.bins_c2}};
-  if (auto it = ints.find(name); it != ints.end()) {
-    *it->second = static_cast<int>(v);
-    return true;
-  }
-  err = "--param: unknown tracker parameter '" + name + "'";
+  if (roomcast::tracking::setParam(p, kv, err)) return true;
+  err = "--param " + err;
   return false;
 }
 
@@ -630,7 +555,8 @@ roomcast::eval::Registrar registrar(
                      "write one JSON line per frame (truth, each tracker's box, IoU, status; "
                      "roomcast's rho per model) to this file");
       app.add_option("--param", *overrides,
-                     "NAME=VALUE: a tracker parameter over the room file's or the defaults "
+                     "NAME=VALUE: a key of the room file's tracker: section "
+                     "(docs/tracker-parameters.md) over the room file's or the defaults "
                      "(repeatable; e.g. background_weighting=1, seed=2)");
       o_scene->excludes(o_otb)->excludes(o_folder);
       o_otb->excludes(o_folder);
