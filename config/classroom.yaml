@@ -61,25 +61,58 @@ headpose:                       # 3-D head pose from head crops of the two best 
                                 # (right, forward, up, m): in front of and below it
 
 tracker:
-  num_particles: 200
-  weight_sigma: 0.1             # pi ~ exp(-(1 - rho) / (2 sigma^2))
-  noise_position_px: 4.0
-  noise_velocity_px: 1.5
-  noise_axes_px: 0.8
-  noise_scale_rate: 0.01
-  kickoff_fraction: 0.1         # b: found when b*N samples meet rho > mu + k sigma
-  appearance_k_sigma: 2.0
-  bins_per_channel: 8           # 8x8x8 colour histogram
-  adapt_alpha: 0.0              # model adaptation (0 = off)
-  adapt_min_rho: 0.8
-  adapt_front: false            # the front model stays fixed for view selection
-  similarity_smoothing: 0.7
-  color_space: bgr
-  appearance_min_rho: 0.5       # ... and rho > this (a searching filter finds the best background)
-  search_fraction: 0.1          # searching/lost: samples redrawn over the image each frame
-  surround_weight: 0.5          # weight from rho - w * rho(ring around the ellipse): keeps the size
-  tracking_search_fraction: 0.2   # ... and while tracking: finds the target again next to a look-alike
-  scale_range: 2.0              # half axes stay within [1/k, k] x the enrolled ones (0 = off)
+  # Every key, its meaning and range (roomcast-eval params --yaml writes this section;
+  # docs/tracker-parameters.md explains each key).
+  bins_per_channel: 8                # colour histogram bins per channel (8: 8x8x8); [2, 64] bins
+  color_space: bgr                   # colour space of the histograms; bgr, hsv
+  num_particles: 200                 # samples N of the particle filter; [10, 100000] samples
+  weight_sigma: 0.1                  # sigma in the weight pi ~ exp(-(1 - rho) / (2 sigma^2)); [0.001, 10]
+  noise_position_px: 4               # std of the position noise; [0, 1000] px/frame
+  noise_velocity_px: 1.5             # std of the velocity noise; [0, 1000] px/frame
+  noise_axes_px: 0.8                 # std of the half-axis noise; [0, 1000] px/frame
+  noise_scale_rate: 0.01             # std of the scale-rate noise; [0, 1] 1/frame
+  kickoff_fraction: 0.1              # b: found when b*N samples meet the appearance condition; [0.001, 1]
+  appearance_k_sigma: 2              # k in rho > mu + k sigma; [0, 20]
+  appearance_min_rho: 0.5            # ... and rho above this; [0, 1]
+  adapt_alpha: 0                     # model adaptation q <- (1 - a) q + a p(E[S]) (0 = off); [0, 1]
+  adapt_min_rho: 0.8                 # adapt only while rho(E[S]) is above this; [0, 1]
+  adapt_front: false                 # adapt the front model too (else fixed for views)
+  similarity_smoothing: 0.7          # rho~ <- s rho~ + (1 - s) rho, per model; [0, 0.999]
+  search_fraction: 0.1               # searching/lost: samples redrawn over the image per frame; [0, 1]
+  tracking_search_fraction: 0.2      # ... and while tracking (finds the target next to a look-alike); [0, 1]
+  search_proposal_fraction: 0.8      # search samples drawn from the colour proposal (0 = uniform); [0, 1]
+  proposal_step_px: 4                # cell of the colour proposal map; [1, 64] px
+  surround_weight: 0.5               # weight from rho - w rho(ring)^2: keeps the size (0 = off); [0, 1]
+  surround_scale: 1.5                # outer radius of that ring; [1, 4] half axes
+  background_weighting: 0            # CBWH background-weighted histograms (0 = off); [0, 1]
+  background_scale: 2                # outer radius of the target's background ring; [1.05, 4] half axes
+  surround_background_weight: 0.5    # penalty for a ring more like the target than the background; [0, 1]
+  template_weight: 0                 # grey NCC template cue (0 = off); [0, 10]
+  template_adapt_alpha: 0.02         # template adaptation rate; [0, 1]
+  template_adapt_min_ncc: 0.3        # ... only while ncc(E[S]) is above this; [-1, 1]
+  template_use_enrolled: true        # start from the models' enrolled templates
+  correlation_learning_rate: 0.02    # correlation-filter layout cue (0 = off); [0, 0.5]
+  correlation_lock_frames: 3         # frames of colour tracking before the cue locks; [1, 1000] frames
+  correlation_sample_fraction: 0.25  # samples drawn at the locked box; [0, 1]
+  correlation_min_psr: 5             # the lock lets go below this peak-to-sidelobe ratio; [0, 1000]
+  correlation_learn_psr: 8           # the cue learns only at or above this ratio; [0, 1000]
+  correlation_rho_margin: 0.05       # rho within this of the first lock's (to lock, take over); [0, 1]
+  correlation_takeover_margin: 0.2   # extra weight a cluster elsewhere needs to take the lock (0 = never); [0, 1]
+  correlation_reach_rate: 0.05       # relock reach per frame since the lock held (0 = any); [0, 100] box widths/frame
+  correlation_scale_every: 3         # three scales on every k-th frame, else one; [1, 1000] frames
+  correlation_learn_every: 2         # learn on every k-th frame; [1, 1000] frames
+  correlation_resize_frames: 30      # a young lock may take the colour size this long (0 = off); [0, 100000] frames
+  correlation_resize_ratio: 1.2      # ... when the two sizes differ by more than this factor; [1, 4]
+  velocity_damping: 0.9              # v <- damping v + noise; [0, 1]
+  background_frames: 1               # frames that measure mu, sigma at start-up; [1, 1000] frames
+  max_pixels_per_ellipse: 400        # larger ellipses are subsampled (0 = every pixel); [0, 1000000] px
+  min_axis_px: 3                     # smallest half axis; [0.5, 1000] px
+  max_axis_fraction: 0.5             # largest half axis, as a fraction of the image's smaller side; [0.01, 1]
+  max_aspect: 2.5                    # hy/hx and hx/hy at most this; [1, 100]
+  scale_range: 2                     # half axes within [1/k, k] x the enrolled ones (0 = off); 0 or [1, 100]
+  min_visible_fraction: 0.35         # less kernel mass inside the image: rho = 0; [0, 1]
+  max_hypotheses: 5                  # hypotheses found per frame; [0, 1000] clusters
+  seed: 24301                        # random seed (the same seed and frames, the same track); [0, 4294967295]
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 
 epipolar:
