@@ -38,7 +38,7 @@ class Recorder {
     std::string dir = "recordings";
     double segment_s = 60.0;
     double fps = 30.0;  // the nominal programme rate (AVI is constant-rate)
-    std::string stream = kProgrammeStream;
+    std::string stream = http::kProgrammeStream;
     std::string prefix = "programme";  // file names: PREFIX-YYYYmmdd-HHMMSS-NNNN.avi
     std::size_t queue_frames = 8;      // frames waiting for the disk; older ones are dropped
     double max_gap_s = 2.0;            // longer pauses are not filled with repeated frames
