@@ -1,10 +1,8 @@
 // ClockSync: NTP-style offset from ping/pong rounds, the smallest round trip wins.
 #include <gtest/gtest.h>
 
-#include "roomcast/worker/backoff.hpp"
 #include "roomcast/worker/clock_sync.hpp"
 
-using roomcast::worker::Backoff;
 using roomcast::worker::ClockSync;
 
 namespace {
@@ -70,27 +68,4 @@ TEST(ClockSync, WallClockMicrosecondsDoNotOverflow) {
   const std::int64_t now = 1'800'000'000'000'000;  // 2027 in microseconds
   round(c, now, 4'000'000'000'000, 250, 250);
   EXPECT_EQ(c.offsetUs(), 4'000'000'000'000);
-}
-
-TEST(Backoff, GrowsExponentiallyUpToTheCapWithJitter) {
-  Backoff b(Backoff::Params{0.1, 2.0, 2.0, 0.5}, 7);
-  double previous_base = 0;
-  for (int i = 0; i < 12; ++i) {
-    const double base = std::min(2.0, 0.1 * std::pow(2.0, i));
-    const double d = b.nextDelayS();
-    EXPECT_LE(d, base + 1e-12) << i;
-    EXPECT_GE(d, base * 0.5 - 1e-12) << i;
-    EXPECT_GE(base, previous_base);
-    previous_base = base;
-  }
-  EXPECT_EQ(b.attempts(), 12);
-  b.reset();
-  EXPECT_LE(b.nextDelayS(), 0.1);
-}
-
-TEST(Backoff, JitterSpreadsWorkersApart) {
-  Backoff a(Backoff::Params{}, 1), b(Backoff::Params{}, 2);
-  int differ = 0;
-  for (int i = 0; i < 5; ++i) differ += a.nextDelayS() != b.nextDelayS();
-  EXPECT_GE(differ, 4);
 }

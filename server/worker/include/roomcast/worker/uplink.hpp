@@ -29,8 +29,8 @@
 
 #include <boost/asio.hpp>
 
+#include "roomcast/common/backoff.hpp"
 #include "roomcast/common/framed_connection.hpp"
-#include "roomcast/worker/backoff.hpp"
 #include "roomcast/worker/clock_sync.hpp"
 
 namespace roomcast::worker {

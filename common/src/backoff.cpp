@@ -1,9 +1,9 @@
-#include "roomcast/worker/backoff.hpp"
+#include "roomcast/common/backoff.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace roomcast::worker {
+namespace roomcast {
 
 Backoff::Backoff(Params params, std::uint64_t seed) : params_(params), rng_(seed) {
   params_.initial_s = std::max(params_.initial_s, 0.001);
@@ -20,4 +20,4 @@ double Backoff::nextDelayS() {
   return base * (1.0 - params_.jitter * u(rng_));
 }
 
-}  // namespace roomcast::worker
+}  // namespace roomcast

@@ -1,13 +1,14 @@
 #pragma once
-// Reconnect delays: exponential growth from initial_s by `factor` up to max_s, each delay
-// shortened by a random fraction up to `jitter` so that many workers that lost the same
-// editor do not reconnect in lock step. reset() after a session got going. Pure
-// computation with its own seeded generator; one thread (the network thread) uses it.
+// Reconnect delays of the clients of the editor (workers, handhelds): exponential growth from
+// initial_s by `factor` up to max_s, each delay shortened by a random fraction up to `jitter`
+// so that many clients that lost the same editor do not reconnect in lock step. reset() after
+// a connection got going. Pure computation with its own seeded generator; one thread (the
+// network thread) uses it.
 
 #include <cstdint>
 #include <random>
 
-namespace roomcast::worker {
+namespace roomcast {
 
 class Backoff {
  public:
@@ -30,4 +31,4 @@ class Backoff {
   int attempts_ = 0;
 };
 
-}  // namespace roomcast::worker
+}  // namespace roomcast
