@@ -63,7 +63,7 @@ add_subdirectory(proto)
 add_subdirectory(common)
 # server/editor adds its http/ and input/ subfolders itself.
 foreach(dir IN ITEMS server/tracking server/headpose server/worker server/editor
-                     client/motion client/handheld tests)
+                     client/motion client/imu client/handheld tests)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -9,7 +9,7 @@
 set(ROOMCAST_ALL_LIBS roomcast_common)
 foreach(lib IN ITEMS roomcast_tracking roomcast_headpose roomcast_face roomcast_worker
                      roomcast_editor roomcast_input roomcast_http roomcast_editor_app
-                     roomcast_motion roomcast_handheld)
+                     roomcast_motion roomcast_imu roomcast_handheld)
   if(TARGET ${lib})
     list(APPEND ROOMCAST_ALL_LIBS ${lib})
   endif()

@@ -18,7 +18,7 @@
 #include "eval_registry.hpp"
 #include "eval_stats.hpp"
 #include "roomcast/common/face_detector.hpp"
-#include "roomcast/common/imu.hpp"
+#include "roomcast/imu/imu.hpp"
 
 namespace roomcast::eval {
 namespace {
@@ -77,9 +77,9 @@ cv::Mat rotateContent(const cv::Mat& img, double angle_deg, cv::Matx23d& warp) {
 // with `noise_deg` of angular noise, through the gravity filter.
 double simulatedImuRoll(double true_roll, double noise_deg, std::mt19937& rng) {
   std::normal_distribution<double> noise(0.0, noise_deg);
-  GravityFilter filter;
-  ImuReading r;
-  r.accel = accelForRoll(true_roll + noise(rng), 0.0);
+  imu::GravityFilter filter;
+  imu::ImuReading r;
+  r.accel = imu::accelForRoll(true_roll + noise(rng), 0.0);
   filter.update(r);
   return filter.rollDeg();
 }

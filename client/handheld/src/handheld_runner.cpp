@@ -67,7 +67,7 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   std::unique_ptr<ImuFeed> imu;
   if (!options_.imu_uri.empty()) {
     try {
-      GravityFilter::Params fp;
+      roomcast::imu::GravityFilter::Params fp;
       fp.time_constant_s = options_.imu_filter_s;
       imu = std::make_unique<ImuFeed>(options_.imu_uri, options_.imu_axes, fp);
     } catch (const std::invalid_argument& e) {

@@ -4,8 +4,8 @@
 
 namespace roomcast::handheld {
 
-ImuFeed::ImuFeed(const std::string& uri, const std::string& axes, GravityFilter::Params filter)
-    : uri_(uri), source_(makeImuSource(uri)), filter_(filter, AxisMap(axes)) {
+ImuFeed::ImuFeed(const std::string& uri, const std::string& axes, imu::GravityFilter::Params filter)
+    : uri_(uri), source_(imu::makeImuSource(uri)), filter_(filter, imu::AxisMap(axes)) {
   live_ = uri.rfind("iio:", 0) == 0;
 }
 
@@ -19,7 +19,7 @@ bool ImuFeed::open() {
 
 std::optional<double> ImuFeed::advanceTo(double t_s) {
   consumed_.clear();
-  auto take = [this](const ImuReading& r) {
+  auto take = [this](const imu::ImuReading& r) {
     if (!std::isfinite(r.accel[0]) || !std::isfinite(r.accel[1]) || !std::isfinite(r.accel[2]))
       return;  // a broken sample never reaches the filter
     filter_.update(r);
@@ -48,7 +48,7 @@ std::optional<double> ImuFeed::advanceTo(double t_s) {
       pending_.reset();
     }
   }
-  if (filter_.ready()) roll_deg_ = rollFromGravity(filter_.down());
+  if (filter_.ready()) roll_deg_ = imu::rollFromGravity(filter_.down());
   return roll_deg_;
 }
 

@@ -18,13 +18,13 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/framing.hpp"
-#include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
 #include "roomcast/handheld/imu_feed.hpp"
 #include "roomcast/handheld/synthetic_source.hpp"
+#include "roomcast/imu/imu.hpp"
 
 namespace asio = boost::asio;
 using asio::ip::tcp;
@@ -453,7 +453,7 @@ std::string writeRollCsv(const std::string& name, double amp_deg, double period,
   out << "t,ax,ay,az\n";
   for (int i = 0; i < frames; ++i) {
     const double content_deg = amp_deg * std::sin(2 * kPi * i / period);
-    const cv::Vec3d a = roomcast::accelForRoll(-content_deg);
+    const roomcast::imu::Vec3 a = roomcast::imu::accelForRoll(-content_deg);
     // Two readings per frame, as a 2x-rate accelerometer would give.
     for (int k = 0; k < 2; ++k) {
       const double t = 100.0 + (i + 0.5 * k) / fps;  // a replay's clock need not start at 0

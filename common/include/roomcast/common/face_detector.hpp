@@ -1,7 +1,7 @@
 #pragma once
 // Ego-motion compensated face detection (seed: Scheuermann et al., ECVW 2011). Viola-Jones
 // cascades are not rotation invariant; given the device roll (from the IMU's gravity, see
-// imu.hpp) the frame is rotated to a virtual upright image on an enlarged canvas (nothing
+// client/imu) the frame is rotated to a virtual upright image on an enlarged canvas (nothing
 // is cropped), the frontal cascade runs on it, and detections are mapped back to the
 // original frame as rotated rectangles. Also the two baselines the seed compares against:
 // the standard detector and brute force over several rotations.

@@ -2,7 +2,7 @@
 // ImuFeed: the handheld's inertial input, aligned with its frames. Wraps an ImuSource
 // (`iio:DIR` live, or `csv:PATH` replay) and a GravityFilter; advanceTo(t) consumes every
 // reading up to stream time t and returns the device roll (deg, scene counter-clockwise in
-// the image, see roomcast/common/imu.hpp). A replay's time axis starts at its first row
+// the image, see roomcast/imu/imu.hpp). A replay's time axis starts at its first row
 // (row t - t0 is stream time); a live IIO device is polled once per call (its reading is
 // "now"). The readings consumed by the last call are kept so the runner can forward them
 // to the editor as ImuSample messages.
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "roomcast/common/imu.hpp"
+#include "roomcast/imu/imu.hpp"
 
 namespace roomcast::handheld {
 
@@ -25,7 +25,7 @@ class ImuFeed {
   // `axes`: the IMU-to-camera axis map ("x,y,z", "-y,x,z", ...). Throws
   // std::invalid_argument for an unknown scheme or a bad axis map.
   ImuFeed(const std::string& uri, const std::string& axes,
-          GravityFilter::Params filter = GravityFilter::Params{});
+          imu::GravityFilter::Params filter = imu::GravityFilter::Params{});
   bool open();
   const std::string& error() const { return error_; }
   const std::string& uri() const { return uri_; }
@@ -33,10 +33,10 @@ class ImuFeed {
   // Consumes readings up to stream time t_s; the roll once gravity is known and the
   // device is not looking straight down (nullopt otherwise).
   std::optional<double> advanceTo(double t_s);
-  const std::vector<ImuReading>& consumed() const { return consumed_; }
+  const std::vector<imu::ImuReading>& consumed() const { return consumed_; }
   // Stream time (s) of a reading consumed by advanceTo(t_s): a replay's own clock from its
   // first row; a live reading is taken at the frame, so t_s.
-  double streamTime(const ImuReading& r, double t_s) const {
+  double streamTime(const imu::ImuReading& r, double t_s) const {
     return live_ || !t0_ ? t_s : r.time_s - *t0_;
   }
   std::optional<double> rollDeg() const { return roll_deg_; }
@@ -49,14 +49,14 @@ class ImuFeed {
 
  private:
   std::string uri_;
-  std::unique_ptr<ImuSource> source_;
-  GravityFilter filter_;
+  std::unique_ptr<imu::ImuSource> source_;
+  imu::GravityFilter filter_;
   bool live_ = false;
   bool ended_ = false;
-  std::optional<ImuReading> pending_;  // replay: the first reading after the last advanceTo
+  std::optional<imu::ImuReading> pending_;  // replay: the first reading after the last advanceTo
   std::optional<double> t0_;
   std::optional<double> roll_deg_;
-  std::vector<ImuReading> consumed_;
+  std::vector<imu::ImuReading> consumed_;
   long readings_ = 0;
   std::string error_;
 };

@@ -6,9 +6,13 @@
 
 #include <gtest/gtest.h>
 
-#include "roomcast/common/imu.hpp"
+#include "roomcast/imu/imu.hpp"
 
-using namespace roomcast;
+using namespace roomcast::imu;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
 
 TEST(Imu, RollFromGravityRoundTrip) {
   for (double roll = -180; roll < 180; roll += 7.5) {
@@ -28,8 +32,8 @@ TEST(Imu, RollUndefinedWhenLookingStraightDown) {
 
 TEST(Imu, AxisMapPermutesAndFlips) {
   AxisMap m("-y,x,z");
-  const cv::Vec3d c = m.toCamera({1, 2, 3});
-  EXPECT_EQ(c, cv::Vec3d(-2, 1, 3));
+  const Vec3 c = m.toCamera({1, 2, 3});
+  EXPECT_EQ(c, Vec3(-2, 1, 3));
   EXPECT_THROW(AxisMap("x,x,z"), std::invalid_argument);
   EXPECT_THROW(AxisMap("x,y"), std::invalid_argument);
   EXPECT_THROW(AxisMap("a,b,c"), std::invalid_argument);
@@ -42,7 +46,7 @@ TEST(Imu, LowPassConvergesAndRejectsNoise) {
   std::normal_distribution<double> n(0, 1.0);
   for (int i = 0; i < 300; ++i) {
     r.time_s = i * 0.01;
-    r.accel = accelForRoll(30) + cv::Vec3d(n(rng), n(rng), n(rng));
+    r.accel = accelForRoll(30) + Vec3(n(rng), n(rng), n(rng));
     f.update(r);
   }
   EXPECT_NEAR(f.rollDeg(), 30.0, 2.0);
@@ -62,7 +66,7 @@ TEST(Imu, ComplementaryFilterFollowsGyroDuringShake) {
     r.time_s = i * 0.01;
     r.accel = accelForRoll(rate * r.time_s);
     // Gravity turning towards +x in the image = the device turning about +z (optical axis).
-    r.gyro = {0, 0, rate * CV_PI / 180.0};
+    r.gyro = {0, 0, rate * kPi / 180.0};
     r.has_gyro = true;
     with_gyro.update(r);
     accel_only.update(r);

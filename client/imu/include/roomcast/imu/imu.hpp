@@ -1,5 +1,7 @@
 #pragma once
-// Inertial input for ego-motion compensation (seed: ego-motion compensated face detection).
+// Inertial input for ego-motion compensation (seed: ego-motion compensated face detection),
+// the client side's: the handheld program reads it, and the phone page's WebAssembly build can
+// take the same sources (no OpenCV, only the C++ standard library).
 // Sources: Linux IIO sysfs (`in_accel_{x,y,z}_raw` times `_scale`, optional
 // `in_anglvel_*`), a CSV replay file (`t,ax,ay,az[,gx,gy,gz]`, t in seconds), or samples
 // carried in the handheld's protocol messages. GravityFilter estimates gravity (low-pass,
@@ -18,14 +20,39 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
+namespace roomcast::imu {
 
-namespace roomcast {
+// A 3-vector (m/s^2, rad/s or a direction). The arithmetic rounds as OpenCV's cv::Vec3d does
+// (a scaled vector is each component times the factor), so results match the code that
+// used cv::Vec3d to the last bit.
+struct Vec3 {
+  double v[3] = {0, 0, 0};
+  Vec3() = default;
+  Vec3(double x, double y, double z) : v{x, y, z} {}
+  double& operator[](int i) { return v[i]; }
+  double operator[](int i) const { return v[i]; }
+  Vec3 cross(const Vec3& b) const {
+    return {v[1] * b.v[2] - v[2] * b.v[1], v[2] * b.v[0] - v[0] * b.v[2],
+            v[0] * b.v[1] - v[1] * b.v[0]};
+  }
+  friend Vec3 operator+(const Vec3& a, const Vec3& b) {
+    return {a.v[0] + b.v[0], a.v[1] + b.v[1], a.v[2] + b.v[2]};
+  }
+  friend Vec3 operator-(const Vec3& a, const Vec3& b) {
+    return {a.v[0] - b.v[0], a.v[1] - b.v[1], a.v[2] - b.v[2]};
+  }
+  friend Vec3 operator-(const Vec3& a) { return {-a.v[0], -a.v[1], -a.v[2]}; }
+  friend Vec3 operator*(const Vec3& a, double k) { return {a.v[0] * k, a.v[1] * k, a.v[2] * k}; }
+  friend Vec3 operator*(double k, const Vec3& a) { return a * k; }
+  friend bool operator==(const Vec3& a, const Vec3& b) = default;
+};
+// Euclidean length.
+double norm(const Vec3& a);
 
 struct ImuReading {
   double time_s = 0;
-  cv::Vec3d accel{0, 0, 0};  // m/s^2, IMU axes
-  cv::Vec3d gyro{0, 0, 0};   // rad/s, IMU axes (0 when absent)
+  Vec3 accel{0, 0, 0};  // m/s^2, IMU axes
+  Vec3 gyro{0, 0, 0};   // rad/s, IMU axes (0 when absent)
   bool has_gyro = false;
 };
 
@@ -34,7 +61,7 @@ class AxisMap {
  public:
   AxisMap() = default;
   explicit AxisMap(const std::string& spec);
-  cv::Vec3d toCamera(const cv::Vec3d& imu) const;
+  Vec3 toCamera(const Vec3& imu) const;
 
  private:
   int axis_[3] = {0, 1, 2};
@@ -102,22 +129,22 @@ class GravityFilter {
   GravityFilter(Params params, AxisMap axes);
   void update(const ImuReading& reading);
   bool ready() const { return ready_; }
-  cv::Vec3d down() const { return down_; }
+  Vec3 down() const { return down_; }
   double rollDeg() const;
 
  private:
   Params params_;
   AxisMap axes_;
-  cv::Vec3d down_{0, 1, 0};
+  Vec3 down_{0, 1, 0};
   double last_time_s_ = 0;
   bool ready_ = false;
 };
 
 // Roll (deg) from a gravity "down" vector in camera axes; nullopt when gravity is (nearly)
 // along the optical axis and the roll is undefined.
-std::optional<double> rollFromGravity(const cv::Vec3d& down_camera, double min_in_plane = 0.15);
+std::optional<double> rollFromGravity(const Vec3& down_camera, double min_in_plane = 0.15);
 // The accelerometer reading (IMU axes = camera axes) a device rolled by `roll_deg` and
 // pitched by `pitch_deg` would give at rest.
-cv::Vec3d accelForRoll(double roll_deg, double pitch_deg = 0);
+Vec3 accelForRoll(double roll_deg, double pitch_deg = 0);
 
-}  // namespace roomcast
+}  // namespace roomcast::imu

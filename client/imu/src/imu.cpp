@@ -1,12 +1,24 @@
-#include "roomcast/common/imu.hpp"
+#include "roomcast/imu/imu.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
-namespace roomcast {
+namespace roomcast::imu {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+double norm(const Vec3& a) {
+  double s = 0;
+  for (int i = 0; i < 3; ++i) s += a[i] * a[i];
+  return std::sqrt(s);
+}
 
 AxisMap::AxisMap(const std::string& spec) {
   std::stringstream ss(spec);
@@ -33,7 +45,7 @@ AxisMap::AxisMap(const std::string& spec) {
   if (i != 3) throw std::invalid_argument("axis map '" + spec + "': expected 3 axes like x,y,z");
 }
 
-cv::Vec3d AxisMap::toCamera(const cv::Vec3d& imu) const {
+Vec3 AxisMap::toCamera(const Vec3& imu) const {
   return {sign_[0] * imu[axis_[0]], sign_[1] * imu[axis_[1]], sign_[2] * imu[axis_[2]]};
 }
 
@@ -172,10 +184,10 @@ void IioImuSource::close() {
 GravityFilter::GravityFilter(Params params, AxisMap axes) : params_(params), axes_(axes) {}
 
 void GravityFilter::update(const ImuReading& reading) {
-  const cv::Vec3d a = axes_.toCamera(reading.accel);
-  const double n = cv::norm(a);
+  const Vec3 a = axes_.toCamera(reading.accel);
+  const double n = norm(a);
   if (!(n > 1e-6) || !std::isfinite(n)) return;  // free fall or a bad sample: keep estimate
-  const cv::Vec3d measured_down = -a / n;
+  const Vec3 measured_down = -a * (1.0 / n);
   if (!ready_) {
     down_ = measured_down;
     last_time_s_ = reading.time_s;
@@ -186,31 +198,31 @@ void GravityFilter::update(const ImuReading& reading) {
   last_time_s_ = reading.time_s;
   if (params_.use_gyro && reading.has_gyro) {
     // The device turns by w dt, so a fixed world vector turns by -w dt in device axes.
-    const cv::Vec3d w = axes_.toCamera(reading.gyro);
-    down_ -= w.cross(down_) * dt;
+    const Vec3 w = axes_.toCamera(reading.gyro);
+    down_ = down_ - w.cross(down_) * dt;
   }
   const double alpha = dt / (params_.time_constant_s + dt);
-  down_ += alpha * (measured_down - down_);
-  const double m = cv::norm(down_);
-  if (m > 1e-9) down_ /= m;
+  down_ = down_ + alpha * (measured_down - down_);
+  const double m = norm(down_);
+  if (m > 1e-9) down_ = down_ * (1.0 / m);
 }
 
 double GravityFilter::rollDeg() const {
   return rollFromGravity(down_).value_or(0.0);
 }
 
-std::optional<double> rollFromGravity(const cv::Vec3d& down, double min_in_plane) {
+std::optional<double> rollFromGravity(const Vec3& down, double min_in_plane) {
   const double in_plane = std::hypot(down[0], down[1]);
-  const double n = cv::norm(down);
+  const double n = norm(down);
   if (n <= 0 || in_plane / n < min_in_plane) return std::nullopt;
   // Upright: down = (0, 1). Content rotated CCW by r shows down at (sin r, cos r).
-  return std::atan2(down[0], down[1]) * 180.0 / CV_PI;
+  return std::atan2(down[0], down[1]) * 180.0 / kPi;
 }
 
-cv::Vec3d accelForRoll(double roll_deg, double pitch_deg) {
-  const double r = roll_deg * CV_PI / 180.0, p = pitch_deg * CV_PI / 180.0;
-  const cv::Vec3d down(std::sin(r) * std::cos(p), std::cos(r) * std::cos(p), std::sin(p));
+Vec3 accelForRoll(double roll_deg, double pitch_deg) {
+  const double r = roll_deg * kPi / 180.0, p = pitch_deg * kPi / 180.0;
+  const Vec3 down(std::sin(r) * std::cos(p), std::cos(r) * std::cos(p), std::sin(p));
   return -9.80665 * down;
 }
 
-}  // namespace roomcast
+}  // namespace roomcast::imu
