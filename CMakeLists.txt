@@ -56,6 +56,7 @@ if(ROOMCAST_BUILD_BENCH)
 endif()
 
 enable_testing()
+include(GNUInstallDirs)
 
 # Folders and their one-way dependencies: programs -> libraries -> common -> proto.
 # A folder is added when it exists, so the tree builds while subsystems land.
@@ -69,6 +70,5 @@ foreach(dir IN ITEMS server/tracking server/headpose server/worker server/editor
   endif()
 endforeach()
 
-include(GNUInstallDirs)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(deploy/packaging.cmake)

@@ -9,11 +9,15 @@
 set(ROOMCAST_ALL_LIBS roomcast_common)
 foreach(lib IN ITEMS roomcast_tracking roomcast_headpose roomcast_face roomcast_worker
                      roomcast_editor roomcast_input roomcast_http roomcast_editor_app
-                     roomcast_motion roomcast_imu roomcast_handheld)
+                     roomcast_motion roomcast_motion_opencv roomcast_imu roomcast_handheld)
   if(TARGET ${lib})
     list(APPEND ROOMCAST_ALL_LIBS ${lib})
   endif()
 endforeach()
+# Beyond roomcast_<area>, what an area's unit tests use: the motion tests make their images
+# with OpenCV and hand them over through the engine's adapter, so do the handheld's.
+set(ROOMCAST_UNIT_EXTRA_LIBS_motion roomcast_motion_opencv)
+set(ROOMCAST_UNIT_EXTRA_LIBS_handheld roomcast_motion_opencv)
 
 set(ROOMCAST_TEST_ENV
   "ROOMCAST_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
@@ -35,8 +39,8 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
     get_filename_component(test_name ${test_src} NAME_WE)
     set(exe unit_${area}_${test_name})
     add_executable(${exe} ${test_src})
-    target_link_libraries(${exe} PRIVATE roomcast_${area} roomcast_common GTest::gtest GTest::gtest_main
-                                         GTest::gmock)
+    target_link_libraries(${exe} PRIVATE roomcast_${area} ${ROOMCAST_UNIT_EXTRA_LIBS_${area}}
+                                         roomcast_common GTest::gtest GTest::gtest_main GTest::gmock)
     target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     list(APPEND ROOMCAST_UNIT_EXES ${exe})
     add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
@@ -45,8 +49,27 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
   endforeach()
 endforeach()
 
+# The kernel test reaches into the engine's sources for its internal SIMD header.
+target_include_directories(unit_motion_test_ssd_kernel PRIVATE ${CMAKE_SOURCE_DIR}/client/motion/src)
+
 # Every unit-test program, so the sanitizer build can make just these (tests/fuzz/build.sh).
 add_custom_target(roomcast_unit_tests DEPENDS ${ROOMCAST_UNIT_EXES})
+
+# The motion engine reused from an install (motion_package/run.cmake): find_package() in a
+# project of its own, without OpenCV, and the core built from its sources with the scalar
+# kernel giving the same vectors. A sanitizer build's library needs the sanitizer there too.
+set(ROOMCAST_SANITIZER_FLAGS "")
+if(ROOMCAST_SANITIZE)
+  set(ROOMCAST_SANITIZER_FLAGS "-fsanitize=address,undefined")
+elseif(ROOMCAST_TSAN)
+  set(ROOMCAST_SANITIZER_FLAGS "-fsanitize=thread")
+endif()
+add_test(NAME motion.package
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_BINARY_DIR}/motion-package -DGENERATOR=${CMAKE_GENERATOR}
+                 -DCXX=${CMAKE_CXX_COMPILER} "-DFLAGS=${ROOMCAST_SANITIZER_FLAGS}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/motion_package/run.cmake)
+set_tests_properties(motion.package PROPERTIES TIMEOUT 600 LABELS unit)
 
 # roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)

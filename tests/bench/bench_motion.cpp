@@ -17,6 +17,7 @@
 
 #include "roomcast/motion/block_matcher.hpp"
 #include "roomcast/motion/motion_engine.hpp"
+#include "roomcast/motion/opencv.hpp"
 
 namespace rm = roomcast::motion;
 
@@ -54,16 +55,21 @@ cv::Mat shiftedCopy(const cv::Mat& in, cv::Point d) {
   return out;
 }
 
+// A block as OpenCV sees it (for matchTemplate) and as the engine does (views made once,
+// outside the timed loops).
 struct Block {
   const cv::Mat* cur;
   cv::Mat tmpl;
   cv::Point origin;
+  rm::GreyImage cur_view, tmpl_view;
+  rm::Point at;
 };
 
 // Frame pairs with real motion (basketball 1 -> 2) and known shifts of real images; blocks
 // on a grid inside each frame, far enough from the border for a full +-16 window.
 struct Corpus {
   std::vector<cv::Mat> prev, cur;
+  std::vector<rm::GreyImage> prev_view, cur_view;
   std::vector<Block> blocks;
   std::string source;
 
@@ -87,10 +93,16 @@ struct Corpus {
       prev.push_back(proceduralTexture(1));
       cur.push_back(shiftedCopy(prev.back(), {4, -2}));
     }
-    for (std::size_t f = 0; f < prev.size(); ++f)
-      for (int y = 24; y + kBlock + 24 <= 240; y += 36)
-        for (int x = 24; x + kBlock + 24 <= 320; x += 36)
-          blocks.push_back({&cur[f], prev[f](cv::Rect(x, y, kBlock, kBlock)), {x, y}});
+    for (std::size_t f = 0; f < prev.size(); ++f) {
+      prev_view.push_back(rm::greyView(prev[f]));
+      cur_view.push_back(rm::greyView(cur[f]));
+      for (int y = 24; y + kBlock + 24 <= 240; y += 36) {
+        for (int x = 24; x + kBlock + 24 <= 320; x += 36) {
+          const cv::Mat tmpl = prev[f](cv::Rect(x, y, kBlock, kBlock));
+          blocks.push_back({&cur[f], tmpl, {x, y}, cur_view[f], rm::greyView(tmpl), {x, y}});
+        }
+      }
+    }
   }
 };
 
@@ -110,14 +122,15 @@ void BM_Exhaustive(benchmark::State& state) {
   const Corpus& c = corpus();
   for (auto _ : state)
     for (const Block& b : c.blocks)
-      benchmark::DoNotOptimize(rm::exhaustiveSearch(b.tmpl, *b.cur, b.origin, kWindow));
+      benchmark::DoNotOptimize(rm::exhaustiveSearch(b.tmpl_view, b.cur_view, b.at, kWindow));
   perBlock(state, c.blocks.size());
 }
 
 // Exhaustive search with the same SIMD row kernel as the fast search's PDE stage: the ratio
 // against it shows what the bounds and the spiral save, apart from vectorisation.
 rm::BlockMatch exhaustiveSimd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin) {
-  const rm::SearchWindow w = rm::clipWindow(kWindow, image.size(), origin, kBlock);
+  const rm::SearchWindow w =
+      rm::clipWindow(kWindow, {image.cols, image.rows}, rm::fromCv(origin), kBlock);
   rm::BlockMatch best;
   for (int dy = w.min_dy; dy <= w.max_dy; ++dy) {
     for (int dx = w.min_dx; dx <= w.max_dx; ++dx) {
@@ -136,7 +149,7 @@ rm::BlockMatch exhaustiveSimd(const cv::Mat& tmpl, const cv::Mat& image, cv::Poi
 #endif
         for (; x < kBlock; ++x) ssd += (t[x] - c[x]) * (t[x] - c[x]);
       }
-      const cv::Point v{dx, dy};
+      const rm::Point v{dx, dy};
       if (!best.valid || rm::isBetter(ssd, v, best.ssd, best.v)) best = {true, v, ssd};
     }
   }
@@ -157,7 +170,7 @@ void BM_Fast(benchmark::State& state) {
   rm::SearchStats stats;
   for (auto _ : state)
     for (const Block& b : c.blocks)
-      benchmark::DoNotOptimize(fast.search(b.tmpl, *b.cur, b.origin, kWindow, {0, 0}, &stats));
+      benchmark::DoNotOptimize(fast.search(b.tmpl_view, b.cur_view, b.at, kWindow, {0, 0}, &stats));
   perBlock(state, c.blocks.size());
   const double n = static_cast<double>(stats.candidates);
   state.counters["sea_frac"] = stats.sea_pruned / n;
@@ -192,10 +205,10 @@ void engineStep(benchmark::State& state, rm::MotionMode mode, bool reselect) {
   rm::MotionEngine engine(p);
   std::size_t f = 0;
   bool second = false;
-  engine.step(c.prev[0]);
+  engine.step(c.prev_view[0]);
   for (auto _ : state) {
     // Alternate prev/cur of one pair so every step has real motion to find.
-    const cv::Mat& frame = second ? c.prev[f] : c.cur[f];
+    const rm::GreyImage& frame = second ? c.prev_view[f] : c.cur_view[f];
     if (reselect) engine.requestReselect();
     benchmark::DoNotOptimize(engine.step(frame));
     second = !second;
@@ -203,7 +216,7 @@ void engineStep(benchmark::State& state, rm::MotionMode mode, bool reselect) {
       f = (f + 1) % c.prev.size();
       state.PauseTiming();
       engine.reset();
-      engine.step(c.prev[f]);
+      engine.step(c.prev_view[f]);
       state.ResumeTiming();
     }
   }
@@ -263,13 +276,13 @@ Paired paired(int rounds) {
       auto& t = best[i];
       t[0] = std::min(
           t[0], cpuUs([&] {
-            benchmark::DoNotOptimize(rm::exhaustiveSearch(b.tmpl, *b.cur, b.origin, kWindow));
+            benchmark::DoNotOptimize(rm::exhaustiveSearch(b.tmpl_view, b.cur_view, b.at, kWindow));
           }));
       t[1] = std::min(
           t[1], cpuUs([&] { benchmark::DoNotOptimize(exhaustiveSimd(b.tmpl, *b.cur, b.origin)); }));
       t[2] = std::min(
           t[2], cpuUs([&] {
-            benchmark::DoNotOptimize(fast.search(b.tmpl, *b.cur, b.origin, kWindow, {0, 0}));
+            benchmark::DoNotOptimize(fast.search(b.tmpl_view, b.cur_view, b.at, kWindow, {0, 0}));
           }));
       t[3] = std::min(t[3], cpuUs([&] {
                         const cv::Rect area(b.origin.x - kRange, b.origin.y - kRange,
@@ -299,10 +312,10 @@ double engineMedianUs(rm::MotionMode mode, bool reselect, int steps) {
   std::vector<double> t;
   for (std::size_t f = 0; f < c.prev.size(); ++f) {
     rm::MotionEngine engine(p);
-    engine.step(c.prev[f]);
+    engine.step(c.prev_view[f]);
     for (int i = 0; i < steps; ++i) {
       if (reselect) engine.requestReselect();
-      const cv::Mat& frame = i % 2 ? c.prev[f] : c.cur[f];
+      const rm::GreyImage& frame = i % 2 ? c.prev_view[f] : c.cur_view[f];
       t.push_back(cpuUs([&] { benchmark::DoNotOptimize(engine.step(frame)); }));
     }
   }

@@ -19,6 +19,7 @@
 #include "eval_registry.hpp"
 #include "roomcast/motion/block_matcher.hpp"
 #include "roomcast/motion/motion_engine.hpp"
+#include "roomcast/motion/opencv.hpp"
 
 namespace rm = roomcast::motion;
 
@@ -103,14 +104,15 @@ int runPair(const Options& o) {
   rm::MotionParams p;
   p.mode = o.mode == "rotation" ? rm::MotionMode::Rotation : rm::MotionMode::Translation;
   rm::MotionEngine engine(p);
-  engine.step(a);
+  engine.step(rm::greyView(a));
   const auto blocks = engine.blocks();  // where the vector is measured
-  const rm::MotionResult r = engine.step(b);
+  const rm::MotionResult r = engine.step(rm::greyView(b));
   // The reference answer for the (first) block, to show the fast search's is the same.
   const rm::BlockMatch ref =
-      blocks.empty() ? rm::BlockMatch{}
-                     : rm::exhaustiveSearch(blocks[0].tmpl, b, blocks[0].origin,
-                                            rm::SearchWindow::around({0, 0}, p.search_px));
+      blocks.empty()
+          ? rm::BlockMatch{}
+          : rm::exhaustiveSearch(blocks[0].tmpl.view(), rm::greyView(b), blocks[0].origin,
+                                 rm::SearchWindow::around({0, 0}, p.search_px));
   nlohmann::json j = {{"a", o.pair[0]},
                       {"b", o.pair[1]},
                       {"mode", o.mode},
@@ -170,23 +172,25 @@ int runShifts(const Options& o) {
       const cv::Mat b = noisy(shift(img, d), o.noise_sigma, noise_rng);
       {
         rm::MotionEngine engine;
-        engine.step(a);
+        engine.step(rm::greyView(a));
         const double t0 = threadCpuUs();
-        const rm::MotionResult r = engine.step(b);
+        const rm::MotionResult r = engine.step(rm::greyView(b));
         t_step += threadCpuUs() - t0;
         ++steps;
         ++int_trials;
-        if (r.valid && r.integer == d) ++int_ok;
+        if (r.valid && r.integer == rm::fromCv(d)) ++int_ok;
       }
       for (int k = 0; k < o.blocks; ++k) {
         const cv::Point origin(ublock_x(rng), ublock_y(rng));
-        const cv::Mat tmpl = a(cv::Rect(origin, cv::Size(17, 17)));
+        const rm::GreyImage tmpl = rm::greyView(a(cv::Rect(origin, cv::Size(17, 17))));
         const cv::Point pred(upred(rng), upred(rng));
         double t0 = threadCpuUs();
-        const rm::BlockMatch ref = rm::exhaustiveSearch(tmpl, b, origin, window);
+        const rm::BlockMatch ref =
+            rm::exhaustiveSearch(tmpl, rm::greyView(b), rm::fromCv(origin), window);
         t_exh += threadCpuUs() - t0;
         t0 = threadCpuUs();
-        const rm::BlockMatch got = fast.search(tmpl, b, origin, window, pred, &stats);
+        const rm::BlockMatch got = fast.search(tmpl, rm::greyView(b), rm::fromCv(origin), window,
+                                               rm::fromCv(pred), &stats);
         t_fast += threadCpuUs() - t0;
         ++blocks;
         if (ref.valid == got.valid && ref.v == got.v && ref.ssd == got.ssd) ++lossless;
@@ -195,9 +199,9 @@ int runShifts(const Options& o) {
       {
         const cv::Point2d ds(usub(rng), usub(rng));
         rm::MotionEngine engine;
-        engine.step(a);
+        engine.step(rm::greyView(a));
         const rm::MotionResult r =
-            engine.step(noisy(warp(img, ds, 0.0, centre), o.noise_sigma, noise_rng));
+            engine.step(rm::greyView(noisy(warp(img, ds, 0.0, centre), o.noise_sigma, noise_rng)));
         if (r.valid) {
           sub_sq += (r.dx - ds.x) * (r.dx - ds.x) + (r.dy - ds.y) * (r.dy - ds.y);
           ++sub_n;
@@ -208,9 +212,9 @@ int runShifts(const Options& o) {
         const double ang = urot(rng);
         const cv::Point2d t(utrans(rng), utrans(rng));
         rm::MotionEngine engine(rot_params);
-        engine.step(a);
+        engine.step(rm::greyView(a));
         const rm::MotionResult r =
-            engine.step(noisy(warp(img, t, ang, centre), o.noise_sigma, noise_rng));
+            engine.step(rm::greyView(noisy(warp(img, t, ang, centre), o.noise_sigma, noise_rng)));
         ++rot_n;
         if (r.valid) {
           ++rot_valid;
@@ -224,19 +228,20 @@ int runShifts(const Options& o) {
         rm::MotionEngine full, adaptive(adaptive_params);
         cv::Point pos(0, 0), v(uvel(rng), uvel(rng));
         const cv::Mat f0 = noisy(img, o.noise_sigma, noise_rng);
-        full.step(f0);
-        adaptive.step(f0);
+        full.step(rm::greyView(f0));
+        adaptive.step(rm::greyView(f0));
         for (int s = 0; s < 6; ++s) {
           v += cv::Point(uaccel(rng), uaccel(rng));
           v.x = std::clamp(v.x, -15, 15);
           v.y = std::clamp(v.y, -15, 15);
           pos += v;
           const cv::Mat f = noisy(shift(img, pos), o.noise_sigma, noise_rng);
-          const rm::MotionResult rf = full.step(f), ra = adaptive.step(f);
+          const rm::MotionResult rf = full.step(rm::greyView(f)),
+                                 ra = adaptive.step(rm::greyView(f));
           ++adaptive_steps;
           if (rf.valid && ra.valid && rf.integer == ra.integer) ++adaptive_same;
-          if (ra.valid && ra.integer == v) ++adaptive_ok;
-          if (rf.valid && rf.integer == v) ++full_ok;
+          if (ra.valid && ra.integer == rm::fromCv(v)) ++adaptive_ok;
+          if (rf.valid && rf.integer == rm::fromCv(v)) ++full_ok;
         }
       }
     }

@@ -13,6 +13,7 @@
 #include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
 #include "roomcast/handheld/imu_feed.hpp"
+#include "roomcast/motion/opencv.hpp"
 #include "roomcast/motion/rotation_quantiser.hpp"
 
 namespace roomcast::handheld {
@@ -212,7 +213,7 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
         }
       }
     } else {
-      roomcast::motion::MotionResult r = engine.step(frame.gray);
+      roomcast::motion::MotionResult r = engine.step(roomcast::motion::greyView(frame.gray));
       if (r.valid) ++stats_.valid;
       // With an IMU, rotation comes from gravity: absolute, drift-free, texture-free.
       if (imu && mp.mode == roomcast::motion::MotionMode::Rotation) {

@@ -1,16 +1,19 @@
 #include "roomcast/motion/block_matcher.hpp"
 
-#include <opencv2/core/hal/intrin.hpp>
-
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
+#include "ssd_kernel.hpp"
+
 namespace roomcast::motion {
 
-SearchWindow clipWindow(SearchWindow w, cv::Size image, cv::Point origin, int block_px) {
+using detail::rowSsd;
+
+SearchWindow clipWindow(SearchWindow w, Size image, Point origin, int block_px) {
   w.min_dx = std::max(w.min_dx, -origin.x);
   w.max_dx = std::min(w.max_dx, image.width - block_px - origin.x);
   w.min_dy = std::max(w.min_dy, -origin.y);
@@ -18,12 +21,12 @@ SearchWindow clipWindow(SearchWindow w, cv::Size image, cv::Point origin, int bl
   return w;
 }
 
-std::uint32_t blockSsd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at) {
-  const int b = tmpl.rows;
+std::uint32_t blockSsd(const GreyImage& tmpl, const GreyImage& image, Point at) {
+  const int b = tmpl.height;
   std::uint32_t ssd = 0;
   for (int r = 0; r < b; ++r) {
-    const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
-    const std::uint8_t* c = image.ptr<std::uint8_t>(at.y + r) + at.x;
+    const std::uint8_t* t = tmpl.row(r);
+    const std::uint8_t* c = image.row(at.y + r) + at.x;
     std::uint32_t row = 0;
     for (int x = 0; x < b; ++x) {
       const int d = int{t[x]} - int{c[x]};
@@ -34,14 +37,14 @@ std::uint32_t blockSsd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at) 
   return ssd;
 }
 
-BlockMatch exhaustiveSearch(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
+BlockMatch exhaustiveSearch(const GreyImage& tmpl, const GreyImage& image, Point origin,
                             SearchWindow window) {
-  const SearchWindow w = clipWindow(window, image.size(), origin, tmpl.rows);
+  const SearchWindow w = clipWindow(window, image.size(), origin, tmpl.height);
   BlockMatch best;
   if (w.empty()) return best;
   for (int dy = w.min_dy; dy <= w.max_dy; ++dy) {
     for (int dx = w.min_dx; dx <= w.max_dx; ++dx) {
-      const cv::Point v{dx, dy};
+      const Point v{dx, dy};
       const std::uint32_t ssd = blockSsd(tmpl, image, origin + v);
       if (!best.valid || isBetter(ssd, v, best.ssd, best.v)) best = {true, v, ssd};
     }
@@ -49,40 +52,12 @@ BlockMatch exhaustiveSearch(const cv::Mat& tmpl, const cv::Mat& image, cv::Point
   return best;
 }
 
-namespace {
-
-// SSD of one row of the block. With a compile-time width of 16 + k, the first 16 pixels go
-// through OpenCV's universal intrinsics (SSE2 / NEON): |t - c| in 8 bits, widened to 16 bits,
-// squared and summed pairwise into 32 bits; the exact same integer as the scalar loop.
-template <int kB>
-inline std::int32_t rowSsd(const std::uint8_t* t, const std::uint8_t* c, int b) {
-  int x = 0;
-  std::int32_t sum = 0;
-#if CV_SIMD128
-  if constexpr (kB >= 16) {
-    const cv::v_uint8x16 d = cv::v_absdiff(cv::v_load(t), cv::v_load(c));
-    cv::v_uint16x8 lo, hi;
-    cv::v_expand(d, lo, hi);
-    const cv::v_int16x8 l = cv::v_reinterpret_as_s16(lo), h = cv::v_reinterpret_as_s16(hi);
-    sum = cv::v_reduce_sum(cv::v_dotprod(l, l) + cv::v_dotprod(h, h));
-    x = 16;
-  }
-#endif
-  for (; x < (kB > 0 ? kB : b); ++x) {
-    const std::int32_t e = std::int32_t{t[x]} - std::int32_t{c[x]};
-    sum += e * e;
-  }
-  return sum;
-}
-
-}  // namespace
-
-std::uint32_t FastBlockMatcher::ssd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at) {
-  const int b = tmpl.rows;
+std::uint32_t FastBlockMatcher::ssd(const GreyImage& tmpl, const GreyImage& image, Point at) {
+  const int b = tmpl.height;
   std::uint32_t sum = 0;
   for (int r = 0; r < b; ++r) {
-    const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
-    const std::uint8_t* c = image.ptr<std::uint8_t>(at.y + r) + at.x;
+    const std::uint8_t* t = tmpl.row(r);
+    const std::uint8_t* c = image.row(at.y + r) + at.x;
     sum += static_cast<std::uint32_t>(b == 17 ? rowSsd<17>(t, c, b) : rowSsd<0>(t, c, b));
   }
   return sum;
@@ -94,14 +69,14 @@ double parabolaOffset(double sm, double s0, double sp) {
   return std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
 }
 
-void FastBlockMatcher::prepareTemplate(const cv::Mat& tmpl) {
-  const int b = tmpl.rows;
+void FastBlockMatcher::prepareTemplate(const GreyImage& tmpl) {
+  const int b = tmpl.height;
   block_px_ = b;
   t_rows_.assign(b, 0);
   t_cols_.assign(b, 0);
   t_sum_ = 0;
   for (int r = 0; r < b; ++r) {
-    const std::uint8_t* t = tmpl.ptr<std::uint8_t>(r);
+    const std::uint8_t* t = tmpl.row(r);
     for (int x = 0; x < b; ++x) {
       t_rows_[r] += t[x];
       t_cols_[x] += t[x];
@@ -115,7 +90,7 @@ void FastBlockMatcher::prepareTemplate(const cv::Mat& tmpl) {
 // difference of two entries of a prefix sum (a one-dimensional integral image along rows,
 // along columns, and of the row segments down the columns: together a summed-area table).
 // Row segments are stored column-major so the B row sums of one candidate are contiguous.
-void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
+void FastBlockMatcher::prepareArea(const GreyImage& image, Rect area, int b) {
   nx_ = area.width - b + 1;
   ny_ = area.height - b + 1;
   const int aw = area.width, ah = area.height;
@@ -127,7 +102,7 @@ void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
   // Row prefix sums -> row segments, transposed: row_seg_[x * ah + y].
   std::int32_t* p = prefix_.data();
   for (int y = 0; y < ah; ++y) {
-    const std::uint8_t* src = image.ptr<std::uint8_t>(area.y + y) + area.x;
+    const std::uint8_t* src = image.row(area.y + y) + area.x;
     p[0] = 0;
     for (int x = 0; x < aw; ++x) p[x + 1] = p[x] + src[x];
     for (int x = 0; x < nx_; ++x) row_seg_[static_cast<std::size_t>(x) * ah + y] = p[x + b] - p[x];
@@ -143,7 +118,7 @@ void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
   std::int32_t* cp = prefix_.data();  // (ah + 1) x aw
   std::fill(cp, cp + aw, 0);
   for (int y = 0; y < ah; ++y) {
-    const std::uint8_t* src = image.ptr<std::uint8_t>(area.y + y) + area.x;
+    const std::uint8_t* src = image.row(area.y + y) + area.x;
     const std::int32_t* above = cp + static_cast<std::size_t>(y) * aw;
     std::int32_t* cur = cp + static_cast<std::size_t>(y + 1) * aw;
     for (int x = 0; x < aw; ++x) cur[x] = above[x] + src[x];
@@ -156,10 +131,10 @@ void FastBlockMatcher::prepareArea(const cv::Mat& image, cv::Rect area, int b) {
   }
 }
 
-BlockMatch FastBlockMatcher::search(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
-                                    SearchWindow window, cv::Point predicted, SearchStats* stats) {
+BlockMatch FastBlockMatcher::search(const GreyImage& tmpl, const GreyImage& image, Point origin,
+                                    SearchWindow window, Point predicted, SearchStats* stats) {
   // The default block size gets loops with a compile-time trip count (unrolled, vectorised).
-  switch (tmpl.rows) {
+  switch (tmpl.height) {
     case 17:
       return searchImpl<17>(tmpl, image, origin, window, predicted, stats);
     case 15:
@@ -170,28 +145,27 @@ BlockMatch FastBlockMatcher::search(const cv::Mat& tmpl, const cv::Mat& image, c
 }
 
 template <int kB>
-BlockMatch FastBlockMatcher::searchImpl(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
-                                        SearchWindow window, cv::Point predicted,
-                                        SearchStats* stats) {
-  const int b = kB > 0 ? kB : tmpl.rows;
+BlockMatch FastBlockMatcher::searchImpl(const GreyImage& tmpl, const GreyImage& image, Point origin,
+                                        SearchWindow window, Point predicted, SearchStats* stats) {
+  const int b = kB > 0 ? kB : tmpl.height;
   // Sums of squared row/column-sum differences: at most B * (255 B)^2, below 2^31 for B <= 19.
   using Acc = std::conditional_t<(kB > 0 && kB <= 19), std::int32_t, std::int64_t>;
   const SearchWindow w = clipWindow(window, image.size(), origin, b);
   BlockMatch best;
   if (w.empty()) return best;
   prepareTemplate(tmpl);
-  const cv::Rect area(origin.x + w.min_dx, origin.y + w.min_dy, w.max_dx - w.min_dx + b,
-                      w.max_dy - w.min_dy + b);
+  const Rect area{origin.x + w.min_dx, origin.y + w.min_dy, w.max_dx - w.min_dx + b,
+                  w.max_dy - w.min_dy + b};
   prepareArea(image, area, b);
 
   SearchStats local;
   local.candidates = static_cast<std::uint64_t>(w.candidates());
   const std::int64_t n = std::int64_t{b} * b;
   const int aw = area.width, ah = area.height;
-  const std::size_t step = image.step;
-  const std::size_t tstep = tmpl.step;
-  const std::uint8_t* t0 = tmpl.ptr<std::uint8_t>(0);
-  const std::uint8_t* base = image.ptr<std::uint8_t>(origin.y) + origin.x;
+  const std::size_t step = static_cast<std::size_t>(image.stride);
+  const std::size_t tstep = static_cast<std::size_t>(tmpl.stride);
+  const std::uint8_t* t0 = tmpl.row(0);
+  const std::uint8_t* base = image.row(origin.y) + origin.x;
 
   // SSD of the candidate at `cand`, stopping (returning a value > limit) as soon as the
   // partial sum exceeds limit: partial distortion elimination, one row at a time.
@@ -215,7 +189,7 @@ BlockMatch FastBlockMatcher::searchImpl(const cv::Mat& tmpl, const cv::Mat& imag
     // overflow), even though the address it lands on is the right one.
     const std::uint8_t* cand =
         base + static_cast<std::ptrdiff_t>(dy) * static_cast<std::ptrdiff_t>(step) + dx;
-    const cv::Point v{dx, dy};
+    const Point v{dx, dy};
     if (!best.valid) {
       const std::int64_t ssd = ssdUpTo(cand, INT64_MAX);
       ++local.full_ssd;

@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-
-#include <opencv2/imgproc.hpp>
+#include <tuple>
 
 namespace roomcast::motion {
 
@@ -16,28 +15,28 @@ FeatureSelector::FeatureSelector(FeatureParams params) : params_(params) {
   // Spiral from the centre: square rings of growing size, then nearer first inside a ring,
   // then a fixed angular order so the visiting order is fully defined.
   for (int j = 0; j < g; ++j)
-    for (int i = 0; i < g; ++i) spiral_.emplace_back(i, j);
-  auto key = [mid](cv::Point p) {
+    for (int i = 0; i < g; ++i) spiral_.push_back({i, j});
+  auto key = [mid](Point p) {
     const double ox = p.x - mid, oy = p.y - mid;
     return std::make_tuple(std::max(std::abs(ox), std::abs(oy)), ox * ox + oy * oy,
                            std::atan2(oy, ox));
   };
   std::stable_sort(spiral_.begin(), spiral_.end(),
-                   [&](cv::Point a, cv::Point b) { return key(a) < key(b); });
+                   [&](Point a, Point b) { return key(a) < key(b); });
 }
 
-bool FeatureSelector::edgeMeasure(const cv::Mat& gray, cv::Point c, double& min_per_px,
+bool FeatureSelector::edgeMeasure(const GreyImage& gray, Point c, double& min_per_px,
                                   double& max_per_px) const {
   const int b = params_.block_px, h = b / 2, s = params_.edge_shift_px;
-  const cv::Rect inner(c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s);
-  if ((inner & cv::Rect(0, 0, gray.cols, gray.rows)) != inner) return false;
-  const cv::Point shifts[4] = {{s, 0}, {-s, 0}, {0, s}, {0, -s}};
+  const Rect inner{c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s};
+  if ((inner & Rect{0, 0, gray.width, gray.height}) != inner) return false;
+  const Point shifts[4] = {{s, 0}, {-s, 0}, {0, s}, {0, -s}};
   double lo = 1e300, hi = 0.0;
-  for (const cv::Point d : shifts) {
+  for (const Point d : shifts) {
     std::uint32_t ssd = 0;
     for (int r = 0; r < b; ++r) {
-      const std::uint8_t* a = gray.ptr<std::uint8_t>(c.y - h + r) + (c.x - h);
-      const std::uint8_t* o = gray.ptr<std::uint8_t>(c.y - h + r + d.y) + (c.x - h + d.x);
+      const std::uint8_t* a = gray.row(c.y - h + r) + (c.x - h);
+      const std::uint8_t* o = gray.row(c.y - h + r + d.y) + (c.x - h + d.x);
       for (int x = 0; x < b; ++x) {
         const int e = int{a[x]} - int{o[x]};
         ssd += static_cast<std::uint32_t>(e * e);
@@ -54,16 +53,16 @@ bool FeatureSelector::edgeMeasure(const cv::Mat& gray, cv::Point c, double& min_
 // The edge test of select(): like edgeMeasure, but the shifts along +x and +y come first and
 // a block whose smaller SSD already fails is rejected without computing the other two (an
 // edge along x or y makes one of them small; the opposite shifts see the same edge).
-bool FeatureSelector::passesEdgeTest(const cv::Mat& gray, cv::Point c, double& min_per_px) const {
+bool FeatureSelector::passesEdgeTest(const GreyImage& gray, Point c, double& min_per_px) const {
   const int b = params_.block_px, h = b / 2, s = params_.edge_shift_px;
-  const cv::Rect inner(c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s);
-  if ((inner & cv::Rect(0, 0, gray.cols, gray.rows)) != inner) return false;
+  const Rect inner{c.x - h - s, c.y - h - s, b + 2 * s, b + 2 * s};
+  if ((inner & Rect{0, 0, gray.width, gray.height}) != inner) return false;
   const double n = static_cast<double>(b) * b;
-  auto ssd = [&](cv::Point d) {
+  auto ssd = [&](Point d) {
     std::uint32_t sum = 0;
     for (int r = 0; r < b; ++r) {
-      const std::uint8_t* a = gray.ptr<std::uint8_t>(c.y - h + r) + (c.x - h);
-      const std::uint8_t* o = gray.ptr<std::uint8_t>(c.y - h + r + d.y) + (c.x - h + d.x);
+      const std::uint8_t* a = gray.row(c.y - h + r) + (c.x - h);
+      const std::uint8_t* o = gray.row(c.y - h + r + d.y) + (c.x - h + d.x);
       for (int x = 0; x < b; ++x) {
         const int e = int{a[x]} - int{o[x]};
         sum += static_cast<std::uint32_t>(e * e);
@@ -84,23 +83,23 @@ bool FeatureSelector::passesEdgeTest(const cv::Mat& gray, cv::Point c, double& m
   return !fails(lo, hi);
 }
 
-Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect allowed) {
+Feature FeatureSelector::select(const GreyImage& gray, Point around, Rect allowed) {
   Feature best;
   const int b = params_.block_px, h = b / 2;
-  allowed &= cv::Rect(h, h, gray.cols - b + 1, gray.rows - b + 1);
+  allowed &= Rect{h, h, gray.width - b + 1, gray.height - b + 1};
   if (allowed.empty() || offsets_.empty()) return best;
   // Integral images of the area every candidate block covers (clipped to the frame).
-  const cv::Rect area =
-      cv::Rect(around.x + offsets_.front() - h, around.y + offsets_.front() - h,
-               offsets_.back() - offsets_.front() + b, offsets_.back() - offsets_.front() + b) &
-      cv::Rect(0, 0, gray.cols, gray.rows);
+  const Rect area =
+      Rect{around.x + offsets_.front() - h, around.y + offsets_.front() - h,
+           offsets_.back() - offsets_.front() + b, offsets_.back() - offsets_.front() + b} &
+      Rect{0, 0, gray.width, gray.height};
   if (area.empty()) return best;
   // Integral images of I and I^2 (64-bit, so any window size is exact).
   const int iw = area.width + 1;
   sum_.assign(static_cast<std::size_t>(area.height + 1) * iw, 0);
   sqsum_.assign(sum_.size(), 0);
   for (int y = 0; y < area.height; ++y) {
-    const std::uint8_t* src = gray.ptr<std::uint8_t>(area.y + y) + area.x;
+    const std::uint8_t* src = gray.row(area.y + y) + area.x;
     std::int64_t row = 0, row_sq = 0;
     const std::size_t above = static_cast<std::size_t>(y) * iw, cur = above + iw;
     for (int x = 0; x < area.width; ++x) {
@@ -111,7 +110,7 @@ Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect 
     }
   }
   const double n = static_cast<double>(b) * b;
-  auto variance = [&](cv::Point c) {
+  auto variance = [&](Point c) {
     const std::size_t x0 = c.x - h - area.x, y0 = c.y - h - area.y;
     auto rect = [&](const std::vector<std::int64_t>& t) {
       return t[(y0 + b) * iw + x0 + b] - t[y0 * iw + x0 + b] - t[(y0 + b) * iw + x0] +
@@ -123,11 +122,11 @@ Feature FeatureSelector::select(const cv::Mat& gray, cv::Point around, cv::Rect 
   };
 
   double fallback_variance = -1.0;
-  cv::Point fallback;
-  for (const cv::Point g : spiral_) {
-    const cv::Point c(around.x + offsets_[g.x], around.y + offsets_[g.y]);
+  Point fallback;
+  for (const Point g : spiral_) {
+    const Point c{around.x + offsets_[g.x], around.y + offsets_[g.y]};
     if (!allowed.contains(c)) continue;
-    const cv::Rect blk(c.x - h, c.y - h, b, b);
+    const Rect blk{c.x - h, c.y - h, b, b};
     if ((blk & area) != blk) continue;
     ++best.visited;
     const double var = variance(c);

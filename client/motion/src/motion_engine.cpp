@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
-
 namespace roomcast::motion {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+
+// |p|, as OpenCV's cv::norm(cv::Point) computes it.
+double norm(Point p) {
+  return std::sqrt(static_cast<double>(p.x) * p.x + static_cast<double>(p.y) * p.y);
 }
+}  // namespace
 
 MotionEngine::MotionEngine(MotionParams params)
     : params_(params), selector_(params.feature), quantiser_(params.levels) {
@@ -26,39 +29,38 @@ void MotionEngine::reset() {
   reselect_ = false;
 }
 
-void MotionEngine::cut(const cv::Mat& gray, TrackedBlock& block, cv::Point origin) const {
+void MotionEngine::cut(const GreyImage& gray, TrackedBlock& block, Point origin) const {
   block.origin = origin;
-  // A fresh buffer each time (not copyTo into the old one): a caller may still hold the
-  // previous template through a shallow cv::Mat copy of blocks().
-  block.tmpl = gray(cv::Rect(origin.x, origin.y, params_.block_px, params_.block_px)).clone();
+  block.tmpl = GreyBuffer(gray.crop({origin.x, origin.y, params_.block_px, params_.block_px}));
 }
 
-bool MotionEngine::nearBorder(const cv::Mat& gray, cv::Point origin) const {
+bool MotionEngine::nearBorder(const GreyImage& gray, Point origin) const {
   const int h = params_.block_px / 2, m = params_.border_margin_px;
-  const cv::Point c = origin + cv::Point(h, h);
-  return c.x < h + m || c.y < h + m || c.x > gray.cols - 1 - h - m || c.y > gray.rows - 1 - h - m;
+  const Point c = origin + Point{h, h};
+  return c.x < h + m || c.y < h + m || c.x > gray.width - 1 - h - m ||
+         c.y > gray.height - 1 - h - m;
 }
 
-bool MotionEngine::select(const cv::Mat& gray) {
+bool MotionEngine::select(const GreyImage& gray) {
   const int h = params_.block_px / 2, m = params_.border_margin_px;
-  cv::Rect allowed(h + m, h + m, gray.cols - 2 * (h + m), gray.rows - 2 * (h + m));
+  Rect allowed{h + m, h + m, gray.width - 2 * (h + m), gray.height - 2 * (h + m)};
   if (allowed.width <= 0 || allowed.height <= 0)
-    allowed = cv::Rect(h, h, gray.cols - 2 * h, gray.rows - 2 * h);
-  const cv::Point centre(gray.cols / 2, gray.rows / 2);
-  std::vector<cv::Point> around;
+    allowed = Rect{h, h, gray.width - 2 * h, gray.height - 2 * h};
+  const Point centre{gray.width / 2, gray.height / 2};
+  std::vector<Point> around;
   if (params_.mode == MotionMode::Rotation) {
     const int half = params_.rotation_baseline_px / 2;
-    around = {centre - cv::Point(half, 0), centre + cv::Point(half, 0)};
+    around = {centre - Point{half, 0}, centre + Point{half, 0}};
   } else {
     around = {centre};
   }
   // The camera keeps moving while the blocks change: new blocks inherit the last motion so
   // the prediction (and an adaptive window) stays right.
-  const cv::Point last_v = blocks_.empty() ? cv::Point() : blocks_.front().last_v;
-  const cv::Point prev_v = blocks_.empty() ? cv::Point() : blocks_.front().prev_v;
-  const cv::Point2d last_motion = blocks_.empty() ? cv::Point2d() : blocks_.front().last_motion;
+  const Point last_v = blocks_.empty() ? Point{} : blocks_.front().last_v;
+  const Point prev_v = blocks_.empty() ? Point{} : blocks_.front().prev_v;
+  const Point2d last_motion = blocks_.empty() ? Point2d{} : blocks_.front().last_motion;
   std::vector<TrackedBlock> chosen(around.size());
-  std::vector<cv::Point> taken;
+  std::vector<Point> taken;
   const int step = params_.feature.window_px;
   const double min_apart = params_.rotation_baseline_px / 2.0;
   for (std::size_t k = 0; k < around.size(); ++k) {
@@ -69,10 +71,10 @@ bool MotionEngine::select(const cv::Mat& gray) {
       for (int dy = -ring; dy <= ring && !pick.strong; ++dy) {
         for (int dx = -ring; dx <= ring && !pick.strong; ++dx) {
           if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
-          const Feature f = selector_.select(gray, around[k] + cv::Point(dx, dy) * step, allowed);
+          const Feature f = selector_.select(gray, around[k] + Point{dx, dy} * step, allowed);
           if (!f.found) continue;
           bool apart = true;
-          for (const cv::Point& t : taken) apart = apart && cv::norm(f.centre - t) >= min_apart;
+          for (const Point& t : taken) apart = apart && norm(f.centre - t) >= min_apart;
           if (!apart) continue;
           if (f.strong || !pick.found) pick = f;
         }
@@ -83,7 +85,7 @@ bool MotionEngine::select(const cv::Mat& gray) {
       return false;
     }
     taken.push_back(pick.centre);
-    cut(gray, chosen[k], pick.centre - cv::Point(h, h));
+    cut(gray, chosen[k], pick.centre - Point{h, h});
     chosen[k].strong = pick.strong;
     chosen[k].last_v = last_v;
     chosen[k].prev_v = prev_v;
@@ -94,37 +96,31 @@ bool MotionEngine::select(const cv::Mat& gray) {
   return true;
 }
 
-cv::Point2d MotionEngine::subpixel(const TrackedBlock& block, const cv::Mat& gray, cv::Point v,
-                                   std::uint32_t ssd0) const {
-  cv::Point2d out(v.x, v.y);
+Point2d MotionEngine::subpixel(const TrackedBlock& block, const GreyImage& gray, Point v,
+                               std::uint32_t ssd0) const {
+  Point2d out(v.x, v.y);
   if (!params_.subpixel) return out;
-  const cv::Point at = block.origin + v;
+  const Point at = block.origin + v;
   const int b = params_.block_px;
-  if (at.x >= 1 && at.x + b + 1 <= gray.cols) {
-    const double sm = FastBlockMatcher::ssd(block.tmpl, gray, at - cv::Point(1, 0));
-    const double sp = FastBlockMatcher::ssd(block.tmpl, gray, at + cv::Point(1, 0));
+  const GreyImage tmpl = block.tmpl.view();
+  if (at.x >= 1 && at.x + b + 1 <= gray.width) {
+    const double sm = FastBlockMatcher::ssd(tmpl, gray, at - Point{1, 0});
+    const double sp = FastBlockMatcher::ssd(tmpl, gray, at + Point{1, 0});
     out.x += parabolaOffset(sm, ssd0, sp);
   }
-  if (at.y >= 1 && at.y + b + 1 <= gray.rows) {
-    const double sm = FastBlockMatcher::ssd(block.tmpl, gray, at - cv::Point(0, 1));
-    const double sp = FastBlockMatcher::ssd(block.tmpl, gray, at + cv::Point(0, 1));
+  if (at.y >= 1 && at.y + b + 1 <= gray.height) {
+    const double sm = FastBlockMatcher::ssd(tmpl, gray, at - Point{0, 1});
+    const double sp = FastBlockMatcher::ssd(tmpl, gray, at + Point{0, 1});
     out.y += parabolaOffset(sm, ssd0, sp);
   }
   return out;
 }
 
-MotionResult MotionEngine::step(const cv::Mat& frame) {
+MotionResult MotionEngine::step(const GreyImage& gray) {
   MotionResult res;
-  const cv::Mat* g = &frame;
-  if (frame.type() == CV_8UC3) {
-    cv::cvtColor(frame, converted_, cv::COLOR_BGR2GRAY);
-    g = &converted_;
-  } else if (frame.type() != CV_8UC1 || frame.empty()) {
-    return res;
-  }
-  const cv::Mat& gray = *g;
+  if (gray.empty()) return res;
   const int b = params_.block_px, h = b / 2;
-  if (gray.cols < b + 2 || gray.rows < b + 2) return res;
+  if (gray.width < b + 2 || gray.height < b + 2) return res;
   if (gray.size() != frame_size_) {
     frame_size_ = gray.size();
     blocks_.clear();
@@ -138,26 +134,26 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
 
   // Predicted vector per block.
   const std::size_t n = blocks_.size();
-  std::vector<cv::Point> pred(n);
+  std::vector<Point> pred(n);
   if (params_.mode == MotionMode::Rotation && n == 2) {
-    const cv::Point2d c0 = cv::Point2d(blocks_[0].origin) + cv::Point2d(h, h);
-    const cv::Point2d c1 = cv::Point2d(blocks_[1].origin) + cv::Point2d(h, h);
-    const cv::Point2d mid = 0.5 * (c0 + c1);
-    const cv::Point2d t = 0.5 * (blocks_[0].last_motion + blocks_[1].last_motion);
+    const Point2d c0 = Point2d(blocks_[0].origin) + Point2d(h, h);
+    const Point2d c1 = Point2d(blocks_[1].origin) + Point2d(h, h);
+    const Point2d mid = 0.5 * (c0 + c1);
+    const Point2d t = 0.5 * (blocks_[0].last_motion + blocks_[1].last_motion);
     const double cs = std::cos(last_dtheta_), sn = std::sin(last_dtheta_);
-    const cv::Point2d cur[2] = {c0, c1};
+    const Point2d cur[2] = {c0, c1};
     for (std::size_t k = 0; k < 2; ++k) {
-      const cv::Point2d r = cur[k] - mid;
-      const cv::Point2d q(cs * r.x - sn * r.y + mid.x + t.x, sn * r.x + cs * r.y + mid.y + t.y);
-      pred[k] = cv::Point(static_cast<int>(std::lround(q.x - cur[k].x)),
-                          static_cast<int>(std::lround(q.y - cur[k].y)));
+      const Point2d r = cur[k] - mid;
+      const Point2d q(cs * r.x - sn * r.y + mid.x + t.x, sn * r.x + cs * r.y + mid.y + t.y);
+      pred[k] = Point{static_cast<int>(std::lround(q.x - cur[k].x)),
+                      static_cast<int>(std::lround(q.y - cur[k].y))};
     }
   } else {
     for (std::size_t k = 0; k < n; ++k) pred[k] = blocks_[k].last_v;
   }
 
   std::vector<BlockMatch> match(n);
-  std::vector<cv::Point2d> motion(n);
+  std::vector<Point2d> motion(n);
   double confidence = 1.0;
   bool degraded = false;
   const double px = static_cast<double>(b) * b;
@@ -165,24 +161,24 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
     TrackedBlock& blk = blocks_[k];
     SearchWindow window = SearchWindow::around({0, 0}, params_.search_px);
     if (params_.adaptive_window && history_ >= 2) {
-      const cv::Point dv = blk.last_v - blk.prev_v;
+      const Point dv = blk.last_v - blk.prev_v;
       const int change = std::max(std::abs(dv.x), std::abs(dv.y));
       const int radius = std::min(params_.search_px,
                                   params_.adaptive_min_radius_px +
                                       static_cast<int>(std::ceil(params_.adaptive_gain * change)));
       const int lim = 2 * params_.search_px;
-      const cv::Point c(std::clamp(pred[k].x, -lim + radius, lim - radius),
-                        std::clamp(pred[k].y, -lim + radius, lim - radius));
+      const Point c{std::clamp(pred[k].x, -lim + radius, lim - radius),
+                    std::clamp(pred[k].y, -lim + radius, lim - radius)};
       window = SearchWindow::around(c, radius);
     }
-    match[k] = matcher_.search(blk.tmpl, gray, blk.origin, window, pred[k], &stats_);
+    match[k] = matcher_.search(blk.tmpl.view(), gray, blk.origin, window, pred[k], &stats_);
     if (!match[k].valid) {
       blocks_.clear();
       history_ = 0;
       res.reselected = select(gray);
       return res;
     }
-    const cv::Point v = match[k].v;
+    const Point v = match[k].v;
     motion[k] = subpixel(blk, gray, v, match[k].ssd);
     const double ssd_px = match[k].ssd / px;
     double c = 1.0 / (1.0 + ssd_px / params_.confidence_ssd_per_px);
@@ -201,8 +197,8 @@ MotionResult MotionEngine::step(const cv::Mat& frame) {
   res.ssd = match[0].ssd;
   res.confidence = confidence;
   if (params_.mode == MotionMode::Rotation && n == 2) {
-    const cv::Point2d a = cv::Point2d(blocks_[1].origin - blocks_[0].origin);
-    const cv::Point2d e = a + motion[1] - motion[0];
+    const Point2d a = Point2d(blocks_[1].origin - blocks_[0].origin);
+    const Point2d e = a + motion[1] - motion[0];
     res.dtheta = std::atan2(a.x * e.y - a.y * e.x, a.x * e.x + a.y * e.y);
     res.dx = 0.5 * (motion[0].x + motion[1].x);
     res.dy = 0.5 * (motion[0].y + motion[1].y);

@@ -25,6 +25,7 @@
 #include "roomcast/handheld/imu_feed.hpp"
 #include "roomcast/handheld/synthetic_source.hpp"
 #include "roomcast/imu/imu.hpp"
+#include "roomcast/motion/opencv.hpp"
 
 namespace asio = boost::asio;
 using asio::ip::tcp;
@@ -401,7 +402,7 @@ TEST(SyntheticSource, TruthMatchesTheEngine) {
   hh::SourceFrame f;
   int n = 0;
   while (src->read(f)) {
-    const auto r = engine.step(f.gray);
+    const auto r = engine.step(roomcast::motion::greyView(f.gray));
     if (!r.valid || !f.has_truth) continue;
     ++n;
     EXPECT_NEAR(r.dtheta, f.true_dtheta, 0.3 * 3.14159 / 180) << "frame " << f.index;

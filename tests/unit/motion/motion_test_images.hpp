@@ -1,13 +1,25 @@
 #pragma once
 // Test images for the motion engine's unit tests: procedural textures, exact shifts, and the
-// Debian opencv-doc sample images (tests using those skip when the package is absent).
+// Debian opencv-doc sample images (tests using those skip when the package is absent), made
+// with OpenCV and handed to the engine through its adapter (roomcast/motion/opencv.hpp).
 #include <cstdint>
 #include <filesystem>
+#include <ostream>
 #include <random>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "roomcast/motion/grey_image.hpp"
+#include "roomcast/motion/opencv.hpp"
+
+namespace roomcast::motion {
+// GoogleTest prints a vector of a failed expectation with this (found by ADL).
+inline std::ostream& operator<<(std::ostream& os, Point p) {
+  return os << "(" << p.x << ", " << p.y << ")";
+}
+}  // namespace roomcast::motion
 
 namespace roomcast::motion::test {
 

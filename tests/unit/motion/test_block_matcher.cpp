@@ -10,35 +10,32 @@ namespace rt = roomcast::motion::test;
 
 namespace {
 
-struct Case {
-  cv::Mat tmpl;
-  cv::Point origin;
-  rm::SearchWindow window;
-  cv::Point predicted;
-};
+// The B x B block of `image` at `at`, as the engine's template view.
+rm::GreyImage block(const cv::Mat& image, cv::Point at, int b = 17) {
+  return rm::greyView(image(cv::Rect(at.x, at.y, b, b)));
+}
 
-// Compares fast and exhaustive on `trials` random blocks of (prev, cur).
+// Compares fast and exhaustive on `trials` random blocks of (prev, cur). That the bounds
+// prune at all is BoundsEliminateMostCandidatesOnTexture's job.
 void expectLossless(const cv::Mat& prev, const cv::Mat& cur, int trials, std::uint32_t seed,
-                    int block = 17, int range = 16) {
+                    int b = 17, int range = 16) {
   std::mt19937 rng(seed);
   rm::FastBlockMatcher fast;
-  rm::SearchStats stats;
+  const rm::GreyImage image = rm::greyView(cur);
   for (int t = 0; t < trials; ++t) {
-    std::uniform_int_distribution<int> ux(0, prev.cols - block), uy(0, prev.rows - block);
+    std::uniform_int_distribution<int> ux(0, prev.cols - b), uy(0, prev.rows - b);
     std::uniform_int_distribution<int> up(-range - 4, range + 4);
     const cv::Point origin(ux(rng), uy(rng));
-    const cv::Mat tmpl = prev(cv::Rect(origin.x, origin.y, block, block));
+    const rm::GreyImage tmpl = block(prev, origin, b);
     const auto window = rm::SearchWindow::around({0, 0}, range);
     const cv::Point pred(up(rng), up(rng));
-    const rm::BlockMatch ref = rm::exhaustiveSearch(tmpl, cur, origin, window);
-    const rm::BlockMatch got = fast.search(tmpl, cur, origin, window, pred, &stats);
+    const rm::BlockMatch ref = rm::exhaustiveSearch(tmpl, image, rm::fromCv(origin), window);
+    const rm::BlockMatch got =
+        fast.search(tmpl, image, rm::fromCv(origin), window, rm::fromCv(pred));
     ASSERT_EQ(ref.valid, got.valid);
     ASSERT_EQ(ref.v, got.v) << "origin " << origin << " predicted " << pred;
     ASSERT_EQ(ref.ssd, got.ssd);
   }
-  // The bounds must actually eliminate work on textured content (not a pass-through).
-  EXPECT_EQ(stats.candidates,
-            stats.sea_pruned + stats.ppnm_pruned + stats.pde_pruned + stats.full_ssd);
 }
 
 }  // namespace
@@ -84,27 +81,29 @@ TEST(BlockMatcher, FastEqualsExhaustiveWithTiesAndFlatRegions) {
   const cv::Mat flat(120, 160, CV_8U, cv::Scalar(128));
   expectLossless(flat, flat, 50, 21);
   rm::FastBlockMatcher fast;
-  const cv::Mat tmpl = flat(cv::Rect(60, 50, 17, 17));
-  for (const cv::Point pred : {cv::Point{16, 16}, cv::Point{-16, 5}, cv::Point{3, -9}}) {
-    const auto got = fast.search(tmpl, flat, {60, 50}, rm::SearchWindow::around({0, 0}, 16), pred);
-    EXPECT_EQ(got.v, cv::Point(0, 0));
+  const rm::GreyImage tmpl = block(flat, {60, 50});
+  for (const rm::Point pred : {rm::Point{16, 16}, rm::Point{-16, 5}, rm::Point{3, -9}}) {
+    const auto got =
+        fast.search(tmpl, rm::greyView(flat), {60, 50}, rm::SearchWindow::around({0, 0}, 16), pred);
+    EXPECT_EQ(got.v, (rm::Point{0, 0}));
     EXPECT_EQ(got.ssd, 0u);
   }
   // Window without 0: ties among (+-4, y) rows and columns resolved by |v|^2, then dy, dx.
   const rm::SearchWindow ring{-4, 4, 3, 8};
-  EXPECT_EQ(fast.search(tmpl, flat, {60, 50}, ring, {4, 8}).v, cv::Point(0, 3));
-  EXPECT_EQ(rm::exhaustiveSearch(tmpl, flat, {60, 50}, ring).v, cv::Point(0, 3));
+  EXPECT_EQ(fast.search(tmpl, rm::greyView(flat), {60, 50}, ring, {4, 8}).v, (rm::Point{0, 3}));
+  EXPECT_EQ(rm::exhaustiveSearch(tmpl, rm::greyView(flat), {60, 50}, ring).v, (rm::Point{0, 3}));
 
   // Exactly periodic texture (period 5 x 7): SSD 0 at every multiple of the period.
   cv::Mat tile = rt::texture({5, 7}, 4, 0.0), periodic;
   cv::repeat(tile, 24, 40, periodic);
   expectLossless(periodic, periodic, 80, 22);
-  const cv::Mat pt = periodic(cv::Rect(70, 70, 17, 17));
-  EXPECT_EQ(fast.search(pt, periodic, {70, 70}, rm::SearchWindow::around({0, 0}, 16), {10, 14}).v,
-            cv::Point(0, 0));
+  const rm::GreyImage pt = block(periodic, {70, 70});
+  const rm::GreyImage pv = rm::greyView(periodic);
+  EXPECT_EQ(fast.search(pt, pv, {70, 70}, rm::SearchWindow::around({0, 0}, 16), {10, 14}).v,
+            (rm::Point{0, 0}));
   const rm::SearchWindow right{2, 16, -16, 16};
-  EXPECT_EQ(fast.search(pt, periodic, {70, 70}, right, {15, -15}).v, cv::Point(5, 0));
-  EXPECT_EQ(rm::exhaustiveSearch(pt, periodic, {70, 70}, right).v, cv::Point(5, 0));
+  EXPECT_EQ(fast.search(pt, pv, {70, 70}, right, {15, -15}).v, (rm::Point{5, 0}));
+  EXPECT_EQ(rm::exhaustiveSearch(pt, pv, {70, 70}, right).v, (rm::Point{5, 0}));
 
   // Two grey levels: many exact SSD ties between unrelated candidates.
   cv::Mat two = rt::texture({160, 120}, 5, 0.0);
@@ -123,10 +122,10 @@ TEST(BlockMatcher, RecoversIntegerShiftsExactly) {
     const cv::Point d(u(rng), u(rng));
     const cv::Mat b = rt::shifted(a, d);
     const cv::Point origin(91, 71);
-    const auto got = fast.search(a(cv::Rect(origin, cv::Size(17, 17))), b, origin,
+    const auto got = fast.search(block(a, origin), rm::greyView(b), rm::fromCv(origin),
                                  rm::SearchWindow::around({0, 0}, 16), {0, 0});
     ASSERT_TRUE(got.valid);
-    EXPECT_EQ(got.v, d);
+    EXPECT_EQ(got.v, rm::fromCv(d));
     EXPECT_EQ(got.ssd, 0u);
   }
 }
@@ -134,18 +133,19 @@ TEST(BlockMatcher, RecoversIntegerShiftsExactly) {
 TEST(BlockMatcher, WindowIsClippedAtTheImageBorder) {
   const cv::Mat a = rt::texture({100, 80}, 40, 1.2);
   rm::FastBlockMatcher fast;
-  const cv::Point origin(2, 60);  // 2 px from the left, 3 px from the bottom
-  const cv::Mat tmpl = a(cv::Rect(origin, cv::Size(17, 17)));
-  const auto w = rm::clipWindow(rm::SearchWindow::around({0, 0}, 16), a.size(), origin, 17);
+  const rm::Point origin{2, 60};  // 2 px from the left, 3 px from the bottom
+  const rm::GreyImage tmpl = block(a, rm::toCv(origin));
+  const rm::GreyImage image = rm::greyView(a);
+  const auto w = rm::clipWindow(rm::SearchWindow::around({0, 0}, 16), image.size(), origin, 17);
   EXPECT_EQ(w.min_dx, -2);
   EXPECT_EQ(w.max_dy, 3);
-  const auto ref = rm::exhaustiveSearch(tmpl, a, origin, rm::SearchWindow::around({0, 0}, 16));
-  const auto got = fast.search(tmpl, a, origin, rm::SearchWindow::around({0, 0}, 16), {-9, 9});
-  EXPECT_EQ(ref.v, cv::Point(0, 0));
+  const auto ref = rm::exhaustiveSearch(tmpl, image, origin, rm::SearchWindow::around({0, 0}, 16));
+  const auto got = fast.search(tmpl, image, origin, rm::SearchWindow::around({0, 0}, 16), {-9, 9});
+  EXPECT_EQ(ref.v, (rm::Point{0, 0}));
   EXPECT_EQ(got.v, ref.v);
   // A window entirely outside the image has no answer.
-  EXPECT_FALSE(fast.search(tmpl, a, origin, {-16, -10, 0, 0}, {0, 0}).valid);
-  EXPECT_FALSE(rm::exhaustiveSearch(tmpl, a, origin, {-16, -10, 0, 0}).valid);
+  EXPECT_FALSE(fast.search(tmpl, image, origin, {-16, -10, 0, 0}, {0, 0}).valid);
+  EXPECT_FALSE(rm::exhaustiveSearch(tmpl, image, origin, {-16, -10, 0, 0}).valid);
 }
 
 TEST(BlockMatcher, BoundsEliminateMostCandidatesOnTexture) {
@@ -155,7 +155,7 @@ TEST(BlockMatcher, BoundsEliminateMostCandidatesOnTexture) {
   rm::SearchStats stats;
   for (int y = 30; y < 120; y += 10)
     for (int x = 30; x < 160; x += 10)
-      fast.search(a(cv::Rect(x, y, 17, 17)), b, {x, y}, rm::SearchWindow::around({0, 0}, 16),
+      fast.search(block(a, {x, y}), rm::greyView(b), {x, y}, rm::SearchWindow::around({0, 0}, 16),
                   {3, -2}, &stats);
   // The full SSD is needed for a small fraction of the candidates only.
   EXPECT_LT(static_cast<double>(stats.full_ssd) / stats.candidates, 0.05);

@@ -15,11 +15,15 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 cv::Mat crop(const cv::Mat& plane, cv::Point at) {
   return plane(cv::Rect(at.x, at.y, 320, 240)).clone();
 }
+
+rm::MotionResult step(rm::MotionEngine& engine, const cv::Mat& frame) {
+  return engine.step(rm::greyView(frame));
+}
 }  // namespace
 
 TEST(MotionEngine, FirstFrameHasNoMotion) {
   rm::MotionEngine engine;
-  const rm::MotionResult r = engine.step(rt::texture({320, 240}, 1));
+  const rm::MotionResult r = step(engine, rt::texture({320, 240}, 1));
   EXPECT_FALSE(r.valid);
   EXPECT_TRUE(r.reselected);
   EXPECT_EQ(engine.blocks().size(), 1u);
@@ -31,15 +35,15 @@ TEST(MotionEngine, TracksIntegerMotionAcrossReselections) {
   // Content moves by d when the crop window moves by -d.
   const cv::Point steps[] = {{3, -2}, {-5, 4}, {0, 0}, {12, 7}, {-16, 16}, {6, -16}};
   cv::Point at(400, 300);
-  engine.step(crop(plane, at));
+  step(engine, crop(plane, at));
   int reselections = 0;
   for (int i = 0; i < 90; ++i) {
     // 60 frames of mixed steps, then a steady pan that carries the block to the border.
     const cv::Point d = i < 60 ? steps[i % 6] : cv::Point(9, 1);
     at -= d;
-    const rm::MotionResult r = engine.step(crop(plane, at));
+    const rm::MotionResult r = step(engine, crop(plane, at));
     ASSERT_TRUE(r.valid) << "frame " << i;
-    EXPECT_EQ(r.integer, d) << "frame " << i;
+    EXPECT_EQ(r.integer, rm::fromCv(d)) << "frame " << i;
     EXPECT_NEAR(r.dx, d.x, 0.05);
     EXPECT_NEAR(r.dy, d.y, 0.05);
     // An exact match scores 1, halved when the vector lies on the window's edge (+-16).
@@ -57,14 +61,14 @@ TEST(MotionEngine, AdaptiveWindowFollowsSmoothMotion) {
   p.adaptive_window = true;
   rm::MotionEngine engine(p);
   cv::Point at(1000, 200);
-  engine.step(crop(plane, at));
+  step(engine, crop(plane, at));
   // Accelerates up to 24 px/frame: beyond the full +-16 window, inside the adaptive one.
   for (int i = 0; i < 30; ++i) {
     const cv::Point d(std::min(24, 2 + i), (i % 3) - 1);
     at -= d;
-    const rm::MotionResult r = engine.step(crop(plane, at));
+    const rm::MotionResult r = step(engine, crop(plane, at));
     ASSERT_TRUE(r.valid);
-    EXPECT_EQ(r.integer, d) << "frame " << i;
+    EXPECT_EQ(r.integer, rm::fromCv(d)) << "frame " << i;
   }
 }
 
@@ -75,8 +79,8 @@ TEST(MotionEngine, SubPixelShiftsOfARealImage) {
   int n = 0;
   for (const cv::Point2d d : {cv::Point2d{0.3, -0.4}, {1.5, 0.25}, {-2.7, 3.1}, {0.0, 0.5}}) {
     rm::MotionEngine engine;
-    engine.step(img);
-    const rm::MotionResult r = engine.step(rt::warped(img, d, 0.0, {160, 120}));
+    step(engine, img);
+    const rm::MotionResult r = step(engine, rt::warped(img, d, 0.0, {160, 120}));
     ASSERT_TRUE(r.valid);
     sq += (r.dx - d.x) * (r.dx - d.x) + (r.dy - d.y) * (r.dy - d.y);
     ++n;
@@ -95,7 +99,7 @@ TEST(MotionEngine, RotationFromTwoBlocks) {
   auto frame = [&](double deg, cv::Point2d t) {
     return rt::warped(plane, t, deg, centre)(cv::Rect(80, 80, 320, 240)).clone();
   };
-  engine.step(frame(0, {0, 0}));
+  step(engine, frame(0, {0, 0}));
   ASSERT_EQ(engine.blocks().size(), 2u);
   double angle = 0;
   cv::Point2d t(0, 0);
@@ -104,7 +108,7 @@ TEST(MotionEngine, RotationFromTwoBlocks) {
     const double da = (i < 15) ? 2.0 : -3.0;
     angle += da;
     t += cv::Point2d(1.0, -0.5);
-    const rm::MotionResult r = engine.step(frame(angle, t));
+    const rm::MotionResult r = step(engine, frame(angle, t));
     ASSERT_TRUE(r.valid) << "frame " << i;
     EXPECT_NEAR(r.dtheta / kDeg, da, 0.5) << "frame " << i;
     EXPECT_NEAR(r.theta / kDeg, angle, 1.5) << "frame " << i;
@@ -142,9 +146,9 @@ TEST(RotationQuantiser, HysteresisKeepsTheLevel) {
 TEST(MotionEngine, FlatFrameIsLowConfidence) {
   rm::MotionEngine engine;
   const cv::Mat flat(240, 320, CV_8U, cv::Scalar(100));
-  engine.step(flat);
-  const rm::MotionResult r = engine.step(flat);
+  step(engine, flat);
+  const rm::MotionResult r = step(engine, flat);
   ASSERT_TRUE(r.valid);
   EXPECT_LE(r.confidence, 0.5);
-  EXPECT_EQ(r.integer, cv::Point(0, 0));
+  EXPECT_EQ(r.integer, (rm::Point{0, 0}));
 }

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "roomcast/motion/grey_image.hpp"
 
 namespace roomcast::motion {
 
@@ -22,10 +22,10 @@ struct SearchWindow {
   int min_dy = -16;
   int max_dy = 16;
 
-  static SearchWindow around(cv::Point centre, int radius_px) {
+  static SearchWindow around(Point centre, int radius_px) {
     return {centre.x - radius_px, centre.x + radius_px, centre.y - radius_px, centre.y + radius_px};
   }
-  bool contains(cv::Point v) const {
+  bool contains(Point v) const {
     return v.x >= min_dx && v.x <= max_dx && v.y >= min_dy && v.y <= max_dy;
   }
   bool empty() const { return min_dx > max_dx || min_dy > max_dy; }
@@ -34,7 +34,7 @@ struct SearchWindow {
 
 struct BlockMatch {
   bool valid = false;     // false when no candidate block lies inside the image
-  cv::Point v;            // best displacement
+  Point v;                // best displacement
   std::uint32_t ssd = 0;  // its SSD
 };
 
@@ -56,7 +56,7 @@ struct SearchStats {
 
 // True when candidate a = (ssd_a, va) is better than b = (ssd_b, vb) under the key
 // (SSD, |v|^2, dy, dx). The same function decides in both searches.
-inline bool isBetter(std::uint32_t ssd_a, cv::Point va, std::uint32_t ssd_b, cv::Point vb) {
+inline bool isBetter(std::uint32_t ssd_a, Point va, std::uint32_t ssd_b, Point vb) {
   if (ssd_a != ssd_b) return ssd_a < ssd_b;
   const int ra = va.x * va.x + va.y * va.y;
   const int rb = vb.x * vb.x + vb.y * vb.y;
@@ -66,14 +66,14 @@ inline bool isBetter(std::uint32_t ssd_a, cv::Point va, std::uint32_t ssd_b, cv:
 }
 
 // The window restricted to displacements whose block lies inside an image of `size`.
-SearchWindow clipWindow(SearchWindow window, cv::Size image, cv::Point origin, int block_px);
+SearchWindow clipWindow(SearchWindow window, Size image, Point origin, int block_px);
 
-// SSD between `tmpl` (CV_8UC1, B x B) and the B x B block of `image` at top-left `at`.
-// The block must lie inside the image.
-std::uint32_t blockSsd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at);
+// SSD between `tmpl` (B x B) and the B x B block of `image` at top-left `at`. The block must
+// lie inside the image.
+std::uint32_t blockSsd(const GreyImage& tmpl, const GreyImage& image, Point at);
 
 // Reference: computes the SSD of every candidate of the clipped window.
-BlockMatch exhaustiveSearch(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
+BlockMatch exhaustiveSearch(const GreyImage& tmpl, const GreyImage& image, Point origin,
                             SearchWindow window);
 
 // Sub-pixel offset of the minimum from a parabola through the SSD at v-1, v, v+1 along one
@@ -93,18 +93,18 @@ double parabolaOffset(double ssd_minus, double ssd_centre, double ssd_plus);
 // is not thread-safe, use one FastBlockMatcher per thread.
 class FastBlockMatcher {
  public:
-  BlockMatch search(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
-                    SearchWindow window, cv::Point predicted, SearchStats* stats = nullptr);
+  BlockMatch search(const GreyImage& tmpl, const GreyImage& image, Point origin,
+                    SearchWindow window, Point predicted, SearchStats* stats = nullptr);
 
   // blockSsd() with the search's vectorised row kernel (the same integer).
-  static std::uint32_t ssd(const cv::Mat& tmpl, const cv::Mat& image, cv::Point at);
+  static std::uint32_t ssd(const GreyImage& tmpl, const GreyImage& image, Point at);
 
  private:
   template <int kB>
-  BlockMatch searchImpl(const cv::Mat& tmpl, const cv::Mat& image, cv::Point origin,
-                        SearchWindow window, cv::Point predicted, SearchStats* stats);
-  void prepareTemplate(const cv::Mat& tmpl);
-  void prepareArea(const cv::Mat& image, cv::Rect area, int block_px);
+  BlockMatch searchImpl(const GreyImage& tmpl, const GreyImage& image, Point origin,
+                        SearchWindow window, Point predicted, SearchStats* stats);
+  void prepareTemplate(const GreyImage& tmpl);
+  void prepareArea(const GreyImage& image, Rect area, int block_px);
 
   int block_px_ = 0;
   std::int64_t t_sum_ = 0;

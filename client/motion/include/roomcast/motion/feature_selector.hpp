@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "roomcast/motion/grey_image.hpp"
 
 namespace roomcast::motion {
 
@@ -32,7 +32,7 @@ struct FeatureParams {
 struct Feature {
   bool found = false;            // a candidate inside `allowed` exists
   bool strong = false;           // it meets every criterion (else: the best fallback)
-  cv::Point centre;              // block centre, image pixels
+  Point centre;                  // block centre, image pixels
   double variance = 0.0;         // levels^2
   double edge_ssd_per_px = 0.0;  // smallest of the 4 neighbour SSDs, per pixel
   int visited = 0;               // candidates examined before stopping
@@ -43,21 +43,21 @@ class FeatureSelector {
   explicit FeatureSelector(FeatureParams params = {});
 
   // Selects around `around`. Candidate centres must lie inside `allowed` (so the tracking
-  // block and its search window fit in the frame); `gray` is CV_8UC1.
-  Feature select(const cv::Mat& gray, cv::Point around, cv::Rect allowed);
+  // block and its search window fit in the frame).
+  Feature select(const GreyImage& gray, Point around, Rect allowed);
 
   // The 4-neighbour edge measure of the block_px block centred at `centre`: the smallest and
   // largest neighbour SSD per pixel. Returns false when a shifted block leaves the image.
-  bool edgeMeasure(const cv::Mat& gray, cv::Point centre, double& min_per_px,
+  bool edgeMeasure(const GreyImage& gray, Point centre, double& min_per_px,
                    double& max_per_px) const;
 
   const FeatureParams& params() const { return params_; }
 
  private:
   FeatureParams params_;
-  std::vector<int> offsets_;       // centre offsets along one axis, grid entries
-  std::vector<cv::Point> spiral_;  // grid indices in visiting order
-  bool passesEdgeTest(const cv::Mat& gray, cv::Point centre, double& min_per_px) const;
+  std::vector<int> offsets_;   // centre offsets along one axis, grid entries
+  std::vector<Point> spiral_;  // grid indices in visiting order
+  bool passesEdgeTest(const GreyImage& gray, Point centre, double& min_per_px) const;
 
   std::vector<std::int64_t> sum_, sqsum_;  // integral images of the candidate area
 };

@@ -20,10 +20,9 @@
 #include <cstdint>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "roomcast/motion/block_matcher.hpp"
 #include "roomcast/motion/feature_selector.hpp"
+#include "roomcast/motion/grey_image.hpp"
 #include "roomcast/motion/rotation_quantiser.hpp"
 
 namespace roomcast::motion {
@@ -61,27 +60,28 @@ struct MotionResult {
   double theta = 0.0;       // accumulated rotation, radians
   int rotation_level = 0;   // quantised accumulated rotation (0 = neutral)
   double confidence = 0.0;  // [0, 1]
-  cv::Point integer;        // integer vector of the first block
+  Point integer;            // integer vector of the first block
   std::uint32_t ssd = 0;    // best SSD of the first block
   bool reselected = false;  // blocks were (re)selected on this frame
 };
 
 // One tracked block: its template cut from the last frame and where it was cut.
 struct TrackedBlock {
-  cv::Point origin;         // top-left of the template in the last frame
-  cv::Mat tmpl;             // block_px x block_px CV_8UC1 (owned copy)
-  cv::Point last_v;         // last integer vector
-  cv::Point prev_v;         // the one before (the adaptive window grows with the change)
-  cv::Point2d last_motion;  // last sub-pixel motion
-  bool strong = false;      // the feature met every selection criterion
+  Point origin;         // top-left of the template in the last frame
+  GreyBuffer tmpl;      // block_px x block_px (owned copy)
+  Point last_v;         // last integer vector
+  Point prev_v;         // the one before (the adaptive window grows with the change)
+  Point2d last_motion;  // last sub-pixel motion
+  bool strong = false;  // the feature met every selection criterion
 };
 
 class MotionEngine {
  public:
   explicit MotionEngine(MotionParams params = {});
 
-  // Feeds one frame (CV_8UC1; CV_8UC3 BGR is converted). Frames must all have one size.
-  MotionResult step(const cv::Mat& gray);
+  // Feeds one 8-bit grey frame (motion/opencv.hpp's greyView() for a cv::Mat). A frame of
+  // another size than the last one forgets the blocks.
+  MotionResult step(const GreyImage& gray);
   void reset();
 
   const MotionParams& params() const { return params_; }
@@ -91,11 +91,11 @@ class MotionEngine {
   void requestReselect() { reselect_ = true; }
 
  private:
-  bool select(const cv::Mat& gray);
-  void cut(const cv::Mat& gray, TrackedBlock& block, cv::Point origin) const;
-  cv::Point2d subpixel(const TrackedBlock& block, const cv::Mat& gray, cv::Point v,
-                       std::uint32_t ssd0) const;
-  bool nearBorder(const cv::Mat& gray, cv::Point origin) const;
+  bool select(const GreyImage& gray);
+  void cut(const GreyImage& gray, TrackedBlock& block, Point origin) const;
+  Point2d subpixel(const TrackedBlock& block, const GreyImage& gray, Point v,
+                   std::uint32_t ssd0) const;
+  bool nearBorder(const GreyImage& gray, Point origin) const;
 
   MotionParams params_;
   FeatureSelector selector_;
@@ -103,8 +103,7 @@ class MotionEngine {
   RotationQuantiser quantiser_;
   std::vector<TrackedBlock> blocks_;
   SearchStats stats_;
-  cv::Mat converted_;
-  cv::Size frame_size_;
+  Size frame_size_;
   double theta_ = 0.0;
   double last_dtheta_ = 0.0;
   bool reselect_ = false;
