@@ -1,7 +1,7 @@
 # roomcast_handheld: frame sources (file, V4L2 via OpenCV, synthetic plane), button input, the
-# framed Asio link to the editor and the capture -> motion -> send loop; roomcast-handheld is
-# its command line. Depends on roomcast_motion (through its OpenCV adapter), roomcast_imu and
-# roomcast_common (framing, proto, log), never on server/.
+# link to the editor (common's FramedConnection) and the capture -> motion -> send loop;
+# roomcast-handheld is its command line. Depends on roomcast_motion (through its OpenCV
+# adapter), roomcast_imu and roomcast_common (framing, proto, log, backoff), never on server/.
 file(GLOB ROOMCAST_HANDHELD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_handheld STATIC ${ROOMCAST_HANDHELD_SOURCES})
 target_include_directories(roomcast_handheld PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

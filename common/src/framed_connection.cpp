@@ -110,8 +110,11 @@ bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppab
     queued_bytes_ += entry.bytes.size();
     queue_.push_back(std::move(entry));
     // Slow peer: drop the oldest droppable entries that are not being written.
-    for (std::size_t i = writing_ ? 1 : 0;
-         queued_bytes_ > options_.max_queue_bytes && i < queue_.size();) {
+    auto over_cap = [this] {
+      return queued_bytes_ > options_.max_queue_bytes ||
+             (options_.max_queue_messages > 0 && queue_.size() > options_.max_queue_messages);
+    };
+    for (std::size_t i = writing_ ? 1 : 0; over_cap() && i < queue_.size();) {
       if (queue_[i].droppable) {
         queued_bytes_ -= queue_[i].bytes.size();
         queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
@@ -228,6 +231,7 @@ void FramedConnection::closeNow(const std::string& reason) {
   stream_.socket().close(ec);
   {
     std::lock_guard lock(mutex_);
+    stats_.unsent_at_close += queue_.size();
     queue_.clear();
     queued_bytes_ = 0;
   }

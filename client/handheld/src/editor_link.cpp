@@ -32,7 +32,7 @@ EditorLink::EditorLink(asio::io_context& io, EditorLinkParams params)
       resolver_(io),
       retry_timer_(io),
       handshake_timer_(io),
-      backoff_s_(params_.min_backoff_s) {
+      backoff_(params_.backoff) {
   if (params_.tls.enabled) tls_context_ = makeTlsClientContext();
 }
 
@@ -46,34 +46,47 @@ void EditorLink::stop() {
   asio::post(io_, [self = shared_from_this()] {
     if (self->state_ == State::Stopped) return;
     self->state_ = State::Stopped;
-    ++self->generation_;
-    boost::system::error_code ec;
-    self->retry_timer_.cancel();
-    self->handshake_timer_.cancel();
-    self->resolver_.cancel();
-    if (self->stream_) {
-      self->stream_->socket().shutdown(tcp::socket::shutdown_both, ec);
-      self->stream_->socket().close(ec);
-    }
-    self->pending_ -= static_cast<int>(self->queue_.size());
-    self->queue_.clear();
+    self->endConnection("the handheld stops");
   });
 }
 
+std::shared_ptr<FramedConnection> EditorLink::connection() const {
+  std::lock_guard lock(mutex_);
+  return conn_;
+}
+
 bool EditorLink::idle() const {
-  return pending_.load() == 0 || state_ != State::Connected;
+  if (state_ != State::Connected) return true;
+  const auto c = connection();
+  return !c || c->queuedBytes() == 0;
+}
+
+std::uint64_t EditorLink::framesSent() const {
+  std::lock_guard lock(mutex_);
+  return closed_sent_ + (conn_ ? conn_->stats().messages_out : 0);
+}
+
+std::uint64_t EditorLink::framesDropped() const {
+  std::lock_guard lock(mutex_);
+  std::uint64_t n = dropped_.load() + closed_dropped_;
+  if (conn_) {
+    const auto s = conn_->stats();
+    n += s.dropped_out + s.unsent_at_close;
+  }
+  return n;
 }
 
 void EditorLink::connect() {
   if (state_ == State::Stopped) return;
   state_ = State::Connecting;
+  const std::uint64_t gen = generation_;
   // From here to the hello: an editor that accepts and then says nothing (a TLS or
   // authentication handshake that never completes) must not hold the handheld forever.
   if (params_.handshake_timeout_s > 0) {
     handshake_timer_.expires_after(
         std::chrono::microseconds(static_cast<std::int64_t>(params_.handshake_timeout_s * 1e6)));
     handshake_timer_.async_wait(
-        [self = shared_from_this(), gen = generation_](const boost::system::error_code& ec) {
+        [self = shared_from_this(), gen](const boost::system::error_code& ec) {
           if (ec || gen != self->generation_ || self->state_ == State::Stopped || self->ready_)
             return;
           self->disconnect(fmt::format("no answer from the editor within {} s",
@@ -82,61 +95,71 @@ void EditorLink::connect() {
   }
   resolver_.async_resolve(
       params_.host, std::to_string(params_.port),
-      [self = shared_from_this()](const boost::system::error_code& ec,
-                                  tcp::resolver::results_type results) {
-        if (self->state_ == State::Stopped) return;
+      [self = shared_from_this(), gen](const boost::system::error_code& ec,
+                                       tcp::resolver::results_type results) {
+        if (self->state_ == State::Stopped || gen != self->generation_) return;
         if (ec) {
           self->disconnect("cannot resolve " + self->params_.host + ": " + ec.message());
           return;
         }
         auto socket = std::make_shared<tcp::socket>(self->io_);
+        self->connecting_ = socket;  // closed if the attempt is given up
         asio::async_connect(
             *socket, results,
-            [self, socket](const boost::system::error_code& ec2, const tcp::endpoint&) {
-              if (self->state_ == State::Stopped) return;
+            [self, socket, gen](const boost::system::error_code& ec2, const tcp::endpoint&) {
+              if (self->state_ == State::Stopped || gen != self->generation_) return;
+              self->connecting_.reset();
               if (ec2) {
                 self->disconnect(ec2.message());
                 return;
               }
               if (!self->tls_context_)
-                return self->startSession(std::make_shared<MaybeTlsStream>(std::move(*socket)));
+                return self->startSession(MaybeTlsStream(std::move(*socket)));
               auto stream =
                   std::make_shared<MaybeTlsStream>(std::move(*socket), *self->tls_context_);
-              self->stream_ = stream;  // stop() closes it during the handshake
+              self->handshaking_ = stream;  // stop() closes it during the handshake
               asyncTlsClientHandshake(
                   stream, self->params_.host, self->params_.tls,
-                  [self, stream, gen = self->generation_](const std::string& error,
-                                                          const std::string&, bool refused) {
+                  [self, stream, gen](const std::string& error, const std::string&, bool refused) {
                     if (self->state_ == State::Stopped || gen != self->generation_) return;
-                    // A certificate that fails the pin, the CA store or the
-                    // name stays so: retrying would not help. Anything else
-                    // (an editor restarting mid-handshake, one not yet
-                    // switched to TLS) is retried with backoff.
+                    self->handshaking_.reset();
+                    // A certificate that fails the pin, the CA store or the name stays so:
+                    // retrying would not help. Anything else (an editor restarting
+                    // mid-handshake, one not yet switched to TLS) is retried with backoff.
                     if (refused) return self->fail(error);
                     if (!error.empty()) return self->disconnect(error);
-                    self->startSession(stream);
+                    self->startSession(std::move(*stream));
                   });
             });
       });
 }
 
-void EditorLink::startSession(std::shared_ptr<MaybeTlsStream> stream) {
-  stream_ = std::move(stream);
-  onConnected();
-}
-
-void EditorLink::onConnected() {
-  boost::system::error_code ec;
-  stream_->socket().set_option(tcp::no_delay(true), ec);
+void EditorLink::startSession(MaybeTlsStream stream) {
+  FramedConnection::Options options;
+  options.max_queue_messages = params_.max_queued + 1;  // the one in flight and the waiting
+  auto conn = std::make_shared<FramedConnection>(std::move(stream), options);
+  {
+    std::lock_guard lock(mutex_);
+    conn_ = conn;
+  }
   state_ = State::Connected;
   ++connections_;
-  backoff_s_ = params_.min_backoff_s;
+  backoff_.reset();
   outage_logged_ = false;
-  decoder_ = FrameDecoder();
   ready_ = false;
+  const std::uint64_t gen = generation_;
+  const std::weak_ptr<EditorLink> weak = weak_from_this();
+  // The close handler runs inside the connection (closing it), so the raw pointer is valid.
+  conn->start(
+      [weak, gen](const v1::Envelope& env) {
+        if (auto self = weak.lock()) self->onMessage(gen, env);
+      },
+      [weak, gen, c = conn.get()](const std::string& reason) {
+        if (auto self = weak.lock()) self->onClosed(gen, c->stats(), reason);
+      });
   if (!params_.pair_code.empty()) {
     spdlog::info("connected to editor {}:{}{}; pairing device {} with code {}", params_.host,
-                 params_.port, stream_->isTls() ? " over TLS" : "", params_.hello.device_id(),
+                 params_.port, conn->isTls() ? " over TLS" : "", params_.hello.device_id(),
                  params_.pair_code);
     phase_ = Phase::Pairing;
     v1::Envelope env;
@@ -144,7 +167,7 @@ void EditorLink::onConnected() {
     r->set_device_id(params_.hello.device_id());
     r->set_name(params_.hello.name());
     r->set_code(params_.pair_code);
-    enqueue(encodeFrame(env), true);
+    sendControl(env);
   } else if (!params_.token.empty()) {
     spdlog::debug("connected to editor {}:{}; authenticating device {}", params_.host, params_.port,
                   params_.hello.device_id());
@@ -152,7 +175,10 @@ void EditorLink::onConnected() {
   } else {
     sendHello();
   }
-  readMore();
+}
+
+void EditorLink::sendControl(const v1::Envelope& env) {
+  if (const auto c = connection()) c->send(env, false);
 }
 
 void EditorLink::sendAuthStart() {
@@ -163,15 +189,16 @@ void EditorLink::sendAuthStart() {
   a->set_role("handheld");
   a->set_identity(params_.hello.device_id());
   a->set_counter_nonce(counter_nonce_);
-  ++pending_;
-  enqueue(encodeFrame(env), false);
+  sendControl(env);
 }
 
 void EditorLink::sendHello() {
   phase_ = Phase::Ready;
+  const auto c = connection();
+  const bool tls = c && c->isTls();
   spdlog::info("connected to editor {}:{}{}{}; sending hello (device {}, mode {}, {}x{} at {} fps)",
                params_.host, params_.port,
-               !stream_->isTls()                 ? ""
+               !tls                              ? ""
                : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
                                                  : " over TLS (certificate fingerprint pinned)",
                params_.token.empty() ? "" : ", authenticated", params_.hello.device_id(),
@@ -179,53 +206,70 @@ void EditorLink::sendHello() {
                params_.hello.fps());
   v1::Envelope env;
   *env.mutable_handheld_hello() = params_.hello;
-  ++pending_;
-  enqueue(encodeFrame(env), false);
+  sendControl(env);
   ready_ = true;
   handshake_timer_.cancel();
 }
 
 std::string EditorLink::failed() const {
-  std::lock_guard lock(fail_mutex_);
+  std::lock_guard lock(mutex_);
   return failed_;
 }
 
 void EditorLink::fail(const std::string& why) {
   {
-    std::lock_guard lock(fail_mutex_);
+    std::lock_guard lock(mutex_);
     failed_ = why;
   }
   spdlog::error("editor {}:{}: {}; stopping", params_.host, params_.port, why);
   state_ = State::Stopped;
+  endConnection(why);
+}
+
+void EditorLink::endConnection(const std::string& why) {
   ++generation_;
   ready_ = false;
-  boost::system::error_code ec;
   retry_timer_.cancel();
   handshake_timer_.cancel();
-  if (stream_) stream_->socket().close(ec);
-  pending_ -= static_cast<int>(queue_.size());
-  queue_.clear();
-  writing_ = false;
+  resolver_.cancel();
+  boost::system::error_code ec;
+  if (connecting_) connecting_->close(ec);
+  connecting_.reset();
+  if (handshaking_) handshaking_->socket().close(ec);
+  handshaking_.reset();
+  std::shared_ptr<FramedConnection> c;
+  {
+    std::lock_guard lock(mutex_);
+    c = std::move(conn_);
+    conn_.reset();
+  }
+  // Graceful: what is queued goes out, then FIN; its close handler (onClosed) counts it.
+  if (c) c->close(why);
+}
+
+void EditorLink::onClosed(std::uint64_t gen, const FramedConnection::Stats& stats,
+                          const std::string& reason) {
+  {
+    std::lock_guard lock(mutex_);
+    closed_sent_ += stats.messages_out;
+    closed_dropped_ += stats.dropped_out + stats.unsent_at_close;
+    if (gen == generation_) conn_.reset();
+  }
+  if (gen != generation_ || state_ == State::Stopped) return;  // already ended by us
+  disconnect(reason);
 }
 
 void EditorLink::disconnect(const std::string& why) {
   if (state_ == State::Stopped) return;
   const bool was_connected = state_ == State::Connected;
-  ++generation_;
-  boost::system::error_code ec;
-  if (stream_) stream_->socket().close(ec);
-  pending_ -= static_cast<int>(queue_.size());
-  dropped_ += queue_.size();
-  queue_.clear();
-  writing_ = false;
-  ready_ = false;
+  endConnection(why);
   status_ = v1::HandheldStatus::STATE_UNSPECIFIED;
   if (was_connected) {
     spdlog::warn("editor {}:{} went away ({}); reconnecting", params_.host, params_.port, why);
-    backoff_s_ = params_.min_backoff_s;
+    backoff_.reset();
   } else if (!outage_logged_) {
     spdlog::warn("editor {}:{} unreachable ({}); retrying with backoff up to {} s", params_.host,
-                 params_.port, why, params_.max_backoff_s);
+                 params_.port, why, params_.backoff.max_s);
     outage_logged_ = true;
   }
   scheduleReconnect();
@@ -233,9 +277,8 @@ void EditorLink::disconnect(const std::string& why) {
 
 void EditorLink::scheduleReconnect() {
   state_ = State::Connecting;
-  retry_timer_.expires_after(
-      std::chrono::microseconds(static_cast<std::int64_t>(backoff_s_ * 1e6)));
-  backoff_s_ = std::min(params_.max_backoff_s, backoff_s_ * 2.0);
+  const double delay_s = backoff_.nextDelayS();
+  retry_timer_.expires_after(std::chrono::microseconds(static_cast<std::int64_t>(delay_s * 1e6)));
   retry_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
     if (ec || self->state_ == State::Stopped) return;  // operation_aborted: stopping
     self->connect();
@@ -247,86 +290,16 @@ bool EditorLink::send(const v1::Envelope& envelope) {
     ++dropped_;
     return false;
   }
-  std::string frame = encodeFrame(envelope);
-  ++pending_;
-  asio::post(io_, [self = shared_from_this(), f = std::move(frame)]() mutable {
-    if (self->state_ != State::Connected || !self->ready_) {
-      --self->pending_;
-      ++self->dropped_;
-      return;
-    }
-    self->enqueue(std::move(f), false);
-  });
+  const auto c = connection();
+  if (!c || !c->send(envelope, true)) {  // droppable: the freshest vector wins
+    ++dropped_;
+    return false;
+  }
   return true;
 }
 
-void EditorLink::enqueue(std::string frame, bool front) {
-  if (front) {
-    ++pending_;
-    queue_.push_front(std::move(frame));
-  } else {
-    queue_.push_back(std::move(frame));
-  }
-  // Keep the head (it may be in flight) and drop the oldest waiting vectors beyond the cap.
-  while (queue_.size() > params_.max_queued + 1) {
-    queue_.erase(queue_.begin() + 1);
-    --pending_;
-    ++dropped_;
-  }
-  writeNext();
-}
-
-void EditorLink::writeNext() {
-  if (writing_ || queue_.empty() || state_ != State::Connected) return;
-  writing_ = true;
-  // The handlers hold the stream: a TLS stream must outlive its pending operations.
-  asio::async_write(*stream_, asio::buffer(queue_.front()),
-                    [self = shared_from_this(), gen = generation_, s = stream_](
-                        const boost::system::error_code& ec, std::size_t) {
-                      // The connection it was written on has ended: its queue is gone.
-                      if (gen != self->generation_) return;
-                      self->writing_ = false;
-                      if (self->state_ == State::Stopped) return;
-                      if (ec) {
-                        self->disconnect(ec.message());
-                        return;
-                      }
-                      self->queue_.pop_front();
-                      --self->pending_;
-                      ++self->sent_;
-                      self->writeNext();
-                    });
-}
-
-void EditorLink::readMore() {
-  stream_->async_read_some(
-      asio::buffer(read_buf_), [self = shared_from_this(), gen = generation_, s = stream_](
-                                   const boost::system::error_code& ec, std::size_t n) {
-        if (gen != self->generation_ || self->state_ != State::Connected) return;
-        if (ec) {
-          self->disconnect(ec == asio::error::eof ? "connection closed" : ec.message());
-          return;
-        }
-        if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
-          self->disconnect("oversized frame from the editor");
-          return;
-        }
-        v1::Envelope env;
-        for (;;) {
-          const auto st = self->decoder_.next(env);
-          if (st == FrameDecoder::Status::NeedMore) break;
-          if (st == FrameDecoder::Status::Error) {
-            self->disconnect(std::string("bad frame from the editor: ") +
-                             std::string(frameErrorName(self->decoder_.error())));
-            return;
-          }
-          self->handle(env);
-        }
-        self->readMore();
-      });
-}
-
-void EditorLink::handle(const v1::Envelope& env) {
+void EditorLink::onMessage(std::uint64_t gen, const v1::Envelope& env) {
+  if (gen != generation_ || state_ == State::Stopped) return;  // a connection that ended
   if (env.has_handheld_status()) {
     const auto& st = env.handheld_status();
     if (st.state() != status_.load()) {
@@ -359,8 +332,7 @@ void EditorLink::handle(const v1::Envelope& env) {
     a->set_identity(params_.hello.device_id());
     a->set_mac(clientAuthMac(params_.token, "handheld", params_.hello.device_id(), ch.nonce(),
                              counter_nonce_));
-    ++pending_;
-    enqueue(encodeFrame(env2), false);
+    sendControl(env2);
     sendHello();
   } else if (env.has_error()) {
     const auto code = env.error().code();
@@ -376,8 +348,7 @@ void EditorLink::handle(const v1::Envelope& env) {
     p->set_t0_us(env.clock_ping().t0_us());
     p->set_t1_us(wallTimeUs());
     p->set_t2_us(wallTimeUs());
-    ++pending_;
-    enqueue(encodeFrame(pong), false);
+    sendControl(pong);
   }
 }
 

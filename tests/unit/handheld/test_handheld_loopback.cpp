@@ -178,8 +178,8 @@ class RunningLink {
     p.hello.set_protocol_version(1);
     p.hello.set_device_id(device_id);
     p.hello.set_mode("mouse");
-    p.min_backoff_s = min_backoff_s;
-    p.max_backoff_s = max_backoff_s;
+    p.backoff.initial_s = min_backoff_s;
+    p.backoff.max_s = max_backoff_s;
     link_ = std::make_shared<hh::EditorLink>(io_, p);
     link_->start();
     io_thread_ = std::thread([this] { io_.run(); });

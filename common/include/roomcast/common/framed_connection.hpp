@@ -1,11 +1,12 @@
 #pragma once
 // One framed TCP connection (Asio) carrying roomcast.v1.Envelope messages both ways.
-// Used by the worker (client side) and the editor (server side). Reading: a FrameDecoder
-// turns the byte stream into envelopes; a malformed or oversized frame closes this one
+// Used by the worker and the handheld (client side) and the editor (server side). Reading: a
+// FrameDecoder turns the byte stream into envelopes; a malformed or oversized frame closes this one
 // connection (with an Error sent first when possible) and nothing else. Writing: a queue with
-// one write in flight; when a slow peer lets the queue grow past its cap, the oldest
-// droppable entries (frames) are dropped and counted; if non-droppable data alone exceeds
-// the cap, the connection is closed. An optional idle timeout closes a silent peer.
+// one write in flight; when a slow peer lets the queue grow past its cap (in bytes, and
+// optionally in messages), the oldest droppable entries (frames) are dropped and counted; if
+// non-droppable data alone exceeds the byte cap, the connection is closed. An optional idle
+// timeout closes a silent peer.
 //
 // The stream is plain TCP or TLS (MaybeTlsStream, after its handshake): the same code for
 // both. A plain connection whose peer starts with a TLS record is closed with a reason that
@@ -44,12 +45,16 @@ class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
   struct Options {
     std::size_t max_message_bytes = kDefaultMaxFrameBytes;
     std::size_t max_queue_bytes = 16u * 1024u * 1024u;
+    // 0 = no limit; else past this many queued messages (the one being written included) the
+    // oldest droppable ones go: the freshest wins (the handheld's motion vectors).
+    std::size_t max_queue_messages = 0;
     std::chrono::milliseconds idle_timeout{0};  // 0 = none; reset by every byte received
     std::chrono::milliseconds linger{1000};     // close(): flush and drain for at most this
   };
   struct Stats {
     std::uint64_t bytes_in = 0, bytes_out = 0, messages_in = 0, messages_out = 0;
-    std::uint64_t dropped_out = 0;  // droppable messages dropped for a slow peer
+    std::uint64_t dropped_out = 0;      // droppable messages dropped for a slow peer
+    std::uint64_t unsent_at_close = 0;  // still queued when the connection closed
   };
   using MessageHandler = std::function<void(const roomcast::v1::Envelope&)>;
   using CloseHandler = std::function<void(const std::string& reason)>;
