@@ -59,16 +59,16 @@ enable_testing()
 include(GNUInstallDirs)
 
 # Folders and their one-way dependencies: programs -> libraries -> common -> proto.
-# A folder is added when it exists, so the tree builds while subsystems land.
 add_subdirectory(proto)
 add_subdirectory(common)
-# server/editor adds its http/ and input/ subfolders itself.
-foreach(dir IN ITEMS server/tracking server/headpose server/worker server/editor
-                     client/motion client/imu client/handheld tests)
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+add_subdirectory(server/tracking)
+add_subdirectory(server/headpose)
+add_subdirectory(server/worker)
+add_subdirectory(server/editor)  # adds its http/, input/ and app/ subfolders itself
+add_subdirectory(client/motion)
+add_subdirectory(client/imu)
+add_subdirectory(client/handheld)
+add_subdirectory(tests)
 
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(deploy/packaging.cmake)

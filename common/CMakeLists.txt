@@ -4,8 +4,9 @@ file(GLOB ROOMCAST_COMMON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(roomcast_common STATIC ${ROOMCAST_COMMON_SOURCES})
 target_include_directories(roomcast_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_common
-  PUBLIC roomcast_proto ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
-         Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
+  PUBLIC roomcast_proto ${OpenCV_LIBS} yaml-cpp spdlog::spdlog Boost::headers Threads::Threads
+         OpenSSL::SSL OpenSSL::Crypto
+  PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 set_target_properties(roomcast_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Programs that belong to common's job (one .cpp each under tools/).

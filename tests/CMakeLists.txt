@@ -6,14 +6,9 @@
 #   bench/*.cpp              Google Benchmark programs (measure, never assert a time)
 # Every test may exit 77 to report a skip (missing hardware or data).
 
-set(ROOMCAST_ALL_LIBS roomcast_common)
-foreach(lib IN ITEMS roomcast_tracking roomcast_headpose roomcast_face roomcast_worker
-                     roomcast_editor roomcast_input roomcast_http roomcast_editor_app
-                     roomcast_motion roomcast_motion_opencv roomcast_imu roomcast_handheld)
-  if(TARGET ${lib})
-    list(APPEND ROOMCAST_ALL_LIBS ${lib})
-  endif()
-endforeach()
+set(ROOMCAST_ALL_LIBS roomcast_common roomcast_tracking roomcast_headpose roomcast_worker
+    roomcast_editor roomcast_input roomcast_http roomcast_editor_app roomcast_motion
+    roomcast_motion_opencv roomcast_imu roomcast_handheld)
 # Beyond roomcast_<area>, what an area's unit tests use: the motion tests make their images
 # with OpenCV and hand them over through the engine's adapter, so do the handheld's.
 set(ROOMCAST_UNIT_EXTRA_LIBS_motion roomcast_motion_opencv)
@@ -31,8 +26,7 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
   endif()
   get_filename_component(area ${area_dir} NAME)
   if(NOT TARGET roomcast_${area})
-    message(STATUS "tests/unit/${area}: library roomcast_${area} not built, tests skipped")
-    continue()
+    message(FATAL_ERROR "tests/unit/${area}: no library roomcast_${area} to test")
   endif()
   file(GLOB area_tests CONFIGURE_DEPENDS ${area_dir}/test_*.cpp)
   foreach(test_src IN LISTS area_tests)
@@ -40,7 +34,8 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
     set(exe unit_${area}_${test_name})
     add_executable(${exe} ${test_src})
     target_link_libraries(${exe} PRIVATE roomcast_${area} ${ROOMCAST_UNIT_EXTRA_LIBS_${area}}
-                                         roomcast_common GTest::gtest GTest::gtest_main GTest::gmock)
+                                         roomcast_common nlohmann_json::nlohmann_json GTest::gtest
+                                         GTest::gtest_main GTest::gmock)
     target_compile_definitions(${exe} PRIVATE ROOMCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     list(APPEND ROOMCAST_UNIT_EXES ${exe})
     add_test(NAME unit.${area}.${test_name} COMMAND ${exe})
@@ -75,7 +70,7 @@ set_tests_properties(motion.package PROPERTIES TIMEOUT 600 LABELS unit)
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 add_executable(roomcast-eval ${ROOMCAST_EVAL_SOURCES})
 target_include_directories(roomcast-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/eval)
-target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11)
+target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS roomcast-eval RUNTIME DESTINATION bin)
 
 if(ROOMCAST_BUILD_BENCH)

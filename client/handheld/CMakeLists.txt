@@ -5,9 +5,9 @@
 file(GLOB ROOMCAST_HANDHELD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_handheld STATIC ${ROOMCAST_HANDHELD_SOURCES})
 target_include_directories(roomcast_handheld PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(roomcast_handheld PUBLIC roomcast_motion roomcast_imu roomcast_common
-                                               Boost::headers Threads::Threads
-                                        PRIVATE roomcast_motion_opencv)
+target_link_libraries(roomcast_handheld
+  PUBLIC roomcast_motion roomcast_imu roomcast_common Boost::headers Threads::Threads
+  PRIVATE roomcast_motion_opencv nlohmann_json::nlohmann_json)
 set_target_properties(roomcast_handheld PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(roomcast-handheld ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

@@ -17,7 +17,7 @@ target_include_directories(roomcast_editor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 # The head-pose service (its own thread) runs the pure headpose library.
 find_package(Threads REQUIRED)
 target_link_libraries(roomcast_editor PUBLIC roomcast_common roomcast_input roomcast_headpose
-                      Threads::Threads)
+                      nlohmann_json::nlohmann_json Threads::Threads)
 set_target_properties(roomcast_editor PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")

@@ -9,5 +9,5 @@ add_library(roomcast_headpose STATIC
   src/head_tracker.cpp
   src/face_texture.cpp)
 target_include_directories(roomcast_headpose PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(roomcast_headpose PUBLIC roomcast_common ${OpenCV_LIBS})
+target_link_libraries(roomcast_headpose PUBLIC roomcast_common ${OpenCV_LIBS} PRIVATE Eigen3::Eigen)
 set_target_properties(roomcast_headpose PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -4,7 +4,8 @@
 file(GLOB ROOMCAST_WORKER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_worker STATIC ${ROOMCAST_WORKER_SOURCES})
 target_include_directories(roomcast_worker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(roomcast_worker PUBLIC roomcast_tracking roomcast_common OpenSSL::Crypto Threads::Threads)
+target_link_libraries(roomcast_worker PUBLIC roomcast_tracking roomcast_common Threads::Threads
+                                      PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(roomcast_worker PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(roomcast-worker app/main.cpp)

@@ -1,13 +1,10 @@
 # roomcast_editor_app: the editor core wired to the HTTP output and the mouse service, and
 # the roomcast-editor program. Needs roomcast_http and roomcast_tracking (model files).
-if(NOT TARGET roomcast_http OR NOT TARGET roomcast_tracking)
-  message(STATUS "server/editor/app: roomcast_http or roomcast_tracking missing, roomcast-editor not built")
-  return()
-endif()
 file(GLOB ROOMCAST_EDITOR_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_editor_app STATIC ${ROOMCAST_EDITOR_APP_SOURCES})
 target_include_directories(roomcast_editor_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(roomcast_editor_app PUBLIC roomcast_editor roomcast_http roomcast_tracking roomcast_input)
+target_link_libraries(roomcast_editor_app PUBLIC roomcast_editor roomcast_http roomcast_input
+                                          PRIVATE roomcast_tracking)
 
 add_executable(roomcast-editor roomcast_editor.cpp)
 target_link_libraries(roomcast-editor PRIVATE roomcast_editor_app CLI11::CLI11)

@@ -17,16 +17,17 @@ add_custom_command(
 add_library(roomcast_http STATIC ${ROOMCAST_HTTP_SOURCES} ${ROOMCAST_DASHBOARD_CPP})
 target_include_directories(roomcast_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(roomcast_http PUBLIC roomcast_common Boost::headers Threads::Threads
-                                           ${OpenCV_LIBS})
+target_link_libraries(roomcast_http PUBLIC roomcast_common Boost::headers nlohmann_json::nlohmann_json
+                                           Threads::Threads
+                                    PRIVATE ${OpenCV_LIBS})
 set_target_properties(roomcast_http PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Programs of this folder (one .cpp each under tools/): roomcast-http-demo, roomcast-http-load.
+# Test and measurement tools (tests/integration/http_*.sh): built, not installed.
 file(GLOB ROOMCAST_HTTP_TOOLS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
 foreach(tool_src IN LISTS ROOMCAST_HTTP_TOOLS)
   get_filename_component(tool ${tool_src} NAME_WE)
   string(REPLACE "_" "-" tool_name "roomcast-${tool}")
   add_executable(${tool_name} ${tool_src})
-  target_link_libraries(${tool_name} PRIVATE roomcast_http CLI11::CLI11)
-  install(TARGETS ${tool_name} RUNTIME DESTINATION bin)
+  target_link_libraries(${tool_name} PRIVATE roomcast_http CLI11::CLI11 ${OpenCV_LIBS})
 endforeach()
