@@ -7,8 +7,9 @@ add_library(roomcast_common STATIC ${ROOMCAST_COMMON_SOURCES})
 target_include_directories(roomcast_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(roomcast_common
-  PUBLIC roomcast_proto ${OpenCV_LIBS} Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Boost::headers
-         Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
+  PUBLIC roomcast_proto ${OpenCV_LIBS} yaml-cpp spdlog::spdlog Boost::headers Threads::Threads
+         OpenSSL::SSL OpenSSL::Crypto
+  PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 set_target_properties(roomcast_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The internal headers (src/, e.g. scene/primitive.hpp) for common's own unit tests only.
 add_library(roomcast_common_internal INTERFACE)

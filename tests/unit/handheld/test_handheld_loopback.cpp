@@ -18,13 +18,14 @@
 #include <boost/asio.hpp>
 
 #include "roomcast/common/framing.hpp"
-#include "roomcast/common/imu.hpp"
 #include "roomcast/handheld/button_input.hpp"
 #include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
 #include "roomcast/handheld/handheld_runner.hpp"
 #include "roomcast/handheld/imu_feed.hpp"
 #include "roomcast/handheld/synthetic_source.hpp"
+#include "roomcast/imu/imu.hpp"
+#include "roomcast/motion/opencv.hpp"
 
 namespace asio = boost::asio;
 using asio::ip::tcp;
@@ -177,8 +178,8 @@ class RunningLink {
     p.hello.set_protocol_version(1);
     p.hello.set_device_id(device_id);
     p.hello.set_mode("mouse");
-    p.min_backoff_s = min_backoff_s;
-    p.max_backoff_s = max_backoff_s;
+    p.backoff.initial_s = min_backoff_s;
+    p.backoff.max_s = max_backoff_s;
     link_ = std::make_shared<hh::EditorLink>(io_, p);
     link_->start();
     io_thread_ = std::thread([this] { io_.run(); });
@@ -401,7 +402,7 @@ TEST(SyntheticSource, TruthMatchesTheEngine) {
   hh::SourceFrame f;
   int n = 0;
   while (src->read(f)) {
-    const auto r = engine.step(f.gray);
+    const auto r = engine.step(roomcast::motion::greyView(f.gray));
     if (!r.valid || !f.has_truth) continue;
     ++n;
     EXPECT_NEAR(r.dtheta, f.true_dtheta, 0.3 * 3.14159 / 180) << "frame " << f.index;
@@ -453,7 +454,7 @@ std::string writeRollCsv(const std::string& name, double amp_deg, double period,
   out << "t,ax,ay,az\n";
   for (int i = 0; i < frames; ++i) {
     const double content_deg = amp_deg * std::sin(2 * kPi * i / period);
-    const cv::Vec3d a = roomcast::accelForRoll(-content_deg);
+    const roomcast::imu::Vec3 a = roomcast::imu::accelForRoll(-content_deg);
     // Two readings per frame, as a 2x-rate accelerometer would give.
     for (int k = 0; k < 2; ++k) {
       const double t = 100.0 + (i + 0.5 * k) / fps;  // a replay's clock need not start at 0
