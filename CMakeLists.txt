@@ -64,7 +64,7 @@ add_subdirectory(common)
 add_subdirectory(server/tracking)
 add_subdirectory(server/headpose)
 add_subdirectory(server/worker)
-add_subdirectory(server/editor)  # adds its http/, input/ and app/ subfolders itself
+add_subdirectory(server/editor)  # adds its http/, recording/, input/ and app/ subfolders itself
 add_subdirectory(client/motion)
 add_subdirectory(client/imu)
 add_subdirectory(client/handheld)

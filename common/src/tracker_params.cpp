@@ -244,8 +244,8 @@ std::string trackerParamsMarkdown() {
         "checks that this file is up to date). Every key goes in the room file's `tracker:`\n"
         "section, travels to the workers in `TrackerParams` (`proto/roomcast.proto`) under\n"
         "its field number, and can be overridden in `roomcast-eval track --param KEY=VALUE`.\n"
-        "A value outside its range is rejected. `server/tracking/README.md` explains and\n"
-        "measures the cues beyond the seed paper.\n\n"
+        "A value outside its range is rejected. `server/tracking/README.md` explains the\n"
+        "cues beyond the seed paper; `docs/notes/tracking.md` has their measurements.\n\n"
         "| key | default | range | unit | wire field | meaning |\n"
         "|---|---|---|---|---|---|\n";
   for (const auto& info : kTrackerParams) {

@@ -4,13 +4,9 @@
 #   recording/           roomcast_recording: the programme's recording in segments
 #   input/               roomcast_input: the mouse service and pointer injectors
 #   app/                 roomcast_editor_app + the roomcast-editor program: wires them together
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/http/CMakeLists.txt")
-  add_subdirectory(http)
-endif()
+add_subdirectory(http)
 add_subdirectory(recording)
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/input/CMakeLists.txt" AND NOT TARGET roomcast_input)
-  add_subdirectory(input)
-endif()
+add_subdirectory(input)
 
 file(GLOB ROOMCAST_EDITOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(roomcast_editor STATIC ${ROOMCAST_EDITOR_SOURCES})
@@ -22,6 +18,4 @@ target_link_libraries(roomcast_editor PUBLIC roomcast_common roomcast_input room
                       nlohmann_json::nlohmann_json Threads::Threads)
 set_target_properties(roomcast_editor PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")
-  add_subdirectory(app)
-endif()
+add_subdirectory(app)

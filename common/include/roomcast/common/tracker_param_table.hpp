@@ -27,13 +27,12 @@
   X(color_space, std::string, "bgr", oneOf("bgr", "hsv"), "", 14, "colour space of the histograms")
 
 // The members of Tracker::Params, in its order. Beyond the seed paper's parameters
-// (server/tracking/README.md explains and measures each):
+// (how they work: server/tracking/README.md; what they were measured to do:
+// docs/notes/tracking.md):
 // - appearance_min_rho: the appearance condition rho > mu + k sigma also needs rho above it
 //   (a searching filter otherwise finds the best-matching background).
 // - tracking_search_fraction: while tracking, a look elsewhere, so that a filter that settled
 //   on a look-alike while the target was hidden moves over when the better match comes back.
-//   With 0.05 (10 of 200 samples, about 4 of them on a head-sized blob at the enrolled size)
-//   the true head, already scoring 0.07 above the look-alike, waited 10-30 frames for one.
 // - search_proposal_fraction: where the search samples go: this fraction is drawn from a
 //   colour proposal (a coarse back-projection of the models' ratio histogram over the frame,
 //   smoothed to the head's size, so the samples land on target-coloured blobs), the rest
@@ -64,14 +63,13 @@
 //   (ncc - 1) on top of its colour score. One template per model (view), taken the first time
 //   that model is best (from the initAround() ellipse, else from E[S] while tracking), adapted
 //   as t <- (1 - alpha) t + alpha p(E[S]) while it is best, tracking and ncc(E[S]) >
-//   template_adapt_min_ncc; used only while tracking. Off by default: it lifts OTB Girl and
-//   Crossing but lowers the synthetic classroom. template_use_enrolled: a model that carries
+//   template_adapt_min_ncc; used only while tracking. Off by default (0).
+//   template_use_enrolled: a model that carries
 //   an enrolled grey template (TargetModel::grey_template, written by makeTargetModel(), so by
 //   roomcast-enroll and the eval) starts with it; false ignores them.
 // - correlation_*: the layout cue (correlation_filter.hpp), a correlation filter on gradient
 //   orientations, grey and Lab a/b over a window 2.5 times the target's box, learned online at
-//   correlation_learning_rate (the default 0.02 lifts OTB Girl and Crossing from 0.58 and 0.33
-//   to 1.0 at about 1.5 times the time per update). It is off while the template cue is on.
+//   correlation_learning_rate (0 = off). It is off while the template cue is on.
 //   It locks at once on a single initAround() ellipse that meets the appearance condition,
 //   else where the colour filter has tracked the target for correlation_lock_frames frames in
 //   a row with rho within correlation_rho_margin of the rho at the first lock, within reach of
