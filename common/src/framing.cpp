@@ -103,4 +103,17 @@ FrameError FrameDecoder::finish() {
   return error_;
 }
 
+const char* trackStatusName(roomcast::v1::TrackStatus status) {
+  switch (status) {
+    case roomcast::v1::TRACK_STATUS_SEARCHING:
+      return "searching";
+    case roomcast::v1::TRACK_STATUS_TRACKING:
+      return "tracking";
+    case roomcast::v1::TRACK_STATUS_LOST:
+      return "lost";
+    default:
+      return "unknown";
+  }
+}
+
 }  // namespace roomcast

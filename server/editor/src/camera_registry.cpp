@@ -325,17 +325,4 @@ double frontRho(const v1::TrackReport& r) {
   return r.scores_size() > 0 ? r.scores(0).rho() : 0.0;
 }
 
-const char* trackStatusName(v1::TrackStatus s) {
-  switch (s) {
-    case v1::TRACK_STATUS_SEARCHING:
-      return "searching";
-    case v1::TRACK_STATUS_TRACKING:
-      return "tracking";
-    case v1::TRACK_STATUS_LOST:
-      return "lost";
-    default:
-      return "unknown";
-  }
-}
-
 }  // namespace roomcast::editor

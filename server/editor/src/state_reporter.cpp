@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "roomcast/common/framing.hpp"
+
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/framing.hpp"
 #include "roomcast/common/tracker_params.hpp"
 
 namespace roomcast::editor {

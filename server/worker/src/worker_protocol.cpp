@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/framing.hpp"
 #include "roomcast/tracking/model_io.hpp"
 
 namespace roomcast::worker {
@@ -121,16 +122,7 @@ std::string checkStreamControl(const v1::StreamControl& c) {
 
 const char* statusName(v1::TrackStatus status, bool tracking_active) {
   if (!tracking_active) return "idle";  // no target models yet
-  switch (status) {
-    case v1::TRACK_STATUS_SEARCHING:
-      return "searching";
-    case v1::TRACK_STATUS_TRACKING:
-      return "tracking";
-    case v1::TRACK_STATUS_LOST:
-      return "lost";
-    default:
-      return "unknown";
-  }
+  return trackStatusName(status);
 }
 
 std::string reportJson(const v1::TrackReport& r, std::int64_t local_capture_us,

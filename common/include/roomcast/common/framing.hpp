@@ -67,4 +67,8 @@ class FrameDecoder {
   std::uint64_t frames_decoded_ = 0;
 };
 
+// A track status as the worker's report line, /api/state and the logs say it: "searching",
+// "tracking", "lost" or "unknown".
+const char* trackStatusName(roomcast::v1::TrackStatus status);
+
 }  // namespace roomcast

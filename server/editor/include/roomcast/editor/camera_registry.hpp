@@ -129,7 +129,5 @@ std::string validateHello(const roomcast::v1::WorkerHello& hello);
 
 // rho of a report's E[S] against the front model ("front"; else the first model; 0 without).
 double frontRho(const roomcast::v1::TrackReport& report);
-// "searching", "tracking", "lost" or "unknown", as /api/state and the log say it.
-const char* trackStatusName(roomcast::v1::TrackStatus status);
 
 }  // namespace roomcast::editor
