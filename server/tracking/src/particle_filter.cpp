@@ -151,7 +151,7 @@ TrackResult ParticleFilter::update(const cv::Mat& frame) {
   // rho, the best view and the smoothing are the colour filter's, at its own estimate (the
   // samples the lock drew at its box left out): the editor compares cameras by front rho
   // within a few hundredths, and the box, or an estimate pulled towards it, scores a head
-  // that turned away otherwise than the colour filter does (see README).
+  // that turned away otherwise than the colour filter does (docs/notes/tracking.md).
   const Ellipse colour_estimate = lock_.locked() ? colourEstimate() : estimate_.ellipse();
   cover(colour_estimate);  // E[S] may lie between clusters of samples
   scoreEstimate(result, colour_estimate);
@@ -259,7 +259,7 @@ void ParticleFilter::drawSearch(EllipseState& s) {
     // scale spans the whole range the size may take ([1/k, k], k = scale_range): a head
     // that comes back nearer the camera than where it was enrolled is 1.5x that size, and
     // with 0.7-1.6 almost no search sample fitted it while the filter held a look-alike
-    // (classroom seed 2, cam2: not reacquired in the 18 frames left; see README).
+    // (classroom seed 2, cam2: not reacquired in the 18 frames left; docs/notes/tracking.md).
     const cv::Size2d axes = enrolledAxes();
     const double k = params_.scale_range >= 1.0 ? params_.scale_range : 0.0;
     const double lo = k > 0 ? 1.0 / k : 0.7, hi = k > 0 ? k : 1.6;
@@ -450,7 +450,7 @@ void ParticleFilter::measure() {
   found_ = 0;
   double max_log = -std::numeric_limits<double>::infinity();
   // The ring terms also while the layout cue is locked: without them the samples shrink onto
-  // the face, whose rho ranks the cameras worse (the editor's best view; see README).
+  // the face, whose rho ranks the cameras worse (the editor's best view; docs/notes/tracking.md).
   const double ring = background_.ringScale();
   // The template cue only while tracking: searching, the template may be stale. Each view's
   // score gains lambda (ncc - 1) with that view's template; a view without one yet is judged
