@@ -49,8 +49,12 @@ TrackerSection with(TrackerSection section, std::string_view name, V value) {
   forEachTrackerParam(section, [&](const TrackerParamInfo& info, auto& v) {
     using T = std::decay_t<decltype(v)>;
     if (info.name != name) return;
-    if constexpr (std::is_same_v<T, std::string> || std::is_same_v<V, std::string>) {
+    // The value's type is decided first: with a text value the numeric casts below must not
+    // even be formed (clang checks them in the generic lambda's body).
+    if constexpr (std::is_same_v<V, std::string>) {
       if constexpr (std::is_same_v<T, V>) v = value;
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      return;  // a number for a text member: not this row's type
     } else if constexpr (std::is_floating_point_v<T>) {
       v = static_cast<T>(value);
     } else {  // through a signed integer: -1 wraps in an unsigned member, as over the wire
