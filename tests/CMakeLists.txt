@@ -64,12 +64,14 @@ add_custom_target(roomcast_unit_tests DEPENDS ${ROOMCAST_UNIT_EXES})
 
 # The motion engine reused from an install (motion_package/run.cmake): find_package() in a
 # project of its own, without OpenCV, and the core built from its sources with the scalar
-# kernel giving the same vectors. A sanitizer build's library needs the sanitizer there too.
-set(ROOMCAST_SANITIZER_FLAGS "")
+# kernel giving the same vectors. The consumer is built with this tree's flags: a sanitizer
+# build's library (ROOMCAST_SANITIZE, ROOMCAST_TSAN, or tests/fuzz/build.sh's CMAKE_CXX_FLAGS)
+# needs the sanitizer's runtime there too.
+set(ROOMCAST_SANITIZER_FLAGS "${CMAKE_CXX_FLAGS}")
 if(ROOMCAST_SANITIZE)
-  set(ROOMCAST_SANITIZER_FLAGS "-fsanitize=address,undefined")
+  string(APPEND ROOMCAST_SANITIZER_FLAGS " -fsanitize=address,undefined")
 elseif(ROOMCAST_TSAN)
-  set(ROOMCAST_SANITIZER_FLAGS "-fsanitize=thread")
+  string(APPEND ROOMCAST_SANITIZER_FLAGS " -fsanitize=thread")
 endif()
 add_test(NAME motion.package
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
