@@ -13,8 +13,6 @@ namespace roomcast::eval {
 
 using namespace roomcast::headpose;
 
-// --set name=value for the numeric TrackerParams (and the facial model's colour-centre
-// offset) the eval is used to tune.
 void applyHeadPoseSet(TrackerParams& p, AcquisitionParams& a, const std::string& kv) {
   const auto eq = kv.find('=');
   if (eq == std::string::npos) throw std::runtime_error("--set wants name=value: " + kv);
@@ -89,9 +87,6 @@ void applyHeadPoseSet(TrackerParams& p, AcquisitionParams& a, const std::string&
   throw std::runtime_error("--set: no tracker parameter " + k);
 }
 
-// One PNG per frame: for each camera of the pair, the head crop enlarged, with the ground
-// truth's features (green), the tracker's fitted model (red: reliable, blue: not), and that
-// camera's feature templates below it (the debugging view of --dump).
 void dumpHeadPoseFrame(const std::string& dir, long frame, const std::vector<cv::Mat>& images,
                        const std::vector<int>& idx, const roomcast::SceneTruth& t,
                        const HeadPoseTracker& tracker, const HeadPoseResult* r) {
