@@ -1,7 +1,9 @@
 // libFuzzer target: the wire FrameDecoder fed hostile bytes in chunks of every size. The
 // first byte picks the chunk size and the maximum frame size; the rest is the stream. The
 // decoder must never allocate from an oversized header, never crash, and stay in its error
-// once it reported one; every envelope it yields re-encodes within the maximum.
+// once it reported one; every envelope it yields re-encodes within twice the maximum
+// (protobuf widens a negative int32 read from a 5-byte varint to 10 bytes on re-encoding,
+// so a message may legitimately grow, never by more than a factor of two).
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -30,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       }
       if (failed) std::abort();  // a message after an error: the decoder did not stay failed
-      if (env.ByteSizeLong() > max_bytes) std::abort();
+      if (env.ByteSizeLong() > 2 * max_bytes + 16) std::abort();
     }
     if (failed && decoder.error() == roomcast::FrameError::None) std::abort();
     if (decoder.bufferedBytes() > max_bytes + roomcast::kFrameHeaderBytes + chunk) std::abort();

@@ -38,6 +38,22 @@ TEST(Framing, HeaderIsBigEndianLength) {
   EXPECT_EQ((std::size_t{p[0]} << 24 | p[1] << 16 | p[2] << 8 | p[3]), env.ByteSizeLong());
 }
 
+// A negative enum read from a 5-byte varint re-encodes as 10 bytes (protobuf sign-extends
+// int32 on the wire): a decoded message may be larger than its frame, never twice as large.
+TEST(Framing, ReencodedMessageMayGrowAtMostTwofold) {
+  // Envelope.track_report (field 3) { status (field 4) = -1 as a 5-byte varint }.
+  const std::string body = {0x1a, 0x06, 0x20, '\xff', '\xff', '\xff', '\xff', 0x0f};
+  std::string frame = {0, 0, 0, static_cast<char>(body.size())};
+  frame += body;
+  FrameDecoder dec(body.size());
+  ASSERT_TRUE(dec.feed(frame));
+  v1::Envelope env;
+  ASSERT_EQ(dec.next(env), FrameDecoder::Status::Message);
+  EXPECT_EQ(static_cast<int>(env.track_report().status()), -1);
+  EXPECT_GT(env.ByteSizeLong(), body.size());
+  EXPECT_LE(env.ByteSizeLong(), 2 * body.size());
+}
+
 TEST(Framing, DecodesRandomSplits) {
   const int n = 200;
   const std::string bytes = stream(n);
