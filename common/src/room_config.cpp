@@ -7,6 +7,8 @@
 #include <set>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "roomcast/common/tracker_params.hpp"
 
 namespace roomcast {
@@ -186,7 +188,7 @@ void readMouse(const YamlSection& s, MouseSection& m) {
   s.finish();
 }
 
-void readScene(const YamlSection& s, SceneSection& sc) {
+void readScene(const YamlSection& s, SceneSection& sc, const std::string& base) {
   sc.width_px = static_cast<int>(s.getInt("width_px", sc.width_px, 32, 7680));
   sc.height_px = static_cast<int>(s.getInt("height_px", sc.height_px, 32, 4320));
   sc.fps = s.getDouble("fps", sc.fps, 1, 240);
@@ -198,6 +200,37 @@ void readScene(const YamlSection& s, SceneSection& sc) {
   auto pillar = s.getDoubles("pillar_xy_m", {sc.pillar_xy_m[0], sc.pillar_xy_m[1]}, 2);
   sc.pillar_xy_m = {pillar[0], pillar[1]};
   sc.pillar_radius_m = s.getDouble("pillar_radius_m", sc.pillar_radius_m, 0.02, 2.0);
+  // Textures: a photograph the renderer maps onto the walls / floor; checked here, so that a
+  // wrong path is a config error with its line, not a failure when the scene is built.
+  auto texture = [&](const std::string& key) {
+    std::string path = resolve(base, s.getString(key, ""));
+    if (path.empty()) return path;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec))
+      s.fail(key, "cannot read image '" + path + "': no such file");
+    if (cv::imread(path, cv::IMREAD_COLOR).empty())
+      s.fail(key, "cannot read image '" + path + "': not an image OpenCV can decode");
+    return path;
+  };
+  sc.wall_texture = texture("wall_texture");
+  sc.floor_texture = texture("floor_texture");
+  sc.texture_tile_m = s.getDouble("texture_tile_m", sc.texture_tile_m, 0.1, 100);
+  sc.chairs = static_cast<int>(s.getInt("chairs", sc.chairs, 0, 64));
+  sc.monitors = static_cast<int>(s.getInt("monitors", sc.monitors, 0, 64));
+  sc.bags = static_cast<int>(s.getInt("bags", sc.bags, 0, 64));
+  sc.distractor_look = s.getChoice("distractor_look", sc.distractor_look, {"default", "lecturer"});
+  sc.distractor_path = s.getChoice("distractor_path", sc.distractor_path, {"sway", "crossing"});
+  sc.lecturer_path = s.getChoice("lecturer_path", sc.lecturer_path, {"board", "corners"});
+  sc.exposure_range_stops = s.getDouble("exposure_range_stops", sc.exposure_range_stops, 0, 3);
+  sc.white_balance_range = s.getDouble("white_balance_range", sc.white_balance_range, 0, 0.5);
+  sc.jpeg_quality = static_cast<int>(s.getInt("jpeg_quality", sc.jpeg_quality, 0, 100));
+  sc.motion_blur_s = s.getDouble("motion_blur_s", sc.motion_blur_s, 0, 0.5);
+  if (sc.motion_blur_s > 1.0 / sc.fps)
+    s.fail("motion_blur_s", (std::ostringstream() << sc.motion_blur_s).str() +
+                                " s is longer than a frame (1 / scene.fps)");
+  sc.extrinsic_error_m = s.getDouble("extrinsic_error_m", sc.extrinsic_error_m, 0, 1);
+  sc.extrinsic_error_deg = s.getDouble("extrinsic_error_deg", sc.extrinsic_error_deg, 0, 10);
+  sc.clock_offset_frames = s.getDouble("clock_offset_frames", sc.clock_offset_frames, 0, 10);
   s.finish();
 }
 
@@ -231,7 +264,7 @@ RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& orig
   readOutput(root.child("output"), cfg.output);
   readRecording(root.child("recording"), cfg.recording, base_dir);
   readMouse(root.child("mouse"), cfg.mouse);
-  readScene(root.child("scene"), cfg.scene);
+  readScene(root.child("scene"), cfg.scene, base_dir);
   root.finish();
   if (cfg.director.wide_camera.empty()) {
     cfg.director.wide_camera = cfg.cameras.front().id;

@@ -9,6 +9,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "scene/conic_silhouette.hpp"
 #include "scene/motion.hpp"
 #include "scene/noise.hpp"
@@ -36,6 +39,61 @@ constexpr double kFaceVisibleMinFraction = 0.5;
 std::vector<CameraModel> cameraModels(const RoomConfig& room) {
   std::vector<CameraModel> out;
   for (const auto& c : room.cameras) out.push_back(cameraModel(room, c));
+  return out;
+}
+
+// The cameras as they really stand: each moved by scene.extrinsic_error_m in a seeded
+// direction and turned by scene.extrinsic_error_deg about a seeded axis, against the nominal
+// pose (its calibration) that the editor and the evals use. Exactly the nominal cameras when
+// both are 0.
+std::vector<CameraModel> perturbedCameras(const std::vector<CameraModel>& nominal,
+                                          const SceneSection& sc, std::uint64_t seed) {
+  if (sc.extrinsic_error_m <= 0 && sc.extrinsic_error_deg <= 0) return nominal;
+  auto direction = [&](std::int64_t salt, std::int64_t ci) {
+    const double z = 2 * scene::hash01(seed, salt, ci) - 1;
+    const double a = 2 * kPi * scene::hash01(seed, salt + 1, ci);
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    return cv::Vec3d(r * std::cos(a), r * std::sin(a), z);
+  };
+  std::vector<CameraModel> out = nominal;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    CameraModel& cam = out[i];
+    const auto ci = static_cast<std::int64_t>(i);
+    const cv::Vec3d centre = cam.centre() + direction(301, ci) * sc.extrinsic_error_m;
+    cv::Matx33d turn;
+    cv::Rodrigues(direction(303, ci) * (sc.extrinsic_error_deg * kDeg), turn);
+    cam.R = turn * cam.R;
+    cam.t = -(cam.R * centre);
+  }
+  return out;
+}
+
+// Each camera's colour gain: its color_gain times a seeded exposure (2^[-range, range] stops)
+// and white balance (1 +- range per channel); exactly color_gain when both ranges are 0.
+std::vector<cv::Vec3d> cameraGains(const RoomConfig& room, std::uint64_t seed) {
+  std::vector<cv::Vec3d> out;
+  const SceneSection& sc = room.scene;
+  for (std::size_t i = 0; i < room.cameras.size(); ++i) {
+    cv::Vec3d g = room.cameras[i].color_gain;
+    const auto ci = static_cast<std::int64_t>(i);
+    if (sc.exposure_range_stops > 0)
+      g *= std::exp2(sc.exposure_range_stops * (2 * scene::hash01(seed, 311, ci) - 1));
+    if (sc.white_balance_range > 0)
+      for (int k = 0; k < 3; ++k)
+        g[k] *= 1 + sc.white_balance_range * (2 * scene::hash01(seed, 313 + k, ci) - 1);
+    out.push_back(g);
+  }
+  return out;
+}
+
+// Each camera's clock offset in frames: its frame k shows the scene at frame k + offset.
+std::vector<double> clockOffsets(const RoomConfig& room, std::uint64_t seed) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < room.cameras.size(); ++i)
+    out.push_back(room.scene.clock_offset_frames > 0
+                      ? room.scene.clock_offset_frames *
+                            (2 * scene::hash01(seed, 321, static_cast<std::int64_t>(i)) - 1)
+                      : 0.0);
   return out;
 }
 
@@ -82,9 +140,11 @@ cv::Vec3f shade(const PreparedPrimitive& q, const cv::Vec3f& d, float t, const c
 struct SyntheticScene::Impl {
   RoomConfig room;
   std::uint64_t seed;
-  std::vector<CameraModel> cameras;
-  std::vector<cv::Vec3d> centres;
+  std::vector<CameraModel> cameras;  // nominal: what the calibration says
+  std::vector<CameraModel> views;    // as rendered (scene.extrinsic_error_*)
+  std::vector<cv::Vec3d> centres;    // of the views
   std::vector<cv::Vec3d> gains;
+  std::vector<double> clock_offsets;  // frames
   scene::Room statics;
   scene::Motion motion;
   scene::SensorNoise noise;
@@ -96,16 +156,22 @@ struct SyntheticScene::Impl {
       : room(r),
         seed(s),
         cameras(cameraModels(r)),
-        centres(cameraCentres(cameras)),
+        views(perturbedCameras(cameras, r.scene, scene::mix64(s + 3))),
+        centres(cameraCentres(views)),
+        gains(cameraGains(r, scene::mix64(s + 4))),
+        clock_offsets(clockOffsets(r, scene::mix64(s + 5))),
         statics(r.scene, scene::mix64(s + 1)),
-        motion(r.scene.room_size_m[0] / 8.0, centres, 2 * kPi * scene::hash01(s, 77)),
+        motion(r.scene.room_size_m[0] / 8.0, centres, 2 * kPi * scene::hash01(s, 77),
+               r.scene.lecturer_path == "corners" ? scene::LecturerPath::kCorners
+                                                  : scene::LecturerPath::kBoard,
+               r.scene.distractor_path == "crossing" ? scene::DistractorPath::kCrossing
+                                                     : scene::DistractorPath::kSway),
         noise(s, r.scene.noise_sigma, largestImageBytes(cameras)) {
-    for (const auto& c : room.cameras) gains.push_back(c.color_gain);
     for (std::size_t i = 0; i < cameras.size(); ++i) buildBackground(i);
   }
 
   void buildBackground(std::size_t ci) {
-    const CameraModel& cam = cameras[ci];
+    const CameraModel& cam = views[ci];
     const int w = cam.image_size.width, h = cam.image_size.height;
     cv::Mat3b bg(h, w);
     cv::Mat1f depth(h, w);
@@ -128,10 +194,15 @@ struct SyntheticScene::Impl {
     rays.push_back(std::move(ray));
   }
 
-  double pathTime(std::int64_t frame) const {
+  // Path time of frame `frame` plus `offset` frames (a clock offset, a motion-blur sample).
+  double pathTime(std::int64_t frame, double offset = 0) const {
     const std::int64_t n = frameCount();
     const std::int64_t f = ((frame % n) + n) % n;
-    return scene::kPathPeriod * static_cast<double>(f) / static_cast<double>(n);
+    if (offset == 0) return scene::kPathPeriod * static_cast<double>(f) / static_cast<double>(n);
+    const double tau =
+        scene::kPathPeriod * (static_cast<double>(f) + offset) / static_cast<double>(n);
+    const double wrapped = std::fmod(tau, scene::kPathPeriod);
+    return wrapped < 0 ? wrapped + scene::kPathPeriod : wrapped;
   }
 
   std::int64_t frameCount() const {
@@ -145,8 +216,11 @@ struct SyntheticScene::Impl {
     prims.reserve(32);
     lect = motion.lecturer(tau);
     scene::addPerson(prims, lect, scene::kLecturer, 0);
-    if (room.scene.distractor)
-      scene::addPerson(prims, motion.distractor(tau), scene::kDistractor, 1);
+    if (room.scene.distractor) {
+      const int who = room.scene.distractor_look == "lecturer" ? scene::kLecturerLikeIndex
+                                                               : scene::kDistractorIndex;
+      scene::addPerson(prims, motion.distractor(tau), scene::personLook(who), who);
+    }
     return prims;
   }
 
@@ -160,7 +234,7 @@ struct SyntheticScene::Impl {
     out.prims.reserve(prims.size());
     for (const auto& p : prims) {
       PreparedPrimitive q = scene::prepare(p, centres[ci]);
-      q.rect = scene::primitiveRect(cameras[ci], p);
+      q.rect = scene::primitiveRect(views[ci], p);
       const cv::Vec3d albedo = scene::materialAlbedo(scene::personLook(p.person), p.material);
       q.colour = cv::Vec3f(scene::mul(albedo, gains[ci]));
       out.all |= q.rect;
@@ -175,12 +249,40 @@ struct SyntheticScene::Impl {
     std::vector<std::uint8_t> index;
   };
 
+  // The frame of camera ci: the people at the camera's capture time (its clock offset), over
+  // the exposure (scene.motion_blur_s: the mean of three instants across it), then the sensor
+  // noise and the JPEG round trip (scene.jpeg_quality).
   void render(std::int64_t frame, int ci_int, cv::Mat& out) const {
     const auto ci = static_cast<std::size_t>(ci_int);
+    const double offset = clock_offsets.at(ci);
+    const double blur_frames = room.scene.motion_blur_s * room.scene.fps;
+    if (blur_frames <= 0) {
+      renderAt(pathTime(frame, offset), ci, out);
+    } else {
+      cv::Mat sample, sum;
+      for (int k = -1; k <= 1; ++k) {
+        renderAt(pathTime(frame, offset + 0.5 * blur_frames * k), ci, sample);
+        if (sum.empty())
+          sample.convertTo(sum, CV_16UC3);
+        else
+          cv::add(sum, sample, sum, cv::noArray(), CV_16UC3);
+      }
+      sum.convertTo(out, CV_8UC3, 1.0 / 3.0);
+    }
+    noise.add(frame, ci_int, out);
+    if (room.scene.jpeg_quality > 0) {
+      std::vector<uchar> bytes;
+      cv::imencode(".jpg", out, bytes, {cv::IMWRITE_JPEG_QUALITY, room.scene.jpeg_quality});
+      out = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    }
+  }
+
+  // The background with the people of path time tau ray-cast over it (no sensor effects).
+  void renderAt(double tau, std::size_t ci, cv::Mat& out) const {
     const cv::Mat3b& bg = backgrounds.at(ci);
     bg.copyTo(out);
     PersonPose lect;
-    const std::vector<Primitive> prims = people(pathTime(frame), lect);
+    const std::vector<Primitive> prims = people(tau, lect);
     const Prepared prep = prepareFor(prims, ci);
     const cv::Rect all = prep.all;
     if (!all.empty()) {
@@ -230,12 +332,11 @@ struct SyntheticScene::Impl {
         }
       }
     }
-    noise.add(frame, ci_int, out);
   }
 
   // The projected head ellipse (centre, axis-aligned half extents) from the silhouette conic.
   bool headEllipse(const PersonPose& p, std::size_t ci, CameraTruth& ct) const {
-    const CameraModel& cam = cameras[ci];
+    const CameraModel& cam = views[ci];
     cv::Matx33d axes;
     for (int r = 0; r < 3; ++r) {
       axes(r, 0) = p.right[r];
@@ -257,7 +358,7 @@ struct SyntheticScene::Impl {
 
   // Fraction of the head's silhouette pixels that are inside the image and not hidden.
   double visibleFraction(const CameraTruth& ct, const Prepared& prep, std::size_t ci) const {
-    const CameraModel& cam = cameras[ci];
+    const CameraModel& cam = views[ci];
     const int w = cam.image_size.width, h = cam.image_size.height;
     const int u0 = static_cast<int>(std::floor(ct.x_px - ct.hx_px)) - 1,
               u1 = static_cast<int>(std::ceil(ct.x_px + ct.hx_px)) + 1;
@@ -296,6 +397,8 @@ struct SyntheticScene::Impl {
     st.time_s = static_cast<double>(frame) / room.scene.fps;
     PersonPose p;
     const std::vector<Primitive> prims = people(pathTime(frame), p);
+    const bool offsets =
+        std::any_of(clock_offsets.begin(), clock_offsets.end(), [](double o) { return o != 0; });
     st.head_centre_m = p.head_centre;
     st.facing = p.facing;
     st.head_yaw_deg = p.yaw / kDeg;
@@ -303,16 +406,23 @@ struct SyntheticScene::Impl {
     st.face_points_m = scene::facePoints(p);
     double best_angle = 1e9;
     for (std::size_t ci = 0; ci < cameras.size(); ++ci) {
+      // What camera ci's frame shows: the people at its capture time (its clock offset),
+      // seen from where it really stands.
+      PersonPose pc;
+      std::vector<Primitive> camera_prims;
+      if (offsets) camera_prims = people(pathTime(frame, clock_offsets[ci]), pc);
+      const PersonPose& pp = offsets ? pc : p;
+      const std::vector<Primitive>& cp = offsets ? camera_prims : prims;
       CameraTruth ct;
       ct.camera_id = cameras[ci].id;
-      const cv::Vec3d to_cam = cv::normalize(centres[ci] - p.head_centre);
-      ct.face_angle_deg = std::acos(std::clamp(to_cam.dot(p.facing), -1.0, 1.0)) / kDeg;
-      if (headEllipse(p, ci, ct))
-        ct.visible_fraction = visibleFraction(ct, prepareFor(prims, ci), ci);
+      const cv::Vec3d to_cam = cv::normalize(centres[ci] - pp.head_centre);
+      ct.face_angle_deg = std::acos(std::clamp(to_cam.dot(pp.facing), -1.0, 1.0)) / kDeg;
+      if (headEllipse(pp, ci, ct))
+        ct.visible_fraction = visibleFraction(ct, prepareFor(cp, ci), ci);
       ct.face_visible =
           ct.face_angle_deg < kFaceVisibleMaxDeg && ct.visible_fraction >= kFaceVisibleMinFraction;
-      for (const auto& fp : st.face_points_m) {
-        const auto px = cameras[ci].project(fp);
+      for (const auto& fp : offsets ? scene::facePoints(pp) : st.face_points_m) {
+        const auto px = views[ci].project(fp);
         ct.face_points_px.push_back(px ? *px : cv::Point2d(std::nan(""), std::nan("")));
       }
       if (ct.face_visible && ct.face_angle_deg < best_angle) {
@@ -338,6 +448,14 @@ int SyntheticScene::cameraIndex(const std::string& id) const {
   for (std::size_t i = 0; i < impl_->cameras.size(); ++i)
     if (impl_->cameras[i].id == id) return static_cast<int>(i);
   return -1;
+}
+
+const std::vector<CameraModel>& SyntheticScene::renderedCameras() const {
+  return impl_->views;
+}
+
+double SyntheticScene::clockOffsetS(int camera_index) const {
+  return impl_->clock_offsets.at(static_cast<std::size_t>(camera_index)) / impl_->room.scene.fps;
 }
 
 double SyntheticScene::fps() const {

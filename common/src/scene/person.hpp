@@ -25,9 +25,20 @@ inline const PersonLook kLecturer{{118, 150, 208}, {28, 40, 62},  {165, 88, 38},
 inline const PersonLook kDistractor{{108, 140, 196}, {34, 55, 84},  {150, 98, 52}, {72, 62, 55},
                                     {30, 28, 30},    {78, 80, 150}, {45, 60, 70},  1.57};
 
-// The look of person `person` (Primitive::person): 0 the lecturer, else the distractor.
+// The hard room's distractor (scene.distractor_look: lecturer): dressed like the lecturer, a
+// shirt of the same colour family, hair and trousers as dark, nearly as tall.
+inline const PersonLook kLecturerLike{{112, 146, 200}, {30, 44, 66},  {158, 94, 44}, {64, 55, 50},
+                                      {27, 26, 29},    {72, 74, 156}, {42, 56, 72},  1.60};
+
+// The person index (Primitive::person) of each look: 0 the lecturer, 1 the distractor, 2 the
+// distractor dressed like the lecturer.
+constexpr int kLecturerIndex = 0, kDistractorIndex = 1, kLecturerLikeIndex = 2;
+
+// The look of person `person` (Primitive::person).
 inline const PersonLook& personLook(int person) {
-  return person == 0 ? kLecturer : kDistractor;
+  return person == kLecturerIndex     ? kLecturer
+         : person == kDistractorIndex ? kDistractor
+                                      : kLecturerLike;
 }
 
 // The albedo a primitive of `material` shows (the head's skin before its face texture).

@@ -1,28 +1,113 @@
 #include "scene/room.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "scene/noise.hpp"
 
 namespace roomcast::scene {
 
-Room::Room(const SceneSection& scene, std::uint64_t seed) : scene_(scene), seed_(seed) {
+namespace {
+
+cv::Mat3b loadTexture(const std::string& path, const char* key) {
+  if (path.empty()) return {};
+  cv::Mat3b image = cv::imread(path, cv::IMREAD_COLOR);
+  if (image.empty())
+    throw std::runtime_error(std::string("scene.") + key + ": cannot read image '" + path + "'");
+  return image;
+}
+
+// Dark colours of hair (BGR): the clutter a colour histogram of a head may match.
+constexpr std::array<std::array<double, 3>, 4> kHairLike{
+    {{28, 40, 62}, {34, 55, 84}, {25, 25, 28}, {40, 46, 58}}};
+
+}  // namespace
+
+Room::Room(const SceneSection& scene, std::uint64_t seed)
+    : scene_(scene),
+      seed_(seed),
+      wall_texture_(loadTexture(scene.wall_texture, "wall_texture")),
+      floor_texture_(loadTexture(scene.floor_texture, "floor_texture")) {
   size_ = scene.room_size_m;
   const double sx = size_[0] / 8.0;
   board_lo_ = {1.2 * sx, 0.9};
   board_hi_ = {6.8 * sx, 2.1};
   // Two rows of student desks.
   const cv::Vec3d desk{120, 160, 192};
+  std::vector<std::pair<double, std::pair<double, double>>> rows;  // desk front y, x0..x1
   for (double y : {3.2, 4.5}) {
     if (y + 0.6 > size_[1] - 0.2) continue;
     for (auto [x0, x1] : {std::pair{1.0, 3.3}, std::pair{4.7, 7.0}}) {
       desks_.push_back({{x0 * sx, y, 0.71}, {x1 * sx, y + 0.6, 0.75}, desk});
       desks_.push_back({{x0 * sx, y + 0.55, 0.3}, {x1 * sx, y + 0.58, 0.71}, desk * 0.7});
+      rows.push_back({y, {x0 * sx, x1 * sx}});
     }
   }
+  addClutter(rows);
+}
+
+// Chairs behind the desks, monitors on them, bags on the floor in front of them: boxes in
+// hair-like colours at seeded places (none of them where the people walk: y < 2.95 m).
+void Room::addClutter(const std::vector<std::pair<double, std::pair<double, double>>>& rows) {
+  if (rows.empty()) return;
+  auto colour = [&](std::uint64_t salt, int i) {
+    const auto& c = kHairLike[static_cast<std::size_t>(hash01(seed_ + salt, i) * 4) % 4];
+    return cv::Vec3d(c[0], c[1], c[2]) * (0.85 + 0.3 * hash01(seed_ + salt + 1, i));
+  };
+  auto place = [&](std::uint64_t salt, int i, double width, double& x, double& y) {
+    const auto& row =
+        rows[static_cast<std::size_t>(hash01(seed_ + salt, i) * rows.size()) % rows.size()];
+    const double span = std::max(0.0, row.second.second - row.second.first - width);
+    x = row.second.first + span * hash01(seed_ + salt + 1, i);
+    y = row.first;
+  };
+  for (int i = 0; i < scene_.chairs; ++i) {
+    double x, y;
+    place(100, i, 0.45, x, y);
+    if (y + 1.2 > size_[1]) continue;
+    const cv::Vec3d c = colour(110, i);
+    desks_.push_back({{x, y + 0.72, 0.42}, {x + 0.45, y + 1.12, 0.47}, c});            // seat
+    desks_.push_back({{x, y + 1.08, 0.47}, {x + 0.45, y + 1.13, 0.95}, c});            // back
+    desks_.push_back({{x + 0.2, y + 0.9, 0.0}, {x + 0.25, y + 0.95, 0.42}, c * 0.8});  // leg
+  }
+  for (int i = 0; i < scene_.monitors; ++i) {
+    double x, y;
+    place(120, i, 0.5, x, y);
+    const cv::Vec3d c = colour(130, i);
+    desks_.push_back({{x, y + 0.12, 0.75}, {x + 0.5, y + 0.16, 1.07}, c});       // screen
+    desks_.push_back({{x + 0.2, y + 0.16, 0.75}, {x + 0.3, y + 0.3, 0.78}, c});  // foot
+  }
+  for (int i = 0; i < scene_.bags; ++i) {
+    double x, y;
+    place(140, i, 0.32, x, y);
+    const cv::Vec3d c = colour(150, i);
+    desks_.push_back({{x, y - 0.22, 0.0}, {x + 0.32, y - 0.04, 0.36}, c});
+  }
+}
+
+// The photograph `image` as an albedo at (u, v) metres on its surface, repeating every
+// scene.texture_tile_m, bilinear.
+cv::Vec3d Room::textureAt(const cv::Mat3b& image, double u, double v) const {
+  const double tile = scene_.texture_tile_m;
+  const double fu = (u / tile - std::floor(u / tile)) * image.cols;
+  const double fv = (1.0 - (v / tile - std::floor(v / tile))) * image.rows;
+  const int u0 = std::clamp(static_cast<int>(std::floor(fu)), 0, image.cols - 1);
+  const int v0 = std::clamp(static_cast<int>(std::floor(fv)), 0, image.rows - 1);
+  const int u1 = (u0 + 1) % image.cols, v1 = (v0 + 1) % image.rows;
+  const double a = std::clamp(fu - u0, 0.0, 1.0), b = std::clamp(fv - v0, 0.0, 1.0);
+  const auto px = [&](int r, int c) {
+    const cv::Vec3b& p = image(r, c);
+    return cv::Vec3d(p[0], p[1], p[2]);
+  };
+  return (px(v0, u0) * (1 - a) + px(v0, u1) * a) * (1 - b) +
+         (px(v1, u0) * (1 - a) + px(v1, u1) * a) * b;
 }
 
 cv::Vec3d Room::trace(const cv::Vec3d& o, const cv::Vec3d& d, double& t_out) const {
@@ -91,6 +176,7 @@ cv::Vec3d Room::trace(const cv::Vec3d& o, const cv::Vec3d& d, double& t_out) con
 
 cv::Vec3d Room::roomAlbedo(const cv::Vec3d& q, int axis, bool positive) const {
   const double x = q[0], y = q[1], z = q[2];
+  if (axis == 2 && !positive && !floor_texture_.empty()) return textureAt(floor_texture_, x, y);
   if (axis == 2 && !positive) {  // floor: wooden planks along x
     const double plank_w = 0.14;
     const auto j = static_cast<std::int64_t>(std::floor(y / plank_w));
@@ -112,8 +198,10 @@ cv::Vec3d Room::roomAlbedo(const cv::Vec3d& q, int axis, bool positive) const {
   // Walls: a plaster texture, a skirting board.
   const double u = axis == 0 ? y : x;  // horizontal coordinate along the wall
   if (z < 0.1) return {62, 64, 70};
-  cv::Vec3d wall = cv::Vec3d(172, 196, 214) *
-                   (0.9 + 0.14 * fbm(seed_ + 20 + axis * 2 + positive, u * 3.0, z * 3.0));
+  cv::Vec3d wall = !wall_texture_.empty()
+                       ? textureAt(wall_texture_, u, z)
+                       : cv::Vec3d(172, 196, 214) *
+                             (0.9 + 0.14 * fbm(seed_ + 20 + axis * 2 + positive, u * 3.0, z * 3.0));
   if (axis == 1 && !positive) return frontWall(x, z, wall);
   if (axis == 0 && positive) {  // right wall: two windows
     for (double y0 : {1.2, 3.2}) {

@@ -1,13 +1,16 @@
 #pragma once
 // The static geometry of the synthetic classroom (Room): walls, floor, ceiling, the board,
 // windows, a door, a notice board, two rows of desks and the occluding pillar, each with its
-// procedural material (planks, ceiling tiles, plaster, chalk writing), lit by the scene's one
+// procedural material (planks, ceiling tiles, plaster, chalk writing) or a photograph mapped
+// onto the walls and floor (scene.wall_texture, floor_texture), and the hard room's dark
+// chairs, monitors and bags (boxes beside the desks), lit by the scene's one
 // light (kLight, which also lights the people). Room::trace finds the nearest static surface
 // along a ray and its shaded colour; the scene traces every pixel once, when it builds each
 // camera's background. Pure computation: a Room is immutable after construction, so trace()
 // may run on several threads at once.
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -37,11 +40,17 @@ class Room {
   // The front wall at (x, z): the blackboard in its frame, else `wall`.
   cv::Vec3d frontWall(double x, double z, const cv::Vec3d& wall) const;
 
+  // The chairs, monitors and bags of scene_ as boxes beside the desks (rows: each desk
+  // block's front y and x extent).
+  void addClutter(const std::vector<std::pair<double, std::pair<double, double>>>& rows);
+  cv::Vec3d textureAt(const cv::Mat3b& image, double u, double v) const;
+
   SceneSection scene_;
   std::uint64_t seed_;
+  cv::Mat3b wall_texture_, floor_texture_;  // empty: procedural
   cv::Vec3d size_;
   cv::Vec2d board_lo_, board_hi_;
-  std::vector<Box> desks_;
+  std::vector<Box> desks_;  // the desks, then the clutter
 };
 
 }  // namespace roomcast::scene

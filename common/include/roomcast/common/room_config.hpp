@@ -155,6 +155,25 @@ struct SceneSection {
   cv::Vec3d room_size_m{8, 6, 3};    // x, y, z extent, origin at a floor corner
   cv::Vec2d pillar_xy_m{1.85, 2.3};  // floor position of the occluding pillar (room frame)
   double pillar_radius_m = 0.17;     // the pillar runs from floor to ceiling
+  // The hard room's features (README "The hard classroom"); each default is the easy room's.
+  std::string wall_texture;     // resolved path of a photograph mapped onto the walls; empty:
+                                // procedural plaster
+  std::string floor_texture;    // ... onto the floor; empty: procedural planks
+  double texture_tile_m = 1.5;  // a texture image covers this many metres (it repeats)
+  int chairs = 0;               // dark chairs behind the desks (seeded places and colours)
+  int monitors = 0;             // dark monitors on the desks
+  int bags = 0;                 // dark bags on the floor by the desks
+  std::string distractor_look = "default";  // default, lecturer (dressed like the lecturer)
+  std::string distractor_path = "sway";     // sway (by the board), crossing (walks across
+                                            // the room in front of the lecturer)
+  std::string lecturer_path = "board";      // board, corners (walks out of some views and back)
+  double exposure_range_stops = 0;          // per-camera exposure within +-this many stops (seeded)
+  double white_balance_range = 0;           // per-camera B, G, R gains within 1 +- this (seeded)
+  int jpeg_quality = 0;            // JPEG encode/decode of every frame at this quality; 0 = off
+  double motion_blur_s = 0;        // exposure time: moving people are blurred over it; 0 = off
+  double extrinsic_error_m = 0;    // the rendered camera is this far from its calibration ...
+  double extrinsic_error_deg = 0;  // ... and turned by this (seeded direction); 0 = exact
+  double clock_offset_frames = 0;  // per-camera capture-time offset within +-this (seeded)
 };
 
 struct RoomConfig {

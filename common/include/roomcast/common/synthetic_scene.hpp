@@ -4,7 +4,11 @@
 // path and turns their head (an ellipsoid with a face at the front, hair at the back and
 // sides, on a body of another colour); a similar-looking distractor; a pillar that hides
 // the head from some camera for a while; textured walls; per-camera colour gains; sensor
-// noise. Same seed, same frames, bit for bit. Pure computation: no files, no threads.
+// noise. The hard room's features (scene: keys, README "The hard classroom") add photographs
+// on the walls and floor, dark clutter, a look-alike who crosses, per-camera exposure and
+// white balance, JPEG artefacts, motion blur, a path out of some views, perturbed extrinsics
+// and clock offsets. Same seed, same frames, bit for bit. Pure computation, no threads; the
+// only files are the texture photographs, read when the scene is built.
 // Lifecycle: construct once from a room config and seed; render any (frame, camera) in any
 // order; const methods may be called from several threads at once.
 
@@ -54,7 +58,15 @@ class SyntheticScene {
   SyntheticScene(const SyntheticScene&) = delete;
   SyntheticScene& operator=(const SyntheticScene&) = delete;
 
+  // The cameras as calibrated (what the editor and the evals use).
   const std::vector<CameraModel>& cameras() const;
+  // The cameras as rendered: the calibrated ones moved and turned by scene.extrinsic_error_m
+  // and extrinsic_error_deg (the same when both are 0). The truth's pixels are theirs.
+  const std::vector<CameraModel>& renderedCameras() const;
+  // Camera `camera_index`'s clock offset (s, within +-scene.clock_offset_frames / fps): its
+  // frame k shows the scene at (k / fps) + offset while it is stamped k / fps. The truth of
+  // that camera is of the moment its frame shows; SceneTruth's 3-D fields are of k / fps.
+  double clockOffsetS(int camera_index) const;
   int cameraIndex(const std::string& id) const;  // -1 when unknown
   double fps() const;
   std::int64_t frameCount() const;  // scene.duration_s * fps; frames beyond loop the path
