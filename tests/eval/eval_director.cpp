@@ -1,7 +1,9 @@
 // roomcast-eval director: the real editor (EditorApp: core, Asio server, HTTP output) and
 // the real workers (roomcast::worker::Worker with the synthetic classroom as their source)
 // in one process, talking over loopback TCP, in real time. Measures what a viewer of the
-// programme would notice: is the most frontal camera on air, how often and how short are
+// programme would notice: is the most frontal camera on air, does the camera on air show the
+// lecturer at all, does each camera track the lecturer or something else (the lock figures of
+// eval_stats.hpp), how often and how short are
 // the shots, how fast does a camera re-acquire the head after the pillar hid it (with and
 // without the epipolar hints, two runs), the capture -> programme latency, with optional
 // MJPEG viewers pulling /stream.mjpg, and the editor's ingress bytes per second.
@@ -409,6 +411,46 @@ Reacquire reacquisition(const RunResult& run, const std::vector<roomcast::SceneT
   return out;
 }
 
+// The lock figures (eval_stats.hpp) of every camera of a run from its reports against the truth
+// (a frame without a report is not tracking), and over all cameras.
+json lockFigures(const RunResult& run, const std::vector<roomcast::SceneTruth>& truth, double fps) {
+  json out = json::object();
+  if (truth.empty()) return out;
+  roomcast::eval::LockFigures all;
+  json cameras = json::object();
+  auto figures = [](const roomcast::eval::LockFigures& f) {
+    return json{{"tracking_on_target", f.trackingOnTarget()},
+                {"false_tracking_fraction", f.falseFraction()},
+                {"false_tracking_s", f.falseSeconds()},
+                {"longest_false_lock_s", f.longestFalseSeconds()},
+                {"frames", f.frames}};
+  };
+  for (std::size_t c = 0; c < truth[0].cameras.size(); ++c) {
+    const std::string id = truth[0].cameras[c].camera_id;
+    const auto rit = run.reports.find(id);
+    std::vector<roomcast::eval::LockFrame> frames;
+    for (const auto& t : truth) {
+      const auto& ct = t.cameras[c];
+      roomcast::eval::LockFrame f;
+      f.visible = ct.visible_fraction > 0;
+      if (rit != run.reports.end())
+        if (auto r = rit->second.find(static_cast<std::uint64_t>(t.frame));
+            r != rit->second.end()) {
+          f.tracking = r->second.status == v1::TRACK_STATUS_TRACKING;
+          f.on_target = f.visible && roomcast::eval::onTarget(r->second.x, r->second.y, ct.x_px,
+                                                              ct.y_px, ct.hx_px, ct.hy_px);
+        }
+      frames.push_back(f);
+    }
+    const roomcast::eval::LockFigures f = roomcast::eval::lockFigures(frames, fps);
+    all.add(f);
+    cameras[id] = figures(f);
+  }
+  out = figures(all);
+  out["cameras"] = cameras;
+  return out;
+}
+
 // One CSV row per scene frame: the ground truth (most frontal camera, each camera's face
 // angle and visibility), what each camera reported for that frame (status, front rho, its
 // capture time relative to the first camera's capture of the same frame), and the camera
@@ -467,10 +509,20 @@ int run(const Options& opt) {
   if (!opt.skip_without) without = runOnce(room_file, room, opt, false, frames, 0);
 
   // On air vs ground truth, per programme frame after the first 2 s where some camera sees the
-  // face.
-  std::size_t scored = 0, frontal = 0;
+  // face. And whether the camera on air shows the lecturer at all (the head in its view, not
+  // hidden), per programme frame after the first 2 s where some camera shows them.
+  std::size_t scored = 0, frontal = 0, showable = 0, showing = 0;
   for (const auto& [cam, seq] : with.programme) {
     if (seq < static_cast<std::uint64_t>(2 * fps) || seq >= truth.size()) continue;
+    bool anyone = false, this_one = false;
+    for (const auto& ct : truth[seq].cameras) {
+      anyone = anyone || ct.visible_fraction > 0;
+      if (ct.camera_id == cam) this_one = ct.visible_fraction > 0;
+    }
+    if (anyone) {
+      ++showable;
+      if (this_one) ++showing;
+    }
     const std::string& best = truth[seq].most_frontal_camera;
     if (best.empty()) continue;
     ++scored;
@@ -498,6 +550,10 @@ int run(const Options& opt) {
   j["frames"] = scored;
   j["programme_frames"] = with.programme.size();
   j["on_most_frontal"] = scored ? static_cast<double>(frontal) / static_cast<double>(scored) : 0.0;
+  j["on_camera_showing_target"] =
+      showable ? static_cast<double>(showing) / static_cast<double>(showable) : 0.0;
+  j["frames_target_shown"] = showable;
+  j["lock"] = lockFigures(with, truth, fps);
   j["cuts"] = with.cuts.empty() ? 0 : with.cuts.size() - 1;
   j["min_shot_s"] = min_shot;
   j["shots_shorter_than_min"] = short_shots;
@@ -546,12 +602,23 @@ int run(const Options& opt) {
   std::cout << fmt::format("director on {} (seed {}, {} cameras, {} frames)\n", opt.scene, opt.seed,
                            room.cameras.size(), frames);
   for (const char* key :
-       {"frames", "on_most_frontal", "cuts", "min_shot_s", "shots_shorter_than_min",
-        "reacquire_frames_with_hints", "reacquire_frames_without_hints", "hints_sent",
-        "latency_ms_p50", "latency_ms_p99", "ingress_bytes_per_s", "cpu_cores_used", "viewers",
-        "viewer_latency_ms_p50", "viewer_latency_ms_p99", "latency_ms_p99_without_viewers",
-        "latency_ms_p99_with_viewers"})
+       {"frames", "on_most_frontal", "on_camera_showing_target", "cuts", "min_shot_s",
+        "shots_shorter_than_min", "reacquire_frames_with_hints", "reacquire_frames_without_hints",
+        "hints_sent", "latency_ms_p50", "latency_ms_p99", "ingress_bytes_per_s", "cpu_cores_used",
+        "viewers", "viewer_latency_ms_p50", "viewer_latency_ms_p99",
+        "latency_ms_p99_without_viewers", "latency_ms_p99_with_viewers"})
     if (j.contains(key)) std::cout << fmt::format("  {:32} {}\n", key, j[key].dump());
+  const json& lock = j["lock"];
+  std::cout << fmt::format("  {:8} {:>8} {:>8} {:>8} {:>10}\n", "lock", "on_tgt", "false",
+                           "false_s", "longest_s");
+  auto lockRow = [](const std::string& name, const json& f) {
+    std::cout << fmt::format(
+        "  {:8} {:8.3f} {:8.3f} {:8.1f} {:10.1f}\n", name, f["tracking_on_target"].get<double>(),
+        f["false_tracking_fraction"].get<double>(), f["false_tracking_s"].get<double>(),
+        f["longest_false_lock_s"].get<double>());
+  };
+  for (const auto& [id, f] : lock["cameras"].items()) lockRow(id, f);
+  lockRow("all", lock);
   std::cout << "  cut list:\n";
   for (const auto& c : j["cut_list"])
     std::cout << fmt::format("    {:7.2f} s  {:>6} -> {:<6} {}\n", c["t_s"].get<double>(),

@@ -186,8 +186,12 @@ struct Score {
   std::vector<double> ms;
   std::vector<double> reacquire;  // frames; failures as the frames left in the sequence
   int reacquire_failures = 0;
+  // True and false tracking (eval_stats.hpp), from the frame after the start on.
+  std::vector<roomcast::eval::LockFrame> lock_frames;  // of the one sequence (before add())
+  roomcast::eval::LockFigures lock;
 
   void add(const Score& o) {
+    lock.add(o.lock);
     counted += o.counted;
     successes += o.successes;
     centre_error_sum += o.centre_error_sum;
@@ -211,6 +215,10 @@ struct Score {
     j["reacquire_failures"] = reacquire_failures;
     j["ms_per_update"] = median(ms);
     j["frames"] = counted;
+    j["tracking_on_target"] = lock.trackingOnTarget();
+    j["false_tracking_fraction"] = lock.falseFraction();
+    j["false_tracking_s"] = lock.falseSeconds();
+    j["longest_false_lock_s"] = lock.longestFalseSeconds();
     return j;
   }
 };
@@ -218,10 +226,11 @@ struct Score {
 // Runs every tracker in lockstep over one sequence. `frame_at(i, out)` delivers frame i.
 // Trackers start on `start` with the true box; success counts frames after it where the
 // head is at least half visible.
+// fps: the sequence's frame rate, for the lock figures' seconds.
 std::map<std::string, Score> runSequence(
     int frames, int start, const std::function<void(int, cv::Mat&)>& frame_at,
     const std::vector<Truth>& truth, const Tracker::Params& params,
-    const std::vector<TargetModel>& models, const std::vector<std::string>& names,
+    const std::vector<TargetModel>& models, const std::vector<std::string>& names, double fps,
     std::ostream* per_frame = nullptr, const std::string& label = "") {
   std::map<std::string, std::unique_ptr<Subject>> subjects;
   std::map<std::string, Score> scores;
@@ -271,6 +280,15 @@ std::map<std::string, Score> runSequence(
       Score& s = scores[n];
       s.ms.push_back(ms);
       if (box) last[n] = box;
+      roomcast::eval::LockFrame lf;
+      lf.visible = t.visible > 0;
+      lf.tracking = tracking && box.has_value();
+      if (lf.visible && box) {
+        const cv::Point2d c = centre(*box), tc = centre(t.box);
+        lf.on_target =
+            roomcast::eval::onTarget(c.x, c.y, tc.x, tc.y, t.box.width / 2, t.box.height / 2);
+      }
+      s.lock_frames.push_back(lf);
       if (t.visible >= 0.5) {
         ++s.counted;
         const double overlap = box ? iou(*box, t.box) : 0.0;
@@ -301,6 +319,10 @@ std::map<std::string, Score> runSequence(
         scores[n].reacquire.push_back(frames - reappeared);
         ++scores[n].reacquire_failures;
       }
+  for (auto& [n, s] : scores) {
+    s.lock = roomcast::eval::lockFigures(s.lock_frames, fps);
+    s.lock_frames.clear();
+  }
   return scores;
 }
 
@@ -310,7 +332,8 @@ void printTable(const std::string& title, const std::map<std::string, Score>& sc
             << std::left << std::setw(10) << "tracker" << std::right << std::setw(9) << "success"
             << std::setw(12) << "centre_px" << std::setw(11) << "reacquire" << std::setw(9)
             << "events" << std::setw(8) << "fails" << std::setw(10) << "ms/upd" << std::setw(8)
-            << "frames"
+            << "frames" << std::setw(8) << "on_tgt" << std::setw(8) << "false" << std::setw(9)
+            << "false_s" << std::setw(10) << "longest_s"
             << "\n";
   for (const auto& n : names) {
     const Score& s = scores.at(n);
@@ -321,7 +344,9 @@ void printTable(const std::string& title, const std::map<std::string, Score>& sc
               << (std::isnan(re) ? std::string("-") : std::to_string(static_cast<int>(re)))
               << std::setw(9) << s.reacquire.size() << std::setw(8) << s.reacquire_failures
               << std::setprecision(3) << std::setw(10) << Score::median(s.ms) << std::setw(8)
-              << s.counted << "\n";
+              << s.counted << std::setw(8) << s.lock.trackingOnTarget() << std::setw(8)
+              << s.lock.falseFraction() << std::setprecision(1) << std::setw(9)
+              << s.lock.falseSeconds() << std::setw(10) << s.lock.longestFalseSeconds() << "\n";
   }
 }
 
@@ -388,7 +413,7 @@ int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool
     spdlog::info("Tracking camera {} from frame {} with {} models", id, start, models.size());
     const auto scores = runSequence(
         frames, start, [&](int i, cv::Mat& out) { scene.render(i, static_cast<int>(c), out); }, gt,
-        params, models, names, per_frame, id);
+        params, models, names, scene.fps(), per_frame, id);
     if (!json) printTable("camera " + id + " (seed " + std::to_string(seed) + ")", scores, names);
     per_camera[id] = {{"trackers", toJson(scores)}, {"enrolled", enrolled}, {"start_frame", start}};
     for (const auto& [n, s] : scores) total[n].add(s);
@@ -441,6 +466,9 @@ cv::Mat readColour(const fs::path& p) {
   return img;
 }
 
+// OTB sequences are 30 fps (the lock figures' seconds).
+constexpr double kOtbFps = 30.0;
+
 int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
            const std::vector<std::string>& names, std::ostream* per_frame) {
   const fs::path img_dir = fs::exists(dir / "img") ? dir / "img" : dir;
@@ -457,7 +485,7 @@ int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
   for (int i = 0; i < frames; ++i) gt.push_back({boxes[i], 1.0});
   const auto scores = runSequence(
       frames, 0, [&](int i, cv::Mat& out) { out = readColour(images[i]); }, gt, params, {front},
-      names, per_frame);
+      names, kOtbFps, per_frame);
   if (json) {
     nlohmann::json out;
     out["sequence"] = dir.string();

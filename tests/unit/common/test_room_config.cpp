@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "roomcast/common/room_config.hpp"
 
 using roomcast::ConfigError;
@@ -104,4 +106,48 @@ TEST(RoomConfig, ExampleClassroomLoads) {
   for (const auto& c : cfg.cameras) EXPECT_TRUE(c.pose.has_value()) << c.id;
   EXPECT_DOUBLE_EQ(cfg.epipolar.disagreement_sigmas, 5.0);
   EXPECT_DOUBLE_EQ(cfg.epipolar.disagreement_fraction, 0.7);
+}
+
+TEST(RoomConfig, HardSceneKeysBadValuesNameFileLineAndKey) {
+  const std::string base = "cameras:\n  - id: a\nscene:\n";
+  EXPECT_EQ(errorOf(base + "  wall_texture: /nonexistent/wall.jpg\n"),
+            "room.yaml:4: scene.wall_texture: cannot read image '/nonexistent/wall.jpg': no such "
+            "file");
+  // A file that is not an image.
+  const std::string not_image = ROOMCAST_SOURCE_DIR "/CMakeLists.txt";
+  EXPECT_EQ(errorOf(base + "  floor_texture: " + not_image + "\n"),
+            "room.yaml:4: scene.floor_texture: cannot read image '" + not_image +
+                "': not an image OpenCV can decode");
+  EXPECT_NE(errorOf(base + "  jpeg_quality: 101\n").find("room.yaml:4: scene.jpeg_quality: value"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  chairs: -1\n").find("room.yaml:4: scene.chairs: value -1 out of"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  distractor_path: zigzag\n")
+                .find("room.yaml:4: scene.distractor_path: 'zigzag' is not one of"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  lecturer_path: around\n").find("room.yaml:4: scene.lecturer_path"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  fps: 30\n  motion_blur_s: 0.05\n")
+                .find("room.yaml:5: scene.motion_blur_s: 0.05 s is longer than a frame"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  extrinsic_error_deg: 45\n")
+                .find("room.yaml:4: scene.extrinsic_error_deg: value 45 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(base + "  clock_offset_frames: -1\n")
+                .find("room.yaml:4: scene.clock_offset_frames: value -1 out of range"),
+            std::string::npos);
+}
+
+TEST(RoomConfig, ExampleHardClassroomLoads) {
+  if (!std::filesystem::exists("/usr/share/doc/opencv-doc/examples/data/building.jpg"))
+    GTEST_SKIP() << "opencv-doc's images are not installed";
+  auto cfg = roomcast::loadRoomConfig(ROOMCAST_SOURCE_DIR "/config/classroom-hard.yaml");
+  EXPECT_EQ(cfg.cameras.size(), 4u);
+  EXPECT_DOUBLE_EQ(cfg.scene.fps, 10.0);
+  EXPECT_FALSE(cfg.scene.wall_texture.empty());
+  EXPECT_GT(cfg.scene.chairs, 0);
+  EXPECT_EQ(cfg.scene.distractor_look, "lecturer");
+  EXPECT_GT(cfg.scene.jpeg_quality, 0);
+  EXPECT_GT(cfg.scene.extrinsic_error_m, 0.0);
+  EXPECT_GT(cfg.scene.clock_offset_frames, 0.0);
 }
