@@ -136,10 +136,11 @@ PersonPose Motion::distractor(double tau) const {
   PersonPose p;
   const double ph = distractor_phase_;
   if (distractor_path_ == DistractorPath::kCrossing) {
-    // Across the room at y = 2.75 m (between the lecturer and the side and back cameras) and
+    // Across the room at y = 2.0 m (between the lecturer and the side and back cameras,
+    // right of the pillar; a head taller, so that it hides the lecturer's from above) and
     // back once per loop, eased at the ends; looking where they walk, the head turning now
     // and then.
-    const double x0 = 0.9 * x_scale_, x1 = 7.1 * x_scale_;
+    const double x0 = 2.4 * x_scale_, x1 = 7.3 * x_scale_;
     const double c = std::cos(2 * kPi * tau / kPathPeriod + ph);
     const double dc = -std::sin(2 * kPi * tau / kPathPeriod + ph) * 2 * kPi / kPathPeriod;
     const double vx = 0.5 * (x1 - x0) * dc;
@@ -148,7 +149,7 @@ PersonPose Motion::distractor(double tau) const {
     // turns), so that the loop stays seamless.
     p.walk_phase = 15 * (2 * kPi * tau / kPathPeriod + ph);
     const double bob = 0.012 * p.walk_amount * std::abs(std::sin(p.walk_phase));
-    p.head_centre = {x0 + 0.5 * (x1 - x0) * (1 + c), 2.75, kLecturerLike.height_m + bob};
+    p.head_centre = {x0 + 0.5 * (x1 - x0) * (1 + c), 2.0, kLecturerLike.height_m + bob};
     const double heading = vx >= 0 ? 0.0 : kPi;
     p.yaw = wrapPi(heading + (vx >= 0 ? -1 : 1) * 35 * kDeg * std::sin(2 * kPi * tau / 5.0 + ph));
     p.pitch = 3 * kDeg * std::sin(2 * kPi * tau / 4.0 + ph);

@@ -26,9 +26,9 @@ inline const PersonLook kDistractor{{108, 140, 196}, {34, 55, 84},  {150, 98, 52
                                     {30, 28, 30},    {78, 80, 150}, {45, 60, 70},  1.57};
 
 // The hard room's distractor (scene.distractor_look: lecturer): dressed like the lecturer, a
-// shirt of the same colour family, hair and trousers as dark, nearly as tall.
+// shirt of the same colour family, hair and trousers as dark; 9 cm taller.
 inline const PersonLook kLecturerLike{{112, 146, 200}, {30, 44, 66},  {158, 94, 44}, {64, 55, 50},
-                                      {27, 26, 29},    {72, 74, 156}, {42, 56, 72},  1.60};
+                                      {27, 26, 29},    {72, 74, 156}, {42, 56, 72},  1.72};
 
 // The person index (Primitive::person) of each look: 0 the lecturer, 1 the distractor, 2 the
 // distractor dressed like the lecturer.
