@@ -3,6 +3,9 @@
 //   bench_scene --benchmark_filter=FrameSet
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <vector>
+
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 
@@ -44,6 +47,31 @@ void BM_RenderFrameSet(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RenderFrameSet)->Unit(benchmark::kMillisecond);
+
+// The same for the hard classroom (config/classroom-hard.yaml: four cameras, textures, clutter,
+// motion blur = three renders of the people, JPEG round trip), per camera, so that its cost
+// reads against BM_RenderFrameSet's (three cameras) in the same run.
+void BM_RenderFrameSetHard(benchmark::State& state) {
+  std::unique_ptr<roomcast::SyntheticScene> s;
+  try {
+    const roomcast::RoomConfig room =
+        roomcast::loadRoomConfig(ROOMCAST_SOURCE_DIR "/config/classroom-hard.yaml");
+    s = std::make_unique<roomcast::SyntheticScene>(room, 1);
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());  // e.g. opencv-doc's texture images are not installed
+    return;
+  }
+  std::vector<cv::Mat> images(s->cameras().size());
+  std::int64_t frame = 0;
+  for (auto _ : state) {
+    for (std::size_t c = 0; c < images.size(); ++c)
+      s->render(frame, static_cast<int>(c), images[c]);
+    benchmark::DoNotOptimize(images.back().data);
+    frame = (frame + 7) % s->frameCount();
+  }
+  state.counters["cameras"] = static_cast<double>(images.size());
+}
+BENCHMARK(BM_RenderFrameSetHard)->Unit(benchmark::kMillisecond);
 
 // The ground truth of one frame (all cameras).
 void BM_Truth(benchmark::State& state) {
