@@ -126,6 +126,11 @@ def main():
             fr.append({'frame': f, 'visible': True, 'x': round(float(cc[0] + ox), 1),
                        'y': round(float(cc[1] + oy), 1), 'hx': round(float(rx), 1), 'hy': round(float(ry), 1)})
         out['cameras'][c] = {'width': w, 'height': h, 'frames': fr}
+    reproject_occluded(keys['target'].get('reproject', {}), cams, out, n, fx, depth)
+    if keys.get('others'):
+        for c in CAMS:
+            for e in out['cameras'][c]['frames']:
+                e['others'] = []
 
     # 2. others: key frames per view, 3-D interpolation between them, per-view correction
     for o in keys.get('others', []):
@@ -134,6 +139,42 @@ def main():
         json.dump(out, fh, indent=None, separators=(',', ':'))
         fh.write('\n')
     print('wrote', args.out)
+
+
+def reproject_occluded(ranges, cams, out, n, fx, depth):
+    """Frames [a, b] of a view where the cap is partly hidden (its blob centre is biased):
+    the head there is the 3-D head triangulated from the other views' labels, reprojected,
+    plus this view's own offset (label - reprojection) measured just outside the range."""
+    if not ranges:
+        return
+    X = [None] * n
+    for f in range(n):
+        obs = {}
+        for c in CAMS:
+            e = out['cameras'][c]['frames'][f]
+            if e['visible'] and not any(a <= f <= b for a, b in ranges.get(c, [])):
+                obs[c] = (e['x'], e['y'])
+        if len(obs) >= 2:
+            X[f] = triangulate(cams, obs)
+    X = fill_track(X)
+    for c, rs in ranges.items():
+        fr = out['cameras'][c]['frames']
+
+        def offset(f):
+            uv, _ = project(cams[c], X[f])
+            e = fr[f]
+            s = depth[c][f] / fx[c]
+            return np.array([(e['x'] - uv[0][0]) * s, (e['y'] - uv[0][1]) * s, e['hx'] * s, e['hy'] * s])
+
+        for a, b in rs:
+            before = np.mean([offset(f) for f in range(max(0, a - 3), a) if fr[f]['visible']] or [offset(b + 1)], 0)
+            after = np.mean([offset(f) for f in range(b + 1, min(n, b + 4)) if fr[f]['visible']] or [before], 0)
+            for f in range(a, b + 1):
+                w = (f - a + 1) / (b - a + 2)
+                ox, oy, rx, ry = ((1 - w) * before + w * after) * fx[c] / depth[c][f]
+                uv, _ = project(cams[c], X[f])
+                fr[f] = {'frame': f, 'visible': True, 'x': round(float(uv[0][0] + ox), 1),
+                         'y': round(float(uv[0][1] + oy), 1), 'hx': round(float(rx), 1), 'hy': round(float(ry), 1)}
 
 
 def fill_track(X3):
