@@ -20,6 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from p2s_calib import load_qca, project, triangulate  # noqa: E402
 
 CAMS = ['cam01', 'cam02', 'cam03', 'cam04']
+_CAP_CACHE = {}  # cap tracks, reused when build() runs again on the same frames
 
 
 def read_frames(args, cam):
@@ -86,14 +87,43 @@ def main():
     ap.add_argument('--frames-dir', help='folder of extracted frames camNN/NNN.png (optional)')
     args = ap.parse_args()
     keys = json.load(open(args.keys))
+    cams, frames = load_clip(args)
+    out = build(keys, cams, frames)
+    with open(args.out, 'w') as fh:
+        json.dump(out, fh, indent=None, separators=(',', ':'))
+        fh.write('\n')
+    print('wrote', args.out)
+
+
+def load_clip(args):
+    """Calibration and frames of a clip; refuses a video whose size does not fit its calibration.
+    Rule for Pose2Sim's 1080-wide cam01/cam02 (calibration 1088): the 8 missing columns are on the
+    right, so pixel coordinates are unchanged (see README.md for the evidence)."""
     cams = load_qca(os.path.join(args.clip, 'calibration', 'Calib.qca.txt'))
     frames = {c: read_frames(args, c) for c in CAMS}
+    for c in CAMS:
+        if not frames[c]:
+            sys.exit('%s: no frames for %s' % (args.clip, c))
+        h, w = frames[c][0].shape[:2]
+        cw, ch = cams[c]['size']
+        if h != ch or not (0 <= cw - w <= 8):
+            sys.exit('%s: %s is %dx%d but its calibration is %dx%d (only a crop of <= 8 columns on '
+                     'the right is accepted)' % (args.clip, c, w, h, cw, ch))
+    return cams, frames
+
+
+def build(keys, cams, frames):
     n = min(len(v) for v in frames.values())
     fx = {c: cams[c]['K'][0, 0] for c in CAMS}
 
     # 1. target: cap per view, 3-D cap track (for depth only)
-    caps = {c: track_cap(frames[c], keys['target']['cap_start'][c],
-                         set(keys['target'].get('cap_hidden', {}).get(c, []))) for c in CAMS}
+    caps = {}
+    for c in CAMS:
+        start = tuple(keys['target']['cap_start'][c])
+        hide = frozenset(keys['target'].get('cap_hidden', {}).get(c, []))
+        if (id(frames[c]), start, hide) not in _CAP_CACHE:
+            _CAP_CACHE[(id(frames[c]), start, hide)] = track_cap(frames[c], start, hide)
+        caps[c] = _CAP_CACHE[(id(frames[c]), start, hide)]
     depth = {c: np.zeros(n) for c in CAMS}
     X3 = []
     for f in range(n):
@@ -135,10 +165,7 @@ def main():
     # 2. others: key frames per view, 3-D interpolation between them, per-view correction
     for o in keys.get('others', []):
         add_other(o, cams, out, n, fx)
-    with open(args.out, 'w') as fh:
-        json.dump(out, fh, indent=None, separators=(',', ':'))
-        fh.write('\n')
-    print('wrote', args.out)
+    return out
 
 
 def reproject_occluded(ranges, cams, out, n, fx, depth):
