@@ -47,7 +47,7 @@ def track_cap(frames, start, hide):
             out.append(None)
             continue
         hsv = cv2.cvtColor(im, cv2.COLOR_BGR2HSV)
-        m = cv2.inRange(hsv, (84, 110, 50), (106, 255, 255))
+        m = cv2.inRange(hsv, (84, 110, 50), (100, 255, 255))
         r = 90
         win = np.zeros_like(m)
         win[int(max(0, prev[1] - r)):int(prev[1] + r), int(max(0, prev[0] - r)):int(prev[0] + r)] = 1
