@@ -7,6 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <fmt/format.h>
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
@@ -434,6 +435,41 @@ CameraModel lookAtCamera(const std::string& id, const cv::Vec3d& position, const
   }
   cam.t = -(cam.R * position);
   return cam;
+}
+
+CalibrationFit fitCalibrationToFrame(const CameraModel& calibration, cv::Size frame,
+                                     const std::string& calibration_origin,
+                                     const std::string& frame_origin) {
+  CalibrationFit fit;
+  fit.camera = calibration;
+  const cv::Size cal = calibration.image_size;
+  if (frame == cal) {
+    fit.ok = true;
+    return fit;
+  }
+  const auto sizes = fmt::format("camera {}: calibration {} is {}x{} but {} is {}x{}",
+                                 calibration.id, calibration_origin, cal.width, cal.height,
+                                 frame_origin, frame.width, frame.height);
+  const auto within = [](int frame_px, int cal_px) {
+    return frame_px > 0 && cal_px > 0 &&
+           std::abs(frame_px - cal_px) <= kCalibrationCropFraction * cal_px;
+  };
+  if (!within(frame.width, cal.width) || !within(frame.height, cal.height)) {
+    fit.message = fmt::format(
+        "{} (more than {:.0f} % per axis, not a centred crop): refused; calibrate the camera at "
+        "the size it delivers",
+        sizes, 100 * kCalibrationCropFraction);
+    return fit;
+  }
+  const double dx = 0.5 * (cal.width - frame.width), dy = 0.5 * (cal.height - frame.height);
+  fit.camera.K(0, 2) -= dx;
+  fit.camera.K(1, 2) -= dy;
+  fit.camera.image_size = frame;
+  fit.ok = true;
+  fit.adjusted = true;
+  fit.message = fmt::format(
+      "{}: taken as a centred crop, principal point moved by ({:.1f}, {:.1f}) px", sizes, -dx, -dy);
+  return fit;
 }
 
 }  // namespace roomcast

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
@@ -446,4 +447,60 @@ TEST(CalibrationFile, ErrorsNameTheFileAndTheKey) {
   { std::ofstream(path) << "this: is: not: [yaml\n"; }
   EXPECT_THROW(roomcast::loadCamera(path), std::runtime_error);
   std::remove(path.c_str());
+}
+
+// The calibration-vs-frame rule (fitCalibrationToFrame): within 2 % per axis the frame is a
+// centred crop of the calibrated image, so a world point lands where the calibration puts it,
+// shifted by half the difference; beyond that the calibration is refused, naming both sizes.
+TEST(CalibrationFit, SameSizeIsUnchanged) {
+  const CameraModel cam = roomCameras()[0];
+  const auto fit = roomcast::fitCalibrationToFrame(cam, cam.image_size, "front.yml", "front.mp4");
+  ASSERT_TRUE(fit.ok);
+  EXPECT_FALSE(fit.adjusted);
+  EXPECT_TRUE(fit.message.empty());
+  EXPECT_EQ(fit.camera.K, cam.K);
+}
+
+TEST(CalibrationFit, SmallDifferenceIsACentredCrop) {
+  CameraModel cam = roomcast::lookAtCamera("cam01", {1.5, -1.9, 1.9}, {0, 0, 1}, 35, {1088, 1920});
+  cam.distortion = {-0.05, 0.15, -0.0001, 0.0006};
+  const auto fit = roomcast::fitCalibrationToFrame(cam, {1080, 1920}, "cam01.yml", "cam01.mp4");
+  ASSERT_TRUE(fit.ok) << fit.message;
+  EXPECT_TRUE(fit.adjusted);
+  EXPECT_EQ(fit.camera.image_size, cv::Size(1080, 1920));
+  EXPECT_NEAR(fit.camera.K(0, 2), cam.K(0, 2) - 4.0, kTol);
+  EXPECT_NEAR(fit.camera.K(1, 2), cam.K(1, 2), kTol);
+  EXPECT_EQ(fit.camera.K(0, 0), cam.K(0, 0));
+  EXPECT_EQ(fit.camera.distortion, cam.distortion);
+  EXPECT_NE(fit.message.find("centred crop"), std::string::npos) << fit.message;
+  // A point of the scene lands 4 px further left in the cropped frame, distortion included.
+  for (const cv::Vec3d& p :
+       {cv::Vec3d(0, 0, 1), cv::Vec3d(-0.5, 0.4, 1.7), cv::Vec3d(0.3, -0.2, 0)}) {
+    const auto a = cam.project(p), b = fit.camera.project(p);
+    ASSERT_TRUE(a && b);
+    EXPECT_NEAR(b->x, a->x - 4.0, 1e-6);
+    EXPECT_NEAR(b->y, a->y, 1e-6);
+  }
+  // Larger than calibrated (a border): the principal point moves the other way.
+  const auto wider = roomcast::fitCalibrationToFrame(cam, {1096, 1910}, "cam01.yml", "cam01.mp4");
+  ASSERT_TRUE(wider.ok) << wider.message;
+  EXPECT_NEAR(wider.camera.K(0, 2), cam.K(0, 2) + 4.0, kTol);
+  EXPECT_NEAR(wider.camera.K(1, 2), cam.K(1, 2) - 5.0, kTol);
+}
+
+TEST(CalibrationFit, LargeDifferenceIsRefusedNamingCameraFilesAndSizes) {
+  const CameraModel cam = roomcast::lookAtCamera("cam03", {0, 0, 2}, {0, 3, 1}, 60, {1088, 1920});
+  for (const cv::Size bad : {cv::Size(544, 960), cv::Size(1920, 1088), cv::Size(1088, 1880),
+                             cv::Size(1065, 1920), cv::Size(0, 0)}) {
+    const auto fit =
+        roomcast::fitCalibrationToFrame(cam, bad, "calib/cam03.yml", "videos/cam03.mp4");
+    EXPECT_FALSE(fit.ok) << bad;
+    for (const std::string& part :
+         {std::string("cam03"), std::string("calib/cam03.yml"), std::string("videos/cam03.mp4"),
+          std::string("1088x1920"), fmt::format("{}x{}", bad.width, bad.height)})
+      EXPECT_NE(fit.message.find(part), std::string::npos) << fit.message << " lacks " << part;
+  }
+  // The limit itself: 2 % of 1920 is 38.4 px.
+  EXPECT_TRUE(roomcast::fitCalibrationToFrame(cam, {1088, 1882}, "a", "b").ok);
+  EXPECT_FALSE(roomcast::fitCalibrationToFrame(cam, {1088, 1881}, "a", "b").ok);
 }

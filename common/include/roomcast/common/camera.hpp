@@ -74,6 +74,33 @@ std::optional<cv::Vec3d> triangulate(const std::vector<CameraModel>& cameras,
 double reprojectionRms(const std::vector<CameraModel>& cameras,
                        const std::vector<cv::Point2d>& pixels, const cv::Vec3d& world);
 
+// Calibration against the frames a camera delivers. A calibration is made for one image size;
+// a video may be a few pixels smaller or larger (Pose2Sim's cam01/cam02 videos are 1080 wide
+// against 1088 in their calibration: the encoder cropped to a multiple of 8). The rule:
+// - the same size: the calibration as it is;
+// - every axis within kCalibrationCropFraction (2 %) of the calibration's size: the frame is
+//   taken as the centred crop (or centred border, when larger) of the calibrated image, so the
+//   principal point moves by half the difference per axis (cx' = cx - (W - w) / 2) and the
+//   image size becomes the frame's; K's focal lengths, the distortion and the pose are kept
+//   (distortion acts around the principal point, so a crop leaves it valid);
+// - anything else is refused: a scaled or wrong calibration would put every epipolar line
+//   and triangulated head in the wrong place.
+inline constexpr double kCalibrationCropFraction = 0.02;
+
+struct CalibrationFit {
+  bool ok = false;
+  bool adjusted = false;  // the principal point was moved (sizes differ within the rule)
+  CameraModel camera;     // the calibration for `frame` (when ok)
+  std::string message;    // why it was refused, or what was adjusted ("" when unchanged)
+};
+// Applies the rule to `calibration` for frames of size `frame`. `calibration_origin` and
+// `frame_origin` name the calibration file and the video (or worker) in the message, e.g.
+// "camera cam01: calibration cam01.yml is 1088x1920 but video cam01.mp4 is 540x960 (more than
+// 2 % per axis): refused".
+CalibrationFit fitCalibrationToFrame(const CameraModel& calibration, cv::Size frame,
+                                     const std::string& calibration_origin,
+                                     const std::string& frame_origin);
+
 // A camera looking from `position` towards `target` with `up` roughly up (world z-up),
 // horizontal field of view `hfov_deg`, image `size`.
 CameraModel lookAtCamera(const std::string& id, const cv::Vec3d& position, const cv::Vec3d& target,
