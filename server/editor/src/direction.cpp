@@ -107,6 +107,13 @@ Direction::~Direction() {
   if (head_pose_) head_pose_->stop();
 }
 
+void Direction::setCalibration(const std::string& camera, const CameraModel* model) {
+  if (model)
+    coordinator_.setCamera(*model);
+  else
+    coordinator_.removeCamera(camera);
+}
+
 void Direction::direct(EditorTime now) {
   std::vector<CameraView> views;
   for (const auto& id : registry_.ids()) {

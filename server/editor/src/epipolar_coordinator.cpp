@@ -72,6 +72,19 @@ const CameraModel* EpipolarCoordinator::camera(const std::string& id) const {
   return nullptr;
 }
 
+void EpipolarCoordinator::setCamera(const CameraModel& camera) {
+  for (auto& c : cameras_)
+    if (c.id == camera.id) {
+      c = camera;
+      return;
+    }
+  cameras_.push_back(camera);
+}
+
+void EpipolarCoordinator::removeCamera(const std::string& id) {
+  std::erase_if(cameras_, [&](const CameraModel& c) { return c.id == id; });
+}
+
 std::optional<v1::ReinitHint> EpipolarCoordinator::lineHint(const CameraModel& target,
                                                             const TrackObservation& from) const {
   const CameraModel* src = camera(from.camera_id);

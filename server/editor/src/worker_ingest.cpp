@@ -23,7 +23,38 @@ WorkerIngest::WorkerIngest(const RoomConfig& room, std::vector<v1::TargetModel> 
     CameraModel m = cameraModel(room_, c);  // throws naming the calibration file
     m.id = c.id;
     calibration_yaml_[c.id] = cameraToYaml(m);
+    calibration_[c.id] = std::move(m);
   }
+}
+
+void WorkerIngest::fitCalibration(const Peer& peer, const v1::WorkerHello& hello) {
+  const std::string& id = hello.camera_id();
+  const CameraModel& room_model = calibration_.at(id);
+  const CameraSection* section = room_.camera(id);
+  const std::string origin = section && !section->calibration.empty()
+                                 ? section->calibration
+                                 : "the synthetic pose in " + room_.file;
+  const std::string frames =
+      fmt::format("the frames of worker {} ({})", peer.address,
+                  hello.source_uri().empty() ? "no source named" : hello.source_uri());
+  const cv::Size size(static_cast<int>(hello.width_px()), static_cast<int>(hello.height_px()));
+  if (size.width <= 0 || size.height <= 0 || size == room_model.image_size) {
+    calibration_yaml_[id] = cameraToYaml(room_model);
+    direction_.setCalibration(id, &room_model);
+    return;
+  }
+  const CalibrationFit fit = fitCalibrationToFrame(room_model, size, origin, frames);
+  if (fit.ok) {
+    spdlog::info("{}", fit.message);
+    calibration_yaml_[id] = cameraToYaml(fit.camera);
+    direction_.setCalibration(id, &fit.camera);
+    return;
+  }
+  peers_.rejectValue(peer, "calibration", fit.message);
+  spdlog::error("{}; {} tracks without epipolar geometry until a worker delivers {}x{}",
+                fit.message, id, room_model.image_size.width, room_model.image_size.height);
+  calibration_yaml_[id].clear();  // the worker gets no calibration that does not fit
+  direction_.setCalibration(id, nullptr);
 }
 
 v1::WorkerConfig WorkerIngest::workerConfig(const std::string& camera_id) const {
@@ -60,6 +91,7 @@ void WorkerIngest::onHello(PeerId id, Peer& peer, const v1::WorkerHello& hello, 
   peer.role = PeerRole::Worker;
   peer.camera_id = hello.camera_id();
   peers_.bindWorker(peer.camera_id, id);
+  fitCalibration(peer, hello);
   v1::Envelope env;
   *env.mutable_worker_config() = workerConfig(peer.camera_id);
   peer.link.send(env, false);

@@ -331,13 +331,13 @@ void Worker::applyPending() {
       try {
         const CameraModel cam =
             parseCamera(config->calibration_yaml(), options_.camera_id, "WorkerConfig");
-        if (cam.image_size != cv::Size(info_.width_px, info_.height_px)) {
-          spdlog::warn(
-              "Calibration of {} is for {}x{} but the source delivers {}x{}: the editor's epipolar "
-              "geometry will not fit this camera's reports",
-              options_.camera_id, cam.image_size.width, cam.image_size.height, info_.width_px,
-              info_.height_px);
-        }
+        // The editor fits the calibration to the size in our hello (common's rule: a centred
+        // crop within 2 % per axis); a size that still differs is an editor that did not.
+        const CalibrationFit fit = fitCalibrationToFrame(
+            cam, cv::Size(info_.width_px, info_.height_px), "WorkerConfig", info_.uri);
+        if (!fit.ok || fit.adjusted)
+          spdlog::warn("{}{}", fit.message,
+                       fit.ok ? "" : ": the editor's epipolar geometry will not fit this camera");
       } catch (const std::exception&) {
         // Checked when the config arrived (Uplink); nothing to add here.
       }

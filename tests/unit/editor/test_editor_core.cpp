@@ -96,6 +96,41 @@ TEST(EditorCore, WorkerHelloGetsItsConfigAndStreamControl) {
   EXPECT_TRUE(p.closed.empty());
 }
 
+// A worker whose frames differ a little from the calibration (a video cropped by the encoder)
+// gets the calibration fitted by common's rule (a centred crop: the principal point moves by
+// half the difference); one that differs grossly gets none, is counted and still serves its
+// camera (it tracks, without epipolar geometry).
+TEST(EditorCore, WorkerHelloSizeIsFittedToTheCalibration) {
+  const auto r = room();
+  const auto want = roomcast::cameraModel(r, *r.camera("cam2"));
+  ASSERT_EQ(want.image_size, cv::Size(640, 480));
+  EditorCore core(r, {frontModel()}, {});
+  FakePeer p;
+  core.onConnect(1, p.link(), "127.0.0.1:5000", fake::at(kT0));
+  auto hello = workerHello("cam2");
+  hello.mutable_worker_hello()->set_width_px(636);
+  core.onMessage(1, hello, fake::at(kT0));
+  ASSERT_FALSE(p.sent.empty());
+  ASSERT_TRUE(p.sent[0].has_worker_config());
+  const auto cam = roomcast::parseCamera(p.sent[0].worker_config().calibration_yaml(), "cam2");
+  EXPECT_EQ(cam.image_size, cv::Size(636, 480));
+  EXPECT_NEAR(cam.K(0, 2), want.K(0, 2) - 2.0, 1e-9);
+  EXPECT_NEAR(cam.K(1, 2), want.K(1, 2), 1e-9);
+  EXPECT_EQ(core.counters().rejected_values, 0u);
+
+  FakePeer q;
+  core.onConnect(2, q.link(), "127.0.0.1:5001", fake::at(kT0));
+  auto half = workerHello("cam3");
+  half.mutable_worker_hello()->set_width_px(320);
+  half.mutable_worker_hello()->set_height_px(240);
+  core.onMessage(2, half, fake::at(kT0));
+  ASSERT_FALSE(q.sent.empty());
+  ASSERT_TRUE(q.sent[0].has_worker_config());
+  EXPECT_TRUE(q.sent[0].worker_config().calibration_yaml().empty());
+  EXPECT_EQ(core.counters().rejected_values, 1u);
+  EXPECT_TRUE(q.closed.empty());
+}
+
 // Every tracker key of the room file reaches the worker: a field missing from the
 // WorkerConfig arrives as 0, and the worker would track without an appearance floor, search
 // samples, surround weighting or size range.

@@ -60,6 +60,10 @@ class Direction {
   void onFullFrame(const std::string& camera, std::uint64_t seq, EditorTime now);
   // A head crop the registry accepted: to the head-pose service (dropped when it is off).
   void onHeadCrop(const std::string& camera, const roomcast::v1::Frame& frame);
+  // The calibration the geometry uses for `camera`: the room's, moved to the frame size its
+  // worker announced (WorkerIngest applies fitCalibrationToFrame), or none (null: the
+  // calibration does not fit, the camera takes no part in the epipolar geometry).
+  void setCalibration(const std::string& camera, const CameraModel* model);
   // Sends StreamControl to every worker whose wants changed (also when viewers changed).
   void updateStreamControl();
 

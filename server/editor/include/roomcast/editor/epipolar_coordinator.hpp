@@ -66,6 +66,11 @@ class EpipolarCoordinator {
       const std::string& target, const std::vector<TrackObservation>& tracking) const;
 
   const CameraModel* camera(const std::string& id) const;
+  // Replaces the calibration of `camera.id` (adds it when absent), e.g. moved to the frame
+  // size its worker delivers (fitCalibrationToFrame); removeCamera takes a camera out of the
+  // geometry (its calibration does not fit its frames): it is neither hinted nor a source.
+  void setCamera(const CameraModel& camera);
+  void removeCamera(const std::string& id);
   // With three or more tracking cameras in `moment`: the one that tracks somewhere else than
   // the others agree on (leave-one-out: the others' reprojection error and the 3-D head
   // radii they imply agree, and its estimate is further than disagreement_sigmas allow from

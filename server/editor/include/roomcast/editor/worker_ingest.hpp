@@ -45,7 +45,8 @@ class WorkerIngest {
   // The worker left: its camera is offline until it reconnects.
   void onClose(const Peer& peer, const std::string& reason, EditorTime now);
 
-  // What a worker of `camera_id` is told when its hello is served.
+  // What a worker of `camera_id` is told when its hello is served: the room's calibration, or
+  // the one fitted to the frame size of the camera's current worker (see onHello).
   roomcast::v1::WorkerConfig workerConfig(const std::string& camera_id) const;
   const std::vector<roomcast::v1::TargetModel>& models() const { return models_; }
 
@@ -53,7 +54,13 @@ class WorkerIngest {
   const RoomConfig& room_;
   std::vector<roomcast::v1::TargetModel> models_;
   std::map<std::string, std::vector<roomcast::v1::TargetModel>> camera_target_models_;
-  std::map<std::string, std::string> calibration_yaml_;
+  // Fits the room's calibration of the hello's camera to the frame size it announces
+  // (common's fitCalibrationToFrame: a centred crop within 2 % per axis, refused beyond):
+  // what its WorkerConfig carries and what the epipolar geometry uses.
+  void fitCalibration(const Peer& peer, const roomcast::v1::WorkerHello& hello);
+
+  std::map<std::string, CameraModel> calibration_;       // the room's, per camera
+  std::map<std::string, std::string> calibration_yaml_;  // what the camera's worker is sent
   CameraRegistry& registry_;
   PeerTable& peers_;
   Direction& direction_;
