@@ -24,6 +24,7 @@
 #include <boost/asio.hpp>
 #include <nlohmann/json.hpp>
 
+#include "eval_loopback.hpp"
 #include "eval_registry.hpp"
 #include "eval_stats.hpp"
 #include "roomcast/common/auth.hpp"
@@ -188,33 +189,15 @@ class Viewers {
   std::atomic<int> connected_{0};
 };
 
-struct ReportRow {
-  v1::TrackStatus status;
-  double x, y;
-  bool hint_applied;
-  double rho_front;
-  std::int64_t capture_time_us;
-};
+using roomcast::eval::LoopbackResult;
+using roomcast::eval::LoopbackRoom;
+using roomcast::eval::ReportRow;
 
-double frontRhoOf(const v1::TrackReport& r) {
-  for (const auto& s : r.scores())
-    if (s.view() == "front") return s.rho();
-  return r.scores_size() > 0 ? r.scores(0).rho() : 0.0;
-}
-
-struct RunResult {
-  std::map<std::string, std::map<std::uint64_t, ReportRow>> reports;  // camera -> seq -> row
-  std::vector<std::pair<std::string, std::uint64_t>> programme;       // (camera, seq) per frame out
-  std::vector<double> latency_ms;                                     // capture -> programme out
+struct RunResult : LoopbackResult {
   std::vector<double> latency_ms_by_phase[2];  // --viewer-toggle-s: without, with the viewers
-  std::vector<roomcast::editor::Cut> cuts;
-  double elapsed_s = 0;
-  std::uint64_t ingress_bytes = 0;
-  std::uint64_t hints = 0;
   std::vector<double> viewer_latency_ms;
   int viewers_connected = 0;
   std::uint64_t viewer_parts = 0;
-  double cpu_s = 0;
 };
 
 RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room_in,
@@ -226,31 +209,15 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
     room.cameras.resize(static_cast<std::size_t>(opt.cameras));
   RunResult result;
   std::mutex mutex;
-  roomcast::editor_app::EditorApp::Options eo;
-  eo.listen_port = 0;
-  eo.http_port = 0;
-  eo.injector = "none";
-  eo.recording = false;
-  eo.enrol_seed = opt.seed;
-  // As in a room: every worker proves the room secret before its hello.
-  const std::string secret = roomcast::randomBytes(32);
-  eo.room_secret = secret;
   std::atomic<int> phase{0};  // 1 while the toggled viewers are connected
-  eo.on_programme = [&](const roomcast::editor::ProgrammeFrame& f, std::int64_t out_us) {
+  LoopbackRoom::Options lo;
+  lo.enrol_seed = opt.seed;
+  lo.on_programme = [&](double ms) {
     std::lock_guard lock(mutex);
-    result.programme.emplace_back(f.camera_id, f.seq);
-    const double ms = static_cast<double>(out_us - f.capture_time_us) * 1e-3;
-    result.latency_ms.push_back(ms);
     result.latency_ms_by_phase[phase.load()].push_back(ms);
   };
-  eo.on_report = [&](const v1::TrackReport& r) {
-    std::lock_guard lock(mutex);
-    result.reports[r.camera_id()][r.seq()] =
-        ReportRow{r.status(),       r.estimate().x_px(), r.estimate().y_px(),
-                  r.hint_applied(), frontRhoOf(r),       r.capture_time_us()};
-  };
-  roomcast::editor_app::EditorApp editor(room, eo);
-  if (auto err = editor.start(); !err.empty()) throw std::runtime_error(err);
+  LoopbackRoom loop(room, lo);
+  auto& editor = loop.editor();
 
   // Every camera's frame 0 is due at one moment (set once all sources are built, leaving the
   // workers time to connect), so that frame k of every camera shows the same moment of the
@@ -272,19 +239,8 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
     for (auto& s : sources)
       if (auto* synthetic = dynamic_cast<roomcast::worker::SyntheticSource*>(s.get()))
         synthetic->startAt(epoch_us);
-  std::vector<std::unique_ptr<roomcast::worker::Worker>> workers;
-  for (std::size_t i = 0; i < room.cameras.size(); ++i) {
-    const auto& cam = room.cameras[i];
-    roomcast::worker::WorkerOptions wo;
-    wo.camera_id = cam.id;
-    roomcast::worker::Uplink::Params up;
-    up.host = "127.0.0.1";
-    up.port = static_cast<std::uint16_t>(editor.port());
-    up.camera_id = cam.id;
-    up.secret = secret;
-    wo.uplink = up;
-    workers.push_back(std::make_unique<roomcast::worker::Worker>(wo, std::move(sources[i])));
-  }
+  for (std::size_t i = 0; i < room.cameras.size(); ++i)
+    loop.addWorker(room.cameras[i].id, std::move(sources[i]));
   std::unique_ptr<Viewers> viewer_pool;
   if (viewers > 0 && opt.viewer_toggle_s <= 0) {
     viewer_pool = std::make_unique<Viewers>(viewers, editor.httpPort());
@@ -320,34 +276,24 @@ RunResult runOnce(const std::string& room_file, const roomcast::RoomConfig& room
         pool.stop();
       }
     });
-  for (auto& w : workers) w->start();
+  loop.startWorkers();
   const std::int64_t late_us = opt.staggered ? 0 : roomcast::wallTimeUs() - epoch_us;
   if (late_us > 0)
     spdlog::warn("The workers started {:.0f} ms after the cameras' common frame 0", late_us * 1e-3);
   else
     std::this_thread::sleep_for(std::chrono::microseconds(-late_us));
   // Rates are per second of scene time (from frame 0), CPU over the same span.
-  const double cpu0 = roomcast::worker::processCpuSeconds();
-  const auto t0 = std::chrono::steady_clock::now();
-  for (auto& w : workers) w->wait();
+  loop.markStart();
+  loop.waitWorkers();
   done.store(true);
   if (toggler.joinable()) toggler.join();
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last reports in flight
-  result.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  result.cpu_s = roomcast::worker::processCpuSeconds() - cpu0;
   if (viewer_pool) {
     result.viewer_latency_ms = viewer_pool->latenciesMs();
     result.viewers_connected = viewer_pool->connected();
     result.viewer_parts = viewer_pool->parts();
     viewer_pool->stop();
   }
-  result.cuts = editor.core().cuts();
-  result.ingress_bytes = editor.core().counters().ingress_bytes;
-  result.hints = editor.core().counters().hints_sent;
-  for (auto& w : workers) w->stop();
-  editor.core().tick(roomcast::editor::EditorTime::now());  // count the bytes of the last moments
-  result.ingress_bytes = std::max(result.ingress_bytes, editor.core().counters().ingress_bytes);
-  editor.stop();
+  static_cast<LoopbackResult&>(result) = loop.finish();
   return result;
 }
 
