@@ -28,6 +28,7 @@ LoopbackRoom::LoopbackRoom(const RoomConfig& room, Options options)
   eo.enrol_seed = options_.enrol_seed;
   eo.models_file = options_.models_file;
   eo.room_secret = secret_;
+  eo.clock = options_.clock;
   eo.on_programme = [this](const roomcast::editor::ProgrammeFrame& f, std::int64_t out_us) {
     const double ms = static_cast<double>(out_us - f.capture_time_us) * 1e-3;
     if (options_.on_programme) options_.on_programme(ms);
@@ -36,7 +37,8 @@ LoopbackRoom::LoopbackRoom(const RoomConfig& room, Options options)
     result_.latency_ms.push_back(ms);
   };
   eo.on_report = [this](const v1::TrackReport& r) {
-    const std::int64_t now = roomcast::wallTimeUs();
+    if (options_.on_report) options_.on_report(r);
+    const std::int64_t now = options_.clock ? options_.clock().wall_us : roomcast::wallTimeUs();
     std::lock_guard lock(mutex_);
     result_.reports[r.camera_id()][r.seq()] = ReportRow{r.status(),
                                                         r.estimate().x_px(),
@@ -66,6 +68,12 @@ void LoopbackRoom::addWorker(const std::string& camera_id,
   up.port = static_cast<std::uint16_t>(editor_->port());
   up.camera_id = camera_id;
   up.secret = secret_;
+  if (options_.clock) {
+    // The editor's clock is not the wall clock once the run starts: the offset measured at
+    // connect (both clocks still the wall's) is kept, and silence is not an editor gone.
+    up.clock_interval_s = 1e6;
+    up.idle_timeout_s = 3600;
+  }
   wo.uplink = up;
   workers_.emplace_back(camera_id,
                         std::make_unique<roomcast::worker::Worker>(wo, std::move(source)));

@@ -60,6 +60,11 @@ class LoopbackRoom {
     std::uint64_t enrol_seed = 1;  // synthetic rooms without models
     // Called for every programme frame with its latency (ms), before it is recorded.
     std::function<void(double latency_ms)> on_programme;
+    // Called for every report the editor accepted (on its io thread, under its lock).
+    std::function<void(const roomcast::v1::TrackReport&)> on_report;
+    // The editor's clock (empty: the real clocks). With a clock of its own the workers
+    // synchronise theirs only at connect (clock_interval_s), and wait long for the editor.
+    roomcast::editor::EditorClock clock;
   };
 
   LoopbackRoom(const RoomConfig& room, Options options);

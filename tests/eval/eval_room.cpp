@@ -9,10 +9,14 @@
 // re-acquire, hints sent, and the fraction of programme frames on a camera that shows the
 // target. Without labels: false locks on static spots and each camera's status time-line.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
+#include <mutex>
 #include <thread>
 
 #include <unistd.h>
@@ -51,20 +55,136 @@ struct Options {
   std::string enrol;  // cam@frame
   bool json_out = false;
   bool no_hints = false;
+  bool realtime = false;
   double static_px = 4.0;
   double static_s = 2.0;
   int reacquire_hidden_frames = 5;
 };
 
-// A video file read losslessly, each frame delivered no earlier than its time on a shared
-// schedule (frame 0 at `epoch`, frame k at epoch + k / fps) and stamped with it, so that the
-// cameras of one run keep their files' relative timing whatever the machine's speed: a frame
-// the worker is late for is handed over late (and counts as late at the editor), never
-// skipped. Used by one thread (the worker's capture thread), as every CaptureSource.
+// The run's media time in lockstep (the default; --realtime runs on the wall clock instead).
+// Every camera's frame k is due at k / fps of its file. Media time stands at the earliest
+// frame not yet delivered, and moves on only when every camera has delivered the frames due
+// by then and the editor has accepted their reports: however slow the machine, each camera
+// runs at its own frame rate relative to the others and the editor sees the moment it would
+// see live (its clock is the media time: director, hints, camera health, programme). What
+// stays real: the workers' threads and the wire, so a hint may reach a worker one frame
+// later than live. Thread-safe: sources wait in grab(), the editor reads now() and reports
+// arrive on its io thread, the driver thread advances.
+class MediaClock {
+ public:
+  explicit MediaClock(std::size_t cameras) : cams_(cameras) {}
+  ~MediaClock() { stop(); }
+
+  // Starts media time 0 at the current wall clock; the driver thread advances it.
+  void start() {
+    epoch_wall_us_ = roomcast::wallTimeUs();
+    epoch_mono_us_ = roomcast::monotonicUs();
+    started_.store(true);
+    driver_ = std::thread([this] { drive(); });
+  }
+  void stop() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (driver_.joinable()) driver_.join();
+  }
+  std::int64_t epochWallUs() const { return epoch_wall_us_; }
+  std::int64_t epochMonoUs() const { return epoch_mono_us_; }
+  // The editor's time: the wall clocks until start(), then the epoch plus media time.
+  roomcast::editor::EditorTime now() const {
+    if (!started_.load()) return roomcast::editor::EditorTime::now();
+    const std::int64_t m = media_us_.load();
+    return {epoch_wall_us_ + m, epoch_mono_us_ + m};
+  }
+  // A source waits until its frame due at `due_us` may be delivered; false after `timeout`.
+  bool waitUntil(std::int64_t due_us, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] {
+      return stop_ || (started_.load() && media_us_.load() >= due_us);
+    }) && !stop_;
+  }
+  void delivered(std::size_t cam, std::int64_t next_due_us) {
+    {
+      std::lock_guard lock(mutex_);
+      ++cams_[cam].delivered;
+      cams_[cam].next_due_us = next_due_us;
+    }
+    cv_.notify_all();
+  }
+  void ended(std::size_t cam) {
+    {
+      std::lock_guard lock(mutex_);
+      cams_[cam].ended = true;
+    }
+    cv_.notify_all();
+  }
+  void reported(std::size_t cam) {
+    {
+      std::lock_guard lock(mutex_);
+      ++cams_[cam].reported;
+    }
+    cv_.notify_all();
+  }
+  // Times the driver moved on without every report (one lost or rejected; 5 s of waiting).
+  std::uint64_t stalls() const { return stalls_.load(); }
+
+ private:
+  struct Cam {
+    std::uint64_t delivered = 0, reported = 0;
+    std::int64_t next_due_us = 0;
+    bool ended = false;
+  };
+  void drive() {
+    std::unique_lock lock(mutex_);
+    auto waited_since = std::chrono::steady_clock::now();
+    while (!stop_) {
+      const std::int64_t m = media_us_.load();
+      bool ready = true, any = false;
+      std::int64_t next = std::numeric_limits<std::int64_t>::max();
+      for (const Cam& c : cams_) {
+        if (c.ended) continue;
+        any = true;
+        if (c.next_due_us <= m || c.reported < c.delivered) ready = false;
+        next = std::min(next, c.next_due_us);
+      }
+      if (!any) return;
+      const bool stalled =
+          std::chrono::steady_clock::now() - waited_since > std::chrono::seconds(5);
+      if ((ready || stalled) && next > m && next != std::numeric_limits<std::int64_t>::max()) {
+        if (!ready) ++stalls_;
+        media_us_.store(next);
+        waited_since = std::chrono::steady_clock::now();
+        lock.unlock();
+        cv_.notify_all();
+        lock.lock();
+        continue;
+      }
+      cv_.wait_for(lock, std::chrono::milliseconds(20));
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<Cam> cams_;
+  std::atomic<bool> started_{false};
+  std::atomic<std::int64_t> media_us_{0};
+  std::int64_t epoch_wall_us_ = 0, epoch_mono_us_ = 0;
+  bool stop_ = false;
+  std::atomic<std::uint64_t> stalls_{0};
+  std::thread driver_;
+};
+
+// A video file read losslessly, each frame delivered no earlier than its time (frame k at
+// k / fps after frame 0) and stamped with it: on the MediaClock (lockstep), or on the wall
+// clock from `startAt` (--realtime; a frame the worker is late for is handed over late, never
+// skipped). Used by one thread (the worker's capture thread), as every CaptureSource.
 class ScheduledSource final : public roomcast::worker::CaptureSource {
  public:
-  explicit ScheduledSource(std::unique_ptr<roomcast::worker::CaptureSource> file)
-      : file_(std::move(file)) {}
+  ScheduledSource(std::unique_ptr<roomcast::worker::CaptureSource> file, MediaClock* clock,
+                  std::size_t index)
+      : file_(std::move(file)), clock_(clock), index_(index) {}
   void startAt(std::int64_t wall_us) {
     epoch_wall_us_ = wall_us;
     epoch_mono_us_ = roomcast::monotonicUs() + (wall_us - roomcast::wallTimeUs());
@@ -72,19 +192,28 @@ class ScheduledSource final : public roomcast::worker::CaptureSource {
   int open() override { return file_->open(); }
   void close() override { file_->close(); }
   std::shared_ptr<roomcast::worker::Frame> grab(std::chrono::milliseconds timeout) override {
-    const double fps = file_->info().fps > 0 ? file_->info().fps : 30.0;
-    const auto offset_us = static_cast<std::int64_t>(std::llround(next_ * 1e6 / fps));
-    const std::int64_t wait_us = epoch_mono_us_ + offset_us - roomcast::monotonicUs();
-    if (wait_us > timeout.count() * 1000) {
-      std::this_thread::sleep_for(timeout);
+    const std::int64_t due_us = dueUs(next_);
+    if (clock_) {
+      if (!clock_->waitUntil(due_us, timeout)) return nullptr;
+      epoch_wall_us_ = clock_->epochWallUs();
+      epoch_mono_us_ = clock_->epochMonoUs();
+    } else {
+      const std::int64_t wait_us = epoch_mono_us_ + due_us - roomcast::monotonicUs();
+      if (wait_us > timeout.count() * 1000) {
+        std::this_thread::sleep_for(timeout);
+        return nullptr;
+      }
+      if (wait_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
+    }
+    auto frame = file_->grab(timeout);
+    if (!frame) {
+      if (clock_ && file_->state() != roomcast::worker::SourceState::Online) clock_->ended(index_);
       return nullptr;
     }
-    if (wait_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
-    auto frame = file_->grab(timeout);
-    if (!frame) return nullptr;
-    frame->capture_wall_us = epoch_wall_us_ + offset_us;
-    frame->capture_mono_us = epoch_mono_us_ + offset_us;
+    frame->capture_wall_us = epoch_wall_us_ + due_us;
+    frame->capture_mono_us = epoch_mono_us_ + due_us;
     ++next_;
+    if (clock_) clock_->delivered(index_, dueUs(next_));
     return frame;
   }
   roomcast::worker::SourceState state() const override { return file_->state(); }
@@ -96,7 +225,13 @@ class ScheduledSource final : public roomcast::worker::CaptureSource {
   }
 
  private:
+  std::int64_t dueUs(std::int64_t k) const {
+    const double fps = file_->info().fps > 0 ? file_->info().fps : 30.0;
+    return static_cast<std::int64_t>(std::llround(static_cast<double>(k) * 1e6 / fps));
+  }
   std::unique_ptr<roomcast::worker::CaptureSource> file_;
+  MediaClock* clock_;
+  std::size_t index_;
   std::int64_t epoch_wall_us_ = 0, epoch_mono_us_ = 0;
   std::int64_t next_ = 0;
 };
@@ -376,28 +511,64 @@ int run(const Options& opt) {
                                 "CAMERA@FRAME with --labels");
 
   roomcast::eval::LoopbackResult res;
+  std::uint64_t stalls = 0;
   {
+    std::unique_ptr<MediaClock> media;
+    std::map<std::string, std::size_t> index;
+    for (std::size_t i = 0; i < videos.size(); ++i) index[videos[i].camera] = i;
+    if (!opt.realtime) {
+      media = std::make_unique<MediaClock>(videos.size());
+      lo.clock = [m = media.get()] { return m->now(); };
+      lo.on_report = [m = media.get(), &index](const v1::TrackReport& r) {
+        if (auto it = index.find(r.camera_id()); it != index.end()) m->reported(it->second);
+      };
+    }
     roomcast::eval::LoopbackRoom loop(room, lo);
     std::vector<ScheduledSource*> scheduled;
-    for (const auto& v : videos) {
+    for (std::size_t i = 0; i < videos.size(); ++i) {
+      const Video& v = videos[i];
       std::string error;
       auto file = roomcast::worker::createCaptureSource("file:" + v.path, error);
       if (!file) throw std::runtime_error(v.path + ": " + error);
-      auto src = std::make_unique<ScheduledSource>(std::move(file));
+      auto src = std::make_unique<ScheduledSource>(std::move(file), media.get(), i);
       if (src->open() < 0) throw std::runtime_error(v.path + ": " + src->offlineReason());
       scheduled.push_back(src.get());
       loop.addWorker(v.camera, std::move(src));
     }
-    // Frame 0 of every camera one second from now: time for the workers to connect and get
-    // their configuration (a worker that is not connected yet still reports to nobody).
-    const std::int64_t epoch_us = roomcast::wallTimeUs() + 1'000'000;
-    for (auto* s : scheduled) s->startAt(epoch_us);
-    loop.startWorkers();
-    const std::int64_t wait_us = epoch_us - roomcast::wallTimeUs();
-    if (wait_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
-    loop.markStart();
+    if (media) {
+      // Media time starts once every worker is connected and has its configuration (a
+      // report made before would go to nobody, and the lockstep would wait for it).
+      loop.startWorkers();
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      for (;;) {
+        std::size_t online = 0;
+        for (const auto& m : loop.editor().core().cameraMetrics(media->now()))
+          if (m.state != roomcast::editor::CameraState::Offline) ++online;
+        if (online == videos.size()) break;
+        if (std::chrono::steady_clock::now() > give_up)
+          throw std::runtime_error(fmt::format(
+              "only {} of {} workers connected to the editor within 20 s", online, videos.size()));
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));  // WorkerConfig applied
+      loop.markStart();
+      media->start();
+    } else {
+      // Frame 0 of every camera one second from now: time for the workers to connect and
+      // get their configuration.
+      const std::int64_t epoch_us = roomcast::wallTimeUs() + 1'000'000;
+      for (auto* s : scheduled) s->startAt(epoch_us);
+      loop.startWorkers();
+      const std::int64_t wait_us = epoch_us - roomcast::wallTimeUs();
+      if (wait_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
+      loop.markStart();
+    }
     loop.waitWorkers();
     res = loop.finish();
+    if (media) {
+      media->stop();
+      stalls = media->stalls();
+    }
   }
   std::filesystem::remove_all(tmp);
 
@@ -411,6 +582,8 @@ int run(const Options& opt) {
   }
   j["enrolment"] = enrolment;
   j["hints_enabled"] = room.epipolar.enabled;
+  j["pacing"] = opt.realtime ? "realtime" : "lockstep";
+  j["lockstep_stalls"] = stalls;
   j["rejected_values"] = res.rejected_values;
   LockFigures all;
   Reacquisition reacq_all;
@@ -587,6 +760,9 @@ const roomcast::eval::Registrar registrar(
                      "(as roomcast-enroll --frame --ellipse); default: the room's tracker.models");
       app.add_flag("--json", opt->json_out, "one JSON object on stdout");
       app.add_flag("--no-hints", opt->no_hints, "epipolar hints off (epipolar.enabled: false)");
+      app.add_flag("--realtime", opt->realtime,
+                   "pace the videos on the wall clock (as live; a slow machine makes frames "
+                   "late) instead of the default lockstep on the videos' frame times");
       app.add_option("--static-px", opt->static_px,
                      "without labels: a lock whose estimate stays within this many px ...")
           ->check(CLI::Range(0.0, 1000.0))

@@ -10,8 +10,12 @@ namespace asio = boost::asio;
 using boost::system::error_code;
 
 Session::Session(PeerId id, std::shared_ptr<FramedConnection> connection, EditorCore& core,
-                 SessionManager& manager)
-    : id_(id), connection_(std::move(connection)), core_(core), manager_(manager) {}
+                 SessionManager& manager, EditorClock clock)
+    : id_(id),
+      connection_(std::move(connection)),
+      core_(core),
+      manager_(manager),
+      clock_(std::move(clock)) {}
 
 void Session::start() {
   std::weak_ptr<FramedConnection> weak = connection_;
@@ -27,14 +31,13 @@ void Session::start() {
     auto c = weak.lock();
     return c ? c->stats().bytes_in : 0;
   };
-  core_.onConnect(id_, std::move(link), connection_->peer(), EditorTime::now());
+  core_.onConnect(id_, std::move(link), connection_->peer(), clock_());
   auto self = shared_from_this();
-  connection_->start(
-      [this, self](const v1::Envelope& env) { core_.onMessage(id_, env, EditorTime::now()); },
-      [this, self](const std::string& reason) {
-        core_.onClose(id_, reason, EditorTime::now());
-        manager_.erase(self);
-      });
+  connection_->start([this, self](const v1::Envelope& env) { core_.onMessage(id_, env, clock_()); },
+                     [this, self](const std::string& reason) {
+                       core_.onClose(id_, reason, clock_());
+                       manager_.erase(self);
+                     });
 }
 
 void Session::stop(const std::string& reason) {
@@ -84,7 +87,9 @@ Server::Server(asio::io_context& io, EditorCore& core, Options options)
       options_(std::move(options)),
       acceptor_(io),
       signals_(io),
-      tick_timer_(io) {}
+      tick_timer_(io) {
+  if (!options_.clock) options_.clock = &EditorTime::now;
+}
 
 Server::~Server() {
   error_code ec;
@@ -169,14 +174,15 @@ void Server::doAccept() {
 }
 
 void Server::startSession(std::shared_ptr<FramedConnection> connection) {
-  manager_.start(std::make_shared<Session>(next_id_++, std::move(connection), core_, manager_));
+  manager_.start(std::make_shared<Session>(next_id_++, std::move(connection), core_, manager_,
+                                           options_.clock));
 }
 
 void Server::doTick() {
   tick_timer_.expires_after(std::chrono::microseconds(static_cast<long>(options_.tick_s * 1e6)));
   tick_timer_.async_wait([this](const error_code& ec) {
     if (ec || stopped_) return;
-    core_.tick(EditorTime::now());
+    core_.tick(options_.clock());
     doTick();
   });
 }

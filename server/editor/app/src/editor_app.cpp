@@ -20,7 +20,9 @@ namespace roomcast::editor_app {
 namespace asio = boost::asio;
 
 EditorApp::EditorApp(RoomConfig room, Options options)
-    : room_(std::move(room)), options_(std::move(options)) {
+    : room_(std::move(room)),
+      options_(std::move(options)),
+      clock_(options_.clock ? options_.clock : editor::EditorClock(&editor::EditorTime::now)) {
   models_ = loadTargetModels(room_, options_.models_file, options_.enrol_seed);
   if (models_.models.empty())
     spdlog::warn(
@@ -42,7 +44,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   editor::EditorOutputs out;
   out.programme = [this](const editor::ProgrammeFrame& f) {
     hub_.publish(http::kProgrammeStream, f.jpeg, f.capture_time_us);
-    const std::int64_t out_us = wallTimeUs();
+    const std::int64_t out_us = clock_().wall_us;
     latency_.observe(static_cast<double>(out_us - f.capture_time_us) * 1e-6);
     programme_frames_.fetch_add(1);
     if (options_.on_programme) options_.on_programme(f, out_us);
@@ -99,7 +101,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   // turns it into StreamControl.
   hub_.setConsumersObserver([this](const std::string& stream, int) {
     if (stream == http::kProgrammeStream) return;
-    asio::post(io_, [this] { core_->viewersChanged(editor::EditorTime::now()); });
+    asio::post(io_, [this] { core_->viewersChanged(clock_()); });
   });
 }
 
@@ -142,6 +144,7 @@ std::string EditorApp::start() {
   if (options_.listen_port) so.port = static_cast<std::uint16_t>(*options_.listen_port);
   so.handle_signals = options_.handle_signals;
   so.tls = tls_;
+  so.clock = clock_;
   server_ = std::make_unique<editor::Server>(io_, *core_, so);
   server_->on_signal = [this](int) {
     std::lock_guard lock(stop_mutex_);
@@ -157,7 +160,7 @@ std::string EditorApp::start() {
     if (room_.editor.tls_http) ho.tls = tls_;
     http::HttpCallbacks callbacks;
     callbacks.state = [this] {
-      nlohmann::json state = core_->stateJson(editor::EditorTime::now());
+      nlohmann::json state = core_->stateJson(clock_());
       state["tls"] = {{"enabled", tls_ != nullptr},
                       {"http", tls_ != nullptr && room_.editor.tls_http},
                       {"fingerprint_sha256", tls_fingerprint_},
@@ -173,7 +176,7 @@ std::string EditorApp::start() {
     };
     callbacks.revoke_handheld = [this](const std::string& id) -> std::string {
       spdlog::info("Dashboard asks to revoke handheld {}", id);
-      if (core_->revokeHandheld(id, editor::EditorTime::now())) return {};
+      if (core_->revokeHandheld(id, clock_())) return {};
       return fmt::format(
           "handheld '{}' is not paired (or the devices file could not be "
           "written: see the editor's log)",
@@ -245,7 +248,7 @@ int EditorApp::httpPort() const {
 
 void EditorApp::appendMetrics(http::PrometheusText& text) const {
   const auto counters = core_->counters();
-  for (const auto& m : core_->cameraMetrics(editor::EditorTime::now())) {
+  for (const auto& m : core_->cameraMetrics(clock_())) {
     const http::Labels cam{{"camera", m.id}};
     text.gauge("roomcast_camera_up", "1 when the camera's worker is online or degraded",
                m.state == editor::CameraState::Offline ? 0 : 1, cam);

@@ -11,6 +11,7 @@
 //   check, the pointer (MouseService), the ingress rate and the rho history's sampling.
 
 #include <cstdint>
+#include <functional>
 
 #include "roomcast/common/clock.hpp"
 
@@ -23,5 +24,9 @@ struct EditorTime {
   // Both clocks now, for the programs that drive the core (Server, EditorApp).
   static EditorTime now() { return {wallTimeUs(), monotonicUs()}; }
 };
+
+// Where a program's EditorTime comes from: EditorTime::now when empty. An evaluation may drive
+// the editor on a clock of its own (roomcast-eval room: the videos' frame times).
+using EditorClock = std::function<EditorTime()>;
 
 }  // namespace roomcast::editor

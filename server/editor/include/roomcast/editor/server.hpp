@@ -34,7 +34,7 @@ class SessionManager;
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(PeerId id, std::shared_ptr<FramedConnection> connection, EditorCore& core,
-          SessionManager& manager);
+          SessionManager& manager, EditorClock clock);
   void start();
   void stop(const std::string& reason);
   PeerId id() const { return id_; }
@@ -44,6 +44,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::shared_ptr<FramedConnection> connection_;
   EditorCore& core_;
   SessionManager& manager_;
+  EditorClock clock_;  // the Server's
 };
 
 class SessionManager {
@@ -73,6 +74,7 @@ class Server {
     // closed by its FramedConnection.
     std::shared_ptr<boost::asio::ssl::context> tls;
     double handshake_timeout_s = 5.0;  // bounds the TLS handshake (then the auth's own)
+    EditorClock clock;                 // the time every core call gets (empty: EditorTime::now)
   };
   static Options optionsFrom(const RoomConfig& room);
 

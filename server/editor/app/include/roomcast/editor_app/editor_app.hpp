@@ -58,6 +58,9 @@ class EditorApp {
     // Observers for evaluation tools (called on the io thread with the core's lock held).
     std::function<void(const editor::ProgrammeFrame&, std::int64_t out_us)> on_programme;
     std::function<void(const roomcast::v1::TrackReport&)> on_report;
+    // The editor's time (empty: EditorTime::now, the wall and monotonic clocks): an
+    // evaluation may run the editor on the media time of its videos.
+    editor::EditorClock clock;
   };
 
   EditorApp(RoomConfig room, Options options);
@@ -87,6 +90,7 @@ class EditorApp {
 
   RoomConfig room_;
   Options options_;
+  editor::EditorClock clock_;  // options_.clock, else EditorTime::now
   // Before the servers: their sessions hold references to it.
   std::shared_ptr<boost::asio::ssl::context> tls_;
   std::string tls_fingerprint_;
