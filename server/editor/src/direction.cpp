@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 namespace roomcast::editor {
@@ -127,17 +128,147 @@ void Direction::direct(EditorTime now) {
     applyHeadPose(now.wall_us);
     chooseHeadPosePair();
   }
-  auto cut = director_.update(director_clock_us_, views);
-  if (!cut) return;
-  spdlog::info("Cut {} -> {}: {}", cut->from.empty() ? "(none)" : cut->from, cut->to, cut->reason);
+  if (auto cut = director_.update(director_clock_us_, views)) {
+    if (mode_ == OperatorMode::Automatic)
+      commitCut(std::move(*cut), now);
+    else
+      spdlog::info("Automatic would cut {} -> {} ({}); the operator holds {} on air ({})",
+                   cut->from.empty() ? "(none)" : cut->from, cut->to, cut->reason, on_air_,
+                   toString(mode_));
+  }
+  holdOperatorShot(now);
+}
+
+Cut Direction::cutTo(const std::string& to, std::string reason, std::string detail) const {
+  Cut cut;
+  cut.time_us = director_clock_us_;
+  cut.to = to;
+  cut.reason = std::move(reason);
+  cut.detail = std::move(detail);
+  return cut;
+}
+
+void Direction::commitCut(Cut cut, EditorTime now, bool quiet) {
+  // The director's cut starts from its own shot; the programme's from what is on air.
+  cut.from = on_air_;
+  auto rho = [this](const std::string& id) {
+    const CameraEntry* e = registry_.entry(id);
+    return e && e->latest() ? frontRho(*e->latest()) : 0.0;
+  };
+  cut.rho_from = rho(cut.from);
+  cut.rho_to = rho(cut.to);
+  if (!quiet)
+    spdlog::info("Cut {} -> {}: {}", cut.from.empty() ? "(none)" : cut.from, cut.to, cut.reason);
+  on_air_ = cut.to;
+  shot_start_us_ = cut.time_us;
   // Make before break: the old camera keeps feeding the programme until the new one's first
   // full frame arrives, but only if it is feeding it now (connected, a recent full frame).
   const CameraEntry* feeding = registry_.entry(programme_camera_);
   if (!feeding || !feeding->connected || !feeding->full ||
       now.wall_us - feeding->full->received_us > kHandoverMaxAgeUs)
-    programme_camera_ = cut->to;
-  if (outputs_.cut) outputs_.cut(*cut);
+    programme_camera_ = cut.to;
+  cuts_.push_back(cut);
+  if (outputs_.cut) outputs_.cut(cuts_.back());
   updateStreamControl();
+}
+
+bool Direction::online(const std::string& camera, std::int64_t now_us) const {
+  return registry_.entry(camera) && registry_.health(camera, now_us).state != CameraState::Offline;
+}
+
+void Direction::holdOperatorShot(EditorTime now) {
+  const std::string& wide = director_.wideCamera();
+  if (mode_ == OperatorMode::Pinned && !online(pinned_, now.wall_us)) {
+    // The operator chose manual: the wide shot is the neutral picture that keeps it manual.
+    const std::string gone = pinned_;
+    pinned_.clear();
+    if (!wide.empty() && wide != gone && online(wide, now.wall_us)) {
+      mode_ = OperatorMode::Wide;
+      operator_note_ = fmt::format("{} (pinned) went offline: wide shot, still manual", gone);
+      spdlog::warn(
+          "Operator: pinned camera {} went offline; the wide camera {} goes on air "
+          "(mode wide; \"auto\" gives the programme back to the director)",
+          gone, wide);
+      if (on_air_ != wide)
+        commitCut(cutTo(wide, fmt::format("{}, pinned by the operator, went offline: the wide "
+                                          "camera {} (mode wide)",
+                                          gone, wide)),
+                  now);
+      return;
+    }
+    operator_note_ = fmt::format("{} (pinned) and the wide camera went offline: automatic", gone);
+  } else if (mode_ == OperatorMode::Wide && !online(wide, now.wall_us)) {
+    operator_note_ = fmt::format("the wide camera {} went offline: automatic", wide);
+  } else {
+    return;
+  }
+  mode_ = OperatorMode::Automatic;
+  const std::string& choice = director_.onAir();
+  spdlog::warn("Operator: {}; the director's choice {} goes on air", operator_note_,
+               choice.empty() ? "(none yet)" : choice);
+  if (!choice.empty() && choice != on_air_) {
+    commitCut(cutTo(choice, operator_note_ + ": the director's choice " + choice), now);
+    director_.restartShot(director_clock_us_);
+  }
+}
+
+OperatorOutcome Direction::applyOperator(const OperatorCommand& command, const std::string& who,
+                                         EditorTime now) {
+  director_clock_us_ = std::max(director_clock_us_, now.wall_us);
+  OperatorOutcome out;
+  std::string target, what;
+  switch (command.mode) {
+    case OperatorMode::Pinned:
+      if (!registry_.entry(command.camera)) {
+        std::string ids;
+        for (const auto& id : registry_.ids()) ids += (ids.empty() ? "" : ", ") + id;
+        out.error = OperatorOutcome::Error::UnknownCamera;
+        out.message = fmt::format("no camera '{}' in this room ({})", command.camera, ids);
+        return out;
+      }
+      if (!online(command.camera, now.wall_us)) {
+        out.error = OperatorOutcome::Error::Unavailable;
+        out.message = fmt::format("{} is offline: it cannot go on air", command.camera);
+        return out;
+      }
+      target = command.camera;
+      what = "pin " + target;
+      break;
+    case OperatorMode::Wide:
+      target = director_.wideCamera();
+      if (target.empty() || !online(target, now.wall_us)) {
+        out.error = OperatorOutcome::Error::Unavailable;
+        out.message = target.empty() ? std::string("this room has no camera")
+                                     : fmt::format("the wide camera {} is offline", target);
+        return out;
+      }
+      what = "wide shot " + target;
+      break;
+    case OperatorMode::Automatic:
+      target = director_.onAir();
+      what = "automatic (the director's choice " + (target.empty() ? "(none yet)" : target) + ")";
+      break;
+  }
+  const OperatorMode was = mode_;
+  mode_ = command.mode;
+  pinned_ = command.mode == OperatorMode::Pinned ? target : std::string();
+  operator_by_ = who;
+  operator_since_us_ = director_clock_us_;
+  operator_note_.clear();
+  out.cut = !target.empty() && target != on_air_;
+  const std::string from = on_air_;
+  if (out.cut) {
+    commitCut(cutTo(target, "operator", what + " by " + who), now, /*quiet=*/true);
+    // Back in automatic: the programme's new shot is the director's, min_shot_s from here.
+    if (command.mode == OperatorMode::Automatic) director_.restartShot(director_clock_us_);
+  }
+  out.message =
+      out.cut ? fmt::format("{}: cut {} -> {}", what, from.empty() ? "(none)" : from, target)
+              : fmt::format("{}: {} stays on air", what, on_air_.empty() ? "nothing" : on_air_);
+  spdlog::info("Operator {}: {} (mode {} -> {}; automatic would choose {})", who, out.message,
+               toString(was), toString(mode_),
+               director_.onAir().empty() ? "(none yet)" : director_.onAir());
+  return out;
 }
 
 void Direction::onReport(const v1::TrackReport& report, EditorTime now) {
@@ -151,13 +282,13 @@ void Direction::onWorkerJoined(EditorTime now) {
 }
 
 void Direction::onWorkerLeft(const std::string& camera, EditorTime now) {
-  if (programme_camera_ == camera) programme_camera_ = director_.onAir();
+  if (programme_camera_ == camera) programme_camera_ = on_air_;
   direct(now);
   updateStreamControl();
 }
 
 void Direction::onFullFrame(const std::string& camera, std::uint64_t seq, EditorTime now) {
-  const std::string& on_air = director_.onAir();
+  const std::string& on_air = on_air_;
   if (camera == on_air && programme_camera_ != on_air) {
     // Make before break: the new shot's first full frame is here, the old camera may stop.
     programme_camera_ = on_air;
@@ -197,7 +328,7 @@ void Direction::onHeadCrop(const std::string& camera, const v1::Frame& frame) {
 }
 
 void Direction::updateStreamControl() {
-  const std::string& on_air = director_.onAir();
+  const std::string& on_air = on_air_;
   for (const auto& [cam, pid] : peers_.workers()) {
     Peer* peer = peers_.openWorker(cam);
     if (!peer) continue;

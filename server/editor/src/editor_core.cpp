@@ -180,6 +180,34 @@ bool EditorCore::revokeHandheld(const std::string& id, EditorTime /*now*/) {
   return true;
 }
 
+EditorCore::OperatorReply EditorCore::operatorRequest(std::string_view body, const std::string& who,
+                                                      EditorTime now) {
+  std::lock_guard lock(mutex_);
+  OperatorReply reply;
+  std::string error;
+  const auto command = parseOperatorCommand(body, error);
+  if (!command) {
+    reply.status = OperatorReply::Status::BadRequest;
+    reply.message = error;
+  } else {
+    const OperatorOutcome out = direction_.applyOperator(*command, who, now);
+    reply.message = out.message;
+    if (out.error == OperatorOutcome::Error::UnknownCamera)
+      reply.status = OperatorReply::Status::UnknownCamera;
+    else if (out.error == OperatorOutcome::Error::Unavailable)
+      reply.status = OperatorReply::Status::Unavailable;
+  }
+  if (reply.status == OperatorReply::Status::Ok) {
+    ++counters_.operator_actions;
+  } else {
+    ++counters_.operator_refused;
+    spdlog::warn("Operator request from {} refused: {} ({} refused in all)", who, reply.message,
+                 counters_.operator_refused);
+  }
+  reply.operator_ = reporter_.operatorJson();
+  return reply;
+}
+
 std::string EditorCore::onAir() const {
   std::lock_guard lock(mutex_);
   return direction_.onAir();
@@ -187,7 +215,7 @@ std::string EditorCore::onAir() const {
 
 std::vector<Cut> EditorCore::cuts() const {
   std::lock_guard lock(mutex_);
-  return direction_.director().cuts();
+  return direction_.cuts();
 }
 
 EditorCounters EditorCore::counters() const {

@@ -236,19 +236,45 @@ void StateReporter::addPeers(json& state, EditorTime now) const {
                    {"pairing_failures", counters_.pairing_failures}};
 }
 
+json StateReporter::operatorJson() const {
+  const Direction& direction = parts_.direction;
+  const Director& director = direction.director();
+  json j;
+  j["mode"] = toString(direction.operatorMode());
+  j["manual"] = direction.operatorMode() != OperatorMode::Automatic;
+  if (direction.operatorMode() == OperatorMode::Pinned) j["pinned"] = direction.pinnedCamera();
+  j["automatic"] = director.onAir();  // what the director would put on air now
+  j["automatic_shot_s"] =
+      director.onAir().empty()
+          ? 0.0
+          : static_cast<double>(direction.directorClockUs() - director.shotStartUs()) * 1e-6;
+  if (!director.cuts().empty()) j["automatic_reason"] = director.cuts().back().reason;
+  j["by"] = direction.operatorBy();
+  j["since_s"] =
+      direction.operatorSinceUs() == 0
+          ? json(nullptr)
+          : json(static_cast<double>(direction.directorClockUs() - direction.operatorSinceUs()) *
+                 1e-6);
+  if (!direction.operatorNote().empty()) j["note"] = direction.operatorNote();
+  j["actions"] = counters_.operator_actions;
+  j["refused"] = counters_.operator_refused;
+  return j;
+}
+
 json StateReporter::stateJson(EditorTime now) const {
   const Direction& direction = parts_.direction;
   const Director& director = direction.director();
   json state;
   state["room"] = parts_.room.name;
   state["time_us"] = now.wall_us;
-  state["on_air"] = director.onAir();
+  state["on_air"] = direction.onAir();
   state["programme_camera"] = direction.programmeCamera();
   state["wide_camera"] = director.wideCamera();
   state["shot_s"] =
-      director.onAir().empty()
+      direction.onAir().empty()
           ? 0.0
-          : static_cast<double>(direction.directorClockUs() - director.shotStartUs()) * 1e-6;
+          : static_cast<double>(direction.directorClockUs() - direction.shotStartUs()) * 1e-6;
+  state["operator"] = operatorJson();
   state["models"] = json::array();
   for (const auto& m : parts_.ingest.models()) state["models"].push_back(m.view());
   json cams = json::array();
@@ -256,7 +282,7 @@ json StateReporter::stateJson(EditorTime now) const {
   state["cameras"] = std::move(cams);
   state["head_pose"] = headPoseJson(now);
   json cuts = json::array();
-  const auto& all = director.cuts();
+  const auto& all = direction.cuts();
   const std::size_t first = all.size() > 100 ? all.size() - 100 : 0;
   for (std::size_t i = first; i < all.size(); ++i) {
     const Cut& c = all[i];
@@ -267,6 +293,7 @@ json StateReporter::stateJson(EditorTime now) const {
                     {"reason", c.reason},
                     {"rho_from", c.rho_from},
                     {"rho_to", c.rho_to}});
+    if (!c.detail.empty()) cuts.back()["detail"] = c.detail;
   }
   state["cuts"] = std::move(cuts);
   state["cuts_total"] = all.size();

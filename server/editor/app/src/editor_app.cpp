@@ -179,6 +179,19 @@ std::string EditorApp::start() {
           "written: see the editor's log)",
           id);
     };
+    callbacks.operator_request = [this](const std::string& body, const std::string& who) {
+      using Status = editor::EditorCore::OperatorReply::Status;
+      const auto r = core_->operatorRequest(body, who, editor::EditorTime::now());
+      http::HttpCallbacks::ApiReply reply;
+      reply.status = r.status == Status::Ok              ? 200
+                     : r.status == Status::BadRequest    ? 400
+                     : r.status == Status::UnknownCamera ? 404
+                                                         : 409;
+      reply.body = {
+          {"ok", r.status == Status::Ok}, {"message", r.message}, {"operator", r.operator_}};
+      if (r.status != Status::Ok) reply.body["error"] = r.message;
+      return reply;
+    };
     callbacks.metrics = [this](http::PrometheusText& text) {
       appendMetrics(text);
       if (recorder_) recorder_->appendMetrics(text);
@@ -275,8 +288,13 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
                static_cast<double>(programme_frames_.load()));
   text.histogram("roomcast_programme_latency_seconds", "Capture to programme frame out",
                  latency_.snapshot());
-  text.counter("roomcast_cuts_total", "Cuts made by the director",
+  text.counter("roomcast_cuts_total", "Cuts of the programme (the director's and the operator's)",
                static_cast<double>(core_->cuts().size()));
+  text.counter("roomcast_operator_actions_total", "Operator commands applied (POST /api/operator)",
+               static_cast<double>(counters.operator_actions));
+  text.counter("roomcast_operator_refused_total",
+               "Operator commands refused (malformed, unknown camera, camera offline)",
+               static_cast<double>(counters.operator_refused));
   text.counter("roomcast_ingress_bytes_total", "Bytes received from workers and handhelds",
                static_cast<double>(counters.ingress_bytes));
   text.gauge("roomcast_ingress_bytes_per_second", "Ingress rate over the last seconds",

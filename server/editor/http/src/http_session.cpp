@@ -165,6 +165,8 @@ void HttpSession::onRead(beast::error_code ec) {
     req.requested_with = std::string(it->value());
   }
   req.peer_loopback = peer_loopback_;
+  req.peer = peer_;
+  req.body = request.body();
   http_minor_ = request.version() == 10 ? 0 : 1;
   keep_alive_ = request.keep_alive();
 

@@ -82,6 +82,10 @@ void HttpStats::appendMetrics(PrometheusText& text) const {
                  "publish to last byte of the part handed to the socket", latency_.snapshot());
   text.counter("roomcast_http_bytes_sent_total", "bytes written to HTTP clients",
                static_cast<double>(bytes_sent_.load()));
+  text.counter("roomcast_http_operator_refused_total",
+               "POST /api/operator refused before the editor (no token, no X-Requested-With, "
+               "not POST)",
+               static_cast<double>(operator_refused_.load()));
   for (const auto& [status, count] : requests) {
     text.counter("roomcast_http_requests_total", "HTTP requests answered, by status",
                  static_cast<double>(count), {{"code", std::to_string(status)}});

@@ -60,6 +60,8 @@ const char* reasonPhrase(int status) {
       return "Not Found";
     case 405:
       return "Method Not Allowed";
+    case 409:
+      return "Conflict";
     case 413:
       return "Payload Too Large";
     case 431:
@@ -131,12 +133,14 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
   if (request.target.empty() || request.target[0] != '/') {
     return textReply(400, "400 bad request: the target must be an absolute path\n");
   }
+  const std::string path = request.target.substr(0, request.target.find('?'));
   if (!authorized(request)) {
+    if (path == "/api/operator") stats_->countOperatorRefused();
     HttpReply reply = textReply(401, "401 unauthorized: add ?token=... (editor.http_token_file)\n");
     reply.headers.emplace_back("WWW-Authenticate", "Bearer");
     return reply;
   }
-  const std::string path = request.target.substr(0, request.target.find('?'));
+  if (path == "/api/operator") return operatorReply(request);
   if (const auto parts = splitPath(path);
       parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
     return revokeReply(request, parts[2]);
@@ -253,6 +257,39 @@ HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::str
   return textReply(200, nlohmann::json{{"revoked", true}, {"id", id}}.dump(), "application/json");
 }
 
+std::string RequestHandler::authName(const HttpRequest& request) const {
+  if (options_.token.empty()) return "no token configured";
+  return request.peer_loopback ? "loopback" : "token";
+}
+
+// POST /api/operator: pin a camera, the wide shot, back to automatic. Guarded like the
+// revoke: POST only, the X-Requested-With header, the token off loopback (checked first).
+HttpReply RequestHandler::operatorReply(const HttpRequest& request) const {
+  if (request.method != "POST") {
+    stats_->countOperatorRefused();
+    HttpReply reply =
+        textReply(405, "405 method not allowed: use POST (the state is in /api/state)\n");
+    reply.headers.emplace_back("Allow", "POST");
+    return reply;
+  }
+  if (request.requested_with != "roomcast") {
+    stats_->countOperatorRefused();
+    return textReply(403,
+                     "403 forbidden: an operator request needs the header X-Requested-With: "
+                     "roomcast\n");
+  }
+  if (!callbacks_.operator_request) return textReply(404, "404 this editor has no director\n");
+  HttpCallbacks::ApiReply answer;
+  try {
+    answer = callbacks_.operator_request(
+        request.body,
+        (request.peer.empty() ? std::string("?") : request.peer) + " (" + authName(request) + ")");
+  } catch (const std::exception& e) {
+    return textReply(500, std::string("500 operator request failed: ") + e.what() + "\n");
+  }
+  return textReply(answer.status, answer.body.dump(), "application/json");
+}
+
 HttpReply RequestHandler::jpegReply(const std::string& stream, bool head) const {
   const auto frame = hub_.latest(stream);
   const auto max_age_us = static_cast<std::int64_t>(options_.snapshot_max_age_s * 1e6);
@@ -289,6 +326,7 @@ nlohmann::json RequestHandler::stateDocument() const {
   nlohmann::json http = nlohmann::json::object();
   http["viewers"] = stats_->viewers();
   http["max_viewers"] = stats_->maxViewers();
+  http["operator_refused"] = stats_->operatorRefused();
   http["viewers_by_stream"] = nlohmann::json::object();
   for (const auto& [stream, count] : stats_->viewersByStream()) {
     http["viewers_by_stream"][stream] = count;

@@ -56,7 +56,8 @@ struct Cut {
   std::int64_t time_us = 0;
   std::string from;  // empty for the first shot
   std::string to;
-  std::string reason;
+  std::string reason;  // the director's why, or "operator" for the operator's cuts
+  std::string detail;  // an operator cut's what and who ("pin cam3 by 10.0.0.7:50122 (token)")
   double rho_from = 0;
   double rho_to = 0;
 };
@@ -77,6 +78,9 @@ class Director {
 
   const std::string& onAir() const { return on_air_; }
   std::int64_t shotStartUs() const { return shot_start_us_; }
+  // The programme cut to this director's camera at `now_us` (the operator gave it back): its
+  // shot starts there, so min_shot_s holds for the programme; the hysteresis state is kept.
+  void restartShot(std::int64_t now_us) { shot_start_us_ = now_us; }
   const std::vector<Cut>& cuts() const { return cuts_; }
   const DirectorParams& params() const { return params_; }
   const std::string& wideCamera() const { return wide_; }

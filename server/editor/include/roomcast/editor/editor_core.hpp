@@ -29,6 +29,7 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <roomcast/proto/roomcast.pb.h>
@@ -68,6 +69,22 @@ class EditorCore {
   void tick(EditorTime now);
   // Viewer counts changed: re-evaluate StreamControl.
   void viewersChanged(EditorTime now);
+
+  // The operator overrules the director (POST /api/operator; body and rules in
+  // operator_command.hpp and direction.hpp). `who`: the client's address and how it
+  // authenticated, for the log. Every refusal is counted (counters().operator_refused).
+  struct OperatorReply {
+    enum class Status {
+      Ok,
+      BadRequest,     // the body: not JSON, unknown mode or key, camera missing
+      UnknownCamera,  // no such camera in the room
+      Unavailable,    // the camera asked for is offline
+    };
+    Status status = Status::Ok;
+    std::string message;       // what was done, or why not
+    nlohmann::json operator_;  // the operator section of /api/state after the command
+  };
+  OperatorReply operatorRequest(std::string_view body, const std::string& who, EditorTime now);
 
   // The /api/state document (see server/editor/README.md).
   nlohmann::json stateJson(EditorTime now) const;

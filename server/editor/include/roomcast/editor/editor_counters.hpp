@@ -23,6 +23,8 @@ struct EditorCounters {
   std::uint64_t pairings = 0;          // handhelds paired
   std::uint64_t pairing_failures = 0;  // wrong or expired codes, pairing paused
   std::uint64_t flood_closed = 0;      // peers closed for exceeding editor.max_*_per_s
+  std::uint64_t operator_actions = 0;  // operator commands applied (POST /api/operator)
+  std::uint64_t operator_refused = 0;  // malformed, unknown camera, camera offline
 };
 
 }  // namespace roomcast::editor

@@ -65,6 +65,9 @@ class StateReporter {
   void onClose(PeerId id, const Peer& peer);
 
   nlohmann::json stateJson(EditorTime now) const;
+  // The "operator" section: mode, pinned camera, what the director would choose, who made the
+  // last change, the fallback note, the counters.
+  nlohmann::json operatorJson() const;
   std::vector<CameraMetrics> cameraMetrics(EditorTime now) const;
   double ingressBytesPerS() const;  // over the last few seconds
 

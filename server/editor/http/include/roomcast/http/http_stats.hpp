@@ -44,6 +44,10 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   void countRequest(int status);
   void countConnection(int delta) { connections_.fetch_add(delta); }
   void countRejectedConnection() { rejected_connections_.fetch_add(1); }
+  // A POST /api/operator refused before it reached the editor (no token, no
+  // X-Requested-With, wrong method); the editor counts those it refuses itself.
+  void countOperatorRefused() { operator_refused_.fetch_add(1); }
+  std::uint64_t operatorRefused() const { return operator_refused_.load(); }
   int connections() const { return connections_.load(); }
   void countBytes(std::uint64_t bytes) { bytes_sent_.fetch_add(bytes); }
   // A frame written to a viewer of `stream`, `latency_s` after it was published.
@@ -68,6 +72,7 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   std::atomic<int> viewers_{0};
   std::atomic<int> connections_{0};
   std::atomic<std::uint64_t> rejected_connections_{0};
+  std::atomic<std::uint64_t> operator_refused_{0};
   std::atomic<std::uint64_t> bytes_sent_{0};
   Histogram latency_{Histogram::latencyBoundsS()};
   mutable std::mutex mutex_;

@@ -8,6 +8,7 @@
 //   /stream.mjpg  /snapshot.jpg the programme
 //   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
 //   /api/state  /metrics
+//   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)
 // Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503; a
 // non-loopback peer without the token (when one is configured): 401.
 // Lifecycle: built by HttpServer (or a test); handle() may run on several threads at once;
@@ -35,6 +36,14 @@ struct HttpCallbacks {
   // Revokes a paired handheld (POST /api/handhelds/ID/revoke, the dashboard's button):
   // "" when done, else why not. Empty: the route answers 404.
   std::function<std::string(const std::string& id)> revoke_handheld;
+  // The operator overrules the director (POST /api/operator, the dashboard's pin / wide /
+  // auto buttons): the request's body and who sent it ("127.0.0.1:50122 (loopback)"), the
+  // answer's status (200, or 400 / 404 / 409 with the reason) and JSON body. Empty: 404.
+  struct ApiReply {
+    int status = 200;
+    nlohmann::json body;
+  };
+  std::function<ApiReply(const std::string& body, const std::string& who)> operator_request;
 };
 
 struct HttpRequest {
@@ -43,6 +52,8 @@ struct HttpRequest {
   std::string authorization;   // the Authorization header, if any
   std::string requested_with;  // the X-Requested-With header (required on POST)
   bool peer_loopback = true;   // the client connects from 127.0.0.0/8 or ::1
+  std::string peer;            // "address:port" of the client, for the log
+  std::string body;            // the request's body (POST; bounded by the session)
 };
 
 struct HttpReply {
@@ -88,6 +99,9 @@ class RequestHandler {
  private:
   HttpReply route(const std::string& method, const std::string& path) const;
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
+  HttpReply operatorReply(const HttpRequest& request) const;
+  // How `request` authenticated: "loopback", "token" or "no token configured".
+  std::string authName(const HttpRequest& request) const;
   HttpReply jpegReply(const std::string& stream, bool head) const;
   bool knownCamera(const std::string& id) const;
   bool authorized(const HttpRequest& request) const;
