@@ -70,7 +70,7 @@ TEST(OperatorRoute, PostWithTheHeaderReachesTheEditor) {
             404);
   ASSERT_EQ(f.bodies.size(), 3u);
   EXPECT_EQ(f.bodies[0], kPin);
-  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (loopback)");
+  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (loopback)");  // a token is configured
   EXPECT_EQ(f.whos[1], "10.0.0.7:50122 (token)");
   EXPECT_EQ(f.stats->operatorRefused(), 0u);
 }

@@ -258,7 +258,8 @@ HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::str
 }
 
 std::string RequestHandler::authName(const HttpRequest& request) const {
-  if (options_.token.empty()) return "no token configured";
+  if (options_.token.empty())
+    return request.peer_loopback ? "loopback, no token configured" : "no token configured";
   return request.peer_loopback ? "loopback" : "token";
 }
 
