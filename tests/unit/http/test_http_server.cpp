@@ -4,9 +4,11 @@
 
 #include <chrono>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include <boost/asio.hpp>
 
@@ -69,6 +71,11 @@ struct HttpServerTest : ::testing::Test {
     options.handler.camera_ids = {"cam1"};
     HttpCallbacks callbacks;
     callbacks.state = [] { return nlohmann::json{{"on_air", "cam1"}}; };
+    callbacks.operator_request = [this](const std::string& body, const std::string& who) {
+      std::lock_guard lock(operator_mutex);  // called on the server's thread
+      operator_calls.emplace_back(body, who);
+      return HttpCallbacks::ApiReply{409, {{"error", "cam1 is offline"}}};
+    };
     server = std::make_unique<HttpServer>(options, hub, callbacks);
     ASSERT_FALSE(server->start());
     port = server->port();
@@ -78,6 +85,8 @@ struct HttpServerTest : ::testing::Test {
   FrameHub hub;
   std::unique_ptr<HttpServer> server;
   int port = 0;
+  std::mutex operator_mutex;
+  std::vector<std::pair<std::string, std::string>> operator_calls;  // body, who
 };
 
 }  // namespace
@@ -95,6 +104,25 @@ TEST_F(HttpServerTest, AnswersRequestsOnOneKeptAliveConnection) {
   c.readBytes(Client::contentLength(head3));
   auto [head4, body4] = c.get("/metrics");
   EXPECT_NE(body4.find("roomcast_http_requests_total{code=\"404\"} 1"), std::string::npos);
+}
+
+// The request's body and the client's address reach the editor; its answer comes back.
+TEST_F(HttpServerTest, AnOperatorPostCarriesItsBodyAndWhoSentIt) {
+  Client c(port);
+  const std::string body = R"({"mode":"pin","camera":"cam1"})";
+  c.send(
+      "POST /api/operator HTTP/1.1\r\nHost: x\r\nX-Requested-With: roomcast\r\n"
+      "Content-Type: application/json\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n" + body);
+  const std::string head = c.readHead();
+  EXPECT_EQ(head.rfind("HTTP/1.1 409 Conflict\r\n", 0), 0u) << head;
+  EXPECT_EQ(nlohmann::json::parse(c.readBytes(Client::contentLength(head)))["error"],
+            "cam1 is offline");
+  std::lock_guard lock(operator_mutex);
+  ASSERT_EQ(operator_calls.size(), 1u);
+  EXPECT_EQ(operator_calls[0].first, body);
+  EXPECT_EQ(operator_calls[0].second.rfind("127.0.0.1:", 0), 0u) << operator_calls[0].second;
+  EXPECT_NE(operator_calls[0].second.find("(loopback, no token configured)"), std::string::npos);
 }
 
 TEST_F(HttpServerTest, StreamsMjpegPartsAndCountsTheViewer) {
