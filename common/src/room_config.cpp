@@ -131,6 +131,28 @@ void readEpipolar(const YamlSection& s, EpipolarSection& e) {
   e.pair_window_ms = s.getDouble("pair_window_ms", e.pair_window_ms, 0, 10000);
   e.disagreement_sigmas = s.getDouble("disagreement_sigmas", e.disagreement_sigmas, 0, 1000);
   e.disagreement_fraction = s.getDouble("disagreement_fraction", e.disagreement_fraction, 0.01, 1);
+  auto range = [&](const char* key, cv::Vec2d def, double lo, double hi) {
+    const auto v = s.getDoubles(key, {def[0], def[1]}, 2);
+    for (double x : v)
+      if (!(x >= lo && x <= hi))
+        s.fail(key, (std::ostringstream() << x).str() + " is outside [" +
+                        (std::ostringstream() << lo).str() + ", " +
+                        (std::ostringstream() << hi).str() + "]");
+    if (!(v[0] < v[1])) s.fail(key, "the first value (min) must be below the second (max)");
+    return cv::Vec2d(v[0], v[1]);
+  };
+  e.head_height_m = range("head_height_m", e.head_height_m, 0.0, 3.0);
+  e.head_radius_m = range("head_radius_m", e.head_radius_m, 0.01, 0.5);
+  e.calibration_error_px = s.getDouble("calibration_error_px", e.calibration_error_px, 0, 500);
+  if (s.has("floor_area_m")) {
+    const auto f = s.getDoubles("floor_area_m", {}, 4);
+    for (double x : f)
+      if (!std::isfinite(x) || std::abs(x) > 1000)
+        s.fail("floor_area_m", "values must be finite metres within +-1000");
+    if (!(f[0] < f[2] && f[1] < f[3]))
+      s.fail("floor_area_m", "expected [x_min, y_min, x_max, y_max] with min < max");
+    e.floor_area_m = {f[0], f[1], f[2], f[3]};
+  }
   s.finish();
 }
 

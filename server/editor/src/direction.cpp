@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include <spdlog/fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 namespace roomcast::editor {
@@ -40,6 +41,15 @@ EpipolarParams epipolarParams(const RoomConfig& room) {
   p.hint_fraction = room.epipolar.hint_fraction;
   p.disagreement_sigmas = room.epipolar.disagreement_sigmas;
   p.disagreement_fraction = room.epipolar.disagreement_fraction;
+  p.head_height_m = room.epipolar.head_height_m;
+  p.head_radius_m = room.epipolar.head_radius_m;
+  p.calibration_error_px = room.epipolar.calibration_error_px;
+  p.floor_area_m = room.epipolar.floor_area_m;
+  // Unset in a synthetic room (no camera has a calibration file): the scene's floor.
+  const bool synthetic = std::all_of(room.cameras.begin(), room.cameras.end(),
+                                     [](const CameraSection& c) { return c.calibration.empty(); });
+  if (p.floor_area_m[0] > p.floor_area_m[2] && synthetic)
+    p.floor_area_m = {0, 0, room.scene.room_size_m[0], room.scene.room_size_m[1]};
   return p;
 }
 
@@ -120,6 +130,7 @@ void Direction::direct(EditorTime now) {
       v.tracking = r->status() == v1::TRACK_STATUS_TRACKING;
       v.rho_front = frontRho(*r);
     }
+    v.unconfirmed = coordinator_.agreement(id, now.wall_us) == Agreement::Unconfirmed;
     views.push_back(std::move(v));
   }
   director_clock_us_ = std::max(director_clock_us_, now.wall_us);
@@ -249,9 +260,27 @@ void Direction::coordinate(std::int64_t ref_us) {
     o.y_px = r->estimate().y_px();
     o.hx_px = r->estimate().hx_px();
     o.hy_px = r->estimate().hy_px();
+    for (const auto& sc : r->scores()) o.rho = std::max(o.rho, double{sc.rho_smoothed()});
+    for (const auto& h : r->hypotheses())
+      o.hypotheses.push_back({h.x_px(), h.y_px(), h.hx_px(), h.hy_px(), h.weight(), h.rho()});
     moment.push_back(std::move(o));
   }
-  for (auto& hint : coordinator_.update(ref_us, moment)) {
+  auto hints = coordinator_.update(ref_us, moment);
+  const Consensus& c = coordinator_.consensus();
+  for (const auto& [cam, a] : c.cameras) {
+    auto& logged = agreement_logged_[cam];
+    if (a == logged || (a == Agreement::Unknown && !c.valid)) continue;
+    if (a == Agreement::Unconfirmed)
+      spdlog::info(
+          "Camera {}: unconfirmed: it tracks {:.0f} px from where {} put the head ({:.2f}, "
+          "{:.2f}, {:.2f}) m",
+          cam, c.residual_px.count(cam) ? c.residual_px.at(cam) : -1.0, fmt::join(c.agreeing, ", "),
+          c.head_m[0], c.head_m[1], c.head_m[2]);
+    else if (a == Agreement::Confirmed && logged == Agreement::Unconfirmed)
+      spdlog::info("Camera {}: confirmed again by the consensus", cam);
+    logged = a;
+  }
+  for (auto& hint : hints) {
     Peer* p = peers_.openWorker(hint.camera_id());
     if (!p) continue;
     v1::Envelope env;

@@ -52,6 +52,12 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
   // that is not degraded tracks, a degraded one counts as not tracking.
   const auto degraded_hold_us = static_cast<std::int64_t>(params_.degraded_hold_s * 1e6);
   bool healthy_tracks = false;
+  // An unconfirmed camera (its tracker holds something where the cameras' consensus puts
+  // no head) counts as not tracking while a camera that is not unconfirmed tracks.
+  bool plausible_tracks = false;
+  for (const auto& v : views)
+    if (v.online && v.tracking && !v.unconfirmed && tracks_.count(v.camera_id))
+      plausible_tracks = true;
   for (const auto& v : views) {
     auto it = tracks_.find(v.camera_id);
     if (it == tracks_.end() || !v.online) continue;
@@ -65,7 +71,8 @@ std::optional<Cut> Director::update(std::int64_t now_us, const std::vector<Camer
     if (it == tracks_.end()) continue;  // not a camera of this room
     Track& t = it->second;
     t.online = v.online;
-    t.tracking = v.online && v.tracking && !(t.degraded && healthy_tracks);
+    t.tracking = v.online && v.tracking && !(t.degraded && healthy_tracks) &&
+                 !(v.unconfirmed && plausible_tracks);
     t.rho = std::clamp(v.rho_front, 0.0, 1.0);
     t.score = t.rho;
     if (const auto a = face_angle_deg_.find(v.camera_id);

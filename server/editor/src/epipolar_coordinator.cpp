@@ -64,7 +64,12 @@ double depth(const CameraModel& cam, const cv::Vec3d& world) {
 }  // namespace
 
 EpipolarCoordinator::EpipolarCoordinator(EpipolarParams params, std::vector<CameraModel> cameras)
-    : params_(params), cameras_(std::move(cameras)) {}
+    : params_(params),
+      cameras_(std::move(cameras)),
+      floor_(params.floor_area_m),
+      track_(params.track) {
+  if (floor_[0] > floor_[2] || floor_[1] > floor_[3]) floor_ = {-1e300, -1e300, 1e300, 1e300};
+}
 
 const CameraModel* EpipolarCoordinator::camera(const std::string& id) const {
   for (const auto& c : cameras_)
@@ -207,77 +212,277 @@ std::optional<v1::ReinitHint> EpipolarCoordinator::hintFor(
   return lineHint(*cam, *newest);
 }
 
-std::optional<std::string> EpipolarCoordinator::outlier(
-    const std::vector<TrackObservation>& moment) const {
-  std::vector<const TrackObservation*> tracking;
-  for (const auto& o : moment)
-    if (o.status == v1::TRACK_STATUS_TRACKING && camera(o.camera_id) && finite(o.x_px) &&
-        finite(o.y_px) && o.hx_px > 0 && o.hy_px > 0)
-      tracking.push_back(&o);
-  if (tracking.size() < 3) return std::nullopt;
-  // Leave one out: the camera whose removal leaves the others agreeing best is the suspect.
-  // Two views almost always intersect (an error along the epipolar line is invisible), so
-  // agreement is also judged by the 3-D head radius each view implies at the triangulated
-  // depth: a look-alike further away gives a point at the wrong depth and radii that differ.
-  const TrackObservation* suspect = nullptr;
-  double best_cost = 1e300, suspect_distance = 0;
-  for (const TrackObservation* o : tracking) {
-    std::vector<CameraModel> cams;
-    std::vector<cv::Point2d> pixels;
-    std::vector<const TrackObservation*> used;
-    for (const TrackObservation* other : tracking)
-      if (other != o) {
-        cams.push_back(*camera(other->camera_id));
-        pixels.emplace_back(other->x_px, other->y_px);
-        used.push_back(other);
-      }
-    const auto world = triangulate(cams, pixels);
-    if (!world) continue;
-    double head = 0, rmin = 1e300, rmax = 0;
-    bool in_front = true;
-    for (std::size_t i = 0; i < cams.size(); ++i) {
-      const double z = depth(cams[i], *world);
-      in_front = in_front && z > 0;
-      const double r = std::max(used[i]->hx_px, used[i]->hy_px);
-      head = std::max(head, r);
-      rmin = std::min(rmin, r * z / cams[i].K(0, 0));
-      rmax = std::max(rmax, r * z / cams[i].K(0, 0));
-    }
-    const CameraModel& target = *camera(o->camera_id);
-    const auto p = target.project(*world);
-    if (!in_front || !p || depth(target, *world) <= 0 || rmin <= 0) continue;
-    const double rms = reprojectionRms(cams, pixels, *world);
-    const double cost = rms / std::max(1.0, head) + std::abs(std::log(rmax / rmin));
-    if (cost < best_cost) {
-      best_cost = cost;
-      suspect = o;
-      suspect_distance = std::hypot(p->x - o->x_px, p->y - o->y_px);
-    }
+const char* toString(Agreement a) {
+  switch (a) {
+    case Agreement::Confirmed:
+      return "confirmed";
+    case Agreement::Unconfirmed:
+      return "unconfirmed";
+    case Agreement::Unknown:
+      break;
   }
-  if (!suspect) return std::nullopt;
-  const double tolerance = std::max(params_.disagreement_sigmas * params_.line_sigma_px,
-                                    2.0 * std::max(suspect->hx_px, suspect->hy_px));
-  // The others must agree well (within half a head and 30 % in radius) to overrule it.
-  if (best_cost > 0.5 + std::log(1.3) || suspect_distance <= tolerance) return std::nullopt;
-  return suspect->camera_id;
+  return "unknown";
+}
+
+double EpipolarCoordinator::tolerancePx(double r_px) const {
+  return std::max(params_.disagreement_sigmas * params_.line_sigma_px, 2.0 * r_px) +
+         params_.calibration_error_px;
+}
+
+namespace {
+
+// One camera's candidate in the consensus.
+struct Cand {
+  std::size_t obs = 0;  // index into the moment
+  const CameraModel* cam = nullptr;
+  double x = 0, y = 0, r = 0;  // centre, radius (px: the larger half axis)
+  double quality = 0;          // what it counts for: camera weight x appearance
+};
+
+}  // namespace
+
+Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>& moment) {
+  Consensus c;
+  std::int64_t t_us = 0;
+  for (const auto& o : moment) t_us = std::max(t_us, o.capture_time_us);
+  c.time_us = t_us;
+  // Candidates: E[S] and the heavier hypotheses of every tracking, calibrated camera.
+  std::vector<std::vector<Cand>> per_cam;
+  for (std::size_t i = 0; i < moment.size(); ++i) {
+    const TrackObservation& o = moment[i];
+    const CameraModel* cam = camera(o.camera_id);
+    if (!cam || o.status != v1::TRACK_STATUS_TRACKING) continue;
+    const double weight = o.person_evidence < 0 ? 1.0 : 0.5 + o.person_evidence;
+    std::vector<Cand> cands;
+    auto add = [&](double x, double y, double hx, double hy, double rho) {
+      if (!finite(x) || !finite(y) || !(hx > 0) || !(hy > 0) || !finite(hx) || !finite(hy)) return;
+      const double r = std::max(hx, hy);
+      for (const Cand& k : cands)
+        if (std::hypot(k.x - x, k.y - y) < 0.5 * r) return;  // the same place
+      cands.push_back({i, cam, x, y, r, weight * (0.5 + 0.5 * std::clamp(rho, 0.0, 1.0))});
+    };
+    add(o.x_px, o.y_px, o.hx_px, o.hy_px, o.rho);
+    for (const auto& h : o.hypotheses)
+      if (h.weight >= 0.05 && cands.size() < 4) add(h.x_px, h.y_px, h.hx_px, h.hy_px, h.rho);
+    if (!cands.empty()) per_cam.push_back(std::move(cands));
+  }
+
+  const auto predicted = track_.predict(t_us);
+  const double gate = params_.track_gate_m + 3.0 * (predicted ? track_.positionSigma(t_us) : 0.0);
+  // What continuing the track is worth: the full weight on the prediction, none at the gate.
+  auto continuity = [&](double d_m) {
+    const double u = d_m / gate;
+    return params_.continuity_weight * std::max(0.0, 1.0 - u * u);
+  };
+  // Whether X is a head for candidate k: in front, near it in the image, of a head's size.
+  auto radiusAt = [](const Cand& k, const cv::Vec3d& X) {
+    return k.r * depth(*k.cam, X) / k.cam->K(0, 0);
+  };
+  auto fits = [&](const Cand& k, const cv::Vec3d& X) {
+    if (depth(*k.cam, X) <= 0) return false;
+    const auto p = k.cam->project(X);
+    if (!p || std::hypot(p->x - k.x, p->y - k.y) > tolerancePx(k.r)) return false;
+    const double r = radiusAt(k, X);
+    return r >= params_.head_radius_m[0] && r <= params_.head_radius_m[1];
+  };
+  auto isHeadPlace = [&](const cv::Vec3d& X) {
+    return finite(X[0]) && finite(X[1]) && finite(X[2]) && X[2] >= params_.head_height_m[0] &&
+           X[2] <= params_.head_height_m[1] && X[0] >= floor_[0] && X[0] <= floor_[2] &&
+           X[1] >= floor_[1] && X[1] <= floor_[3];
+  };
+  struct Best {
+    double score = 0;
+    cv::Vec3d X;
+    std::vector<const Cand*> set;
+    bool continues = false;
+  } best;
+  // Triangulates `set`, checks it is one head, and scores it.
+  auto evaluate = [&](std::vector<const Cand*> set) {
+    std::vector<CameraModel> cams;
+    std::vector<cv::Point2d> px;
+    for (const Cand* k : set) {
+      cams.push_back(*k->cam);
+      px.emplace_back(k->x, k->y);
+    }
+    const auto X = triangulate(cams, px);
+    if (!X || !isHeadPlace(*X)) return;
+    // Each candidate counts by its quality, less the closer the set only just fits it; head
+    // radii that differ between the views count against the set (two views always meet
+    // somewhere, a look-alike's ray at the wrong depth implies another head size).
+    double rmin = 1e300, rmax = 0, score = 0;
+    for (const Cand* k : set) {
+      if (!fits(*k, *X)) return;
+      const double r = radiusAt(*k, *X);
+      rmin = std::min(rmin, r);
+      rmax = std::max(rmax, r);
+      const auto p = k->cam->project(*X);
+      const double d = std::hypot(p->x - k->x, p->y - k->y) / tolerancePx(k->r);
+      score += k->quality * (1.0 - 0.5 * d);
+    }
+    if (rmax > params_.max_radius_ratio * rmin) return;
+    score -= 0.5 * std::log(rmax / rmin);
+    bool continues = false;
+    if (predicted && cv::norm(*X - *predicted) <= gate) {
+      score += continuity(cv::norm(*X - *predicted));
+      continues = true;
+    }
+    if (score > best.score) best = {score, *X, std::move(set), continues};
+  };
+  for (std::size_t i = 0; i < per_cam.size(); ++i)
+    for (std::size_t j = i + 1; j < per_cam.size(); ++j)
+      for (const Cand& a : per_cam[i])
+        for (const Cand& b : per_cam[j]) {
+          std::vector<CameraModel> pair{*a.cam, *b.cam};
+          const auto X = triangulate(pair, {{a.x, a.y}, {b.x, b.y}});
+          if (!X || !isHeadPlace(*X) || !fits(a, *X) || !fits(b, *X)) continue;
+          // The other cameras' candidates that agree with the pair join it (their closest).
+          std::vector<const Cand*> set{&a, &b};
+          for (std::size_t k = 0; k < per_cam.size(); ++k) {
+            if (k == i || k == j) continue;
+            const Cand* join = nullptr;
+            double join_d = 1e300;
+            for (const Cand& m : per_cam[k]) {
+              if (!fits(m, *X)) continue;
+              const auto p = m.cam->project(*X);
+              const double d = std::hypot(p->x - m.x, p->y - m.y);
+              if (d < join_d) join_d = d, join = &m;
+            }
+            if (join) set.push_back(join);
+          }
+          evaluate(std::move(set));
+        }
+  // One camera and the track: the point of its candidate's ray nearest the prediction.
+  if (predicted) {
+    for (const auto& cands : per_cam)
+      for (const Cand& k : cands) {
+        const cv::Vec3d C = k.cam->centre();
+        const cv::Vec3d d = k.cam->rayDirection({k.x, k.y});
+        const double s = (*predicted - C).dot(d) / std::max(1e-12, d.dot(d));
+        if (s <= 0) continue;
+        const cv::Vec3d X = C + s * d;
+        if (!isHeadPlace(X) || !fits(k, X) || cv::norm(X - *predicted) > gate) continue;
+        const double score = 0.5 * k.quality + continuity(cv::norm(X - *predicted));
+        if (score > best.score) best = {score, X, {&k}, true};
+      }
+  }
+  if (best.set.empty()) return c;
+
+  // The 3-D track: its measurement error is the calibration's at the cameras' depths.
+  double sigma_m = 0;
+  for (const Cand* k : best.set)
+    sigma_m = std::max(sigma_m, (params_.line_sigma_px + params_.calibration_error_px) *
+                                    depth(*k->cam, best.X) / k->cam->K(0, 0));
+  if (!best.continues && track_.alive(t_us)) {
+    // Nobody continues the track, a set elsewhere agrees: after reacquire_after_s without
+    // support the person is there (re-found); before, it may be look-alikes agreeing while
+    // the person is briefly hidden: no consensus yet.
+    if (static_cast<double>(t_us - track_.lastUpdateUs()) * 1e-6 < params_.reacquire_after_s)
+      return c;
+    track_.reset();
+  }
+  track_.update(t_us, best.X, std::max(sigma_m, 0.01));
+  c.valid = true;
+  c.head_m = track_.predict(t_us).value_or(best.X);
+  c.score = best.score;
+  c.continues_track = best.continues;
+  agreeing_obs_.clear();
+  for (const Cand* k : best.set) {
+    TrackObservation o = moment[k->obs];
+    o.x_px = k->x;
+    o.y_px = k->y;
+    c.agreeing.push_back(o.camera_id);
+    agreeing_obs_.push_back(std::move(o));
+  }
+  for (const auto& o : moment) {
+    const CameraModel* cam = camera(o.camera_id);
+    Agreement a = Agreement::Unknown;
+    if (cam && o.status == v1::TRACK_STATUS_TRACKING && finite(o.x_px) && finite(o.y_px)) {
+      const auto p = cam->project(c.head_m);
+      if (p && depth(*cam, c.head_m) > 0) {
+        const double d = std::hypot(p->x - o.x_px, p->y - o.y_px);
+        c.residual_px[o.camera_id] = d;
+        a = d <= tolerancePx(std::max(o.hx_px, o.hy_px)) ? Agreement::Confirmed
+                                                         : Agreement::Unconfirmed;
+      } else {
+        a = Agreement::Unconfirmed;  // it tracks, but the head is behind it
+      }
+    }
+    c.cameras[o.camera_id] = a;
+  }
+  return c;
+}
+
+std::optional<v1::ReinitHint> EpipolarCoordinator::consensusHint(const CameraModel& target) const {
+  std::vector<TrackObservation> from;
+  for (const auto& o : agreeing_obs_)
+    if (o.camera_id != target.id) from.push_back(o);
+  if (from.size() >= 2)
+    if (auto hint = pointHint(target, from)) return hint;
+  // One camera, or the target is one of two: the track's head, its uncertainty projected.
+  const auto p = target.project(consensus_.head_m);
+  const double z = depth(target, consensus_.head_m);
+  if (!p || z <= 0) return std::nullopt;
+  const double f = target.K(0, 0);
+  const double radius_m = 0.5 * (params_.head_radius_m[0] + params_.head_radius_m[1]);
+  double hx = radius_m * f / z, hy = radius_m * target.K(1, 1) / z;
+  for (const auto& o : agreeing_obs_)  // the size the agreeing trackers see, at this depth
+    if (const CameraModel* c = camera(o.camera_id); c && o.hx_px > 0 && o.hy_px > 0) {
+      const double zo = depth(*c, consensus_.head_m);
+      hx = o.hx_px * zo / c->K(0, 0) * f / z;
+      hy = o.hy_px * zo / c->K(1, 1) * target.K(1, 1) / z;
+      break;
+    }
+  const double sm = track_.positionSigma(consensus_.time_us) * f / z;
+  const double sp = params_.line_sigma_px + params_.calibration_error_px;
+  const double var = sm * sm + sp * sp;
+  if (p->x < -hx || p->y < -hy || p->x > target.image_size.width - 1 + hx ||
+      p->y > target.image_size.height - 1 + hy || !finite(var))
+    return std::nullopt;
+  v1::ReinitHint hint;
+  hint.set_camera_id(target.id);
+  hint.set_kind(v1::ReinitHint::KIND_POINT);
+  hint.set_x_px(static_cast<float>(p->x));
+  hint.set_y_px(static_cast<float>(p->y));
+  hint.set_cov_xx(static_cast<float>(var));
+  hint.set_cov_xy(0.0f);
+  hint.set_cov_yy(static_cast<float>(var));
+  hint.set_hx_px(static_cast<float>(hx));
+  hint.set_hy_px(static_cast<float>(hy));
+  hint.set_line_sigma_px(static_cast<float>(params_.line_sigma_px));
+  hint.set_fraction(static_cast<float>(params_.hint_fraction));
+  hint.set_ref_capture_time_us(consensus_.time_us);
+  for (const auto& o : agreeing_obs_) hint.add_from_cameras(o.camera_id);
+  return hint;
+}
+
+Agreement EpipolarCoordinator::agreement(const std::string& camera, std::int64_t now_us,
+                                         std::int64_t max_age_us) const {
+  if (!consensus_.valid || now_us - consensus_.time_us > max_age_us) return Agreement::Unknown;
+  const auto it = consensus_.cameras.find(camera);
+  return it == consensus_.cameras.end() ? Agreement::Unknown : it->second;
 }
 
 std::vector<v1::ReinitHint> EpipolarCoordinator::update(
     std::int64_t now_us, const std::vector<TrackObservation>& moment) {
   std::vector<v1::ReinitHint> hints;
-  if (!params_.enabled || params_.hint_rate_hz <= 0) return hints;
+  if (!params_.enabled) return hints;
+  ++rounds_;
+  consensus_ = findConsensus(moment);
+  if (params_.hint_rate_hz <= 0) return hints;
   const auto period_us = static_cast<std::int64_t>(1e6 / params_.hint_rate_hz);
-  const std::optional<std::string> odd =
-      params_.disagreement_sigmas > 0 ? outlier(moment) : std::nullopt;
   for (const auto& o : moment) {
     const bool helpless =
         o.status == v1::TRACK_STATUS_SEARCHING || o.status == v1::TRACK_STATUS_LOST;
-    if (!helpless && o.camera_id != odd) continue;
+    const bool unconfirmed = params_.disagreement_sigmas > 0 && consensus_.valid &&
+                             consensus_.cameras[o.camera_id] == Agreement::Unconfirmed;
+    if (!helpless && !unconfirmed) continue;
     // next_hint_us_ advances by whole periods, so moments arriving at a frame rate that is
     // not a multiple of the hint rate still average hint_rate_hz.
     auto next = next_hint_us_.find(o.camera_id);
     if (next != next_hint_us_.end() && now_us < next->second) continue;
-    auto hint = hintFor(o.camera_id, moment);
+    const CameraModel* target = camera(o.camera_id);
+    if (!target) continue;
+    auto hint = consensus_.valid ? consensusHint(*target) : hintFor(o.camera_id, moment);
     if (!hint) continue;
     // A camera sure of a look-alike needs most of its samples moved: with a few, both places
     // score alike (a look-alike's face vs the target's turned head) and E[S] falls between.

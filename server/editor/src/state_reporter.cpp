@@ -96,6 +96,12 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
   c["report_age_s"] = h.report_age_s;
   c["delay_ms"] = h.delay_ms_p50;
   c["on_air"] = id == parts_.direction.onAir();
+  const EpipolarCoordinator& coord = parts_.direction.coordinator();
+  c["agreement"] = toString(coord.agreement(id, now.wall_us));
+  if (const auto r = coord.consensus().residual_px.find(id);
+      r != coord.consensus().residual_px.end() &&
+      coord.agreement(id, now.wall_us) != Agreement::Unknown)
+    c["consensus_residual_px"] = std::round(r->second * 10) / 10;
   c["viewers"] = parts_.outputs.viewers ? parts_.outputs.viewers(id) : 0;
   const Peer* worker = parts_.peers.worker(id);
   c["full_frames"] = worker && worker->full_frames_sent.value_or(false);
@@ -255,6 +261,19 @@ json StateReporter::stateJson(EditorTime now) const {
   for (const auto& id : parts_.registry.ids()) cams.push_back(cameraJson(id, now));
   state["cameras"] = std::move(cams);
   state["head_pose"] = headPoseJson(now);
+  {
+    const EpipolarCoordinator& coord = direction.coordinator();
+    const Consensus& cs = coord.consensus();
+    const bool current = cs.valid && now.wall_us - cs.time_us <= 1'000'000;
+    json consensus = {{"valid", current}, {"rounds", coord.consensusRounds()}};
+    if (current) {
+      consensus["head_m"] = {cs.head_m[0], cs.head_m[1], cs.head_m[2]};
+      consensus["agreeing"] = cs.agreeing;
+      consensus["continues_track"] = cs.continues_track;
+      consensus["age_s"] = static_cast<double>(now.wall_us - cs.time_us) * 1e-6;
+    }
+    state["consensus"] = std::move(consensus);
+  }
   json cuts = json::array();
   const auto& all = director.cuts();
   const std::size_t first = all.size() > 100 ? all.size() - 100 : 0;

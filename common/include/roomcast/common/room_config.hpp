@@ -96,6 +96,12 @@ struct EpipolarSection {
   // agreeing cameras put the head is hinted too (0 = only searching/lost cameras) ...
   double disagreement_sigmas = 5.0;
   double disagreement_fraction = 0.7;  // ... with this fraction of its samples
+  // The consensus (a 3-D head from the cameras that agree; the calibrations' world frame has
+  // z up and the floor at z = 0):
+  cv::Vec2d head_height_m{0.8, 2.2};     // the head centre's height range (seated to tall)
+  cv::Vec2d head_radius_m{0.05, 0.2};    // the head size a tracker's box may imply at its depth
+  double calibration_error_px = 10;      // reprojection error the calibration may have
+  cv::Vec4d floor_area_m{0, 0, -1, -1};  // x_min, y_min, x_max, y_max; unset: around the cameras
 };
 
 // headpose: 3-D head pose in the editor (server/headpose) from head crops of the two best

@@ -66,6 +66,8 @@ class Direction {
   const std::string& onAir() const { return director_.onAir(); }
   const std::string& programmeCamera() const { return programme_camera_; }
   const Director& director() const { return director_; }
+  // The epipolar coordinator: its consensus (3-D head, each camera's agreement).
+  const EpipolarCoordinator& coordinator() const { return coordinator_; }
   // The director's timeline: the newest `now` it was given (editor time).
   std::int64_t directorClockUs() const { return director_clock_us_; }
   const Programme& programme() const { return programme_; }
@@ -89,6 +91,7 @@ class Direction {
   EditorCounters& counters_;
   Director director_;
   EpipolarCoordinator coordinator_;
+  std::map<std::string, Agreement> agreement_logged_;  // the last agreement logged per camera
   Programme programme_;
   std::int64_t director_clock_us_ = 0;
   std::string programme_camera_;  // whose full frames feed the programme (make before break)

@@ -17,7 +17,9 @@
 // all, so it neither challenges a healthy camera nor stays on air against one (it loses the
 // shot as a camera that lost the target does, after lost_grace_s and the hold); among
 // degraded cameras only, rho alone decides. A camera degraded within degraded_hold_s
-// counts as degraded (the registry's state flips while a delay hovers about its limit).
+// counts as degraded (the registry's state flips while a delay hovers about its limit). A
+// camera the epipolar coordinator's consensus marks unconfirmed (it tracks where no head of
+// the room is) counts as not tracking while another camera tracks that is not unconfirmed.
 //
 // Pure computation on a timeline given by the caller (editor-time microseconds, usually
 // the newest capture time), so scripted report sequences test it exactly. Lifecycle:
@@ -46,10 +48,11 @@ struct DirectorParams {
 // What the director knows of one camera at one moment.
 struct CameraView {
   std::string camera_id;
-  bool online = false;    // connected and delivering reports
-  bool tracking = false;  // its tracker reports TRACKING
-  double rho_front = 0;   // rho of E[S] against the front model, [0, 1]
-  bool degraded = false;  // online, but its reports come late, lossy or slow (CameraRegistry)
+  bool online = false;       // connected and delivering reports
+  bool tracking = false;     // its tracker reports TRACKING
+  double rho_front = 0;      // rho of E[S] against the front model, [0, 1]
+  bool degraded = false;     // online, but its reports come late, lossy or slow (CameraRegistry)
+  bool unconfirmed = false;  // it tracks where the cameras' consensus puts no head
 };
 
 struct Cut {

@@ -6,6 +6,19 @@
 // - Two or more track: their estimates are triangulated (N-view DLT) and the 3-D head
 //   reprojected into the lost camera (KIND_POINT) with a covariance propagated from the
 //   trackers' uncertainty, and the expected head size from the 3-D head radius.
+// - The consensus, robust when most cameras are wrong: every tracking camera offers its
+//   estimate and its top hypotheses; every pair of candidates from two cameras is
+//   triangulated, and the 3-D point must be a head (in front of both, at a head height of
+//   the room, over its floor area, of a head's size at its depth in every view that
+//   supports it). The other cameras' candidates that reproject within tolerance join it
+//   (RANSAC over cameras and hypotheses, exhaustive: a room has few cameras). The set with
+//   the most weight wins (each camera counts by its candidate's appearance against the
+//   enrolled models, rho; continuing the 3-D HeadTrack counts extra), so one camera that
+//   agrees with the track beats three wrong ones that do not agree with each other. Its
+//   point feeds the HeadTrack; with one camera left, the point of its ray closest to the
+//   track's prediction does. A tracking camera whose estimate is not where the consensus
+//   puts the head is `unconfirmed`: it is hinted at the head's projection (most of its
+//   samples) and the director keeps it off air while a confirmed camera tracks.
 // Hints are rate-limited per camera and carry the capture time of the observations they
 // come from. Observations must be "of the same moment" (the caller pairs them, see
 // CameraRegistry::momentAt).
@@ -22,6 +35,7 @@
 #include <roomcast/proto/roomcast.pb.h>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/editor/head_track.hpp"
 
 namespace roomcast::editor {
 
@@ -37,6 +51,36 @@ struct EpipolarParams {
   // cameras.
   double disagreement_sigmas = 5.0;
   double disagreement_fraction = 0.7;  // ... with this fraction of its samples on the hint
+  // The consensus. The world frame of the calibrations has z up and the floor at z = 0.
+  cv::Vec2d head_height_m{0.8, 2.2};   // the head centre's height range
+  cv::Vec2d head_radius_m{0.05, 0.2};  // head radius a candidate may imply at its depth
+  double max_radius_ratio = 1.6;       // the radii of one head seen by two cameras differ less
+  double calibration_error_px = 10;    // allowed beyond the tracker's own error (real rooms: 10-40)
+  // The floor area the head may be over, x_min, y_min, x_max, y_max (m); an empty area
+  // (min > max): anywhere.
+  cv::Vec4d floor_area_m{0, 0, -1, -1};
+  // A set that continues the 3-D track counts up to this much more: all of it on the track's
+  // prediction, nothing at track_gate_m (plus 3 sigma of the prediction) from it.
+  double continuity_weight = 1.5;
+  double track_gate_m = 0.3;
+  double reacquire_after_s = 0.5;  // a set elsewhere replaces a track unsupported this long
+  HeadTrackParams track;
+};
+
+// Whether a tracking camera's estimate is where the consensus puts the head.
+enum class Agreement { Unknown, Confirmed, Unconfirmed };
+const char* toString(Agreement a);  // "unknown", "confirmed", "unconfirmed"
+
+// What the consensus found at one moment.
+struct Consensus {
+  bool valid = false;         // a head was placed (two agreeing cameras, or one and the track)
+  std::int64_t time_us = 0;   // capture time of the moment
+  cv::Vec3d head_m{0, 0, 0};  // the head it placed (the track's estimate after the update)
+  std::vector<std::string> agreeing;          // cameras whose candidate supports it
+  std::map<std::string, Agreement> cameras;   // every camera of the moment
+  std::map<std::string, double> residual_px;  // tracking cameras: E[S] to the head's projection
+  double score = 0;                           // the winning set's weight
+  bool continues_track = false;               // its point continued the 3-D track
 };
 
 // One camera's tracker estimate at one moment.
@@ -46,14 +90,25 @@ struct TrackObservation {
   roomcast::v1::TrackStatus status = roomcast::v1::TRACK_STATUS_UNSPECIFIED;
   double x_px = 0, y_px = 0;    // E[S] centre
   double hx_px = 0, hy_px = 0;  // E[S] half axes
+  double rho = 0;               // E[S] against the best model (smoothed), [0, 1]
+  // The tracker's other clusters (TrackReport.hypotheses, heaviest first): candidates for
+  // the consensus when E[S] is on something else.
+  struct Candidate {
+    double x_px = 0, y_px = 0, hx_px = 0, hy_px = 0;
+    double weight = 0;  // [0, 1]
+    double rho = 0;
+  };
+  std::vector<Candidate> hypotheses;
+  double person_evidence = -1;  // [0, 1] from the worker's person cues; -1 unknown
 };
 
 class EpipolarCoordinator {
  public:
   EpipolarCoordinator(EpipolarParams params, std::vector<CameraModel> cameras);
 
-  // Hints for every camera in `moment` that is searching or lost, or that tracks somewhere
-  // else than the other cameras agree on (see disagreement_sigmas), from the tracking ones.
+  // Runs the consensus on `moment` (see consensus()), then hints every camera in it that is
+  // searching or lost, or unconfirmed (with disagreement_sigmas > 0): at the consensus's
+  // head, or without one from the tracking cameras as before the consensus existed.
   // `now_us` drives the rate limit (editor time). Cameras of the room without an
   // observation in `moment` get no hint.
   std::vector<roomcast::v1::ReinitHint> update(std::int64_t now_us,
@@ -66,12 +121,15 @@ class EpipolarCoordinator {
       const std::string& target, const std::vector<TrackObservation>& tracking) const;
 
   const CameraModel* camera(const std::string& id) const;
-  // With three or more tracking cameras in `moment`: the one that tracks somewhere else than
-  // the others agree on (leave-one-out: the others' reprojection error and the 3-D head
-  // radii they imply agree, and its estimate is further than disagreement_sigmas allow from
-  // their head reprojected), if any.
-  std::optional<std::string> outlier(const std::vector<TrackObservation>& moment) const;
+  // The consensus of the newest update() (valid = false before any).
+  const Consensus& consensus() const { return consensus_; }
+  // `camera`'s agreement in the newest consensus, Unknown when that is older than max_age_us
+  // at `now_us` or has no head.
+  Agreement agreement(const std::string& camera, std::int64_t now_us,
+                      std::int64_t max_age_us = 1'000'000) const;
+  const HeadTrack& track() const { return track_; }
   std::uint64_t hintsSent() const { return hints_sent_; }
+  std::uint64_t consensusRounds() const { return rounds_; }
 
  private:
   std::optional<roomcast::v1::ReinitHint> lineHint(const CameraModel& target,
@@ -79,8 +137,21 @@ class EpipolarCoordinator {
   std::optional<roomcast::v1::ReinitHint> pointHint(
       const CameraModel& target, const std::vector<TrackObservation>& from) const;
 
+  Consensus findConsensus(const std::vector<TrackObservation>& moment);
+  // The hint for `target` at the consensus's head (from the agreeing cameras' candidates,
+  // or the track's projection when one camera placed it).
+  std::optional<roomcast::v1::ReinitHint> consensusHint(const CameraModel& target) const;
+  // Pixel tolerance for a candidate of head radius r_px in `cam` (see the params).
+  double tolerancePx(double r_px) const;
+
   EpipolarParams params_;
   std::vector<CameraModel> cameras_;
+  cv::Vec4d floor_{0, 0, -1, -1};  // the floor area in use
+  HeadTrack track_;
+  Consensus consensus_;
+  // The agreeing candidates of the newest consensus (for its hints).
+  std::vector<TrackObservation> agreeing_obs_;
+  std::uint64_t rounds_ = 0;
   std::map<std::string, std::int64_t> next_hint_us_;  // per camera, editor time
   std::uint64_t hints_sent_ = 0;
 };
