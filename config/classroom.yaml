@@ -124,6 +124,14 @@ epipolar:
   disagreement_sigmas: 5        # a camera tracking this many line sigmas (and 2 head radii) off where
                                 # the other, agreeing cameras put the head (a look-alike) is hinted too
   disagreement_fraction: 0.7    # ... moving this fraction of its samples there (0 sigmas = off)
+  # The consensus: a 3-D head from the cameras whose trackers agree (calibrations' world frame:
+  # z up, floor at z = 0). A tracking camera elsewhere is `unconfirmed` (dashboard, /api/state),
+  # hinted at the head and kept off air while a confirmed camera tracks.
+  head_height_m: [0.8, 2.2]     # head centre height range, seated to tall standing
+  head_radius_m: [0.05, 0.2]    # head size a tracker's box may imply at its depth
+  calibration_error_px: 10      # reprojection error the calibration may have (real rooms: 10-40)
+  # floor_area_m: [0, 0, 8, 6]  # x_min, y_min, x_max, y_max of the floor (m); unset: the
+                                # synthetic scene's room, or anywhere with calibration files
 
 output:
   programme_fps: 30

@@ -54,6 +54,28 @@ TEST(RoomConfig, MissingRequiredKey) {
   EXPECT_NE(errorOf("name: x\n").find("cameras: required key is missing"), std::string::npos);
 }
 
+TEST(RoomConfig, ConsensusKeysAreChecked) {
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\nepipolar:\n  head_height_m: [2.0, 1.0]\n"),
+            "room.yaml:4: epipolar.head_height_m: the first value (min) must be below the second "
+            "(max)");
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nepipolar:\n  head_radius_m: [0.05, 2]\n")
+                .find("room.yaml:4: epipolar.head_radius_m: 2 is outside [0.01, 0.5]"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nepipolar:\n  floor_area_m: [0, 0, -1, 5]\n")
+                .find("room.yaml:4: epipolar.floor_area_m: expected [x_min, y_min, x_max, y_max]"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nepipolar:\n  floor_area_m: [0, 0, 5]\n")
+                .find("epipolar.floor_area_m"),
+            std::string::npos);
+  const auto cfg = roomcast::parseRoomConfig(
+      "cameras:\n  - id: a\nepipolar:\n  head_height_m: [1.0, 2.0]\n  floor_area_m: [-1, -2, 3, "
+      "4]\n  calibration_error_px: 25\n",
+      "room.yaml");
+  EXPECT_EQ(cfg.epipolar.head_height_m, cv::Vec2d(1.0, 2.0));
+  EXPECT_EQ(cfg.epipolar.floor_area_m, cv::Vec4d(-1, -2, 3, 4));
+  EXPECT_EQ(cfg.epipolar.calibration_error_px, 25);
+}
+
 TEST(RoomConfig, BadValues) {
   EXPECT_NE(errorOf("cameras:\n  - id: a\ntracker:\n  num_particles: 0\n")
                 .find("room.yaml:4: tracker.num_particles: value 0 out of range"),
