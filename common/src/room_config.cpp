@@ -269,6 +269,15 @@ RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& orig
   return cfg;
 }
 
+cv::Vec4d floorArea(const RoomConfig& room) {
+  const cv::Vec4d& f = room.epipolar.floor_area_m;
+  if (f[0] < f[2] && f[1] < f[3]) return f;
+  const bool synthetic = std::all_of(room.cameras.begin(), room.cameras.end(),
+                                     [](const CameraSection& c) { return c.calibration.empty(); });
+  if (synthetic) return {0, 0, room.scene.room_size_m[0], room.scene.room_size_m[1]};
+  return {-1e9, -1e9, 1e9, 1e9};
+}
+
 CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera) {
   if (!camera.calibration.empty()) return loadCamera(camera.calibration, camera.id);
   if (!camera.pose)

@@ -85,6 +85,8 @@ std::string validateReport(const v1::TrackReport& r) {
   if (!inRange(r.appearance_threshold(), -1, 2)) return "appearance_threshold not finite or absurd";
   if (!inRange(r.found_fraction(), 0, 1.001)) return "found_fraction outside [0, 1]";
   if (!inRange(r.processing_ms(), 0, 60000)) return "processing_ms not finite or absurd";
+  if (!inRange(r.geometry_distance_m(), -1.001, 1000.001))
+    return "geometry_distance_m not finite or outside [-1, 1000]";
   return {};
 }
 

@@ -44,12 +44,7 @@ EpipolarParams epipolarParams(const RoomConfig& room) {
   p.head_height_m = room.epipolar.head_height_m;
   p.head_radius_m = room.epipolar.head_radius_m;
   p.calibration_error_px = room.epipolar.calibration_error_px;
-  p.floor_area_m = room.epipolar.floor_area_m;
-  // Unset in a synthetic room (no camera has a calibration file): the scene's floor.
-  const bool synthetic = std::all_of(room.cameras.begin(), room.cameras.end(),
-                                     [](const CameraSection& c) { return c.calibration.empty(); });
-  if (p.floor_area_m[0] > p.floor_area_m[2] && synthetic)
-    p.floor_area_m = {0, 0, room.scene.room_size_m[0], room.scene.room_size_m[1]};
+  p.floor_area_m = floorArea(room);
   return p;
 }
 

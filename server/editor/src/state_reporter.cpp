@@ -120,6 +120,7 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
     c["found_fraction"] = r->found_fraction();
     c["processing_ms"] = r->processing_ms();
     c["hint_applied"] = r->hint_applied();
+    if (r->geometry_distance_m() >= 0) c["geometry_distance_m"] = r->geometry_distance_m();
     const auto& s = r->estimate();
     c["estimate"] = {{"x", s.x_px()}, {"y", s.y_px()}, {"hx", s.hx_px()}, {"hy", s.hy_px()}};
     for (const auto& sc : r->scores()) {

@@ -38,6 +38,16 @@ v1::WorkerConfig WorkerIngest::workerConfig(const std::string& camera_id) const 
   cfg.set_thumbnail_fps(static_cast<float>(room_.output.thumbnail_fps));
   cfg.set_jpeg_quality(static_cast<std::uint32_t>(room_.output.jpeg_quality));
   cfg.set_report_hypotheses(5);
+  auto* g = cfg.mutable_geometry();
+  g->set_head_height_min_m(static_cast<float>(room_.epipolar.head_height_m[0]));
+  g->set_head_height_max_m(static_cast<float>(room_.epipolar.head_height_m[1]));
+  g->set_head_radius_min_m(static_cast<float>(room_.epipolar.head_radius_m[0]));
+  g->set_head_radius_max_m(static_cast<float>(room_.epipolar.head_radius_m[1]));
+  const cv::Vec4d floor = floorArea(room_);
+  g->set_floor_x_min_m(static_cast<float>(floor[0]));
+  g->set_floor_y_min_m(static_cast<float>(floor[1]));
+  g->set_floor_x_max_m(static_cast<float>(floor[2]));
+  g->set_floor_y_max_m(static_cast<float>(floor[3]));
   return cfg;
 }
 

@@ -1,5 +1,7 @@
 #include "roomcast/tracking/model_io.hpp"
 
+#include <algorithm>
+
 #include "roomcast/common/tracker_params.hpp"
 
 #include <opencv2/core.hpp>
@@ -239,6 +241,8 @@ void fillReport(const TrackResult& r, v1::TrackReport& report) {
   report.set_found_fraction(static_cast<float>(r.found_fraction));
   report.set_processing_ms(static_cast<float>(r.update_ms));
   report.set_hint_applied(r.hint_applied);
+  // Far (a degenerate estimate is infinitely far) is sent as 1 km: the wire carries finite values.
+  report.set_geometry_distance_m(static_cast<float>(std::min(r.geometry_distance_m, 1000.0)));
 }
 
 }  // namespace roomcast::tracking

@@ -167,6 +167,7 @@ TrackResult ParticleFilter::update(const cv::Mat& frame) {
 
   result.status = status_;
   result.estimate = estimate_;
+  if (geometry_) result.geometry_distance_m = geometry_->distanceM(estimate_.ellipse());
   result.frame_index = frame_index_++;
   result.update_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -478,6 +479,7 @@ void ParticleFilter::measure() {
     }
     found_ += meets ? 1 : 0;
     weights_[i] = -(1.0 - best) * inv2s2;  // log weight for now
+    if (geometry_) weights_[i] += geometry_->logWeight(particles_[i].ellipse());
     max_log = std::max(max_log, weights_[i]);
   }
   double sum = 0;

@@ -34,6 +34,7 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   ParticleFilter(const Params& params, std::vector<TargetModel> models);
 
   std::string setModels(std::vector<TargetModel> models) override;
+  void setGeometry(std::optional<GeometryPrior> prior) override { geometry_ = std::move(prior); }
   const std::vector<TargetModel>& models() const override { return models_; }
   const Params& params() const override { return params_; }
 
@@ -118,6 +119,7 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   TemplateCue template_;
   CorrelationLock lock_;
   SampleClusterer clusterer_;
+  std::optional<GeometryPrior> geometry_;
 
   std::vector<double> smoothed_;
   TrackStatus status_ = TrackStatus::Searching;

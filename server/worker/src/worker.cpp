@@ -307,6 +307,7 @@ void Worker::rebuildTracker(const tracking::Tracker::Params& params,
     return;
   }
   tracker_ = tracking::Tracker::create(params, std::move(models));
+  tracker_->setGeometry(geometry_);
   spdlog::info("Tracking on {} with {} particles and {} target models from {} ({})",
                options_.camera_id, params.num_particles, tracker_->models().size(), origin,
                viewsOf(tracker_->models()));
@@ -334,10 +335,30 @@ void Worker::applyPending() {
         if (cam.image_size != cv::Size(info_.width_px, info_.height_px)) {
           spdlog::warn(
               "Calibration of {} is for {}x{} but the source delivers {}x{}: the editor's epipolar "
-              "geometry will not fit this camera's reports",
+              "geometry will not fit this camera's reports; no geometry cue",
               options_.camera_id, cam.image_size.width, cam.image_size.height, info_.width_px,
               info_.height_px);
+          geometry_.reset();
+        } else if (config->has_geometry()) {
+          const auto& g = config->geometry();
+          tracking::HeadGeometry hg;
+          hg.head_height_m = {g.head_height_min_m(), g.head_height_max_m()};
+          hg.head_radius_m = {g.head_radius_min_m(), g.head_radius_max_m()};
+          if (g.floor_x_min_m() < g.floor_x_max_m() && g.floor_y_min_m() < g.floor_y_max_m())
+            hg.floor_area_m = {g.floor_x_min_m(), g.floor_y_min_m(), g.floor_x_max_m(),
+                               g.floor_y_max_m()};
+          const bool changed =
+              !geometry_ || geometry_->geometry().head_height_m != hg.head_height_m;
+          geometry_.emplace(cam, hg);
+          if (changed)
+            spdlog::info(
+                "Geometry cue on {}: heads at {:.2f}-{:.2f} m, radius {:.2f}-{:.2f} m, floor "
+                "x {:.1f}..{:.1f} y {:.1f}..{:.1f} m",
+                options_.camera_id, hg.head_height_m[0], hg.head_height_m[1], hg.head_radius_m[0],
+                hg.head_radius_m[1], hg.floor_area_m[0], hg.floor_area_m[2], hg.floor_area_m[1],
+                hg.floor_area_m[3]);
         }
+        if (tracker_) tracker_->setGeometry(geometry_);
       } catch (const std::exception&) {
         // Checked when the config arrived (Uplink); nothing to add here.
       }

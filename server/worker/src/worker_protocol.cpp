@@ -47,6 +47,19 @@ std::string checkWorkerConfig(const v1::WorkerConfig& c, const std::string& came
       return std::string("WorkerConfig calibration does not parse: ") + e.what();
     }
   }
+  if (c.has_geometry()) {
+    const auto& g = c.geometry();
+    for (float v : {g.head_height_min_m(), g.head_height_max_m(), g.head_radius_min_m(),
+                    g.head_radius_max_m(), g.floor_x_min_m(), g.floor_y_min_m(), g.floor_x_max_m(),
+                    g.floor_y_max_m()})
+      if (!finite(v)) return "WorkerConfig.geometry has a NaN or infinite value";
+    if (!(g.head_height_min_m() < g.head_height_max_m()) || g.head_height_min_m() < 0 ||
+        g.head_height_max_m() > 5)
+      return "WorkerConfig.geometry head height range is not a range within [0, 5] m";
+    if (!(g.head_radius_min_m() < g.head_radius_max_m()) || g.head_radius_min_m() <= 0 ||
+        g.head_radius_max_m() > 1)
+      return "WorkerConfig.geometry head radius range is not a range within (0, 1] m";
+  }
   const auto& t = c.tracker();
   for (float v : {t.weight_sigma(), t.noise_position_px(), t.noise_velocity_px(), t.noise_axes_px(),
                   t.noise_scale_rate(), t.kickoff_fraction(), t.appearance_k_sigma(),
@@ -151,6 +164,8 @@ std::string reportJson(const v1::TrackReport& r, std::int64_t local_capture_us,
   j["found_fraction"] = unit(r.found_fraction());
   j["update_ms"] = digits(r.processing_ms(), 1000.0);
   j["hint_applied"] = r.hint_applied();
+  if (r.geometry_distance_m() >= 0)
+    j["geometry_distance_m"] = digits(r.geometry_distance_m(), 100.0);
   j["frames_dropped"] = r.frames_dropped();
   j["width"] = r.width_px();
   j["height"] = r.height_px();

@@ -181,6 +181,10 @@ struct RoomConfig {
 };
 
 RoomConfig loadRoomConfig(const std::string& path);
+// The floor area the head may be over (x_min, y_min, x_max, y_max, m): epipolar.floor_area_m,
+// else in a synthetic room (no camera calibrated from a file) the scene's room, else
+// unbounded (+-1e9).
+cv::Vec4d floorArea(const RoomConfig& room);
 // The calibrated model of a camera: its calibration file when one is given, else the
 // synthetic pose (with the scene's image size). Throws std::runtime_error naming the file.
 CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera);

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@
 
 #include "roomcast/common/tracker_param_table.hpp"
 #include "roomcast/tracking/color_histogram.hpp"
+#include "roomcast/tracking/geometry_prior.hpp"
 #include "roomcast/tracking/target_model.hpp"
 
 namespace roomcast::tracking {
@@ -68,8 +70,11 @@ struct TrackResult {
   double template_ncc = 0;          // NCC of E[S] against the template (0: no template yet)
   bool correlation_locked = false;  // the layout cue holds the target (E[S] is its box)
   double correlation_psr = 0;       // its peak-to-sidelobe ratio on this frame (0: not locked)
-  double update_ms = 0;             // time spent in update()
-  std::int64_t frame_index = 0;     // frames seen by this tracker, from 0
+  // With a geometry prior: 3-D distance (m) from E[S] to the nearest place a head can be
+  // (0: a plausible head; see GeometryPrior); -1 without a prior.
+  double geometry_distance_m = -1;
+  double update_ms = 0;          // time spent in update()
+  std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
 
 class Tracker {
@@ -118,6 +123,10 @@ class Tracker {
                         cv::Size2d axes = {}) = 0;
   virtual bool hintPoint(cv::Point2d point, cv::Matx22d cov, double fraction,
                          cv::Size2d axes = {}) = 0;
+
+  // The camera's geometry (calibration and where a head can be in the room): every sample's
+  // weight gains the prior's log weight from the next update() on. nullopt: none.
+  virtual void setGeometry(std::optional<GeometryPrior> prior) = 0;
 
   // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted).
   virtual TrackResult update(const cv::Mat& frame) = 0;

@@ -143,6 +143,9 @@ class Worker {
 
   // Tracking thread state.
   std::unique_ptr<tracking::Tracker> tracker_;
+  // The geometry cue from the editor's WorkerConfig (calibration + where a head can be),
+  // given to every tracker built; nullopt without a calibration that fits the source.
+  std::optional<tracking::GeometryPrior> geometry_;
   tracking::Tracker::Params active_params_;  // --room's, or the editor's once it sends some
   bool editor_models_ = false;               // the editor's target models are in use
   bool warned_threshold_ = false;            // the unreachable-threshold warning was logged
