@@ -96,6 +96,12 @@ struct EpipolarSection {
   // agreeing cameras put the head is hinted too (0 = only searching/lost cameras) ...
   double disagreement_sigmas = 5.0;
   double disagreement_fraction = 0.7;  // ... with this fraction of its samples
+  // The consensus (a 3-D head from the cameras that agree; the calibrations' world frame has
+  // z up and the floor at z = 0):
+  cv::Vec2d head_height_m{0.8, 2.2};     // the head centre's height range (seated to tall)
+  cv::Vec2d head_radius_m{0.05, 0.2};    // the head size a tracker's box may imply at its depth
+  double calibration_error_px = 10;      // reprojection error the calibration may have
+  cv::Vec4d floor_area_m{0, 0, -1, -1};  // x_min, y_min, x_max, y_max; unset: around the cameras
 };
 
 // headpose: 3-D head pose in the editor (server/headpose) from head crops of the two best
@@ -194,6 +200,10 @@ struct RoomConfig {
 };
 
 RoomConfig loadRoomConfig(const std::string& path);
+// The floor area the head may be over (x_min, y_min, x_max, y_max, m): epipolar.floor_area_m,
+// else in a synthetic room (no camera calibrated from a file) the scene's room, else
+// unbounded (+-1e9).
+cv::Vec4d floorArea(const RoomConfig& room);
 // The calibrated model of a camera: its calibration file when one is given, else the
 // synthetic pose (with the scene's image size). Throws std::runtime_error naming the file.
 CameraModel cameraModel(const RoomConfig& room, const CameraSection& camera);

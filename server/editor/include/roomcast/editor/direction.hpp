@@ -112,6 +112,8 @@ class Direction {
   const std::string& operatorNote() const { return operator_note_; }
   const std::string& programmeCamera() const { return programme_camera_; }
   const Director& director() const { return director_; }
+  // The epipolar coordinator: its consensus (3-D head, each camera's agreement).
+  const EpipolarCoordinator& coordinator() const { return coordinator_; }
   // The director's timeline: the newest `now` it was given (editor time).
   std::int64_t directorClockUs() const { return director_clock_us_; }
   const Programme& programme() const { return programme_; }
@@ -142,6 +144,7 @@ class Direction {
   EditorCounters& counters_;
   Director director_;
   EpipolarCoordinator coordinator_;
+  std::map<std::string, Agreement> agreement_logged_;  // the last agreement logged per camera
   Programme programme_;
   std::int64_t director_clock_us_ = 0;
   std::string programme_camera_;  // whose full frames feed the programme (make before break)
