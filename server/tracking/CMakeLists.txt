@@ -13,6 +13,7 @@ add_library(roomcast_tracking STATIC
   src/histogram_tile_cache.cpp
   src/sample_clusterer.cpp
   src/reinit_hint.cpp
+  src/motion_evidence.cpp
   src/model_io.cpp
   src/model_file.cpp
   src/auto_enrolment.cpp)

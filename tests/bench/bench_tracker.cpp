@@ -1,14 +1,16 @@
 // One update of the colour particle filter with the defaults (the layout cue on,
-// correlation_learning_rate 0.02) for N = 100 / 200 / 400, and for N = 200 with the layout
-// cue off and with the template cue (template_weight 1, which turns the layout cue off) on
-// 640x480 frames of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's
-// update on the same frames as the baseline; and the layout cue's filter alone (detect at one and
-// at three scales, update). Each roomcast run reports `csrt_over_roomcast`: CSRT's
-// time per update divided by roomcast's, both measured in this process.
+// correlation_learning_rate 0.02, the motion evidence cue at 160 px) for N = 100 / 200 / 400,
+// and for N = 200 with the layout cue off, with the template cue (template_weight 1, which
+// turns the layout cue off), with the motion evidence cue off and at 320 px, on 640x480 frames
+// of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's update on the
+// same frames as the baseline; the motion evidence cue alone; and the layout cue's filter alone
+// (detect at one and at three scales, update). Each roomcast run reports `csrt_over_roomcast`:
+// CSRT's time per update divided by roomcast's, both measured in this process.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <vector>
 
 #include <opencv2/tracking.hpp>
@@ -17,6 +19,7 @@
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/tracking/correlation_filter.hpp"
 #include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/motion_evidence.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
 namespace {
@@ -79,13 +82,15 @@ double csrtMs() {
 }
 
 // range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room);
-// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off, 2 = the default).
+// range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off, 2 = the default);
+// range(3) = motion_evidence_width_px (the motion evidence cue; 0 = off, 160 = the default).
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
   p.num_particles = static_cast<int>(state.range(0));
   if (state.range(1) > 0) p.template_weight = static_cast<double>(state.range(1)) / 10.0;
   p.correlation_learning_rate = static_cast<double>(state.range(2)) / 100.0;
+  p.motion_evidence_width_px = static_cast<int>(state.range(3));
   auto tracker = Tracker::create(p, {c.model});
   const auto& t0 = c.truth[0];
   tracker->initAround({{t0.x_px, t0.y_px, t0.hx_px, t0.hy_px}}, 1.0);
@@ -105,12 +110,14 @@ void BM_RoomcastUpdate(benchmark::State& state) {
   state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
 }
 BENCHMARK(BM_RoomcastUpdate)
-    ->ArgNames({"N", "template_x10", "correlation_x100"})
-    ->Args({100, 0, 2})
-    ->Args({200, 0, 2})
-    ->Args({400, 0, 2})
-    ->Args({200, 0, 0})
-    ->Args({200, 10, 2})
+    ->ArgNames({"N", "template_x10", "correlation_x100", "evidence_px"})
+    ->Args({100, 0, 2, 160})
+    ->Args({200, 0, 2, 160})
+    ->Args({400, 0, 2, 160})
+    ->Args({200, 0, 0, 160})
+    ->Args({200, 10, 2, 160})
+    ->Args({200, 0, 2, 0})
+    ->Args({200, 0, 2, 320})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -143,6 +150,35 @@ BENCHMARK(BM_CorrelationFilter)
     ->Arg(1)
     ->Arg(3)
     ->Arg(0)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// The motion evidence cue alone (MotionEvidence::update on the 640x480 frames, then the
+// evidence of 200 ellipses around the head): range(0) = the model's width in px, range(1) = 1
+// with the tracked head's region frozen (two MOG2 passes), 0 without.
+void BM_MotionEvidence(benchmark::State& state) {
+  const Clip& c = clip();
+  Tracker::Params p = c.params;
+  p.motion_evidence_width_px = static_cast<int>(state.range(0));
+  MotionEvidence ev(p);
+  std::size_t i = 0;
+  double sum = 0;
+  for (auto _ : state) {
+    const auto& t = c.truth[i];
+    const Ellipse head{t.x_px, t.y_px, t.hx_px, t.hy_px};
+    ev.update(c.frames[i], 1.0 / 30, state.range(1) ? std::optional<Ellipse>(head) : std::nullopt);
+    for (int k = 0; k < 200; ++k)
+      sum += ev.evidence({head.x + (k % 20) - 10, head.y + (k / 20) - 5, head.hx, head.hy});
+    i = i + 1 < c.frames.size() ? i + 1 : 0;
+  }
+  benchmark::DoNotOptimize(sum);
+}
+BENCHMARK(BM_MotionEvidence)
+    ->ArgNames({"width_px", "frozen"})
+    ->Args({160, 0})
+    ->Args({160, 1})
+    ->Args({320, 0})
+    ->Args({320, 1})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 

@@ -114,6 +114,8 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
     c["found_fraction"] = r->found_fraction();
     c["processing_ms"] = r->processing_ms();
     c["hint_applied"] = r->hint_applied();
+    c["person_evidence"] = r->person_evidence();  // -1: cue off or unavailable
+    c["evidence_age_s"] = r->evidence_age_s();
     const auto& s = r->estimate();
     c["estimate"] = {{"x", s.x_px()}, {"y", s.y_px()}, {"hx", s.hx_px()}, {"hy", s.hy_px()}};
     for (const auto& sc : r->scores()) {

@@ -239,6 +239,8 @@ void fillReport(const TrackResult& r, v1::TrackReport& report) {
   report.set_found_fraction(static_cast<float>(r.found_fraction));
   report.set_processing_ms(static_cast<float>(r.update_ms));
   report.set_hint_applied(r.hint_applied);
+  report.set_person_evidence(static_cast<float>(r.person_evidence));
+  report.set_evidence_age_s(static_cast<float>(r.evidence_age_s));
 }
 
 }  // namespace roomcast::tracking

@@ -18,13 +18,15 @@ ParticleFilter::ParticleFilter(const Params& params, std::vector<TargetModel> mo
       tiles_(params.layout),
       background_(params),
       template_(params),
-      lock_(params) {
+      lock_(params),
+      motion_(params) {
   installModels(std::move(models));
   particles_.resize(params_.num_particles);
   scratch_.resize(params_.num_particles);
   weights_.assign(params_.num_particles, 1.0 / params_.num_particles);
   fresh_.assign(params_.num_particles, 0);
   cumulative_.resize(params_.num_particles);
+  evidence_factor_.assign(params_.num_particles, 1.0);
 }
 
 std::string ParticleFilter::setModels(std::vector<TargetModel> models) {
@@ -55,6 +57,8 @@ void ParticleFilter::reset() {
   template_.clear();
   template_.takeFromInitNext(false);
   lock_.reset();
+  evidence_age_s_ = 0;  // the background model is the camera's: kept
+  spread_next_ = false;
   background_.resetStatistics(models_.size());
   background_.resetHistogram(models_);
 }
@@ -89,7 +93,7 @@ bool ParticleFilter::hintPoint(cv::Point2d point, cv::Matx22d cov, double fracti
   return true;
 }
 
-TrackResult ParticleFilter::update(const cv::Mat& frame) {
+TrackResult ParticleFilter::update(const cv::Mat& frame, double time_s) {
   const auto t0 = std::chrono::steady_clock::now();
   const cv::Mat* bgr = &frame;
   if (frame.empty()) return unusable("empty frame");
@@ -110,6 +114,7 @@ TrackResult ParticleFilter::update(const cv::Mat& frame) {
     size_ = bgr->size();
   }
   frame_ = bgr;
+  updateMotion(*bgr, time_s);
 
   TrackResult result;
   result.frame_ok = true;
@@ -118,6 +123,16 @@ TrackResult ParticleFilter::update(const cv::Mat& frame) {
   if (pending_init_ != Init::None) {
     if (pending_init_ == Init::WholeImage) buildProposal(*bgr);
     initialise();
+  } else if (spread_next_) {
+    // A lock without evidence let go: search the whole image again (the background's
+    // statistics and the thresholds are kept, they are the camera's, not the lock's).
+    spread_next_ = false;
+    buildProposal(*bgr);
+    for (int i = 0; i < n; ++i) {
+      drawSearch(particles_[i]);
+      fresh_[i] = 1;
+    }
+    std::fill(weights_.begin(), weights_.end(), 1.0 / n);
   } else {
     resample();
     const double search = status_ == TrackStatus::Tracking ? params_.tracking_search_fraction
@@ -156,6 +171,7 @@ TrackResult ParticleFilter::update(const cv::Mat& frame) {
   cover(colour_estimate);  // E[S] may lie between clusters of samples
   scoreEstimate(result, colour_estimate);
   if (lock_.locked()) lock_.writeEstimate(estimate_);
+  scoreEvidence(result);
   updateStatus(result);
   adapt(result);
   result.template_ncc = template_.update(tiles_.grey(), models_, result.best_model,
@@ -459,6 +475,8 @@ void ParticleFilter::measure() {
   const double lambda =
       template_.anyTemplate() && status_ == TrackStatus::Tracking ? params_.template_weight : 0.0;
   const cv::Mat& bins = tiles_.bins();
+  const double floor = params_.evidence_weight_floor;
+  const bool use_evidence = motion_.available() && floor < 1.0;
   for (int i = 0; i < n; ++i) {
     const double visible = hist_.compute(bins, particles_[i].ellipse(), ring);
     double best = 0;
@@ -478,6 +496,13 @@ void ParticleFilter::measure() {
     }
     found_ += meets ? 1 : 0;
     weights_[i] = -(1.0 - best) * inv2s2;  // log weight for now
+    if (use_evidence) {
+      // A multiplicative factor in [floor, 1]: a sample on a static look-alike loses against
+      // one on a person who moved, while among samples with evidence colour decides.
+      const double e = motion_.evidence(particles_[i].ellipse());
+      const double f = floor + (1.0 - floor) * std::min(1.0, e / params_.evidence_full_fraction);
+      weights_[i] += std::log(std::max(f, 1e-12));
+    }
     max_log = std::max(max_log, weights_[i]);
   }
   double sum = 0;
@@ -541,11 +566,56 @@ void ParticleFilter::scoreEstimate(TrackResult& result, const Ellipse& at) {
   result.threshold = background_.threshold(best);
 }
 
+// ---- motion evidence ----
+
+// The frame's time (time_s, else one default period on), then the background model: it does
+// not learn under the person the tracker holds with evidence, so one who stops keeps it.
+void ParticleFilter::updateMotion(const cv::Mat& bgr, double time_s) {
+  if (!std::isfinite(time_s)) time_s = have_time_ ? time_s_ + kDefaultFramePeriodS : 0.0;
+  // A clock that jumps back, or far ahead (a paused file), is one frame period.
+  dt_s_ = have_time_ ? time_s - time_s_ : 0.0;
+  if (have_time_ && (dt_s_ < 0 || dt_s_ > 5.0)) dt_s_ = kDefaultFramePeriodS;
+  time_s_ = time_s;
+  have_time_ = true;
+  if (!motion_.enabled()) return;
+  std::optional<Ellipse> freeze;
+  const bool with_evidence =
+      params_.evidence_timeout_s <= 0 || evidence_age_s_ <= params_.evidence_timeout_s;
+  if (status_ == TrackStatus::Tracking && have_estimate_ && with_evidence &&
+      pending_init_ == Init::None)
+    freeze = estimate_.ellipse();
+  motion_.update(bgr, dt_s_, freeze);
+}
+
+// The evidence at E[S] and its age; a lock whose age passed evidence_timeout_s is timed out.
+void ParticleFilter::scoreEvidence(TrackResult& result) {
+  if (!motion_.available()) {
+    // Off, warming up or the camera moved: neither evidence nor its absence.
+    result.person_evidence = -1;
+    evidence_age_s_ = 0;
+  } else {
+    result.person_evidence = motion_.evidence(estimate_.ellipse());
+    if (result.person_evidence >= params_.evidence_min_fraction)
+      evidence_age_s_ = 0;
+    else
+      evidence_age_s_ += dt_s_;
+  }
+  result.evidence_age_s = evidence_age_s_;
+  result.evidence_timed_out =
+      params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s;
+}
+
 void ParticleFilter::updateStatus(TrackResult& result) {
   const int n = params_.num_particles;
   result.found_fraction = static_cast<double>(found_) / n;
   const bool found = found_ >= params_.kickoff_fraction * n || lock_.locked();
-  if (found) {
+  if (found && result.evidence_timed_out) {
+    // The colour says target, but nothing that moves is there (a chair, a dark patch, the
+    // image's edge): not a lock. Let the layout cue go and search the image again.
+    if (status_ == TrackStatus::Tracking) spread_next_ = true;
+    if (lock_.locked()) lock_.forget(false);
+    status_ = TrackStatus::Searching;
+  } else if (found) {
     status_ = TrackStatus::Tracking;
     good_ = estimate_;
     have_good_ = true;
@@ -593,7 +663,7 @@ void ParticleFilter::learnCorrelation(const cv::Mat& bgr, TrackResult& result,
   f.index = frame_index_;
   f.rho = bestRho();
   f.colour_found = found_ >= params_.kickoff_fraction * params_.num_particles &&
-                   f.rho > background_.threshold(result.best_model);
+                   f.rho > background_.threshold(result.best_model) && !result.evidence_timed_out;
   f.colour = colour;
   f.estimate = estimate_.ellipse();
   f.samples = &particles_;

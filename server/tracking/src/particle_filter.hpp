@@ -21,6 +21,7 @@
 #include "roomcast/tracking/color_histogram.hpp"
 #include "roomcast/tracking/correlation_lock.hpp"
 #include "roomcast/tracking/histogram_tile_cache.hpp"
+#include "roomcast/tracking/motion_evidence.hpp"
 #include "roomcast/tracking/reinit_hint.hpp"
 #include "roomcast/tracking/sample_clusterer.hpp"
 #include "roomcast/tracking/search_proposal.hpp"
@@ -43,7 +44,8 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
                 cv::Size2d axes) override;
   bool hintPoint(cv::Point2d point, cv::Matx22d cov, double fraction, cv::Size2d axes) override;
 
-  TrackResult update(const cv::Mat& frame) override;
+  using Tracker::update;
+  TrackResult update(const cv::Mat& frame, double time_s) override;
 
   TrackStatus status() const override { return status_; }
   const std::vector<EllipseState>& particles() const override { return particles_; }
@@ -80,6 +82,8 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   Ellipse colourEstimate() const;
   EllipseState weightedSum(bool skip_pinned, double& w) const;
   void scoreEstimate(TrackResult& result, const Ellipse& at);
+  void updateMotion(const cv::Mat& bgr, double time_s);
+  void scoreEvidence(TrackResult& result);
   void updateStatus(TrackResult& result);
   void adapt(const TrackResult& result);
   void hypotheses(TrackResult& result);
@@ -118,6 +122,14 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   TemplateCue template_;
   CorrelationLock lock_;
   SampleClusterer clusterer_;
+  MotionEvidence motion_;
+
+  // Motion evidence: the frame's time and the one before, seconds since E[S] last had
+  // evidence, and the weight factor of each sample this frame.
+  double time_s_ = 0, dt_s_ = 0;
+  bool have_time_ = false, spread_next_ = false;
+  double evidence_age_s_ = 0;
+  std::vector<double> evidence_factor_;
 
   std::vector<double> smoothed_;
   TrackStatus status_ = TrackStatus::Searching;

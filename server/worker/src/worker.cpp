@@ -419,7 +419,12 @@ void Worker::processFrame(const Frame& frame) {
   v1::TrackReport* r = env.mutable_track_report();
   const bool active = tracker_ != nullptr;
   if (active) {
-    const tracking::TrackResult result = tracker_->update(frame.bgr());
+    // The frame's time (the evidence timeout and the background model run on it): media time
+    // for a file read as fast as it is consumed, the capture clock otherwise.
+    const double t_s = info_.live
+                           ? frame.capture_mono_us * 1e-6
+                           : static_cast<double>(frame.seq) / (info_.fps > 0 ? info_.fps : 30.0);
+    const tracking::TrackResult result = tracker_->update(frame.bgr(), t_s);
     tracking::fillReport(result, *r);
     while (r->hypotheses_size() > report_hypotheses_) r->mutable_hypotheses()->RemoveLast();
     update_ms_x1000_.add(static_cast<std::int64_t>(std::lround(result.update_ms * 1000.0)));

@@ -169,6 +169,26 @@
   X(min_visible_fraction, double, 0.35, between(0, 1), "", 36,                                     \
     "less kernel mass inside the image: rho = 0")                                                  \
   X(max_hypotheses, int, 5, between(0, 1000), "clusters", 37, "hypotheses found per frame")        \
+  X(motion_evidence_width_px, int, 160, zeroOr(16, 4096), "px", 60,                                \
+    "motion evidence: background model's image width (0 = cue off)")                               \
+  X(evidence_learn_s, double, 30.0, between(0.1, 1e6), "s", 61,                                    \
+    "time constant of the background model's learning")                                            \
+  X(evidence_warmup_s, double, 0.5, between(0, 3600), "s", 62,                                     \
+    "a new background model is not used before this")                                              \
+  X(evidence_timeout_s, double, 1.0, between(0, 3600), "s", 63,                                    \
+    "a lock without evidence this long reports searching (0 = off)")                               \
+  X(evidence_min_fraction, double, 0.1, between(0, 1), "", 64,                                     \
+    "foreground fraction of the box that is evidence")                                             \
+  X(evidence_full_fraction, double, 0.3, between(1e-3, 1), "", 65,                                 \
+    "... and that counts fully in the weights")                                                    \
+  X(evidence_weight_floor, double, 0.1, between(0, 1), "", 66,                                     \
+    "weight factor of a sample without evidence (1 = weights ignore it)")                          \
+  X(evidence_global_fraction, double, 0.5, between(0, 1), "", 67,                                  \
+    "more of the image foreground: the camera moved, cue unavailable")                             \
+  X(evidence_camera_shift_px, double, 2.0, between(0, 10000), "px", 68,                            \
+    "... or the image shifted more than this (0 = not checked)")                                   \
+  X(evidence_body_heights, double, 2.0, between(0, 20), "head heights", 69,                        \
+    "the body box below the head that evidence also counts")                                       \
   X(seed, std::uint64_t, 0x5eed, between(0, 4294967295), "", 38,                                   \
     "random seed (the same seed and frames, the same track)")
 

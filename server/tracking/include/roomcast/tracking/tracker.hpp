@@ -15,6 +15,7 @@
 // threads); one instance is used by one thread at a time. Bad input (empty frames, bad
 // hints) is a result, not an exception; only create()/setModels() reject bad models.
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -68,8 +69,15 @@ struct TrackResult {
   double template_ncc = 0;          // NCC of E[S] against the template (0: no template yet)
   bool correlation_locked = false;  // the layout cue holds the target (E[S] is its box)
   double correlation_psr = 0;       // its peak-to-sidelobe ratio on this frame (0: not locked)
-  double update_ms = 0;             // time spent in update()
-  std::int64_t frame_index = 0;     // frames seen by this tracker, from 0
+  // Motion evidence (MotionEvidence, motion_evidence_width_px): the foreground fraction of
+  // E[S]'s head and body boxes, -1 when the cue is off or unavailable this frame (warming up,
+  // the camera moved); seconds since E[S] last had evidence (>= evidence_min_fraction; 0
+  // while unavailable); whether the status was held at searching for the lack of it.
+  double person_evidence = -1;
+  double evidence_age_s = 0;
+  bool evidence_timed_out = false;
+  double update_ms = 0;          // time spent in update()
+  std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
 
 class Tracker {
@@ -119,8 +127,15 @@ class Tracker {
   virtual bool hintPoint(cv::Point2d point, cv::Matx22d cov, double fraction,
                          cv::Size2d axes = {}) = 0;
 
-  // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted).
-  virtual TrackResult update(const cv::Mat& frame) = 0;
+  // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted) captured at `time_s` (any
+  // clock in seconds, increasing: the evidence timeout and the background's learning run on
+  // it; NaN: kDefaultFramePeriodS after the previous frame).
+  virtual TrackResult update(const cv::Mat& frame, double time_s) = 0;
+  // The same, for frames kDefaultFramePeriodS apart.
+  TrackResult update(const cv::Mat& frame) {
+    return update(frame, std::nan(""));
+  }
+  static constexpr double kDefaultFramePeriodS = 1.0 / 30.0;
 
   virtual TrackStatus status() const = 0;
   // Samples and their weights after the last update (for drawing and tests).
