@@ -112,6 +112,16 @@ tracker:
   scale_range: 2                     # half axes within [1/k, k] x the enrolled ones (0 = off); 0 or [1, 100]
   min_visible_fraction: 0.35         # less kernel mass inside the image: rho = 0; [0, 1]
   max_hypotheses: 5                  # hypotheses found per frame; [0, 1000] clusters
+  motion_evidence_width_px: 160      # motion evidence: background model's image width (0 = cue off); 0 or [16, 4096] px
+  evidence_learn_s: 30               # time constant of the background model's learning; [0.1, 1e+06] s
+  evidence_warmup_s: 0.5             # a new background model is not used before this; [0, 3600] s
+  evidence_timeout_s: 1              # a lock without evidence this long reports searching (0 = off); [0, 3600] s
+  evidence_min_fraction: 0.1         # foreground fraction of the box that is evidence; [0, 1]
+  evidence_full_fraction: 0.3        # ... and that counts fully in the weights; [0.001, 1]
+  evidence_weight_floor: 0.1         # weight factor of a sample without evidence (1 = weights ignore it); [0, 1]
+  evidence_global_fraction: 0.5      # more of the image foreground: the camera moved, cue unavailable; [0, 1]
+  evidence_camera_shift_px: 2        # ... or the image shifted more than this (0 = not checked); [0, 10000] px
+  evidence_body_heights: 2           # the body box below the head that evidence also counts; [0, 20] head heights
   seed: 24301                        # random seed (the same seed and frames, the same track); [0, 4294967295]
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 

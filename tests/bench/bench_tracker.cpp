@@ -155,11 +155,13 @@ BENCHMARK(BM_CorrelationFilter)
 
 // The motion evidence cue alone (MotionEvidence::update on the 640x480 frames, then the
 // evidence of 200 ellipses around the head): range(0) = the model's width in px, range(1) = 1
-// with the tracked head's region frozen (two MOG2 passes), 0 without.
+// with the tracked head's region frozen (two MOG2 passes), 0 without; range(2) = 0 without the
+// camera-motion check by phase correlation (evidence_camera_shift_px 0), 1 with it.
 void BM_MotionEvidence(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
   p.motion_evidence_width_px = static_cast<int>(state.range(0));
+  if (state.range(2) == 0) p.evidence_camera_shift_px = 0;
   MotionEvidence ev(p);
   std::size_t i = 0;
   double sum = 0;
@@ -174,11 +176,12 @@ void BM_MotionEvidence(benchmark::State& state) {
   benchmark::DoNotOptimize(sum);
 }
 BENCHMARK(BM_MotionEvidence)
-    ->ArgNames({"width_px", "frozen"})
-    ->Args({160, 0})
-    ->Args({160, 1})
-    ->Args({320, 0})
-    ->Args({320, 1})
+    ->ArgNames({"width_px", "frozen", "shift"})
+    ->Args({160, 0, 1})
+    ->Args({160, 1, 1})
+    ->Args({160, 1, 0})
+    ->Args({320, 0, 1})
+    ->Args({320, 1, 1})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 

@@ -45,9 +45,13 @@ void MotionEvidence::reset() {
 
 void MotionEvidence::newModel() {
   if (!mog_) {
-    // Shadows are not detected: a person's shadow next to him is evidence of him as well, and
-    // the detection costs a third of the time. varThreshold 16 (4 sigma) is MOG2's default.
+    // On the grey image (a third of the colour model's time; a person differs from the wall
+    // behind him in brightness nearly always). Shadows are not detected: a person's shadow
+    // next to him is evidence of him as well. varThreshold 16 (4 sigma) is MOG2's default.
     mog_ = cv::createBackgroundSubtractorMOG2(500, 16.0, false);
+    // Three modes per pixel, not five: a fixed camera's background is a surface, a flicker
+    // and a passer-by; each mode costs per pixel and frame.
+    mog_->setNMixtures(3);
   }
   frames_ = 0;  // the next apply() runs at rate 1, which makes MOG2 start a new model
   since_model_s_ = 0;
@@ -113,20 +117,20 @@ void MotionEvidence::update(const cv::Mat& bgr, double dt_s, const std::optional
       1.0, std::max(dt_s / params_.evidence_learn_s, 1.0 / static_cast<double>(frames_ + 1)));
 
   cv::Rect frozen;
-  if (freeze && frames_ > 0) frozen = toSmall(freezeRegion(*freeze), scale_, small_.size());
+  if (freeze && frames_ > 0) frozen = toSmall(freezeRegion(*freeze), scale_, grey_.size());
   if (frozen.area() > 0) {
-    mog_->apply(small_, fg_, 0.0);  // classify against the model as it is
+    mog_->apply(grey_, fg_, 0.0);  // classify against the model as it is
     if (bg_image_age_ >= kBackgroundImageEvery) {
       mog_->getBackgroundImage(bg_image_);
       bg_image_age_ = 0;
     }
     ++bg_image_age_;
-    small_.copyTo(learn_);
-    if (bg_image_.size() == small_.size() && bg_image_.type() == small_.type())
+    grey_.copyTo(learn_);
+    if (bg_image_.size() == grey_.size() && bg_image_.type() == grey_.type())
       bg_image_(frozen).copyTo(learn_(frozen));
     mog_->apply(learn_, scratch_, rate);
   } else {
-    mog_->apply(small_, fg_, rate);
+    mog_->apply(grey_, fg_, rate);
     bg_image_age_ = 1 << 20;
   }
   ++frames_;

@@ -462,6 +462,9 @@ Ellipse afterComingOut(const Ellipse& head, int resize_frames, std::uint64_t noi
   EXPECT_TRUE(makeTargetModel("front", make(0, rng), head, {}, m));
   Tracker::Params p;
   p.correlation_resize_frames = resize_frames;
+  // A static head from the first frame is background to the motion evidence cue (a chair
+  // would be): this tests the other cues alone, so that one is off.
+  p.motion_evidence_width_px = 0;
   p.seed = noise_seed;
   auto t = Tracker::create(p, {m});
   t->initAround({head}, 1.0);

@@ -61,6 +61,9 @@ TargetModel model() {
 int framesOnTarget(double template_weight, std::uint64_t seed) {
   Tracker::Params p;
   p.template_weight = template_weight;
+  // A static head from the first frame is background to the motion evidence cue (a chair
+  // would be): this tests the other cues alone, so that one is off.
+  p.motion_evidence_width_px = 0;
   p.seed = seed;
   auto t = Tracker::create(p, {model()});
   EXPECT_TRUE(t->initAround({kTarget}, 2.0));
@@ -149,6 +152,9 @@ static int framesOnTargetFoundBySearch(bool use_enrolled, std::uint64_t seed) {
   Tracker::Params p;
   p.template_weight = 1.0;
   p.template_use_enrolled = use_enrolled;
+  // A static head from the first frame is background to the motion evidence cue (a chair
+  // would be): this tests the other cues alone, so that one is off.
+  p.motion_evidence_width_px = 0;
   p.seed = seed;
   auto t = Tracker::create(p, {m});
   cv::RNG rng(5);
