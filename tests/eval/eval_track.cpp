@@ -88,6 +88,9 @@ class RoomcastSubject : public Subject {
             {"correlation_locked", last_.correlation_locked},
             {"correlation_psr", last_.correlation_psr},
             {"best_view", last_.best_view},
+            {"person_evidence", last_.person_evidence},
+            {"evidence_age_s", last_.evidence_age_s},
+            {"evidence_timed_out", last_.evidence_timed_out},
             {"rho", rho},
             {"hypotheses", hyps}};
   }

@@ -100,14 +100,27 @@ void MotionEvidence::update(const cv::Mat& bgr, double dt_s, const std::optional
   if (!enabled() || bgr.empty()) return;
   if (bgr.size() != size_ || !mog_) {
     size_ = bgr.size();
-    scale_ = std::min(1.0, static_cast<double>(params_.motion_evidence_width_px) / size_.width);
+    // An integer factor: INTER_AREA's fast path (a box average) needs one. The frame is
+    // cropped to a multiple of it (at most factor - 1 px of the right and bottom edges are not
+    // modelled).
+    // The model holds as many pixels as a 4:3 image motion_evidence_width_px wide, whatever
+    // the frame's shape (MOG2 costs ~35 ns per pixel; a portrait 540x960 frame at a third of
+    // its width held three times as many and took 3 ms).
+    const double w = params_.motion_evidence_width_px;
+    factor_ = std::max(1, static_cast<int>(std::lround(
+                              std::sqrt(static_cast<double>(size_.area()) / (w * w * 0.75)))));
+    scale_ = 1.0 / factor_;
     prev_f_.release();
     newModel();
   }
-  if (scale_ < 1.0)
-    cv::resize(bgr, small_, cv::Size(), scale_, scale_, cv::INTER_AREA);
-  else
+  if (factor_ > 1) {
+    const cv::Rect crop(0, 0, size_.width - size_.width % factor_,
+                        size_.height - size_.height % factor_);
+    cv::resize(bgr(crop), small_, cv::Size(crop.width / factor_, crop.height / factor_), 0, 0,
+               cv::INTER_AREA);
+  } else {
     bgr.copyTo(small_);
+  }
 
   const bool shifted = detectCameraMotion();
   if (!(dt_s >= 0) || !std::isfinite(dt_s)) dt_s = 0;

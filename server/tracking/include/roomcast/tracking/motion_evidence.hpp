@@ -2,9 +2,10 @@
 // MotionEvidence: evidence that a person is where a hypothesis is, from motion against a
 // background model of the fixed camera. A chair, a wall or the image's edge that happens to
 // match the colour model never moves; a person has moved at some time since the model was
-// learned. The frame is downscaled (motion_evidence_width_px wide) and fed to OpenCV's
-// BackgroundSubtractorMOG2; its foreground mask, summed in an integral image, gives the
-// foreground fraction of a hypothesis's head box and of the body box below it (evidence()).
+// learned. The frame is downscaled by an integer factor to about the area of a 4:3 image
+// motion_evidence_width_px wide (160: 160x120 from 640x480, 184x104 from 1288x728), made grey and
+// fed to OpenCV's BackgroundSubtractorMOG2; its foreground mask, summed in an integral image, gives
+// the foreground fraction of a hypothesis's head box and of the body box below it (evidence()).
 //
 // A person who stops moving is not absorbed: update() takes the region of the person the
 // tracker holds (freeze), and there the model does not learn. MOG2::apply() takes one
@@ -74,7 +75,8 @@ class MotionEvidence {
   Tracker::Params params_;
   cv::Ptr<cv::BackgroundSubtractorMOG2> mog_;
   cv::Size size_;     // frame size the model was made for
-  double scale_ = 1;  // small / frame
+  double scale_ = 1;  // small / frame, 1 / factor_
+  int factor_ = 1;    // frame px per small px
   cv::Mat small_, learn_, bg_image_, scratch_, fg_, mask01_, integral_;
   cv::Mat grey_, grey_f_, prev_f_, window_;
   double since_model_s_ = 0;  // seconds since the model was started
