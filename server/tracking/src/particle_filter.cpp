@@ -135,8 +135,13 @@ TrackResult ParticleFilter::update(const cv::Mat& frame, double time_s) {
     std::fill(weights_.begin(), weights_.end(), 1.0 / n);
   } else {
     resample();
+    // A lock let go for the lack of evidence still sits on its look-alike: it looks elsewhere
+    // at least as much as a tracking filter does (at search_fraction alone a person walking
+    // into the view took 22 frames to be found; classroom seed 8, cam2).
     const double search = status_ == TrackStatus::Tracking ? params_.tracking_search_fraction
-                                                           : params_.search_fraction;
+                          : last_.evidence_timed_out
+                              ? std::max(params_.search_fraction, params_.tracking_search_fraction)
+                              : params_.search_fraction;
     if (search > 0) {
       const int k = static_cast<int>(std::lround(search * n));
       // While tracking, the few look-elsewhere samples reuse the map for a few frames.
