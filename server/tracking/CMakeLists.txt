@@ -14,6 +14,7 @@ add_library(roomcast_tracking STATIC
   src/sample_clusterer.cpp
   src/reinit_hint.cpp
   src/geometry_prior.cpp
+  src/motion_evidence.cpp
   src/model_io.cpp
   src/model_file.cpp
   src/auto_enrolment.cpp)

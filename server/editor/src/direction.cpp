@@ -394,6 +394,7 @@ void Direction::coordinate(std::int64_t ref_us) {
     o.hx_px = r->estimate().hx_px();
     o.hy_px = r->estimate().hy_px();
     for (const auto& sc : r->scores()) o.rho = std::max(o.rho, double{sc.rho_smoothed()});
+    o.person_evidence = r->person_evidence();  // -1: the worker's cue is off or unavailable
     for (const auto& h : r->hypotheses())
       o.hypotheses.push_back({h.x_px(), h.y_px(), h.hx_px(), h.hy_px(), h.weight(), h.rho()});
     moment.push_back(std::move(o));

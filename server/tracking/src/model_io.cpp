@@ -243,6 +243,8 @@ void fillReport(const TrackResult& r, v1::TrackReport& report) {
   report.set_hint_applied(r.hint_applied);
   // Far (a degenerate estimate is infinitely far) is sent as 1 km: the wire carries finite values.
   report.set_geometry_distance_m(static_cast<float>(std::min(r.geometry_distance_m, 1000.0)));
+  report.set_person_evidence(static_cast<float>(r.person_evidence));
+  report.set_evidence_age_s(static_cast<float>(r.evidence_age_s));
 }
 
 }  // namespace roomcast::tracking

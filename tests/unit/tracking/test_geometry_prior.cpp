@@ -85,6 +85,7 @@ TEST(GeometryPrior, TheTrackerPrefersTheHeadToABetterColouredCeilingPatch) {
   roomcast::tracking::TargetModel model;
   ASSERT_TRUE(roomcast::tracking::makeTargetModel("front", enrol, chair, {}, model));
   roomcast::tracking::Tracker::Params params;
+  params.motion_evidence_width_px = 0;  // the blobs never move: this test is of geometry alone
   for (const bool with_prior : {false, true}) {
     auto tracker = roomcast::tracking::Tracker::create(params, {model});
     if (with_prior) tracker->setGeometry(GeometryPrior(cam, room()));

@@ -15,6 +15,7 @@
 // threads); one instance is used by one thread at a time. Bad input (empty frames, bad
 // hints) is a result, not an exception; only create()/setModels() reject bad models.
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -73,6 +74,13 @@ struct TrackResult {
   // With a geometry prior: 3-D distance (m) from E[S] to the nearest place a head can be
   // (0: a plausible head; see GeometryPrior); -1 without a prior.
   double geometry_distance_m = -1;
+  // Motion evidence (MotionEvidence, motion_evidence_width_px): the foreground fraction of
+  // E[S]'s head and body boxes, -1 when the cue is off or unavailable this frame (warming up,
+  // the camera moved); seconds since E[S] last had evidence (>= evidence_min_fraction; 0
+  // while unavailable); whether the status was held at searching for the lack of it.
+  double person_evidence = -1;
+  double evidence_age_s = 0;
+  bool evidence_timed_out = false;
   double update_ms = 0;          // time spent in update()
   std::int64_t frame_index = 0;  // frames seen by this tracker, from 0
 };
@@ -128,8 +136,15 @@ class Tracker {
   // weight gains the prior's log weight from the next update() on. nullopt: none.
   virtual void setGeometry(std::optional<GeometryPrior> prior) = 0;
 
-  // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted).
-  virtual TrackResult update(const cv::Mat& frame) = 0;
+  // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted) captured at `time_s` (any
+  // clock in seconds, increasing: the evidence timeout and the background's learning run on
+  // it; NaN: kDefaultFramePeriodS after the previous frame).
+  virtual TrackResult update(const cv::Mat& frame, double time_s) = 0;
+  // The same, for frames kDefaultFramePeriodS apart.
+  TrackResult update(const cv::Mat& frame) {
+    return update(frame, std::nan(""));
+  }
+  static constexpr double kDefaultFramePeriodS = 1.0 / 30.0;
 
   virtual TrackStatus status() const = 0;
   // Samples and their weights after the last update (for drawing and tests).
