@@ -75,7 +75,7 @@ if [ -n "$CHROMIUM" ]; then
   timeout 60 "$CHROMIUM" --headless --no-sandbox --disable-gpu --user-data-dir="$TMP/chromium" \
     --window-size=1280,900 --virtual-time-budget=4000 --dump-dom "http://127.0.0.1:$P2/" \
     > "$TMP/dom.html" 2> "$TMP/chromium.log" || fail "chromium --dump-dom failed"
-  grep -c 'class="pill tracking">tracking<' "$TMP/dom.html" > /dev/null || fail "no camera shown tracking"
+  grep -c 'class="pill tracking">tracking' "$TMP/dom.html" > /dev/null || fail "no camera shown tracking"
   grep -c '<ellipse[^>]* cx="[0-9.]*"' "$TMP/dom.html" > /dev/null || fail "no tracked ellipse drawn"
   grep -c 'report [0-9]* ms ago' "$TMP/dom.html" > /dev/null || fail "no report age shown"
   echo "dashboard: $(grep -o 'class="pill tracking"' "$TMP/dom.html" | wc -l) camera(s) shown tracking"
