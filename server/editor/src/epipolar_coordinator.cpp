@@ -499,7 +499,13 @@ std::vector<v1::ReinitHint> EpipolarCoordinator::update(
     if (!hint) continue;
     // A camera sure of a look-alike needs most of its samples moved: with a few, both places
     // score alike (a look-alike's face vs the target's turned head) and E[S] falls between.
-    if (!helpless) hint->set_fraction(static_cast<float>(params_.disagreement_fraction));
+    // Only two other cameras that agree move most of them: a head placed by one camera and
+    // the track may be the track's own drift, so then the usual fraction (the camera keeps
+    // most of its samples where it is).
+    std::size_t others = 0;
+    for (const auto& a : agreeing_obs_) others += a.camera_id != o.camera_id ? 1 : 0;
+    if (!helpless && (others >= 2 || !consensus_.valid))
+      hint->set_fraction(static_cast<float>(params_.disagreement_fraction));
     if (next == next_hint_us_.end() || now_us - next->second >= period_us)
       next_hint_us_[o.camera_id] = now_us + period_us;
     else

@@ -112,7 +112,9 @@ TEST(Consensus, OneGoodCameraAndTheTrackBeatThreeWrongOnes) {
       EXPECT_EQ(h.kind(), v1::ReinitHint::KIND_POINT);
       EXPECT_NEAR(h.x_px(), truth->x, 25) << wrong;
       EXPECT_NEAR(h.y_px(), truth->y, 25) << wrong;
-      EXPECT_FLOAT_EQ(h.fraction(), 0.7f);  // most of its samples: it is sure of the chair
+      // One camera and the track placed the head: the usual fraction, not most of the samples
+      // (the track may have drifted); two other agreeing cameras move most (see below).
+      EXPECT_FLOAT_EQ(h.fraction(), 0.3f);
     }
     EXPECT_TRUE(hinted) << wrong;
   }
@@ -153,6 +155,19 @@ TEST(Consensus, TheTrackOutweighsTwoCamerasOnTheOtherPerson) {
   EXPECT_EQ(c.agreeing, std::vector<std::string>{"a"});
   EXPECT_EQ(coord.agreement("b", t), Agreement::Unconfirmed);
   EXPECT_EQ(coord.agreement("c", t), Agreement::Unconfirmed);
+}
+
+// Three cameras agree, the fourth holds a chair: it is hinted with most of its samples.
+TEST(Consensus, TwoOtherAgreeingCamerasMoveMostSamples) {
+  const auto cams = cornerCameras();
+  EpipolarCoordinator coord(roomParams(), cams);
+  const std::int64_t t = 0;
+  const auto hints = coord.update(
+      t, {observe(cams[0], kHead, kRadius, t), observe(cams[1], kHead, kRadius, t),
+          observe(cams[2], kHead, kRadius, t), observe(cams[3], {2.0, 4.5, 0.6}, 0.12, t)});
+  ASSERT_EQ(hints.size(), 1u);
+  EXPECT_EQ(hints[0].camera_id(), "d");
+  EXPECT_FLOAT_EQ(hints[0].fraction(), 0.7f);
 }
 
 // A hypothesis other than E[S] can carry the consensus: the tracker's second cluster is on
