@@ -75,7 +75,10 @@ s=$(state)
 [ "$(echo "$s" | jq_py "s['operator']['refused']")" = 5 ] || fail "editor refusals not counted"
 [ "$(echo "$s" | jq_py "s['http']['operator_refused']")" = 2 ] || fail "http refusals not counted"
 [ "$(echo "$s" | jq_py "s['on_air']")" = $pin ] || fail "a refused request changed the programme"
-curl -sf --max-time 5 "http://127.0.0.1:$P2/metrics" | grep -q '^roomcast_operator_refused_total 5' ||
+# Read the whole page first: grep -q exits at its match, and curl's write to the closed pipe
+# would then fail the pipeline (pipefail).
+metrics=$(curl -sf --max-time 5 "http://127.0.0.1:$P2/metrics")
+grep -q '^roomcast_operator_refused_total 5' <<< "$metrics" ||
   fail "roomcast_operator_refused_total is not 5"
 echo "bad requests refused (400, 404, 403, 405) and counted: ok"
 
