@@ -4,8 +4,9 @@
 // turns the layout cue off), with the motion evidence cue off and at 320 px, on 640x480 frames
 // of the synthetic classroom (camera cam2, the head tracked), and OpenCV CSRT's update on the
 // same frames as the baseline; the motion evidence cue alone; and the layout cue's filter alone
-// (detect at one and at three scales, update). Each roomcast run reports `csrt_over_roomcast`:
-// CSRT's time per update divided by roomcast's, both measured in this process.
+// (detect at one and at three scales, update); and N = 200 with the geometry cue. Each roomcast run
+// reports `csrt_over_roomcast`: CSRT's time per update divided by roomcast's, both measured in this
+// process.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -83,7 +84,9 @@ double csrtMs() {
 
 // range(0) = N; range(1) = template_weight x 10 (the template cue; 0 = off, as in the room);
 // range(2) = correlation_learning_rate x 100 (the layout cue; 0 = off, 2 = the default);
-// range(3) = motion_evidence_width_px (the motion evidence cue; 0 = off, 160 = the default).
+// range(3) = motion_evidence_width_px (the motion evidence cue; 0 = off, 160 = the default);
+// range(4) = 1: the geometry cue on (cam2's calibration, the room's heads; the worker's
+// setGeometry from WorkerConfig), 0: off.
 void BM_RoomcastUpdate(benchmark::State& state) {
   const Clip& c = clip();
   Tracker::Params p = c.params;
@@ -92,6 +95,15 @@ void BM_RoomcastUpdate(benchmark::State& state) {
   p.correlation_learning_rate = static_cast<double>(state.range(2)) / 100.0;
   p.motion_evidence_width_px = static_cast<int>(state.range(3));
   auto tracker = Tracker::create(p, {c.model});
+  if (state.range(4) > 0) {
+    const auto room =
+        roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
+    HeadGeometry g;
+    g.head_height_m = room.epipolar.head_height_m;
+    g.head_radius_m = room.epipolar.head_radius_m;
+    g.floor_area_m = roomcast::floorArea(room);
+    tracker->setGeometry(GeometryPrior(roomcast::cameraModel(room, *room.camera("cam2")), g));
+  }
   const auto& t0 = c.truth[0];
   tracker->initAround({{t0.x_px, t0.y_px, t0.hx_px, t0.hy_px}}, 1.0);
   tracker->update(c.frames[0]);  // start-up: background statistics over the whole frame
@@ -110,14 +122,16 @@ void BM_RoomcastUpdate(benchmark::State& state) {
   state.counters["tracking"] = tracker->status() == TrackStatus::Tracking ? 1 : 0;
 }
 BENCHMARK(BM_RoomcastUpdate)
-    ->ArgNames({"N", "template_x10", "correlation_x100", "evidence_px"})
-    ->Args({100, 0, 2, 160})
-    ->Args({200, 0, 2, 160})
-    ->Args({400, 0, 2, 160})
-    ->Args({200, 0, 0, 160})
-    ->Args({200, 10, 2, 160})
-    ->Args({200, 0, 2, 0})
-    ->Args({200, 0, 2, 320})
+    ->ArgNames({"N", "template_x10", "correlation_x100", "evidence_px", "geometry"})
+    ->Args({100, 0, 2, 160, 0})
+    ->Args({200, 0, 2, 160, 0})
+    ->Args({400, 0, 2, 160, 0})
+    ->Args({200, 0, 0, 160, 0})
+    ->Args({200, 10, 2, 160, 0})
+    ->Args({200, 0, 2, 0, 0})
+    ->Args({200, 0, 2, 320, 0})
+    ->Args({200, 0, 2, 0, 1})
+    ->Args({200, 0, 2, 160, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
