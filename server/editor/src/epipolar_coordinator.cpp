@@ -61,6 +61,28 @@ double depth(const CameraModel& cam, const cv::Vec3d& world) {
   return (cam.R * world + cam.t)[2];
 }
 
+// A KIND_POINT hint for `target` at p with covariance (cxx, cxy, cyy) px^2, expected head
+// half axes (hx, hy), from the observations `from` at capture time `ref_us`.
+v1::ReinitHint pointHintAt(const CameraModel& target, const cv::Point2d& p, double cxx, double cxy,
+                           double cyy, double hx, double hy, double line_sigma_px, double fraction,
+                           std::int64_t ref_us, const std::vector<TrackObservation>& from) {
+  v1::ReinitHint hint;
+  hint.set_camera_id(target.id);
+  hint.set_kind(v1::ReinitHint::KIND_POINT);
+  hint.set_x_px(static_cast<float>(p.x));
+  hint.set_y_px(static_cast<float>(p.y));
+  hint.set_cov_xx(static_cast<float>(cxx));
+  hint.set_cov_xy(static_cast<float>(cxy));
+  hint.set_cov_yy(static_cast<float>(cyy));
+  hint.set_hx_px(static_cast<float>(hx));
+  hint.set_hy_px(static_cast<float>(hy));
+  hint.set_line_sigma_px(static_cast<float>(line_sigma_px));
+  hint.set_fraction(static_cast<float>(fraction));
+  hint.set_ref_capture_time_us(ref_us);
+  for (const auto& o : from) hint.add_from_cameras(o.camera_id);
+  return hint;
+}
+
 }  // namespace
 
 EpipolarCoordinator::EpipolarCoordinator(EpipolarParams params, std::vector<CameraModel> cameras)
@@ -189,21 +211,7 @@ std::optional<v1::ReinitHint> EpipolarCoordinator::pointHint(
   if (!finite(p->x) || !finite(p->y) || !finite(cxx) || !finite(cxy) || !finite(cyy))
     return std::nullopt;
 
-  v1::ReinitHint hint;
-  hint.set_camera_id(target.id);
-  hint.set_kind(v1::ReinitHint::KIND_POINT);
-  hint.set_x_px(static_cast<float>(p->x));
-  hint.set_y_px(static_cast<float>(p->y));
-  hint.set_cov_xx(static_cast<float>(cxx));
-  hint.set_cov_xy(static_cast<float>(cxy));
-  hint.set_cov_yy(static_cast<float>(cyy));
-  hint.set_hx_px(static_cast<float>(hx));
-  hint.set_hy_px(static_cast<float>(hy));
-  hint.set_line_sigma_px(static_cast<float>(sigma));
-  hint.set_fraction(static_cast<float>(params_.hint_fraction));
-  hint.set_ref_capture_time_us(ref_us);
-  for (const auto& o : from) hint.add_from_cameras(o.camera_id);
-  return hint;
+  return pointHintAt(target, *p, cxx, cxy, cyy, hx, hy, sigma, params_.hint_fraction, ref_us, from);
 }
 
 std::optional<v1::ReinitHint> EpipolarCoordinator::hintFor(
@@ -451,21 +459,8 @@ std::optional<v1::ReinitHint> EpipolarCoordinator::consensusHint(const CameraMod
   if (p->x < -hx || p->y < -hy || p->x > target.image_size.width - 1 + hx ||
       p->y > target.image_size.height - 1 + hy || !finite(var))
     return std::nullopt;
-  v1::ReinitHint hint;
-  hint.set_camera_id(target.id);
-  hint.set_kind(v1::ReinitHint::KIND_POINT);
-  hint.set_x_px(static_cast<float>(p->x));
-  hint.set_y_px(static_cast<float>(p->y));
-  hint.set_cov_xx(static_cast<float>(var));
-  hint.set_cov_xy(0.0f);
-  hint.set_cov_yy(static_cast<float>(var));
-  hint.set_hx_px(static_cast<float>(hx));
-  hint.set_hy_px(static_cast<float>(hy));
-  hint.set_line_sigma_px(static_cast<float>(params_.line_sigma_px));
-  hint.set_fraction(static_cast<float>(params_.hint_fraction));
-  hint.set_ref_capture_time_us(consensus_.time_us);
-  for (const auto& o : agreeing_obs_) hint.add_from_cameras(o.camera_id);
-  return hint;
+  return pointHintAt(target, *p, var, 0.0, var, hx, hy, params_.line_sigma_px,
+                     params_.hint_fraction, consensus_.time_us, agreeing_obs_);
 }
 
 Agreement EpipolarCoordinator::agreement(const std::string& camera, std::int64_t now_us,
