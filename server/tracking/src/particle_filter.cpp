@@ -595,8 +595,16 @@ void ParticleFilter::updateMotion(const cv::Mat& bgr, double time_s) {
 }
 
 // The evidence at E[S] and its age; a lock whose age passed evidence_timeout_s is timed out.
+// With the geometry cue, an E[S] where no head can be (more than three softnesses from any
+// such place: a ceiling patch, the image's edge, a blob of no head's size) has no evidence,
+// whatever moves there and whether or not the motion cue is available.
 void ParticleFilter::scoreEvidence(TrackResult& result) {
-  if (!motion_.available()) {
+  const bool impossible = geometry_ && geometry_->distanceM(estimate_.ellipse()) >
+                                           3.0 * geometry_->geometry().softness_m;
+  if (impossible) {
+    result.person_evidence = motion_.available() ? motion_.evidence(estimate_.ellipse()) : -1;
+    evidence_age_s_ += dt_s_;
+  } else if (!motion_.available()) {
     // Off, warming up or the camera moved: neither evidence nor its absence.
     result.person_evidence = -1;
     evidence_age_s_ = 0;

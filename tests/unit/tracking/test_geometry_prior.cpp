@@ -105,3 +105,34 @@ TEST(GeometryPrior, TheTrackerPrefersTheHeadToABetterColouredCeilingPatch) {
     }
   }
 }
+
+// A lock where no head can be is no lock: after evidence_timeout_s the tracker says
+// `searching`, even with the motion cue off; without the geometry cue it keeps `tracking`.
+TEST(GeometryPrior, ALockWhereNoHeadCanBeTimesOut) {
+  const CameraModel cam = wallCamera();
+  const Ellipse patch = seen(cam, {6.0, 3.8, 2.55}, 0.11);
+  const cv::Mat bg = blob::background(kSize, 3);
+  cv::Mat img = bg.clone();
+  blob::drawHead(img, patch);
+  roomcast::tracking::TargetModel model;
+  ASSERT_TRUE(roomcast::tracking::makeTargetModel("front", img, patch, {}, model));
+  roomcast::tracking::Tracker::Params params;
+  params.motion_evidence_width_px = 0;
+  params.evidence_timeout_s = 1.0;
+  for (const bool with_prior : {false, true}) {
+    auto tracker = roomcast::tracking::Tracker::create(params, {model});
+    if (with_prior) tracker->setGeometry(GeometryPrior(cam, room()));
+    ASSERT_TRUE(tracker->initAround({patch}, 2.0));
+    cv::RNG rng(8);
+    std::vector<roomcast::tracking::TrackStatus> status;
+    for (int i = 0; i < 60; ++i) {  // 2 s at 30 fps
+      cv::Mat f = img.clone();
+      blob::addNoise(f, rng);
+      status.push_back(tracker->update(f, i / 30.0).status);
+    }
+    EXPECT_EQ(status[10], roomcast::tracking::TrackStatus::Tracking) << with_prior;
+    EXPECT_EQ(status.back(), with_prior ? roomcast::tracking::TrackStatus::Searching
+                                        : roomcast::tracking::TrackStatus::Tracking)
+        << with_prior;
+  }
+}
