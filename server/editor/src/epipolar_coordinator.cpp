@@ -386,28 +386,33 @@ Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>
         if (score > best.score) best = {score, X, {&k}, true};
       }
   }
-  if (best.set.empty()) return c;
-
-  // The 3-D track: its measurement error is the calibration's at the cameras' depths.
-  double sigma_m = 0;
-  for (const Cand* k : best.set)
-    sigma_m = std::max(sigma_m, (params_.line_sigma_px + params_.calibration_error_px) *
-                                    depth(*k->cam, best.X) / k->cam->K(0, 0));
-  if (!best.continues && track_.alive(t_us)) {
-    // Nobody continues the track, a set elsewhere agrees: after reacquire_after_s without
-    // support the person is there (re-found); before, it may be look-alikes agreeing while
-    // the person is briefly hidden: no consensus yet.
-    if (static_cast<double>(t_us - track_.lastUpdateUs()) * 1e-6 < params_.reacquire_after_s)
-      return c;
-    track_.reset();
-  }
-  track_.update(t_us, best.X, std::max(sigma_m, 0.01));
-  c.valid = true;
-  c.head_m = track_.predict(t_us).value_or(best.X);
-  c.score = best.score;
-  c.continues_track = best.continues;
+  // Nobody continues the track, a set elsewhere agrees: after reacquire_after_s without
+  // support the person is there (re-found); before, it may be look-alikes agreeing while the
+  // person is briefly hidden.
+  const bool competing =
+      !best.set.empty() && !best.continues && predicted &&
+      static_cast<double>(t_us - track_.lastUpdateUs()) * 1e-6 < params_.reacquire_after_s;
   agreeing_obs_.clear();
-  for (const Cand* k : best.set) {
+  if (best.set.empty() || competing) {
+    // No camera of this moment places the head (the moments of unsynchronised cameras often
+    // hold one camera): while the track lives, the cameras are judged against its prediction.
+    if (!predicted) return c;
+    c.valid = true;
+    c.head_m = *predicted;
+  } else {
+    // The 3-D track: its measurement error is the calibration's at the cameras' depths.
+    double sigma_m = 0;
+    for (const Cand* k : best.set)
+      sigma_m = std::max(sigma_m, (params_.line_sigma_px + params_.calibration_error_px) *
+                                      depth(*k->cam, best.X) / k->cam->K(0, 0));
+    if (!best.continues && track_.alive(t_us)) track_.reset();
+    track_.update(t_us, best.X, std::max(sigma_m, 0.01));
+    c.valid = true;
+    c.head_m = track_.predict(t_us).value_or(best.X);
+    c.score = best.score;
+    c.continues_track = best.continues;
+  }
+  for (const Cand* k : competing ? std::vector<const Cand*>{} : best.set) {
     TrackObservation o = moment[k->obs];
     o.x_px = k->x;
     o.y_px = k->y;
@@ -429,6 +434,7 @@ Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>
       }
     }
     c.cameras[o.camera_id] = a;
+    c.judged_us[o.camera_id] = o.capture_time_us;
   }
   return c;
 }
@@ -467,7 +473,11 @@ Agreement EpipolarCoordinator::agreement(const std::string& camera, std::int64_t
                                          std::int64_t max_age_us) const {
   if (!consensus_.valid || now_us - consensus_.time_us > max_age_us) return Agreement::Unknown;
   const auto it = consensus_.cameras.find(camera);
-  return it == consensus_.cameras.end() ? Agreement::Unknown : it->second;
+  if (it == consensus_.cameras.end()) return Agreement::Unknown;
+  const auto judged = consensus_.judged_us.find(camera);
+  if (judged == consensus_.judged_us.end() || now_us - judged->second > max_age_us)
+    return Agreement::Unknown;
+  return it->second;
 }
 
 std::vector<v1::ReinitHint> EpipolarCoordinator::update(
@@ -475,7 +485,17 @@ std::vector<v1::ReinitHint> EpipolarCoordinator::update(
   std::vector<v1::ReinitHint> hints;
   if (!params_.enabled) return hints;
   ++rounds_;
-  consensus_ = findConsensus(moment);
+  Consensus next = findConsensus(moment);
+  // A camera missing from this moment keeps its newest verdict (agreement() ages it).
+  if (next.valid && consensus_.valid)
+    for (const auto& [cam, a] : consensus_.cameras)
+      if (!next.cameras.count(cam)) {
+        next.cameras[cam] = a;
+        next.judged_us[cam] = consensus_.judged_us[cam];
+        if (const auto r = consensus_.residual_px.find(cam); r != consensus_.residual_px.end())
+          next.residual_px[cam] = r->second;
+      }
+  consensus_ = std::move(next);
   if (params_.hint_rate_hz <= 0) return hints;
   const auto period_us = static_cast<std::int64_t>(1e6 / params_.hint_rate_hz);
   for (const auto& o : moment) {

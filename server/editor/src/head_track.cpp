@@ -55,7 +55,8 @@ bool HeadTrack::alive(std::int64_t time_us) const {
 
 std::optional<cv::Vec3d> HeadTrack::predict(std::int64_t time_us) const {
   if (!alive(time_us)) return std::nullopt;
-  const double dt = std::max(0.0, static_cast<double>(time_us - last_us_) * 1e-6);
+  const double dt =
+      std::clamp(static_cast<double>(time_us - last_us_) * 1e-6, 0.0, params_.max_coast_s);
   return cv::Vec3d(axis_[0].p + axis_[0].v * dt, axis_[1].p + axis_[1].v * dt,
                    axis_[2].p + axis_[2].v * dt);
 }

@@ -235,3 +235,23 @@ TEST(Consensus, DirectorKeepsUnconfirmedCamerasOffAir) {
   for (int i = 5; i < 20; ++i) d.update(i * 100'000, views(true, false));
   EXPECT_EQ(d.onAir(), "b");
 }
+
+// Unsynchronised cameras: a moment often holds one camera. A camera alone in its moment and
+// off the track is judged against the track's prediction; the others keep their verdicts.
+TEST(Consensus, CamerasAloneInTheirMomentAreJudgedAgainstTheTrack) {
+  const auto cams = cornerCameras();
+  EpipolarCoordinator coord(roomParams(), cams);
+  agreeFor(coord, cams, 5);
+  const std::int64_t t = 500'000;
+  // b alone, on a chair well off its line of sight to the head.
+  coord.update(t, {observe(cams[1], {6.5, 4.8, 0.6}, 0.12, t)});
+  ASSERT_TRUE(coord.consensus().valid);
+  EXPECT_TRUE(coord.consensus().agreeing.empty());
+  EXPECT_EQ(coord.agreement("b", t), Agreement::Unconfirmed);
+  EXPECT_EQ(coord.agreement("a", t), Agreement::Confirmed);                  // from its last moment
+  coord.update(t + 10'000, {observe(cams[0], kHead, kRadius, t + 10'000)});  // a alone, on him
+  EXPECT_EQ(coord.agreement("a", t + 10'000), Agreement::Confirmed);
+  EXPECT_EQ(coord.agreement("b", t + 10'000), Agreement::Unconfirmed);
+  // A verdict older than a second says nothing.
+  EXPECT_EQ(coord.agreement("c", 2'000'000), Agreement::Unknown);
+}

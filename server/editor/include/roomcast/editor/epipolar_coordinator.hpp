@@ -73,14 +73,18 @@ const char* toString(Agreement a);  // "unknown", "confirmed", "unconfirmed"
 
 // What the consensus found at one moment.
 struct Consensus {
-  bool valid = false;         // a head was placed (two agreeing cameras, or one and the track)
-  std::int64_t time_us = 0;   // capture time of the moment
-  cv::Vec3d head_m{0, 0, 0};  // the head it placed (the track's estimate after the update)
-  std::vector<std::string> agreeing;          // cameras whose candidate supports it
-  std::map<std::string, Agreement> cameras;   // every camera of the moment
-  std::map<std::string, double> residual_px;  // tracking cameras: E[S] to the head's projection
-  double score = 0;                           // the winning set's weight
-  bool continues_track = false;               // its point continued the 3-D track
+  // A head was placed: by two agreeing cameras, one and the track, or, while the track lives
+  // and no camera of the moment supports it, the track's prediction (agreeing empty). Cameras
+  // missing from the moment keep their previous verdict (judged_us).
+  bool valid = false;
+  std::int64_t time_us = 0;           // capture time of the moment
+  cv::Vec3d head_m{0, 0, 0};          // the head it placed (the track's estimate after the update)
+  std::vector<std::string> agreeing;  // cameras whose candidate supports it
+  std::map<std::string, Agreement> cameras;       // every camera of the moment
+  std::map<std::string, double> residual_px;      // tracking cameras: E[S] to the head's projection
+  std::map<std::string, std::int64_t> judged_us;  // capture time of each camera's verdict
+  double score = 0;                               // the winning set's weight
+  bool continues_track = false;                   // its point continued the 3-D track
 };
 
 // One camera's tracker estimate at one moment.

@@ -18,6 +18,7 @@ struct HeadTrackParams {
   double accel_sigma_m_s2 = 3.0;  // white acceleration noise of a walking person
   double timeout_s = 2.0;         // no measurement for this long: the track is gone
   double max_speed_m_s = 4.0;     // a faster estimated velocity is clamped (a bad pairing)
+  double max_coast_s = 0.5;       // predictions move on by the velocity for at most this long
 };
 
 class HeadTrack {
@@ -31,8 +32,8 @@ class HeadTrack {
 
   // Whether the track exists at `time_us` (a measurement within timeout_s before it).
   bool alive(std::int64_t time_us) const;
-  // Position predicted at `time_us` (the newest state moved on by its velocity); nullopt
-  // when not alive.
+  // Position predicted at `time_us` (the newest state moved on by its velocity, for at most
+  // max_coast_s); nullopt when not alive.
   std::optional<cv::Vec3d> predict(std::int64_t time_us) const;
   // Standard deviation of the predicted position per axis (the largest of the three), m.
   double positionSigma(std::int64_t time_us) const;
