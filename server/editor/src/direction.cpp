@@ -408,7 +408,9 @@ void Direction::coordinate(std::int64_t ref_us) {
       spdlog::info(
           "Camera {}: unconfirmed: it tracks {:.0f} px from where {} put the head ({:.2f}, "
           "{:.2f}, {:.2f}) m",
-          cam, c.residual_px.count(cam) ? c.residual_px.at(cam) : -1.0, fmt::join(c.agreeing, ", "),
+          cam, c.residual_px.count(cam) ? c.residual_px.at(cam) : -1.0,
+          c.agreeing.empty() ? std::string("the 3-D track")
+                             : fmt::format("{}", fmt::join(c.agreeing, ", ")),
           c.head_m[0], c.head_m[1], c.head_m[2]);
     else if (a == Agreement::Confirmed && logged == Agreement::Unconfirmed)
       spdlog::info("Camera {}: confirmed again by the consensus", cam);
