@@ -87,6 +87,9 @@ std::string validateReport(const v1::TrackReport& r) {
   if (!inRange(r.processing_ms(), 0, 60000)) return "processing_ms not finite or absurd";
   if (!inRange(r.geometry_distance_m(), -1.001, 1000.001))
     return "geometry_distance_m not finite or outside [-1, 1000]";
+  if (!inRange(r.person_evidence(), -1.001, 1.001))
+    return "person_evidence not finite or outside [-1, 1]";
+  if (!inRange(r.evidence_age_s(), 0, 1e6)) return "evidence_age_s not finite or negative";
   return {};
 }
 

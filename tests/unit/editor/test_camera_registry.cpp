@@ -111,7 +111,7 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   ASSERT_EQ(reg.connect(hello("cam1"), kT0), "");
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  std::vector<v1::TrackReport> bad(8, report("cam1", 1, kT0));
+  std::vector<v1::TrackReport> bad(11, report("cam1", 1, kT0));
   bad[0].mutable_estimate()->set_x_px(nan);
   bad[1].mutable_estimate()->set_hx_px(inf);
   bad[2].mutable_scores(0)->set_rho(1.7f);
@@ -120,6 +120,9 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   bad[5].set_found_fraction(-2);
   bad[6].set_status(static_cast<v1::TrackStatus>(42));
   bad[7].add_hypotheses()->set_weight(nan);
+  bad[8].set_person_evidence(nan);
+  bad[9].set_evidence_age_s(-1);
+  bad[10].set_geometry_distance_m(inf);
   for (const auto& r : bad) EXPECT_NE(reg.addReport("cam1", r, kT0), "") << r.ShortDebugString();
   EXPECT_EQ(reg.entry("cam1")->counters.reports_rejected, bad.size());
   EXPECT_EQ(reg.entry("cam1")->latest(), nullptr);  // nothing half-applied
