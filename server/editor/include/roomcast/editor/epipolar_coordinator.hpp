@@ -112,7 +112,7 @@ class EpipolarCoordinator {
 
   // Runs the consensus on `moment` (see consensus()), then hints every camera in it that is
   // searching or lost, or unconfirmed (with disagreement_sigmas > 0): at the consensus's
-  // head, or without one from the tracking cameras as before the consensus existed.
+  // head, or without one from the tracking cameras (the epipolar line of one, the point of two).
   // `now_us` drives the rate limit (editor time). Cameras of the room without an
   // observation in `moment` get no hint.
   std::vector<roomcast::v1::ReinitHint> update(std::int64_t now_us,
