@@ -7,9 +7,8 @@
 # camera reported every frame, the figures are fractions and durations within their ranges
 # and add up (the overall counts are the cameras' sums), the status time-line covers each
 # video, and a calibration grossly different from its video and a malformed label file are
-# refused with a message naming the file. With hand labels (ROOMCAST_ROOM_LABELS, or
-# ../shared/../labels/pose2sim_demo_singleperson.json when present) the labelled figures are
-# checked too. Skips (77) when the shared data is absent (a user's clone has no ../shared).
+# refused with a message naming the file. With the hand labels (tests/eval/labels, or
+# ROOMCAST_ROOM_LABELS) the labelled figures are checked too. Skips (77) when the shared data is absent (a user's clone has no ../shared).
 set -euo pipefail
 BIN="${ROOMCAST_BIN_DIR:?}"
 SRC="${ROOMCAST_SOURCE_DIR:?}"
@@ -25,7 +24,7 @@ ROOMCAST_BIN_DIR="$BIN" "$SRC/tests/eval/pose2sim_room.sh" "$DATA" "$TMP/room" \
 VIDEOS=()
 for c in cam01 cam02 cam03 cam04; do VIDEOS+=("$c=$DATA/videos/$c.mp4"); done
 
-LABELS="${ROOMCAST_ROOM_LABELS:-${ROOMCAST_SHARED_DIR}/../labels/pose2sim_demo_singleperson.json}"
+LABELS="${ROOMCAST_ROOM_LABELS:-$SRC/tests/eval/labels/pose2sim_demo_singleperson.json}"
 LABEL_ARGS=()
 [[ -f "$LABELS" ]] && LABEL_ARGS=(--labels "$LABELS")
 "$BIN/roomcast-eval" room --config "$TMP/room/room.yaml" --videos "${VIDEOS[@]}" \
