@@ -14,7 +14,7 @@ FramedConnection::FramedConnection(MaybeTlsStream stream, Options options)
     : stream_(std::move(stream)),
       idle_timer_(stream_.get_executor()),
       options_(options),
-      decoder_(options.max_message_bytes) {
+      decoder_(options.max_read_bytes > 0 ? options.max_read_bytes : options.max_message_bytes) {
   error_code ec;
   auto ep = stream_.socket().remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
@@ -76,7 +76,7 @@ void FramedConnection::doRead() {
     if (!self->decoder_.feed(std::span<const std::uint8_t>(self->read_buf_.data(), n))) {
       self->sendErrorAndClose(
           roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
-          "frame longer than " + std::to_string(self->options_.max_message_bytes) + " bytes");
+          "frame longer than " + std::to_string(self->decoder_.maxBytes()) + " bytes");
       return self->doRead();  // drains
     }
     roomcast::v1::Envelope env;
@@ -94,6 +94,12 @@ void FramedConnection::doRead() {
       if (self->on_message_) self->on_message_(env);
       if (!self->isOpen()) return;
       if (self->closing_) break;
+      if (self->decoder_.error() == FrameError::TooLarge) {  // setMaxReadBytes() lowered it
+        self->sendErrorAndClose(
+            roomcast::v1::Error::ERROR_FRAME_TOO_LARGE,
+            "frame longer than " + std::to_string(self->decoder_.maxBytes()) + " bytes");
+        break;
+      }
     }
     self->doRead();
   });
@@ -109,18 +115,20 @@ bool FramedConnection::send(const roomcast::v1::Envelope& envelope, bool droppab
     std::lock_guard lock(mutex_);
     queued_bytes_ += entry.bytes.size();
     queue_.push_back(std::move(entry));
-    // Slow peer: drop the oldest droppable entries that are not being written.
+    // Slow peer: drop the oldest droppable entries. The one being written is not in queue_
+    // (in_flight_), so erasing moves nothing that the write in flight reads.
     auto over_cap = [this] {
+      const std::size_t messages = queue_.size() + (has_in_flight_ ? 1 : 0);
       return queued_bytes_ > options_.max_queue_bytes ||
-             (options_.max_queue_messages > 0 && queue_.size() > options_.max_queue_messages);
+             (options_.max_queue_messages > 0 && messages > options_.max_queue_messages);
     };
-    for (std::size_t i = writing_ ? 1 : 0; over_cap() && i < queue_.size();) {
-      if (queue_[i].droppable) {
-        queued_bytes_ -= queue_[i].bytes.size();
-        queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
+    for (auto it = queue_.begin(); over_cap() && it != queue_.end();) {
+      if (it->droppable) {
+        queued_bytes_ -= it->bytes.size();
+        it = queue_.erase(it);
         ++stats_.dropped_out;
       } else {
-        ++i;
+        ++it;
       }
     }
     overflow = queued_bytes_ > options_.max_queue_bytes;
@@ -151,7 +159,11 @@ void FramedConnection::doWrite() {
       }
       return;
     }
-    front = &queue_.front().bytes;
+    // Out of the queue before the write: send() may drop queued entries meanwhile.
+    in_flight_ = std::move(queue_.front().bytes);
+    has_in_flight_ = true;
+    queue_.pop_front();
+    front = &in_flight_;
   }
   asio::async_write(stream_, asio::buffer(*front),
                     [self = shared_from_this()](const error_code& ec, std::size_t n) {
@@ -161,16 +173,17 @@ void FramedConnection::doWrite() {
                       }
                       {
                         std::lock_guard lock(self->mutex_);
-                        // closeNow() may have cleared the queue after this write completed
-                        // but before its handler ran: nothing left to pop then.
-                        if (self->queue_.empty()) {
+                        // closeNow() may have run after this write completed but before its
+                        // handler: the accounting is reset then, nothing more is written.
+                        if (!self->isOpen()) {
                           self->writing_ = false;
                           return;
                         }
                         self->stats_.bytes_out += n;
                         ++self->stats_.messages_out;
-                        self->queued_bytes_ -= self->queue_.front().bytes.size();
-                        self->queue_.pop_front();
+                        self->queued_bytes_ -= self->in_flight_.size();
+                        self->in_flight_.clear();
+                        self->has_in_flight_ = false;
                       }
                       self->doWrite();
                     });
@@ -231,13 +244,20 @@ void FramedConnection::closeNow(const std::string& reason) {
   stream_.socket().close(ec);
   {
     std::lock_guard lock(mutex_);
-    stats_.unsent_at_close += queue_.size();
+    // in_flight_ stays: a write still in flight may read it until its handler runs.
+    stats_.unsent_at_close += queue_.size() + (has_in_flight_ ? 1 : 0);
     queue_.clear();
     queued_bytes_ = 0;
   }
   const std::string why = close_reason_pending_.empty() ? reason : close_reason_pending_;
   if (auto handler = std::move(on_close_)) handler(why);
   on_message_ = nullptr;
+}
+
+void FramedConnection::setMaxReadBytes(std::size_t max_bytes) {
+  // A header over the new limit puts the decoder in error; doRead() then closes the
+  // connection (the handler's loop checks after every message, the next feed() fails too).
+  decoder_.setMaxBytes(max_bytes);
 }
 
 FramedConnection::Stats FramedConnection::stats() const {

@@ -82,6 +82,11 @@ bool FrameDecoder::feed(std::string_view bytes) {
                                             bytes.size()));
 }
 
+bool FrameDecoder::setMaxBytes(std::size_t max_bytes) {
+  max_bytes_ = max_bytes;
+  return error_ == FrameError::None && checkHeaders();
+}
+
 FrameDecoder::Status FrameDecoder::next(roomcast::v1::Envelope& out) {
   if (error_ != FrameError::None) return Status::Error;
   if (bufferedBytes() < kFrameHeaderBytes) return Status::NeedMore;

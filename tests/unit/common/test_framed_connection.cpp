@@ -1,3 +1,7 @@
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <thread>
 
@@ -227,6 +231,148 @@ TEST(FramedConnection, SlowPeerDropsOldestDroppableAndKeepsMemoryBounded) {
   EXPECT_TRUE(conn->isOpen());
   EXPECT_LE(conn->queuedBytes(), 16u * 1024u * 1024u + 300u * 1024u);
   EXPECT_GT(conn->stats().dropped_out, 0u);
+}
+
+// The connection's end of a socketpair whose send buffer holds only a few small writes, so a
+// test decides when the peer reads; `peer` is the other end (non-blocking), read with drain().
+struct BlockedPeer {
+  asio::io_context io;
+  int peer = -1;
+  std::shared_ptr<FramedConnection> conn;
+
+  explicit BlockedPeer(FramedConnection::Options options) {
+    int fds[2];
+    EXPECT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+    const int small = 1;  // the kernel rounds it up to its minimum (a few KiB)
+    ::setsockopt(fds[0], SOL_SOCKET, SO_SNDBUF, &small, sizeof small);
+    ::fcntl(fds[1], F_SETFL, O_NONBLOCK);
+    peer = fds[1];
+    asio::ip::tcp::socket s(io);
+    s.assign(asio::ip::tcp::v4(), fds[0]);
+    conn = std::make_shared<FramedConnection>(std::move(s), options);
+    conn->start([](const v1::Envelope&) {}, [](const std::string&) {});
+  }
+  ~BlockedPeer() {
+    if (conn) conn->close("test ends");
+    io.restart();
+    io.poll();
+    ::close(peer);
+  }
+  void poll() {
+    io.restart();
+    io.poll();
+  }
+  // Reads what the connection sent until it has nothing queued and nothing more arrives.
+  std::string drain() {
+    std::string got;
+    char buf[4096];
+    for (int idle = 0; idle < 1000;) {
+      poll();
+      const ssize_t n = ::read(peer, buf, sizeof buf);
+      if (n > 0) {
+        got.append(buf, static_cast<std::size_t>(n));
+        idle = 0;
+      } else if (conn->queuedBytes() == 0) {
+        ++idle;
+      }
+    }
+    return got;
+  }
+};
+
+TEST(FramedConnection, DroppingWhileAWriteIsInFlightKeepsItsBytes) {
+  // A handheld's link: at most three messages queued, the one being written included.
+  FramedConnection::Options options;
+  options.max_queue_messages = 3;
+  BlockedPeer bp(options);
+  // Small non-droppable messages (keep-alives, 4 bytes on the wire) until one stays in
+  // flight: the peer's buffer is full and the write waits.
+  const v1::Envelope keep_alive;
+  int keep_alives = 0;
+  while (keep_alives < 100000 && bp.conn->queuedBytes() == 0) {
+    ASSERT_TRUE(bp.conn->send(keep_alive));
+    ++keep_alives;
+    bp.poll();
+  }
+  ASSERT_GT(bp.conn->queuedBytes(), 0u) << "the write never blocked";
+  // Droppable messages behind it: every one past the cap drops the oldest waiting one. The
+  // queue's storage turns over many times meanwhile (a std::deque frees and reuses blocks).
+  constexpr int kVectors = 60;
+  for (int i = 0; i < kVectors; ++i) {
+    ASSERT_TRUE(bp.conn->send(ping(i), /*droppable=*/true));
+    bp.poll();
+  }
+  EXPECT_EQ(bp.conn->stats().dropped_out, static_cast<std::uint64_t>(kVectors - 2));
+  // The peer reads: exactly the keep-alives, then the two freshest vectors.
+  const std::string wire = bp.drain();
+  roomcast::FrameDecoder decoder;
+  ASSERT_TRUE(decoder.feed(wire));
+  std::vector<v1::Envelope> got;
+  v1::Envelope e;
+  while (decoder.next(e) == roomcast::FrameDecoder::Status::Message) got.push_back(e);
+  EXPECT_EQ(decoder.error(), roomcast::FrameError::None);
+  EXPECT_EQ(decoder.bufferedBytes(), 0u);
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(keep_alives + 2));
+  for (int i = 0; i < keep_alives; ++i)
+    EXPECT_EQ(got[i].body_case(), v1::Envelope::BODY_NOT_SET) << "message " << i;
+  EXPECT_EQ(got[keep_alives].clock_ping().id(), static_cast<std::uint64_t>(kVectors - 2));
+  EXPECT_EQ(got[keep_alives + 1].clock_ping().id(), static_cast<std::uint64_t>(kVectors - 1));
+  EXPECT_EQ(bp.conn->stats().messages_out, static_cast<std::uint64_t>(keep_alives + 2));
+}
+
+TEST(FramedConnection, ReadLimitRefusesALongerFrameUntilRaised) {
+  Loopback lb;
+  lb.options.max_read_bytes = 1024;  // the editor's limit before authentication, scaled down
+  lb.acceptOne();
+  auto raw = lb.connectRaw();
+  for (int i = 0; i < 50 && lb.server_side.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.server_side.size(), 1u);
+  EXPECT_EQ(lb.server_side[0]->maxReadBytes(), 1024u);
+  // A frame within the limit arrives; then the limit is raised and a longer one arrives too.
+  v1::Envelope small;
+  small.mutable_frame()->set_jpeg(std::string(900, 'j'));
+  asio::write(raw, asio::buffer(roomcast::encodeFrame(small)));
+  for (int i = 0; i < 50 && lb.received.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.received.size(), 1u);
+  lb.server_side[0]->setMaxReadBytes(1u << 20);
+  v1::Envelope big;
+  big.mutable_frame()->set_jpeg(std::string(100000, 'j'));
+  asio::write(raw, asio::buffer(roomcast::encodeFrame(big)));
+  for (int i = 0; i < 100 && lb.received.size() < 2; ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.received.size(), 2u);
+  EXPECT_TRUE(lb.closed.empty());
+  // Lowered again: a header over it closes the connection with the reason.
+  lb.server_side[0]->setMaxReadBytes(1024);
+  const char header[4] = {0, 0, 0x10, 0};  // 4096 bytes announced
+  asio::write(raw, asio::buffer(header, 4));
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_EQ(lb.closed[0], "frame longer than 1024 bytes");
+}
+
+TEST(FramedConnection, ReadLimitAppliesBeforeAnythingIsBuffered) {
+  Loopback lb;
+  lb.options.max_read_bytes = 64 * 1024;
+  lb.acceptOne();
+  auto raw = lb.connectRaw();
+  for (int i = 0; i < 50 && lb.server_side.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.server_side.size(), 1u);
+  // Just over 64 KiB announced (well under max_message_bytes, 8 MiB): refused at the header.
+  const char header[4] = {0, 1, 0, 1};
+  asio::write(raw, asio::buffer(header, 4));
+  for (int i = 0; i < 50 && lb.closed.empty(); ++i) lb.runFor(std::chrono::milliseconds(10));
+  ASSERT_EQ(lb.closed.size(), 1u);
+  EXPECT_EQ(lb.closed[0], "frame longer than 65536 bytes");
+  // The peer got the reason before the end.
+  roomcast::FrameDecoder decoder;
+  char buf[256];
+  boost::system::error_code ec;
+  const std::size_t n = raw.read_some(asio::buffer(buf), ec);
+  ASSERT_FALSE(ec);
+  ASSERT_TRUE(decoder.feed(std::string_view(buf, n)));
+  v1::Envelope e;
+  ASSERT_EQ(decoder.next(e), roomcast::FrameDecoder::Status::Message);
+  EXPECT_EQ(e.error().code(), v1::Error::ERROR_FRAME_TOO_LARGE);
 }
 
 TEST(HostPort, Parses) {

@@ -43,7 +43,10 @@ namespace roomcast {
 class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
  public:
   struct Options {
-    std::size_t max_message_bytes = kDefaultMaxFrameBytes;
+    std::size_t max_message_bytes = kDefaultMaxFrameBytes;  // sent (and read, see below)
+    // The longest message read from the peer; 0 = max_message_bytes. A longer frame header
+    // closes the connection with ERROR_FRAME_TOO_LARGE before anything is buffered for it.
+    std::size_t max_read_bytes = 0;
     std::size_t max_queue_bytes = 16u * 1024u * 1024u;
     // 0 = no limit; else past this many queued messages (the one being written included) the
     // oldest droppable ones go: the freshest wins (the handheld's motion vectors).
@@ -70,6 +73,11 @@ class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
   // Returns false when the connection is closed or the envelope is over the maximum size.
   bool send(const roomcast::v1::Envelope& envelope, bool droppable = false);
   void close(const std::string& reason);
+  // Changes the read limit for the frames whose header has not been read yet (a header already
+  // buffered is checked again: one over a lowered limit closes the connection as above). Call
+  // on the connection's executor, e.g. from the message handler.
+  void setMaxReadBytes(std::size_t max_bytes);
+  std::size_t maxReadBytes() const { return decoder_.maxBytes(); }
 
   bool isOpen() const { return open_.load(); }
   const std::string& peer() const { return peer_; }
@@ -107,10 +115,12 @@ class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
   bool closing_after_flush_ = false;  // guarded by mutex_: shutdownSend() once the queue is empty
   std::string close_reason_pending_;
 
-  mutable std::mutex mutex_;  // guards queue_, queued_bytes_, writing_, stats_
-  std::deque<Entry> queue_;
-  std::size_t queued_bytes_ = 0;
-  bool writing_ = false;
+  mutable std::mutex mutex_;  // guards queue_, queued_bytes_, writing_, in_flight_*, stats_
+  std::deque<Entry> queue_;   // waiting entries only: never the one being written
+  std::string in_flight_;     // the entry async_write reads; touched only between writes
+  bool has_in_flight_ = false;
+  std::size_t queued_bytes_ = 0;  // the waiting entries and the one in flight
+  bool writing_ = false;          // a doWrite() is posted or a write is in flight
   Stats stats_;
 };
 

@@ -55,6 +55,9 @@ class FrameDecoder {
   FrameError error() const { return error_; }
   std::size_t bufferedBytes() const { return buffer_.size() - read_pos_; }
   std::size_t maxBytes() const { return max_bytes_; }
+  // Changes the maximum for the frames not yet returned; the headers already buffered are
+  // checked again (false and TooLarge when one is over a lowered maximum).
+  bool setMaxBytes(std::size_t max_bytes);
   std::uint64_t framesDecoded() const { return frames_decoded_; }
 
  private:
