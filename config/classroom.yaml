@@ -8,7 +8,9 @@ editor:
   listen: 127.0.0.1:7700        # workers and handhelds connect here (0.0.0.0 for a real room)
   http: 127.0.0.1:8080          # dashboard, /stream.mjpg, /api/state, /metrics
   max_message_bytes: 8388608    # longer frames close that connection
-  handshake_timeout_s: 5
+  handshake_timeout_s: 5         # accept to hello (TLS and authentication included)
+  max_unauthenticated_connections: 64  # waiting to authenticate; more are closed at once,
+  max_unauthenticated_per_address: 8   # ... and from one address (counted in /metrics)
   idle_timeout_s: 10
   max_messages_per_s: 1000      # per connection (one second of burst); a flood closes that
   max_bytes_per_s: 67108864     # connection only, counted in /metrics (0 = no limit)

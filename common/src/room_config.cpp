@@ -38,6 +38,16 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
       s.getInt("max_message_bytes", static_cast<long>(e.max_message_bytes), 1024, 256L << 20));
   e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
   e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
+  e.max_unauthenticated_connections = static_cast<int>(
+      s.getInt("max_unauthenticated_connections", e.max_unauthenticated_connections, 1, 100000));
+  e.max_unauthenticated_per_address = static_cast<int>(s.getInt(
+      "max_unauthenticated_per_address",
+      std::min(e.max_unauthenticated_per_address, e.max_unauthenticated_connections), 1, 100000));
+  if (e.max_unauthenticated_per_address > e.max_unauthenticated_connections)
+    s.fail("max_unauthenticated_per_address",
+           std::to_string(e.max_unauthenticated_per_address) +
+               " is above editor.max_unauthenticated_connections (" +
+               std::to_string(e.max_unauthenticated_connections) + ")");
   e.max_messages_per_s = s.getDouble("max_messages_per_s", e.max_messages_per_s, 0, 1e7);
   // Unset, the byte budget grows with max_message_bytes: one allowed message always fits.
   e.max_bytes_per_s = s.getDouble(

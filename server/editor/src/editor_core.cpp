@@ -20,6 +20,11 @@ std::vector<std::string> cameraIds(const RoomConfig& room) {
   return ids;
 }
 
+// The hello was served: the Server lifts the connection's pre-authentication limits.
+void notifyAdmitted(Peer& peer) {
+  if (peer.role != PeerRole::Unknown && !peer.closing && peer.link.admitted) peer.link.admitted();
+}
+
 }  // namespace
 
 EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> models,
@@ -88,13 +93,15 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, EditorTime now) {
         return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                                     "second hello on one connection");
       if (!auth_.admitWorkerHello(id, peer, env.worker_hello())) return;
-      return ingest_.onHello(id, peer, env.worker_hello(), now);
+      ingest_.onHello(id, peer, env.worker_hello(), now);
+      return notifyAdmitted(peer);
     case B::kHandheldHello:
       if (peer.role != PeerRole::Unknown)
         return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                                     "second hello on one connection");
       if (!auth_.admitHandheldHello(id, peer, env.handheld_hello())) return;
-      return handhelds_.onHello(id, peer, env.handheld_hello());
+      handhelds_.onHello(id, peer, env.handheld_hello());
+      return notifyAdmitted(peer);
     case B::kTrackReport:
       if (!worker) break;
       return ingest_.onReport(peer, env.track_report(), now);

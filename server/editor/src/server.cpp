@@ -1,8 +1,12 @@
 #include "roomcast/editor/server.hpp"
 
+#include <algorithm>
 #include <chrono>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
+
+#include "roomcast/common/clock.hpp"
 
 namespace roomcast::editor {
 
@@ -10,12 +14,16 @@ namespace asio = boost::asio;
 using boost::system::error_code;
 
 Session::Session(PeerId id, std::shared_ptr<FramedConnection> connection, EditorCore& core,
-                 SessionManager& manager, EditorClock clock)
+                 SessionManager& manager, EditorClock clock, EditorTime accepted,
+                 std::shared_ptr<ConnectionLimit::Slot> slot, std::size_t max_message_bytes)
     : id_(id),
       connection_(std::move(connection)),
       core_(core),
       manager_(manager),
-      clock_(std::move(clock)) {}
+      clock_(std::move(clock)),
+      accepted_(accepted),
+      slot_(std::move(slot)),
+      max_message_bytes_(max_message_bytes) {}
 
 void Session::start() {
   std::weak_ptr<FramedConnection> weak = connection_;
@@ -31,10 +39,18 @@ void Session::start() {
     auto c = weak.lock();
     return c ? c->stats().bytes_in : 0;
   };
-  core_.onConnect(id_, std::move(link), connection_->peer(), clock_());
+  // Called by the core (on the io thread, inside this connection's message handler) when the
+  // hello is served: the next frames may be as long as any, and the slot is free for another.
+  link.admitted = [weak, slot = slot_, max = max_message_bytes_] {
+    if (auto c = weak.lock()) c->setMaxReadBytes(max);
+    if (slot) slot->release();
+  };
+  // The handshake timeout counts from accept, not from here (after a TLS handshake).
+  core_.onConnect(id_, std::move(link), connection_->peer(), accepted_);
   auto self = shared_from_this();
   connection_->start([this, self](const v1::Envelope& env) { core_.onMessage(id_, env, clock_()); },
                      [this, self](const std::string& reason) {
+                       if (slot_) slot_->release();
                        core_.onClose(id_, reason, clock_());
                        manager_.erase(self);
                      });
@@ -78,6 +94,9 @@ Server::Options Server::optionsFrom(const RoomConfig& room) {
   o.max_message_bytes = room.editor.max_message_bytes;
   o.idle_timeout_s = room.editor.idle_timeout_s;
   o.handshake_timeout_s = room.editor.handshake_timeout_s;
+  o.max_unauthenticated = static_cast<std::size_t>(room.editor.max_unauthenticated_connections);
+  o.max_unauthenticated_per_address =
+      static_cast<std::size_t>(room.editor.max_unauthenticated_per_address);
   return o;
 }
 
@@ -87,8 +106,16 @@ Server::Server(asio::io_context& io, EditorCore& core, Options options)
       options_(std::move(options)),
       acceptor_(io),
       signals_(io),
-      tick_timer_(io) {
+      tick_timer_(io),
+      accept_timer_(io),
+      limit_(ConnectionLimit::create(
+          {options_.max_unauthenticated, options_.max_unauthenticated_per_address})),
+      accept_backoff_({options_.accept_backoff_min_s, options_.accept_backoff_max_s, 2.0, 0.0}) {
   if (!options_.clock) options_.clock = &EditorTime::now;
+}
+
+Server::ConnectionStats Server::connectionStats() const {
+  return {limit_->stats(), accept_errors_.load(), accept_backoffs_.load()};
 }
 
 Server::~Server() {
@@ -131,51 +158,108 @@ void Server::start() {
 void Server::doAccept() {
   acceptor_.async_accept([this](const error_code& ec, asio::ip::tcp::socket socket) {
     if (!acceptor_.is_open() || stopped_) return;
-    if (ec) {
-      if (ec != asio::error::operation_aborted)
-        spdlog::warn("Accept on {}:{} failed: {}; accepting again", options_.host, port_,
-                     ec.message());
-    } else {
-      FramedConnection::Options opts;
-      opts.max_message_bytes = options_.max_message_bytes;
-      opts.max_queue_bytes = options_.max_queue_bytes;
-      opts.idle_timeout =
-          std::chrono::milliseconds(static_cast<long>(options_.idle_timeout_s * 1000));
-      if (!options_.tls) {
-        startSession(std::make_shared<FramedConnection>(std::move(socket), opts));
-      } else {
-        error_code pec;
-        const auto ep = socket.remote_endpoint(pec);
-        const std::string peer =
-            pec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
-        auto stream = std::make_shared<MaybeTlsStream>(std::move(socket), *options_.tls);
-        v1::Envelope refusal;
-        refusal.mutable_error()->set_code(v1::Error::ERROR_TLS_REQUIRED);
-        refusal.mutable_error()->set_message(
-            "this editor requires TLS: start the client with --tls --tls-fingerprint FP (the "
-            "fingerprint is in the editor's log and on its dashboard)");
-        asyncTlsServerAccept(
-            stream,
-            std::chrono::milliseconds(static_cast<long>(options_.handshake_timeout_s * 1000)),
-            encodeFrame(refusal), [this, stream, opts, peer](const std::string& error) {
-              if (stopped_) return;
-              if (!error.empty()) {
-                ++tls_refused_;
-                spdlog::warn("Connection from {} closed: {}; the other sessions go on", peer,
-                             error);
-                return;
-              }
-              startSession(std::make_shared<FramedConnection>(std::move(*stream), opts));
-            });
-      }
+    if (ec == asio::error::operation_aborted) return;
+    if (ec) return onAcceptError(ec);
+    if (episode_errors_ > 0) {
+      spdlog::info("Accepting on {}:{} again after {} failed accepts in {:.1f} s", options_.host,
+                   port_, episode_errors_, (monotonicUs() - episode_start_us_) / 1e6);
+      episode_errors_ = 0;
+      accept_backoff_.reset();
     }
+    onAccepted(std::move(socket));
     doAccept();
   });
 }
 
-void Server::startSession(std::shared_ptr<FramedConnection> connection) {
+void Server::onAcceptError(const error_code& ec) {
+  ++accept_errors_;
+  // The client gave up between its connect and our accept: nothing is wrong here.
+  if (ec == asio::error::connection_aborted) return doAccept();
+  // Anything else (out of file descriptors or memory above all) would fail again at once:
+  // accepting again immediately is a busy loop that keeps the io thread from the sessions
+  // whose closing would free what is missing. Wait, doubling the delay, and say so once.
+  const double delay_s = accept_backoff_.nextDelayS();
+  if (episode_errors_++ == 0) {
+    ++accept_backoffs_;
+    episode_start_us_ = monotonicUs();
+    spdlog::warn(
+        "Accept on {}:{} failed: {}; accepting again in {:.0f} ms, backing off up to {:.1f} s "
+        "({} sessions open)",
+        options_.host, port_, ec.message(), delay_s * 1e3, options_.accept_backoff_max_s,
+        manager_.size());
+  }
+  accept_timer_.expires_after(std::chrono::microseconds(static_cast<long>(delay_s * 1e6)));
+  accept_timer_.async_wait([this](const error_code& tec) {
+    if (tec || stopped_ || !acceptor_.is_open()) return;
+    doAccept();
+  });
+}
+
+void Server::onAccepted(asio::ip::tcp::socket socket) {
+  const EditorTime accepted = options_.clock();  // the handshake timeout counts from here
+  error_code pec;
+  const auto ep = socket.remote_endpoint(pec);
+  const std::string address = pec ? std::string("?") : ep.address().to_string();
+  const std::string peer = pec ? address : address + ":" + std::to_string(ep.port());
+  ConnectionLimit::Verdict verdict{};
+  auto slot = limit_->admit(address, &verdict);
+  if (!slot) {
+    // Closed at once, before anything is allocated for it. Logged once per hundred.
+    const auto st = limit_->stats();
+    const std::uint64_t refused = st.refused_total + st.refused_per_address;
+    if (refused % 100 == 1)
+      spdlog::warn(
+          "Refused connection from {}: {}; closed ({} refused so far, {} waiting to "
+          "authenticate)",
+          peer,
+          verdict == ConnectionLimit::Verdict::OverAddress
+              ? fmt::format("{} connections from that address wait to authenticate "
+                            "(editor.max_unauthenticated_per_address)",
+                            options_.max_unauthenticated_per_address)
+              : fmt::format("{} connections wait to authenticate "
+                            "(editor.max_unauthenticated_connections)",
+                            options_.max_unauthenticated),
+          refused, st.pending);
+    error_code ignored;
+    socket.close(ignored);
+    return;
+  }
+  FramedConnection::Options opts;
+  opts.max_message_bytes = options_.max_message_bytes;
+  opts.max_read_bytes = std::min(options_.preauth_max_message_bytes, options_.max_message_bytes);
+  opts.max_queue_bytes = options_.max_queue_bytes;
+  opts.idle_timeout = std::chrono::milliseconds(static_cast<long>(options_.idle_timeout_s * 1000));
+  if (!options_.tls) {
+    startSession(std::make_shared<FramedConnection>(std::move(socket), opts), accepted,
+                 std::move(slot));
+    return;
+  }
+  auto stream = std::make_shared<MaybeTlsStream>(std::move(socket), *options_.tls);
+  v1::Envelope refusal;
+  refusal.mutable_error()->set_code(v1::Error::ERROR_TLS_REQUIRED);
+  refusal.mutable_error()->set_message(
+      "this editor requires TLS: start the client with --tls --tls-fingerprint FP (the "
+      "fingerprint is in the editor's log and on its dashboard)");
+  asyncTlsServerAccept(
+      stream, std::chrono::milliseconds(static_cast<long>(options_.handshake_timeout_s * 1000)),
+      encodeFrame(refusal),
+      [this, stream, opts, peer, accepted, slot = std::move(slot)](const std::string& error) {
+        if (stopped_) return;
+        if (!error.empty()) {
+          slot->release();
+          ++tls_refused_;
+          spdlog::warn("Connection from {} closed: {}; the other sessions go on", peer, error);
+          return;
+        }
+        startSession(std::make_shared<FramedConnection>(std::move(*stream), opts), accepted, slot);
+      });
+}
+
+void Server::startSession(std::shared_ptr<FramedConnection> connection, EditorTime accepted,
+                          std::shared_ptr<ConnectionLimit::Slot> slot) {
   manager_.start(std::make_shared<Session>(next_id_++, std::move(connection), core_, manager_,
-                                           options_.clock));
+                                           options_.clock, accepted, std::move(slot),
+                                           options_.max_message_bytes));
 }
 
 void Server::doTick() {
@@ -195,6 +279,7 @@ void Server::stop() {
     acceptor_.close(ec);
     signals_.cancel(ec);
     tick_timer_.cancel();
+    accept_timer_.cancel();
     manager_.stopAll("editor shutting down");
   });
 }

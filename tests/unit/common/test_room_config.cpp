@@ -97,6 +97,23 @@ TEST(RoomConfig, BadValues) {
             std::string::npos);
 }
 
+TEST(RoomConfig, UnauthenticatedConnectionCapsAreChecked) {
+  const auto d = roomcast::parseRoomConfig("cameras:\n  - id: a\n", "room.yaml");
+  EXPECT_EQ(d.editor.max_unauthenticated_connections, 64);
+  EXPECT_EQ(d.editor.max_unauthenticated_per_address, 8);
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\neditor:\n  max_unauthenticated_connections: 4\n"
+                    "  max_unauthenticated_per_address: 5\n"),
+            "room.yaml:5: editor.max_unauthenticated_per_address: 5 is above "
+            "editor.max_unauthenticated_connections (4)");
+  EXPECT_NE(errorOf("cameras:\n  - id: a\neditor:\n  max_unauthenticated_connections: 0\n")
+                .find("room.yaml:4: editor.max_unauthenticated_connections: value 0 out of range"),
+            std::string::npos);
+  // A total below the default per-address cap lowers that one with it.
+  const auto small = roomcast::parseRoomConfig(
+      "cameras:\n  - id: a\neditor:\n  max_unauthenticated_connections: 4\n", "room.yaml");
+  EXPECT_EQ(small.editor.max_unauthenticated_per_address, 4);
+}
+
 TEST(RoomConfig, HeadPoseSection) {
   auto cfg =
       parseRoomConfig("cameras:\n  - id: a\nheadpose:\n  enabled: true\n  reacquire_after_s: 0.5\n",

@@ -24,8 +24,12 @@ struct EditorSection {
   std::string http_host = "127.0.0.1";  // dashboard, API, streams
   int http_port = 8080;
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
-  double handshake_timeout_s = 5.0;
-  double idle_timeout_s = 10.0;  // a silent connection is closed after this
+  double handshake_timeout_s = 5.0;  // accept to served hello (TLS and authentication)
+  double idle_timeout_s = 10.0;      // a silent connection is closed after this
+  // Connections waiting to authenticate (accept to hello), in total and from one address;
+  // one over either cap is closed at once and counted.
+  int max_unauthenticated_connections = 64;
+  int max_unauthenticated_per_address = 8;
   // Per-connection flood limits (one second of burst); a peer over either is closed and
   // counted. 0 = off.
   double max_messages_per_s = 1000.0;

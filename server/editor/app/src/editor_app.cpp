@@ -165,6 +165,17 @@ std::string EditorApp::start() {
                       {"http", tls_ != nullptr && room_.editor.tls_http},
                       {"fingerprint_sha256", tls_fingerprint_},
                       {"refused", server_ ? server_->tlsRefused() : 0}};
+      if (server_) {
+        const auto cs = server_->connectionStats();
+        state["connections"] = {
+            {"unauthenticated", cs.limit.pending},
+            {"max_unauthenticated", room_.editor.max_unauthenticated_connections},
+            {"max_unauthenticated_per_address", room_.editor.max_unauthenticated_per_address},
+            {"refused_total_cap", cs.limit.refused_total},
+            {"refused_address_cap", cs.limit.refused_per_address},
+            {"accept_errors", cs.accept_errors},
+            {"accept_backoffs", cs.accept_backoffs}};
+      }
       if (recorder_) {
         const auto rs = recorder_->stats();
         state["recording"] = {{"recording", rs.recording},
@@ -329,6 +340,26 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
                "Connections closed before a session: plain clients on the TLS port, failed "
                "TLS handshakes",
                static_cast<double>(server_ ? server_->tlsRefused() : 0));
+  if (server_) {
+    const auto cs = server_->connectionStats();
+    text.gauge("roomcast_unauthenticated_connections",
+               "Connections on the editor port waiting to authenticate (accept to hello)",
+               static_cast<double>(cs.limit.pending));
+    text.counter("roomcast_connections_refused_total",
+                 "Connections closed at accept: over editor.max_unauthenticated_connections "
+                 "(cap=total) or editor.max_unauthenticated_per_address (cap=address)",
+                 static_cast<double>(cs.limit.refused_total), {{"cap", "total"}});
+    text.counter("roomcast_connections_refused_total",
+                 "Connections closed at accept: over editor.max_unauthenticated_connections "
+                 "(cap=total) or editor.max_unauthenticated_per_address (cap=address)",
+                 static_cast<double>(cs.limit.refused_per_address), {{"cap", "address"}});
+    text.counter("roomcast_accept_errors_total",
+                 "Failed accepts on the editor port (out of file descriptors or memory)",
+                 static_cast<double>(cs.accept_errors));
+    text.counter("roomcast_accept_backoffs_total",
+                 "Episodes of failed accepts, each waited out with a growing delay",
+                 static_cast<double>(cs.accept_backoffs));
+  }
   text.counter("roomcast_rejected_values_total",
                "Messages with NaN, infinite or out-of-range values (ignored)",
                static_cast<double>(counters.rejected_values));

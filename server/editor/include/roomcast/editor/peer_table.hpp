@@ -30,6 +30,9 @@ struct PeerLink {
   std::function<bool(const roomcast::v1::Envelope&, bool droppable)> send;
   std::function<void(const std::string& reason)> close;
   std::function<std::uint64_t()> bytes_in;  // wire bytes received so far (may be empty)
+  // Its hello was served (may be empty): the connection leaves the limits of the ones that
+  // have not authenticated (the Server's ConnectionLimit and 64 KiB per message).
+  std::function<void()> admitted;
 };
 
 enum class PeerRole { Unknown, Worker, Handheld };

@@ -11,6 +11,16 @@
 // any thread: it posts to the io_context). With Options::tls every accepted socket first
 // passes asyncTlsServerAccept (common/tls.hpp); a failure closes that socket only. All handlers run
 // on the io_context, which the owner runs on one thread (the core is driven from there).
+//
+// Before authentication (from accept to the served hello) a connection is held to less: a
+// ConnectionLimit slot (at most max_unauthenticated in total and
+// max_unauthenticated_per_address from one address; a connection over either is closed at
+// once and counted), messages of at most preauth_max_message_bytes (64 KiB: a hello or an
+// auth message is small; raised to max_message_bytes when the hello is served), and
+// handshake_timeout_s counted from accept, the TLS handshake included. A failed accept (no
+// file descriptors left: EMFILE, ENFILE; no memory: ENOBUFS, ENOMEM) is retried after a delay
+// of accept_backoff_min_s doubling to accept_backoff_max_s, one log line per episode,
+// instead of at once (a busy loop that would starve the sessions that free descriptors).
 
 #include <atomic>
 #include <cstdint>
@@ -24,7 +34,9 @@
 
 #include <boost/asio.hpp>
 
+#include "roomcast/common/backoff.hpp"
 #include "roomcast/common/framed_connection.hpp"
+#include "roomcast/editor/connection_limit.hpp"
 #include "roomcast/editor/editor_core.hpp"
 
 namespace roomcast::editor {
@@ -33,8 +45,12 @@ class SessionManager;
 
 class Session : public std::enable_shared_from_this<Session> {
  public:
+  // `accepted`: when the socket was accepted (the handshake timeout counts from there);
+  // `slot`: its place among the unauthenticated connections, given back at the hello;
+  // `max_message_bytes`: the read limit once the hello is served.
   Session(PeerId id, std::shared_ptr<FramedConnection> connection, EditorCore& core,
-          SessionManager& manager, EditorClock clock);
+          SessionManager& manager, EditorClock clock, EditorTime accepted,
+          std::shared_ptr<ConnectionLimit::Slot> slot, std::size_t max_message_bytes);
   void start();
   void stop(const std::string& reason);
   PeerId id() const { return id_; }
@@ -45,6 +61,9 @@ class Session : public std::enable_shared_from_this<Session> {
   EditorCore& core_;
   SessionManager& manager_;
   EditorClock clock_;  // the Server's
+  EditorTime accepted_;
+  std::shared_ptr<ConnectionLimit::Slot> slot_;
+  std::size_t max_message_bytes_;
 };
 
 class SessionManager {
@@ -73,8 +92,20 @@ class Server {
     // Error{ERROR_TLS_REQUIRED} in plain and is closed; a TLS client of a plain server is
     // closed by its FramedConnection.
     std::shared_ptr<boost::asio::ssl::context> tls;
-    double handshake_timeout_s = 5.0;  // bounds the TLS handshake (then the auth's own)
+    double handshake_timeout_s = 5.0;  // accept to hello, the TLS handshake included
     EditorClock clock;                 // the time every core call gets (empty: EditorTime::now)
+    // Before the hello (see the header comment).
+    std::size_t max_unauthenticated = 64;
+    std::size_t max_unauthenticated_per_address = 8;
+    std::size_t preauth_max_message_bytes = 64u * 1024u;
+    double accept_backoff_min_s = 0.01;
+    double accept_backoff_max_s = 1.0;
+  };
+  // The connections before authentication and the accept loop, for /api/state and /metrics.
+  struct ConnectionStats {
+    ConnectionLimit::Stats limit;
+    std::uint64_t accept_errors = 0;    // failed accepts
+    std::uint64_t accept_backoffs = 0;  // episodes of failed accepts (each one log line)
   };
   static Options optionsFrom(const RoomConfig& room);
 
@@ -90,12 +121,16 @@ class Server {
   std::size_t sessions() const { return manager_.size(); }
   // Connections closed before a session: plain clients on TLS, failed TLS handshakes.
   std::uint64_t tlsRefused() const { return tls_refused_.load(); }
+  ConnectionStats connectionStats() const;
   // Called on the io thread when SIGINT or SIGTERM arrives (handle_signals).
   std::function<void(int signal)> on_signal;
 
  private:
   void doAccept();
-  void startSession(std::shared_ptr<FramedConnection> connection);
+  void onAccepted(boost::asio::ip::tcp::socket socket);
+  void onAcceptError(const boost::system::error_code& ec);
+  void startSession(std::shared_ptr<FramedConnection> connection, EditorTime accepted,
+                    std::shared_ptr<ConnectionLimit::Slot> slot);
   void doTick();
 
   boost::asio::io_context& io_;
@@ -104,7 +139,13 @@ class Server {
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::signal_set signals_;
   boost::asio::steady_timer tick_timer_;
+  boost::asio::steady_timer accept_timer_;  // the delay after a failed accept
   SessionManager manager_;
+  std::shared_ptr<ConnectionLimit> limit_;
+  Backoff accept_backoff_;             // io thread only
+  std::uint64_t episode_errors_ = 0;   // io thread: failed accepts in this episode
+  std::int64_t episode_start_us_ = 0;  // io thread: monotonic
+  std::atomic<std::uint64_t> accept_errors_{0}, accept_backoffs_{0};
   PeerId next_id_ = 1;
   std::atomic<std::uint64_t> tls_refused_{0};
   std::uint16_t port_ = 0;
