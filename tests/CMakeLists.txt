@@ -118,6 +118,11 @@ set_tests_properties(style.clang_format PROPERTIES
 add_test(NAME lab.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/run.sh)
 set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+# The editor port under 1100 connections that never authenticate (tests/lab/conn_flood.sh,
+# about 50 s; needs root for ss -K, else 77).
+add_test(NAME lab.editor_conn_flood COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/conn_flood.sh)
+set_tests_properties(lab.editor_conn_flood PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 45 --warmup-s 15)
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
