@@ -7,10 +7,10 @@
 # connection is cut (ss -K) and the worker reconnects. Checks: the editor's VmRSS stays
 # within --max-rss-growth-mb of its value before the attack (sampled every 0.25 s), the
 # worker's next hello is served within 5 s of the cut, /api/state answers throughout, and
-# after the
-# attack nothing is left waiting to authenticate and cam1 is online. Prints the figures: connections accepted
-# and refused (the attacker's view and the editor's /api/state `connections`), RSS before /
-# max during / after, the worker's reconnect time without and with the attack.
+# after the attack nothing waits to authenticate, cam1 is online and /metrics counts the
+# refusals. Prints the figures: connections accepted and refused (the attacker's view and the
+# editor's /api/state `connections`), RSS and descriptors before / at most during / after,
+# the worker's reconnect time without and with the attack.
 #
 # The editor and the worker run with the kernel's MemoryDenyWriteExecute
 # (prctl(PR_SET_MDWE), Linux 6.3+), as deploy/systemd's units set it, when the kernel has it.
@@ -27,7 +27,7 @@ while [ $# -gt 0 ]; do
     --connections) CONNECTIONS="$2"; shift 2 ;;
     --sources) SOURCES="$2"; shift 2 ;;
     --max-rss-growth-mb) MAX_RSS_MB="$2"; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "conn_flood.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -160,6 +160,10 @@ fds_after=$(ls /proc/$EDITOR_PID/fd | wc -l)
 read -r rss_max fds_max < <(awk '{ if ($1 > r) r = $1; if ($2 > f) f = $2 } END { print r, f }' "$TMP/samples")
 conn=$(state | py "json.dumps(s.get('connections', {}))") || fail "/api/state does not answer after the attack"
 online=$(cam1)
+refused_metric=$(curl -sf --max-time 3 "$URL/metrics" |
+  awk '/^roomcast_connections_refused_total\{cap="address"\}/ {print $2}')
+[ -n "$refused_metric" ] && [ "${refused_metric%.*}" -gt 0 ] ||
+  fail "/metrics has no roomcast_connections_refused_total{cap=\"address\"} above 0 ('$refused_metric')"
 attack=$(cat "$TMP/attack.json" 2> /dev/null) || fail "the attacker wrote no figures"
 
 python3 - "$attack" "$conn" "$rss_before" "$rss_max" "$rss_after" "$fds_before" "$fds_max" \
