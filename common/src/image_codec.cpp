@@ -17,14 +17,22 @@ std::string encodeJpeg(const cv::Mat& bgr, int quality) {
   return std::string(buf.begin(), buf.end());
 }
 
-cv::Mat decodeJpeg(const std::string& bytes) {
-  if (bytes.size() < 4) return {};
-  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
-  if (p[0] != 0xff || p[1] != 0xd8) return {};
+cv::Mat decodeJpeg(const std::string& bytes, std::uint64_t max_pixels, std::string* why) {
+  if (auto err = checkJpegSize(bytes, 0, 0, max_pixels); !err.empty()) {
+    if (why) *why = std::move(err);
+    return {};
+  }
   try {
     cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
-    return cv::imdecode(raw, cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
+    cv::Mat out = cv::imdecode(raw, cv::IMREAD_COLOR);
+    if (out.empty() && why) *why = "the JPEG decoder failed";
+    return out;
+  } catch (const std::exception& e) {  // cv::Exception, std::bad_alloc
+    if (why) {
+      *why = std::string("the JPEG decoder failed: ") + e.what();
+      for (char& c : *why)
+        if (c == '\n' || c == '\r') c = ' ';  // OpenCV's texts span lines; a log line does not
+    }
     return {};
   }
 }
