@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "roomcast/common/face_detector.hpp"
+#include "roomcast/common/jpeg_header.hpp"
 #include "roomcast/headpose/acquisition.hpp"
 #include "roomcast/headpose/head_tracker.hpp"
 
@@ -133,7 +134,70 @@ HeadPoseSnapshot HeadPoseService::snapshot() const {
   return snapshot_;
 }
 
+cv::Mat HeadPoseService::decodeCrop(const std::string& jpeg, const CameraModel& cam,
+                                    const std::string& camera_id) {
+  // The header first: a crop larger than its camera (or than max_image_pixels) is never
+  // decoded, whatever its bytes say (a decoder allocates what the header declares).
+  std::string why =
+      checkJpegSize(jpeg, cam.image_size.width, cam.image_size.height, params_.max_image_pixels);
+  bool decoder_failed = false;
+  cv::Mat crop;
+  if (why.empty()) {
+    try {
+      const cv::Mat buf(1, static_cast<int>(jpeg.size()), CV_8U, const_cast<char*>(jpeg.data()));
+      crop = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+      if (crop.empty()) why = "the JPEG decoder failed";
+    } catch (const std::exception& e) {  // cv::Exception, std::bad_alloc
+      why = std::string("the JPEG decoder failed: ") + e.what();
+    }
+    decoder_failed = !why.empty();
+  }
+  if (why.empty()) return crop;
+  std::uint64_t n = 0;
+  {
+    std::lock_guard lock(mutex_);
+    HeadPoseCounters& c = snapshot_.counters;
+    n = decoder_failed ? ++c.decode_errors : ++c.images_rejected;
+  }
+  // One line for the first, then one per hundred: a hostile worker must not flood the log.
+  if (n % 100 == 1) {
+    for (char& ch : why)
+      if (ch == '\n' || ch == '\r') ch = ' ';
+    spdlog::warn("Head pose: rejected a head crop of {}: {}; ignored ({} {} so far)", camera_id,
+                 why, n, decoder_failed ? "decoder failures" : "images refused by their header");
+  }
+  return {};
+}
+
 void HeadPoseService::run() {
+  for (;;) {
+    try {
+      loop();
+      return;  // stopped
+    } catch (const std::exception& e) {
+      // Whatever the crops held, the editor goes on: this pair is dropped and the model is
+      // acquired anew with the next one (loop() starts over from the thread's state).
+      std::uint64_t n = 0;
+      {
+        std::lock_guard lock(mutex_);
+        n = ++snapshot_.counters.errors;
+      }
+      impl_->generation = ~0ULL;
+      impl_->pending = {};
+      if (n % 100 == 1) {
+        std::string what = e.what();
+        for (char& ch : what)
+          if (ch == '\n' || ch == '\r') ch = ' ';
+        spdlog::error(
+            "Head pose: processing a pair failed ({}); the model is acquired anew ({} failures "
+            "so far)",
+            what, n);
+      }
+    }
+  }
+}
+
+void HeadPoseService::loop() {
   Impl& s = *impl_;
   for (;;) {
     std::map<std::string, HeadCrop> taken;
@@ -186,11 +250,7 @@ void HeadPoseService::run() {
       const CameraModel& cam =
           cameras_[static_cast<std::size_t>(s.index[static_cast<std::size_t>(k)])];
       cv::Mat crop;
-      if (c.jpeg) {
-        const cv::Mat buf(1, static_cast<int>(c.jpeg->size()), CV_8U,
-                          const_cast<char*>(c.jpeg->data()));
-        crop = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
-      }
+      if (c.jpeg) crop = decodeCrop(*c.jpeg, cam, pair[static_cast<std::size_t>(k)]);
       const cv::Rect at(c.offset_x_px, c.offset_y_px, crop.cols, crop.rows);
       if (crop.empty() || c.full_width_px != cam.image_size.width ||
           c.full_height_px != cam.image_size.height ||

@@ -72,6 +72,17 @@ HeadPoseSnapshot offerMoment(HeadPoseService& service, const Room& r, std::int64
   return waitPairs(service, pairs);
 }
 
+// A JPEG whose frame header declares width x height, with a few bytes of scan data: a hostile
+// worker's head crop.
+std::string craftedJpeg(int width, int height) {
+  std::string j("\xFF\xD8\xFF\xC0\x00\x0B\x08", 7);
+  for (int v : {height >> 8, height & 0xFF, width >> 8, width & 0xFF}) j += static_cast<char>(v);
+  j += std::string("\x01\x01\x11\x00", 4);
+  j += std::string("\xFF\xDA\x00\x08\x01\x01\x00\x00\x3F\x00", 10);
+  j += std::string(64, '\x55');
+  return j + "\xFF\xD9";
+}
+
 }  // namespace
 
 TEST(HeadPoseService, TimePairedCropsGiveTheHeadPose) {
@@ -155,6 +166,40 @@ TEST(HeadPoseService, CropsThatDoNotFitTheirCameraAreRejectedAndCounted) {
   s = waitPairs(service, 3);
   EXPECT_EQ(s.counters.crops_rejected, 3u);
   EXPECT_EQ(s.counters.pairs, 0u);
+}
+
+// A crop whose JPEG header declares 60000x60000 is refused by its header, never decoded (the
+// decoder's exception used to end the service's thread, and with it the editor); so is one
+// larger than its camera. Good crops after them still give a pose.
+TEST(HeadPoseService, AJpegDeclaringAHugeSizeIsRejectedByItsHeaderNotDecoded) {
+  Room r;
+  HeadPoseService service(r.cams, {});
+  service.start();
+  service.setPair("cam2", "cam3");
+  const int c2 = r.scene.cameraIndex("cam2"), c3 = r.scene.cameraIndex("cam3");
+  HeadCrop huge = r.crop(210, c2, 1'000'000), partner = r.crop(210, c3, 1'000'000);
+  huge.offset_x_px = huge.offset_y_px = 0;
+  huge.jpeg = std::make_shared<const std::string>(craftedJpeg(60000, 60000));
+  service.offer(std::move(huge));
+  service.offer(std::move(partner));
+  HeadPoseSnapshot s = waitPairs(service, 1);
+  EXPECT_EQ(s.counters.crops_rejected, 1u);
+  EXPECT_EQ(s.counters.images_rejected, 1u);
+  EXPECT_EQ(s.counters.pairs, 0u);
+  // Larger than the camera's 640x480, though small: refused by its header too.
+  HeadCrop wide = r.crop(211, c2, 1'033'000), partner2 = r.crop(211, c3, 1'033'000);
+  wide.offset_x_px = wide.offset_y_px = 0;
+  wide.jpeg = std::make_shared<const std::string>(craftedJpeg(641, 20));
+  service.offer(std::move(wide));
+  service.offer(std::move(partner2));
+  s = waitPairs(service, 2);
+  EXPECT_EQ(s.counters.images_rejected, 2u);
+  // The thread still runs: a good pair is processed.
+  service.offer(r.crop(212, c2, 1'066'000));
+  service.offer(r.crop(212, c3, 1'066'000));
+  s = waitPairs(service, 3);
+  EXPECT_EQ(s.counters.pairs, 1u);
+  EXPECT_EQ(s.counters.crops_rejected, 2u);
 }
 
 TEST(HeadPosePair, TheTwoBestFrontRhoKeepTheirPlaceUnlessClearlyBeaten) {

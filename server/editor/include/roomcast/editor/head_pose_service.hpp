@@ -29,6 +29,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/jpeg_header.hpp"
 #include "roomcast/headpose/facial_model.hpp"
 
 namespace roomcast::editor {
@@ -68,13 +69,21 @@ struct HeadPoseServiceParams {
   // centre, in the head frame.
   cv::Vec3d colour_centre_in_head_m = headpose::ModelParams{}.colour_centre_in_head_m;
   cv::Vec3d room_min_m{-1, -1, -0.5}, room_max_m{20, 20, 4};  // plausible head positions
+  // A crop's JPEG header declaring more than its camera's size or this many pixels is never
+  // decoded (editor.max_image_pixels).
+  std::uint64_t max_image_pixels = kDefaultMaxImagePixels;
 };
 
 struct HeadPoseCounters {
   std::uint64_t crops = 0;           // offered
   std::uint64_t crops_dropped = 0;   // replaced by a newer crop before the thread took them
   std::uint64_t crops_rejected = 0;  // undecodable, wrong size, off the pair
-  std::uint64_t pairs = 0;           // time-paired crop sets processed
+  // Of those: the JPEG header unreadable or declaring more than the camera's size (never
+  // decoded), and the decoder failing (its exception caught).
+  std::uint64_t images_rejected = 0;
+  std::uint64_t decode_errors = 0;
+  std::uint64_t errors = 0;  // pairs whose processing threw (caught; the model acquired anew)
+  std::uint64_t pairs = 0;   // time-paired crop sets processed
   std::uint64_t acquisitions = 0, acquisition_failures = 0;
   std::uint64_t reliable = 0, lost = 0;
   std::uint64_t poses_rejected = 0;  // absurd results (not finite, outside the room, too fast)
@@ -120,7 +129,11 @@ class HeadPoseService {
 
  private:
   struct Impl;
-  void run();
+  void run();   // the thread: loop(), started over after an exception (counted, logged)
+  void loop();  // until stop()
+  // The crop's JPEG, grey, or empty (refused by its header or the decoder failed: counted,
+  // logged rate-limited). On the service's thread.
+  cv::Mat decodeCrop(const std::string& jpeg, const CameraModel& cam, const std::string& camera_id);
 
   std::vector<CameraModel> cameras_;
   HeadPoseServiceParams params_;
