@@ -16,6 +16,7 @@ editor:
   listen: 127.0.0.1:7700        # workers and handhelds connect here (0.0.0.0 for a real room)
   http: 127.0.0.1:8080          # dashboard, /stream.mjpg, /api/state, /metrics
   max_message_bytes: 8388608    # longer frames close that connection
+  max_image_pixels: 16777216    # a worker's JPEG declaring more (or more than its camera) is refused
   handshake_timeout_s: 5
   idle_timeout_s: 10
   max_messages_per_s: 1000      # per connection (one second of burst); a flood closes that

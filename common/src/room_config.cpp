@@ -36,6 +36,8 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.http_port = hp;
   e.max_message_bytes = static_cast<std::size_t>(
       s.getInt("max_message_bytes", static_cast<long>(e.max_message_bytes), 1024, 256L << 20));
+  e.max_image_pixels = static_cast<std::uint64_t>(
+      s.getInt("max_image_pixels", static_cast<long>(e.max_image_pixels), 1024, 16384L * 16384L));
   e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
   e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
   e.max_messages_per_s = s.getDouble("max_messages_per_s", e.max_messages_per_s, 0, 1e7);

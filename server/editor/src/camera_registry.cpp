@@ -118,6 +118,29 @@ std::string validateFrame(const v1::Frame& f) {
   return {};
 }
 
+std::string validateImage(const v1::Frame& f, const v1::WorkerHello* hello,
+                          std::uint64_t max_pixels) {
+  JpegHeader h;
+  // The camera's size bounds every image of it: a full frame, a thumbnail, the frame a head
+  // crop was cut from (validateFrame keeps a crop inside that).
+  const int cam_w = hello ? static_cast<int>(hello->width_px()) : 0;
+  const int cam_h = hello ? static_cast<int>(hello->height_px()) : 0;
+  if (auto err = checkJpegSize(f.jpeg(), cam_w, cam_h, max_pixels, &h); !err.empty()) {
+    if (err.find("larger than") != std::string::npos) err += " (the camera's announced size)";
+    return err;
+  }
+  if (f.kind() == v1::FRAME_KIND_HEAD_CROP &&
+      ((cam_w > 0 && f.full_width_px() > static_cast<std::uint32_t>(cam_w)) ||
+       (cam_h > 0 && f.full_height_px() > static_cast<std::uint32_t>(cam_h))))
+    return fmt::format("head crop of a {}x{} frame, larger than the camera's announced {}x{}",
+                       f.full_width_px(), f.full_height_px(), cam_w, cam_h);
+  if (static_cast<std::uint32_t>(h.width_px) != f.width_px() ||
+      static_cast<std::uint32_t>(h.height_px) != f.height_px())
+    return fmt::format("JPEG header declares {}x{}, the frame says {}x{}", h.width_px, h.height_px,
+                       f.width_px(), f.height_px());
+  return {};
+}
+
 CameraRegistry::CameraRegistry(Params params, const std::vector<std::string>& camera_ids)
     : params_(params), ids_(camera_ids) {
   for (const auto& id : ids_) cameras_[id].id = id;
@@ -187,6 +210,12 @@ std::string CameraRegistry::addFrame(const std::string& id, const v1::Frame& fra
   if (!e) return "unknown camera";
   if (auto err = validateFrame(frame); !err.empty()) {
     ++e->counters.frames_rejected;
+    return err;
+  }
+  if (auto err = validateImage(frame, e->hello ? &*e->hello : nullptr, params_.max_image_pixels);
+      !err.empty()) {
+    ++e->counters.frames_rejected;
+    ++e->counters.images_rejected;
     return err;
   }
   JpegFrame jf;

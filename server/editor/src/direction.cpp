@@ -72,6 +72,7 @@ std::unique_ptr<HeadPoseService> makeHeadPoseService(const RoomConfig& room) {
   hp.max_speed_m_s = room.headpose.max_speed_m_s;
   hp.reacquire_after_s = room.headpose.reacquire_after_s;
   hp.colour_centre_in_head_m = room.headpose.colour_centre_in_head_m;
+  hp.max_image_pixels = room.editor.max_image_pixels;
   hp.room_min_m = {-1.0, -1.0, -0.5};
   hp.room_max_m = {room.scene.room_size_m[0] + 1.0, room.scene.room_size_m[1] + 1.0,
                    room.scene.room_size_m[2] + 0.5};
@@ -98,7 +99,7 @@ Direction::Direction(const RoomConfig& room, CameraRegistry& registry, PeerTable
       counters_(counters),
       director_(directorParams(room), cameraIds(room)),
       coordinator_(epipolarParams(room), cameraModels(room)),
-      programme_(room.output) {
+      programme_(room.output, room.editor.max_image_pixels) {
   if (room_.headpose.enabled) {
     head_pose_ = makeHeadPoseService(room_);
     head_pose_->start();

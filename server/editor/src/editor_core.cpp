@@ -20,6 +20,12 @@ std::vector<std::string> cameraIds(const RoomConfig& room) {
   return ids;
 }
 
+CameraRegistry::Params registryParams(const RoomConfig& room) {
+  CameraRegistry::Params p;
+  p.max_image_pixels = room.editor.max_image_pixels;
+  return p;
+}
+
 }  // namespace
 
 EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> models,
@@ -27,7 +33,7 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
     : room_(room),
       outputs_(std::move(outputs)),
       peers_(counters_),
-      registry_(CameraRegistry::Params{}, cameraIds(room_)),
+      registry_(registryParams(room_), cameraIds(room_)),
       direction_(room_, registry_, peers_, outputs_, counters_),
       ingest_(room_, std::move(models), registry_, peers_, direction_, outputs_),
       handhelds_(mouse, peers_, counters_),

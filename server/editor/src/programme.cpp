@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "roomcast/common/image_codec.hpp"
 
 namespace roomcast::editor {
@@ -11,9 +13,10 @@ namespace {
 constexpr std::size_t kLatencyWindow = 4096;
 }
 
-Programme::Programme(const OutputSection& output)
+Programme::Programme(const OutputSection& output, std::uint64_t max_image_pixels)
     : output_(output),
-      reframer_(Reframer::Params{output.reframe_zoom, output.reframe_smoothing_s}) {}
+      reframer_(Reframer::Params{output.reframe_zoom, output.reframe_smoothing_s}),
+      max_image_pixels_(max_image_pixels) {}
 
 std::optional<ProgrammeFrame> Programme::offer(const std::string& camera_id, const JpegFrame& frame,
                                                const std::optional<cv::Rect2d>& head,
@@ -41,8 +44,15 @@ std::optional<ProgrammeFrame> Programme::offer(const std::string& camera_id, con
     out.jpeg = frame.jpeg;  // passthrough: the worker's (camera's) bytes, not re-encoded
     return out;
   }
-  cv::Mat image = decodeJpeg(*frame.jpeg);
-  if (image.empty()) return std::nullopt;
+  std::string why;
+  cv::Mat image = decodeJpeg(*frame.jpeg, max_image_pixels_, &why);
+  if (image.empty()) {
+    // One line for the first, then one per hundred: a broken camera must not flood the log.
+    if (++frames_undecodable_ % 100 == 1)
+      spdlog::warn("Programme: frame {} of {} not reframed: {}; skipped ({} so far)", frame.seq,
+                   camera_id, why, frames_undecodable_);
+    return std::nullopt;
+  }
   const cv::Rect2d crop = reframer_.update(camera_id, image.size(), head, frame.capture_time_us);
   const bool whole = crop.x <= 0.5 && crop.y <= 0.5 && crop.width >= image.cols - 1 &&
                      crop.height >= image.rows - 1;

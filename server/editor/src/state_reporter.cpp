@@ -139,6 +139,7 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
       e->thumbnail ? static_cast<double>(now.wall_us - e->thumbnail->received_us) * 1e-6 : -1.0;
   c["counters"] = {{"reports", e->counters.reports},
                    {"rejected", e->counters.reports_rejected + e->counters.frames_rejected},
+                   {"images_rejected", e->counters.images_rejected},
                    {"thumbnails", e->counters.thumbnails},
                    {"full_frames", e->counters.full_frames},
                    {"head_crops", e->counters.head_crops},
@@ -189,6 +190,9 @@ json StateReporter::headPoseJson(EditorTime now) const {
   j["counters"] = {{"crops", n.crops},
                    {"crops_dropped", n.crops_dropped},
                    {"crops_rejected", n.crops_rejected},
+                   {"images_rejected", n.images_rejected},
+                   {"decode_errors", n.decode_errors},
+                   {"errors", n.errors},
                    {"pairs", n.pairs},
                    {"acquisitions", n.acquisitions},
                    {"acquisition_failures", n.acquisition_failures},
@@ -322,6 +326,7 @@ json StateReporter::stateJson(EditorTime now) const {
   const Programme& programme = direction.programme();
   state["programme"] = {{"frames", programme.framesOut()},
                         {"skipped", programme.framesSkipped()},
+                        {"undecodable", programme.framesUndecodable()},
                         {"fps", parts_.room.output.programme_fps},
                         {"reframe", parts_.room.output.reframe},
                         {"latency_ms_p50", programme.latencyMsPercentile(50)},

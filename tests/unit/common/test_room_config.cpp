@@ -173,3 +173,12 @@ TEST(RoomConfig, ExampleHardClassroomLoads) {
   EXPECT_GT(cfg.scene.extrinsic_error_m, 0.0);
   EXPECT_GT(cfg.scene.clock_offset_frames, 0.0);
 }
+
+TEST(RoomConfig, MaxImagePixelsIsChecked) {
+  EXPECT_EQ(parseRoomConfig("cameras:\n  - id: a\n", "room.yaml", "/etc/roomcast")
+                .editor.max_image_pixels,
+            roomcast::kDefaultMaxImagePixels);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\neditor:\n  max_image_pixels: 0\n")
+                .find("room.yaml:4: editor.max_image_pixels: value 0 out of range"),
+            std::string::npos);
+}

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fake_jpeg.hpp"
 #include "roomcast/editor/camera_registry.hpp"
 
 using roomcast::editor::CameraRegistry;
@@ -135,7 +136,7 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   f.set_height_px(240);
   f.set_jpeg("not a jpeg");
   EXPECT_NE(reg.addFrame("cam1", f, kT0), "");
-  f.set_jpeg(std::string("\xff\xd8\xff\xe0 rest", 9));
+  f.set_jpeg(fake::jpeg(320, 240, " rest"));
   EXPECT_EQ(reg.addFrame("cam1", f, kT0), "");
   ASSERT_TRUE(reg.entry("cam1")->thumbnail);
   EXPECT_EQ(reg.entry("cam1")->counters.frames_rejected, 1u);
@@ -146,6 +147,7 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   crop.set_kind(v1::FRAME_KIND_HEAD_CROP);
   crop.set_width_px(100);
   crop.set_height_px(100);
+  crop.set_jpeg(fake::jpeg(100, 100));
   crop.set_full_width_px(640);
   crop.set_full_height_px(480);
   crop.set_offset_x_px(540);
@@ -162,6 +164,79 @@ TEST(CameraRegistry, BadValuesAreRejectedAndCounted) {
   EXPECT_NE(reg.addFrame("cam1", crop, kT0), "");
   EXPECT_EQ(reg.entry("cam1")->counters.frames_rejected, 4u);
   EXPECT_EQ(reg.entry("cam1")->counters.head_crops, 1u);
+}
+
+// Every image's JPEG header is read before anything decodes or relays it: a size other than
+// the frame's, larger than the camera's hello, or beyond max_image_pixels is rejected and
+// counted, and the camera's latest frame stays the last good one.
+TEST(CameraRegistry, ImagesAreCheckedByTheirJpegHeaderNeverDecoded) {
+  CameraRegistry::Params params;
+  params.max_image_pixels = 1'000'000;
+  CameraRegistry reg(params, {"cam1", "cam2"});
+  ASSERT_EQ(reg.connect(hello("cam1"), kT0), "");  // 640x480
+  v1::Frame f;
+  f.set_kind(v1::FRAME_KIND_FULL);
+  f.set_seq(1);
+  f.set_width_px(640);
+  f.set_height_px(480);
+  f.set_jpeg(fake::jpeg(640, 480, "good"));
+  ASSERT_EQ(reg.addFrame("cam1", f, kT0), "");
+  const auto good = reg.entry("cam1")->full->jpeg;
+
+  auto refused = [&](const v1::Frame& frame, const std::string& why) {
+    const std::string err = reg.addFrame("cam1", frame, kT0);
+    EXPECT_NE(err.find(why), std::string::npos) << err;
+  };
+  v1::Frame huge = f;
+  huge.set_jpeg(fake::jpeg(60000, 60000));
+  refused(huge, "60000x60000, larger than 640x480 (the camera's announced size)");
+  v1::Frame wider = f;
+  wider.set_width_px(641);
+  wider.set_jpeg(fake::jpeg(641, 480));
+  refused(wider, "641x480, larger than 640x480");
+  v1::Frame lying = f;
+  lying.set_jpeg(fake::jpeg(320, 480));
+  refused(lying, "declares 320x480, the frame says 640x480");
+  v1::Frame broken = f;
+  broken.set_jpeg(std::string("\xFF\xD8\xFF\xC0\x00\x0B", 6));
+  refused(broken, "unreadable JPEG header");
+  v1::Frame thumb = f;
+  thumb.set_kind(v1::FRAME_KIND_THUMBNAIL);
+  thumb.set_width_px(320);
+  thumb.set_height_px(240);
+  thumb.set_jpeg(fake::jpeg(320, 241));
+  refused(thumb, "declares 320x241, the frame says 320x240");
+  v1::Frame crop = f;
+  crop.set_kind(v1::FRAME_KIND_HEAD_CROP);
+  crop.set_width_px(100);
+  crop.set_height_px(100);
+  crop.set_full_width_px(1280);
+  crop.set_full_height_px(960);
+  crop.set_jpeg(fake::jpeg(100, 100));
+  refused(crop, "head crop of a 1280x960 frame, larger than the camera's announced 640x480");
+  const auto& c = reg.entry("cam1")->counters;
+  EXPECT_EQ(c.images_rejected, 6u);
+  EXPECT_EQ(c.frames_rejected, 6u);
+  EXPECT_EQ(c.full_frames, 1u);
+  EXPECT_EQ(c.thumbnails, 0u);
+  EXPECT_EQ(c.head_crops, 0u);
+  EXPECT_EQ(reg.entry("cam1")->full->jpeg, good);  // nothing relayed of a refused image
+
+  // A camera announcing more than max_image_pixels: its images are still bounded by it.
+  v1::WorkerHello big = hello("cam2");
+  big.set_width_px(4096);
+  big.set_height_px(4096);
+  ASSERT_EQ(reg.connect(big, kT0), "");
+  v1::Frame large = f;
+  large.set_width_px(2000);
+  large.set_height_px(1000);
+  large.set_jpeg(fake::jpeg(2000, 1000));
+  const std::string err = reg.addFrame("cam2", large, kT0);
+  EXPECT_NE(err.find("more than the maximum 1000000"), std::string::npos) << err;
+  EXPECT_EQ(reg.entry("cam2")->counters.images_rejected, 1u);
+  large.set_width_px(1000);
+  large.set_jpeg(fake::jpeg(1000, 1000));
+  EXPECT_EQ(reg.addFrame("cam2", large, kT0), "");
 }
 
 TEST(CameraRegistry, PairsReportsOfTheSameMoment) {

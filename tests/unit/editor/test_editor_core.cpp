@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "fake_jpeg.hpp"
 #include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/camera.hpp"
@@ -41,7 +42,7 @@ v1::Envelope fullFrame(const std::string& cam, std::uint64_t seq, std::int64_t t
   f->set_kind(v1::FRAME_KIND_FULL);
   f->set_width_px(640);
   f->set_height_px(480);
-  f->set_jpeg(std::string("\xff\xd8\xff\xe0", 4) + cam + std::to_string(seq));
+  f->set_jpeg(fake::jpeg(640, 480, cam + std::to_string(seq)));
   return e;
 }
 
@@ -350,6 +351,43 @@ TEST(EditorCore, ProgrammePassesTheOnAirJpegThroughAndMakesBeforeBreak) {
   const auto cuts = core.cuts();
   ASSERT_GE(cuts.size(), 2u);
   EXPECT_EQ(cuts.back().to, "cam3");
+}
+
+// A worker's full frame whose JPEG header declares 60000x60000 is refused by its header: not
+// relayed to viewers, not decoded for reframing, counted per camera in /api/state; the worker
+// stays, and its next good frame goes out.
+TEST(EditorCore, AFrameDeclaringAHugeSizeIsRefusedByItsHeaderNotRelayed) {
+  std::vector<ProgrammeFrame> programme;
+  std::vector<std::string> relayed;
+  EditorOutputs out;
+  out.programme = [&](const ProgrammeFrame& f) {
+    programme.push_back(f);
+    return f.capture_time_us + 3000;
+  };
+  out.camera_full = [&](const std::string&, const JpegFrame& f) { relayed.push_back(*f.jpeg); };
+  auto r = room();
+  r.output.reframe = true;
+  EditorCore core(r, {frontModel()}, out);
+  FakePeer p;
+  core.onConnect(2, p.link(), "a", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  std::int64_t t = kT0;
+  for (int k = 0; k < 5; ++k, t += kFrame)
+    core.onMessage(2, trackReport("cam2", k, t, v1::TRACK_STATUS_TRACKING, 0.9),
+                   fake::at(t + 1000));
+  ASSERT_EQ(core.onAir(), "cam2");
+  auto huge = fullFrame("cam2", 5, t);
+  huge.mutable_frame()->set_jpeg(fake::jpeg(60000, 60000));
+  core.onMessage(2, huge, fake::at(t + 3000));
+  EXPECT_TRUE(p.closed.empty());
+  EXPECT_TRUE(relayed.empty());
+  EXPECT_TRUE(programme.empty());
+  const auto state = core.stateJson(fake::at(t + 3000));
+  EXPECT_EQ(state["cameras"][1]["id"], "cam2");
+  EXPECT_EQ(state["cameras"][1]["counters"]["images_rejected"], 1);
+  EXPECT_EQ(state["cameras"][1]["counters"]["full_frames"], 0);
+  core.onMessage(2, fullFrame("cam2", 6, t + kFrame), fake::at(t + kFrame + 3000));
+  EXPECT_EQ(relayed.size(), 1u);
 }
 
 TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fake_jpeg.hpp"
 #include "fake_peer.hpp"
 #include "roomcast/editor/editor_core.hpp"
 
@@ -40,7 +41,7 @@ v1::Envelope crop(const std::string& cam, std::uint64_t seq, std::int64_t t, std
   f->set_offset_y_px(150);
   f->set_full_width_px(640);
   f->set_full_height_px(480);
-  f->set_jpeg(std::string("\xff\xd8\xff\xe0", 4) + "not decodable");
+  f->set_jpeg(fake::jpeg(100, 100, "not decodable"));
   return e;
 }
 

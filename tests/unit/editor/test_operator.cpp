@@ -6,6 +6,7 @@
 // shot; bad requests are refused with a reason and counted.
 #include <gtest/gtest.h>
 
+#include "fake_jpeg.hpp"
 #include "fake_peer.hpp"
 #include "roomcast/editor/camera_registry.hpp"
 #include "roomcast/editor/direction.hpp"
@@ -30,7 +31,7 @@ v1::Frame fullFrame(const std::string& cam, std::uint64_t seq, std::int64_t t) {
   f.set_kind(v1::FRAME_KIND_FULL);
   f.set_width_px(640);
   f.set_height_px(480);
-  f.set_jpeg(std::string("\xff\xd8\xff\xe0", 4) + cam + std::to_string(seq));
+  f.set_jpeg(fake::jpeg(640, 480, cam + std::to_string(seq)));
   return f;
 }
 

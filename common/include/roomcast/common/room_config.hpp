@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/jpeg_header.hpp"
 #include "roomcast/common/tracker_param_table.hpp"
 #include "roomcast/common/yaml_reader.hpp"
 
@@ -24,6 +25,9 @@ struct EditorSection {
   std::string http_host = "127.0.0.1";  // dashboard, API, streams
   int http_port = 8080;
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
+  // A worker's image (full frame, thumbnail, head crop) whose JPEG header declares more pixels
+  // than this, or more than its camera's announced size, is rejected and never decoded.
+  std::uint64_t max_image_pixels = kDefaultMaxImagePixels;
   double handshake_timeout_s = 5.0;
   double idle_timeout_s = 10.0;  // a silent connection is closed after this
   // Per-connection flood limits (one second of burst); a peer over either is closed and

@@ -279,6 +279,10 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
     text.counter("roomcast_reports_rejected_total", "Reports and frames rejected for bad values",
                  static_cast<double>(m.counters.reports_rejected + m.counters.frames_rejected),
                  cam);
+    text.counter("roomcast_images_rejected_total",
+                 "Images refused by their JPEG header (unreadable, larger than the camera or "
+                 "editor.max_image_pixels), never decoded",
+                 static_cast<double>(m.counters.images_rejected), cam);
     text.counter("roomcast_frames_total", "Frames received",
                  static_cast<double>(m.counters.thumbnails),
                  {{"camera", m.id}, {"kind", "thumbnail"}});

@@ -4,7 +4,10 @@
 // of different cameras taken at the same moment can be paired), the latest thumbnail and
 // full frame (JPEG bytes, shared and never copied), the worker's CameraStatus, measured
 // report rate, and counters. Every incoming value is validated first: NaN, infinite or
-// absurd values reject the whole message, which is counted (nothing half-applied).
+// absurd values reject the whole message, which is counted (nothing half-applied). An image's
+// JPEG header is read (readJpegHeader) before anything decodes or relays it: one whose size is
+// not the frame's, or is larger than the camera's hello announced or than max_image_pixels, is
+// rejected and counted (images_rejected).
 //
 // Status of a camera, as the dashboard shows it: offline (with the reason: never
 // connected, disconnected, no reports, or the worker's own offline reason), degraded (the
@@ -23,6 +26,8 @@
 #include <vector>
 
 #include <roomcast/proto/roomcast.pb.h>
+
+#include "roomcast/common/jpeg_header.hpp"
 
 namespace roomcast::editor {
 
@@ -44,6 +49,9 @@ struct CameraCounters {
   std::uint64_t full_frames = 0;
   std::uint64_t head_crops = 0;
   std::uint64_t frames_rejected = 0;
+  // Of those: the JPEG header unreadable, of another size than the frame says, larger than
+  // the camera announced in its hello or than max_image_pixels (never decoded, never relayed).
+  std::uint64_t images_rejected = 0;
   std::uint64_t connects = 0;
   std::uint64_t hints_sent = 0;
   std::uint64_t bytes_in = 0;  // wire bytes, maintained by the session layer
@@ -84,6 +92,7 @@ class CameraRegistry {
     double lossy_fraction = 0.2;  // worker drops above this fraction: degraded ("lossy")
     double slow_fraction = 0.5;   // measured fps below this x announced: degraded
     double absurd_clock_s = 60;   // capture time this far from now: rejected
+    std::uint64_t max_image_pixels = kDefaultMaxImagePixels;  // editor.max_image_pixels
   };
 
   CameraRegistry(Params params, const std::vector<std::string>& camera_ids);
@@ -126,6 +135,10 @@ class CameraRegistry {
 std::string validateReport(const roomcast::v1::TrackReport& report);
 std::string validateFrame(const roomcast::v1::Frame& frame);
 std::string validateHello(const roomcast::v1::WorkerHello& hello);
+// The frame's JPEG header against the frame's own size, the size `hello` announced (0: not
+// announced) and max_pixels: "" or why the image is refused.
+std::string validateImage(const roomcast::v1::Frame& frame, const roomcast::v1::WorkerHello* hello,
+                          std::uint64_t max_pixels);
 
 // rho of a report's E[S] against the front model ("front"; else the first model; 0 without).
 double frontRho(const roomcast::v1::TrackReport& report);

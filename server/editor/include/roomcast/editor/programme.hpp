@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "roomcast/common/jpeg_header.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/editor/camera_registry.hpp"
 #include "roomcast/editor/reframer.hpp"
@@ -31,7 +32,9 @@ struct ProgrammeFrame {
 
 class Programme {
  public:
-  explicit Programme(const OutputSection& output);
+  // `max_image_pixels`: a frame to reframe whose JPEG header declares more is not decoded.
+  explicit Programme(const OutputSection& output,
+                     std::uint64_t max_image_pixels = kDefaultMaxImagePixels);
 
   // A full frame of the on-air camera; `head` is its tracker's estimate for that frame,
   // if tracking. Returns the programme frame to send out, or nullopt when the frame is
@@ -45,6 +48,9 @@ class Programme {
   double latencyMsPercentile(double p) const;
   std::uint64_t framesOut() const { return frames_out_; }
   std::uint64_t framesSkipped() const { return frames_skipped_; }
+  // Frames to reframe that did not decode (refused by their header, or the decoder failed:
+  // skipped, logged one line per hundred).
+  std::uint64_t framesUndecodable() const { return frames_undecodable_; }
   std::optional<std::int64_t> lastOutUs() const { return last_out_us_; }
 
  private:
@@ -54,7 +60,8 @@ class Programme {
   std::optional<std::int64_t> last_out_us_;
   Reframer reframer_;
   std::deque<double> latency_ms_;  // recent, newest last
-  std::uint64_t frames_out_ = 0, frames_skipped_ = 0;
+  std::uint64_t max_image_pixels_;
+  std::uint64_t frames_out_ = 0, frames_skipped_ = 0, frames_undecodable_ = 0;
 };
 
 }  // namespace roomcast::editor
