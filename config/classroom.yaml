@@ -172,6 +172,8 @@ mouse:
   reject_vector_px: 500         # longer vectors (camera px) are rejected as absurd
   reject_wheel_steps: 50
   min_confidence: 0.0           # vectors below this confidence move nothing
+  max_clicks_per_s: 10          # button presses beyond this rate are refused (counted)
+  max_wheel_steps_per_s: 30     # wheel steps beyond this rate are dropped (counted)
 
 scene:                          # the synthetic classroom (roomcast-scene, the demo, the tests)
   width_px: 640

@@ -209,6 +209,9 @@ void readMouse(const YamlSection& s, MouseSection& m) {
   m.reject_vector_px = s.getDouble("reject_vector_px", m.reject_vector_px, 1, 1e5);
   m.reject_wheel_steps = s.getDouble("reject_wheel_steps", m.reject_wheel_steps, 1, 1e4);
   m.min_confidence = s.getDouble("min_confidence", m.min_confidence, 0, 1);
+  m.max_clicks_per_s = s.getDouble("max_clicks_per_s", m.max_clicks_per_s, 0.1, 1000);
+  m.max_wheel_steps_per_s =
+      s.getDouble("max_wheel_steps_per_s", m.max_wheel_steps_per_s, 0.1, 10000);
   s.finish();
 }
 

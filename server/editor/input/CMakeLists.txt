@@ -7,6 +7,7 @@ set(ROOMCAST_INPUT_SOURCES
   src/make_injector.cpp
   src/mouse_service.cpp
   src/pointer_filter.cpp
+  src/rate_bucket.cpp
   src/uinput_injector.cpp)
 if(TARGET X11::X11 AND TARGET X11::Xtst)
   list(APPEND ROOMCAST_INPUT_SOURCES src/xtest_injector.cpp)

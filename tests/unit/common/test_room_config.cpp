@@ -182,3 +182,21 @@ TEST(RoomConfig, MaxImagePixelsIsChecked) {
                 .find("room.yaml:4: editor.max_image_pixels: value 0 out of range"),
             std::string::npos);
 }
+
+TEST(RoomConfig, PointerRateKeysAreChecked) {
+  const auto d = parseRoomConfig("cameras:\n  - id: a\n", "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(d.mouse.max_clicks_per_s, 10);
+  EXPECT_EQ(d.mouse.max_wheel_steps_per_s, 30);
+  const auto r = parseRoomConfig(
+      "cameras:\n  - id: a\nmouse:\n  max_clicks_per_s: 5\n"
+      "  max_wheel_steps_per_s: 20\n",
+      "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(r.mouse.max_clicks_per_s, 5);
+  EXPECT_EQ(r.mouse.max_wheel_steps_per_s, 20);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nmouse:\n  max_clicks_per_s: 0\n")
+                .find("room.yaml:4: mouse.max_clicks_per_s: value 0 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\nmouse:\n  max_wheel_steps_per_s: -3\n")
+                .find("room.yaml:4: mouse.max_wheel_steps_per_s: value -3 out of range"),
+            std::string::npos);
+}

@@ -331,10 +331,112 @@ TEST_F(Fixture, StateAndMetricsShowInjectorAndCounters) {
 
 TEST(MouseServiceConfig, FromConfigUsesTheRoomFile) {
   auto room = roomcast::parseRoomConfig(
-      "cameras:\n  - id: a\nmouse:\n  watchdog_ms: 300\n  gain: 2\n  reject_vector_px: 64\n",
+      "cameras:\n  - id: a\nmouse:\n  watchdog_ms: 300\n  gain: 2\n  reject_vector_px: 64\n"
+      "  max_clicks_per_s: 4\n  max_wheel_steps_per_s: 12\n",
       "room.yaml");
   auto p = MouseService::Params::fromConfig(room.mouse);
+  EXPECT_EQ(p.max_clicks_per_s, 4);
+  EXPECT_EQ(p.max_wheel_steps_per_s, 12);
   EXPECT_EQ(p.watchdog_ms, 300);
   EXPECT_EQ(p.filter.gain, 2);
   EXPECT_EQ(p.reject_vector_px, 64);
+}
+
+// The room's envelope (max_speed_px_s 4000, the default curve) and a handheld that stamps each
+// vector 0.5 s after the previous one (within the watchdog, so the filter believes a 0.5 s
+// frame interval and lets each vector move 2000 px) while sending 1000 vectors per editor
+// second: the pointer still moves at most max_speed_px_s per editor second (plus the
+// speed_burst_s bucket), not thousands of pixels per vector.
+TEST_F(Fixture, StampingEachVectorHalfASecondLaterStaysUnderTheSpeedBound) {
+  MouseService::Params p;
+  p.filter.invert_x = false;
+  make(p);
+  service->registerSession(1, "mallory");
+  const std::int64_t start = now;
+  for (int i = 0; i < 2000; ++i) {
+    now += 1000;  // 1 ms of editor time
+    MotionVector v = vec(static_cast<std::uint64_t>(i + 1), 400, 0);
+    v.set_capture_time_us(1 + static_cast<std::int64_t>(i) * 500'000);
+    service->onMotion(1, v, now);
+    service->tick(now);
+  }
+  const double seconds = static_cast<double>(now - start) * 1e-6;  // 2 s
+  const double bound = p.filter.max_speed_px_s * (seconds + p.speed_burst_s);
+  EXPECT_LE(static_cast<double>(log.x), bound);
+  EXPECT_GE(static_cast<double>(log.x), 0.9 * p.filter.max_speed_px_s * seconds);  // still moves
+  EXPECT_GT(service->counters().wall_speed_limited, 1000u);
+  EXPECT_EQ(service->counters().watchdog_trips, 0u);
+}
+
+// Normal use: 30 vectors per second stamped 33 ms apart, at the envelope's top speed, some
+// arriving in bunches of three (network jitter): the bound per editor second never cuts them.
+TEST_F(Fixture, NormalUseAt30FpsIsNotCutByTheBoundPerEditorSecond) {
+  MouseService::Params p;
+  p.filter.invert_x = false;
+  make(p);
+  service->registerSession(1, "alice");
+  constexpr std::int64_t kPeriodUs = 33'333;
+  const std::int64_t t0 = now;
+  for (int i = 0; i < 300; ++i) {
+    // Vectors 3k, 3k+1, 3k+2 arrive together when the third is due (every 100 ms).
+    now = t0 + (i / 3 * 3 + 2) * kPeriodUs + (i % 3) * 100;
+    MotionVector v = vec(static_cast<std::uint64_t>(i + 1), 40, 0);  // 1200 cam px/s: clipped
+    v.set_capture_time_us(1 + static_cast<std::int64_t>(i) * kPeriodUs);
+    service->onMotion(1, v, now);
+    service->tick(now);
+  }
+  EXPECT_EQ(service->counters().wall_speed_limited, 0u);
+  EXPECT_GT(service->counters().speed_clipped, 250u);  // the per-vector envelope still applies
+  // 300 vectors of 1/30 s at 4000 px/s (less the first ones' acceleration from rest).
+  EXPECT_NEAR(static_cast<double>(log.x), 4000.0 * 10, 400);
+}
+
+// A handheld toggling the left button on every vector, 1000 vectors per editor second for 2 s:
+// at most max_clicks_per_s presses per second (plus half a second of burst) reach the pointer,
+// the rest are counted. Every press injected is released again (no button left down).
+TEST_F(Fixture, ClicksAreLimitedPerEditorSecond) {
+  MouseService::Params p = linearParams();
+  make(p);
+  service->registerSession(1, "mallory");
+  for (int i = 0; i < 2000; ++i) {
+    now += 1000;
+    service->onMotion(1, vec(static_cast<std::uint64_t>(i + 1), 0, 0, i % 2 ? 0 : kButtonLeft),
+                      now);
+  }
+  const auto c = service->counters();
+  EXPECT_LE(c.presses, static_cast<std::uint64_t>(p.max_clicks_per_s * (2.0 + 0.5)));
+  EXPECT_GE(c.presses, static_cast<std::uint64_t>(p.max_clicks_per_s * 2.0) - 1);
+  EXPECT_GT(c.clicks_refused, 900u);
+  EXPECT_EQ(log.buttons, 0u);
+  // A person's double click a second later goes through whole.
+  now += 1'000'000;
+  const std::uint64_t before = service->counters().presses;
+  for (std::uint32_t b : {std::uint32_t{kButtonLeft}, 0u, std::uint32_t{kButtonLeft}, 0u}) {
+    now += 80'000;
+    service->onMotion(1, vec(5000, 0, 0, b), now);
+  }
+  EXPECT_EQ(service->counters().presses, before + 2);
+}
+
+// Wheel: 10 steps per vector at 100 vectors per editor second for 2 s is cut to
+// max_wheel_steps_per_s (plus half a second of burst); a person's scrolling is not.
+TEST_F(Fixture, WheelStepsAreLimitedPerEditorSecond) {
+  MouseService::Params p = linearParams();
+  make(p);
+  service->registerSession(1, "mallory");
+  for (int i = 0; i < 200; ++i) {
+    now += kFrameUs;
+    service->onMotion(1, vec(static_cast<std::uint64_t>(i + 1), 0, 0, 0, -10.0f), now);
+  }
+  EXPECT_GE(log.wheel, -static_cast<int>(p.max_wheel_steps_per_s * (2.0 + 0.5)));
+  EXPECT_LE(log.wheel, -static_cast<int>(p.max_wheel_steps_per_s * 2.0) + 1);
+  EXPECT_EQ(service->counters().wheel_steps_refused,
+            2000u - static_cast<std::uint64_t>(-log.wheel));
+  now += 1'000'000;
+  log.wheel = 0;
+  for (int i = 0; i < 30; ++i) {  // a second of scrolling at 30 vectors/s, half a step each
+    now += 33'333;
+    service->onMotion(1, vec(static_cast<std::uint64_t>(300 + i), 0, 0, 0, 0.5f), now);
+  }
+  EXPECT_EQ(log.wheel, 15);
 }

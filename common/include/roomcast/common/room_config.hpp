@@ -152,6 +152,8 @@ struct MouseSection {
   double reject_vector_px = 500.0;      // a vector longer than this (camera px) is rejected
   double reject_wheel_steps = 50.0;     // a wheel value larger than this is rejected
   double min_confidence = 0.0;          // vectors below this move nothing (buttons still apply)
+  double max_clicks_per_s = 10.0;       // button presses beyond this rate are refused
+  double max_wheel_steps_per_s = 30.0;  // wheel steps beyond this rate are dropped
 };
 
 struct SceneSection {

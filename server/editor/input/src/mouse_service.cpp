@@ -68,6 +68,8 @@ MouseService::Params MouseService::Params::fromConfig(const MouseSection& m) {
   p.reject_vector_px = m.reject_vector_px;
   p.reject_wheel_steps = m.reject_wheel_steps;
   p.min_confidence = m.min_confidence;
+  p.max_clicks_per_s = m.max_clicks_per_s;
+  p.max_wheel_steps_per_s = m.max_wheel_steps_per_s;
   return p;
 }
 
@@ -75,7 +77,12 @@ MouseService::MouseService(Params params, std::unique_ptr<PointerInjector> injec
     : params_(params),
       injector_(injector ? std::move(injector) : std::make_unique<NullInjector>()),
       clock_(clock ? std::move(clock) : ClockFn(&monotonicUs)),
-      filter_(params.filter) {
+      filter_(params.filter),
+      path_px_(params.filter.max_speed_px_s,
+               params.filter.max_speed_px_s * std::max(params.speed_burst_s, 0.0)),
+      clicks_(params.max_clicks_per_s, std::max(1.0, params.max_clicks_per_s * 0.5)),
+      wheel_steps_(params.max_wheel_steps_per_s,
+                   std::max(1.0, params.max_wheel_steps_per_s * 0.5)) {
   if (injector_->state() == PointerInjector::State::Closed) injector_->open();
 }
 
@@ -247,7 +254,23 @@ MouseService::MotionResult MouseService::onMotion(SessionId id, const MotionVect
   PointerReport report;
   const std::uint32_t want = v.buttons() & kAllButtons;
   report.press = want & ~held_;
-  report.release = held_ & ~want;
+  report.release = held_ & ~want;  // releasing is always allowed
+  press_refused_ &= want;          // released before it went down: that press is gone
+  if (report.press) {
+    // Presses per editor second: the ones beyond the bucket wait for a later vector.
+    int allowed = clicks_.takeWhole(std::popcount(report.press), received_us);
+    for (std::uint32_t bit = 1; bit <= kAllButtons; bit <<= 1) {
+      if (!(report.press & bit)) continue;
+      if (allowed > 0) {
+        --allowed;
+        press_refused_ &= ~bit;
+        continue;
+      }
+      report.press &= ~bit;
+      if (!(press_refused_ & bit)) ++counters_.clicks_refused;
+      press_refused_ |= bit;
+    }
+  }
 
   PointerFilter::Output out;
   if (v.confidence() >= params_.min_confidence) {
@@ -259,11 +282,26 @@ MouseService::MotionResult MouseService::onMotion(SessionId id, const MotionVect
   report.dy_px = out.dy_px;
   counters_.speed_clipped += out.speed_clipped;
   counters_.accel_clipped += out.accel_clipped;
+  // The path per editor second: the filter trusts the handheld's frame interval, this does not
+  // (a handheld stamping each vector 0.5 s later while sending fast gets max_speed_px_s anyway).
+  if (const double len = std::hypot(report.dx_px, report.dy_px); len > 0) {
+    const double avail = path_px_.available(received_us);
+    if (len > avail) {
+      const double k = avail / len;
+      report.dx_px = static_cast<int>(std::trunc(report.dx_px * k));
+      report.dy_px = static_cast<int>(std::trunc(report.dy_px * k));
+      ++counters_.wall_speed_limited;
+    }
+    path_px_.take(std::hypot(report.dx_px, report.dy_px));
+  }
 
   wheel_remainder_ += v.wheel();
   const double steps = std::trunc(wheel_remainder_);
   wheel_remainder_ -= steps;
-  report.wheel_steps = static_cast<int>(steps);
+  const int want_steps = static_cast<int>(std::fabs(steps));
+  const int allowed_steps = wheel_steps_.takeWhole(want_steps, received_us);
+  counters_.wheel_steps_refused += static_cast<std::uint64_t>(want_steps - allowed_steps);
+  report.wheel_steps = steps < 0 ? -allowed_steps : allowed_steps;
 
   if (report.empty()) return MotionResult::Nothing;
   if (!injectLocked(report)) return MotionResult::InjectorError;
@@ -401,6 +439,9 @@ nlohmann::json MouseService::stateJson(std::int64_t now_us) const {
                    {"watchdog_trips", c.watchdog_trips},
                    {"speed_clipped", c.speed_clipped},
                    {"accel_clipped", c.accel_clipped},
+                   {"wall_speed_limited", c.wall_speed_limited},
+                   {"clicks_refused", c.clicks_refused},
+                   {"wheel_steps_refused", c.wheel_steps_refused},
                    {"presses", c.presses},
                    {"releases", c.releases},
                    {"handovers", c.handovers}};
@@ -429,6 +470,13 @@ std::string MouseService::metricsText() const {
   counter("speed_clipped_total", "Steps whose speed the safety envelope clipped.", c.speed_clipped);
   counter("accel_clipped_total", "Steps whose acceleration the safety envelope clipped.",
           c.accel_clipped);
+  counter("wall_speed_limited_total",
+          "Vectors whose motion the bound per editor second (max_speed_px_s) cut.",
+          c.wall_speed_limited);
+  counter("clicks_refused_total", "Button presses held back by max_clicks_per_s.",
+          c.clicks_refused);
+  counter("wheel_steps_refused_total", "Wheel steps dropped by max_wheel_steps_per_s.",
+          c.wheel_steps_refused);
   o << "# HELP roomcast_mouse_sessions Registered handheld sessions.\n"
        "# TYPE roomcast_mouse_sessions gauge\nroomcast_mouse_sessions "
     << sessions_.size() << "\n";

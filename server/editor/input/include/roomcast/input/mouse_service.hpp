@@ -4,7 +4,15 @@
 // the controller leaves (HandheldStatus for each session, pushed to a listener on every
 // change). onMotion() validates a MotionVector (non-finite or absurd values are rejected and
 // counted), applies the controller's button state (press/release on change), runs the
-// PointerFilter (curve + safety envelope) and hands one report to the PointerInjector.
+// PointerFilter (curve + safety envelope) and hands one report to the PointerInjector. The
+// filter's per-vector limits take the vector's frame interval from the handheld's capture
+// stamps; on top of them, three RateBucket's on the editor's own monotonic clock (the
+// received_us the editor stamps) bound what any handheld can do per editor second, whatever
+// it stamps and however fast it sends: the pointer's path (max_speed_px_s, with a burst of
+// speed_burst_s), button presses (max_clicks_per_s) and wheel steps (max_wheel_steps_per_s,
+// both with half a second of burst). Motion beyond the path bound is cut, a press beyond the
+// click rate is held back (the button goes down once the bucket allows, if still held), wheel
+// steps beyond the rate are dropped; each is counted.
 // tick() is the heartbeat watchdog: a controller silent for watchdog_ms has its motion
 // stopped and every held button released. Counters, session list and the "vector received ->
 // injected" latency feed /api/state and /metrics. No sockets, no threads of its own: the
@@ -27,6 +35,7 @@
 #include "roomcast/input/latency_recorder.hpp"
 #include "roomcast/input/pointer_filter.hpp"
 #include "roomcast/input/pointer_injector.hpp"
+#include "roomcast/input/rate_bucket.hpp"
 
 namespace roomcast::input {
 
@@ -40,7 +49,10 @@ class MouseService {
     double reject_vector_px = 500.0;
     double reject_wheel_steps = 50.0;
     double min_confidence = 0.0;
-    double default_fps = 30.0;  // frame period assumed when a vector carries no usable dt
+    double default_fps = 30.0;            // frame period assumed when a vector carries no usable dt
+    double max_clicks_per_s = 10.0;       // button presses per editor second
+    double max_wheel_steps_per_s = 30.0;  // wheel steps per editor second
+    double speed_burst_s = 0.25;          // the path bucket holds max_speed_px_s * this many pixels
 
     static Params fromConfig(const MouseSection& mouse);
   };
@@ -65,6 +77,9 @@ class MouseService {
     std::uint64_t watchdog_trips = 0;
     std::uint64_t speed_clipped = 0;
     std::uint64_t accel_clipped = 0;
+    std::uint64_t wall_speed_limited = 0;   // vectors whose motion the per-second bound cut
+    std::uint64_t clicks_refused = 0;       // presses held back by max_clicks_per_s
+    std::uint64_t wheel_steps_refused = 0;  // wheel steps dropped by max_wheel_steps_per_s
     std::uint64_t presses = 0;
     std::uint64_t releases = 0;
     std::uint64_t handovers = 0;      // control passed to a waiting session
@@ -149,6 +164,10 @@ class MouseService {
   std::unique_ptr<PointerInjector> injector_;
   ClockFn clock_;
   PointerFilter filter_;
+  RateBucket path_px_;               // pointer path length, screen px
+  RateBucket clicks_;                // button presses
+  RateBucket wheel_steps_;           // wheel steps
+  std::uint32_t press_refused_ = 0;  // buttons whose press is held back (counted once)
   mutable std::mutex mutex_;
   StatusListener listener_;
 
