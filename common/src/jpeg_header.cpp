@@ -28,6 +28,10 @@ JpegHeaderResult readJpegHeader(std::string_view bytes) {
   const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
   const std::size_t n = bytes.size();
   if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return fail("not a JPEG image (no SOI marker)");
+  // A marker right after SOI, as OpenCV's JPEG signature wants (FF D8 FF): otherwise imdecode
+  // hands the bytes to another decoder whose signature matches further in, such as DICOM's
+  // "DICM" at byte 128, and GDCM asserts (aborts the process) on what follows.
+  if (p[2] != 0xFF) return fail("not a JPEG image (no marker after SOI)");
   JpegHeaderResult r;
   bool have_frame = false;
   std::size_t pos = 2;

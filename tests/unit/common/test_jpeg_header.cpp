@@ -149,3 +149,29 @@ TEST(JpegHeader, BytesBetweenSegmentsAreSkippedAsLibjpegDoes) {
   EXPECT_EQ(decoded.cols, r.header.width_px);
   EXPECT_EQ(decoded.rows, r.header.height_px);
 }
+
+// OpenCV's imdecode picks its decoder by signature: bytes that start FF D8 but not FF D8 FF
+// are not its JPEG, and with "DICM" at byte 128 they went to GDCM, which asserted and aborted
+// the process (found by fuzz_jpeg_header). The reader refuses them, so decodeJpeg never hands
+// them over; a real JPEG that also carries "DICM" at byte 128 decodes as the JPEG it is.
+TEST(JpegHeader, BytesOpenCvWouldTakeForAnotherFormatAreRefused) {
+  std::string dicomish = craftedJpeg(16, 12);
+  dicomish[2] = '\xA5';  // garbage after SOI, which libjpeg would skip
+  dicomish.insert(4, std::string(140, 'M'));
+  dicomish.replace(128, 4, "DICM");
+  const JpegHeaderResult r = readJpegHeader(dicomish);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("no marker after SOI"), std::string::npos) << r.error;
+  std::string why;
+  EXPECT_TRUE(decodeJpeg(dicomish, kDefaultMaxImagePixels, &why).empty());
+  EXPECT_NE(why.find("no marker after SOI"), std::string::npos) << why;
+
+  std::string real = encode(pattern(16, 12, CV_8UC3));
+  std::string comment("\xFF\xFE\x00\xA0", 4);  // a COM segment of 158 bytes
+  comment += std::string(158, 'c');
+  real.insert(2, comment);
+  real.replace(128, 4, "DICM");
+  ASSERT_TRUE(readJpegHeader(real).ok) << readJpegHeader(real).error;
+  const cv::Mat decoded = decodeJpeg(real);
+  EXPECT_EQ(decoded.size(), cv::Size(16, 12));
+}
