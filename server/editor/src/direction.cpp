@@ -99,7 +99,12 @@ Direction::Direction(const RoomConfig& room, CameraRegistry& registry, PeerTable
       counters_(counters),
       director_(directorParams(room), cameraIds(room)),
       coordinator_(epipolarParams(room), cameraModels(room)),
-      programme_(room.output, room.editor.max_image_pixels) {
+      // Reframed frames leave from the programme's reframe thread (outputs_.programme and the
+      // hub are safe there); passthrough frames from onFullFrame, on the io thread.
+      programme_(room.output, room.editor.max_image_pixels,
+                 [this](const ProgrammeFrame& f, std::int64_t offered_us) {
+                   return outputs_.programme ? outputs_.programme(f) : offered_us;
+                 }) {
   if (room_.headpose.enabled) {
     head_pose_ = makeHeadPoseService(room_);
     head_pose_->start();

@@ -150,6 +150,11 @@ void EditorCore::viewersChanged(EditorTime /*now*/) {
   direction_.updateStreamControl();
 }
 
+void EditorCore::stopProgramme() {
+  std::lock_guard lock(mutex_);
+  direction_.stopProgramme();
+}
+
 void EditorCore::tick(EditorTime now) {
   std::lock_guard lock(mutex_);
   const auto handshake_us = static_cast<std::int64_t>(room_.editor.handshake_timeout_s * 1e6);

@@ -247,6 +247,9 @@ void EditorApp::stop() {
     io_.stop();
     if (io_thread_.joinable()) io_thread_.join();
   }
+  // No programme frame after this (the reframe thread's last one would meet the members
+  // destroyed before the core).
+  if (core_) core_->stopProgramme();
   if (recorder_) recorder_->stop();
   if (http_) http_->stop();
   if (started_) spdlog::info("Editor for room {} stopped", room_.name);

@@ -117,6 +117,8 @@ class Direction {
   // The director's timeline: the newest `now` it was given (editor time).
   std::int64_t directorClockUs() const { return director_clock_us_; }
   const Programme& programme() const { return programme_; }
+  // See EditorCore::stopProgramme.
+  void stopProgramme() { programme_.stop(); }
   // Head pose (null when headpose.enabled is off), its camera pair, and whether its newest
   // pose is current (reliable, recent, of this pair) and so steers the director.
   const HeadPoseService* headPose() const { return head_pose_.get(); }

@@ -69,6 +69,9 @@ class EditorCore {
   void tick(EditorTime now);
   // Viewer counts changed: re-evaluate StreamControl.
   void viewersChanged(EditorTime now);
+  // Stops the programme's reframe thread (output.reframe): EditorOutputs::programme is not
+  // called once it returns. The program calls it before its outputs go away; safe twice.
+  void stopProgramme();
 
   // The operator overrules the director (POST /api/operator; body and rules in
   // operator_command.hpp and direction.hpp). `who`: the client's address and how it

@@ -18,7 +18,9 @@ namespace roomcast::editor {
 struct EditorOutputs {
   // A programme frame left the editor (JPEG shared, never modified). Returns the editor time
   // (wall microseconds) at which it left, for the programme's latency figures (the core reads
-  // no clock); without it the frame counts as gone when its message arrived.
+  // no clock); without it the frame counts as gone when its message arrived. The exception to
+  // the rule above: with output.reframe it is called on the programme's reframe thread,
+  // without the core's mutex (one thread at a time, frames in order; Programme).
   std::function<std::int64_t(const ProgrammeFrame&)> programme;
   // A camera's full frame / thumbnail, for its viewers and the dashboard.
   std::function<void(const std::string& camera, const JpegFrame&)> camera_full;
