@@ -36,6 +36,8 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.http_port = hp;
   e.max_message_bytes = static_cast<std::size_t>(
       s.getInt("max_message_bytes", static_cast<long>(e.max_message_bytes), 1024, 256L << 20));
+  e.max_image_pixels = static_cast<std::uint64_t>(
+      s.getInt("max_image_pixels", static_cast<long>(e.max_image_pixels), 1024, 16384L * 16384L));
   e.handshake_timeout_s = s.getDouble("handshake_timeout_s", e.handshake_timeout_s, 0.1, 600);
   e.idle_timeout_s = s.getDouble("idle_timeout_s", e.idle_timeout_s, 0.1, 3600);
   e.max_unauthenticated_connections = static_cast<int>(
@@ -217,6 +219,9 @@ void readMouse(const YamlSection& s, MouseSection& m) {
   m.reject_vector_px = s.getDouble("reject_vector_px", m.reject_vector_px, 1, 1e5);
   m.reject_wheel_steps = s.getDouble("reject_wheel_steps", m.reject_wheel_steps, 1, 1e4);
   m.min_confidence = s.getDouble("min_confidence", m.min_confidence, 0, 1);
+  m.max_clicks_per_s = s.getDouble("max_clicks_per_s", m.max_clicks_per_s, 0.1, 1000);
+  m.max_wheel_steps_per_s =
+      s.getDouble("max_wheel_steps_per_s", m.max_wheel_steps_per_s, 0.1, 10000);
   s.finish();
 }
 

@@ -25,6 +25,12 @@ void notifyAdmitted(Peer& peer) {
   if (peer.role != PeerRole::Unknown && !peer.closing && peer.link.admitted) peer.link.admitted();
 }
 
+CameraRegistry::Params registryParams(const RoomConfig& room) {
+  CameraRegistry::Params p;
+  p.max_image_pixels = room.editor.max_image_pixels;
+  return p;
+}
+
 }  // namespace
 
 EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> models,
@@ -32,7 +38,7 @@ EditorCore::EditorCore(const RoomConfig& room, std::vector<v1::TargetModel> mode
     : room_(room),
       outputs_(std::move(outputs)),
       peers_(counters_),
-      registry_(CameraRegistry::Params{}, cameraIds(room_)),
+      registry_(registryParams(room_), cameraIds(room_)),
       direction_(room_, registry_, peers_, outputs_, counters_),
       ingest_(room_, std::move(models), registry_, peers_, direction_, outputs_),
       handhelds_(mouse, peers_, counters_),
@@ -149,6 +155,11 @@ void EditorCore::onClose(PeerId id, const std::string& reason, EditorTime now) {
 void EditorCore::viewersChanged(EditorTime /*now*/) {
   std::lock_guard lock(mutex_);
   direction_.updateStreamControl();
+}
+
+void EditorCore::stopProgramme() {
+  std::lock_guard lock(mutex_);
+  direction_.stopProgramme();
 }
 
 void EditorCore::tick(EditorTime now) {

@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/jpeg_header.hpp"
 #include "roomcast/common/tracker_param_table.hpp"
 #include "roomcast/common/yaml_reader.hpp"
 
@@ -24,6 +25,9 @@ struct EditorSection {
   std::string http_host = "127.0.0.1";  // dashboard, API, streams
   int http_port = 8080;
   std::size_t max_message_bytes = 8u * 1024u * 1024u;
+  // A worker's image (full frame, thumbnail, head crop) whose JPEG header declares more pixels
+  // than this, or more than its camera's announced size, is rejected and never decoded.
+  std::uint64_t max_image_pixels = kDefaultMaxImagePixels;
   double handshake_timeout_s = 5.0;  // accept to served hello (TLS and authentication)
   double idle_timeout_s = 10.0;      // a silent connection is closed after this
   // Connections waiting to authenticate (accept to hello), in total and from one address;
@@ -152,6 +156,8 @@ struct MouseSection {
   double reject_vector_px = 500.0;      // a vector longer than this (camera px) is rejected
   double reject_wheel_steps = 50.0;     // a wheel value larger than this is rejected
   double min_confidence = 0.0;          // vectors below this move nothing (buttons still apply)
+  double max_clicks_per_s = 10.0;       // button presses beyond this rate are refused
+  double max_wheel_steps_per_s = 30.0;  // wheel steps beyond this rate are dropped
 };
 
 struct SceneSection {

@@ -258,6 +258,9 @@ void EditorApp::stop() {
     io_.stop();
     if (io_thread_.joinable()) io_thread_.join();
   }
+  // No programme frame after this (the reframe thread's last one would meet the members
+  // destroyed before the core).
+  if (core_) core_->stopProgramme();
   if (recorder_) recorder_->stop();
   if (http_) http_->stop();
   if (started_) spdlog::info("Editor for room {} stopped", room_.name);
@@ -290,6 +293,10 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
     text.counter("roomcast_reports_rejected_total", "Reports and frames rejected for bad values",
                  static_cast<double>(m.counters.reports_rejected + m.counters.frames_rejected),
                  cam);
+    text.counter("roomcast_images_rejected_total",
+                 "Images refused by their JPEG header (unreadable, larger than the camera or "
+                 "editor.max_image_pixels), never decoded",
+                 static_cast<double>(m.counters.images_rejected), cam);
     text.counter("roomcast_frames_total", "Frames received",
                  static_cast<double>(m.counters.thumbnails),
                  {{"camera", m.id}, {"kind", "thumbnail"}});
