@@ -130,10 +130,18 @@ void writeSecretFile(const std::string& path, const std::string& content) {
     if (ec) throw std::runtime_error(path + ": cannot create its folder: " + ec.message());
     ::chmod(p.parent_path().c_str(), 0700);
   }
+  // The temporary file is always a new one: O_EXCL|O_NOFOLLOW never follows a symlink or
+  // reuses a file planted at its name (whose mode or owner another user chose). One left by
+  // a crash, or planted, is removed (unlink takes a symlink itself, not its target) and the
+  // creation tried once more; a second failure is an error.
   const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-  if (fd < 0) throw std::runtime_error(path + ": cannot write: " + std::strerror(errno));
-  ::fchmod(fd, 0600);  // an older temporary file keeps its mode otherwise
+  const int flags = O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC;
+  int fd = ::open(tmp.c_str(), flags, 0600);
+  if (fd < 0 && errno == EEXIST && ::unlink(tmp.c_str()) == 0)
+    fd = ::open(tmp.c_str(), flags, 0600);
+  if (fd < 0)
+    throw std::runtime_error(path + ": cannot create " + tmp + ": " + std::strerror(errno));
+  ::fchmod(fd, 0600);  // the umask may have taken bits, never add any
   std::size_t done = 0;
   while (done < content.size()) {
     const ssize_t n = ::write(fd, content.data() + done, content.size() - done);

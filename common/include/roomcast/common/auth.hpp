@@ -41,7 +41,9 @@ std::string secretFileProblem(const std::string& path);
 // `min_bytes`.
 std::string readSecretFile(const std::string& path, std::size_t min_bytes = kMinSecretBytes);
 // Writes `content` to `path` with mode 0600 (parent folders made 0700 when missing), through
-// a temporary file and rename. Throws std::runtime_error naming the path.
+// a new temporary file "<path>.tmp" (O_CREAT|O_EXCL|O_NOFOLLOW: a symlink or file planted
+// there is removed, never followed or reused) renamed into place. Throws std::runtime_error
+// naming the path.
 void writeSecretFile(const std::string& path, const std::string& content);
 
 }  // namespace roomcast
