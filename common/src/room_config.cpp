@@ -62,9 +62,14 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
   e.metrics_public = s.getBool("metrics_public", e.metrics_public);
   e.devices_file = resolve(base, s.getString("devices_file", ""));
   e.pairing_code_s = s.getDouble("pairing_code_s", e.pairing_code_s, 10, 86400);
+  // At most 20 wrong codes per window: 20 guesses of 10^6 codes leave 1 in 50000.
   e.pairing_max_failures =
-      static_cast<int>(s.getInt("pairing_max_failures", e.pairing_max_failures, 1, 1000));
+      static_cast<int>(s.getInt("pairing_max_failures", e.pairing_max_failures, 1, 20));
   e.pairing_lockout_s = s.getDouble("pairing_lockout_s", e.pairing_lockout_s, 0, 86400);
+  if (e.pairing_lockout_s <= 0)
+    s.fail("pairing_lockout_s",
+           "must be above 0 (a source's lockout after a wrong pairing code, doubled with each "
+           "further one)");
   if (s.has("tls")) {
     const YamlSection t = s.child("tls");
     e.tls_where = s.file() + ":" + std::to_string(s.lineOf("tls")) + ": " + s.keyPath("tls");

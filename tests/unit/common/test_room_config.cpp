@@ -97,6 +97,34 @@ TEST(RoomConfig, BadValues) {
             std::string::npos);
 }
 
+TEST(RoomConfig, PairingLimitsRejectAbsurdValues) {
+  const std::string pre = "cameras:\n  - id: a\neditor:\n";
+  EXPECT_EQ(errorOf(pre + "  pairing_lockout_s: 0\n"),
+            "room.yaml:4: editor.pairing_lockout_s: must be above 0 (a source's lockout after a "
+            "wrong pairing code, doubled with each further one)");
+  EXPECT_NE(errorOf(pre + "  pairing_lockout_s: -5\n")
+                .find("room.yaml:4: editor.pairing_lockout_s: value -5 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(pre + "  pairing_lockout_s: 86401\n")
+                .find("room.yaml:4: editor.pairing_lockout_s: value 86401 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(pre + "  pairing_code_s: 1\n  pairing_max_failures: 0\n")
+                .find("room.yaml:4: editor.pairing_code_s: value 1 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(pre + "  pairing_max_failures: 0\n")
+                .find("room.yaml:4: editor.pairing_max_failures: value 0 out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(pre + "  pairing_max_failures: 21\n")
+                .find("room.yaml:4: editor.pairing_max_failures: value 21 out of range"),
+            std::string::npos);
+  const auto cfg = parseRoomConfig(
+      pre + "  pairing_max_failures: 20\n  pairing_lockout_s: 0.5\n  pairing_code_s: 60\n",
+      "room.yaml");
+  EXPECT_EQ(cfg.editor.pairing_max_failures, 20);
+  EXPECT_DOUBLE_EQ(cfg.editor.pairing_lockout_s, 0.5);
+  EXPECT_DOUBLE_EQ(cfg.editor.pairing_code_s, 60);
+}
+
 TEST(RoomConfig, HeadPoseSection) {
   auto cfg =
       parseRoomConfig("cameras:\n  - id: a\nheadpose:\n  enabled: true\n  reacquire_after_s: 0.5\n",

@@ -40,9 +40,9 @@ struct EditorSection {
   // Paired handhelds (id, token); empty = $STATE_DIRECTORY/paired-handhelds under systemd,
   // else paired-handhelds in the working folder.
   std::string devices_file;
-  double pairing_code_s = 300.0;    // a pairing code is valid this long
-  int pairing_max_failures = 5;     // wrong codes before pairing pauses ...
-  double pairing_lockout_s = 60.0;  // ... for this long (then a new code)
+  double pairing_code_s = 300.0;   // a pairing window (and its code) stays open this long
+  int pairing_max_failures = 5;    // wrong codes per window (1..20), then it closes
+  double pairing_lockout_s = 5.0;  // a source's lockout after a wrong code, doubled each time
   // editor.tls: TLS for the workers' and handhelds' port (and editor.http unless http: false).
   // Off while cert_file is empty.
   std::string tls_cert_file;  // PEM certificate (chain)
