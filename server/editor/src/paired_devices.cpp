@@ -1,9 +1,14 @@
 #include "roomcast/editor/paired_devices.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -50,35 +55,52 @@ void PairedDevices::noteFileState() {
   size_ = static_cast<std::int64_t>(st.st_size);
 }
 
-std::string PairedDevices::load() {
-  struct stat st {};
-  if (::stat(path_.c_str(), &st) != 0) {  // no device paired yet
-    devices_.clear();
-    noteFileState();
-    return "";
-  }
-  if (auto problem = secretFileProblem(path_); !problem.empty()) return problem;
-  std::ifstream in(path_);
-  if (!in) return path_ + ": cannot read";
+std::string PairedDevices::parse(std::string_view text, const std::string& origin,
+                                 std::vector<PairedDevice>& out) {
   std::vector<PairedDevice> devices;
+  std::istringstream in{std::string(text)};
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty() || line[0] == '#') continue;
+    const std::string where = origin + ":" + std::to_string(n) + ": ";
     std::istringstream ls(line);
     PairedDevice d;
     std::string hex;
     if (!(ls >> d.id >> hex >> d.paired_unix_s))
-      return path_ + ":" + std::to_string(n) + ": expected '<id> <token hex> <unix s> <name>'";
+      return where + "expected '<id> <token hex> <unix s> <name>'";
     std::getline(ls >> std::ws, d.name);
     bool ok = false;
     d.token = fromHex(hex, ok);
     if (!ok || d.token.size() < kMinSecretBytes)
-      return path_ + ":" + std::to_string(n) + ": the token is not hex of 16 bytes or more";
-    if (auto err = checkId(d.id); !err.empty()) return path_ + ":" + std::to_string(n) + ": " + err;
+      return where + "the token is not hex of 16 bytes or more";
+    if (auto err = checkId(d.id); !err.empty()) return where + err;
+    for (const auto& known : devices)
+      if (known.id == d.id) return where + "device '" + d.id + "' is listed twice";
+    d.name = cleanName(d.name);
     devices.push_back(std::move(d));
   }
+  out = std::move(devices);
+  return "";
+}
+
+std::string PairedDevices::readFile(std::vector<PairedDevice>& out) const {
+  struct stat st {};
+  if (::stat(path_.c_str(), &st) != 0) {  // no device paired yet
+    out.clear();
+    return "";
+  }
+  if (auto problem = secretFileProblem(path_); !problem.empty()) return problem;
+  std::ifstream in(path_);
+  if (!in) return path_ + ": cannot read";
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse(text, path_, out);
+}
+
+std::string PairedDevices::load() {
+  std::vector<PairedDevice> devices;
+  if (auto err = readFile(devices); !err.empty()) return err;
   devices_ = std::move(devices);
   noteFileState();
   return "";
@@ -104,24 +126,68 @@ const PairedDevice* PairedDevices::find(const std::string& id) const {
   return nullptr;
 }
 
+namespace {
+// An exclusive flock(2) on "<file>.lock" for one read-modify-write of the devices file, so
+// that the editor's pairing and `roomcast-editor --revoke` never write over each other's
+// change (the file itself is replaced by rename, so its own inode cannot carry the lock).
+class FileLock {
+ public:
+  explicit FileLock(const std::string& path) : path_(path + ".lock") {
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0600);
+    if (fd_ < 0)
+      throw std::runtime_error(path_ + ": cannot open the lock: " + std::strerror(errno));
+    while (::flock(fd_, LOCK_EX) != 0) {
+      if (errno == EINTR) continue;
+      const std::string why = std::strerror(errno);
+      ::close(fd_);
+      throw std::runtime_error(path_ + ": cannot lock: " + why);
+    }
+  }
+  ~FileLock() { ::close(fd_); }  // closing releases the lock
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+}  // namespace
+
+void PairedDevices::update(const std::function<bool(std::vector<PairedDevice>&)>& change) {
+  const FileLock lock(path_);
+  // What is on disk wins over what this process knew: another process may have revoked or
+  // paired a device since (a bad file is not written over).
+  std::vector<PairedDevice> devices;
+  if (auto err = readFile(devices); !err.empty()) throw std::runtime_error(err);
+  const bool changed = change(devices);
+  devices_ = std::move(devices);
+  if (changed) save();
+  noteFileState();
+}
+
 void PairedDevices::add(PairedDevice device) {
   device.name = cleanName(device.name);
-  auto it = std::find_if(devices_.begin(), devices_.end(),
-                         [&](const PairedDevice& d) { return d.id == device.id; });
-  if (it != devices_.end())
-    *it = std::move(device);
-  else
-    devices_.push_back(std::move(device));
-  save();
+  update([&](std::vector<PairedDevice>& devices) {
+    auto it = std::find_if(devices.begin(), devices.end(),
+                           [&](const PairedDevice& d) { return d.id == device.id; });
+    if (it != devices.end())
+      *it = std::move(device);
+    else
+      devices.push_back(std::move(device));
+    return true;
+  });
 }
 
 bool PairedDevices::revoke(const std::string& id) {
-  auto it = std::find_if(devices_.begin(), devices_.end(),
-                         [&](const PairedDevice& d) { return d.id == id; });
-  if (it == devices_.end()) return false;
-  devices_.erase(it);
-  save();
-  return true;
+  bool found = false;
+  update([&](std::vector<PairedDevice>& devices) {
+    auto it = std::find_if(devices.begin(), devices.end(),
+                           [&](const PairedDevice& d) { return d.id == id; });
+    found = it != devices.end();
+    if (found) devices.erase(it);
+    return found;
+  });
+  return found;
 }
 
 void PairedDevices::save() {
@@ -131,7 +197,6 @@ void PairedDevices::save() {
   for (const auto& d : devices_)
     out << d.id << ' ' << toHex(d.token) << ' ' << d.paired_unix_s << ' ' << d.name << '\n';
   writeSecretFile(path_, out.str());
-  noteFileState();
 }
 
 }  // namespace roomcast::editor

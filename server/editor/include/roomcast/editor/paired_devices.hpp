@@ -3,14 +3,18 @@
 // HMAC keys of their challenge-response), kept in one file (editor.devices_file, mode 0600,
 // one line per device: "<id> <token hex> <paired unix s> <name>", '#' comments). Pairing adds
 // a device and saves; `roomcast-editor --revoke ID` removes one from the file, and a running
-// editor notices the change (reloadIfChanged) and closes that handheld's session.
+// editor notices the change (reloadIfChanged) and closes that handheld's session. add() and
+// revoke() hold an exclusive flock on "<file>.lock" while they re-read the file, change it
+// and write it, so two processes never lose each other's change.
 //
 // Lifecycle: construct with the path (nothing is read), load() reads the file (absent = no
 // devices yet). Not thread-safe: the PeerAuthenticator calls it under the EditorCore's mutex.
 
 #include <cstdint>
 #include <ctime>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace roomcast::editor {
@@ -32,13 +36,19 @@ class PairedDevices {
   // Returns true when it reloaded; a bad file keeps the devices known before (error set).
   bool reloadIfChanged(std::string& error);
   const PairedDevice* find(const std::string& id) const;
-  // Adds or replaces a device and saves the file. Throws std::runtime_error naming the file.
+  // Adds or replaces a device in the file as it is now (re-read under the lock: what another
+  // process changed is kept and becomes this object's list) and saves it. Throws
+  // std::runtime_error naming the file (unreadable or bad file, cannot lock or write).
   void add(PairedDevice device);
-  // Removes a device and saves; false when it was not paired.
+  // Removes a device the same way; false when it was not paired. Throws as add().
   bool revoke(const std::string& id);
   const std::vector<PairedDevice>& list() const { return devices_; }
   const std::string& path() const { return path_; }
 
+  // Parses the file's text into `out` (untouched on error): "" or "origin:line: reason" (a
+  // malformed line, a short or non-hex token, a bad or repeated id). Names are cleaned.
+  static std::string parse(std::string_view text, const std::string& origin,
+                           std::vector<PairedDevice>& out);
   // "" when `id` may name a device.
   static std::string checkId(const std::string& id);
   // The name with control characters replaced and cut to 64 bytes.
@@ -48,6 +58,9 @@ class PairedDevices {
   static std::string defaultPath();
 
  private:
+  std::string readFile(std::vector<PairedDevice>& out) const;
+  // Under the file lock: the file's devices, changed by `change` (true: write them).
+  void update(const std::function<bool(std::vector<PairedDevice>&)>& change);
   void save();
   void noteFileState();
 
