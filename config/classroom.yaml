@@ -15,9 +15,9 @@ editor:
   # secret_file: room.key       # HMAC key every worker must prove (recommended)
   #                             # (16+ bytes, mode 0600 or 0640; required when listen is not loopback)
   # devices_file: /var/lib/roomcast/paired-handhelds  # paired handhelds (default: $STATE_DIRECTORY or ./)
-  pairing_code_s: 300           # a handheld pairing code is valid this long
-  pairing_max_failures: 5       # wrong codes before pairing pauses ...
-  pairing_lockout_s: 60         # ... for this long
+  pairing_code_s: 300           # a pairing window (roomcast-editor --pair-window) stays open this long
+  pairing_max_failures: 5       # wrong codes per window (at most 20), then it closes
+  pairing_lockout_s: 5          # a source's lockout after a wrong code, doubled with each one
   # http_token_file: http.token # required when http is not loopback (?token= or Bearer)
   metrics_public: false         # true: /metrics without the token (for a scraper)
 

@@ -5,8 +5,9 @@
 # The editor enrols the person from the synthetic classroom's ground truth by itself (the
 # room names no tracker.models), so nothing else needs preparing. Everything authenticates
 # as in a real room: the demo makes a room secret ($OUT/room.key, mode 0600) that the editor
-# and the workers share, and pairs the handheld with the editor's pairing code (token in
-# $OUT/handheld.token, paired devices in $OUT/paired-handhelds). Prints the dashboard URL;
+# and the workers share, and pairs the handheld with the code of the pairing window the
+# editor opens at start (--pair-window prints it on standard output; only while the handheld
+# is not paired yet; token in $OUT/handheld.token, paired devices in $OUT/paired-handhelds). Prints the dashboard URL;
 # Ctrl-C stops everything cleanly.
 #
 # Environment: ROOMCAST_DEMO_CONFIG (room file), ROOMCAST_DEMO_SEED (scene seed, default 1),
@@ -82,10 +83,15 @@ chmod 600 "$KEY"
 DEVICES="$OUT/paired-handhelds"
 TOKEN="$OUT/handheld.token"
 
+# Pairing is closed unless asked: a window at start while the handheld is not paired yet.
+PAIR_WINDOW=()
+if [ -x "$BIN/roomcast-handheld" ] && { [ ! -s "$TOKEN" ] || ! grep -q "^demo-handheld " "$DEVICES" 2>/dev/null; }; then
+  PAIR_WINDOW=(--pair-window)
+fi
 # The synthetic handheld would move this machine's real pointer: the demo shows it on the
 # dashboard only, unless ROOMCAST_DEMO_INJECTOR=auto|uinput|xtest asks for a real injector.
 start editor "$LOGS/editor.log" "$BIN/roomcast-editor" --config "$CONFIG" --injector "${ROOMCAST_DEMO_INJECTOR:-none}" \
-  --secret-file "$KEY" --devices-file "$DEVICES"
+  --secret-file "$KEY" --devices-file "$DEVICES" "${PAIR_WINDOW[@]}"
 # Wait until the editor accepts connections (it enrols the models first: a few seconds).
 for _ in $(seq 1 300); do
   (exec 3<>"/dev/tcp/${EDITOR%:*}/${EDITOR##*:}") 2>/dev/null && break
@@ -100,11 +106,11 @@ HANDHELD=""
 if [ -x "$BIN/roomcast-handheld" ]; then
   HANDHELD=" and a synthetic handheld"
   PAIR=()
-  if [ ! -s "$TOKEN" ] || ! grep -q "^demo-handheld " "$DEVICES" 2>/dev/null; then
-    # Not paired yet (or the editor forgot it): take the code the editor printed.
+  if [ ${#PAIR_WINDOW[@]} -gt 0 ]; then
+    # Not paired yet (or the editor forgot it): take the code of --pair-window's window.
     CODE=""
     for _ in $(seq 1 50); do
-      CODE=$(sed -n 's/.*Pairing code \([0-9]\{6\}\).*/\1/p' "$LOGS/editor.log" | tail -n1)
+      CODE=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$LOGS/editor.log" | tail -n1)
       [ -n "$CODE" ] && break
       sleep 0.1
     done

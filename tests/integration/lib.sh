@@ -60,6 +60,18 @@ start_editor() {
     sleep 0.1
   done
 }
+# pairing_code [N]: the code of the editor's Nth pairing window (default 1), from the line
+# "pairing code CODE valid ..." it prints on standard output (TMP/editor.log) when a window
+# opens (--pair-window, SIGUSR1, the dashboard); waits up to 5 s, fails without one.
+pairing_code() {
+  local c
+  for _ in $(seq 1 50); do
+    c=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | sed -n "${1:-1}p")
+    [ -n "$c" ] && { echo "$c"; return 0; }
+    sleep 0.1
+  done
+  fail "the editor printed no code for pairing window ${1:-1}"
+}
 # stop_editor: SIGTERM; fails unless the editor exits with 0 within 5 s.
 stop_editor() {
   local rc

@@ -13,7 +13,7 @@ require_tools curl python3
 
 make_room -e "s|^  listen: 127.0.0.1:$P1.*|  listen: 127.0.0.1:$P1\n  tls: {cert_file: $TMP/tls/editor.crt, key_file: $TMP/tls/editor.key}|"
 grep -c "tls: {cert_file" "$TMP/room.yaml" >/dev/null || fail "could not add editor.tls to the room file"
-start_editor --devices-file "$TMP/paired"
+start_editor --devices-file "$TMP/paired" --pair-window
 [ -s "$TMP/tls/editor.crt" ] || fail "no certificate made at $TMP/tls/editor.crt"
 [ "$(stat -c %a "$TMP/tls/editor.key")" = 600 ] || fail "key mode $(stat -c %a "$TMP/tls/editor.key")"
 FP=$(sed -n 's/.*SHA-256 fingerprint \([0-9a-f]\{64\}\).*/\1/p' "$TMP/editor.log" | head -n 1)
@@ -65,8 +65,8 @@ if command -v ffprobe >/dev/null; then
   fi
 fi
 
-# The handheld pins too: pairs with the code from /api/state and its vectors arrive.
-code=$(state | jq_py "s['pairing']['code']")
+# The handheld pins too: pairs with the code of --pair-window's window and its vectors arrive.
+code=$(pairing_code 1)
 "$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id tls-tablet --tls-fingerprint "$FP" \
   --source "synthetic:?trajectory=circle&speed_px=4&fps=30" --token-file "$TMP/t.token" \
   --pair "$code" --max-frames 60 >"$TMP/handheld.log" 2>&1 || fail "the pinned handheld failed to pair over TLS"

@@ -182,8 +182,16 @@ lab wait "online() == 3 and tracking() >= 1 and s['programme']['frames'] > 10" -
   > "$TMP/w.out" || fail "cameras not online and tracking: $(cat "$TMP/w.out")"
 echo "3 workers online, tracking, programme running after $(cat "$TMP/w.out") ms"
 
-# Pair the handheld once (the code from the dashboard's API), as a user does.
-code=$(lab get "s['pairing']['code']") || fail "no pairing code"
+# Pair the handheld once, as an operator does: SIGUSR1 opens a pairing window and the editor
+# prints its code on standard output.
+kill -USR1 "$EDITOR_PID"
+code=""
+for _ in $(seq 1 50); do
+  code=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | tail -n1)
+  [ -n "$code" ] && break
+  sleep 0.1
+done
+[ -n "$code" ] || fail "no pairing code after SIGUSR1"
 HH=("$BIN/roomcast-handheld" --editor "$EDITOR" --no-keys --device-id lab-hh --name "lab handheld"
     --token-file "$TMP/hh.token" --source "synthetic:?trajectory=circle&speed_px=4&fps=30")
 ip netns exec "$NS_HH" "${HH[@]}" --pair "$code" --max-frames 30 > "$TMP/pair.log" 2>&1 \

@@ -64,7 +64,7 @@ sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8
   "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
 URL="http://127.0.0.1:$P2"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
-  --log-level warn > "$TMP/editor.log" 2>&1 &
+  --pair-window --log-level warn > "$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!
 pids+=($EDITOR_PID)
 for _ in $(seq 1 300); do
@@ -82,7 +82,14 @@ for cam in cam1 cam2 cam3; do
 done
 state() { curl -sf --max-time 3 "$URL/api/state"; }
 py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
-code=$(state | py "s['pairing']['code']") || fail "no pairing code"
+# --pair-window opened a pairing window; its code is on the editor's standard output.
+code=""
+for _ in $(seq 1 50); do
+  code=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | head -n1)
+  [ -n "$code" ] && break
+  sleep 0.1
+done
+[ -n "$code" ] || fail "no pairing code on the editor's standard output"
 HH=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id soak-hh --name soak
     --token-file "$TMP/hh.token" --source "synthetic:?trajectory=circle&speed_px=4&fps=30" --log-level warn)
 "${HH[@]}" --pair "$code" --max-frames 10 > "$TMP/pair.log" 2>&1 || fail "pairing the handheld failed"

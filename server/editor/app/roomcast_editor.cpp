@@ -1,5 +1,6 @@
 // roomcast-editor: the virtual editor. Serves the room's workers and handhelds on
 // editor.listen and the dashboard, streams and API on editor.http; runs until SIGINT/SIGTERM.
+// Pairing is closed until --pair-window, SIGUSR1 or the dashboard opens a window.
 #include <iostream>
 #include <string>
 
@@ -19,7 +20,7 @@ int main(int argc, char** argv) {
       "the dashboard and the API, and moves the pointer for handhelds"};
   std::string config_path, models_file, injector, log_level = "info", secret_file, devices_file,
                                                   revoke;
-  bool list_paired = false;
+  bool list_paired = false, pair_window = false;
   app.add_option("--config", config_path, "room file (YAML)")->required()->check(CLI::ExistingFile);
   app.add_option("--models", models_file,
                  "target-model file (roomcast-enroll); default: tracker.models, or for a synthetic "
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   app.add_option("--revoke", revoke,
                  "remove the paired handheld ID and exit (a running editor closes its session)");
   app.add_flag("--list-paired", list_paired, "print the paired handhelds and exit");
+  app.add_flag("--pair-window", pair_window,
+               "open a pairing window at start (editor.pairing_code_s) and print its code on "
+               "standard output: 'pairing code CODE valid S s: ...' (SIGUSR1 and the "
+               "dashboard open one later; each window pairs one handheld)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
   try {
     app.parse(argc, argv);
@@ -90,11 +95,13 @@ int main(int argc, char** argv) {
     options.models_file = models_file;
     options.injector = injector;
     options.handle_signals = true;
+    options.print_pairing_code = true;
     roomcast::editor_app::EditorApp editor(room, options);
     if (auto err = editor.start(); !err.empty()) {
       std::cerr << "roomcast-editor: " << err << "\n";
       return 1;
     }
+    if (pair_window) editor.openPairingWindow("--pair-window");
     editor.wait();
     editor.stop();
   } catch (const std::exception& e) {

@@ -168,9 +168,14 @@ void EditorCore::setCameraTargetModels(
   ingest_.setCameraTargetModels(std::move(per_camera));
 }
 
-std::string EditorCore::pairingCode(EditorTime now) {
+std::string EditorCore::pairingCode(EditorTime now) const {
   std::lock_guard lock(mutex_);
   return auth_.pairingCode(now);
+}
+
+std::string EditorCore::openPairingWindow(EditorTime now, const std::string& who) {
+  std::lock_guard lock(mutex_);
+  return auth_.openPairingWindow(now, who);
 }
 
 bool EditorCore::revokeHandheld(const std::string& id, EditorTime /*now*/) {

@@ -1,6 +1,7 @@
 #include "roomcast/editor/pairing_code.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include <spdlog/spdlog.h>
 
@@ -8,59 +9,86 @@
 
 namespace roomcast::editor {
 
+namespace {
+constexpr std::int64_t kForgetUs = 86'400'000'000;  // a day after a source's lockout ended
+}
+
 PairingCode::Params PairingCode::Params::fromConfig(const EditorSection& editor) {
   Params p;
   p.code_s = editor.pairing_code_s;
   p.max_failures = editor.pairing_max_failures;
   p.lockout_s = editor.pairing_lockout_s;
-  p.listen_port = editor.listen_port;
   return p;
 }
 
-void PairingCode::refresh(std::int64_t now_us) {
-  if (now_us < locked_until_us_) return;
-  if (!code_.empty() && now_us < expires_us_) return;
-  if (locked_until_us_ != 0) {
-    locked_until_us_ = 0;
-    failures_ = 0;
-  }
+std::string PairingCode::open(std::int64_t now_us) {
   code_ = randomDigits(6);
   expires_us_ = now_us + static_cast<std::int64_t>(params_.code_s * 1e6);
-  spdlog::info(
-      "Pairing code {} for handhelds, valid {:.0f} s: roomcast-handheld --pair {} "
-      "--editor HOST:{}",
-      code_, params_.code_s, code_, params_.listen_port);
-}
-
-std::string PairingCode::current(std::int64_t now_us) {
-  refresh(now_us);
-  return shown(now_us);
-}
-
-double PairingCode::pausedForS(std::int64_t now_us) const {
-  return paused(now_us) ? static_cast<double>(locked_until_us_ - now_us) * 1e-6 : 0.0;
+  window_failures_ = 0;
+  forgetOldSources(now_us);
+  return code_;
 }
 
 double PairingCode::expiresInS(std::int64_t now_us) const {
-  if (paused(now_us) || code_.empty()) return 0.0;
-  return std::max(0.0, static_cast<double>(expires_us_ - now_us) * 1e-6);
+  if (!isOpen(now_us)) return 0.0;
+  return static_cast<double>(expires_us_ - now_us) * 1e-6;
 }
 
-bool PairingCode::check(const std::string& code, std::int64_t now_us) {
-  refresh(now_us);
-  if (code.size() == 6 && constantTimeEqual(code, code_)) return true;
-  if (++failures_ >= params_.max_failures) {
-    locked_until_us_ = now_us + static_cast<std::int64_t>(params_.lockout_s * 1e6);
-    code_.clear();
-    spdlog::warn("{} wrong pairing codes: pairing paused for {:.0f} s, then a new code", failures_,
-                 params_.lockout_s);
+int PairingCode::lockedSources(std::int64_t now_us) const {
+  return static_cast<int>(std::count_if(sources_.begin(), sources_.end(), [&](const auto& s) {
+    return now_us < s.second.locked_until_us;
+  }));
+}
+
+void PairingCode::forgetOldSources(std::int64_t now_us) {
+  for (auto it = sources_.begin(); it != sources_.end();) {
+    if (now_us - it->second.locked_until_us >= kForgetUs)
+      it = sources_.erase(it);
+    else
+      ++it;
   }
-  return false;
 }
 
-void PairingCode::consume() {
-  failures_ = 0;
-  code_.clear();  // one code pairs one device
+PairingCode::Check PairingCode::check(const std::string& source, const std::string& code,
+                                      std::int64_t now_us) {
+  Check out;
+  if (!isOpen(now_us)) {
+    code_.clear();
+    return out;  // Closed
+  }
+  auto found = sources_.find(source);
+  if (found != sources_.end() && now_us < found->second.locked_until_us) {
+    out.verdict = Verdict::LockedOut;
+    out.retry_in_s = static_cast<double>(found->second.locked_until_us - now_us) * 1e-6;
+    return out;
+  }
+  if (code.size() == 6 && constantTimeEqual(code, code_)) {
+    out.verdict = Verdict::Right;
+    return out;
+  }
+  out.verdict = Verdict::Wrong;
+  // Every address that guessed is remembered: their number per window is bounded by
+  // max_failures, so the map stays small; old entries go when a window opens.
+  Source& s = sources_[source];
+  ++s.failures;
+  const double lockout_s =
+      std::min(kMaxLockoutS, params_.lockout_s * std::ldexp(1.0, std::min(s.failures - 1, 30)));
+  s.locked_until_us = now_us + static_cast<std::int64_t>(lockout_s * 1e6);
+  out.retry_in_s = lockout_s;
+  if (++window_failures_ >= params_.max_failures) {
+    code_.clear();
+    out.closed_window = true;
+    spdlog::warn(
+        "{} wrong pairing codes in this window: pairing closed until an operator opens a new "
+        "window (roomcast-editor --pair-window, SIGUSR1 or the dashboard)",
+        window_failures_);
+  }
+  return out;
+}
+
+void PairingCode::consume(const std::string& source) {
+  code_.clear();  // one window pairs one device
+  sources_.erase(source);
 }
 
 }  // namespace roomcast::editor

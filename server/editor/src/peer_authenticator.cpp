@@ -1,5 +1,7 @@
 #include "roomcast/editor/peer_authenticator.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -124,37 +126,69 @@ void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResp
                peer.address);
 }
 
+namespace {
+// "127.0.0.5:40112" -> "127.0.0.5", "::1:40112" -> "::1": pairing guesses count per address.
+std::string sourceAddress(const std::string& address) {
+  const auto colon = address.rfind(':');
+  return colon == std::string::npos ? address : address.substr(0, colon);
+}
+}  // namespace
+
 void PeerAuthenticator::onPairRequest(PeerId id, Peer& peer, const v1::PairRequest& r,
                                       EditorTime now) {
   if (peer.role != PeerRole::Unknown || peer.auth != AuthStage::None)
     return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                                 "PairRequest after authentication began");
-  auto refusePairing = [&](v1::Error::Code code, const std::string& why) {
+  // A guesser's requests while pairing is closed or its address locked out are logged at
+  // debug only (counted all the same): one line per wrong code is enough.
+  auto refusePairing = [&](v1::Error::Code code, const std::string& why, bool quiet = false) {
     v1::Envelope env;
     env.mutable_pair_response()->set_ok(false);
     env.mutable_pair_response()->set_message(why);
     if (peer.link.send) peer.link.send(env, false);
     ++counters_.pairing_failures;
-    spdlog::warn("Pairing refused for connection {} from {} (device '{}'): {}; closed", id,
-                 peer.address, PairedDevices::cleanName(r.device_id()), why);
+    spdlog::log(quiet ? spdlog::level::debug : spdlog::level::warn,
+                "Pairing refused for connection {} from {} (device '{}'): {}; closed", id,
+                peer.address, PairedDevices::cleanName(r.device_id()), why);
     PeerTable::closeWithError(peer, code, why);
   };
   if (!auth_.devices)
     return refusePairing(v1::Error::ERROR_AUTH, "this editor does not pair handhelds");
-  if (pairing_->paused(now.mono_us))
-    return refusePairing(
-        v1::Error::ERROR_RATE_LIMIT,
-        fmt::format("too many wrong pairing codes: pairing paused for {:.0f} s more",
-                    pairing_->pausedForS(now.mono_us)));
   if (auto err = PairedDevices::checkId(r.device_id()); !err.empty())
     return refusePairing(v1::Error::ERROR_BAD_VALUE, err);
-  if (!pairing_->check(r.code(), now.mono_us))
-    return refusePairing(v1::Error::ERROR_AUTH, "wrong or expired pairing code");
+  const std::string source = sourceAddress(peer.address);
+  const PairingCode::Check c = pairing_->check(source, r.code(), now.mono_us);
+  switch (c.verdict) {
+    case PairingCode::Verdict::Closed:
+      return refusePairing(v1::Error::ERROR_AUTH,
+                           "pairing is closed: ask the operator to open a pairing window "
+                           "(roomcast-editor --pair-window, SIGUSR1 or the dashboard's button)",
+                           true);
+    case PairingCode::Verdict::LockedOut:
+      return refusePairing(v1::Error::ERROR_RATE_LIMIT,
+                           fmt::format("too many wrong pairing codes from this address: try "
+                                       "again in {:.0f} s",
+                                       std::ceil(c.retry_in_s)),
+                           true);
+    case PairingCode::Verdict::Wrong:
+      ++counters_.pairing_wrong_codes;
+      return refusePairing(
+          v1::Error::ERROR_AUTH,
+          c.closed_window
+              ? std::string("wrong pairing code; too many in this window: pairing is closed "
+                            "until the operator opens a new window")
+              : fmt::format("wrong or expired pairing code (this address may try again in "
+                            "{:.0f} s)",
+                            std::ceil(c.retry_in_s)));
+    case PairingCode::Verdict::Right:
+      break;
+  }
   PairedDevice d;
   d.id = r.device_id();
   d.name = r.name().empty() ? r.device_id() : r.name();
   d.token = randomBytes(kAuthNonceBytes);
   d.paired_unix_s = now.wall_us / 1'000'000;
+  const bool again = auth_.devices->find(d.id) != nullptr;
   try {
     auth_.devices->add(d);
   } catch (const std::exception& e) {
@@ -162,16 +196,41 @@ void PeerAuthenticator::onPairRequest(PeerId id, Peer& peer, const v1::PairReque
     return refusePairing(v1::Error::ERROR_UNEXPECTED, "the editor cannot save the pairing");
   }
   ++counters_.pairings;
-  pairing_->consume();
+  pairing_->consume(source);
   v1::Envelope env;
   auto* resp = env.mutable_pair_response();
   resp->set_ok(true);
   resp->set_token(d.token);
   resp->set_message("paired with room " + room_.name);
   if (peer.link.send) peer.link.send(env, false);
-  spdlog::info("Paired handheld {} ({}) from {}, saved in {}; it authenticates next", d.id,
-               PairedDevices::cleanName(d.name), peer.address, auth_.devices->path());
-  pairing_->current(now.mono_us);  // the next code, shown at once
+  spdlog::info(
+      "Paired handheld {} ({}) from {}{}, saved in {}; pairing closed, the device "
+      "authenticates next",
+      d.id, PairedDevices::cleanName(d.name), peer.address,
+      again ? " again (its old token is replaced)" : "", auth_.devices->path());
+  // The old token's session, if any, and devices another process revoked meanwhile (add()
+  // merged the file).
+  for (auto& [pid, other] : peers_.all()) {
+    if (pid == id || other.closing || other.auth_role != "handheld" ||
+        other.auth == AuthStage::None || other.auth_identity != d.id)
+      continue;
+    spdlog::info("Closing connection {} of handheld {}: the device paired again", pid, d.id);
+    PeerTable::closeWithError(other, v1::Error::ERROR_AUTH,
+                              "this device paired again: its old token is no longer valid");
+  }
+  closeRevokedHandhelds();
+}
+
+std::string PeerAuthenticator::openPairingWindow(EditorTime now, const std::string& who) {
+  if (!pairing_) return {};
+  const std::string code = pairing_->open(now.mono_us);
+  spdlog::info(
+      "Pairing window opened by {} for {:.0f} s (at most {} wrong codes): the code is on the "
+      "editor's standard output and its dashboard",
+      who, pairing_->params().code_s, pairing_->params().max_failures);
+  spdlog::debug("Pairing code {} for handhelds: roomcast-handheld --pair {} --editor HOST:{}", code,
+                code, room_.editor.listen_port);
+  return code;
 }
 
 void PeerAuthenticator::onClose(PeerId id, const Peer& peer, const std::string& reason) {
@@ -186,7 +245,6 @@ void PeerAuthenticator::onClose(PeerId id, const Peer& peer, const std::string& 
 
 void PeerAuthenticator::tick(EditorTime now) {
   if (!auth_.devices) return;
-  pairing_->current(now.mono_us);
   if (now.mono_us < next_devices_check_us_) return;
   next_devices_check_us_ = now.mono_us + 1'000'000;
   std::string error;
@@ -199,8 +257,8 @@ void PeerAuthenticator::tick(EditorTime now) {
   }
 }
 
-std::string PeerAuthenticator::pairingCode(EditorTime now) {
-  return pairing_ ? pairing_->current(now.mono_us) : std::string();
+std::string PeerAuthenticator::pairingCode(EditorTime now) const {
+  return pairing_ ? pairing_->shown(now.mono_us) : std::string();
 }
 
 void PeerAuthenticator::closeRevokedHandhelds() {

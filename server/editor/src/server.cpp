@@ -118,14 +118,24 @@ void Server::start() {
   if (options_.handle_signals) {
     signals_.add(SIGINT);
     signals_.add(SIGTERM);
-    signals_.async_wait([this](const error_code& ec, int sig) {
-      if (ec) return;
-      spdlog::info("Signal {} received: stopping", sig);
-      if (on_signal) on_signal(sig);
-    });
+    signals_.add(SIGUSR1);
+    doSignal();
   }
   doAccept();
   doTick();
+}
+
+void Server::doSignal() {
+  signals_.async_wait([this](const error_code& ec, int sig) {
+    if (ec) return;
+    if (sig == SIGUSR1) {
+      spdlog::info("Signal SIGUSR1 received: opening a pairing window");
+      if (on_signal) on_signal(sig);
+      return doSignal();
+    }
+    spdlog::info("Signal {} received: stopping", sig);
+    if (on_signal) on_signal(sig);
+  });
 }
 
 void Server::doAccept() {

@@ -236,13 +236,16 @@ void StateReporter::addPeers(json& state, EditorTime now) const {
   state["pairing"] = {{"enabled", pairing != nullptr},
                       {"code", pairing ? pairing->shown(now.mono_us) : std::string()},
                       {"expires_in_s", pairing ? pairing->expiresInS(now.mono_us) : 0.0},
-                      {"paused_s", pairing ? pairing->pausedForS(now.mono_us) : 0.0}};
+                      {"open", pairing && pairing->isOpen(now.mono_us)},
+                      {"wrong_codes", pairing ? pairing->wrongCodes() : 0},
+                      {"locked_sources", pairing ? pairing->lockedSources(now.mono_us) : 0}};
   state["auth"] = {{"workers_need_secret", parts_.auth.workersNeedSecret()},
                    {"ok", counters_.auth_ok},
                    {"failures", counters_.auth_failures},
                    {"unauthenticated", counters_.unauthenticated},
                    {"pairings", counters_.pairings},
-                   {"pairing_failures", counters_.pairing_failures}};
+                   {"pairing_failures", counters_.pairing_failures},
+                   {"pairing_wrong_codes", counters_.pairing_wrong_codes}};
 }
 
 json StateReporter::operatorJson() const {

@@ -1,6 +1,7 @@
 // Authentication and pairing in the editor's protocol logic, without sockets: workers prove
 // the room secret (and the editor proves it back), hellos without authentication are closed
-// and counted, handhelds pair with the 6-digit code (wrong codes pause pairing), authenticate
+// and counted, handhelds pair with the 6-digit code of an open window (wrong codes lock
+// their address out and close the window), authenticate
 // with their token, and move the pointer only then; a revoked handheld is closed.
 #include <sys/stat.h>
 #include <unistd.h>
@@ -8,8 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
 #include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
@@ -207,9 +211,27 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
   EXPECT_FALSE(authenticate(core, 2, claim, "handheld", "phone", std::string(32, 'k'), kT0));
   EXPECT_EQ(claim.closed.size(), 1u);
 
-  // Pairing with the code shown on the console.
-  const std::string code = core.pairingCode(fake::at(kT0));
+  // Pairing is closed until an operator opens a window: a PairRequest is refused.
+  EXPECT_EQ(core.pairingCode(fake::at(kT0)), "");
+  {
+    FakePeer early;
+    core.onConnect(9, early.link(), "e", fake::at(kT0));
+    v1::Envelope pr;
+    pr.mutable_pair_request()->set_device_id("phone");
+    pr.mutable_pair_request()->set_code("123456");
+    core.onMessage(9, pr, fake::at(kT0));
+    ASSERT_TRUE(early.sent.at(0).has_pair_response());
+    EXPECT_FALSE(early.sent.at(0).pair_response().ok());
+    EXPECT_NE(early.sent.at(0).pair_response().message().find("pairing is closed"),
+              std::string::npos);
+    EXPECT_EQ(early.closed.size(), 1u);
+    EXPECT_EQ(core.counters().pairing_failures, 1u);
+    EXPECT_EQ(core.counters().pairing_wrong_codes, 0u);
+  }
+  // Pairing with the code of the window the operator opened.
+  const std::string code = core.openPairingWindow(fake::at(kT0), "test");
   ASSERT_EQ(code.size(), 6u);
+  EXPECT_EQ(core.pairingCode(fake::at(kT0)), code);
   FakePeer phone;
   core.onConnect(3, phone.link(), "p", fake::at(kT0));
   v1::Envelope pr;
@@ -221,7 +243,7 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
   ASSERT_TRUE(phone.sent.back().pair_response().ok());
   const std::string token = phone.sent.back().pair_response().token();
   EXPECT_EQ(token.size(), 32u);
-  EXPECT_NE(core.pairingCode(fake::at(kT0)), code);  // a code pairs one device
+  EXPECT_EQ(core.pairingCode(fake::at(kT0)), "");  // a window pairs one device
   ASSERT_NE(devices.find("phone"), nullptr);
   struct stat st {};
   ASSERT_EQ(::stat(devices.path().c_str(), &st), 0);
@@ -237,7 +259,8 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
   ASSERT_EQ(state["paired_handhelds"].size(), 1u);
   EXPECT_EQ(state["paired_handhelds"][0]["id"], "phone");
   EXPECT_EQ(state["paired_handhelds"][0]["connected"], true);
-  EXPECT_EQ(state["pairing"]["code"].get<std::string>().size(), 6u);
+  EXPECT_EQ(state["pairing"]["code"], "");
+  EXPECT_EQ(state["pairing"]["open"], false);
 
   // A reconnection with a stale token is refused.
   FakePeer stale;
@@ -255,37 +278,128 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
   EXPECT_FALSE(core.revokeHandheld("phone", fake::at(kT0)));
 }
 
-TEST(EditorAuth, WrongPairingCodesPausePairing) {
+// Sends a PairRequest for `device` from `address` on a new connection; returns the answer
+// and the error the connection was closed with.
+struct PairResult {
+  bool ok = false;
+  std::string message, token;
+  v1::Error::Code error = v1::Error::CODE_UNSPECIFIED;
+};
+PairResult pairOnce(EditorCore& core, PeerId id, const std::string& address,
+                    const std::string& device, const std::string& code, std::int64_t t) {
+  FakePeer p;
+  core.onConnect(id, p.link(), address, fake::at(t));
+  v1::Envelope pr;
+  pr.mutable_pair_request()->set_device_id(device);
+  pr.mutable_pair_request()->set_code(code);
+  core.onMessage(id, pr, fake::at(t));
+  PairResult r;
+  const auto& resp = p.sent.at(0).pair_response();
+  r.ok = resp.ok();
+  r.message = resp.message();
+  r.token = resp.token();
+  EXPECT_EQ(p.closed.size(), r.ok ? 0u : 1u);
+  if (!r.ok) r.error = p.lastError().value_or(v1::Error::CODE_UNSPECIFIED);
+  core.onClose(id, "gone", fake::at(t));
+  return r;
+}
+
+TEST(EditorAuth, WrongPairingCodesLockTheSourceOutAndCloseTheWindow) {
   TempDir dir;
   PairedDevices devices((dir.path / "paired").string());
   EditorCore core(room(), {}, {}, nullptr, EditorAuth{"", &devices});
-  const std::string code = core.pairingCode(fake::at(kT0));
+  const std::string code = core.openPairingWindow(fake::at(kT0), "test");
   const std::string wrong = code == "000000" ? "111111" : "000000";
-  auto pair = [&](PeerId id, const std::string& c, std::int64_t t) {
-    FakePeer p;
-    core.onConnect(id, p.link(), "x", fake::at(t));
-    v1::Envelope pr;
-    pr.mutable_pair_request()->set_device_id("tablet");
-    pr.mutable_pair_request()->set_code(c);
-    core.onMessage(id, pr, fake::at(t));
-    EXPECT_EQ(p.closed.size(), p.sent.back().pair_response().ok() ? 0u : 1u);
-    return std::make_pair(p.sent.at(0).pair_response().ok(), p.lastError());
-  };
-  for (int i = 0; i < 3; ++i) EXPECT_FALSE(pair(10 + i, wrong, kT0).first);
-  // Paused: even the right (old) code is refused, with a rate-limit error.
-  auto r = pair(20, code, kT0 + 1'000'000);
-  EXPECT_FALSE(r.first);
-  EXPECT_EQ(r.second, v1::Error::ERROR_RATE_LIMIT);
-  EXPECT_EQ(core.pairingCode(fake::at(kT0 + 1'000'000)), "");
-  EXPECT_EQ(core.counters().pairing_failures, 4u);
-  // After the pause a new code works.
-  const std::int64_t later = kT0 + 31'000'000;
-  const std::string fresh = core.pairingCode(fake::at(later));
-  ASSERT_EQ(fresh.size(), 6u);
-  EXPECT_TRUE(pair(30, fresh, later).first);
-  // An expired code is refused.
-  const std::string next = core.pairingCode(fake::at(later));
-  EXPECT_FALSE(pair(31, next, later + 301'000'000).first);
+  // A wrong code locks its address out (30 s here): its next try, even right, is refused
+  // with a rate-limit error and is not compared.
+  auto r = pairOnce(core, 10, "10.0.0.1:4000", "tablet", wrong, kT0);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error, v1::Error::ERROR_AUTH);
+  EXPECT_NE(r.message.find("try again in 30 s"), std::string::npos) << r.message;
+  r = pairOnce(core, 11, "10.0.0.1:4001", "tablet", code, kT0 + 1'000'000);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error, v1::Error::ERROR_RATE_LIMIT);
+  EXPECT_NE(r.message.find("try again in 29 s"), std::string::npos) << r.message;
+  // Two more wrong codes from other addresses use up the window (max_failures 3): it closes.
+  EXPECT_FALSE(pairOnce(core, 12, "10.0.0.2:4000", "tablet", wrong, kT0).ok);
+  r = pairOnce(core, 13, "10.0.0.3:4000", "tablet", wrong, kT0);
+  EXPECT_NE(r.message.find("pairing is closed until the operator opens a new window"),
+            std::string::npos)
+      << r.message;
+  EXPECT_EQ(core.pairingCode(fake::at(kT0)), "");
+  r = pairOnce(core, 14, "10.0.0.4:4000", "tablet", code, kT0);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("pairing is closed"), std::string::npos);
+  EXPECT_EQ(core.counters().pairing_failures, 5u);
+  EXPECT_EQ(core.counters().pairing_wrong_codes, 3u);
+  const auto state = core.stateJson(fake::at(kT0));
+  EXPECT_EQ(state["pairing"]["open"], false);
+  EXPECT_EQ(state["pairing"]["wrong_codes"], 3);
+  EXPECT_EQ(state["pairing"]["locked_sources"], 3);
+  // A new window pairs from an address that did not guess.
+  const std::string fresh = core.openPairingWindow(fake::at(kT0 + 2'000'000), "test");
+  EXPECT_TRUE(pairOnce(core, 20, "10.0.0.9:4000", "tablet", fresh, kT0 + 2'000'000).ok);
+  // An expired window is closed.
+  const std::string late = core.openPairingWindow(fake::at(kT0 + 3'000'000), "test");
+  EXPECT_FALSE(pairOnce(core, 21, "10.0.0.8:4000", "tablet-2", late, kT0 + 304'000'000).ok);
+}
+
+// The code is for the operator (standard output, the authenticated dashboard), not for the
+// log, which more people read: at info level no line carries it.
+TEST(EditorAuth, ThePairingCodeIsNotLoggedAtInfoLevel) {
+  std::ostringstream captured;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(captured);
+  auto previous = spdlog::default_logger();
+  auto logger = std::make_shared<spdlog::logger>("capture", sink);
+  logger->set_level(spdlog::level::info);
+  logger->set_pattern("%l %v");
+  spdlog::set_default_logger(logger);
+  TempDir dir;
+  PairedDevices devices((dir.path / "paired").string());
+  std::string code;
+  {
+    EditorCore core(room(), {}, {}, nullptr, EditorAuth{"", &devices});
+    for (int i = 0; i < 3; ++i) core.tick(fake::at(kT0 + i * 1'000'000));
+    code = core.openPairingWindow(fake::at(kT0), "test");
+    EXPECT_FALSE(pairOnce(core, 1, "10.0.0.1:1", "tablet", code == "000000" ? "1" : "0", kT0).ok);
+    EXPECT_TRUE(pairOnce(core, 2, "10.0.0.2:1", "tablet", code, kT0).ok);
+  }
+  spdlog::set_default_logger(previous);
+  ASSERT_EQ(code.size(), 6u);
+  EXPECT_NE(captured.str().find("Pairing window opened by test"), std::string::npos)
+      << captured.str();
+  EXPECT_EQ(captured.str().find(code), std::string::npos) << captured.str();
+}
+
+// Pairing a known device id again gives it a new token and ends the session of the old
+// one; the old token no longer authenticates.
+TEST(EditorAuth, RepairingADeviceReplacesItsTokenAndClosesItsOldSession) {
+  TempDir dir;
+  PairedDevices devices((dir.path / "paired").string());
+  EditorCore core(room(), {}, {}, nullptr, EditorAuth{"", &devices});
+  auto first =
+      pairOnce(core, 1, "10.0.0.1:1", "phone", core.openPairingWindow(fake::at(kT0), "test"), kT0);
+  ASSERT_TRUE(first.ok);
+  FakePeer old_session;
+  core.onConnect(2, old_session.link(), "10.0.0.1:2", fake::at(kT0));
+  ASSERT_TRUE(authenticate(core, 2, old_session, "handheld", "phone", first.token, kT0));
+  core.onMessage(2, handheldHello("phone"), fake::at(kT0));
+  EXPECT_TRUE(old_session.closed.empty());
+
+  auto second =
+      pairOnce(core, 3, "10.0.0.7:1", "phone", core.openPairingWindow(fake::at(kT0), "test"), kT0);
+  ASSERT_TRUE(second.ok);
+  EXPECT_NE(second.token, first.token);
+  ASSERT_EQ(old_session.closed.size(), 1u);
+  EXPECT_EQ(old_session.lastError(), v1::Error::ERROR_AUTH);
+  ASSERT_EQ(devices.list().size(), 1u);
+  EXPECT_EQ(devices.find("phone")->token, second.token);
+  FakePeer stale;
+  core.onConnect(4, stale.link(), "10.0.0.1:3", fake::at(kT0));
+  EXPECT_FALSE(authenticate(core, 4, stale, "handheld", "phone", first.token, kT0));
+  FakePeer fresh;
+  core.onConnect(5, fresh.link(), "10.0.0.7:2", fake::at(kT0));
+  EXPECT_TRUE(authenticate(core, 5, fresh, "handheld", "phone", second.token, kT0));
 }
 
 TEST(PairedDevices, FileRoundTripAndInsecureModeIsRefused) {

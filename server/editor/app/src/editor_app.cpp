@@ -1,6 +1,10 @@
 #include "roomcast/editor_app/editor_app.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <cstdlib>
 
 #include <algorithm>
 #include <chrono>
@@ -146,7 +150,11 @@ std::string EditorApp::start() {
   so.tls = tls_;
   so.clock = clock_;
   server_ = std::make_unique<editor::Server>(io_, *core_, so);
-  server_->on_signal = [this](int) {
+  server_->on_signal = [this](int sig) {
+    if (sig == SIGUSR1) {
+      openPairingWindow("SIGUSR1");
+      return;
+    }
     std::lock_guard lock(stop_mutex_);
     stop_requested_ = true;
     stop_cv_.notify_all();
@@ -181,6 +189,11 @@ std::string EditorApp::start() {
           "handheld '{}' is not paired (or the devices file could not be "
           "written: see the editor's log)",
           id);
+    };
+    callbacks.open_pairing = [this](const std::string& who) -> nlohmann::json {
+      const std::string code = openPairingWindow("the dashboard (" + who + ")");
+      if (code.empty()) return nullptr;
+      return {{"open", true}, {"code", code}, {"expires_in_s", room_.editor.pairing_code_s}};
     };
     callbacks.operator_request = [this](const std::string& body, const std::string& who) {
       using Status = editor::EditorCore::OperatorReply::Status;
@@ -250,6 +263,27 @@ void EditorApp::stop() {
   if (recorder_) recorder_->stop();
   if (http_) http_->stop();
   if (started_) spdlog::info("Editor for room {} stopped", room_.name);
+}
+
+std::string EditorApp::openPairingWindow(const std::string& who) {
+  const std::string code = core_->openPairingWindow(clock_(), who);
+  if (code.empty() || !options_.print_pairing_code) return code;
+  // The operator's console, not the log: under systemd, whose journal more users read than
+  // the operator, standard output is the journal (JOURNAL_STREAM names it) and the code
+  // stays on the dashboard only.
+  struct stat st {};
+  if (const char* journal = std::getenv("JOURNAL_STREAM");
+      journal && ::fstat(STDOUT_FILENO, &st) == 0 &&
+      fmt::format("{}:{}", st.st_dev, st.st_ino) == journal)
+    return code;
+  std::lock_guard lock(stdout_mutex_);
+  std::fputs(fmt::format("pairing code {} valid {:.0f} s: roomcast-handheld --pair {} --editor "
+                         "HOST:{}\n",
+                         code, room_.editor.pairing_code_s, code, port())
+                 .c_str(),
+             stdout);
+  std::fflush(stdout);
+  return code;
 }
 
 int EditorApp::port() const {
@@ -323,8 +357,11 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
   text.counter("roomcast_pairings_total", "Handhelds paired",
                static_cast<double>(counters.pairings));
   text.counter("roomcast_pairing_failures_total",
-               "Pairing attempts refused (wrong code, paused after too many)",
+               "Pairing requests refused (pairing closed, address locked out, wrong code)",
                static_cast<double>(counters.pairing_failures));
+  text.counter("roomcast_pairing_wrong_codes_total",
+               "Wrong pairing codes compared (at most editor.pairing_max_failures per window)",
+               static_cast<double>(counters.pairing_wrong_codes));
   text.counter("roomcast_tls_refused_total",
                "Connections closed before a session: plain clients on the TLS port, failed "
                "TLS handshakes",

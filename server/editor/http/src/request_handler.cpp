@@ -141,6 +141,7 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
     return reply;
   }
   if (path == "/api/operator") return operatorReply(request);
+  if (path == "/api/pairing/open") return pairingOpenReply(request);
   if (const auto parts = splitPath(path);
       parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
     return revokeReply(request, parts[2]);
@@ -255,6 +256,26 @@ HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::str
     return textReply(404, nlohmann::json{{"revoked", false}, {"id", id}, {"error", error}}.dump(),
                      "application/json");
   return textReply(200, nlohmann::json{{"revoked", true}, {"id", id}}.dump(), "application/json");
+}
+
+// POST /api/pairing/open: the dashboard's "open pairing" button. Guarded like the revoke;
+// the answer carries the code (only an authorized client gets here).
+HttpReply RequestHandler::pairingOpenReply(const HttpRequest& request) const {
+  if (request.method != "POST") {
+    HttpReply reply = textReply(405, "405 method not allowed: use POST\n");
+    reply.headers.emplace_back("Allow", "POST");
+    return reply;
+  }
+  if (request.requested_with != "roomcast")
+    return textReply(403,
+                     "403 forbidden: opening pairing needs the header X-Requested-With: "
+                     "roomcast\n");
+  nlohmann::json window;
+  if (callbacks_.open_pairing)
+    window = callbacks_.open_pairing((request.peer.empty() ? std::string("?") : request.peer) +
+                                     " (" + authName(request) + ")");
+  if (window.is_null()) return textReply(404, "404 this editor does not pair handhelds\n");
+  return textReply(200, window.dump(), "application/json");
 }
 
 std::string RequestHandler::authName(const HttpRequest& request) const {

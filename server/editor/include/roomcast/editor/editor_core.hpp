@@ -64,7 +64,7 @@ class EditorCore {
   void onConnect(PeerId peer, PeerLink link, const std::string& address, EditorTime now);
   void onMessage(PeerId peer, const roomcast::v1::Envelope& envelope, EditorTime now);
   void onClose(PeerId peer, const std::string& reason, EditorTime now);
-  // Periodic (every ~50 ms): handshake timeouts, the pairing code and devices file, stale
+  // Periodic (every ~50 ms): handshake timeouts, the devices file, stale
   // cameras (director), the mouse watchdog, the rho history, ingress rate.
   void tick(EditorTime now);
   // Viewer counts changed: re-evaluate StreamControl.
@@ -105,9 +105,11 @@ class EditorCore {
   // before workers connect.
   void setCameraTargetModels(
       std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera);
-  // The current pairing code ("" while paused or without a device store); makes one when
-  // none is valid at `now`.
-  std::string pairingCode(EditorTime now);
+  // The open pairing window's code ("" when pairing is closed or without a device store).
+  std::string pairingCode(EditorTime now) const;
+  // Opens a pairing window of editor.pairing_code_s and returns its code ("" without a device
+  // store); `who` opened it ("--pair-window", "SIGUSR1", the dashboard's client), for the log.
+  std::string openPairingWindow(EditorTime now, const std::string& who);
   // Removes a paired handheld (and closes its session). False when it was not paired.
   bool revokeHandheld(const std::string& id, EditorTime now);
 

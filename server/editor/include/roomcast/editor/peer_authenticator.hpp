@@ -2,13 +2,14 @@
 // PeerAuthenticator: who may talk to the editor (proto/roomcast.proto, "Authentication").
 // It runs the challenge-response of AuthResponse/AuthChallenge (workers prove the room secret,
 // handhelds the token they got by pairing; the editor proves itself first), decides whether a
-// WorkerHello or HandheldHello may be served, pairs handhelds (PairRequest with the current
-// PairingCode: a new device and token in PairedDevices), notices a devices file that another
+// WorkerHello or HandheldHello may be served, pairs handhelds (PairRequest with the code of
+// an open PairingCode window: a new device and token in PairedDevices; pairing a known id
+// again replaces its token and closes its old session), notices a devices file that another
 // process changed and closes the sessions of revoked handhelds. A refusal sends
 // Error{ERROR_AUTH} (or the pairing's own codes), is logged and counted, and closes that peer.
 //
-// Lifecycle: constructed by the EditorCore with the room and EditorAuth; tick() refreshes the
-// pairing code and checks the devices file once a second. Not thread-safe: the core calls it
+// Lifecycle: constructed by the EditorCore with the room and EditorAuth (pairing closed);
+// tick() checks the devices file once a second. Not thread-safe: the core calls it
 // under its mutex on the network thread.
 
 #include <cstdint>
@@ -54,10 +55,13 @@ class PeerAuthenticator {
   // Refuses and closes a peer: Error{ERROR_AUTH}; counted as unauthenticated or as a failure.
   void refuse(PeerId id, Peer& peer, const std::string& message, bool unauthenticated = false);
 
-  // The pairing code and the devices file (another process may have revoked a device).
+  // The devices file (another process may have revoked a device).
   void tick(EditorTime now);
-  // The current pairing code ("" while paused or without a device store).
-  std::string pairingCode(EditorTime now);
+  // Opens a pairing window (PairingCode::open) and returns its code ("" without a device
+  // store); `who` opened it, for the log (the code itself is logged at debug only).
+  std::string openPairingWindow(EditorTime now, const std::string& who);
+  // The open window's pairing code ("" when pairing is closed or without a device store).
+  std::string pairingCode(EditorTime now) const;
   // Removes a paired handheld and closes its session; false when it was not paired (or the
   // file could not be written: logged).
   bool revoke(const std::string& id);

@@ -1,6 +1,6 @@
 #pragma once
 // The editor's network side, laid out like the Asio examples (http/server, chat_server):
-// Server owns the acceptor on editor.listen, the SIGINT/SIGTERM handler (optional) and a
+// Server owns the acceptor on editor.listen, the SIGINT/SIGTERM/SIGUSR1 handler (optional) and a
 // periodic tick; every accepted socket becomes a Session (a FramedConnection: framing,
 // bounded write queue, idle timeout, malformed or oversized input closes that connection
 // only) registered with the SessionManager, which stops them all at shutdown. Sessions only
@@ -68,7 +68,7 @@ class Server {
     std::size_t max_queue_bytes = 1u << 20;  // editor -> peer messages are small
     double idle_timeout_s = 10.0;
     double tick_s = 0.05;
-    bool handle_signals = false;  // SIGINT/SIGTERM call on_signal (the program sets it)
+    bool handle_signals = false;  // SIGINT/SIGTERM/SIGUSR1 call on_signal (the program sets it)
     // TLS for every connection (editor.tls); null = plain. A plain client then gets
     // Error{ERROR_TLS_REQUIRED} in plain and is closed; a TLS client of a plain server is
     // closed by its FramedConnection.
@@ -90,10 +90,12 @@ class Server {
   std::size_t sessions() const { return manager_.size(); }
   // Connections closed before a session: plain clients on TLS, failed TLS handshakes.
   std::uint64_t tlsRefused() const { return tls_refused_.load(); }
-  // Called on the io thread when SIGINT or SIGTERM arrives (handle_signals).
+  // Called on the io thread when SIGINT or SIGTERM (stop) or SIGUSR1 (open a pairing
+  // window) arrives (handle_signals).
   std::function<void(int signal)> on_signal;
 
  private:
+  void doSignal();
   void doAccept();
   void startSession(std::shared_ptr<FramedConnection> connection);
   void doTick();

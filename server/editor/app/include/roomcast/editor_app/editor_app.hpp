@@ -55,6 +55,9 @@ class EditorApp {
     std::string secret_file;         // overrides editor.secret_file
     std::string room_secret;         // the secret itself (in-process tools), overrides both
     std::string devices_file;        // overrides editor.devices_file
+    // Every pairing window opened prints "pairing code CODE valid S s: ..." on standard
+    // output (not when standard output is the journal).
+    bool print_pairing_code = false;
     // Observers for evaluation tools (called on the io thread with the core's lock held).
     std::function<void(const editor::ProgrammeFrame&, std::int64_t out_us)> on_programme;
     std::function<void(const roomcast::v1::TrackReport&)> on_report;
@@ -71,6 +74,11 @@ class EditorApp {
   std::string start();
   void wait();
   void stop();
+
+  // Opens a pairing window (EditorCore::openPairingWindow) and prints its code when
+  // Options::print_pairing_code; "" without a device store. Any thread; SIGUSR1 and the
+  // dashboard's button call it too.
+  std::string openPairingWindow(const std::string& who);
 
   int port() const;      // the workers' port
   int httpPort() const;  // 0 without HTTP
@@ -106,6 +114,7 @@ class EditorApp {
   http::Histogram latency_{http::Histogram::latencyBoundsS()};
   std::atomic<std::uint64_t> programme_frames_{0};
   std::thread io_thread_;
+  std::mutex stdout_mutex_;
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   bool stop_requested_ = false;

@@ -9,6 +9,7 @@
 //   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
 //   /api/state  /metrics
 //   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)
+//   POST /api/pairing/open (a pairing window)
 // Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503; a
 // non-loopback peer without the token (when one is configured): 401.
 // Lifecycle: built by HttpServer (or a test); handle() may run on several threads at once;
@@ -44,6 +45,9 @@ struct HttpCallbacks {
     nlohmann::json body;
   };
   std::function<ApiReply(const std::string& body, const std::string& who)> operator_request;
+  // Opens a pairing window (POST /api/pairing/open, the dashboard's button) for `who`: its
+  // {open, code, expires_in_s}, null when the editor does not pair. Empty: the route is 404.
+  std::function<nlohmann::json(const std::string& who)> open_pairing;
 };
 
 struct HttpRequest {
@@ -100,6 +104,7 @@ class RequestHandler {
   HttpReply route(const std::string& method, const std::string& path) const;
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
   HttpReply operatorReply(const HttpRequest& request) const;
+  HttpReply pairingOpenReply(const HttpRequest& request) const;
   // How `request` authenticated: "loopback", "token" or "no token configured".
   std::string authName(const HttpRequest& request) const;
   HttpReply jpegReply(const std::string& stream, bool head) const;
