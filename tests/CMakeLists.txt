@@ -118,6 +118,11 @@ set_tests_properties(style.clang_format PROPERTIES
 add_test(NAME lab.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/run.sh)
 set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+# 10^4 wrong pairing codes from 16 loopback addresses (tests/lab/pairing_guesses.sh, ~15 s,
+# no root): at most pairing_max_failures compared per window, the right code pairs after.
+add_test(NAME lab.pairing_guesses COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/pairing_guesses.sh)
+set_tests_properties(lab.pairing_guesses PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 45 --warmup-s 15)
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
