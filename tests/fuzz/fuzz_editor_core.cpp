@@ -3,8 +3,9 @@
 // a record whose envelope does not parse is skipped (the FrameDecoder has closed such a peer
 // already). Peer byte 0xff means "this peer authenticates as the paired handheld", done by the
 // harness (the fuzzer cannot compute HMACs), so motion vectors reach the mouse service. The
-// first byte chooses whether workers need the room secret. Time advances per record and the
-// core ticks, so handshake timeouts, the director and the mouse watchdog run too.
+// first byte chooses whether workers need the room secret (bit 0) and whether a pairing window
+// is open (bit 1). Time advances per record and the core ticks, so handshake timeouts, the
+// director and the mouse watchdog run too.
 #include <unistd.h>
 
 #include <cstddef>
@@ -99,6 +100,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                     {}};
   };
   std::int64_t t = kStartUs;
+  // Bit 1: a pairing window is open (wrong codes, lockouts, the window closing are reached).
+  if (data[0] & 2) core.openPairingWindow(at(t), "fuzz");
   std::size_t pos = 1;
   while (pos + 3 <= size) {
     const std::uint8_t who = data[pos];
