@@ -19,7 +19,8 @@ install(CODE "
   set(ROOMCAST_UNITDIR_REL \"lib/systemd/system\")")
 install(SCRIPT "${ROOMCAST_DEPLOY_DIR}/install_deploy.cmake")
 
-# The system user (systemd-sysusers), /dev/uinput for group input, the uinput module at boot.
+# The system user and group roomcast-input (systemd-sysusers), /dev/uinput for that group, the
+# uinput module at boot.
 # systemd, udev and modules-load read /usr/lib and /etc only: with another prefix run
 #   systemd-sysusers <prefix>/lib/sysusers.d/roomcast.conf
 # and copy the udev rule to /etc/udev/rules.d (deploy/README.md).

@@ -66,6 +66,17 @@ for key in ProtectSystem=strict ProtectHome=yes PrivateTmp=yes NoNewPrivileges=y
 done
 grep -qx 'DeviceAllow=char-video4linux rw' "$units/roomcast-worker@.service" || fail "worker: camera DeviceAllow"
 grep -qx 'DeviceAllow=/dev/uinput rw' "$units/roomcast-editor.service" || fail "editor: uinput DeviceAllow"
+# /dev/uinput belongs to the dedicated group roomcast-input (made by sysusers, joined by the
+# editor's service only), never to group input, whose members could inject into any session.
+rule="$stage/usr/lib/udev/rules.d/60-roomcast-uinput.rules"
+grep -v '^#' "$rule" | grep -q 'GROUP="roomcast-input"' || fail "udev rule: /dev/uinput is not for group roomcast-input"
+grep -v '^#' "$rule" | grep -q 'GROUP="input"' && fail "udev rule: /dev/uinput is given to group input"
+grep -Eq '^g[[:space:]]+roomcast-input[[:space:]]' "$stage/usr/lib/sysusers.d/roomcast.conf" ||
+  fail "sysusers: no group roomcast-input"
+grep -qx 'SupplementaryGroups=roomcast-input' "$units/roomcast-editor.service" ||
+  fail "editor: does not join roomcast-input"
+grep -q 'addgroup --system roomcast-input' "${ROOMCAST_SOURCE_DIR:?}/deploy/debian/postinst" ||
+  fail "postinst: no roomcast-input without systemd-sysusers"
 # The variables the worker unit expands are the ones its example env file sets.
 for var in EDITOR SOURCE WORKER_ARGS; do
   grep -q "^$var=" "$stage/etc/roomcast/worker-cam1.env.example" || fail "worker env example lacks $var"
