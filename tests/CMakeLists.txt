@@ -123,6 +123,11 @@ set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_S
 add_test(NAME lab.editor_conn_flood COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/conn_flood.sh)
 set_tests_properties(lab.editor_conn_flood PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+# 10^4 wrong pairing codes from 16 loopback addresses (tests/lab/pairing_guesses.sh, ~15 s,
+# no root): at most pairing_max_failures compared per window, the right code pairs after.
+add_test(NAME lab.pairing_guesses COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/pairing_guesses.sh)
+set_tests_properties(lab.pairing_guesses PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 45 --warmup-s 15)
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
@@ -140,7 +145,7 @@ else()
   add_test(NAME fuzz.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/build.sh ${CMAKE_BINARY_DIR}/fuzz)
   set_tests_properties(fuzz.build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600
     FIXTURES_SETUP roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
-  foreach(target IN ITEMS frame_decoder room_config editor_core framed_connection editor_link jpeg_header)
+  foreach(target IN ITEMS frame_decoder room_config editor_core framed_connection editor_link jpeg_header paired_devices)
     add_test(NAME fuzz.${target}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz ${target})
     set_tests_properties(fuzz.${target} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
