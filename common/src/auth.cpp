@@ -29,13 +29,14 @@ std::string hmacSha256(const std::string& key, const std::string& data) {
 
 std::string clientAuthMac(const std::string& key, const std::string& role,
                           const std::string& identity, const std::string& nonce,
-                          const std::string& counter_nonce) {
-  return hmacSha256(key, "roomcast-v1" + role + identity + nonce + counter_nonce);
+                          const std::string& counter_nonce, const std::string& binding) {
+  return hmacSha256(key, "roomcast-v1" + role + identity + nonce + counter_nonce + binding);
 }
 
 std::string editorAuthMac(const std::string& key, const std::string& identity,
-                          const std::string& counter_nonce, const std::string& nonce) {
-  return hmacSha256(key, "roomcast-v1-editor" + identity + counter_nonce + nonce);
+                          const std::string& counter_nonce, const std::string& nonce,
+                          const std::string& binding) {
+  return hmacSha256(key, "roomcast-v1-editor" + identity + counter_nonce + nonce + binding);
 }
 
 std::string randomBytes(std::size_t count) {

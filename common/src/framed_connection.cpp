@@ -19,6 +19,7 @@ FramedConnection::FramedConnection(MaybeTlsStream stream, Options options)
   auto ep = stream_.socket().remote_endpoint(ec);
   peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
   stream_.socket().set_option(asio::ip::tcp::no_delay(true), ec);
+  channel_binding_ = tlsChannelBinding(stream_);
 }
 
 FramedConnection::~FramedConnection() {

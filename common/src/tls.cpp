@@ -192,6 +192,18 @@ bool looksLikeTlsRecord(const std::uint8_t* bytes, std::size_t size) {
   return bytes[0] >= 20 && bytes[0] <= 23 && bytes[1] == 3;
 }
 
+std::string tlsChannelBinding(MaybeTlsStream& stream) {
+  if (!stream.isTls()) return {};
+  SSL* ssl = stream.tls()->native_handle();
+  if (!ssl || !SSL_is_init_finished(ssl)) return {};
+  std::string out(kTlsBindingBytes, '\0');
+  if (SSL_export_keying_material(ssl, reinterpret_cast<unsigned char*>(out.data()), out.size(),
+                                 kTlsBindingLabel, std::strlen(kTlsBindingLabel), nullptr, 0,
+                                 0) != 1)
+    return {};
+  return out;
+}
+
 std::string tlsErrorText(const error_code& ec) {
   if (ec == asio::error::eof || ec == ssl::error::stream_truncated)
     return "the peer closed the connection";

@@ -14,13 +14,18 @@ constexpr std::size_t kAuthNonceBytes = 32;  // AuthChallenge.nonce, AuthRespons
 constexpr std::size_t kMinSecretBytes = 16;  // shorter room secrets are refused
 
 std::string hmacSha256(const std::string& key, const std::string& data);
-// The client's proof: HMAC(key, "roomcast-v1" || role || identity || nonce || counter_nonce).
+// `binding` is the TLS channel binding of the connection (tlsChannelBinding(), 32 bytes), ""
+// on plain TCP: with TLS a proof is valid on its own TLS session only.
+// The client's proof: HMAC(key, "roomcast-v1" || role || identity || nonce || counter_nonce ||
+// binding).
 std::string clientAuthMac(const std::string& key, const std::string& role,
                           const std::string& identity, const std::string& nonce,
-                          const std::string& counter_nonce);
-// The editor's proof: HMAC(key, "roomcast-v1-editor" || identity || counter_nonce || nonce).
+                          const std::string& counter_nonce, const std::string& binding = "");
+// The editor's proof: HMAC(key, "roomcast-v1-editor" || identity || counter_nonce || nonce ||
+// binding).
 std::string editorAuthMac(const std::string& key, const std::string& identity,
-                          const std::string& counter_nonce, const std::string& nonce);
+                          const std::string& counter_nonce, const std::string& nonce,
+                          const std::string& binding = "");
 std::string randomBytes(std::size_t count);
 // A uniformly random decimal code of `digits` digits ("042917").
 std::string randomDigits(int digits);

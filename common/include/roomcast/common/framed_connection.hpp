@@ -77,6 +77,8 @@ class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
   std::size_t queuedBytes() const;
   boost::asio::any_io_executor executor() { return stream_.get_executor(); }
   bool isTls() const { return stream_.isTls(); }
+  // The TLS session's channel binding (tlsChannelBinding()); "" on plain TCP.
+  const std::string& channelBinding() const { return channel_binding_; }
 
  private:
   struct Entry {
@@ -97,6 +99,7 @@ class FramedConnection : public std::enable_shared_from_this<FramedConnection> {
   FrameDecoder decoder_;
   std::array<std::uint8_t, 64 * 1024> read_buf_{};
   std::string peer_;
+  std::string channel_binding_;
   MessageHandler on_message_;
   CloseHandler on_close_;
   std::atomic<bool> open_{true};

@@ -121,6 +121,15 @@ class BasicMaybeTlsStream {
 
 using MaybeTlsStream = BasicMaybeTlsStream<boost::asio::ip::tcp::socket>;
 
+// Channel binding (proto/roomcast.proto, "Authentication"): 32 bytes of keying material
+// exported from the TLS session (RFC 5705 / RFC 8446 exporter, label kTlsBindingLabel, no
+// context), the same on both ends of one TLS session and different on any other, so proofs
+// that cover it cannot be relayed from one TLS session into another. "" for a plain stream
+// (plain TCP stays relayable) and for a TLS stream whose handshake has not completed.
+constexpr const char* kTlsBindingLabel = "EXPORTER-roomcast-auth";
+constexpr std::size_t kTlsBindingBytes = 32;
+std::string tlsChannelBinding(MaybeTlsStream& stream);
+
 // Describes a failed TLS handshake in one line (OpenSSL's reason, e.g. "wrong version number").
 std::string tlsErrorText(const boost::system::error_code& ec);
 
