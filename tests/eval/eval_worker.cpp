@@ -26,6 +26,7 @@
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/framed_connection.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/common/tls.hpp"
@@ -142,6 +143,7 @@ class FakeEditor {
         nonce_ = roomcast::randomBytes(roomcast::kAuthNonceBytes);
         v1::Envelope ch;
         ch.mutable_auth_challenge()->set_nonce(nonce_);
+        ch.mutable_auth_challenge()->set_protocol_version(roomcast::kProtocolVersion);
         ch.mutable_auth_challenge()->set_mac(
             roomcast::editorAuthMac(secret_, a.identity(), counter_, nonce_));
         conn_->send(ch);

@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/auth.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/paired_devices.hpp"
 #include "roomcast/input/pointer_injector.hpp"
@@ -63,6 +64,7 @@ void authenticate(EditorCore& core, PeerId id, std::int64_t t, std::string& last
   e.mutable_auth_response()->set_role("handheld");
   e.mutable_auth_response()->set_identity("fuzz-phone");
   e.mutable_auth_response()->set_counter_nonce(counter);
+  e.mutable_auth_response()->set_protocol_version(roomcast::kProtocolVersion);
   last_nonce.clear();
   core.onMessage(id, e, at(t));
   if (last_nonce.empty()) return;  // refused (already authenticated, closing, ...)

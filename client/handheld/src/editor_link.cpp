@@ -4,6 +4,8 @@
 
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
+#include "roomcast/common/log.hpp"
+#include "roomcast/common/protocol.hpp"
 
 namespace roomcast::handheld {
 
@@ -167,6 +169,7 @@ void EditorLink::startSession(MaybeTlsStream stream) {
     r->set_device_id(params_.hello.device_id());
     r->set_name(params_.hello.name());
     r->set_code(params_.pair_code);
+    r->set_protocol_version(kProtocolVersion);
     sendControl(env);
   } else if (!params_.token.empty()) {
     spdlog::debug("connected to editor {}:{}; authenticating device {}", params_.host, params_.port,
@@ -189,6 +192,7 @@ void EditorLink::sendAuthStart() {
   a->set_role("handheld");
   a->set_identity(params_.hello.device_id());
   a->set_counter_nonce(counter_nonce_);
+  a->set_protocol_version(kProtocolVersion);
   sendControl(env);
 }
 
@@ -206,6 +210,7 @@ void EditorLink::sendHello() {
                params_.hello.fps());
   v1::Envelope env;
   *env.mutable_handheld_hello() = params_.hello;
+  env.mutable_handheld_hello()->set_protocol_version(kProtocolVersion);
   sendControl(env);
   ready_ = true;
   handshake_timer_.cancel();
@@ -304,43 +309,53 @@ void EditorLink::onMessage(std::uint64_t gen, const v1::Envelope& env) {
     const auto& st = env.handheld_status();
     if (st.state() != status_.load()) {
       spdlog::info("editor says: {}{}{} (injector {})", statusName(st.state()),
-                   st.message().empty() ? "" : ": ", st.message(),
-                   st.injector().empty() ? "none" : st.injector());
+                   st.message().empty() ? "" : ": ", printable(st.message(), kLogMessageBytes),
+                   st.injector().empty() ? "none" : printable(st.injector()));
     }
     status_ = st.state();
     if (on_status) on_status(st);
   } else if (env.has_pair_response()) {
     const auto& r = env.pair_response();
     if (phase_ != Phase::Pairing) return;
-    if (!r.ok()) return fail("pairing refused: " + r.message());
+    if (!r.ok()) return fail("pairing refused: " + printable(r.message(), kLogMessageBytes));
     if (r.token().size() < kMinSecretBytes) return fail("pairing answered with a short token");
     params_.token = r.token();
     params_.pair_code.clear();  // a code pairs once; reconnections authenticate
-    spdlog::info("paired with the editor ({}); authenticating", r.message());
+    spdlog::info("paired with the editor ({}); authenticating", printable(r.message()));
     if (on_paired) on_paired(params_.token);
     sendAuthStart();
   } else if (env.has_auth_challenge()) {
     const auto& ch = env.auth_challenge();
     if (phase_ != Phase::Auth) return disconnect("AuthChallenge out of place");
+    if (auto problem = protocolVersionProblem(ch.protocol_version(), "editor", "handheld");
+        !problem.empty())
+      return fail(problem);
+    // The proofs cover this TLS session's channel binding ("" on plain TCP): a relay
+    // between two TLS sessions cannot make the editor's.
+    const auto c = connection();
+    const std::string binding = c ? c->channelBinding() : std::string();
     if (ch.nonce().size() != kAuthNonceBytes ||
         !constantTimeEqual(ch.mac(), editorAuthMac(params_.token, params_.hello.device_id(),
-                                                   counter_nonce_, ch.nonce())))
-      return fail("the editor did not prove this handheld's token (another editor?)");
+                                                   counter_nonce_, ch.nonce(), binding)))
+      return fail(binding.empty()
+                      ? "the editor did not prove this handheld's token (another editor?)"
+                      : "the editor did not prove this handheld's token on this TLS session "
+                        "(another editor, or a relay between them?)");
     v1::Envelope env2;
     auto* a = env2.mutable_auth_response();
     a->set_role("handheld");
     a->set_identity(params_.hello.device_id());
     a->set_mac(clientAuthMac(params_.token, "handheld", params_.hello.device_id(), ch.nonce(),
-                             counter_nonce_));
+                             counter_nonce_, binding));
     sendControl(env2);
     sendHello();
   } else if (env.has_error()) {
     const auto code = env.error().code();
     if (code == v1::Error::ERROR_AUTH || code == v1::Error::ERROR_RATE_LIMIT ||
-        code == v1::Error::ERROR_TLS_REQUIRED)
-      return fail("refused: " + env.error().message());
+        code == v1::Error::ERROR_TLS_REQUIRED || code == v1::Error::ERROR_PROTOCOL_VERSION)
+      return fail("refused: " + printable(env.error().message(), kLogMessageBytes));
     spdlog::warn("editor reports error {}: {}", static_cast<int>(env.error().code()),
-                 env.error().message());
+                 printable(env.error().message(), kLogMessageBytes));
   } else if (env.has_clock_ping()) {
     v1::Envelope pong;
     auto* p = pong.mutable_clock_pong();

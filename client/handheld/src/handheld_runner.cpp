@@ -10,6 +10,7 @@
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/face_detector.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/handheld/editor_link.hpp"
 #include "roomcast/handheld/frame_source.hpp"
 #include "roomcast/handheld/imu_feed.hpp"
@@ -113,7 +114,7 @@ int HandheldRunner::run(const std::atomic<bool>& stop) {
   EditorLinkParams lp;
   lp.host = options_.editor_host;
   lp.port = options_.editor_port;
-  lp.hello.set_protocol_version(1);
+  lp.hello.set_protocol_version(kProtocolVersion);
   lp.hello.set_device_id(options_.device_id);
   lp.hello.set_name(options_.name);
   lp.hello.set_mode(options_.mode);

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/log.hpp"
+
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
@@ -81,7 +83,8 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, EditorTime now) {
       return;  // the editor sends no pings of its own
     case B::kError:
       spdlog::warn("Connection {} from {} reports an error: {} ({})", id, peer.address,
-                   env.error().message(), v1::Error::Code_Name(env.error().code()));
+                   printable(env.error().message(), kLogMessageBytes),
+                   v1::Error::Code_Name(env.error().code()));
       return;
     case B::kWorkerHello:
       if (peer.role != PeerRole::Unknown)

@@ -4,6 +4,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/log.hpp"
+
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
@@ -34,7 +36,7 @@ void HandheldHandler::onHello(PeerId id, Peer& peer, const v1::HandheldHello& he
     return peers_.protocolError(id, peer, v1::Error::ERROR_BAD_VALUE,
                                 "handheld hello with unknown mode '" + mode.substr(0, 32) + "'");
   peer.role = PeerRole::Handheld;
-  peer.name = hello.name().empty() ? hello.device_id() : hello.name();
+  peer.name = printable(hello.name().empty() ? hello.device_id() : hello.name());
   peer.mode = mode;
   v1::Envelope env;
   if (mode == "face") {

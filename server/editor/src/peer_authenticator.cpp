@@ -4,10 +4,26 @@
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/auth.hpp"
+#include "roomcast/common/log.hpp"
+#include "roomcast/common/protocol.hpp"
 
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
+
+namespace {
+
+// What a peer that failed authentication is told: nothing about which cameras or devices exist
+// or where the room file is (the editor's log line has the reason).
+constexpr const char* kAuthRefused =
+    "authentication refused: unknown identity or wrong key (the editor's log says which)";
+
+// The role a client claims, for a message about it ("client" when it is not one of ours).
+const char* claimedRole(const std::string& role) {
+  return role == "worker" ? "worker" : role == "handheld" ? "handheld" : "client";
+}
+
+}  // namespace
 
 PeerAuthenticator::PeerAuthenticator(const RoomConfig& room, EditorAuth auth, PeerTable& peers,
                                      EditorCounters& counters)
@@ -17,10 +33,24 @@ PeerAuthenticator::PeerAuthenticator(const RoomConfig& room, EditorAuth auth, Pe
 
 void PeerAuthenticator::refuse(PeerId id, Peer& peer, const std::string& message,
                                bool unauthenticated) {
+  refuseWith(id, peer, message, message, unauthenticated);
+}
+
+void PeerAuthenticator::refuseWith(PeerId id, Peer& peer, const std::string& detail,
+                                   const std::string& to_peer, bool unauthenticated) {
   ++(unauthenticated ? counters_.unauthenticated : counters_.auth_failures);
   spdlog::warn("Refused connection {} from {}{}: {}; closed", id, peer.address,
-               peer.auth_identity.empty() ? "" : " (" + peer.auth_identity + ")", message);
-  PeerTable::closeWithError(peer, v1::Error::ERROR_AUTH, message);
+               peer.auth_identity.empty() ? "" : " (" + printable(peer.auth_identity) + ")",
+               printable(detail, kLogMessageBytes));
+  PeerTable::closeWithError(peer, v1::Error::ERROR_AUTH, to_peer);
+}
+
+bool PeerAuthenticator::admitVersion(PeerId id, Peer& peer, std::uint32_t version,
+                                     const char* role) {
+  const std::string problem = protocolVersionProblem(version, role, "editor");
+  if (problem.empty()) return true;
+  peers_.protocolError(id, peer, v1::Error::ERROR_PROTOCOL_VERSION, problem);
+  return false;
 }
 
 bool PeerAuthenticator::admitWorkerHello(PeerId id, Peer& peer, const v1::WorkerHello& hello) {
@@ -37,7 +67,9 @@ bool PeerAuthenticator::admitWorkerHello(PeerId id, Peer& peer, const v1::Worker
                        hello.camera_id()));
     return false;
   }
-  return true;
+  // Without authentication the hello is the first message, which carries the version (an
+  // authenticated worker's was checked with its AuthResponse).
+  return peer.auth == AuthStage::Done || admitVersion(id, peer, hello.protocol_version(), "worker");
 }
 
 bool PeerAuthenticator::admitHandheldHello(PeerId id, Peer& peer, const v1::HandheldHello& hello) {
@@ -55,7 +87,7 @@ bool PeerAuthenticator::admitHandheldHello(PeerId id, Peer& peer, const v1::Hand
                        hello.device_id()));
     return false;
   }
-  return true;
+  return true;  // its protocol version was checked with its AuthResponse
 }
 
 void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResponse& a) {
@@ -64,6 +96,7 @@ void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResp
                                 "AuthResponse after authentication");
   if (peer.auth == AuthStage::None) {
     // First message: who the peer claims to be and its nonce; the editor proves itself.
+    if (!admitVersion(id, peer, a.protocol_version(), claimedRole(a.role()))) return;
     if (!a.mac().empty()) return refuse(id, peer, "AuthResponse with a proof before the challenge");
     if (a.counter_nonce().size() != kAuthNonceBytes)
       return refuse(id, peer,
@@ -78,20 +111,23 @@ void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResp
                       "this editor has no room secret (editor.secret_file): give it the "
                       "worker's key, or start the worker without --secret-file");
       if (!room_.camera(a.identity()))
-        return refuse(
+        return refuseWith(
             id, peer,
-            fmt::format("camera '{}' is not in the room file {}", a.identity(), room_.file));
+            fmt::format("camera '{}' is not in the room file {}", a.identity(), room_.file),
+            kAuthRefused);
       key = auth_.room_secret;
     } else if (a.role() == "handheld") {
       const PairedDevice* d = auth_.devices ? auth_.devices->find(a.identity()) : nullptr;
       if (!d)
-        return refuse(id, peer,
-                      fmt::format("handheld '{}' is not paired (or was revoked): pair it "
-                                  "with roomcast-handheld --pair CODE",
-                                  a.identity()));
+        return refuseWith(id, peer,
+                          fmt::format("handheld '{}' is not paired (or was revoked): pair it "
+                                      "with roomcast-handheld --pair CODE",
+                                      a.identity()),
+                          kAuthRefused);
       key = d->token;
     } else {
-      return refuse(id, peer, fmt::format("unknown role '{}'", a.role()));
+      return refuseWith(id, peer, fmt::format("unknown role '{}'", a.role()),
+                        "unknown role (\"worker\" or \"handheld\")");
     }
     peer.auth = AuthStage::Challenged;
     peer.auth_role = a.role();
@@ -102,26 +138,36 @@ void PeerAuthenticator::onAuthResponse(PeerId id, Peer& peer, const v1::AuthResp
     v1::Envelope env;
     auto* ch = env.mutable_auth_challenge();
     ch->set_nonce(peer.nonce);
-    ch->set_mac(editorAuthMac(peer.auth_key, peer.auth_identity, peer.counter_nonce, peer.nonce));
+    ch->set_mac(editorAuthMac(peer.auth_key, peer.auth_identity, peer.counter_nonce, peer.nonce,
+                              peer.link.channel_binding));
     ch->set_realm(room_.name);
+    ch->set_protocol_version(kProtocolVersion);
     if (peer.link.send) peer.link.send(env, false);
     return;
   }
   // Second message: the peer's proof over the editor's nonce.
   if (a.role() != peer.auth_role || a.identity() != peer.auth_identity)
     return refuse(id, peer, "role or identity changed during authentication");
-  if (!constantTimeEqual(a.mac(), clientAuthMac(peer.auth_key, peer.auth_role, peer.auth_identity,
-                                                peer.nonce, peer.counter_nonce)))
-    return refuse(id, peer,
-                  peer.auth_role == "worker"
-                      ? "wrong proof: the worker's key is not the room secret"
-                      : "wrong proof: the handheld's token does not match (pair again)");
+  if (!constantTimeEqual(
+          a.mac(), clientAuthMac(peer.auth_key, peer.auth_role, peer.auth_identity, peer.nonce,
+                                 peer.counter_nonce, peer.link.channel_binding)))
+    return refuseWith(
+        id, peer,
+        fmt::format("wrong proof: {}{}",
+                    peer.auth_role == "worker" ? "the worker's key is not the room secret"
+                                               : "the handheld's token does not match (pair again)",
+                    peer.link.channel_binding.empty()
+                        ? ""
+                        : ", or the proof was made on another TLS session (a "
+                          "relay)"),
+        kAuthRefused);
   peer.auth = AuthStage::Done;
   peer.auth_key.clear();
   ++counters_.auth_ok;
-  spdlog::info("{} {} from {} authenticated; waiting for its hello",
-               peer.auth_role == "worker" ? "Worker" : "Handheld", peer.auth_identity,
-               peer.address);
+  spdlog::info("{} {} from {} authenticated{}; waiting for its hello",
+               peer.auth_role == "worker" ? "Worker" : "Handheld", printable(peer.auth_identity),
+               peer.address,
+               peer.link.channel_binding.empty() ? "" : " (bound to its TLS session)");
 }
 
 void PeerAuthenticator::onPairRequest(PeerId id, Peer& peer, const v1::PairRequest& r,
@@ -129,6 +175,7 @@ void PeerAuthenticator::onPairRequest(PeerId id, Peer& peer, const v1::PairReque
   if (peer.role != PeerRole::Unknown || peer.auth != AuthStage::None)
     return peers_.protocolError(id, peer, v1::Error::ERROR_UNEXPECTED,
                                 "PairRequest after authentication began");
+  if (!admitVersion(id, peer, r.protocol_version(), "handheld")) return;
   auto refusePairing = [&](v1::Error::Code code, const std::string& why) {
     v1::Envelope env;
     env.mutable_pair_response()->set_ok(false);
@@ -180,8 +227,9 @@ void PeerAuthenticator::onClose(PeerId id, const Peer& peer, const std::string& 
   ++counters_.auth_failures;
   spdlog::warn(
       "Connection {} from {} ({} {}) left during authentication ({}): its key "
-      "differs from this editor's",
-      id, peer.address, peer.auth_role, peer.auth_identity, reason);
+      "differs from this editor's{}",
+      id, peer.address, peer.auth_role, printable(peer.auth_identity), reason,
+      peer.link.channel_binding.empty() ? "" : ", or it met the editor through a relay");
 }
 
 void PeerAuthenticator::tick(EditorTime now) {

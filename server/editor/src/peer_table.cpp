@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "roomcast/common/log.hpp"
+
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
@@ -47,20 +49,22 @@ void PeerTable::closeWithError(Peer& peer, v1::Error::Code code, const std::stri
 }
 
 void PeerTable::protocolError(PeerId id, Peer& peer, v1::Error::Code code,
-                              const std::string& message) {
+                              const std::string& message, const std::string& log_detail) {
   ++counters_.protocol_errors;
   spdlog::warn("Closing connection {} from {}{}: {}", id, peer.address,
-               peer.camera_id.empty() ? "" : " (" + peer.camera_id + ")", message);
+               peer.camera_id.empty() ? "" : " (" + peer.camera_id + ")",
+               printable(log_detail.empty() ? message : log_detail, kLogMessageBytes));
   closeWithError(peer, code, message);
 }
 
 void PeerTable::floodClose(PeerId id, Peer& peer, const std::string& why) {
   ++counters_.flood_closed;
-  const std::string who = peer.camera_id.empty()
-                              ? (peer.auth_identity.empty() ? "" : " (" + peer.auth_identity + ")")
-                              : " (" + peer.camera_id + ")";
+  const std::string who =
+      peer.camera_id.empty()
+          ? (peer.auth_identity.empty() ? "" : " (" + printable(peer.auth_identity) + ")")
+          : " (" + peer.camera_id + ")";
   spdlog::warn("Closing connection {} from {}{}: flood, {}; other sessions continue", id,
-               peer.address, who, why);
+               peer.address, who, printable(why, kLogMessageBytes));
   closeWithError(peer, v1::Error::ERROR_RATE_LIMIT, "flood: " + why);
 }
 
@@ -70,8 +74,8 @@ void PeerTable::rejectValue(const Peer& peer, const std::string& what, const std
   // flood the log.
   if (counters_.rejected_values % 100 == 1)
     spdlog::warn("Rejected {} from {} ({}): {}; ignored ({} rejected so far)", what,
-                 peer.camera_id.empty() ? peer.address : peer.camera_id, peer.address, why,
-                 counters_.rejected_values);
+                 peer.camera_id.empty() ? peer.address : peer.camera_id, peer.address,
+                 printable(why, kLogMessageBytes), counters_.rejected_values);
 }
 
 }  // namespace roomcast::editor

@@ -31,6 +31,7 @@ void Session::start() {
     auto c = weak.lock();
     return c ? c->stats().bytes_in : 0;
   };
+  link.channel_binding = connection_->channelBinding();
   core_.onConnect(id_, std::move(link), connection_->peer(), clock_());
   auto self = shared_from_this();
   connection_->start([this, self](const v1::Envelope& env) { core_.onMessage(id_, env, clock_()); },

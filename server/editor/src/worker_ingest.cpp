@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/framing.hpp"
+#include "roomcast/common/log.hpp"
 #include "roomcast/common/tracker_params.hpp"
 
 namespace roomcast::editor {
@@ -88,13 +89,13 @@ void WorkerIngest::setCameraTargetModels(
 }
 
 void WorkerIngest::onHello(PeerId id, Peer& peer, const v1::WorkerHello& hello, EditorTime now) {
-  if (hello.protocol_version() > 1)
-    return peers_.protocolError(
-        id, peer, v1::Error::ERROR_UNEXPECTED,
-        fmt::format("protocol version {} (this editor speaks 1)", hello.protocol_version()));
+  // The protocol version was checked with the hello (PeerAuthenticator::admitWorkerHello).
+  // Without a room secret this hello is the first message: the peer is told no camera id
+  // and no path, the log has them.
   if (!registry_.known(hello.camera_id()))
     return peers_.protocolError(
         id, peer, v1::Error::ERROR_UNKNOWN_CAMERA,
+        "worker refused: its camera is not in the editor's room file (the editor's log names it)",
         fmt::format("camera '{}' is not in the room file {}", hello.camera_id(), room_.file));
   if (auto err = registry_.connect(hello, now.wall_us); !err.empty())
     return peers_.protocolError(id, peer, v1::Error::ERROR_BAD_VALUE, "worker refused: " + err);
@@ -107,7 +108,7 @@ void WorkerIngest::onHello(PeerId id, Peer& peer, const v1::WorkerHello& hello, 
   peer.link.send(env, false);
   spdlog::info("Worker for {} connected from {} ({}x{} at {:.0f} fps, {}{}): config sent",
                peer.camera_id, peer.address, hello.width_px(), hello.height_px(), hello.fps(),
-               hello.source_uri(), hello.jpeg_passthrough() ? ", JPEG passthrough" : "");
+               printable(hello.source_uri()), hello.jpeg_passthrough() ? ", JPEG passthrough" : "");
   if (models_.empty() && !warned_no_models_) {
     warned_no_models_ = true;
     spdlog::warn(

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/clock.hpp"
+#include "roomcast/common/log.hpp"
 #include "roomcast/worker/latency_stats.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
 
@@ -16,12 +17,6 @@ namespace {
 
 std::chrono::microseconds seconds(double s) {
   return std::chrono::microseconds(static_cast<std::int64_t>(std::max(0.0, s) * 1e6));
-}
-
-const char* bodyName(const v1::Envelope& e) {
-  const auto* field =
-      v1::Envelope::descriptor()->FindFieldByNumber(static_cast<int>(e.body_case()));
-  return field ? field->name().c_str() : "empty";
 }
 
 }  // namespace
@@ -186,7 +181,6 @@ void Uplink::onConnected(MaybeTlsStream stream) {
     conn_ = conn;
     clock_.reset();
   }
-  pings_.clear();
   pings_sent_ = 0;
   updateReady();
   spdlog::info("Connected to editor {}:{}{}; {}", params_.host, params_.port,
@@ -194,24 +188,35 @@ void Uplink::onConnected(MaybeTlsStream stream) {
                : params_.tls.fingerprint.empty() ? " over TLS (certificate trusted by the CA store)"
                                                  : " over TLS (certificate fingerprint pinned)",
                params_.secret.empty() ? "sending hello" : "authenticating");
+  EditorSession::Params sp;
+  sp.editor = params_.host + ":" + std::to_string(params_.port);
+  sp.camera_id = params_.camera_id;
+  sp.secret = params_.secret;
+  sp.channel_binding = conn->channelBinding();
+  EditorSession::Callbacks cb;
+  cb.send = [this](const v1::Envelope& env) { sendRaw(env, false); };
+  cb.fail = [this](v1::Error::Code code, const std::string& message) {
+    protocolError(code, message);
+  };
+  cb.hello = [this] {
+    std::lock_guard lock(mutex_);
+    return hello_;
+  };
+  cb.wall_us = [] { return wallTimeUs(); };
+  cb.clock_round = [this](std::int64_t t0, std::int64_t t1, std::int64_t t2, std::int64_t t3) {
+    onClockRound(t0, t1, t2, t3);
+  };
+  cb.streaming = [this, gen] { onStreaming(gen); };
+  cb.on_config = handlers_.on_config;
+  cb.on_hint = handlers_.on_hint;
+  cb.on_stream_control = handlers_.on_stream_control;
+  session_ = std::make_unique<EditorSession>(std::move(sp), std::move(cb));
   conn->start([this, gen](const v1::Envelope& e) { onMessage(gen, e); },
               [this, gen](const std::string& why) { onClosed(gen, why); });
-  if (params_.secret.empty()) {
-    phase_ = Phase::AwaitConfig;
-    sendHello();
-  } else {
-    phase_ = Phase::Auth;
-    counter_nonce_ = randomBytes(kAuthNonceBytes);
-    v1::Envelope env;
-    auto* auth = env.mutable_auth_response();
-    auth->set_role("worker");
-    auth->set_identity(params_.camera_id);
-    auth->set_counter_nonce(counter_nonce_);
-    sendRaw(env, false);
-  }
+  session_->begin();
   handshake_timer_.expires_after(seconds(params_.handshake_timeout_s));
   handshake_timer_.async_wait([this, gen](const error_code& ec) {
-    if (ec || gen != session_gen_ || phase_ == Phase::Streaming) return;
+    if (ec || gen != session_gen_ || (session_ && session_->streaming())) return;
     protocolError(v1::Error::ERROR_UNEXPECTED, "no WorkerConfig within " +
                                                    std::to_string(params_.handshake_timeout_s) +
                                                    " s of connecting");
@@ -219,29 +224,12 @@ void Uplink::onConnected(MaybeTlsStream stream) {
   schedulePing(gen, 0);
 }
 
-void Uplink::sendHello() {
-  v1::Envelope env;
-  {
-    std::lock_guard lock(mutex_);
-    *env.mutable_worker_hello() = hello_;
-  }
-  env.mutable_worker_hello()->set_protocol_version(1);
-  env.mutable_worker_hello()->set_camera_id(params_.camera_id);
-  sendRaw(env, false);
-}
-
 // ---------------------------------------------------------------- clock and status
 
 void Uplink::sendPing() {
-  v1::Envelope env;
-  const std::uint64_t id = ++ping_id_;
-  const std::int64_t t0 = wallTimeUs();
-  env.mutable_clock_ping()->set_id(id);
-  env.mutable_clock_ping()->set_t0_us(t0);
-  pings_[id] = t0;
-  while (pings_.size() > 16) pings_.erase(pings_.begin());  // never answered: forget
+  if (!session_) return;
   ++pings_sent_;
-  sendRaw(env, false);
+  session_->ping();
 }
 
 void Uplink::schedulePing(std::uint64_t gen, double delay_s) {
@@ -264,7 +252,7 @@ void Uplink::scheduleStatus(std::uint64_t gen) {
 
 void Uplink::updateReady() {
   std::lock_guard lock(mutex_);
-  const bool streaming = conn_ && phase_ == Phase::Streaming;
+  const bool streaming = conn_ && session_ && session_->streaming();
   streaming_.store(streaming);
   ready_.store(streaming && clock_.hasEstimate());
 }
@@ -272,124 +260,43 @@ void Uplink::updateReady() {
 // ---------------------------------------------------------------- messages
 
 void Uplink::onMessage(std::uint64_t gen, const v1::Envelope& e) {
-  if (gen != session_gen_ || stopping_) return;
-  switch (e.body_case()) {
-    case v1::Envelope::BODY_NOT_SET:
-      return;  // keep-alive
-    case v1::Envelope::kClockPing: {
-      const std::int64_t t1 = wallTimeUs();
-      v1::Envelope pong;
-      pong.mutable_clock_pong()->set_id(e.clock_ping().id());
-      pong.mutable_clock_pong()->set_t0_us(e.clock_ping().t0_us());
-      pong.mutable_clock_pong()->set_t1_us(t1);
-      pong.mutable_clock_pong()->set_t2_us(wallTimeUs());
-      sendRaw(pong, false);
-      return;
+  if (gen != session_gen_ || stopping_ || !session_) return;
+  session_->onMessage(e);
+}
+
+void Uplink::onClockRound(std::int64_t t0, std::int64_t t1, std::int64_t t2, std::int64_t t3) {
+  {
+    std::lock_guard lock(mutex_);
+    const bool first = !clock_.hasEstimate();
+    clock_.addRound(t0, t1, t2, t3);
+    if (first && clock_.hasEstimate()) {
+      spdlog::info("Clock offset to editor {}:{} is {} us (round trip {} us)", params_.host,
+                   params_.port, clock_.offsetUs(), clock_.best().rtt_us);
     }
-    case v1::Envelope::kClockPong: {
-      const std::int64_t t3 = wallTimeUs();
-      const auto& p = e.clock_pong();
-      const auto it = pings_.find(p.id());
-      // Only pongs to our own pings count; the echoed t0 must match what we sent.
-      if (it == pings_.end() || it->second != p.t0_us()) return;
-      const std::int64_t t0 = it->second;
-      pings_.erase(it);
-      bool first = false;
-      {
-        std::lock_guard lock(mutex_);
-        first = !clock_.hasEstimate();
-        clock_.addRound(t0, p.t1_us(), p.t2_us(), t3);
-        if (first && clock_.hasEstimate()) {
-          spdlog::info("Clock offset to editor {}:{} is {} us (round trip {} us)", params_.host,
-                       params_.port, clock_.offsetUs(), clock_.best().rtt_us);
-        }
-      }
-      updateReady();
-      return;
-    }
-    case v1::Envelope::kAuthChallenge: {
-      if (phase_ != Phase::Auth)
-        return protocolError(v1::Error::ERROR_UNEXPECTED, "AuthChallenge outside authentication");
-      const auto& ch = e.auth_challenge();
-      if (ch.nonce().size() != kAuthNonceBytes ||
-          !constantTimeEqual(ch.mac(), editorAuthMac(params_.secret, params_.camera_id,
-                                                     counter_nonce_, ch.nonce()))) {
-        return protocolError(v1::Error::ERROR_AUTH,
-                             "the editor did not prove the room secret (this worker's "
-                             "--secret-file differs, or it is not the room's editor)");
-      }
-      v1::Envelope env;
-      auto* auth = env.mutable_auth_response();
-      auth->set_role("worker");
-      auth->set_identity(params_.camera_id);
-      auth->set_mac(
-          workerAuthMac(params_.secret, "worker", params_.camera_id, ch.nonce(), counter_nonce_));
-      sendRaw(env, false);
-      phase_ = Phase::AwaitConfig;
-      spdlog::info("Editor {}:{} proved the room secret; sending hello", params_.host,
-                   params_.port);
-      sendHello();
-      return;
-    }
-    case v1::Envelope::kWorkerConfig: {
-      if (phase_ == Phase::Auth)
-        return protocolError(v1::Error::ERROR_UNEXPECTED, "WorkerConfig before authentication");
-      const std::string problem = checkWorkerConfig(e.worker_config(), params_.camera_id);
-      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
-      if (handlers_.on_config) handlers_.on_config(e.worker_config());
-      if (phase_ != Phase::Streaming) {
-        phase_ = Phase::Streaming;
-        handshake_timer_.cancel();
-        backoff_.reset();
-        {
-          std::lock_guard lock(mutex_);
-          ++stats_.sessions;
-        }
-        if (outage_logged_) {
-          spdlog::info("Session with editor {}:{} resumed after {} attempts; streaming reports",
-                       params_.host, params_.port, attempts_in_outage_);
-        } else {
-          spdlog::info("Session with editor {}:{} started; streaming reports", params_.host,
-                       params_.port);
-        }
-        outage_logged_ = false;
-        attempts_in_outage_ = 0;
-        updateReady();
-        if (handlers_.on_session) handlers_.on_session(true);
-        if (handlers_.camera_status) sendStatus(handlers_.camera_status());
-        scheduleStatus(gen);
-      }
-      return;
-    }
-    case v1::Envelope::kReinitHint: {
-      if (phase_ != Phase::Streaming)
-        return protocolError(v1::Error::ERROR_UNEXPECTED, "ReinitHint before WorkerConfig");
-      const std::string problem = checkReinitHint(e.reinit_hint());
-      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
-      if (!e.reinit_hint().camera_id().empty() &&
-          e.reinit_hint().camera_id() != params_.camera_id) {
-        spdlog::debug("Ignoring a ReinitHint for camera {}", e.reinit_hint().camera_id());
-        return;
-      }
-      if (handlers_.on_hint) handlers_.on_hint(e.reinit_hint());
-      return;
-    }
-    case v1::Envelope::kStreamControl: {
-      if (phase_ != Phase::Streaming)
-        return protocolError(v1::Error::ERROR_UNEXPECTED, "StreamControl before WorkerConfig");
-      const std::string problem = checkStreamControl(e.stream_control());
-      if (!problem.empty()) return protocolError(v1::Error::ERROR_BAD_VALUE, problem);
-      if (handlers_.on_stream_control) handlers_.on_stream_control(e.stream_control());
-      return;
-    }
-    case v1::Envelope::kError:
-      spdlog::warn("Editor {}:{} reported an error: {} ({})", params_.host, params_.port,
-                   e.error().message(), v1::Error::Code_Name(e.error().code()));
-      return;  // the editor closes the connection; we reconnect then
-    default:
-      return protocolError(v1::Error::ERROR_UNEXPECTED,
-                           std::string("unexpected ") + bodyName(e) + " from the editor");
   }
+  updateReady();
+}
+
+void Uplink::onStreaming(std::uint64_t gen) {
+  handshake_timer_.cancel();
+  backoff_.reset();
+  {
+    std::lock_guard lock(mutex_);
+    ++stats_.sessions;
+  }
+  if (outage_logged_) {
+    spdlog::info("Session with editor {}:{} resumed after {} attempts; streaming reports",
+                 params_.host, params_.port, attempts_in_outage_);
+  } else {
+    spdlog::info("Session with editor {}:{} started; streaming reports", params_.host,
+                 params_.port);
+  }
+  outage_logged_ = false;
+  attempts_in_outage_ = 0;
+  updateReady();
+  if (handlers_.on_session) handlers_.on_session(true);
+  if (handlers_.camera_status) sendStatus(handlers_.camera_status());
+  scheduleStatus(gen);
 }
 
 void Uplink::protocolError(v1::Error::Code code, const std::string& message) {
@@ -400,7 +307,7 @@ void Uplink::protocolError(v1::Error::Code code, const std::string& message) {
     c = conn_;
   }
   spdlog::warn("Bad message from editor {}:{}: {}; dropping the connection and reconnecting",
-               params_.host, params_.port, message);
+               params_.host, params_.port, printable(message, kLogMessageBytes));
   if (!c) return;
   v1::Envelope env;
   env.mutable_error()->set_code(code);
@@ -411,8 +318,9 @@ void Uplink::protocolError(v1::Error::Code code, const std::string& message) {
 
 void Uplink::onClosed(std::uint64_t gen, const std::string& reason) {
   if (gen != session_gen_) return;
-  const bool was_streaming = phase_ == Phase::Streaming;
-  phase_ = Phase::Idle;
+  // The session object stays until the next connection (this may run inside its handlers);
+  // the generation below keeps it from hearing anything more.
+  const bool was_streaming = session_ && session_->streaming();
   ++session_gen_;  // stale timers of this connection do nothing
   handshake_timer_.cancel();
   ping_timer_.cancel();

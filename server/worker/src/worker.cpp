@@ -11,6 +11,7 @@
 #include "roomcast/common/camera.hpp"
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/image_codec.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
@@ -94,7 +95,7 @@ Worker::~Worker() {
 
 v1::WorkerHello Worker::hello() const {
   v1::WorkerHello hello;
-  hello.set_protocol_version(1);
+  hello.set_protocol_version(kProtocolVersion);
   hello.set_camera_id(options_.camera_id);
   char host[256] = {};
   gethostname(host, sizeof(host) - 1);

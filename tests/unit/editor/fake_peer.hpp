@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/editor/editor_core.hpp"
 
@@ -25,11 +26,11 @@ inline roomcast::RoomConfig classroom() {
   return roomcast::loadRoomConfig(std::string(ROOMCAST_SOURCE_DIR) + "/config/classroom.yaml");
 }
 
-// A worker's hello for camera `cam`: protocol 1, 640x480 at 30 fps.
+// A worker's hello for camera `cam`: this build's protocol version, 640x480 at 30 fps.
 inline roomcast::v1::Envelope workerHello(const std::string& cam) {
   roomcast::v1::Envelope e;
   auto* h = e.mutable_worker_hello();
-  h->set_protocol_version(1);
+  h->set_protocol_version(roomcast::kProtocolVersion);
   h->set_camera_id(cam);
   h->set_width_px(640);
   h->set_height_px(480);

@@ -13,6 +13,7 @@
 
 #include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/paired_devices.hpp"
 #include "roomcast/input/pointer_injector.hpp"
@@ -80,6 +81,7 @@ bool authenticate(EditorCore& core, PeerId id, FakePeer& p, const std::string& r
   a.mutable_auth_response()->set_role(role);
   a.mutable_auth_response()->set_identity(identity);
   a.mutable_auth_response()->set_counter_nonce(counter);
+  a.mutable_auth_response()->set_protocol_version(roomcast::kProtocolVersion);
   const std::size_t before = p.sent.size();
   core.onMessage(id, a, fake::at(t));
   if (p.sent.size() == before || !p.sent.back().has_auth_challenge()) return false;
@@ -216,6 +218,7 @@ TEST(EditorAuth, HandheldPairsAuthenticatesAndOnlyThenMovesThePointer) {
   pr.mutable_pair_request()->set_device_id("phone");
   pr.mutable_pair_request()->set_name("Front row phone");
   pr.mutable_pair_request()->set_code(code);
+  pr.mutable_pair_request()->set_protocol_version(roomcast::kProtocolVersion);
   core.onMessage(3, pr, fake::at(kT0));
   ASSERT_TRUE(phone.sent.back().has_pair_response());
   ASSERT_TRUE(phone.sent.back().pair_response().ok());
@@ -267,6 +270,7 @@ TEST(EditorAuth, WrongPairingCodesPausePairing) {
     v1::Envelope pr;
     pr.mutable_pair_request()->set_device_id("tablet");
     pr.mutable_pair_request()->set_code(c);
+    pr.mutable_pair_request()->set_protocol_version(roomcast::kProtocolVersion);
     core.onMessage(id, pr, fake::at(t));
     EXPECT_EQ(p.closed.size(), p.sent.back().pair_response().ok() ? 0u : 1u);
     return std::make_pair(p.sent.at(0).pair_response().ok(), p.lastError());

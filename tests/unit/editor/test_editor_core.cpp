@@ -11,6 +11,7 @@
 #include "fake_peer.hpp"
 #include "roomcast/common/auth.hpp"
 #include "roomcast/common/camera.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/input/pointer_injector.hpp"
 
@@ -64,6 +65,7 @@ void authenticateHandheld(EditorCore& core, PeerId id, FakePeer& p, const std::s
   e.mutable_auth_response()->set_role("handheld");
   e.mutable_auth_response()->set_identity(device);
   e.mutable_auth_response()->set_counter_nonce(counter);
+  e.mutable_auth_response()->set_protocol_version(roomcast::kProtocolVersion);
   core.onMessage(id, e, fake::at(kT0));
   ASSERT_TRUE(p.sent.back().has_auth_challenge());
   e.mutable_auth_response()->set_mac(roomcast::clientAuthMac(

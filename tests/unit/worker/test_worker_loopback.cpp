@@ -12,6 +12,7 @@
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/common/image_codec.hpp"
+#include "roomcast/common/protocol.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/worker/worker.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
@@ -239,6 +240,7 @@ class FakeEditor {
       nonce_ = randomBytes(32);
       v1::Envelope ch;
       ch.mutable_auth_challenge()->set_nonce(nonce_);
+      ch.mutable_auth_challenge()->set_protocol_version(kProtocolVersion);
       ch.mutable_auth_challenge()->set_mac(
           editorAuthMac(prove_wrongly ? "wrong" : secret, e.auth_response().identity(),
                         e.auth_response().counter_nonce(), nonce_));
@@ -328,7 +330,7 @@ TEST(WorkerLoopback, HelloConfigThenReportsInEditorTimeAndThumbnails) {
   }
   ASSERT_TRUE(hello);
   EXPECT_EQ(hello->worker_hello().camera_id(), "cam1");
-  EXPECT_EQ(hello->worker_hello().protocol_version(), 1u);
+  EXPECT_EQ(hello->worker_hello().protocol_version(), kProtocolVersion);
   EXPECT_EQ(hello->worker_hello().width_px(), 320u);
   EXPECT_FLOAT_EQ(hello->worker_hello().fps(), 30);
 

@@ -53,6 +53,10 @@ class PeerAuthenticator {
   void onClose(PeerId id, const Peer& peer, const std::string& reason);
   // Refuses and closes a peer: Error{ERROR_AUTH}; counted as unauthenticated or as a failure.
   void refuse(PeerId id, Peer& peer, const std::string& message, bool unauthenticated = false);
+  // The same, logging `detail` but telling the peer only `to_peer` (before authentication the
+  // peer learns no camera id, device id or path).
+  void refuseWith(PeerId id, Peer& peer, const std::string& detail, const std::string& to_peer,
+                  bool unauthenticated = false);
 
   // The pairing code and the devices file (another process may have revoked a device).
   void tick(EditorTime now);
@@ -69,6 +73,9 @@ class PeerAuthenticator {
 
  private:
   void closeRevokedHandhelds();
+  // False (the peer refused with Error{ERROR_PROTOCOL_VERSION} and closed) when `version`
+  // is not kProtocolVersion; `role` names the peer in the message.
+  bool admitVersion(PeerId id, Peer& peer, std::uint32_t version, const char* role);
 
   const RoomConfig& room_;
   EditorAuth auth_;

@@ -30,6 +30,9 @@ struct PeerLink {
   std::function<bool(const roomcast::v1::Envelope&, bool droppable)> send;
   std::function<void(const std::string& reason)> close;
   std::function<std::uint64_t()> bytes_in;  // wire bytes received so far (may be empty)
+  // The TLS session's channel binding (tlsChannelBinding()), which the authentication's
+  // proofs cover; "" on plain TCP.
+  std::string channel_binding;
 };
 
 enum class PeerRole { Unknown, Worker, Handheld };
@@ -88,8 +91,10 @@ class PeerTable {
   static void closeWithError(Peer& peer, roomcast::v1::Error::Code code,
                              const std::string& message);
   // A message out of place (or a hello that cannot be served): logged, counted, closed.
+  // `message` goes to the peer; the log line has `log_detail` instead when it is not empty
+  // (what the peer must not be told: a camera id, the room file's path).
   void protocolError(PeerId id, Peer& peer, roomcast::v1::Error::Code code,
-                     const std::string& message);
+                     const std::string& message, const std::string& log_detail = "");
   // Over its flood budget (`why`, FloodLimit::describe): logged, counted, closed.
   void floodClose(PeerId id, Peer& peer, const std::string& why);
   // A message with bad values: counted and ignored; logged once per hundred.

@@ -32,6 +32,7 @@
 #include "roomcast/common/backoff.hpp"
 #include "roomcast/common/framed_connection.hpp"
 #include "roomcast/worker/clock_sync.hpp"
+#include "roomcast/worker/editor_session.hpp"
 
 namespace roomcast::worker {
 
@@ -92,7 +93,6 @@ class Uplink {
   double ioThreadCpuSeconds() const { return io_cpu_s_.load(); }
 
  private:
-  enum class Phase { Idle, Auth, AwaitConfig, Streaming };
   void connect();
   void onTcpConnected(boost::asio::ip::tcp::socket socket);
   void onConnected(MaybeTlsStream stream);
@@ -101,7 +101,8 @@ class Uplink {
   void onClosed(std::uint64_t gen, const std::string& reason);
   void protocolError(v1::Error::Code code, const std::string& message);
   void scheduleReconnect(const std::string& reason, bool was_streaming);
-  void sendHello();
+  void onClockRound(std::int64_t t0, std::int64_t t1, std::int64_t t2, std::int64_t t3);
+  void onStreaming(std::uint64_t gen);
   void sendPing();
   void schedulePing(std::uint64_t gen, double delay_s);
   void scheduleStatus(std::uint64_t gen);
@@ -120,16 +121,13 @@ class Uplink {
   std::atomic<double> io_cpu_s_{0};
 
   // io thread only
-  Phase phase_ = Phase::Idle;
+  std::unique_ptr<EditorSession> session_;  // of the current (or last) connection
   std::uint64_t session_gen_ = 0;
   Backoff backoff_;
   bool outage_logged_ = false;
   int attempts_in_outage_ = 0;
   bool stopping_ = false;
-  std::string counter_nonce_;
-  std::uint64_t ping_id_ = 0;
   int pings_sent_ = 0;
-  std::map<std::uint64_t, std::int64_t> pings_;  // id -> t0
 
   mutable std::mutex mutex_;  // guards everything below
   v1::WorkerHello hello_;
