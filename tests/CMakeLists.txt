@@ -121,6 +121,11 @@ set_tests_properties(lab.faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_S
 add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --duration-s 45 --warmup-s 15)
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+# The editor's wall clock stepped by -60 s with libfaketime on the editor process only
+# (tests/lab/clock_step.sh, about 40 s; 77 without faketime).
+add_test(NAME lab.clock_step COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/clock_step.sh)
+set_tests_properties(lab.clock_step PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 
 # Hostile input: libFuzzer targets under ASan+UBSan, and every unit test again under the
 # same sanitizers. They need clang, so the normal build registers a test that makes a
@@ -135,7 +140,8 @@ else()
   add_test(NAME fuzz.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/build.sh ${CMAKE_BINARY_DIR}/fuzz)
   set_tests_properties(fuzz.build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600
     FIXTURES_SETUP roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
-  foreach(target IN ITEMS frame_decoder room_config editor_core)
+  foreach(target IN ITEMS frame_decoder room_config editor_core
+                          worker_messages)
     add_test(NAME fuzz.${target}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz ${target})
     set_tests_properties(fuzz.${target} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600

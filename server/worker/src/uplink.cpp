@@ -268,10 +268,17 @@ void Uplink::onClockRound(std::int64_t t0, std::int64_t t1, std::int64_t t2, std
   {
     std::lock_guard lock(mutex_);
     const bool first = !clock_.hasEstimate();
+    const std::uint64_t steps = clock_.steps();
+    const std::int64_t previous = clock_.offsetUs();
     clock_.addRound(t0, t1, t2, t3);
     if (first && clock_.hasEstimate()) {
       spdlog::info("Clock offset to editor {}:{} is {} us (round trip {} us)", params_.host,
                    params_.port, clock_.offsetUs(), clock_.best().rtt_us);
+    } else if (clock_.steps() != steps) {
+      spdlog::warn(
+          "Clock offset to editor {}:{} jumped by {:.3f} s (a wall clock stepped); reports "
+          "follow the new offset",
+          params_.host, params_.port, static_cast<double>(clock_.offsetUs() - previous) * 1e-6);
     }
   }
   updateReady();

@@ -305,3 +305,40 @@ TEST(LogSanitising, PeerStringsAreEscapedAndCapped) {
   EXPECT_LT(logged.size(), 3000u);  // the 100 kB error text is cut
   EXPECT_NE(logged.find("bytes)"), std::string::npos) << logged;
 }
+
+TEST(ClockStep, AWallClockStepClosesNoHealthyPeerAndDelaysNoHandshakeTimeout) {
+  // The editor's wall clock steps back 60 s (NTP) while the monotonic clock runs on: flood
+  // budgets and handshake timeouts are measured on the monotonic clock, so a worker sending at
+  // 80 % of its budget is never closed and a silent connection still times out on time.
+  auto room = fake::classroom();
+  room.editor.max_messages_per_s = 100;
+  room.editor.handshake_timeout_s = 5;
+  EditorCore core(room, {}, {});
+  FakePeer worker, silent;
+  std::int64_t mono = 1'000'000, wall = kT0;
+  auto at = [&] { return roomcast::editor::EditorTime{wall, mono}; };
+  core.onConnect(1, worker.link(), "w", at());
+  core.onMessage(1, fake::workerHello("cam1"), at());
+  ASSERT_TRUE(worker.closed.empty());
+  bool stepped = false;
+  for (int i = 0; i < 400; ++i) {  // 80 messages/s for 5 s
+    mono += 12'500;
+    wall += 12'500;
+    if (!stepped && mono >= 3'000'000) {
+      wall -= 60'000'000;
+      stepped = true;
+      core.onConnect(2, silent.link(), "s", at());  // says nothing after the step
+    }
+    core.onMessage(1, v1::Envelope(), at());  // keep-alives count against the budget too
+    if (i % 8 == 0) core.tick(at());
+  }
+  EXPECT_TRUE(worker.closed.empty()) << worker.closed.front();
+  EXPECT_EQ(core.counters().flood_closed, 0u);
+  // 3.0 s of the silent peer's 5 s passed; 2.5 s more on the monotonic clock closes it.
+  EXPECT_TRUE(silent.closed.empty());
+  mono += 2'500'000;
+  wall += 2'500'000;
+  core.tick(at());
+  EXPECT_EQ(silent.closed.size(), 1u);
+  EXPECT_EQ(core.counters().handshake_timeouts, 1u);
+}

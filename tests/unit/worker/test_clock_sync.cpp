@@ -69,3 +69,24 @@ TEST(ClockSync, WallClockMicrosecondsDoNotOverflow) {
   round(c, now, 4'000'000'000'000, 250, 250);
   EXPECT_EQ(c.offsetUs(), 4'000'000'000'000);
 }
+
+TEST(ClockSync, AClockStepIsFollowedAtTheNextRound) {
+  // The editor's wall clock steps back 60 s (NTP): the rounds before it, however fast, no
+  // longer describe its clock; reports stamped with their offset would be 60 s in its future.
+  ClockSync c;
+  round(c, 0, 5'000, 50, 50);  // the fastest round of the window
+  for (int i = 1; i < 6; ++i) round(c, i * 3'000'000, 5'000, 300, 300);
+  ASSERT_EQ(c.offsetUs(), 5'000);
+  round(c, 18'000'000, 5'000 - 60'000'000, 400, 400);
+  EXPECT_EQ(c.offsetUs(), 5'000 - 60'000'000);
+  EXPECT_EQ(c.rounds(), 1u);
+  EXPECT_EQ(c.steps(), 1u);
+  // Rounds after the step are judged among themselves again.
+  round(c, 21'000'000, 5'000 - 60'000'000, 100, 100);
+  EXPECT_EQ(c.rounds(), 2u);
+  EXPECT_EQ(c.best().rtt_us, 200);
+  // Jitter within the round trips is no step.
+  round(c, 24'000'000, 5'000 - 60'000'000 + 300, 2'000, 200);
+  EXPECT_EQ(c.rounds(), 3u);
+  EXPECT_EQ(c.steps(), 1u);
+}

@@ -5,8 +5,9 @@
 // ((t1 - t0) + (t2 - t3)) / 2 and round-trip time = (t3 - t0) - (t2 - t1). The round with
 // the smallest round-trip time among the last `window` rounds wins: a round delayed on one
 // leg by a busy network skews the offset by up to half its extra delay, and the fastest
-// round is the least skewed. Pure computation; one thread (the network thread) feeds it,
-// the owner guards it when others read.
+// round is the least skewed. A round that no longer fits the window's offset (a clock stepped
+// on either host) restarts the window, so a step is followed at the next round. Pure computation;
+// one thread (the network thread) feeds it, the owner guards it when others read.
 
 #include <cstddef>
 #include <cstdint>
@@ -19,6 +20,9 @@ class ClockSync {
   struct Params {
     std::size_t window = 8;               // recent rounds considered
     std::int64_t max_rtt_us = 2'000'000;  // rounds slower than this are ignored
+    // A round whose offset is further than this beyond what both round trips allow from the
+    // best round's is a clock step: the window restarts from it.
+    std::int64_t step_tolerance_us = 5'000;
   };
   struct Round {
     std::int64_t offset_us = 0;  // editor - local
@@ -39,10 +43,13 @@ class ClockSync {
   std::int64_t offsetUs() const { return best().offset_us; }
   std::int64_t toEditorTime(std::int64_t local_us) const { return local_us + offsetUs(); }
   std::size_t rounds() const { return rounds_.size(); }
+  // Clock steps seen (rounds that restarted the window).
+  std::uint64_t steps() const { return steps_; }
 
  private:
   Params params_;
   std::deque<Round> rounds_;
+  std::uint64_t steps_ = 0;
 };
 
 }  // namespace roomcast::worker
