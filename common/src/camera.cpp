@@ -144,12 +144,24 @@ cv::Size sizeFromPrincipalPoint(const cv::Matx33d& K) {
           2 * static_cast<int>(std::lround(K(1, 2) + 0.25))};
 }
 
+constexpr int kMaxCalibrationMatrixSide = 16;
+
 cv::Mat readMat(const cv::FileStorage& fs, std::initializer_list<const char*> keys) {
   for (const char* key : keys) {
     cv::FileNode node = fs[key];
     if (node.empty()) continue;
     cv::Mat m;
     if (node.isMap()) {
+      // OpenCV allocates rows x cols before it reads a single value: a map declaring more than
+      // a calibration matrix can have (at most 4x4, or 14 distortion coefficients) is refused
+      // first (a WorkerConfig's calibration text comes from the network).
+      const int rows = static_cast<int>(node["rows"]), cols = static_cast<int>(node["cols"]);
+      if (rows < 0 || cols < 0 || rows > kMaxCalibrationMatrixSide ||
+          cols > kMaxCalibrationMatrixSide)
+        throw std::runtime_error(std::string(key) + " declares a " + std::to_string(rows) + "x" +
+                                 std::to_string(cols) +
+                                 " matrix: not a calibration matrix (at most " +
+                                 std::to_string(kMaxCalibrationMatrixSide) + " per side)");
       node >> m;
     } else if (node.isSeq()) {
       std::vector<double> v;

@@ -504,3 +504,26 @@ TEST(CalibrationFit, LargeDifferenceIsRefusedNamingCameraFilesAndSizes) {
   EXPECT_TRUE(roomcast::fitCalibrationToFrame(cam, {1088, 1882}, "a", "b").ok);
   EXPECT_FALSE(roomcast::fitCalibrationToFrame(cam, {1088, 1881}, "a", "b").ok);
 }
+
+TEST(CalibrationFile, AMatrixDeclaringAHugeSizeIsRefusedBeforeOpenCvAllocatesIt) {
+  // Found by fuzz_worker_messages: a WorkerConfig's calibration text declaring a 200000 x
+  // 200000 matrix made OpenCV allocate 320 GB before reading its one value.
+  const std::string text =
+      "%YAML:1.0\ncamera_matrix: !!opencv-matrix\n   rows: 200000\n   cols: 200000\n   dt: d\n"
+      "   data: [ 500. ]\n";
+  try {
+    roomcast::parseCamera(text, "c", "WorkerConfig");
+    FAIL() << "parsed";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("camera_matrix declares a 200000x200000 matrix"),
+              std::string::npos)
+        << e.what();
+  }
+  // A distortion vector of 14 coefficients is still a calibration.
+  const std::string rational =
+      "%YAML:1.0\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n   rows: 14\n   cols: 1\n   dt: d\n"
+      "   data: [ 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0. ]\n";
+  EXPECT_NO_THROW(roomcast::parseCamera(rational, "c"));
+}
