@@ -330,43 +330,24 @@ void Worker::applyPending() {
     if (config->report_hypotheses() > 0)
       report_hypotheses_ = static_cast<int>(config->report_hypotheses());
     if (!config->calibration_yaml().empty()) {
-      try {
-        const CameraModel cam =
-            parseCamera(config->calibration_yaml(), options_.camera_id, "WorkerConfig");
-        // The editor fits the calibration to the size in our hello (common's rule: a centred
-        // crop within 2 % per axis); a size that still differs is an editor that did not.
-        const CalibrationFit fit = fitCalibrationToFrame(
-            cam, cv::Size(info_.width_px, info_.height_px), "WorkerConfig", info_.uri);
-        if (!fit.ok || fit.adjusted)
-          spdlog::warn("{}{}", fit.message,
-                       fit.ok ? ""
-                              : ": the editor's epipolar geometry will not fit this camera; "
-                                "no geometry cue");
-        if (!fit.ok) {
-          geometry_.reset();
-        } else if (config->has_geometry()) {
-          const auto& g = config->geometry();
-          tracking::HeadGeometry hg;
-          hg.head_height_m = {g.head_height_min_m(), g.head_height_max_m()};
-          hg.head_radius_m = {g.head_radius_min_m(), g.head_radius_max_m()};
-          if (g.floor_x_min_m() < g.floor_x_max_m() && g.floor_y_min_m() < g.floor_y_max_m())
-            hg.floor_area_m = {g.floor_x_min_m(), g.floor_y_min_m(), g.floor_x_max_m(),
-                               g.floor_y_max_m()};
-          const bool changed =
-              !geometry_ || geometry_->geometry().head_height_m != hg.head_height_m;
-          geometry_.emplace(fit.camera, hg);
-          if (changed)
-            spdlog::info(
-                "Geometry cue on {}: heads at {:.2f}-{:.2f} m, radius {:.2f}-{:.2f} m, floor "
-                "x {:.1f}..{:.1f} y {:.1f}..{:.1f} m",
-                options_.camera_id, hg.head_height_m[0], hg.head_height_m[1], hg.head_radius_m[0],
-                hg.head_radius_m[1], hg.floor_area_m[0], hg.floor_area_m[2], hg.floor_area_m[1],
-                hg.floor_area_m[3]);
-        }
-        if (tracker_) tracker_->setGeometry(geometry_);
-      } catch (const std::exception&) {
-        // Checked when the config arrived (Uplink); nothing to add here.
+      ConfigGeometry g = geometryFromConfig(*config, options_.camera_id,
+                                            cv::Size(info_.width_px, info_.height_px), info_.uri);
+      if (!g.warning.empty()) spdlog::warn("{}", g.warning);
+      if (g.action == ConfigGeometry::Action::Clear) {
+        geometry_.reset();
+      } else if (g.action == ConfigGeometry::Action::Set) {
+        const tracking::HeadGeometry hg = g.prior->geometry();
+        const bool changed = !geometry_ || geometry_->geometry().head_height_m != hg.head_height_m;
+        geometry_ = std::move(g.prior);
+        if (changed)
+          spdlog::info(
+              "Geometry cue on {}: heads at {:.2f}-{:.2f} m, radius {:.2f}-{:.2f} m, floor "
+              "x {:.1f}..{:.1f} y {:.1f}..{:.1f} m",
+              options_.camera_id, hg.head_height_m[0], hg.head_height_m[1], hg.head_radius_m[0],
+              hg.head_radius_m[1], hg.floor_area_m[0], hg.floor_area_m[2], hg.floor_area_m[1],
+              hg.floor_area_m[3]);
       }
+      if (tracker_) tracker_->setGeometry(geometry_);
     }
     tracking::Tracker::Params params = options_.tracker_params;
     std::vector<tracking::TargetModel> models;

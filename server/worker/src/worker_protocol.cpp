@@ -86,6 +86,39 @@ bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::P
   return true;
 }
 
+ConfigGeometry geometryFromConfig(const v1::WorkerConfig& config, const std::string& camera_id,
+                                  cv::Size frame_size, const std::string& source_uri) {
+  ConfigGeometry out;
+  if (config.calibration_yaml().empty()) return out;
+  CameraModel cam;
+  try {
+    cam = parseCamera(config.calibration_yaml(), camera_id, "WorkerConfig");
+  } catch (const std::exception&) {
+    return out;  // checkWorkerConfig refused it on receipt
+  }
+  // The editor fits the calibration to the size in our hello (common's rule: a centred crop
+  // within 2 % per axis); a size that still differs is an editor that did not.
+  const CalibrationFit fit = fitCalibrationToFrame(cam, frame_size, "WorkerConfig", source_uri);
+  if (!fit.ok || fit.adjusted)
+    out.warning = fit.message + (fit.ok ? ""
+                                        : ": the editor's epipolar geometry will not fit this "
+                                          "camera; no geometry cue");
+  if (!fit.ok) {
+    out.action = ConfigGeometry::Action::Clear;
+    return out;
+  }
+  if (!config.has_geometry()) return out;
+  const auto& g = config.geometry();
+  tracking::HeadGeometry hg;
+  hg.head_height_m = {g.head_height_min_m(), g.head_height_max_m()};
+  hg.head_radius_m = {g.head_radius_min_m(), g.head_radius_max_m()};
+  if (g.floor_x_min_m() < g.floor_x_max_m() && g.floor_y_min_m() < g.floor_y_max_m())
+    hg.floor_area_m = {g.floor_x_min_m(), g.floor_y_min_m(), g.floor_x_max_m(), g.floor_y_max_m()};
+  out.action = ConfigGeometry::Action::Set;
+  out.prior.emplace(fit.camera, hg);
+  return out;
+}
+
 std::string checkReinitHint(const v1::ReinitHint& h) {
   if (!finite(h.fraction()) || h.fraction() <= 0 || h.fraction() > 1) {
     return "ReinitHint.fraction " + std::to_string(h.fraction()) + " is outside (0, 1]";

@@ -11,6 +11,7 @@
 
 #include "roomcast/common/auth.hpp"
 #include "roomcast/proto/roomcast.pb.h"
+#include "roomcast/tracking/geometry_prior.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
 namespace roomcast::worker {
@@ -26,6 +27,20 @@ std::string checkStreamControl(const v1::StreamControl& control);
 // The tracker the config asks for; `error` when the models cannot be converted.
 bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::Params& params,
                             std::vector<tracking::TargetModel>& models, std::string& error);
+
+// What a WorkerConfig's calibration and head geometry mean for this camera's tracker (the
+// geometry cue), for frames of `frame_size` from `source_uri`: Keep the current cue (no
+// calibration in the config, or one that does not parse: checkWorkerConfig refuses those),
+// Clear it (the calibration does not fit the frames: common's fitCalibrationToFrame rule), or
+// Set `prior`. `warning` is the fit's message when it refitted or refused the calibration.
+struct ConfigGeometry {
+  enum class Action { Keep, Clear, Set };
+  Action action = Action::Keep;
+  std::optional<tracking::GeometryPrior> prior;  // with Set
+  std::string warning;
+};
+ConfigGeometry geometryFromConfig(const v1::WorkerConfig& config, const std::string& camera_id,
+                                  cv::Size frame_size, const std::string& source_uri);
 
 // HMAC-SHA256 proofs of the authentication handshake (see the proto header); they live in
 // roomcast/common/auth.hpp, shared with the editor and the handheld.
