@@ -37,7 +37,8 @@ def field(number, payload):  # a LEN field
 
 
 def pair_request(device, code):
-    body = field(1, device.encode()) + field(3, code.encode())  # device_id, code
+    # device_id, code, protocol_version = 2 (a varint field: tag 4 << 3 | 0)
+    body = field(1, device.encode()) + field(3, code.encode()) + varint(4 << 3) + varint(2)
     env = field(18, body)  # Envelope.pair_request = 18
     return struct.pack(">I", len(env)) + env
 

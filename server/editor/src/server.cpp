@@ -45,6 +45,7 @@ void Session::start() {
     if (auto c = weak.lock()) c->setMaxReadBytes(max);
     if (slot) slot->release();
   };
+  link.channel_binding = connection_->channelBinding();
   // The handshake timeout counts from accept, not from here (after a TLS handshake).
   core_.onConnect(id_, std::move(link), connection_->peer(), accepted_);
   auto self = shared_from_this();
