@@ -60,6 +60,21 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
     e.http_token_file_where = s.file() + ":" + std::to_string(s.lineOf("http_token_file")) + ": " +
                               s.keyPath("http_token_file");
   e.metrics_public = s.getBool("metrics_public", e.metrics_public);
+  e.http_hosts = s.getStrings("http_hosts");
+  for (const auto& name : e.http_hosts) {
+    std::string bare = name.size() > 2 && name.front() == '[' && name.back() == ']'
+                           ? name.substr(1, name.size() - 2)
+                           : name;
+    const bool v6 = name != bare;
+    if (bare.empty() ||
+        bare.find_first_not_of(
+            v6 ? "0123456789abcdefABCDEF:."
+               : "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") !=
+            std::string::npos)
+      s.fail("http_hosts", "'" + name +
+                               "' is not a host name or address (give the name only, no scheme, "
+                               "port or path; an IPv6 address in brackets)");
+  }
   e.devices_file = resolve(base, s.getString("devices_file", ""));
   e.pairing_code_s = s.getDouble("pairing_code_s", e.pairing_code_s, 10, 86400);
   e.pairing_max_failures =

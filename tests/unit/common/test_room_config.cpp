@@ -56,6 +56,22 @@ TEST(RoomConfig, MissingRequiredKey) {
   EXPECT_NE(errorOf("name: x\n").find("cameras: required key is missing"), std::string::npos);
 }
 
+TEST(RoomConfig, HttpHostsAreHostNames) {
+  const auto cfg = parseRoomConfig(
+      "cameras:\n  - id: a\neditor:\n  http_hosts: [lecture-pc.local, 10.0.0.2, \"[fe80::1]\"]\n",
+      "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(cfg.editor.http_hosts,
+            (std::vector<std::string>{"lecture-pc.local", "10.0.0.2", "[fe80::1]"}));
+  EXPECT_TRUE(parseRoomConfig(kMinimal, "room.yaml", "/etc").editor.http_hosts.empty());
+  for (const char* bad : {"http://lecture-pc.local", "lecture-pc.local:8080", "pc/x", "\"\""})
+    EXPECT_EQ(errorOf(std::string("cameras:\n  - id: a\neditor:\n  http_hosts: [") + bad + "]\n")
+                  .rfind("room.yaml:4: editor.http_hosts: '", 0),
+              0u)
+        << bad;
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\neditor:\n  http_hosts: lecture-pc\n"),
+            "room.yaml:4: editor.http_hosts: expected a list of strings");
+}
+
 TEST(RoomConfig, ConsensusKeysAreChecked) {
   EXPECT_EQ(errorOf("cameras:\n  - id: a\nepipolar:\n  head_height_m: [2.0, 1.0]\n"),
             "room.yaml:4: epipolar.head_height_m: the first value (min) must be below the second "

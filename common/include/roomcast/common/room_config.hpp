@@ -34,8 +34,12 @@ struct EditorSection {
   // the editor allows on a loopback editor.listen only.
   std::string secret_file;
   std::string secret_file_where;  // "room.yaml:12: editor.secret_file", for messages
-  std::string http_token_file;    // token required on non-loopback HTTP addresses
+  std::string http_token_file;    // token required from every HTTP client (a non-loopback
+                                  // editor.http needs one)
   std::string http_token_file_where;
+  // Host names (and addresses) browsers may use for editor.http besides the listen address
+  // and, on loopback, localhost / 127.0.0.1 / ::1: any other Host is refused (DNS rebinding).
+  std::vector<std::string> http_hosts;
   bool metrics_public = false;  // /metrics without the token (for a scraper)
   // Paired handhelds (id, token); empty = $STATE_DIRECTORY/paired-handhelds under systemd,
   // else paired-handhelds in the working folder.
