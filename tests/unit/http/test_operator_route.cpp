@@ -43,6 +43,9 @@ struct Fixture {
     r.requested_with = header;
     r.peer_loopback = loopback;
     r.peer = loopback ? "127.0.0.1:40000" : "10.0.0.7:50122";
+    // On loopback the dashboard's cookie (set when it was opened with ?token=); the token is
+    // required from every peer.
+    if (loopback) r.cookie = RequestHandler::cookieName(0) + "=s3cret-token";
     r.body = body;
     return handler->handle(r);
   }
@@ -70,7 +73,7 @@ TEST(OperatorRoute, PostWithTheHeaderReachesTheEditor) {
             404);
   ASSERT_EQ(f.bodies.size(), 3u);
   EXPECT_EQ(f.bodies[0], kPin);
-  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (loopback)");  // a token is configured
+  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (token)");  // a token is configured
   EXPECT_EQ(f.whos[1], "10.0.0.7:50122 (token)");
   EXPECT_EQ(f.stats->operatorRefused(), 0u);
 }

@@ -171,14 +171,26 @@ TEST(RequestHandler, MetricsHaveTheEditorsAndTheServersOwn) {
             std::string::npos);
 }
 
-TEST(RequestHandler, TokenIsRequiredFromOtherHostsOnly) {
+TEST(RequestHandler, TokenIsRequiredFromEveryPeerLoopbackToo) {
   Fixture f(2, "s3cret");
-  EXPECT_EQ(f.get("/api/state", "GET", true).status, 200);
+  EXPECT_EQ(f.get("/api/state", "GET", true).status, 401);
+  EXPECT_EQ(f.get("/", "GET", true).status, 401);
+  EXPECT_EQ(f.get("/stream.mjpg", "GET", true).status, 401);
   EXPECT_EQ(f.get("/api/state", "GET", false).status, 401);
-  EXPECT_EQ(f.get("/api/state?token=wrong", "GET", false).status, 401);
+  EXPECT_EQ(f.get("/api/state?token=wrong", "GET", true).status, 401);
   EXPECT_EQ(f.get("/api/state?a=1&token=s3cret", "GET", false).status, 200);
-  EXPECT_EQ(f.get("/api/state", "GET", false, "Bearer s3cret").status, 200);
+  EXPECT_EQ(f.get("/api/state?token=s3cret", "GET", true).status, 200);
+  EXPECT_EQ(f.get("/api/state", "GET", true, "Bearer s3cret").status, 200);
   EXPECT_EQ(f.get("/api/state", "GET", false, "Bearer s3cre").status, 401);
+  EXPECT_EQ(f.stats->unauthorized(), 6u);
+}
+
+TEST(RequestHandler, WithoutATokenOnlyLoopbackPeersAreServed) {
+  Fixture f;
+  const auto local = f.get("/api/state", "GET", true);
+  EXPECT_EQ(local.status, 200);
+  EXPECT_TRUE(local.authenticated);
+  EXPECT_EQ(f.get("/api/state", "GET", false).status, 401);
 }
 
 TEST(RequestHandler, ResponseHeadHasLengthAndConnection) {

@@ -30,13 +30,15 @@ struct Fixture {
       };
     handler = std::make_unique<RequestHandler>(options, hub, stats, callbacks);
   }
+  // with_token: the dashboard's cookie (set when it was opened with ?token=).
   HttpReply send(const std::string& method, const std::string& target, const std::string& header,
-                 bool loopback = true) {
+                 bool with_token = true) {
     HttpRequest r;
     r.method = method;
     r.target = target;
     r.requested_with = header;
-    r.peer_loopback = loopback;
+    r.peer_loopback = true;
+    if (with_token) r.cookie = RequestHandler::cookieName(0) + "=s3cret-token";
     return handler->handle(r);
   }
   FrameHub hub;
@@ -65,7 +67,7 @@ TEST(RevokeRoute, RefusedWithoutPostHeaderOrToken) {
   EXPECT_EQ(get.status, 405);
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "").status, 403);  // a form POST
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "XMLHttpRequest").status, 403);
-  // Off loopback the token is needed first, as for every path.
+  // Without the token (loopback too) it is refused first, as every path.
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "roomcast", false).status, 401);
   EXPECT_EQ(
       f.send("POST", "/api/handhelds/tablet-1/revoke?token=s3cret-token", "roomcast", false).status,

@@ -31,6 +31,13 @@ std::string readToken(const std::string& path, const std::string& where) {
   }
 }
 
+// The handler's options, with the scheme an Origin must name from the server's TLS.
+RequestHandler::Options handlerOptions(const HttpServer::Options& options) {
+  RequestHandler::Options o = options.handler;
+  o.https = options.tls != nullptr;
+  return o;
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -38,9 +45,11 @@ struct HttpServer::Impl {
       : options(std::move(o)),
         hub(h),
         stats(std::make_shared<HttpStats>(options.max_viewers)),
-        handler(options.handler, hub, stats, std::move(callbacks)),
+        handler(handlerOptions(options), hub, stats, std::move(callbacks)),
         io(std::max(1, options.threads)),
-        acceptor(io) {}
+        acceptor(io),
+        manager(stats.get(),
+                {options.max_unauthenticated, options.max_unauthenticated_per_address}) {}
 
   void doAccept() {
     acceptor.async_accept(
@@ -59,13 +68,18 @@ struct HttpServer::Impl {
               socket.close(ignored);
             } else {
               SessionTimeouts timeouts;
+              timeouts.header = toMs(options.header_timeout_s);
               timeouts.idle = toMs(options.idle_timeout_s);
               timeouts.write = toMs(options.write_timeout_s);
               timeouts.snapshot = toMs(options.snapshot_timeout_s);
               timeouts.stream_send_buffer_bytes = options.stream_send_buffer_bytes;
               auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
                                                            stats, timeouts, options.tls.get());
-              manager.add(session);
+              if (auto victim = manager.add(session, session->peerAddress())) {
+                // The caps on not yet authenticated connections: the oldest makes room.
+                stats->countUnauthenticatedEvicted();
+                net::post(victim->executor(), [victim] { victim->close(); });
+              }
               session->start();
             }
           }
@@ -104,6 +118,14 @@ HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
                              "then add ?token= or Authorization: Bearer)");
   }
   options.handler.metrics_public = room.editor.metrics_public;
+  // The names a browser may use for this server (DNS-rebinding defence): the listen address
+  // unless it is a wildcard, the loopback names on loopback, editor.http_hosts.
+  if (room.editor.http_host != "0.0.0.0" && room.editor.http_host != "::")
+    options.handler.allowed_hosts.push_back(room.editor.http_host);
+  if (isLoopbackHost(room.editor.http_host))
+    for (const char* name : {"localhost", "127.0.0.1", "::1"})
+      options.handler.allowed_hosts.emplace_back(name);
+  for (const auto& name : room.editor.http_hosts) options.handler.allowed_hosts.push_back(name);
   return options;
 }
 
@@ -160,6 +182,14 @@ int HttpServer::port() const {
 }
 const std::string& HttpServer::host() const {
   return impl_->options.host;
+}
+std::string HttpServer::dashboardUrl() const {
+  const std::string& host = impl_->options.host;
+  const bool v6 = host.find(':') != std::string::npos;
+  std::string url = std::string(impl_->options.tls ? "https" : "http") + "://" +
+                    (v6 ? "[" + host + "]" : host) + ":" + std::to_string(port()) + "/";
+  if (!impl_->options.handler.token.empty()) url += "?token=" + impl_->options.handler.token;
+  return url;
 }
 std::shared_ptr<HttpStats> HttpServer::stats() const {
   return impl_->stats;

@@ -1,9 +1,12 @@
 #include "http_session.hpp"
 
+#include <algorithm>
+
 #include <spdlog/spdlog.h>
 
 #include "roomcast/common/clock.hpp"
 #include "roomcast/http/mjpeg.hpp"
+#include "roomcast/http/request_reader.hpp"
 
 namespace roomcast::http {
 
@@ -14,14 +17,60 @@ using tcp = boost::asio::ip::tcp;
 
 // ---- SessionManager ---------------------------------------------------------------------
 
-void SessionManager::add(const std::shared_ptr<HttpSession>& session) {
+std::shared_ptr<HttpSession> SessionManager::add(const std::shared_ptr<HttpSession>& session,
+                                                 const std::string& address) {
   std::lock_guard lock(mutex_);
   sessions_.insert(session);
+  std::shared_ptr<HttpSession> victim;
+  auto own = unauthenticated_.find(address);
+  if (limits_.per_address > 0 && own != unauthenticated_.end() &&
+      static_cast<int>(own->second.size()) >= limits_.per_address) {
+    victim = own->second.front().session;
+  } else if (limits_.total > 0 && static_cast<int>(unauthenticated_count_) >= limits_.total) {
+    const std::deque<Pending>* most = nullptr;
+    for (const auto& [addr, pending] : unauthenticated_) {
+      if (pending.empty()) continue;
+      if (!most || pending.size() > most->size() ||
+          (pending.size() == most->size() && pending.front().order < most->front().order))
+        most = &pending;
+    }
+    if (most) victim = most->front().session;
+  }
+  if (victim) leavePool(victim.get());
+  unauthenticated_[address].push_back({next_order_++, session});
+  ++unauthenticated_count_;
+  if (stats_) stats_->countUnauthenticated(+1);
+  return victim;
+}
+
+bool SessionManager::leavePool(const HttpSession* session) {
+  const auto it = unauthenticated_.find(session->peerAddress());
+  if (it == unauthenticated_.end()) return false;
+  auto& pending = it->second;
+  const auto found = std::find_if(pending.begin(), pending.end(),
+                                  [&](const Pending& p) { return p.session.get() == session; });
+  if (found == pending.end()) return false;
+  pending.erase(found);
+  if (pending.empty()) unauthenticated_.erase(it);
+  --unauthenticated_count_;
+  if (stats_) stats_->countUnauthenticated(-1);
+  return true;
+}
+
+void SessionManager::authenticated(const HttpSession* session) {
+  std::lock_guard lock(mutex_);
+  leavePool(session);
 }
 
 void SessionManager::remove(const std::shared_ptr<HttpSession>& session) {
   std::lock_guard lock(mutex_);
+  leavePool(session.get());
   sessions_.erase(session);
+}
+
+std::size_t SessionManager::unauthenticated() const {
+  std::lock_guard lock(mutex_);
+  return unauthenticated_count_;
 }
 
 void SessionManager::stopAll() {
@@ -29,6 +78,9 @@ void SessionManager::stopAll() {
   {
     std::lock_guard lock(mutex_);
     sessions.swap(sessions_);
+    if (stats_) stats_->countUnauthenticated(-static_cast<int>(unauthenticated_count_));
+    unauthenticated_.clear();
+    unauthenticated_count_ = 0;
   }
   for (const auto& session : sessions) {
     net::post(session->executor(), [session] { session->close(); });
@@ -57,16 +109,25 @@ HttpSession::HttpSession(tcp::socket socket, SessionManager& manager, const Requ
       hub_(hub),
       stats_(std::move(stats)),
       timeouts_(timeouts),
+      header_deadline_(std::chrono::steady_clock::now() + timeouts.header),
       timer_(executor_) {
+  const auto unmapped = [](net::ip::address address) {
+    if (address.is_v6() && address.to_v6().is_v4_mapped())
+      address = net::ip::make_address_v4(net::ip::v4_mapped, address.to_v6());
+    return address;
+  };
   beast::error_code ec;
   const auto endpoint = stream_.socket().remote_endpoint(ec);
   if (!ec) {
-    auto address = endpoint.address();
-    if (address.is_v6() && address.to_v6().is_v4_mapped()) {
-      address = net::ip::make_address_v4(net::ip::v4_mapped, address.to_v6());
-    }
+    const auto address = unmapped(endpoint.address());
     peer_loopback_ = address.is_loopback();
-    peer_ = address.to_string() + ":" + std::to_string(endpoint.port());
+    peer_address_ = address.to_string();
+    peer_ = peer_address_ + ":" + std::to_string(endpoint.port());
+  }
+  const auto local = stream_.socket().local_endpoint(ec);
+  if (!ec) {
+    local_address_ = unmapped(local.address()).to_string();
+    local_port_ = local.port();
   }
   stats_->countConnection(+1);
 }
@@ -88,10 +149,12 @@ void HttpSession::start() {
     const std::string body = "This server speaks HTTPS: use https://" + host + "/\n";
     std::string reply =
         "HTTP/1.1 400 Bad Request\r\nContent-Type: text/plain\r\nConnection: "
-        "close\r\nContent-Length: " +
-        std::to_string(body.size()) + "\r\n\r\n" + body;
-    // The aliasing pointer keeps the session alive while the handshake runs.
-    asyncTlsServerAccept(std::shared_ptr<Stream>(self, &self->stream_), self->timeouts_.idle,
+        "close\r\n" +
+        securityHeaderLines() + "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" +
+        body;
+    // The aliasing pointer keeps the session alive while the handshake runs; the handshake
+    // is part of the header timeout counted from accept.
+    asyncTlsServerAccept(std::shared_ptr<Stream>(self, &self->stream_), self->timeouts_.header,
                          std::move(reply), [self](const std::string& error) {
                            if (self->mode_ == Mode::Closed) return;
                            if (!error.empty()) {
@@ -128,7 +191,12 @@ void HttpSession::doRead() {
   parser_.emplace();
   parser_->header_limit(8 * 1024);
   parser_->body_limit(64 * 1024);
-  stream_.next().expires_after(timeouts_.idle);
+  // Until a request passes the access checks, the deadline counted from accept holds,
+  // however slowly the bytes come; then each request has the idle timeout.
+  if (authenticated_)
+    stream_.next().expires_after(timeouts_.idle);
+  else
+    stream_.next().expires_at(header_deadline_);
   bhttp::async_read(
       stream_, buffer_, *parser_,
       [self = shared_from_this()](beast::error_code ec, std::size_t) { self->onRead(ec); });
@@ -151,26 +219,30 @@ void HttpSession::onRead(beast::error_code ec) {
       sendReply(textReply(400, "400 bad request\n"));
       return;
     }
+    if (ec == beast::error::timeout && !authenticated_) {
+      stats_->countHeaderTimeout();
+      spdlog::debug("HTTP connection from {} sent no whole request within {} ms of accept; closed",
+                    peer_, timeouts_.header.count());
+    }
     close();
     return;
   }
   const auto& request = parser_->get();
-  HttpRequest req;
-  req.method = std::string(request.method_string());
-  req.target = std::string(request.target());
-  if (auto it = request.find(bhttp::field::authorization); it != request.end()) {
-    req.authorization = std::string(it->value());
-  }
-  if (auto it = request.find("X-Requested-With"); it != request.end()) {
-    req.requested_with = std::string(it->value());
-  }
+  HttpRequest req = requestFrom(request);
   req.peer_loopback = peer_loopback_;
   req.peer = peer_;
-  req.body = request.body();
+  req.local_address = local_address_;
+  req.local_port = local_port_;
   http_minor_ = request.version() == 10 ? 0 : 1;
   keep_alive_ = request.keep_alive();
 
   HttpReply reply = handler_.handle(req);
+  if (!reply.authenticated) {
+    keep_alive_ = false;  // a refused request (401, 421, 403, 400) closes the connection
+  } else if (!authenticated_) {
+    authenticated_ = true;
+    manager_.authenticated(this);
+  }
   switch (reply.kind) {
     case HttpReply::Kind::Response:
       sendReply(std::move(reply));

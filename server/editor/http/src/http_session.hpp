@@ -14,6 +14,9 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -34,19 +37,56 @@ namespace roomcast::http {
 
 class HttpSession;
 
+// The open sessions, and among them those not yet authenticated (no request of theirs has
+// passed the access checks), per source address in accept order. The caps on the latter
+// keep a slowloris from holding every place: when a new connection finds its address at
+// `per_address`, its address's oldest unauthenticated connection makes room; when it finds
+// `total` reached, the oldest of the address that holds the most does. So the newest always
+// gets its chance (a dashboard sends its request within milliseconds and leaves the pool),
+// and a lone client is not pushed out while another address holds more. Thread-safe.
+struct SessionLimits {
+  int total = 32;       // unauthenticated connections, all addresses; 0: no cap
+  int per_address = 8;  // ... from one source address; 0: no cap
+};
+
 class SessionManager {
  public:
-  void add(const std::shared_ptr<HttpSession>& session);
+  using Limits = SessionLimits;
+  // stats: borrowed, may be null (counts the unauthenticated connections).
+  explicit SessionManager(HttpStats* stats = nullptr, Limits limits = {})
+      : stats_(stats), limits_(limits) {}
+
+  // Adds a new (unauthenticated) session from `address`; returns the session the caps close
+  // to make room for it (null if none), already out of the pool: the caller closes it.
+  std::shared_ptr<HttpSession> add(const std::shared_ptr<HttpSession>& session,
+                                   const std::string& address);
+  // The session's request passed the access checks: it leaves the unauthenticated pool.
+  void authenticated(const HttpSession* session);
   void remove(const std::shared_ptr<HttpSession>& session);
   void stopAll();
   std::size_t size() const;
+  std::size_t unauthenticated() const;
 
  private:
+  bool leavePool(const HttpSession* session);  // with mutex_ held
+
+  HttpStats* const stats_;
+  const Limits limits_;
   mutable std::mutex mutex_;
   std::set<std::shared_ptr<HttpSession>> sessions_;
+  struct Pending {
+    std::uint64_t order;
+    std::shared_ptr<HttpSession> session;
+  };
+  std::map<std::string, std::deque<Pending>> unauthenticated_;  // by source address
+  std::size_t unauthenticated_count_ = 0;
+  std::uint64_t next_order_ = 0;
 };
 
 struct SessionTimeouts {
+  // From accept to the end of the first request that passes the access checks (TLS
+  // handshake, header and body): a slowloris trickling bytes is closed when it runs out.
+  std::chrono::milliseconds header{10000};
   std::chrono::milliseconds idle{30000};
   std::chrono::milliseconds write{20000};
   std::chrono::milliseconds snapshot{2000};
@@ -68,6 +108,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void start();
   void close();  // on the session's strand
+  const std::string& peerAddress() const { return peer_address_; }
   boost::asio::any_io_executor executor() const { return executor_; }
 
  private:
@@ -98,6 +139,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   const SessionTimeouts timeouts_;
   bool peer_loopback_ = false;
   std::string peer_;
+  std::string peer_address_;
+  std::string local_address_;
+  int local_port_ = 0;
+  bool authenticated_ = false;  // a request passed the access checks (out of the pool)
+  std::chrono::steady_clock::time_point header_deadline_;  // accept + timeouts_.header
 
   Mode mode_ = Mode::Request;
   boost::beast::flat_buffer buffer_;

@@ -94,6 +94,21 @@ void HttpStats::appendMetrics(PrometheusText& text) const {
   text.counter("roomcast_http_connections_rejected_total",
                "connections closed at once because too many were open",
                static_cast<double>(rejected_connections_.load()));
+  text.counter("roomcast_http_refused_total", "requests refused by the access checks",
+               static_cast<double>(host_refused_.load()), {{"reason", "host"}});
+  text.counter("roomcast_http_refused_total", "requests refused by the access checks",
+               static_cast<double>(origin_refused_.load()), {{"reason", "origin"}});
+  text.counter("roomcast_http_refused_total", "requests refused by the access checks",
+               static_cast<double>(unauthorized_.load()), {{"reason", "token"}});
+  text.gauge("roomcast_http_unauthenticated_connections",
+             "open connections that have not yet passed the access checks",
+             unauthenticated_.load());
+  text.counter("roomcast_http_unauthenticated_closed_total",
+               "unauthenticated connections closed by the caps or the header timeout",
+               static_cast<double>(unauthenticated_evicted_.load()), {{"reason", "cap"}});
+  text.counter("roomcast_http_unauthenticated_closed_total",
+               "unauthenticated connections closed by the caps or the header timeout",
+               static_cast<double>(header_timeouts_.load()), {{"reason", "header_timeout"}});
 }
 
 }  // namespace roomcast::http

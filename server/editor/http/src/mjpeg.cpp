@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "roomcast/http/request_handler.hpp"
+
 namespace roomcast::http {
 
 std::string mjpegResponseHead() {
@@ -14,9 +16,10 @@ std::string mjpegResponseHead() {
       "Pragma: no-cache\r\n"
       "Expires: Mon, 3 Jan 2000 12:34:56 GMT\r\n"
       "X-Accel-Buffering: no\r\n"
+      "{}"
       "Connection: close\r\n"
       "\r\n",
-      kMjpegBoundary);
+      kMjpegBoundary, securityHeaderLines());
 }
 
 std::string mjpegPartHead(const Frame& frame) {

@@ -1,6 +1,9 @@
 #include "roomcast/http/request_handler.hpp"
 
+#include <openssl/evp.h>
+
 #include <algorithm>
+#include <cctype>
 
 #include "roomcast/common/clock.hpp"
 #include "roomcast/http/dashboard.hpp"
@@ -62,6 +65,8 @@ const char* reasonPhrase(int status) {
       return "Method Not Allowed";
     case 409:
       return "Conflict";
+    case 421:
+      return "Misdirected Request";
     case 413:
       return "Payload Too Large";
     case 431:
@@ -73,6 +78,50 @@ const char* reasonPhrase(int status) {
     default:
       return "Unknown";
   }
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// The value of cookie `name` in a Cookie header ("a=1; roomcast_token_8080=x").
+std::string cookieValue(const std::string& header, const std::string& name) {
+  std::size_t pos = 0;
+  while (pos < header.size()) {
+    std::size_t end = header.find(';', pos);
+    if (end == std::string::npos) end = header.size();
+    std::size_t start = pos;
+    while (start < end && header[start] == ' ') ++start;
+    const std::size_t eq = header.find('=', start);
+    if (eq != std::string::npos && eq < end && header.compare(start, eq - start, name) == 0)
+      return header.substr(eq + 1, end - eq - 1);
+    pos = end + 1;
+  }
+  return {};
+}
+
+// The page's Content-Security-Policy: everything from this origin only, the one inline
+// script by its SHA-256 (no other script runs, not even one injected into the page), inline
+// styles (the page sets style attributes), no frames around it.
+std::string dashboardPolicy() {
+  const std::string_view page = dashboardHtml();
+  std::string script_src = "'none'";
+  const std::size_t open = page.find("<script>");
+  const std::size_t close = page.find("</script>");
+  if (open != std::string_view::npos && close != std::string_view::npos && close > open) {
+    const std::string_view script = page.substr(open + 8, close - open - 8);
+    unsigned char digest[EVP_MAX_MD_SIZE];
+    unsigned int digest_size = 0;
+    EVP_Digest(script.data(), script.size(), digest, &digest_size, EVP_sha256(), nullptr);
+    unsigned char b64[4 * ((EVP_MAX_MD_SIZE + 2) / 3) + 1];
+    const int n = EVP_EncodeBlock(b64, digest, static_cast<int>(digest_size));
+    script_src = "'sha256-" + std::string(reinterpret_cast<const char*>(b64), n) + "'";
+  }
+  return "default-src 'self'; script-src " + script_src +
+         "; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; connect-src 'self'; "
+         "object-src 'none'; base-uri 'none'; form-action 'self'; " +
+         kFrameAncestorsNone;
 }
 
 HttpReply methodNotAllowed() {
@@ -92,12 +141,61 @@ HttpReply textReply(int status, const std::string& body, const std::string& cont
   return reply;
 }
 
+std::string securityHeaderLines(const std::string& csp) {
+  return std::string(
+             "X-Content-Type-Options: nosniff\r\n"
+             "X-Frame-Options: DENY\r\n"
+             "Referrer-Policy: no-referrer\r\n"
+             "Content-Security-Policy: ") +
+         (csp.empty() ? kFrameAncestorsNone : csp) + "\r\n";
+}
+
+bool splitHostHeader(const std::string& value, std::string& host, int& port) {
+  host.clear();
+  port = 0;
+  std::string rest;
+  if (!value.empty() && value[0] == '[') {
+    const std::size_t close = value.find(']');
+    if (close == std::string::npos) return false;
+    host = value.substr(1, close - 1);
+    rest = value.substr(close + 1);
+    if (host.empty() || host.find_first_not_of("0123456789abcdefABCDEF:.") != std::string::npos)
+      return false;
+  } else {
+    const std::size_t colon = value.find(':');
+    host = value.substr(0, colon);
+    rest = colon == std::string::npos ? std::string() : value.substr(colon);
+    if (host.empty() || host.find_first_not_of(
+                            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") !=
+                            std::string::npos)
+      return false;
+  }
+  if (!rest.empty()) {
+    if (rest[0] != ':' || rest.size() < 2 || rest.size() > 6 ||
+        rest.find_first_not_of("0123456789", 1) != std::string::npos)
+      return false;
+    port = std::stoi(rest.substr(1));
+    if (port < 1 || port > 65535) return false;
+  }
+  host = lower(host);
+  if (host.size() > 1 && host.back() == '.') host.pop_back();
+  return true;
+}
+
 std::string responseHead(const HttpReply& reply, int http_minor, bool keep_alive) {
   std::string head = "HTTP/1." + std::to_string(http_minor) + " " + std::to_string(reply.status) +
                      " " + reasonPhrase(reply.status) + "\r\n";
   if (!reply.content_type.empty()) head += "Content-Type: " + reply.content_type + "\r\n";
   head += "Content-Length: " + std::to_string(reply.bodySize()) + "\r\n";
-  for (const auto& [name, value] : reply.headers) head += name + ": " + value + "\r\n";
+  std::string csp;
+  for (const auto& [name, value] : reply.headers) {
+    if (name == "Content-Security-Policy") {
+      csp = value;
+      continue;
+    }
+    head += name + ": " + value + "\r\n";
+  }
+  head += securityHeaderLines(csp);
   head += keep_alive ? "Connection: keep-alive\r\n" : "Connection: close\r\n";
   head += "\r\n";
   return head;
@@ -108,38 +206,118 @@ RequestHandler::RequestHandler(Options options, FrameHub& hub, std::shared_ptr<H
     : options_(std::move(options)),
       hub_(hub),
       stats_(std::move(stats)),
-      callbacks_(std::move(callbacks)) {}
+      callbacks_(std::move(callbacks)),
+      dashboard_csp_(dashboardPolicy()) {
+  for (auto& host : options_.allowed_hosts) {
+    host = lower(host);
+    if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+      host = host.substr(1, host.size() - 2);
+  }
+}
+
+std::string RequestHandler::cookieName(int local_port) {
+  return "roomcast_token_" + std::to_string(local_port);
+}
 
 bool RequestHandler::knownCamera(const std::string& id) const {
   return std::find(options_.camera_ids.begin(), options_.camera_ids.end(), id) !=
          options_.camera_ids.end();
 }
 
-bool RequestHandler::authorized(const HttpRequest& request) const {
-  if (options_.token.empty() || request.peer_loopback) return true;
-  if (options_.metrics_public && request.target.substr(0, request.target.find('?')) == "/metrics")
-    return true;
+RequestHandler::Auth RequestHandler::authenticate(const HttpRequest& request) const {
+  if (options_.token.empty()) return request.peer_loopback ? Auth::Loopback : Auth::None;
   const std::string bearer = "Bearer ";
   if (request.authorization.rfind(bearer, 0) == 0 &&
-      constantTimeEqual(request.authorization.substr(bearer.size()), options_.token)) {
-    return true;
-  }
-  const std::size_t q = request.target.find('?');
-  if (q == std::string::npos) return false;
-  return constantTimeEqual(queryValue(request.target.substr(q + 1), "token"), options_.token);
+      constantTimeEqual(request.authorization.substr(bearer.size()), options_.token))
+    return Auth::Bearer;
+  if (const std::size_t q = request.target.find('?');
+      q != std::string::npos &&
+      constantTimeEqual(queryValue(request.target.substr(q + 1), "token"), options_.token))
+    return Auth::Query;
+  if (!request.cookie.empty() &&
+      constantTimeEqual(cookieValue(request.cookie, cookieName(request.local_port)),
+                        options_.token))
+    return Auth::Cookie;
+  if (options_.metrics_public && request.target.substr(0, request.target.find('?')) == "/metrics")
+    return Auth::PublicMetrics;
+  return Auth::None;
+}
+
+bool RequestHandler::allowedHost(const std::string& host, const HttpRequest& request) const {
+  if (!request.local_address.empty() && host == lower(request.local_address)) return true;
+  return std::find(options_.allowed_hosts.begin(), options_.allowed_hosts.end(), host) !=
+         options_.allowed_hosts.end();
+}
+
+// An Origin names a scheme, a host and a port: all three must be this server's (a page on
+// another port of the same host is another site to the browser's CORS, not to SameSite).
+bool RequestHandler::allowedOrigin(const HttpRequest& request) const {
+  if (request.origin.empty()) return true;  // not a browser, or a same-origin GET
+  const std::string scheme = options_.https ? "https://" : "http://";
+  if (lower(request.origin).rfind(scheme, 0) != 0) return false;
+  std::string host;
+  int port = 0;
+  if (!splitHostHeader(request.origin.substr(scheme.size()), host, port)) return false;
+  if (port == 0) port = options_.https ? 443 : 80;
+  if (request.local_port != 0 && port != request.local_port) return false;
+  return allowedHost(host, request);
+}
+
+HttpReply RequestHandler::refused(int status, const std::string& body) const {
+  HttpReply reply = textReply(status, body);
+  reply.authenticated = false;
+  return reply;
 }
 
 HttpReply RequestHandler::handle(const HttpRequest& request) const {
   if (request.target.empty() || request.target[0] != '/') {
-    return textReply(400, "400 bad request: the target must be an absolute path\n");
+    return refused(400, "400 bad request: the target must be an absolute path\n");
   }
   const std::string path = request.target.substr(0, request.target.find('?'));
-  if (!authorized(request)) {
+  if (!request.host.empty()) {
+    std::string host;
+    int port = 0;
+    if (!splitHostHeader(request.host, host, port) || !allowedHost(host, request)) {
+      stats_->countHostRefused();
+      return refused(421,
+                     "421 misdirected request: this editor does not answer to that Host (add "
+                     "the name to editor.http_hosts)\n");
+    }
+  }
+  const Auth auth = authenticate(request);
+  if (auth == Auth::None) {
     if (path == "/api/operator") stats_->countOperatorRefused();
-    HttpReply reply = textReply(401, "401 unauthorized: add ?token=... (editor.http_token_file)\n");
+    stats_->countUnauthorized();
+    HttpReply reply =
+        refused(401, options_.token.empty()
+                         ? "401 unauthorized: no editor.http_token_file, so only loopback clients\n"
+                         : "401 unauthorized: add ?token=... (editor.http_token_file)\n");
     reply.headers.emplace_back("WWW-Authenticate", "Bearer");
     return reply;
   }
+  const bool state_changing = (request.method != "GET" && request.method != "HEAD") ||
+                              lower(request.upgrade) == "websocket";
+  if (state_changing && !allowedOrigin(request)) {
+    if (path == "/api/operator") stats_->countOperatorRefused();
+    stats_->countOriginRefused();
+    return refused(403, "403 forbidden: the request's Origin is not this dashboard\n");
+  }
+  HttpReply reply = routeAuthenticated(request, path, auth == Auth::PublicMetrics);
+  // /metrics read without the token (metrics_public) does not make the connection trusted.
+  reply.authenticated = auth != Auth::PublicMetrics;
+  if (auth == Auth::Query || auth == Auth::Bearer) {
+    // The dashboard opened with ?token= (or a Bearer client): its fetches and <img> streams
+    // then carry the cookie; HttpOnly keeps it from scripts, SameSite=Strict from other sites.
+    reply.headers.emplace_back("Set-Cookie", cookieName(request.local_port) + "=" + options_.token +
+                                                 "; Path=/; HttpOnly; SameSite=Strict" +
+                                                 (options_.https ? "; Secure" : ""));
+  }
+  return reply;
+}
+
+HttpReply RequestHandler::routeAuthenticated(const HttpRequest& request, const std::string& path,
+                                             bool metrics_only) const {
+  if (metrics_only) return route(request.method, path);
   if (path == "/api/operator") return operatorReply(request);
   if (const auto parts = splitPath(path);
       parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
@@ -168,6 +346,7 @@ HttpReply RequestHandler::route(const std::string& method, const std::string& pa
   if (path == "/" || path == "/index.html") {
     if (!read_method) return methodNotAllowed();
     HttpReply reply = textReply(200, std::string(dashboardHtml()), "text/html; charset=utf-8");
+    reply.headers.emplace_back("Content-Security-Policy", dashboard_csp_);
     return reply;
   }
   if (path == "/stream.mjpg" ||
@@ -257,10 +436,8 @@ HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::str
   return textReply(200, nlohmann::json{{"revoked", true}, {"id", id}}.dump(), "application/json");
 }
 
-std::string RequestHandler::authName(const HttpRequest& request) const {
-  if (options_.token.empty())
-    return request.peer_loopback ? "loopback, no token configured" : "no token configured";
-  return request.peer_loopback ? "loopback" : "token";
+std::string RequestHandler::authName(const HttpRequest&) const {
+  return options_.token.empty() ? "loopback, no token configured" : "token";
 }
 
 // POST /api/operator: pin a camera, the wide shot, back to automatic. Guarded like the
@@ -318,9 +495,12 @@ HttpReply RequestHandler::snapshotReply(const std::optional<Frame>& frame, bool 
   return reply;
 }
 
-nlohmann::json RequestHandler::stateDocument() const {
+nlohmann::json RequestHandler::stateDocument(bool authenticated) const {
   nlohmann::json state = callbacks_.state ? callbacks_.state() : nlohmann::json::object();
   if (!state.is_object()) state = nlohmann::json{{"editor", state}};
+  // The pairing code lets a device pair: only a dashboard that proved the token sees it.
+  if (!authenticated && state.contains("pairing") && state["pairing"].is_object())
+    state["pairing"].erase("code");
   if (!state.contains("room")) state["room"] = options_.room_name;
   if (!state.contains("viewers")) state["viewers"] = stats_->viewers();
 
@@ -328,6 +508,12 @@ nlohmann::json RequestHandler::stateDocument() const {
   http["viewers"] = stats_->viewers();
   http["max_viewers"] = stats_->maxViewers();
   http["operator_refused"] = stats_->operatorRefused();
+  http["refused"] = {{"host", stats_->hostRefused()},
+                     {"origin", stats_->originRefused()},
+                     {"unauthorized", stats_->unauthorized()}};
+  http["unauthenticated_connections"] = stats_->unauthenticatedConnections();
+  http["unauthenticated_closed"] = {{"cap", stats_->unauthenticatedEvicted()},
+                                    {"header_timeout", stats_->headerTimeouts()}};
   http["viewers_by_stream"] = nlohmann::json::object();
   for (const auto& [stream, count] : stats_->viewersByStream()) {
     http["viewers_by_stream"][stream] = count;

@@ -5,7 +5,10 @@
 // manager that closes them all, and the RequestHandler that holds the protocol logic. The
 // server runs its own io_context on its own thread(s) so that viewers never delay the
 // editor's ingest; a slow viewer only ever holds the frame it is writing and the freshest
-// one waiting (see FrameHub). Connections beyond max_viewers + 64 are closed at once.
+// one waiting (see FrameHub). Connections beyond max_viewers + 64 are closed at once;
+// connections that have not yet passed the access checks are capped in total and per source
+// address (the oldest makes room, see SessionManager) and closed header_timeout_s after
+// accept if no request of theirs passed by then (slowloris).
 //
 // Lifecycle: construct (stores options), start() binds and starts the threads (returns the
 // error, e.g. address in use, for the caller to log), stop() closes everything and joins;
@@ -34,9 +37,15 @@ class HttpServer {
     std::string host = "127.0.0.1";
     int port = 8080;  // 0: any free port (see port())
     int threads = 1;
-    int max_viewers = 64;             // MJPEG viewers, all streams together; then 503
-    int max_connections = 0;          // 0: max_viewers + 64
-    double idle_timeout_s = 30.0;     // a keep-alive connection silent this long is closed
+    int max_viewers = 64;          // MJPEG viewers, all streams together; then 503
+    int max_connections = 0;       // 0: max_viewers + 64
+    double idle_timeout_s = 30.0;  // a keep-alive connection silent this long is closed
+    // From accept to the first request that passes the access checks (TLS handshake and
+    // request included); not yet authenticated connections: at most this many in all and
+    // from one source address (0: no cap).
+    double header_timeout_s = 10.0;
+    int max_unauthenticated = 32;
+    int max_unauthenticated_per_address = 8;
     double write_timeout_s = 20.0;    // a viewer that accepts no byte of a part this long
     double snapshot_timeout_s = 2.0;  // wait for a fresh frame at most this long, then 503
     int stream_send_buffer_bytes = 128 * 1024;  // per MJPEG viewer socket; 0: kernel default
@@ -44,8 +53,10 @@ class HttpServer {
     // HTTPS (editor.tls with http: true); null = plain HTTP. Shared with the editor's port.
     std::shared_ptr<boost::asio::ssl::context> tls;
   };
-  // editor.http_host/http_port, output.max_viewers, the camera ids, the room name and the
-  // token (editor.http_token_file, read here; throws std::runtime_error naming the file).
+  // editor.http_host/http_port, output.max_viewers, the camera ids, the room name, the
+  // allowed Host names (the listen address, the loopback names on a loopback listener,
+  // editor.http_hosts), HTTPS with editor.tls, and the token (editor.http_token_file, read
+  // here; throws std::runtime_error naming the file).
   static Options optionsFrom(const RoomConfig& room);
 
   HttpServer(Options options, FrameHub& hub, HttpCallbacks callbacks);
@@ -59,6 +70,9 @@ class HttpServer {
 
   int port() const;  // the bound port (useful with port 0); 0 before start()
   const std::string& host() const;
+  // The URL that opens the dashboard: "http://127.0.0.1:8080/", with "?token=..." when a
+  // token is configured (the page then sets the cookie its requests carry).
+  std::string dashboardUrl() const;
   std::shared_ptr<HttpStats> stats() const;
   const RequestHandler& handler() const;
 

@@ -49,6 +49,23 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   void countOperatorRefused() { operator_refused_.fetch_add(1); }
   std::uint64_t operatorRefused() const { return operator_refused_.load(); }
   int connections() const { return connections_.load(); }
+  // Access refused by the request handler: a Host not of this editor (421), an Origin not
+  // of this dashboard on a state-changing request (403), no or a wrong token (401).
+  void countHostRefused() { host_refused_.fetch_add(1); }
+  void countOriginRefused() { origin_refused_.fetch_add(1); }
+  void countUnauthorized() { unauthorized_.fetch_add(1); }
+  std::uint64_t hostRefused() const { return host_refused_.load(); }
+  std::uint64_t originRefused() const { return origin_refused_.load(); }
+  std::uint64_t unauthorized() const { return unauthorized_.load(); }
+  // Connections that have not yet sent a request that passed the access checks: how many
+  // are open, how many the caps closed to make room, how many sent no whole request before
+  // the header timeout (counted from accept).
+  void countUnauthenticated(int delta) { unauthenticated_.fetch_add(delta); }
+  void countUnauthenticatedEvicted() { unauthenticated_evicted_.fetch_add(1); }
+  void countHeaderTimeout() { header_timeouts_.fetch_add(1); }
+  int unauthenticatedConnections() const { return unauthenticated_.load(); }
+  std::uint64_t unauthenticatedEvicted() const { return unauthenticated_evicted_.load(); }
+  std::uint64_t headerTimeouts() const { return header_timeouts_.load(); }
   void countBytes(std::uint64_t bytes) { bytes_sent_.fetch_add(bytes); }
   // A frame written to a viewer of `stream`, `latency_s` after it was published.
   void countFrameSent(const std::string& stream, double latency_s);
@@ -73,6 +90,12 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   std::atomic<int> connections_{0};
   std::atomic<std::uint64_t> rejected_connections_{0};
   std::atomic<std::uint64_t> operator_refused_{0};
+  std::atomic<std::uint64_t> host_refused_{0};
+  std::atomic<std::uint64_t> origin_refused_{0};
+  std::atomic<std::uint64_t> unauthorized_{0};
+  std::atomic<int> unauthenticated_{0};
+  std::atomic<std::uint64_t> unauthenticated_evicted_{0};
+  std::atomic<std::uint64_t> header_timeouts_{0};
   std::atomic<std::uint64_t> bytes_sent_{0};
   Histogram latency_{Histogram::latencyBoundsS()};
   mutable std::mutex mutex_;

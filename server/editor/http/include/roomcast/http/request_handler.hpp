@@ -9,8 +9,14 @@
 //   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
 //   /api/state  /metrics
 //   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)
-// Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503; a
-// non-loopback peer without the token (when one is configured): 401.
+// Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503.
+// Access, in this order: a Host that names none of this editor's names or addresses: 421
+// (DNS-rebinding defence); without the token (configured: from every peer, loopback too, by
+// ?token=, Authorization: Bearer or the cookie the server sets from either; not configured:
+// loopback peers only): 401; a state-changing request (any method but GET/HEAD) or a
+// WebSocket upgrade whose Origin is not this server's scheme, an allowed host and the port:
+// 403. A refused request's reply is marked unauthenticated and the session closes after it.
+// Every response carries the security headers (securityHeaderLines()).
 // Lifecycle: built by HttpServer (or a test); handle() may run on several threads at once;
 // the callbacks are called on the HTTP threads.
 
@@ -51,8 +57,14 @@ struct HttpRequest {
   std::string target;          // "/cameras/cam1/stream.mjpg?token=..."
   std::string authorization;   // the Authorization header, if any
   std::string requested_with;  // the X-Requested-With header (required on POST)
+  std::string host;            // the Host header ("" when absent: HTTP/1.0 tools)
+  std::string origin;          // the Origin header, if any
+  std::string cookie;          // the Cookie header(s), joined by "; "
+  std::string upgrade;         // the Upgrade header ("websocket" for a WebSocket handshake)
   bool peer_loopback = true;   // the client connects from 127.0.0.0/8 or ::1
   std::string peer;            // "address:port" of the client, for the log
+  std::string local_address;   // the address the client connected to ("127.0.0.1", "::1")
+  int local_port = 0;          // ... and its port (0: unknown, the Origin's port is not checked)
   std::string body;            // the request's body (POST; bounded by the session)
 };
 
@@ -71,6 +83,9 @@ struct HttpReply {
   std::string stream;
   std::unique_ptr<ViewerSlot> viewer;
   bool head = false;  // HEAD request: headers only
+  // The request passed the Host and token checks (the session's connection then counts as
+  // authenticated); false: the session sends the reply with Connection: close.
+  bool authenticated = false;
 
   std::size_t bodySize() const { return jpeg ? jpeg->size() : body.size(); }
 };
@@ -80,9 +95,15 @@ class RequestHandler {
   struct Options {
     std::string room_name = "room";
     std::vector<std::string> camera_ids;
-    std::string token;                // empty: no token needed
+    std::string token;                // empty: loopback peers need none, others are refused
     bool metrics_public = false;      // /metrics without the token (editor.metrics_public)
     double snapshot_max_age_s = 1.0;  // an older latest frame waits for a fresh one
+    // The names and addresses a request's Host (and an Origin's host) may name, without
+    // port; case does not matter. The address the connection arrived at is always allowed.
+    // HttpServer::optionsFrom: the listen address, localhost / 127.0.0.1 / ::1 on a loopback
+    // listener, editor.http_hosts.
+    std::vector<std::string> allowed_hosts;
+    bool https = false;  // the scheme an Origin must name: https, else http
   };
 
   RequestHandler(Options options, FrameHub& hub, std::shared_ptr<HttpStats> stats,
@@ -92,29 +113,54 @@ class RequestHandler {
 
   // The reply a session sends for a Snapshot that got `frame` (or none in time).
   HttpReply snapshotReply(const std::optional<Frame>& frame, bool head) const;
-  // The JSON document served at /api/state.
-  nlohmann::json stateDocument() const;
+  // The JSON document served at /api/state; without `authenticated` the pairing code
+  // (pairing.code) is left out.
+  nlohmann::json stateDocument(bool authenticated = true) const;
+  // The name of the cookie that carries the token for a server on `local_port`
+  // ("roomcast_token_8080": browsers share cookies between the ports of one host).
+  static std::string cookieName(int local_port);
   std::string metricsText() const;
 
  private:
   HttpReply route(const std::string& method, const std::string& path) const;
+  // The routes after the access checks; `metrics_only`: read without the token
+  // (metrics_public), so only the plain routes.
+  HttpReply routeAuthenticated(const HttpRequest& request, const std::string& path,
+                               bool metrics_only) const;
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
   HttpReply operatorReply(const HttpRequest& request) const;
-  // How `request` authenticated: "loopback", "token" or "no token configured".
+  // How `request` authenticated: "token" or "loopback, no token configured".
   std::string authName(const HttpRequest& request) const;
   HttpReply jpegReply(const std::string& stream, bool head) const;
   bool knownCamera(const std::string& id) const;
-  bool authorized(const HttpRequest& request) const;
+  enum class Auth { None, Query, Bearer, Cookie, Loopback, PublicMetrics };
+  Auth authenticate(const HttpRequest& request) const;
+  // Host (or an Origin's host) is one of allowed_hosts or the connection's local address.
+  bool allowedHost(const std::string& host, const HttpRequest& request) const;
+  bool allowedOrigin(const HttpRequest& request) const;
+  HttpReply refused(int status, const std::string& body) const;
 
   Options options_;
   FrameHub& hub_;
   std::shared_ptr<HttpStats> stats_;
   HttpCallbacks callbacks_;
+  std::string dashboard_csp_;  // the page's policy, with its inline script's hash
 };
 
-// The status line and headers of a Response reply (Content-Length of its body, Connection
-// keep-alive or close), ending with the blank line. `http_minor` is 0 or 1 as requested.
+// The status line and headers of a Response reply (Content-Length of its body, the
+// security headers, Connection keep-alive or close), ending with the blank line.
+// `http_minor` is 0 or 1 as requested.
 std::string responseHead(const HttpReply& reply, int http_minor, bool keep_alive);
+
+// The headers every response carries, each line ending with CRLF: X-Content-Type-Options:
+// nosniff, X-Frame-Options: DENY, Referrer-Policy: no-referrer (a token in the URL never
+// leaves in a Referer) and Content-Security-Policy `csp` (default: frame-ancestors 'none').
+std::string securityHeaderLines(const std::string& csp = {});
+inline constexpr const char* kFrameAncestorsNone = "frame-ancestors 'none'";
+
+// Host header "[::1]:8080" / "Name.local:80" / "10.0.0.2" -> host "::1" / "name.local" /
+// "10.0.0.2" (lower case, no trailing dot) and port (0 when absent); false when malformed.
+bool splitHostHeader(const std::string& value, std::string& host, int& port);
 
 // A plain response with a text body.
 HttpReply textReply(int status, const std::string& body,
