@@ -215,13 +215,10 @@ std::string EditorApp::start() {
     io_.run();
   });
   started_ = true;
-  spdlog::info(
-      "Editor for room {} listening for workers and handhelds on {}:{}{}{}", room_.name, so.host,
-      server_->port(),
-      http_ ? fmt::format(", dashboard at http{}://{}:{}/",
-                          tls_ && room_.editor.tls_http ? "s" : "", http_->host(), http_->port())
-            : "",
-      tls_ ? " (TLS)" : "");
+  spdlog::info("Editor for room {} listening for workers and handhelds on {}:{}{}{}", room_.name,
+               so.host, server_->port(),
+               http_ ? fmt::format(", dashboard at {}", http_->dashboardUrl()) : "",
+               tls_ ? " (TLS)" : "");
   return {};
 }
 

@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
     spdlog::error("Cannot listen on {}:{}: {}; exiting", options.host, options.port, ec.message());
     return 1;
   }
-  std::printf("dashboard: http://%s:%d/\n", options.host.c_str(), server.port());
+  std::printf("dashboard: %s\n", server.dashboardUrl().c_str());
   std::fflush(stdout);
   spdlog::info("Serving the demo room '{}' ({} cameras) on http://{}:{}/", room.name,
                room.cameras.size(), options.host, server.port());
