@@ -92,6 +92,10 @@ TEST(HttpAccess, TheTokenInTheUrlSetsACookieThatOpensEveryPath) {
     EXPECT_TRUE(reply.authenticated) << path;
     EXPECT_EQ(header(reply, "Set-Cookie"), "") << path;  // already has it
   }
+  // The page's URLs also carry ?token=: no new cookie when it has the right one.
+  auto both = f.request("GET", "/api/state?token=" + kToken);
+  both.cookie = "roomcast_token_8080=" + kToken;
+  EXPECT_EQ(header(f.handler->handle(both), "Set-Cookie"), "");
   auto wrong = f.request("GET", "/api/state");
   wrong.cookie = "roomcast_token_8080=guess";
   EXPECT_EQ(f.handler->handle(wrong).status, 401);

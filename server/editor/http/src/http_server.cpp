@@ -2,6 +2,7 @@
 
 #include "roomcast/common/auth.hpp"
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -78,6 +79,7 @@ struct HttpServer::Impl {
               if (auto victim = manager.add(session, session->peerAddress())) {
                 // The caps on not yet authenticated connections: the oldest makes room.
                 stats->countUnauthenticatedEvicted();
+                logEviction(victim->peerAddress());
                 net::post(victim->executor(), [victim] { victim->close(); });
               }
               session->start();
@@ -85,6 +87,21 @@ struct HttpServer::Impl {
           }
           doAccept();
         });
+  }
+
+  // One warning a minute at most while the caps close connections (an attack lasts).
+  void logEviction(const std::string& address) {
+    ++evicted_since_log;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_eviction_log < std::chrono::seconds(60)) return;
+    spdlog::warn(
+        "HTTP {}:{}: {} connection(s) without an authenticated request closed to make room "
+        "since the last such line (caps: {} in all, {} per address; the latest for one from "
+        "{}); the next such line in a minute at the earliest",
+        options.host, bound_port, evicted_since_log, options.max_unauthenticated,
+        options.max_unauthenticated_per_address, address);
+    evicted_since_log = 0;
+    last_eviction_log = now;
   }
 
   Options options;
@@ -97,6 +114,8 @@ struct HttpServer::Impl {
   std::vector<std::thread> threads;
   int bound_port = 0;
   bool running = false;
+  std::uint64_t evicted_since_log = 0;
+  std::chrono::steady_clock::time_point last_eviction_log{};
 };
 
 HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {

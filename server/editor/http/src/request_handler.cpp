@@ -305,7 +305,11 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
   HttpReply reply = routeAuthenticated(request, path, auth == Auth::PublicMetrics);
   // /metrics read without the token (metrics_public) does not make the connection trusted.
   reply.authenticated = auth != Auth::PublicMetrics;
-  if (auth == Auth::Query || auth == Auth::Bearer) {
+  const bool has_cookie =
+      !request.cookie.empty() &&
+      constantTimeEqual(cookieValue(request.cookie, cookieName(request.local_port)),
+                        options_.token);
+  if ((auth == Auth::Query || auth == Auth::Bearer) && !has_cookie) {
     // The dashboard opened with ?token= (or a Bearer client): its fetches and <img> streams
     // then carry the cookie; HttpOnly keeps it from scripts, SameSite=Strict from other sites.
     reply.headers.emplace_back("Set-Cookie", cookieName(request.local_port) + "=" + options_.token +
