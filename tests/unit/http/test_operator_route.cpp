@@ -31,6 +31,7 @@ struct Fixture {
         HttpCallbacks::ApiReply r;
         r.status = body.find("cam9") != std::string::npos ? 404 : 200;
         r.body = {{"ok", r.status == 200}};
+        if (r.status == 404) r.body["error"] = "no camera in " + body;  // as the editor quotes
         return r;
       };
     handler = std::make_unique<RequestHandler>(options, hub, stats, callbacks);
@@ -93,6 +94,16 @@ TEST(OperatorRoute, RefusedWithoutTokenHeaderOrPostAndCounted) {
   EXPECT_EQ(f.handler->stateDocument()["http"]["operator_refused"], 4);
   EXPECT_NE(f.handler->metricsText().find("roomcast_http_operator_refused_total 4"),
             std::string::npos);
+}
+
+// The editor's answer may quote the request's bytes (an unknown camera's name): not UTF-8,
+// it is still answered (U+FFFD), not thrown out of the HTTP thread.
+TEST(OperatorRoute, AnAnswerQuotingBytesThatAreNotUtf8IsSent) {
+  Fixture f;
+  HttpReply reply;
+  EXPECT_NO_THROW(reply = f.send("POST", "/api/operator", "roomcast",
+                                 "{\"mode\":\"pin\",\"camera\":\"cam9\x97\"}"));
+  EXPECT_EQ(reply.status, 404);
 }
 
 TEST(OperatorRoute, EditorWithoutDirector) {

@@ -75,6 +75,17 @@ TEST(RevokeRoute, RefusedWithoutPostHeaderOrToken) {
   EXPECT_EQ(f.revoked, (std::vector<std::string>{"tablet-1"}));
 }
 
+// An id that is not UTF-8 (the path's bytes) is answered, not thrown out of the HTTP thread
+// by the JSON writer (found by fuzz_http_request).
+TEST(RevokeRoute, AnIdThatIsNotUtf8IsAnsweredWithoutAnException) {
+  Fixture f;
+  HttpReply reply;
+  EXPECT_NO_THROW(reply = f.send("POST", "/api/handhelds/ta\x97\x93-1/revoke", "roomcast"));
+  EXPECT_EQ(reply.status, 404);
+  EXPECT_NE(nlohmann::json::parse(reply.body)["id"].get<std::string>().find("\xEF\xBF\xBD"),
+            std::string::npos);  // U+FFFD
+}
+
 TEST(RevokeRoute, EditorWithoutPairing) {
   Fixture f(false);
   EXPECT_EQ(f.send("POST", "/api/handhelds/tablet-1/revoke", "roomcast").status, 404);

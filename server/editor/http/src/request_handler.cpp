@@ -80,6 +80,13 @@ const char* reasonPhrase(int status) {
   }
 }
 
+// JSON text of a document that may hold bytes from the request (a revoked id, an editor's
+// message quoting a camera name): invalid UTF-8 becomes U+FFFD instead of an exception that
+// would escape the HTTP thread.
+std::string jsonText(const nlohmann::json& document) {
+  return document.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
@@ -398,7 +405,7 @@ HttpReply RequestHandler::route(const std::string& method, const std::string& pa
   if (path == "/api/state") {
     if (!read_method) return methodNotAllowed();
     try {
-      return textReply(200, stateDocument().dump(), "application/json");
+      return textReply(200, jsonText(stateDocument()), "application/json");
     } catch (const std::exception& e) {
       return textReply(500, std::string("500 state unavailable: ") + e.what() + "\n");
     }
@@ -435,9 +442,9 @@ HttpReply RequestHandler::revokeReply(const HttpRequest& request, const std::str
     return textReply(500, std::string("500 revoke failed: ") + e.what() + "\n");
   }
   if (!error.empty())
-    return textReply(404, nlohmann::json{{"revoked", false}, {"id", id}, {"error", error}}.dump(),
+    return textReply(404, jsonText({{"revoked", false}, {"id", id}, {"error", error}}),
                      "application/json");
-  return textReply(200, nlohmann::json{{"revoked", true}, {"id", id}}.dump(), "application/json");
+  return textReply(200, jsonText({{"revoked", true}, {"id", id}}), "application/json");
 }
 
 std::string RequestHandler::authName(const HttpRequest&) const {
@@ -469,7 +476,7 @@ HttpReply RequestHandler::operatorReply(const HttpRequest& request) const {
   } catch (const std::exception& e) {
     return textReply(500, std::string("500 operator request failed: ") + e.what() + "\n");
   }
-  return textReply(answer.status, answer.body.dump(), "application/json");
+  return textReply(answer.status, jsonText(answer.body), "application/json");
 }
 
 HttpReply RequestHandler::jpegReply(const std::string& stream, bool head) const {
