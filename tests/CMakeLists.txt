@@ -135,7 +135,7 @@ else()
   add_test(NAME fuzz.build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/build.sh ${CMAKE_BINARY_DIR}/fuzz)
   set_tests_properties(fuzz.build PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600
     FIXTURES_SETUP roomcast_fuzz LABELS fuzz ENVIRONMENT "${ROOMCAST_TEST_ENV}")
-  foreach(target IN ITEMS frame_decoder room_config editor_core)
+  foreach(target IN ITEMS frame_decoder room_config editor_core http_request)
     add_test(NAME fuzz.${target}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz ${target})
     set_tests_properties(fuzz.${target} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600

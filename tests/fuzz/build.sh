@@ -28,7 +28,7 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
     -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" >"$BUILD/configure.log" 2>&1 \
     || { tail -n 30 "$BUILD/configure.log"; echo "FAIL: configuring the fuzz build"; exit 1; }
 fi
-TARGETS=(fuzz_frame_decoder fuzz_room_config fuzz_editor_core)
+TARGETS=(fuzz_frame_decoder fuzz_room_config fuzz_editor_core fuzz_http_request)
 [ "${ROOMCAST_FUZZ_UNIT:-1}" = 0 ] || TARGETS+=(roomcast_unit_tests)
 start=$(date +%s)
 # The log to a file: a whole tree's compile lines would bury a failure in CTest's output.
