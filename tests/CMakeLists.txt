@@ -122,6 +122,12 @@ add_test(NAME lab.soak COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/soak.sh --du
 set_tests_properties(lab.soak PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE
   ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
 
+# HTTP slowloris (tests/lab/http_slowloris.sh, root, a namespace of its own, about 45 s): the
+# dashboard and viewers keep working while 500 connections trickle header bytes.
+add_test(NAME lab.http_slowloris COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lab/http_slowloris.sh)
+set_tests_properties(lab.http_slowloris PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE
+  ENVIRONMENT "${ROOMCAST_TEST_ENV}" LABELS lab)
+
 # Hostile input: libFuzzer targets under ASan+UBSan, and every unit test again under the
 # same sanitizers. They need clang, so the normal build registers a test that makes a
 # separate clang build of the whole tree (tests/fuzz/build.sh: the fuzz targets and the unit
