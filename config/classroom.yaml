@@ -18,7 +18,9 @@ editor:
   pairing_code_s: 300           # a handheld pairing code is valid this long
   pairing_max_failures: 5       # wrong codes before pairing pauses ...
   pairing_lockout_s: 60         # ... for this long
-  # http_token_file: http.token # required when http is not loopback (?token= or Bearer)
+  # http_token_file: http.token # then every client, loopback too, needs it (?token=, Bearer or
+  #                             # the dashboard's cookie); required when http is not loopback
+  # http_hosts: [lecture-pc.local]  # names browsers use for http besides its address (others: 421)
   metrics_public: false         # true: /metrics without the token (for a scraper)
 
 # Room frame: metres, origin at a floor corner, x along the board, y into the room, z up.
