@@ -21,7 +21,9 @@ editor:
   pairing_code_s: 300           # a pairing window (roomcast-editor --pair-window) stays open this long
   pairing_max_failures: 5       # wrong codes per window (at most 20), then it closes
   pairing_lockout_s: 5          # a source's lockout after a wrong code, doubled with each one
-  # http_token_file: http.token # required when http is not loopback (?token= or Bearer)
+  # http_token_file: http.token # then every client, loopback too, needs it (?token=, Bearer or
+  #                             # the dashboard's cookie); required when http is not loopback
+  # http_hosts: [lecture-pc.local]  # names browsers use for http besides its address (others: 421)
   metrics_public: false         # true: /metrics without the token (for a scraper)
 
 # Room frame: metres, origin at a floor corner, x along the board, y into the room, z up.

@@ -9,4 +9,5 @@ set(ROOMCAST_FUZZ_TARGETS
     editor_link
     jpeg_header
     paired_devices
-    worker_messages)
+    worker_messages
+    http_request)

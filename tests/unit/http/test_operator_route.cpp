@@ -31,6 +31,7 @@ struct Fixture {
         HttpCallbacks::ApiReply r;
         r.status = body.find("cam9") != std::string::npos ? 404 : 200;
         r.body = {{"ok", r.status == 200}};
+        if (r.status == 404) r.body["error"] = "no camera in " + body;  // as the editor quotes
         return r;
       };
     handler = std::make_unique<RequestHandler>(options, hub, stats, callbacks);
@@ -43,6 +44,9 @@ struct Fixture {
     r.requested_with = header;
     r.peer_loopback = loopback;
     r.peer = loopback ? "127.0.0.1:40000" : "10.0.0.7:50122";
+    // On loopback the dashboard's cookie (set when it was opened with ?token=); the token is
+    // required from every peer.
+    if (loopback) r.cookie = RequestHandler::cookieName(0) + "=s3cret-token";
     r.body = body;
     return handler->handle(r);
   }
@@ -70,7 +74,7 @@ TEST(OperatorRoute, PostWithTheHeaderReachesTheEditor) {
             404);
   ASSERT_EQ(f.bodies.size(), 3u);
   EXPECT_EQ(f.bodies[0], kPin);
-  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (loopback)");  // a token is configured
+  EXPECT_EQ(f.whos[0], "127.0.0.1:40000 (token)");  // a token is configured
   EXPECT_EQ(f.whos[1], "10.0.0.7:50122 (token)");
   EXPECT_EQ(f.stats->operatorRefused(), 0u);
 }
@@ -90,6 +94,16 @@ TEST(OperatorRoute, RefusedWithoutTokenHeaderOrPostAndCounted) {
   EXPECT_EQ(f.handler->stateDocument()["http"]["operator_refused"], 4);
   EXPECT_NE(f.handler->metricsText().find("roomcast_http_operator_refused_total 4"),
             std::string::npos);
+}
+
+// The editor's answer may quote the request's bytes (an unknown camera's name): not UTF-8,
+// it is still answered (U+FFFD), not thrown out of the HTTP thread.
+TEST(OperatorRoute, AnAnswerQuotingBytesThatAreNotUtf8IsSent) {
+  Fixture f;
+  HttpReply reply;
+  EXPECT_NO_THROW(reply = f.send("POST", "/api/operator", "roomcast",
+                                 "{\"mode\":\"pin\",\"camera\":\"cam9\x97\"}"));
+  EXPECT_EQ(reply.status, 404);
 }
 
 TEST(OperatorRoute, EditorWithoutDirector) {

@@ -2,6 +2,7 @@
 
 #include "roomcast/common/auth.hpp"
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -31,6 +32,13 @@ std::string readToken(const std::string& path, const std::string& where) {
   }
 }
 
+// The handler's options, with the scheme an Origin must name from the server's TLS.
+RequestHandler::Options handlerOptions(const HttpServer::Options& options) {
+  RequestHandler::Options o = options.handler;
+  o.https = options.tls != nullptr;
+  return o;
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -38,9 +46,11 @@ struct HttpServer::Impl {
       : options(std::move(o)),
         hub(h),
         stats(std::make_shared<HttpStats>(options.max_viewers)),
-        handler(options.handler, hub, stats, std::move(callbacks)),
+        handler(handlerOptions(options), hub, stats, std::move(callbacks)),
         io(std::max(1, options.threads)),
-        acceptor(io) {}
+        acceptor(io),
+        manager(stats.get(),
+                {options.max_unauthenticated, options.max_unauthenticated_per_address}) {}
 
   void doAccept() {
     acceptor.async_accept(
@@ -59,18 +69,39 @@ struct HttpServer::Impl {
               socket.close(ignored);
             } else {
               SessionTimeouts timeouts;
+              timeouts.header = toMs(options.header_timeout_s);
               timeouts.idle = toMs(options.idle_timeout_s);
               timeouts.write = toMs(options.write_timeout_s);
               timeouts.snapshot = toMs(options.snapshot_timeout_s);
               timeouts.stream_send_buffer_bytes = options.stream_send_buffer_bytes;
               auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
                                                            stats, timeouts, options.tls.get());
-              manager.add(session);
+              if (auto victim = manager.add(session, session->peerAddress())) {
+                // The caps on not yet authenticated connections: the oldest makes room.
+                stats->countUnauthenticatedEvicted();
+                logEviction(victim->peerAddress());
+                net::post(victim->executor(), [victim] { victim->close(); });
+              }
               session->start();
             }
           }
           doAccept();
         });
+  }
+
+  // One warning a minute at most while the caps close connections (an attack lasts).
+  void logEviction(const std::string& address) {
+    ++evicted_since_log;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_eviction_log < std::chrono::seconds(60)) return;
+    spdlog::warn(
+        "HTTP {}:{}: {} connection(s) without an authenticated request closed to make room "
+        "since the last such line (caps: {} in all, {} per address; the latest for one from "
+        "{}); the next such line in a minute at the earliest",
+        options.host, bound_port, evicted_since_log, options.max_unauthenticated,
+        options.max_unauthenticated_per_address, address);
+    evicted_since_log = 0;
+    last_eviction_log = now;
   }
 
   Options options;
@@ -83,6 +114,8 @@ struct HttpServer::Impl {
   std::vector<std::thread> threads;
   int bound_port = 0;
   bool running = false;
+  std::uint64_t evicted_since_log = 0;
+  std::chrono::steady_clock::time_point last_eviction_log{};
 };
 
 HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
@@ -104,6 +137,14 @@ HttpServer::Options HttpServer::optionsFrom(const RoomConfig& room) {
                              "then add ?token= or Authorization: Bearer)");
   }
   options.handler.metrics_public = room.editor.metrics_public;
+  // The names a browser may use for this server (DNS-rebinding defence): the listen address
+  // unless it is a wildcard, the loopback names on loopback, editor.http_hosts.
+  if (room.editor.http_host != "0.0.0.0" && room.editor.http_host != "::")
+    options.handler.allowed_hosts.push_back(room.editor.http_host);
+  if (isLoopbackHost(room.editor.http_host))
+    for (const char* name : {"localhost", "127.0.0.1", "::1"})
+      options.handler.allowed_hosts.emplace_back(name);
+  for (const auto& name : room.editor.http_hosts) options.handler.allowed_hosts.push_back(name);
   return options;
 }
 
@@ -160,6 +201,14 @@ int HttpServer::port() const {
 }
 const std::string& HttpServer::host() const {
   return impl_->options.host;
+}
+std::string HttpServer::dashboardUrl() const {
+  const std::string& host = impl_->options.host;
+  const bool v6 = host.find(':') != std::string::npos;
+  std::string url = std::string(impl_->options.tls ? "https" : "http") + "://" +
+                    (v6 ? "[" + host + "]" : host) + ":" + std::to_string(port()) + "/";
+  if (!impl_->options.handler.token.empty()) url += "?token=" + impl_->options.handler.token;
+  return url;
 }
 std::shared_ptr<HttpStats> HttpServer::stats() const {
   return impl_->stats;
