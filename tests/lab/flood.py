@@ -6,8 +6,9 @@ one serialized roomcast.v1.Envelope), encoded by hand: no protobuf module needed
 
   flood.py --editor HOST:PORT [--mode messages|bytes] [--seconds 5]
 
-messages: small pings as fast as the socket takes them; bytes: pings carrying a 256 kB
-unknown field. Prints one JSON line: what was sent, how long until the editor closed the
+messages: small pings as fast as the socket takes them; bytes: pings carrying a 60 kB
+unknown field (under the 64 KiB an unauthenticated peer may send in one message, so the
+byte budget, not the size limit, cuts it off). Prints one JSON line: what was sent, how long until the editor closed the
 connection (close_ms), and the Error the editor sent (code 6 = ERROR_RATE_LIMIT).
 Exit 0 when the editor cut it off, 1 when the flood went on for --seconds."""
 import argparse
@@ -85,7 +86,7 @@ def main():
     host, _, port = args.editor.rpartition(":")
     if not host or not port.isdigit():
         ap.error(f"--editor '{args.editor}' is not HOST:PORT")
-    pad = b"\xaa" * (256 * 1024) if args.mode == "bytes" else b""
+    pad = b"\xaa" * (60 * 1024) if args.mode == "bytes" else b""
     try:
         s = socket.create_connection((host, int(port)), timeout=3)
     except OSError as e:
