@@ -94,12 +94,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   bool open[kPeers] = {};
   auto link = [&](int i) {
     (void)i;
-    return PeerLink{[&last_nonce](const v1::Envelope& e, bool) {
-                      if (e.has_auth_challenge()) last_nonce = e.auth_challenge().nonce();
-                      return true;
-                    },
-                    [](const std::string&) {},
-                    {}};
+    PeerLink l;
+    l.send = [&last_nonce](const v1::Envelope& e, bool) {
+      if (e.has_auth_challenge()) last_nonce = e.auth_challenge().nonce();
+      return true;
+    };
+    l.close = [](const std::string&) {};
+    return l;
   };
   std::int64_t t = kStartUs;
   // Bit 1: a pairing window is open (wrong codes, lockouts, the window closing are reached).

@@ -70,8 +70,9 @@ TEST(SceneHard, PhotographTexturesShowOnWallsAndFloor) {
   };
   EXPECT_GT(edges(b), 1.5 * edges(a));
   textured.scene.floor_texture = "/usr/share/doc/opencv-doc/examples/data/stuff.jpg";
-  if (std::filesystem::exists(textured.scene.floor_texture))
+  if (std::filesystem::exists(textured.scene.floor_texture)) {
     EXPECT_GT(changed(b, frameOf(textured, 1, 0, 0)), 0.05);
+  }
 }
 
 TEST(SceneHard, DarkClutterAddsHairColouredPixels) {

@@ -66,12 +66,13 @@ struct FakePeer {
   std::vector<std::string> closed;
 
   roomcast::editor::PeerLink link() {
-    return roomcast::editor::PeerLink{[this](const roomcast::v1::Envelope& e, bool) {
-                                        sent.push_back(e);
-                                        return true;
-                                      },
-                                      [this](const std::string& r) { closed.push_back(r); },
-                                      {}};
+    roomcast::editor::PeerLink l;
+    l.send = [this](const roomcast::v1::Envelope& e, bool) {
+      sent.push_back(e);
+      return true;
+    };
+    l.close = [this](const std::string& r) { closed.push_back(r); };
+    return l;
   }
 
   // Every sent envelope for which pred is true, in order.

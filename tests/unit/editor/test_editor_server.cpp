@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <optional>
 #include <thread>
 
@@ -59,10 +60,16 @@ struct Editor {
     server.emplace(io, core, options);
     EXPECT_FALSE(server->listen());
     server->start();
+    // Returns once the io thread runs handlers: a test that then takes every descriptor
+    // away does not starve the thread's start (UBSan's first type check of a new thread
+    // opens a pipe, and reports a false "not an object" when it cannot).
+    std::promise<void> running;
+    asio::post(io, [&running] { running.set_value(); });
     thread = std::thread([this] {
       auto guard = asio::make_work_guard(io);
       io.run();
     });
+    running.get_future().wait();
   }
   ~Editor() {
     server->stop();
