@@ -63,9 +63,8 @@ trap 'exit 130' INT TERM
 fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 10 "$f"; done; exit 1; }
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-(umask 077 && head -c 32 /dev/urandom | base64 > "$TMP/room.key")
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
+. "$SRC/tests/lab/lib.sh"
+lab_room_file "$P1" "$P2"
 echo "+0" > "$TMP/faketime"
 LD_PRELOAD="$FAKETIME_LIB" FAKETIME_TIMESTAMP_FILE="$TMP/faketime" FAKETIME_NO_CACHE=1 \
   FAKETIME_DONT_FAKE_MONOTONIC=1 \

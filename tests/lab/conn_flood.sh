@@ -63,21 +63,15 @@ open(sys.argv[1], "w").write("on" if ok else "off (kernel without PR_SET_MDWE)")
 os.execv(sys.argv[2], sys.argv[2:])')
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-(umask 077 && head -c 32 /dev/urandom | base64 > "$TMP/room.key")
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" \
-  "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
+. "$SRC/tests/lab/lib.sh"
+lab_room_file "$P1" "$P2"
 URL="http://127.0.0.1:$P2"
 prlimit --nofile=1024:1024 -- "${MDWE[@]}" "$TMP/mdwe-editor" "$BIN/roomcast-editor" \
   --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" --log-level info \
   > "$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!
 pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  curl -sf --max-time 1 "$URL/api/state" -o /dev/null && break
-  kill -0 $EDITOR_PID 2> /dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+lab_wait_http "$URL" "$EDITOR_PID"
 nofile=$(awk '/^Max open files/ {print $4}' /proc/$EDITOR_PID/limits)
 state() { curl -sf --max-time 3 "$URL/api/state"; }
 py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }

@@ -14,64 +14,26 @@ Exit 0 when the editor cut it off, 1 when the flood went on for --seconds."""
 import argparse
 import json
 import socket
-import struct
 import sys
 import time
 
-
-def varint(n):
-    out = bytearray()
-    while True:
-        b = n & 0x7F
-        n >>= 7
-        out.append(b | (0x80 if n else 0))
-        if not n:
-            return bytes(out)
+from envelope import envelope_fields, field, fields, frame, uint_field
 
 
 def ping(i, pad):
-    body = b"\x08" + varint(i) + b"\x10" + varint(int(time.time() * 1e6))  # id, t0_us
-    env = b"\x3a" + varint(len(body)) + body  # Envelope.clock_ping = 7 (LEN)
+    body = uint_field(1, i) + uint_field(2, int(time.time() * 1e6))  # id, t0_us
+    env = field(7, body)  # Envelope.clock_ping = 7
     if pad:
-        env += varint((1000 << 3) | 2) + varint(len(pad)) + pad  # unknown field 1000
-    return struct.pack(">I", len(env)) + env
-
-
-def read_varint(buf, i):
-    n = shift = 0
-    while True:
-        b = buf[i]
-        i += 1
-        n |= (b & 0x7F) << shift
-        shift += 7
-        if not b & 0x80:
-            return n, i
+        env += field(1000, pad)  # an unknown field
+    return frame(env)
 
 
 def errors_in(data):
     """(code, message) of every Envelope.error (field 13) among complete frames."""
-    out, i = [], 0
-    while i + 4 <= len(data):
-        (n,) = struct.unpack(">I", data[i:i + 4])
-        if i + 4 + n > len(data):
-            break
-        env = data[i + 4:i + 4 + n]
-        i += 4 + n
-        if env[:1] != b"\x6a":
-            continue
-        ln, j = read_varint(env, 1)
-        err, k, code, msg = env[j:j + ln], 0, 0, ""
-        while k < len(err):
-            tag, k = read_varint(err, k)
-            if tag == 0x08:
-                code, k = read_varint(err, k)
-            elif tag == 0x12:
-                ln2, k = read_varint(err, k)
-                msg = err[k:k + ln2].decode(errors="replace")
-                k += ln2
-            else:
-                break
-        out.append((code, msg))
+    out = []
+    for err in envelope_fields(data, 13):
+        f = dict(fields(err))
+        out.append((f.get(1, 0), f.get(2, b"").decode(errors="replace")))
     return out
 
 

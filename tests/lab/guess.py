@@ -16,70 +16,24 @@ import argparse
 import json
 import random
 import socket
-import struct
 import sys
 import threading
 import time
 
-
-def varint(n):
-    out = bytearray()
-    while True:
-        b = n & 0x7F
-        n >>= 7
-        out.append(b | (0x80 if n else 0))
-        if not n:
-            return bytes(out)
-
-
-def field(number, payload):  # a LEN field
-    return varint((number << 3) | 2) + varint(len(payload)) + payload
+from envelope import envelope_fields, field, fields, frame, uint_field
 
 
 def pair_request(device, code):
-    # device_id, code, protocol_version = 2 (a varint field: tag 4 << 3 | 0)
-    body = field(1, device.encode()) + field(3, code.encode()) + varint(4 << 3) + varint(2)
-    env = field(18, body)  # Envelope.pair_request = 18
-    return struct.pack(">I", len(env)) + env
-
-
-def read_varint(buf, i):
-    n = shift = 0
-    while True:
-        b = buf[i]
-        i += 1
-        n |= (b & 0x7F) << shift
-        shift += 7
-        if not b & 0x80:
-            return n, i
+    # device_id, code, protocol_version = 2
+    body = field(1, device.encode()) + field(3, code.encode()) + uint_field(4, 2)
+    return frame(field(18, body))  # Envelope.pair_request = 18
 
 
 def pair_response(data):
     """(ok, message) of the first Envelope.pair_response (field 19), or None."""
-    i = 0
-    while i + 4 <= len(data):
-        (n,) = struct.unpack(">I", data[i:i + 4])
-        if i + 4 + n > len(data):
-            return None
-        env = data[i + 4:i + 4 + n]
-        i += 4 + n
-        if env[:1] != b"\x9a" or env[1:2] != b"\x01":  # tag of field 19, LEN: 0x9a 0x01
-            continue
-        ln, j = read_varint(env, 2)
-        body, k, ok, msg = env[j:j + ln], 0, False, ""
-        while k < len(body):
-            tag, k = read_varint(body, k)
-            if tag == 0x08:
-                v, k = read_varint(body, k)
-                ok = v != 0
-            elif tag & 7 == 2:
-                ln2, k = read_varint(body, k)
-                if tag >> 3 == 3:
-                    msg = body[k:k + ln2].decode(errors="replace")
-                k += ln2
-            else:
-                break
-        return ok, msg
+    for body in envelope_fields(data, 19):
+        f = dict(fields(body))
+        return f.get(1, 0) != 0, f.get(3, b"").decode(errors="replace")
     return None
 
 

@@ -40,37 +40,24 @@ fail() {
 }
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s/pairing_code_s: [0-9.]*/pairing_code_s: 600/" \
+. "$SRC/tests/lab/lib.sh"
+lab_room_file "$P1" "$P2" -e "s/pairing_code_s: [0-9.]*/pairing_code_s: 600/" \
   -e "s/pairing_max_failures: [0-9]*/pairing_max_failures: 20/" \
-  -e "s/pairing_lockout_s: [0-9.]*/pairing_lockout_s: 1/" \
-  "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
+  -e "s/pairing_lockout_s: [0-9.]*/pairing_lockout_s: 1/"
 grep -q "pairing_max_failures: 20" "$TMP/room.yaml" || fail "the room file has no pairing_max_failures"
 URL="http://127.0.0.1:$P2"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
   --pair-window > "$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!
 pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  curl -sf --max-time 1 "$URL/api/state" -o /dev/null && break
-  kill -0 $EDITOR_PID 2> /dev/null || fail "editor exited at start"
-  sleep 0.1
-done
-code_of() {  # the Nth window's code from the editor's standard output
-  local c
-  for _ in $(seq 1 50); do
-    c=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | sed -n "$1p")
-    [ -n "$c" ] && { echo "$c"; return 0; }
-    sleep 0.1
-  done
-  return 1
-}
+lab_wait_http "$URL" "$EDITOR_PID"
 metric() { curl -sf --max-time 3 "$URL/metrics" | sed -n "s/^$1 //p"; }
 state() { curl -sf --max-time 3 "$URL/api/state"; }
 py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
 rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$EDITOR_PID/status"; }
 
-code=$(code_of 1) || fail "--pair-window printed no code"
+code=$(lab_pairing_code 1)
+[ -n "$code" ] || fail "--pair-window printed no code"
 [ "$(state | py "s['pairing']['open']")" = True ] || fail "--pair-window opened no window"
 rss0=$(rss_kb)
 sources=$(seq -s, -f "127.0.0.%g" 2 17)
@@ -100,7 +87,8 @@ HH=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id lab-
 "${HH[@]}" --pair "$code" > "$TMP/closed.log" 2>&1 && fail "the closed window's code paired"
 grep -q "pairing is closed" "$TMP/closed.log" || fail "the closed window's code: $(tail -n 3 "$TMP/closed.log")"
 kill -USR1 $EDITOR_PID
-code2=$(code_of 2) || fail "SIGUSR1 printed no code"
+code2=$(lab_pairing_code 2)
+[ -n "$code2" ] || fail "SIGUSR1 printed no code"
 t0=$(date +%s%N)
 "${HH[@]}" --pair "$code2" > "$TMP/pair.log" 2>&1 || fail "the right code did not pair: $(tail -n 3 "$TMP/pair.log")"
 echo "after the guesses, the right code of a new window paired in $(( ($(date +%s%N) - t0) / 1000000 )) ms (handheld run of 10 frames)"

@@ -70,6 +70,7 @@ fail() {
   for f in "$TMP"/*.log; do [ -e "$f" ] && { echo "== $f"; tail -n 15 "$f"; }; done
   exit 1
 }
+. "$LAB/lib.sh"
 now() { date +%s.%N; }
 ms_since() { python3 -c "import sys,time; print(round((time.time()-float(sys.argv[1]))*1000))" "$1"; }
 ms_between() { python3 -c "import sys; print(round((float(sys.argv[2])-float(sys.argv[1]))*1000))" "$1" "$2"; }
@@ -185,12 +186,7 @@ echo "3 workers online, tracking, programme running after $(cat "$TMP/w.out") ms
 # Pair the handheld once, as an operator does: SIGUSR1 opens a pairing window and the editor
 # prints its code on standard output.
 kill -USR1 "$EDITOR_PID"
-code=""
-for _ in $(seq 1 50); do
-  code=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | tail -n1)
-  [ -n "$code" ] && break
-  sleep 0.1
-done
+code=$(lab_pairing_code)
 [ -n "$code" ] || fail "no pairing code after SIGUSR1"
 HH=("$BIN/roomcast-handheld" --editor "$EDITOR" --no-keys --device-id lab-hh --name "lab handheld"
     --token-file "$TMP/hh.token" --source "synthetic:?trajectory=circle&speed_px=4&fps=30")

@@ -58,20 +58,14 @@ trap 'exit 130' INT TERM
 fail() { echo "FAIL: $*"; for f in "$TMP"/*.log; do echo "== $f"; tail -n 10 "$f"; done; exit 1; }
 
 P1=$((20000 + RANDOM % 20000)); P2=$((P1 + 1))
-(umask 077 && head -c 32 /dev/urandom | base64 > "$TMP/room.key")
-sed -e "s/listen: 127.0.0.1:7700/listen: 127.0.0.1:$P1/" -e "s/http: 127.0.0.1:8080/http: 127.0.0.1:$P2/" \
-  -e "s|# secret_file: room.key .*|secret_file: $TMP/room.key|" \
-  "$SRC/config/classroom.yaml" > "$TMP/room.yaml"
+. "$SRC/tests/lab/lib.sh"
+lab_room_file "$P1" "$P2"
 URL="http://127.0.0.1:$P2"
 "$BIN/roomcast-editor" --config "$TMP/room.yaml" --injector none --devices-file "$TMP/paired" \
   --pair-window --log-level warn > "$TMP/editor.log" 2>&1 &
 EDITOR_PID=$!
 pids+=($EDITOR_PID)
-for _ in $(seq 1 300); do
-  curl -sf --max-time 1 "$URL/api/state" -o /dev/null && break
-  kill -0 $EDITOR_PID 2> /dev/null || fail "editor exited at start"
-  sleep 0.1
-done
+lab_wait_http "$URL" "$EDITOR_PID"
 declare -A PROC=([editor]=$EDITOR_PID)
 for cam in cam1 cam2 cam3; do
   "$BIN/roomcast-worker" --editor "127.0.0.1:$P1" --camera $cam --secret-file "$TMP/room.key" \
@@ -83,12 +77,7 @@ done
 state() { curl -sf --max-time 3 "$URL/api/state"; }
 py() { python3 -c "import json,sys; s=json.load(sys.stdin); print($1)"; }
 # --pair-window opened a pairing window; its code is on the editor's standard output.
-code=""
-for _ in $(seq 1 50); do
-  code=$(sed -n 's/^pairing code \([0-9]\{6\}\) valid .*/\1/p' "$TMP/editor.log" | head -n1)
-  [ -n "$code" ] && break
-  sleep 0.1
-done
+code=$(lab_pairing_code 1)
 [ -n "$code" ] || fail "no pairing code on the editor's standard output"
 HH=("$BIN/roomcast-handheld" --editor "127.0.0.1:$P1" --no-keys --device-id soak-hh --name soak
     --token-file "$TMP/hh.token" --source "synthetic:?trajectory=circle&speed_px=4&fps=30" --log-level warn)
