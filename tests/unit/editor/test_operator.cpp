@@ -6,110 +6,50 @@
 // shot; bad requests are refused with a reason and counted.
 #include <gtest/gtest.h>
 
-#include "fake_jpeg.hpp"
-#include "fake_peer.hpp"
-#include "roomcast/editor/camera_registry.hpp"
-#include "roomcast/editor/direction.hpp"
+#include "direction_rig.hpp"
 #include "roomcast/editor/editor_core.hpp"
 #include "roomcast/editor/operator_command.hpp"
-#include "roomcast/editor/peer_table.hpp"
 
 using namespace roomcast::editor;
 namespace v1 = roomcast::v1;
 
 namespace {
 
-constexpr std::int64_t kT0 = 1'700'000'000'000'000;
-constexpr std::int64_t kFrame = 33'333;
+using fake::kFrame;
+using fake::kT0;
 const std::string kWho = "10.0.0.7:50122 (token)";
-
-v1::Frame fullFrame(const std::string& cam, std::uint64_t seq, std::int64_t t) {
-  v1::Frame f;
-  f.set_camera_id(cam);
-  f.set_seq(seq);
-  f.set_capture_time_us(t);
-  f.set_kind(v1::FRAME_KIND_FULL);
-  f.set_width_px(640);
-  f.set_height_px(480);
-  f.set_jpeg(fake::jpeg(640, 480, cam + std::to_string(seq)));
-  return f;
-}
 
 OperatorCommand pin(const std::string& cam) {
   return {OperatorMode::Pinned, cam};
 }
 
-// A Direction over the classroom's cam1 (the wide camera), cam2 and cam3, all connected; the
-// cuts it hands to EditorOutputs and the programme frames it sends are recorded.
-struct Rig {
-  roomcast::RoomConfig room;
-  EditorCounters counters;
-  PeerTable peers{counters};
-  CameraRegistry registry;
-  EditorOutputs outputs;
-  std::vector<ProgrammeFrame> programme;
-  std::vector<Cut> cuts;
-  Direction direction;
-  fake::FakePeer cam1, cam2, cam3;
+// A Direction over the classroom's cam1 (the wide camera), cam2 and cam3, all connected, and
+// the time and frame number the run goes on from.
+struct Rig : fake::DirectionRig {
+  fake::FakePeer& cam1;
+  fake::FakePeer& cam2;
+  fake::FakePeer& cam3;
   std::int64_t t = kT0;
   std::uint64_t k = 0;
 
   static roomcast::RoomConfig makeRoom() {
-    auto r = fake::classroom();
-    r.output.programme_fps = 30;
-    r.director.min_shot_s = 0.5;
-    r.director.switch_hold_s = 0.1;
+    auto r = fake::directionRoom();
     r.director.wide_camera = "cam1";
     return r;
   }
-  static std::vector<std::string> ids(const roomcast::RoomConfig& r) {
-    std::vector<std::string> out;
-    for (const auto& c : r.cameras) out.push_back(c.id);
-    return out;
-  }
-  EditorOutputs makeOutputs() {
-    EditorOutputs o;
-    o.programme = [this](const ProgrammeFrame& f) {
-      programme.push_back(f);
-      return f.capture_time_us + 3000;
-    };
-    o.cut = [this](const Cut& c) { cuts.push_back(c); };
-    return o;
-  }
-
   Rig()
-      : room(makeRoom()),
-        registry(CameraRegistry::Params{}, ids(room)),
-        outputs(makeOutputs()),
-        direction(room, registry, peers, outputs, counters) {
-    join(1, "cam1", cam1);
-    join(2, "cam2", cam2);
-    join(3, "cam3", cam3);
-  }
+      : DirectionRig(makeRoom()),
+        cam1(join(1, "cam1")),
+        cam2(join(2, "cam2")),
+        cam3(join(3, "cam3")) {}
 
-  void join(PeerId id, const std::string& cam, fake::FakePeer& fp) {
-    Peer& p = peers.add(id);
-    p.link = fp.link();
-    p.role = PeerRole::Worker;
-    p.camera_id = cam;
-    peers.bindWorker(cam, id);
-    ASSERT_EQ(registry.connect(fake::workerHello(cam).worker_hello(), kT0), "");
-    direction.onWorkerJoined(fake::at(kT0));
-  }
   void leave(PeerId id, const std::string& cam) {
     peers.remove(id);
     registry.disconnect(cam, "gone");
     direction.onWorkerLeft(cam, fake::at(t));
   }
-  void report(const std::string& cam, double rho) {
-    const auto r = fake::trackReport(cam, k, t, v1::TRACK_STATUS_TRACKING, rho).track_report();
-    ASSERT_EQ(registry.addReport(cam, r, t + 1000), "");
-    direction.onReport(r, fake::at(t + 1000));
-  }
-  void frame(const std::string& cam) {
-    ASSERT_EQ(registry.addFrame(cam, fullFrame(cam, k, t), t + 3000), "");
-    direction.onFullFrame(cam, k, fake::at(t + 3000));
-  }
+  void report(const std::string& cam, double rho) { DirectionRig::report(cam, k, t, rho); }
+  void frame(const std::string& cam) { DirectionRig::frame(cam, k, t); }
   // `frames` frames of reports from the connected cameras with these front rhos (a negative
   // rho: no report), the on-air camera (and the programme's) sending full frames.
   void run(int frames, double rho1, double rho2, double rho3) {
