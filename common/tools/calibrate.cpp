@@ -9,7 +9,8 @@
 //                      (or --stereo intrinsics.yml extrinsics.yml, or --cameras L.yml R.yml)
 //       measures the epipolar distances of an existing calibration on image pairs.
 //   roomcast-calibrate import --toml Calib_scene.toml --out-dir DIR
-//       one camera file per camera from a Pose2Sim / Anipose TOML calibration.
+//       one camera file per camera from a Pose2Sim / Anipose TOML calibration or a
+//       caliscope camera_array.toml.
 //   roomcast-calibrate project --camera cam.yml --point X,Y,Z ...
 //       prints where world points land in a camera's image (to check a calibration).
 //   roomcast-calibrate triangulate --camera a.yml --pixel U,V --camera b.yml --pixel U,V ...
@@ -405,15 +406,32 @@ int runCheck(const CheckOptions& o) {
   return 0;
 }
 
-// Pose2Sim / Anipose TOML: one table per camera with size, matrix, distortions, rotation
-// (Rodrigues, world to camera), translation (m, world to camera), fisheye.
+// TOML calibrations of other tools, one table per camera with size, matrix, distortions,
+// rotation and translation (world to camera: x_cam = R X + t, metres), fisheye:
+//   - Pose2Sim / Anipose: top-level tables [cam_N] or [int_camNN_img] with a `name`, the
+//     rotation a Rodrigues vector;
+//   - caliscope (mprib/caliscope camera_array.toml): tables [cameras.N] with `cam_id`, the
+//     rotation a 3x3 matrix, `ignore = true` for a camera left out (skipped here), and
+//     `rotation_count`, the quarter turns caliscope's GUI applies for display only: its
+//     calibration is in the video's own pixels, so it is reported and otherwise ignored.
 struct ImportOptions {
   std::string toml, out_dir;
 };
 
-std::vector<double> numbers(const toml::node* node, const std::string& where, const char* key) {
+// "FILE:LINE: [table] " for messages about a node (LINE of the node itself, else of its table).
+std::string whereOf(const std::string& file, const std::string& table, const toml::node* node,
+                    const toml::node& fallback) {
+  const auto& src = (node ? node : &fallback)->source().begin;
+  return file + ":" + std::to_string(src.line) + ": [" + table + "]";
+}
+
+std::vector<double> numbers(const toml::table& t, const char* key, const std::string& file,
+                            const std::string& table) {
+  const toml::node* node = t.get(key);
+  const std::string where = whereOf(file, table, node, t);
   const toml::array* arr = node ? node->as_array() : nullptr;
-  if (!arr) throw UsageError(where + ": missing or non-array key '" + key + "'");
+  if (!node) throw UsageError(where + ": missing key '" + key + "'");
+  if (!arr) throw UsageError(where + ": key '" + key + "' is not an array");
   std::vector<double> out;
   for (const auto& v : *arr) {
     if (const toml::array* row = v.as_array()) {  // nested rows (a matrix)
@@ -441,6 +459,81 @@ std::string cameraIdFromName(std::string name) {
   return name;
 }
 
+// One camera table. `caliscope` selects its naming (cam_<cam_id>, like its cam_N.mp4) and keys.
+std::optional<roomcast::CameraModel> importCamera(const toml::table& t, const std::string& key,
+                                                  bool caliscope, const std::string& file) {
+  const std::string table = caliscope ? "cameras." + key : key;
+  auto where = [&](const char* k) { return whereOf(file, table, t.get(k), t); };
+  if (t.get("fisheye") && t.get("fisheye")->value_or(false))
+    throw UsageError(where("fisheye") + ": fisheye calibrations are not supported");
+  roomcast::CameraModel cam;
+  if (caliscope) {
+    std::string id = key;
+    if (const toml::node* n = t.get("cam_id")) {
+      auto v = n->value<int64_t>();
+      if (!v) throw UsageError(where("cam_id") + ": key 'cam_id' is not an integer");
+      id = std::to_string(*v);
+    }
+    cam.id = "cam_" + id;
+    if (const toml::node* n = t.get("ignore"); n && n->value_or(false)) {
+      spdlog::info("Camera {} ({}) has ignore = true; not imported", cam.id, where("ignore"));
+      return std::nullopt;
+    }
+    if (!t.contains("matrix"))
+      throw UsageError(where("matrix") + ": camera " + cam.id +
+                       " has no 'matrix' (no intrinsic calibration yet)");
+    if (!t.contains("rotation") || !t.contains("translation"))
+      throw UsageError(where("rotation") + ": camera " + cam.id +
+                       " has no 'rotation'/'translation' (not posed by an extrinsic calibration)");
+  } else {
+    cam.id = cameraIdFromName(t.get("name") ? t.get("name")->value_or(key) : key);
+  }
+  const auto size = numbers(t, "size", file, table);
+  const auto K = numbers(t, "matrix", file, table);
+  const auto dist = numbers(t, "distortions", file, table);
+  const auto rot = numbers(t, "rotation", file, table);
+  const auto tr = numbers(t, "translation", file, table);
+  if (size.size() != 2 || size[0] < 1 || size[1] < 1)
+    throw UsageError(where("size") + ": 'size' is not [width, height]");
+  if (K.size() != 9) throw UsageError(where("matrix") + ": 'matrix' is not 3x3");
+  if (!(K[0] > 0 && K[4] > 0))
+    throw UsageError(where("matrix") + ": 'matrix' has a focal length <= 0");
+  if (dist.size() != 4 && dist.size() != 5 && dist.size() != 8 && dist.size() != 12 &&
+      dist.size() != 14)
+    throw UsageError(where("distortions") + ": 'distortions' must have 4, 5, 8, 12 or 14 numbers");
+  if (rot.size() != 3 && rot.size() != 9)
+    throw UsageError(where("rotation") + ": 'rotation' is neither a Rodrigues vector nor 3x3");
+  if (tr.size() != 3) throw UsageError(where("translation") + ": 'translation' is not 3 numbers");
+  cam.image_size = {static_cast<int>(std::lround(size[0])), static_cast<int>(std::lround(size[1]))};
+  cam.K = cv::Matx33d(K.data());
+  cam.distortion = dist;
+  if (rot.size() == 3) {
+    cv::Rodrigues(cv::Vec3d(rot[0], rot[1], rot[2]), cam.R);
+  } else {
+    cam.R = cv::Matx33d(rot.data());
+    // A matrix that is not a rotation (a transposed row typo, a scale) would project
+    // everything wrongly without a word: R Rᵀ = I and det R = +1 to 1e-3.
+    const double off = cv::norm(cam.R * cam.R.t() - cv::Matx33d::eye(), cv::NORM_INF);
+    if (off > 1e-3 || std::abs(cv::determinant(cam.R) - 1.0) > 1e-3)
+      throw UsageError(
+          where("rotation") + ": 'rotation' is not a rotation matrix (R Rt differs from I by " +
+          std::to_string(off) + ", det " + std::to_string(cv::determinant(cam.R)) + ")");
+  }
+  cam.t = {tr[0], tr[1], tr[2]};
+  if (caliscope) {
+    if (const toml::node* n = t.get("rotation_count")) {
+      const auto q = n->value<int64_t>();
+      if (!q) throw UsageError(where("rotation_count") + ": 'rotation_count' is not an integer");
+      if (*q % 4 != 0)
+        spdlog::info(
+            "Camera {}: rotation_count = {} (caliscope turns its image for display "
+            "only; the calibration is in the video's own pixels, imported as is)",
+            cam.id, *q);
+    }
+  }
+  return cam;
+}
+
 int runImport(const ImportOptions& o) {
   if (!std::ifstream(o.toml).good())
     throw UsageError(o.toml + ": cannot open: " + std::strerror(errno));
@@ -453,42 +546,27 @@ int runImport(const ImportOptions& o) {
                      std::string(e.description()));
   }
   std::vector<roomcast::CameraModel> cams;
-  for (const auto& [key, node] : root) {
+  // caliscope's camera_array.toml nests the cameras under [cameras.N]; the others put them
+  // at the top level. A [cameras] table whose entries are tables is caliscope's.
+  const toml::table* nested = root.get("cameras") ? root.get("cameras")->as_table() : nullptr;
+  const bool caliscope = nested && std::any_of(nested->begin(), nested->end(),
+                                               [](const auto& kv) { return kv.second.is_table(); });
+  const toml::table& tables = caliscope ? *nested : root;
+  for (const auto& [key, node] : tables) {
     const toml::table* t = node.as_table();
-    if (!t || !t->contains("matrix")) continue;  // [metadata] and the like
-    const std::string where = o.toml + ": [" + std::string(key.str()) + "]";
-    if (t->get("fisheye") && t->get("fisheye")->value_or(false))
-      throw UsageError(where + ": fisheye calibrations are not supported");
-    roomcast::CameraModel cam;
-    cam.id = cameraIdFromName(t->get("name") ? t->get("name")->value_or(std::string(key.str()))
-                                             : std::string(key.str()));
-    const auto size = numbers(t->get("size"), where, "size");
-    const auto K = numbers(t->get("matrix"), where, "matrix");
-    const auto dist = numbers(t->get("distortions"), where, "distortions");
-    const auto rot = numbers(t->get("rotation"), where, "rotation");
-    const auto tr = numbers(t->get("translation"), where, "translation");
-    if (size.size() != 2 || size[0] < 1 || size[1] < 1)
-      throw UsageError(where + ": 'size' is not [width, height]");
-    if (K.size() != 9) throw UsageError(where + ": 'matrix' is not 3x3");
-    if (dist.size() != 4 && dist.size() != 5 && dist.size() != 8 && dist.size() != 12 &&
-        dist.size() != 14)
-      throw UsageError(where + ": 'distortions' must have 4, 5, 8, 12 or 14 numbers");
-    if (rot.size() != 3 && rot.size() != 9)
-      throw UsageError(where + ": 'rotation' is neither a Rodrigues vector nor 3x3");
-    if (tr.size() != 3) throw UsageError(where + ": 'translation' is not 3 numbers");
-    cam.image_size = {static_cast<int>(std::lround(size[0])),
-                      static_cast<int>(std::lround(size[1]))};
-    cam.K = cv::Matx33d(K.data());
-    cam.distortion = dist;
-    if (rot.size() == 3) {
-      cv::Rodrigues(cv::Vec3d(rot[0], rot[1], rot[2]), cam.R);
-    } else {
-      cam.R = cv::Matx33d(rot.data());
+    if (!t) continue;
+    if (!caliscope && !t->contains("matrix")) continue;  // [metadata] and the like
+    auto cam = importCamera(*t, std::string(key.str()), caliscope, o.toml);
+    if (!cam) {
+      continue;
     }
-    cam.t = {tr[0], tr[1], tr[2]};
-    cams.push_back(std::move(cam));
+    for (const auto& other : cams)
+      if (other.id == cam->id) throw UsageError(o.toml + ": two cameras are named " + cam->id);
+    cams.push_back(std::move(*cam));
   }
-  if (cams.empty()) throw UsageError(o.toml + ": no camera table (with a 'matrix' key) found");
+  if (cams.empty())
+    throw UsageError(o.toml + (caliscope ? ": every camera under [cameras] has ignore = true"
+                                         : ": no camera table (with a 'matrix' key) found"));
   std::filesystem::create_directories(o.out_dir);
   for (const auto& cam : cams) {
     const std::string path = (std::filesystem::path(o.out_dir) / (cam.id + ".yml")).string();
@@ -593,7 +671,9 @@ int main(int argc, char** argv) {
   ImportOptions import;
   CLI::App* import_cmd =
       app.add_subcommand("import", "one camera file per camera from another tool's calibration");
-  import_cmd->add_option("--toml", import.toml, "Pose2Sim / Anipose calibration (Calib_*.toml)")
+  import_cmd
+      ->add_option("--toml", import.toml,
+                   "Pose2Sim / Anipose calibration (Calib_*.toml) or caliscope camera_array.toml")
       ->required();
   import_cmd->add_option("--out-dir", import.out_dir, "folder for the camera files (<id>.yml)")
       ->required();
