@@ -8,7 +8,7 @@
 //   roomcast-calibrate check --stereo stereo.yml --left ... --right ... --board 9x6
 //                      (or --stereo intrinsics.yml extrinsics.yml, or --cameras L.yml R.yml)
 //       measures the epipolar distances of an existing calibration on image pairs.
-//   roomcast-calibrate import --toml Calib_scene.toml --out-dir DIR
+//   roomcast-calibrate import --toml Calib_scene.toml --out-dir DIR [--world-offset-m DX,DY,DZ]
 //       one camera file per camera from a Pose2Sim / Anipose TOML calibration or a
 //       caliscope camera_array.toml.
 //   roomcast-calibrate project --camera cam.yml --point X,Y,Z ...
@@ -416,6 +416,9 @@ int runCheck(const CheckOptions& o) {
 //     calibration is in the video's own pixels, so it is reported and otherwise ignored.
 struct ImportOptions {
   std::string toml, out_dir;
+  // Added to every world point (X' = X + d, so t' = t - R d): caliscope's and Anipose's world
+  // origin is wherever the board lay, while roomcast's consensus wants the floor at z = 0.
+  std::vector<double> world_offset_m;
 };
 
 // "FILE:LINE: [table] " for messages about a node (LINE of the node itself, else of its table).
@@ -567,6 +570,13 @@ int runImport(const ImportOptions& o) {
   if (cams.empty())
     throw UsageError(o.toml + (caliscope ? ": every camera under [cameras] has ignore = true"
                                          : ": no camera table (with a 'matrix' key) found"));
+  if (!o.world_offset_m.empty()) {
+    const auto& d = o.world_offset_m;
+    if (d.size() != 3 || !std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2]) ||
+        std::abs(d[0]) > 1000 || std::abs(d[1]) > 1000 || std::abs(d[2]) > 1000)
+      throw UsageError("--world-offset-m: expected DX,DY,DZ, finite metres within +-1000");
+    for (auto& cam : cams) cam.t -= cam.R * cv::Vec3d(d[0], d[1], d[2]);
+  }
   std::filesystem::create_directories(o.out_dir);
   for (const auto& cam : cams) {
     const std::string path = (std::filesystem::path(o.out_dir) / (cam.id + ".yml")).string();
@@ -677,6 +687,12 @@ int main(int argc, char** argv) {
       ->required();
   import_cmd->add_option("--out-dir", import.out_dir, "folder for the camera files (<id>.yml)")
       ->required();
+  import_cmd
+      ->add_option("--world-offset-m", import.world_offset_m,
+                   "DX,DY,DZ added to every world point, e.g. 0,0,1.2 to put a floor 1.2 m "
+                   "below the board's origin at z = 0 (default: the file's frame)")
+      ->delimiter(',')
+      ->expected(3);
 
   ProjectOptions project;
   CLI::App* project_cmd =

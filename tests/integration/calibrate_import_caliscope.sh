@@ -61,6 +61,17 @@ check cam_0 0.9,-0.2,0 "$(awk 'BEGIN { r2 = 1 / 9; printf "%.6f", 640 + 800 / 3 
 # principal point; rotation_count = -1 does not turn it.
 check cam_1 1,0,0 600 "$(awk 'BEGIN { printf "%.6f", 350 + 700 / 2 }')"
 
+# --world-offset-m moves the world frame (X' = X + d): the same pixels from points 1 m higher.
+"$BIN" --log-level warn import --toml "$OUT/camera_array.toml" --out-dir "$OUT/up" \
+  --world-offset-m 0,0,1 > /dev/null
+mv "$OUT/cams" "$OUT/cams.orig" && mv "$OUT/up" "$OUT/cams"
+check cam_0 -0.1,-0.2,1 640 360
+check cam_1 1,0,1 600 "$(awk 'BEGIN { printf "%.6f", 350 + 700 / 2 }')"
+rc=0
+msg=$("$BIN" --log-level warn import --toml "$OUT/camera_array.toml" --out-dir "$OUT/x" \
+  --world-offset-m 0,0,inf 2>&1) || rc=$?
+[[ $rc -eq 2 ]] || fail "an infinite --world-offset-m was accepted ($rc): $msg"
+
 refused() {  # what the file should be refused for (grep -E on the message), then the TOML
   local why=$1 msg rc=0
   printf '%s\n' "$2" > "$OUT/bad.toml"
