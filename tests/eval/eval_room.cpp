@@ -617,6 +617,9 @@ int run(const Options& opt) {
     const auto lc = labelled ? labels.cameras.find(v.camera) : labels.cameras.end();
     if (lc != labels.cameras.end() && !lc->second.frames.empty()) {
       std::vector<LockFrame> frames;
+      // How close a lock on the head is: the estimate's distance from the labelled centre in
+      // head half axes (onTarget allows 1.5, generous where a head fills a fifth of the image).
+      std::vector<double> centre_error;
       for (const auto& [k, l] : lc->second.frames) {
         if (v.frames > 0 && k >= v.frames) continue;
         const auto it = rows.find(static_cast<std::uint64_t>(k));
@@ -625,8 +628,12 @@ int run(const Options& opt) {
         f.visible = l.visible;
         f.tracking = isTracking(r);
         f.on_target = l.visible && r && roomcast::eval::onTarget(r->x, r->y, l.x, l.y, l.hx, l.hy);
+        if (f.tracking && f.on_target)
+          centre_error.push_back(std::hypot((r->x - l.x) / l.hx, (r->y - l.y) / l.hy));
         frames.push_back(f);
       }
+      c["on_target_centre_error_p50"] = roomcast::eval::percentile(centre_error, 50);
+      c["on_target_centre_error_p90"] = roomcast::eval::percentile(centre_error, 90);
       // Sparse labels (every n-th frame) stand for the frames between them: the figures in
       // seconds use the labelled frames' own rate.
       const long span = lc->second.frames.rbegin()->first - lc->second.frames.begin()->first + 1;
@@ -722,6 +729,11 @@ int run(const Options& opt) {
       line += fmt::format(" {} {}-{}", r["status"].get<std::string>(), r["from"].get<long>(),
                           r["to"].get<long>());
     std::cout << fmt::format("  {} ({}):{}\n", id, c["calibration"].get<std::string>(), line);
+    if (c.contains("on_target_centre_error_p50"))
+      std::cout << fmt::format(
+          "    on the head: estimate {} / {} head half axes from its centre "
+          "(median / p90)\n",
+          num(c, "on_target_centre_error_p50"), num(c, "on_target_centre_error_p90"));
   }
   std::cout << "  cut list:\n";
   for (const auto& c : cuts)
