@@ -537,6 +537,30 @@ std::optional<roomcast::CameraModel> importCamera(const toml::table& t, const st
   return cam;
 }
 
+// roomcast's consensus takes the world's z as up with the floor at z = 0 (head_height_m);
+// other tools put the origin where the board lay. A valid calibration in such a frame makes the
+// geometry cue reject every real head without a word, so say so here: a camera below z = 0,
+// or cameras whose image-up direction (-y of the image) is on average far from +z.
+void warnAboutWorldFrame(const std::vector<roomcast::CameraModel>& cams, const std::string& file) {
+  cv::Vec3d up{0, 0, 0};
+  for (const auto& cam : cams) {
+    up += cam.R.t() * cv::Vec3d(0, -1, 0);
+    const cv::Vec3d c = cam.centre();
+    if (c[2] < 0)
+      spdlog::warn(
+          "{}: camera {} is {:.2f} m below z = 0; roomcast takes z = 0 as the floor "
+          "(epipolar.head_height_m): is the world's origin where a board lay? Move it "
+          "with --world-offset-m 0,0,H",
+          file, cam.id, -c[2]);
+  }
+  const double n = cv::norm(up);
+  if (n > 0 && up[2] / n < 0.7)
+    spdlog::warn(
+        "{}: the cameras' image-up direction is on average {:.0f} degrees from the "
+        "world's +z; roomcast takes z as up (epipolar.head_height_m)",
+        file, std::acos(std::clamp(up[2] / n, -1.0, 1.0)) * 180 / M_PI);
+}
+
 int runImport(const ImportOptions& o) {
   if (!std::ifstream(o.toml).good())
     throw UsageError(o.toml + ": cannot open: " + std::strerror(errno));
@@ -577,6 +601,7 @@ int runImport(const ImportOptions& o) {
       throw UsageError("--world-offset-m: expected DX,DY,DZ, finite metres within +-1000");
     for (auto& cam : cams) cam.t -= cam.R * cv::Vec3d(d[0], d[1], d[2]);
   }
+  warnAboutWorldFrame(cams, o.toml);
   std::filesystem::create_directories(o.out_dir);
   for (const auto& cam : cams) {
     const std::string path = (std::filesystem::path(o.out_dir) / (cam.id + ".yml")).string();

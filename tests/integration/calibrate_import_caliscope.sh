@@ -2,8 +2,9 @@
 # roomcast-calibrate import on a caliscope camera_array.toml (tables [cameras.N] with cam_id,
 # the rotation a 3x3 matrix, rotation_count, ignore) written here with known geometry: the
 # pose is read as world-to-camera (x_cam = R X + t), cameras are named cam_<cam_id>, a camera
-# with ignore = true is left out, rotation_count changes nothing; and bad files are refused
-# with exit 2 and a message naming the file, the line and the key.
+# with ignore = true is left out, rotation_count changes nothing, --world-offset-m moves the
+# world, a world frame that is not floor-at-z=0 and z-up is warned about; and bad files are
+# refused with exit 2 and a message naming the file, the line and the key.
 set -euo pipefail
 BIN="${ROOMCAST_BIN_DIR:?}/roomcast-calibrate"
 OUT=$(mktemp -d)
@@ -67,6 +68,16 @@ check cam_1 1,0,0 600 "$(awk 'BEGIN { printf "%.6f", 350 + 700 / 2 }')"
 mv "$OUT/cams" "$OUT/cams.orig" && mv "$OUT/up" "$OUT/cams"
 check cam_0 -0.1,-0.2,1 640 360
 check cam_1 1,0,1 600 "$(awk 'BEGIN { printf "%.6f", 350 + 700 / 2 }')"
+# A camera below z = 0 (cam_0's centre is at z = -3) is warned about, naming the offset option;
+# 5 m up, no camera is below the floor (the image-up warning stays: R = I looks sideways).
+"$BIN" --log-level warn import --toml "$OUT/camera_array.toml" --out-dir "$OUT/w" 2> "$OUT/w.txt" > /dev/null
+grep -q "camera cam_0 is 3.00 m below z = 0.*--world-offset-m" "$OUT/w.txt" ||
+  fail "no warning about cam_0 below the floor: $(cat "$OUT/w.txt")"
+grep -q "image-up direction is on average 90 degrees" "$OUT/w.txt" ||
+  fail "no warning about z not being up: $(cat "$OUT/w.txt")"
+"$BIN" --log-level warn import --toml "$OUT/camera_array.toml" --out-dir "$OUT/w" \
+  --world-offset-m 0,0,5 2> "$OUT/w.txt" > /dev/null
+! grep -q "below z = 0" "$OUT/w.txt" || fail "warned below the floor after the offset: $(cat "$OUT/w.txt")"
 rc=0
 msg=$("$BIN" --log-level warn import --toml "$OUT/camera_array.toml" --out-dir "$OUT/x" \
   --world-offset-m 0,0,inf 2>&1) || rc=$?
