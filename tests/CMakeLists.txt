@@ -56,8 +56,9 @@ foreach(area_dir IN LISTS ROOMCAST_UNIT_AREAS)
   endforeach()
 endforeach()
 
-# The kernel test reaches into the engine's sources for its internal SIMD header.
+# The kernel and portable-math tests reach into the engine's sources for internal headers.
 target_include_directories(unit_motion_test_ssd_kernel PRIVATE ${CMAKE_SOURCE_DIR}/client/motion/src)
+target_include_directories(unit_motion_test_portable_math PRIVATE ${CMAKE_SOURCE_DIR}/client/motion/src)
 
 # Every unit-test program, so the sanitizer build can make just these (tests/fuzz/build.sh).
 add_custom_target(roomcast_unit_tests DEPENDS ${ROOMCAST_UNIT_EXES})
@@ -79,6 +80,18 @@ add_test(NAME motion.package
                  -DCXX=${CMAKE_CXX_COMPILER} "-DFLAGS=${ROOMCAST_SANITIZER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/motion_package/run.cmake)
 set_tests_properties(motion.package PROPERTIES TIMEOUT 600 LABELS unit)
+
+# The motion engine's native and WebAssembly builds compared vector for vector (tests/wasm:
+# motion_replay runs a clip through the engine's C interface natively, motion_replay.js the
+# page's WASM module under node; about 5 s). Without emscripten the test is not added.
+add_executable(motion_replay wasm/motion_replay.cpp)
+target_link_libraries(motion_replay PRIVATE roomcast_motion_api CLI11::CLI11 opencv_imgproc opencv_imgcodecs)
+if(ROOMCAST_WASM)
+  add_test(NAME motion.wasm_equal
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/wasm/compare.sh $<TARGET_FILE:motion_replay>
+                   ${ROOMCAST_MOTION_WASM_JS} ${CMAKE_BINARY_DIR}/motion-wasm)
+  set_tests_properties(motion.wasm_equal PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS unit)
+endif()
 
 # roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)

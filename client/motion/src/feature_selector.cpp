@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <tuple>
 
+#include "portable_math.hpp"
+
 namespace roomcast::motion {
 
 FeatureSelector::FeatureSelector(FeatureParams params) : params_(params) {
@@ -19,7 +21,7 @@ FeatureSelector::FeatureSelector(FeatureParams params) : params_(params) {
   auto key = [mid](Point p) {
     const double ox = p.x - mid, oy = p.y - mid;
     return std::make_tuple(std::max(std::abs(ox), std::abs(oy)), ox * ox + oy * oy,
-                           std::atan2(oy, ox));
+                           detail::atan2Portable(oy, ox));
   };
   std::stable_sort(spiral_.begin(), spiral_.end(),
                    [&](Point a, Point b) { return key(a) < key(b); });

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "portable_math.hpp"
+
 namespace roomcast::motion {
 
 namespace {
@@ -24,7 +26,7 @@ void MotionEngine::reset() {
   blocks_.clear();
   history_ = 0;
   theta_ = 0.0;
-  last_dtheta_ = 0.0;
+  last_turn_ = Point2d(1.0, 0.0);
   quantiser_.reset();
   reselect_ = false;
 }
@@ -140,7 +142,7 @@ MotionResult MotionEngine::step(const GreyImage& gray) {
     const Point2d c1 = Point2d(blocks_[1].origin) + Point2d(h, h);
     const Point2d mid = 0.5 * (c0 + c1);
     const Point2d t = 0.5 * (blocks_[0].last_motion + blocks_[1].last_motion);
-    const double cs = std::cos(last_dtheta_), sn = std::sin(last_dtheta_);
+    const double cs = last_turn_.x, sn = last_turn_.y;
     const Point2d cur[2] = {c0, c1};
     for (std::size_t k = 0; k < 2; ++k) {
       const Point2d r = cur[k] - mid;
@@ -199,11 +201,15 @@ MotionResult MotionEngine::step(const GreyImage& gray) {
   if (params_.mode == MotionMode::Rotation && n == 2) {
     const Point2d a = Point2d(blocks_[1].origin - blocks_[0].origin);
     const Point2d e = a + motion[1] - motion[0];
-    res.dtheta = std::atan2(a.x * e.y - a.y * e.x, a.x * e.x + a.y * e.y);
+    // The turn's cosine and sine come from the same cross and dot products, not from cos()
+    // and sin(), which differ in the last bit between C libraries (portable_math.hpp).
+    const double cross = a.x * e.y - a.y * e.x, dot = a.x * e.x + a.y * e.y;
+    const double len = std::sqrt(cross * cross + dot * dot);
+    res.dtheta = detail::atan2Portable(cross, dot);
+    last_turn_ = len > 0.0 ? Point2d(dot / len, cross / len) : Point2d(1.0, 0.0);
     res.dx = 0.5 * (motion[0].x + motion[1].x);
     res.dy = 0.5 * (motion[0].y + motion[1].y);
     theta_ += res.dtheta;
-    last_dtheta_ = res.dtheta;
   } else {
     res.dx = motion[0].x;
     res.dy = motion[0].y;

@@ -105,7 +105,7 @@ class MotionEngine {
   SearchStats stats_;
   Size frame_size_;
   double theta_ = 0.0;
-  double last_dtheta_ = 0.0;
+  Point2d last_turn_{1.0, 0.0};  // cos and sin of the last dtheta (the rotation prediction)
   bool reselect_ = false;
   int history_ = 0;  // vectors measured since the start (the adaptive window needs two)
 };
