@@ -49,6 +49,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+pkg_check_modules(QRENCODE REQUIRED IMPORTED_TARGET libqrencode)  # the dashboard's pairing QR code
 find_package(X11)
 find_package(GTest REQUIRED)
 if(ROOMCAST_BUILD_BENCH)
@@ -64,8 +65,9 @@ add_subdirectory(common)
 add_subdirectory(server/tracking)
 add_subdirectory(server/headpose)
 add_subdirectory(server/worker)
-add_subdirectory(server/editor)  # adds its http/, recording/, input/ and app/ subfolders itself
+# client/motion before the editor: the editor embeds the engine's WebAssembly build.
 add_subdirectory(client/motion)
+add_subdirectory(server/editor)  # adds its http/, recording/, input/ and app/ subfolders itself
 add_subdirectory(client/imu)
 add_subdirectory(client/handheld)
 add_subdirectory(tests)

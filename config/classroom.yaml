@@ -25,6 +25,8 @@ editor:
   #                             # the dashboard's cookie); required when http is not loopback
   # http_hosts: [lecture-pc.local]  # names browsers use for http besides its address (others: 421)
   metrics_public: false         # true: /metrics without the token (for a scraper)
+  # public_url: https://lecture-pc.local:8080  # where phones reach editor.http: the dashboard's
+  #                             # pairing QR code opens <public_url>/handheld#code=CODE
 
 # Room frame: metres, origin at a floor corner, x along the board, y into the room, z up.
 # `pose` places a camera of the synthetic classroom; a real camera has `calibration:`

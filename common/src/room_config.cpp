@@ -87,6 +87,16 @@ void readEditor(const YamlSection& s, EditorSection& e, const std::string& base)
                                "' is not a host name or address (give the name only, no scheme, "
                                "port or path; an IPv6 address in brackets)");
   }
+  e.public_url = s.getString("public_url", "");
+  while (!e.public_url.empty() && e.public_url.back() == '/') e.public_url.pop_back();
+  if (!e.public_url.empty()) {
+    const std::string& u = e.public_url;
+    const std::size_t scheme = u.rfind("https://", 0) == 0 ? 8 : u.rfind("http://", 0) == 0 ? 7 : 0;
+    if (scheme == 0 || u.size() == scheme || u.find_first_of("/?# ", scheme) != std::string::npos)
+      s.fail("public_url", "'" + u +
+                               "' is not an address phones can open: give the scheme, host "
+                               "and port only, e.g. https://lecture-pc.local:8080");
+  }
   e.devices_file = resolve(base, s.getString("devices_file", ""));
   e.pairing_code_s = s.getDouble("pairing_code_s", e.pairing_code_s, 10, 86400);
   // At most 20 wrong codes per window: 20 guesses of 10^6 codes leave 1 in 50000.

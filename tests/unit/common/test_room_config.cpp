@@ -72,6 +72,20 @@ TEST(RoomConfig, HttpHostsAreHostNames) {
             "room.yaml:4: editor.http_hosts: expected a list of strings");
 }
 
+TEST(RoomConfig, PublicUrlIsASchemeHostAndPort) {
+  const auto cfg = parseRoomConfig(
+      "cameras:\n  - id: a\neditor:\n  public_url: https://lecture-pc.local:8080/\n", "room.yaml",
+      "/etc/roomcast");
+  EXPECT_EQ(cfg.editor.public_url, "https://lecture-pc.local:8080");  // the trailing / dropped
+  EXPECT_TRUE(parseRoomConfig(kMinimal, "room.yaml", "/etc").editor.public_url.empty());
+  for (const char* bad : {"lecture-pc.local:8080", "https://", "https://pc:8080/handheld",
+                          "ftp://pc", "https://pc/?code=1"})
+    EXPECT_EQ(errorOf(std::string("cameras:\n  - id: a\neditor:\n  public_url: ") + bad + "\n")
+                  .rfind("room.yaml:4: editor.public_url: '", 0),
+              0u)
+        << bad;
+}
+
 TEST(RoomConfig, ConsensusKeysAreChecked) {
   EXPECT_EQ(errorOf("cameras:\n  - id: a\nepipolar:\n  head_height_m: [2.0, 1.0]\n"),
             "room.yaml:4: epipolar.head_height_m: the first value (min) must be below the second "

@@ -49,6 +49,9 @@ struct EditorSection {
   // and, on loopback, localhost / 127.0.0.1 / ::1: any other Host is refused (DNS rebinding).
   std::vector<std::string> http_hosts;
   bool metrics_public = false;  // /metrics without the token (for a scraper)
+  // The address phones reach the editor's HTTP port at ("https://lecture-pc.local:8080"):
+  // the dashboard's pairing QR code opens <public_url>/handheld#code=CODE. Empty: no QR.
+  std::string public_url;
   // Paired handhelds (id, token); empty = $STATE_DIRECTORY/paired-handhelds under systemd,
   // else paired-handhelds in the working folder.
   std::string devices_file;

@@ -169,6 +169,12 @@ std::string EditorApp::start() {
     http::HttpCallbacks callbacks;
     callbacks.state = [this] {
       nlohmann::json state = core_->stateJson(clock_());
+      // The phone's pairing URL (the dashboard's QR code): the code in the fragment, which
+      // the page reads and no request carries.
+      if (auto& pg = state["pairing"]; !room_.editor.public_url.empty() && pg.is_object() &&
+                                       pg.value("open", false) &&
+                                       !pg.value("code", std::string()).empty())
+        pg["url"] = room_.editor.public_url + "/handheld#code=" + pg["code"].get<std::string>();
       state["tls"] = {{"enabled", tls_ != nullptr},
                       {"http", tls_ != nullptr && room_.editor.tls_http},
                       {"fingerprint_sha256", tls_fingerprint_},
@@ -219,6 +225,9 @@ std::string EditorApp::start() {
       if (r.status != Status::Ok) reply.body["error"] = r.message;
       return reply;
     };
+    callbacks.handheld_socket = [this](http::WebSocketLink link, const std::string& peer) {
+      return openWebHandheld(std::move(link), peer);
+    };
     callbacks.metrics = [this](http::PrometheusText& text) {
       appendMetrics(text);
       if (recorder_) recorder_->appendMetrics(text);
@@ -244,6 +253,50 @@ std::string EditorApp::start() {
                http_ ? fmt::format(", dashboard at {}", http_->dashboardUrl()) : "",
                tls_ ? " (TLS)" : "");
   return {};
+}
+
+http::WebSocketHandler EditorApp::openWebHandheld(http::WebSocketLink ws, const std::string& peer) {
+  const editor::PeerId id = next_web_peer_++;
+  auto shared = std::make_shared<http::WebSocketLink>(std::move(ws));
+  auto bytes_in = std::make_shared<std::atomic<std::uint64_t>>(0);
+  editor::PeerLink link;
+  link.send = [shared](const v1::Envelope& env, bool) {
+    std::string bytes;
+    return env.SerializeToString(&bytes) && shared->send(std::move(bytes));
+  };
+  link.close = [shared](const std::string& reason) { shared->close(reason); };
+  link.bytes_in = [bytes_in] { return bytes_in->load(); };
+  // A browser cannot export its TLS session's keying material, so a page's proofs carry no
+  // channel binding (proto/roomcast.proto, "Authentication"): as on plain TCP.
+  link.channel_binding.clear();
+  const editor::EditorTime accepted = clock_();
+  spdlog::info("Phone page connected from {} (WebSocket, peer {}); waiting for it to authenticate",
+               peer, id);
+  asio::post(io_, [this, id, link = std::move(link), peer, accepted]() mutable {
+    core_->onConnect(id, std::move(link), peer, accepted);
+  });
+  http::WebSocketHandler handler;
+  handler.on_message = [this, id, shared, bytes_in, peer](const std::string& message) {
+    bytes_in->fetch_add(message.size());
+    auto env = std::make_shared<v1::Envelope>();
+    if (!env->ParseFromString(message)) {
+      // As a TCP frame that does not parse (common/framed_connection): Error, then closed.
+      ++web_malformed_;
+      spdlog::warn("Phone page {} sent a WebSocket message that is not an Envelope; closed", peer);
+      v1::Envelope error;
+      error.mutable_error()->set_code(v1::Error::ERROR_MALFORMED);
+      error.mutable_error()->set_message("a WebSocket message must be one serialized Envelope");
+      std::string bytes;
+      if (error.SerializeToString(&bytes)) shared->send(std::move(bytes));
+      shared->close("malformed envelope");
+      return;
+    }
+    asio::post(io_, [this, id, env] { core_->onMessage(id, *env, clock_()); });
+  };
+  handler.on_close = [this, id](const std::string& reason) {
+    asio::post(io_, [this, id, reason] { core_->onClose(id, reason, clock_()); });
+  };
+  return handler;
 }
 
 void EditorApp::wait() {
@@ -347,6 +400,9 @@ void EditorApp::appendMetrics(http::PrometheusText& text) const {
   text.counter("roomcast_operator_refused_total",
                "Operator commands refused (malformed, unknown camera, camera offline)",
                static_cast<double>(counters.operator_refused));
+  text.counter("roomcast_websocket_malformed_total",
+               "Phone page WebSocket messages that were not an Envelope (the page was closed)",
+               static_cast<double>(web_malformed_.load()));
   text.counter("roomcast_ingress_bytes_total", "Bytes received from workers and handhelds",
                static_cast<double>(counters.ingress_bytes));
   text.gauge("roomcast_ingress_bytes_per_second", "Ingress rate over the last seconds",

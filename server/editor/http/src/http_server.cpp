@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "http_session.hpp"
+#include "websocket_session.hpp"
 
 namespace roomcast::http {
 
@@ -50,7 +51,10 @@ struct HttpServer::Impl {
         io(std::max(1, options.threads)),
         acceptor(io),
         manager(stats.get(),
-                {options.max_unauthenticated, options.max_unauthenticated_per_address}) {}
+                {options.max_unauthenticated, options.max_unauthenticated_per_address}),
+        websockets({options.max_websockets, options.max_websockets_per_address}) {
+    websocket_options.max_message_bytes = options.websocket_max_message_bytes;
+  }
 
   void doAccept() {
     acceptor.async_accept(
@@ -75,7 +79,8 @@ struct HttpServer::Impl {
               timeouts.snapshot = toMs(options.snapshot_timeout_s);
               timeouts.stream_send_buffer_bytes = options.stream_send_buffer_bytes;
               auto session = std::make_shared<HttpSession>(std::move(socket), manager, handler, hub,
-                                                           stats, timeouts, options.tls.get());
+                                                           stats, timeouts, options.tls.get(),
+                                                           &websockets, &websocket_options);
               if (auto victim = manager.add(session, session->peerAddress())) {
                 // The caps on not yet authenticated connections: the oldest makes room.
                 stats->countUnauthenticatedEvicted();
@@ -111,6 +116,8 @@ struct HttpServer::Impl {
   net::io_context io;
   tcp::acceptor acceptor;
   SessionManager manager;
+  WebSocketSessions websockets;
+  WebSocketOptions websocket_options;
   std::vector<std::thread> threads;
   int bound_port = 0;
   bool running = false;
@@ -187,6 +194,7 @@ void HttpServer::stop() {
     boost::system::error_code ignored;
     impl->acceptor.close(ignored);
     impl->manager.stopAll();
+    impl->websockets.stopAll();
   });
   // Every session ends once its socket is closed; the threads return when no work is left.
   for (auto& thread : impl_->threads) thread.join();

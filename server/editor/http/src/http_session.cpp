@@ -7,6 +7,7 @@
 #include "roomcast/common/clock.hpp"
 #include "roomcast/http/mjpeg.hpp"
 #include "roomcast/http/request_reader.hpp"
+#include "websocket_session.hpp"
 
 namespace roomcast::http {
 
@@ -101,7 +102,8 @@ HttpSession::Stream HttpSession::makeStream(tcp::socket socket, net::ssl::contex
 
 HttpSession::HttpSession(tcp::socket socket, SessionManager& manager, const RequestHandler& handler,
                          FrameHub& hub, std::shared_ptr<HttpStats> stats, SessionTimeouts timeouts,
-                         net::ssl::context* tls)
+                         net::ssl::context* tls, WebSocketSessions* websockets,
+                         const WebSocketOptions* websocket_options)
     : stream_(makeStream(std::move(socket), tls)),
       executor_(stream_.get_executor()),
       manager_(manager),
@@ -109,6 +111,8 @@ HttpSession::HttpSession(tcp::socket socket, SessionManager& manager, const Requ
       hub_(hub),
       stats_(std::move(stats)),
       timeouts_(timeouts),
+      websockets_(websockets),
+      websocket_options_(websocket_options),
       header_deadline_(std::chrono::steady_clock::now() + timeouts.header),
       timer_(executor_) {
   const auto unmapped = [](net::ip::address address) {
@@ -253,7 +257,38 @@ void HttpSession::onRead(beast::error_code ec) {
     case HttpReply::Kind::Snapshot:
       startSnapshot(std::move(reply));
       break;
+    case HttpReply::Kind::WebSocket:
+      startWebSocket();
+      break;
   }
+}
+
+void HttpSession::startWebSocket() {
+  const auto& open = handler_.callbacks().handheld_socket;
+  auto session = websockets_ && open
+                     ? std::make_shared<WebSocketSession>(
+                           std::move(stream_), peer_, peer_address_, *websockets_, stats_,
+                           websocket_options_ ? *websocket_options_ : WebSocketOptions{})
+                     : nullptr;
+  if (!session || !websockets_->add(session, peer_address_)) {
+    if (session) {
+      // Refused before the handshake: the stream is the WebSocketSession's now.
+      stats_->countWebSocketRefused("cap");
+      spdlog::warn("WebSocket from {} refused: too many open; closed", peer_);
+      session->close("too many WebSocket sessions");
+      mode_ = Mode::Closed;
+      manager_.remove(shared_from_this());
+      return;
+    }
+    keep_alive_ = false;
+    sendReply(textReply(503, "503 no WebSocket here\n"));
+    return;
+  }
+  // From here the stream belongs to the WebSocket session: this one only leaves.
+  mode_ = Mode::Closed;
+  subscription_.reset();
+  manager_.remove(shared_from_this());
+  session->start(parser_->release(), open);
 }
 
 void HttpSession::sendReply(HttpReply reply) {

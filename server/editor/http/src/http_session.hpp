@@ -36,6 +36,8 @@
 namespace roomcast::http {
 
 class HttpSession;
+class WebSocketSessions;
+struct WebSocketOptions;
 
 // The open sessions, and among them those not yet authenticated (no request of theirs has
 // passed the access checks), per source address in accept order. The caps on the latter
@@ -98,10 +100,13 @@ struct SessionTimeouts {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  // tls: null for plain HTTP; else it must outlive the session.
+  // tls: null for plain HTTP; else it must outlive the session. websockets: where an
+  // upgraded /handheld/ws goes (null: upgrades are refused with 503); both borrowed.
   HttpSession(boost::asio::ip::tcp::socket socket, SessionManager& manager,
               const RequestHandler& handler, FrameHub& hub, std::shared_ptr<HttpStats> stats,
-              SessionTimeouts timeouts, boost::asio::ssl::context* tls = nullptr);
+              SessionTimeouts timeouts, boost::asio::ssl::context* tls = nullptr,
+              WebSocketSessions* websockets = nullptr,
+              const WebSocketOptions* websocket_options = nullptr);
   ~HttpSession();
   HttpSession(const HttpSession&) = delete;
   HttpSession& operator=(const HttpSession&) = delete;
@@ -120,6 +125,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void onReplyWritten(boost::beast::error_code ec, std::size_t bytes);
   void startStream(HttpReply reply);
   void startSnapshot(HttpReply reply);
+  // Hands the stream and the upgrade request to a WebSocketSession; this session ends
+  // without touching the stream again.
+  void startWebSocket();
   void watchForHangUp();
   // Called by the hub on the publisher's thread.
   void offer(const Frame& frame);
@@ -137,6 +145,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   FrameHub& hub_;
   std::shared_ptr<HttpStats> stats_;
   const SessionTimeouts timeouts_;
+  WebSocketSessions* const websockets_;
+  const WebSocketOptions* const websocket_options_;
   bool peer_loopback_ = false;
   std::string peer_;
   std::string peer_address_;

@@ -100,6 +100,19 @@ void HttpStats::appendMetrics(PrometheusText& text) const {
                static_cast<double>(origin_refused_.load()), {{"reason", "origin"}});
   text.counter("roomcast_http_refused_total", "requests refused by the access checks",
                static_cast<double>(unauthorized_.load()), {{"reason", "token"}});
+  text.gauge("roomcast_http_websockets", "open WebSocket sessions of the phone page",
+             websockets_.load());
+  for (const auto& reason : {"cap", "too_big", "text"}) {
+    std::uint64_t count = 0;
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto it = websocket_refused_.find(reason); it != websocket_refused_.end())
+        count = it->second;
+    }
+    text.counter("roomcast_http_websocket_refused_total",
+                 "WebSocket upgrades or sessions refused by the HTTP layer",
+                 static_cast<double>(count), {{"reason", reason}});
+  }
   text.gauge("roomcast_http_unauthenticated_connections",
              "open connections that have not yet passed the access checks",
              unauthenticated_.load());
@@ -109,6 +122,16 @@ void HttpStats::appendMetrics(PrometheusText& text) const {
   text.counter("roomcast_http_unauthenticated_closed_total",
                "unauthenticated connections closed by the caps or the header timeout",
                static_cast<double>(header_timeouts_.load()), {{"reason", "header_timeout"}});
+}
+
+void HttpStats::countWebSocketRefused(const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  ++websocket_refused_[reason];
+}
+
+std::map<std::string, std::uint64_t> HttpStats::webSocketRefused() const {
+  std::lock_guard lock(mutex_);
+  return websocket_refused_;
 }
 
 }  // namespace roomcast::http

@@ -7,7 +7,9 @@
 
 #include "roomcast/common/clock.hpp"
 #include "roomcast/http/dashboard.hpp"
+#include "roomcast/http/handheld_page.hpp"
 #include "roomcast/http/mjpeg.hpp"
+#include "roomcast/http/qr_svg.hpp"
 
 namespace roomcast::http {
 
@@ -65,6 +67,8 @@ const char* reasonPhrase(int status) {
       return "Method Not Allowed";
     case 409:
       return "Conflict";
+    case 426:
+      return "Upgrade Required";
     case 421:
       return "Misdirected Request";
     case 413:
@@ -129,6 +133,19 @@ std::string dashboardPolicy() {
          "; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; connect-src 'self'; "
          "object-src 'none'; base-uri 'none'; form-action 'self'; " +
          kFrameAncestorsNone;
+}
+
+// The phone page's policy: its own scripts and the engine's WebAssembly (compiling a module
+// needs 'wasm-unsafe-eval'), its Web Worker, its WebSocket (connect-src 'self' covers wss:
+// to the same host), the camera's stream in a <video>, no frames around it.
+constexpr const char* kHandheldPolicy =
+    "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self'; "
+    "connect-src 'self'; img-src 'self' data:; media-src 'self' blob: mediastream:; "
+    "style-src 'self' 'unsafe-inline'; object-src 'none'; base-uri 'none'; "
+    "form-action 'none'; frame-ancestors 'none'";
+
+bool isHandheldPath(const std::string& path) {
+  return path == "/handheld" || path.rfind("/handheld/", 0) == 0;
 }
 
 HttpReply methodNotAllowed() {
@@ -291,6 +308,10 @@ HttpReply RequestHandler::handle(const HttpRequest& request) const {
                      "the name to editor.http_hosts)\n");
     }
   }
+  // The phone page is public (a phone that scanned the pairing code has no token): its files
+  // are static, and its WebSocket authenticates each session with the handheld's own
+  // challenge-response in the editor. The Host check above holds; an upgrade's Origin too.
+  if (isHandheldPath(path)) return handheldReply(request, path);
   const Auth auth = authenticate(request);
   if (auth == Auth::None) {
     if (path == "/api/operator") stats_->countOperatorRefused();
@@ -331,6 +352,7 @@ HttpReply RequestHandler::routeAuthenticated(const HttpRequest& request, const s
   if (metrics_only) return route(request.method, path);
   if (path == "/api/operator") return operatorReply(request);
   if (path == "/api/pairing/open") return pairingOpenReply(request);
+  if (path == "/api/pairing/qr.svg") return pairingQrReply(request);
   if (const auto parts = splitPath(path);
       parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
     return revokeReply(request, parts[2]);
@@ -422,6 +444,50 @@ HttpReply RequestHandler::route(const std::string& method, const std::string& pa
   return textReply(404, "404 not found: " + path + "\n");
 }
 
+// /handheld (the page), /handheld/FILE (its scripts and the engine), /handheld/ws (the
+// WebSocket). Served without the token; the connection stays unauthenticated (closed after
+// the answer, still under the caps before authentication), the WebSocket leaves for its own
+// session.
+HttpReply RequestHandler::handheldReply(const HttpRequest& request, const std::string& path) const {
+  const bool read_method = request.method == "GET" || request.method == "HEAD";
+  if (path == "/handheld/ws") {
+    if (!callbacks_.handheld_socket) return refused(404, "404 this editor has no phone page\n");
+    if (lower(request.upgrade) != "websocket" || request.method != "GET") {
+      HttpReply reply = refused(426, "426 upgrade required: /handheld/ws is a WebSocket\n");
+      reply.headers.emplace_back("Upgrade", "websocket");
+      return reply;
+    }
+    if (!allowedOrigin(request)) {
+      stats_->countOriginRefused();
+      return refused(403, "403 forbidden: the WebSocket's Origin is not this editor\n");
+    }
+    HttpReply reply;
+    reply.kind = HttpReply::Kind::WebSocket;
+    reply.status = 101;
+    reply.authenticated = false;
+    return reply;
+  }
+  if (!read_method) {
+    HttpReply reply = methodNotAllowed();
+    reply.authenticated = false;
+    return reply;
+  }
+  std::string name = path == "/handheld" || path == "/handheld/" ? "index.html" : path.substr(10);
+  const auto file = handheldFile(name);
+  if (!file) {
+    if (name.rfind("roomcast_motion", 0) == 0 && !handheldEngineBuilt())
+      return refused(404,
+                     "404 this editor was built without emscripten: the motion engine's "
+                     "WebAssembly is missing (apt-get install emscripten, rebuild)\n");
+    return refused(404, "404 not found: " + path + "\n");
+  }
+  HttpReply reply = textReply(200, std::string(file->bytes), file->content_type);
+  reply.headers.emplace_back("Content-Security-Policy", kHandheldPolicy);
+  reply.head = request.method == "HEAD";
+  reply.authenticated = false;
+  return reply;
+}
+
 // POST /api/handhelds/ID/revoke. The only request that changes something, so it asks for a
 // header a browser sends across origins only after a CORS preflight this server never
 // approves: another site's page cannot revoke a device through a visitor's browser (a form
@@ -466,6 +532,32 @@ HttpReply RequestHandler::pairingOpenReply(const HttpRequest& request) const {
                                      " (" + authName(request) + ")");
   if (window.is_null()) return textReply(404, "404 this editor does not pair handhelds\n");
   return textReply(200, jsonText(window), "application/json");
+}
+
+// GET /api/pairing/qr.svg: the pairing URL of the open window (the state's pairing.url,
+// editor.public_url + /handheld#code=CODE) as a QR code for a phone's camera. Behind the
+// token like the code itself; 404 while pairing is closed or without editor.public_url.
+HttpReply RequestHandler::pairingQrReply(const HttpRequest& request) const {
+  if (request.method != "GET" && request.method != "HEAD") return methodNotAllowed();
+  nlohmann::json state;
+  try {
+    state = stateDocument(true);
+  } catch (const std::exception& e) {
+    return textReply(500, std::string("500 state unavailable: ") + e.what() + "\n");
+  }
+  const nlohmann::json pairing = state.value("pairing", nlohmann::json::object());
+  if (!pairing.is_object() || !pairing.value("open", false))
+    return textReply(404, "404 pairing is closed: open a pairing window first\n");
+  const std::string url = pairing.value("url", std::string());
+  if (url.empty())
+    return textReply(404,
+                     "404 no pairing URL: set editor.public_url (the address phones reach this "
+                     "port at)\n");
+  const std::string svg = qrSvg(url);
+  if (svg.empty()) return textReply(500, "500 the pairing URL is too long for a QR code\n");
+  HttpReply reply = textReply(200, svg, "image/svg+xml");
+  reply.head = request.method == "HEAD";
+  return reply;
 }
 
 std::string RequestHandler::authName(const HttpRequest&) const {
@@ -531,8 +623,10 @@ nlohmann::json RequestHandler::stateDocument(bool authenticated) const {
   nlohmann::json state = callbacks_.state ? callbacks_.state() : nlohmann::json::object();
   if (!state.is_object()) state = nlohmann::json{{"editor", state}};
   // The pairing code lets a device pair: only a dashboard that proved the token sees it.
-  if (!authenticated && state.contains("pairing") && state["pairing"].is_object())
+  if (!authenticated && state.contains("pairing") && state["pairing"].is_object()) {
     state["pairing"].erase("code");
+    state["pairing"].erase("url");  // it carries the code
+  }
   if (!state.contains("room")) state["room"] = options_.room_name;
   if (!state.contains("viewers")) state["viewers"] = stats_->viewers();
 

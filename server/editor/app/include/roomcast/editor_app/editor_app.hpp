@@ -95,6 +95,10 @@ class EditorApp {
 
  private:
   void setUpTls();  // editor.tls: makes the certificate if asked, loads it (throws)
+  // A phone page's WebSocket (/handheld/ws on the HTTP port, an HTTP thread): a peer of the
+  // core like a TCP handheld's connection, each binary message one Envelope, decoded here and
+  // handed to the core on the io thread (the same validation and authentication).
+  http::WebSocketHandler openWebHandheld(http::WebSocketLink link, const std::string& peer);
 
   RoomConfig room_;
   Options options_;
@@ -113,6 +117,9 @@ class EditorApp {
   std::unique_ptr<recording::Recorder> recorder_;
   http::Histogram latency_{http::Histogram::latencyBoundsS()};
   std::atomic<std::uint64_t> programme_frames_{0};
+  // The phone pages' peer ids, above any the TCP Server gives (it counts from 1).
+  std::atomic<std::uint64_t> next_web_peer_{std::uint64_t{1} << 40};
+  std::atomic<std::uint64_t> web_malformed_{0};  // WebSocket messages that were no Envelope
   std::thread io_thread_;
   std::mutex stdout_mutex_;
   std::mutex stop_mutex_;

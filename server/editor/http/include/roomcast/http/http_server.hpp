@@ -15,6 +15,7 @@
 // safe to call twice; the destructor calls stop(). start()/stop() from one thread; stats(),
 // port() from any thread. The FrameHub must outlive the server.
 
+#include <cstddef>
 #include <memory>
 #include <utility>  // before Asio: Boost 1.74 awaitable.hpp uses std::exchange
 
@@ -49,6 +50,11 @@ class HttpServer {
     double write_timeout_s = 20.0;    // a viewer that accepts no byte of a part this long
     double snapshot_timeout_s = 2.0;  // wait for a fresh frame at most this long, then 503
     int stream_send_buffer_bytes = 128 * 1024;  // per MJPEG viewer socket; 0: kernel default
+    // The phone page's WebSocket sessions (/handheld/ws): at most this many open, from one
+    // address, and the longest message (an Envelope; a motion vector is ~40 bytes).
+    int max_websockets = 16;
+    int max_websockets_per_address = 4;
+    std::size_t websocket_max_message_bytes = 64 * 1024;
     RequestHandler::Options handler;
     // HTTPS (editor.tls with http: true); null = plain HTTP. Shared with the editor's port.
     std::shared_ptr<boost::asio::ssl::context> tls;

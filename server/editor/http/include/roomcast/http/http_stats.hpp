@@ -66,6 +66,13 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   int unauthenticatedConnections() const { return unauthenticated_.load(); }
   std::uint64_t unauthenticatedEvicted() const { return unauthenticated_evicted_.load(); }
   std::uint64_t headerTimeouts() const { return header_timeouts_.load(); }
+  // The phone page's WebSocket sessions (/handheld/ws): open ones, and those refused or
+  // closed for a reason of the HTTP layer: "cap" (too many open), "too_big" (a message over
+  // the limit), "text" (a text message; the protocol is binary Envelopes).
+  void countWebSocket(int delta) { websockets_.fetch_add(delta); }
+  void countWebSocketRefused(const std::string& reason);
+  int webSockets() const { return websockets_.load(); }
+  std::map<std::string, std::uint64_t> webSocketRefused() const;
   void countBytes(std::uint64_t bytes) { bytes_sent_.fetch_add(bytes); }
   // A frame written to a viewer of `stream`, `latency_s` after it was published.
   void countFrameSent(const std::string& stream, double latency_s);
@@ -97,11 +104,13 @@ class HttpStats : public std::enable_shared_from_this<HttpStats> {
   std::atomic<std::uint64_t> unauthenticated_evicted_{0};
   std::atomic<std::uint64_t> header_timeouts_{0};
   std::atomic<std::uint64_t> bytes_sent_{0};
+  std::atomic<int> websockets_{0};
   Histogram latency_{Histogram::latencyBoundsS()};
   mutable std::mutex mutex_;
   std::map<std::string, int> viewers_by_stream_;
   std::map<int, std::uint64_t> requests_by_status_;
   std::map<std::string, StreamCounters> streams_;
+  std::map<std::string, std::uint64_t> websocket_refused_;
 };
 
 }  // namespace roomcast::http

@@ -9,7 +9,10 @@
 //   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
 //   /api/state  /metrics
 //   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)
-//   POST /api/pairing/open (a pairing window)
+//   POST /api/pairing/open (a pairing window)  /api/pairing/qr.svg (its URL as a QR code)
+//   /handheld  /handheld/FILE  /handheld/ws   the phone page, its files and its WebSocket:
+//                               public (no token; the WebSocket's sessions authenticate as
+//                               handhelds in the editor), Host checked, an upgrade's Origin too
 // Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503.
 // Access, in this order: a Host that names none of this editor's names or addresses: 421
 // (DNS-rebinding defence); without the token (configured: from every peer, loopback too, by
@@ -35,6 +38,19 @@
 
 namespace roomcast::http {
 
+// The phone page's WebSocket (/handheld/ws) as the editor sees it. The link sends one binary
+// message (one serialized Envelope; false when the session is gone or its queue full) or
+// closes the session, from any thread; the handler gets every binary message and, once, why
+// the session ended, on an HTTP thread.
+struct WebSocketLink {
+  std::function<bool(std::string message)> send;
+  std::function<void(const std::string& reason)> close;
+};
+struct WebSocketHandler {
+  std::function<void(const std::string& message)> on_message;
+  std::function<void(const std::string& reason)> on_close;
+};
+
 // What the editor provides. Both run on an HTTP thread, so they must be thread-safe (e.g.
 // copy a snapshot taken under the editor's lock); an exception gives a 500.
 struct HttpCallbacks {
@@ -54,6 +70,11 @@ struct HttpCallbacks {
   // Opens a pairing window (POST /api/pairing/open, the dashboard's button) for `who`: its
   // {open, code, expires_in_s}, null when the editor does not pair. Empty: the route is 404.
   std::function<nlohmann::json(const std::string& who)> open_pairing;
+  // A WebSocket upgraded on /handheld/ws from `peer` ("address:port"): the handler of its
+  // messages. Empty: the route answers 404.
+  using WebSocketOpen =
+      std::function<WebSocketHandler(WebSocketLink link, const std::string& peer)>;
+  WebSocketOpen handheld_socket;
 };
 
 struct HttpRequest {
@@ -74,9 +95,10 @@ struct HttpRequest {
 
 struct HttpReply {
   enum class Kind {
-    Response,  // send status/headers/body and keep the connection if the client wants
-    Stream,    // send the MJPEG header, then every frame of `stream` (viewer holds a place)
-    Snapshot,  // wait (bounded) for the next frame of `stream`, send it as image/jpeg
+    Response,   // send status/headers/body and keep the connection if the client wants
+    Stream,     // send the MJPEG header, then every frame of `stream` (viewer holds a place)
+    Snapshot,   // wait (bounded) for the next frame of `stream`, send it as image/jpeg
+    WebSocket,  // accept the WebSocket upgrade and hand the connection to handheld_socket
   };
   Kind kind = Kind::Response;
   int status = 200;
@@ -124,6 +146,7 @@ class RequestHandler {
   // ("roomcast_token_8080": browsers share cookies between the ports of one host).
   static std::string cookieName(int local_port);
   std::string metricsText() const;
+  const HttpCallbacks& callbacks() const { return callbacks_; }
 
  private:
   HttpReply route(const std::string& method, const std::string& path) const;
@@ -134,6 +157,8 @@ class RequestHandler {
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
   HttpReply operatorReply(const HttpRequest& request) const;
   HttpReply pairingOpenReply(const HttpRequest& request) const;
+  HttpReply handheldReply(const HttpRequest& request, const std::string& path) const;
+  HttpReply pairingQrReply(const HttpRequest& request) const;
   // How `request` authenticated: "token" or "loopback, no token configured".
   std::string authName(const HttpRequest& request) const;
   HttpReply jpegReply(const std::string& stream, bool head) const;
