@@ -185,9 +185,15 @@ TEST_F(HandheldSocketTest, AForeignOriginIsRefusedBeforeTheUpgrade) {
   EXPECT_NE(c.connect(port, "https://evil.example"), 101u);
   EXPECT_EQ(c.error, websocket::error::upgrade_declined);
   EXPECT_EQ(server->stats()->originRefused(), 3u);
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_TRUE(peers.empty());  // the editor never heard of them
+  }
   EXPECT_EQ(upgradeStatus(origin()), 101);
-  std::lock_guard lock(mutex);
-  EXPECT_TRUE(peers.empty());
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard lock(mutex);
+    return peers.size() == 1;
+  }));
 }
 
 TEST_F(HandheldSocketTest, ATextMessageClosesTheSession) {
