@@ -13,11 +13,18 @@
 #include <utility>
 #include <vector>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include <boost/asio.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include "roomcast/common/tls.hpp"
 #include "roomcast/http/handheld_page.hpp"
 #include "roomcast/http/http_server.hpp"
 
@@ -233,4 +240,55 @@ TEST_F(HandheldSocketTest, TooManySessionsFromOneAddressAreRefused) {
   ASSERT_EQ(b.connect(port, origin()), 101u);
   EXPECT_NE(c.connect(port, origin()), 101u);
   EXPECT_EQ(refused("cap"), 1u);
+}
+
+// Over the editor's HTTPS (editor.tls): the page's wss:// session works the same way, and
+// closing it runs the TLS teardown (close_notify) through the stream that serves both.
+TEST(HandheldSocketTls, ABinaryMessageRoundTripsOverWssAndTheSessionCloses) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("handheld_socket_tls_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string cert = (dir / "editor.crt").string(), key = (dir / "editor.key").string();
+  roomcast::ensureSelfSignedCertificate(cert, key, {"127.0.0.1"});
+  FrameHub hub;
+  HttpServer::Options options;
+  options.port = 0;
+  options.tls = roomcast::makeTlsServerContext(cert, key);
+  HttpCallbacks callbacks;
+  callbacks.state = [] { return nlohmann::json::object(); };
+  std::mutex mutex;
+  std::vector<std::string> closes;
+  callbacks.handheld_socket = [&](WebSocketLink link, const std::string&) {
+    auto shared = std::make_shared<WebSocketLink>(std::move(link));
+    WebSocketHandler h;
+    h.on_message = [shared](const std::string& m) { shared->send("echo:" + m); };
+    h.on_close = [&](const std::string& reason) {
+      std::lock_guard lock(mutex);
+      closes.push_back(reason);
+    };
+    return h;
+  };
+  HttpServer server(options, hub, callbacks);
+  ASSERT_FALSE(server.start());
+
+  net::io_context io;
+  net::ssl::context client_tls(net::ssl::context::tls_client);
+  client_tls.set_verify_mode(net::ssl::verify_none);  // self-signed: the page's user accepted it
+  websocket::stream<beast::ssl_stream<tcp::socket>> ws(io, client_tls);
+  beast::get_lowest_layer(ws).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                                                    static_cast<unsigned short>(server.port())));
+  ws.next_layer().handshake(net::ssl::stream_base::client);
+  ws.handshake("127.0.0.1:" + std::to_string(server.port()), "/handheld/ws");
+  ws.binary(true);
+  ws.write(net::buffer(std::string("\x52\x00", 2)));
+  beast::flat_buffer buf;
+  ws.read(buf);
+  EXPECT_EQ(beast::buffers_to_string(buf.data()), std::string("echo:\x52\x00", 7));
+  ws.close(websocket::close_code::normal);
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard lock(mutex);
+    return closes.size() == 1;
+  }));
+  server.stop();
+  std::filesystem::remove_all(dir);
 }
