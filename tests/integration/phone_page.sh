@@ -97,6 +97,13 @@ page 'JSON.stringify({frames: roomcastPage.stats.frames, sent: roomcastPage.stat
   p50: roomcastPage.stats.engineMs.slice().sort((a, b) => a - b)[Math.floor(roomcastPage.stats.engineMs.length / 2)],
   p99: roomcastPage.stats.engineMs.slice().sort((a, b) => a - b)[Math.floor(roomcastPage.stats.engineMs.length * 0.99)]})' |
   sed 's/^/engine in Chromium (ms): /'
+# Frame to pointer in two measured parts: in the page, the frame drawn from the camera to its
+# vector handed to the WebSocket; in the editor, the vector received to injected
+# (handhelds.latency_us). The loopback WebSocket between them is not measured.
+page 'JSON.stringify((() => { const s = roomcastPage.stats.sendMs.slice().sort((a, b) => a - b);
+  return {p50: s[Math.floor(s.length / 2)], p99: s[Math.floor(s.length * 0.99)], n: s.length}; })())' |
+  sed 's/^/page: frame drawn -> vector sent (ms): /'
+curl -sf "$base/api/state" | python3 -c 'import json, sys; l = json.load(sys.stdin)["handhelds"]["latency_us"]; print("editor: vector received -> injected (us): p50 %.0f p99 %.0f (%d)" % (l["p50"], l["p99"], l["count"]))'
 
 # A press on the left area: one click on the window under the pointer (the root).
 xev -root -event button >"$TMP/xev.log" 2>&1 &

@@ -32,5 +32,6 @@ onmessage = (event) => {
   module._rc_motion_step_rgba(engine, buf, msg.width, msg.height, msg.width * 4);
   const r = new Float64Array(module.HEAPU8.buffer, module._rc_motion_result(engine), 11);
   postMessage({type: 'vector', valid: r[0] === 1, dx: r[1], dy: r[2], dtheta: r[3], level: r[5],
-               confidence: r[6], timeUs: msg.timeUs, engineMs: performance.now() - t0});
+               confidence: r[6], timeUs: msg.timeUs, drawnMs: msg.drawnMs,
+               engineMs: performance.now() - t0});
 };

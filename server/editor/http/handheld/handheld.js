@@ -32,7 +32,9 @@ const page = {
   seq: 0,
   engineReady: false,
   busy: false,  // a frame is in the worker
-  stats: {frames: 0, sent: 0, engineMs: []},
+  // engineMs: the engine's step in the worker; sendMs: the frame drawn from the camera to its
+  // vector handed to the WebSocket (grey conversion, worker round trip and engine included).
+  stats: {frames: 0, sent: 0, engineMs: [], sendMs: []},
 };
 if (!page.deviceId) {
   const r = crypto.getRandomValues(new Uint8Array(4));
@@ -187,17 +189,23 @@ worker.onmessage = (event) => {
                                     dy: m.valid ? m.dy : 0, dtheta: m.valid ? m.dtheta : 0,
                                     level: m.level, confidence: m.valid ? m.confidence : 0,
                                     buttons: page.buttons, wheel: page.wheel}));
-  if (sent) { page.wheel = 0; page.stats.sent += 1; }
+  if (sent) {
+    page.wheel = 0;
+    page.stats.sent += 1;
+    page.stats.sendMs.push(performance.now() - m.drawnMs);
+    if (page.stats.sendMs.length > 1000) page.stats.sendMs.shift();
+  }
 };
 
 function onFrame() {
   if (video.readyState >= 2 && page.engineReady && !page.busy) {
-    const timeUs = (performance.timeOrigin + performance.now()) * 1000;
+    const drawnMs = performance.now();
+    const timeUs = (performance.timeOrigin + drawnMs) * 1000;
     ctx.drawImage(video, 0, 0, WIDTH, HEIGHT);
     const image = ctx.getImageData(0, 0, WIDTH, HEIGHT);
     page.busy = true;
     worker.postMessage({cmd: 'frame', rgba: image.data.buffer, width: WIDTH, height: HEIGHT,
-                        timeUs}, [image.data.buffer]);
+                        timeUs, drawnMs}, [image.data.buffer]);
   }
   if (video.requestVideoFrameCallback) video.requestVideoFrameCallback(onFrame);
   else setTimeout(onFrame, 1000 / FPS);
