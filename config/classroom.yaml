@@ -127,6 +127,10 @@ tracker:
   evidence_global_fraction: 0.5      # more of the image foreground: the camera moved, cue unavailable; [0, 1]
   evidence_camera_shift_px: 2        # ... or the image shifted more than this (0 = not checked); [0, 10000] px
   evidence_body_heights: 2           # the body box below the head that evidence also counts; [0, 20] head heights
+  detector_rate_hz: 2                # person detector (HOG): runs per second in the worker (0 = off); 0 or [0.05, 30] Hz
+  detector_hold_s: 1                 # a detection is person evidence this long after its frame; [0, 60] s
+  detector_min_score: 0.3            # SVM margin a detection needs; [-10, 10]
+  detector_width_px: 320             # the whole frame is also searched at this width (0 = only around the heads); 0 or [64, 4096] px
   seed: 24301                        # random seed (the same seed and frames, the same track); [0, 4294967295]
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 

@@ -15,6 +15,7 @@ add_library(roomcast_tracking STATIC
   src/reinit_hint.cpp
   src/geometry_prior.cpp
   src/motion_evidence.cpp
+  src/person_detector.cpp
   src/model_io.cpp
   src/model_file.cpp
   src/auto_enrolment.cpp)

@@ -483,6 +483,7 @@ void ParticleFilter::measure() {
   const cv::Mat& bins = tiles_.bins();
   const double floor = params_.evidence_weight_floor;
   const bool use_evidence = motion_.available() && floor < 1.0;
+  const bool detected = use_evidence && !detections_.found.empty();
   for (int i = 0; i < n; ++i) {
     const double visible = hist_.compute(bins, particles_[i].ellipse(), ring);
     double best = 0;
@@ -506,7 +507,8 @@ void ParticleFilter::measure() {
     if (use_evidence) {
       // A multiplicative factor in [floor, 1]: a sample on a static look-alike loses against
       // one on a person who moved, while among samples with evidence colour decides.
-      const double e = motion_.evidence(particles_[i].ellipse());
+      double e = motion_.evidence(particles_[i].ellipse());
+      if (detected) e = std::max(e, detectionEvidence(detections_, particles_[i].ellipse()));
       const double f = floor + (1.0 - floor) * std::min(1.0, e / params_.evidence_full_fraction);
       weights_[i] += std::log(std::max(f, 1e-12));
     }
@@ -584,6 +586,7 @@ void ParticleFilter::updateMotion(const cv::Mat& bgr, double time_s) {
   if (have_time_ && (dt_s_ < 0 || dt_s_ > 5.0)) dt_s_ = kDefaultFramePeriodS;
   time_s_ = time_s;
   have_time_ = true;
+  collectDetections();
   if (!motion_.enabled()) return;
   std::optional<Ellipse> freeze;
   const bool with_evidence =
@@ -598,26 +601,51 @@ void ParticleFilter::updateMotion(const cv::Mat& bgr, double time_s) {
 // With the geometry cue, an E[S] where no head can be (more than three softnesses from any
 // such place: a ceiling patch, the image's edge, a blob of no head's size) has no evidence,
 // whatever moves there and whether or not the motion cue is available.
+// A person detector's fresh detections add evidence (a person who has never moved); their
+// absence is judged only where the motion cue is available.
 void ParticleFilter::scoreEvidence(TrackResult& result) {
   const bool impossible = geometry_ && geometry_->distanceM(estimate_.ellipse()) >
                                            3.0 * geometry_->geometry().softness_m;
+  const double detector =
+      detector_fresh_ ? detectionEvidence(detections_, estimate_.ellipse()) : -1.0;
+  result.detector_evidence = detector;
+  const double motion = motion_.available() ? motion_.evidence(estimate_.ellipse()) : -1.0;
+  result.person_evidence = std::max(motion, detector);
   if (impossible) {
-    result.person_evidence = motion_.available() ? motion_.evidence(estimate_.ellipse()) : -1;
     evidence_age_s_ += dt_s_;
   } else if (!motion_.available()) {
     // Off, warming up or the camera moved: neither evidence nor its absence.
-    result.person_evidence = -1;
+    evidence_age_s_ = 0;
+  } else if (motion >= params_.evidence_min_fraction || detector > 0) {
     evidence_age_s_ = 0;
   } else {
-    result.person_evidence = motion_.evidence(estimate_.ellipse());
-    if (result.person_evidence >= params_.evidence_min_fraction)
-      evidence_age_s_ = 0;
-    else
-      evidence_age_s_ += dt_s_;
+    evidence_age_s_ += dt_s_;
   }
   result.evidence_age_s = evidence_age_s_;
   result.evidence_timed_out =
       params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s;
+}
+
+void ParticleFilter::setDetections(PersonDetections detections) {
+  if (!std::isfinite(detections.time_s)) return;
+  // Bounded: at most a few runs per second are fresh; older ones go in collectDetections().
+  if (detector_runs_.size() >= 64) detector_runs_.erase(detector_runs_.begin());
+  detector_runs_.push_back(std::move(detections));
+}
+
+void ParticleFilter::collectDetections() {
+  detections_.found.clear();
+  detector_fresh_ = false;
+  const double hold = params_.detector_hold_s;
+  std::erase_if(detector_runs_, [&](const PersonDetections& d) {
+    return time_s_ - d.time_s > hold || d.time_s - time_s_ > hold;  // stale, or another clock
+  });
+  if (hold <= 0) return;
+  for (const PersonDetections& d : detector_runs_) {
+    if (d.frame_size != size_ || d.time_s > time_s_ + 1e-6) continue;
+    detector_fresh_ = true;
+    detections_.found.insert(detections_.found.end(), d.found.begin(), d.found.end());
+  }
 }
 
 void ParticleFilter::updateStatus(TrackResult& result) {

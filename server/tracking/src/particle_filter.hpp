@@ -36,6 +36,7 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
 
   std::string setModels(std::vector<TargetModel> models) override;
   void setGeometry(std::optional<GeometryPrior> prior) override { geometry_ = std::move(prior); }
+  void setDetections(PersonDetections detections) override;
   const std::vector<TargetModel>& models() const override { return models_; }
   const Params& params() const override { return params_; }
 
@@ -132,6 +133,15 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   bool have_time_ = false, spread_next_ = false;
   double evidence_age_s_ = 0;
   std::vector<double> evidence_factor_;
+  // Person detector runs (setDetections()), newest last; a run is fresh while its frame is at
+  // most detector_hold_s before this one and of this frame's size. detections_ holds what the
+  // fresh runs found, for this frame (collectDetections()); detector_fresh_: any run is fresh
+  // (a run that found nobody does not take back what an earlier fresh run found: the
+  // detector misses a person it found a moment ago on one frame in three).
+  std::vector<PersonDetections> detector_runs_;
+  PersonDetections detections_;
+  bool detector_fresh_ = false;
+  void collectDetections();
 
   std::vector<double> smoothed_;
   TrackStatus status_ = TrackStatus::Searching;

@@ -189,6 +189,13 @@
     "... or the image shifted more than this (0 = not checked)")                                   \
   X(evidence_body_heights, double, 2.0, between(0, 20), "head heights", 69,                        \
     "the body box below the head that evidence also counts")                                       \
+  X(detector_rate_hz, double, 2.0, zeroOr(0.05, 30), "Hz", 90,                                     \
+    "person detector (HOG): runs per second in the worker (0 = off)")                              \
+  X(detector_hold_s, double, 1.0, between(0, 60), "s", 91,                                         \
+    "a detection is person evidence this long after its frame")                                    \
+  X(detector_min_score, double, 0.3, between(-10, 10), "", 92, "SVM margin a detection needs")     \
+  X(detector_width_px, int, 320, zeroOr(64, 4096), "px", 93,                                       \
+    "the whole frame is also searched at this width (0 = only around the heads)")                  \
   X(seed, std::uint64_t, 0x5eed, between(0, 4294967295), "", 38,                                   \
     "random seed (the same seed and frames, the same track)")
 

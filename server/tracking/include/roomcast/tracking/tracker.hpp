@@ -27,6 +27,7 @@
 #include "roomcast/common/tracker_param_table.hpp"
 #include "roomcast/tracking/color_histogram.hpp"
 #include "roomcast/tracking/geometry_prior.hpp"
+#include "roomcast/tracking/person_detections.hpp"
 #include "roomcast/tracking/target_model.hpp"
 
 namespace roomcast::tracking {
@@ -78,7 +79,11 @@ struct TrackResult {
   // E[S]'s head and body boxes, -1 when the cue is off or unavailable this frame (warming up,
   // the camera moved); seconds since E[S] last had evidence (>= evidence_min_fraction; 0
   // while unavailable); whether the status was held at searching for the lack of it.
+  // With person detections (setDetections(), detector_hold_s): person_evidence is the larger
+  // of the motion fraction and the detector's evidence; detector_evidence is the latter alone
+  // (1: a detected person's head is at E[S], 0: none is; -1: no fresh detections).
   double person_evidence = -1;
+  double detector_evidence = -1;
   double evidence_age_s = 0;
   bool evidence_timed_out = false;
   double update_ms = 0;          // time spent in update()
@@ -135,6 +140,13 @@ class Tracker {
   // The camera's geometry (calibration and where a head can be in the room): every sample's
   // weight gains the prior's log weight from the next update() on. nullopt: none.
   virtual void setGeometry(std::optional<GeometryPrior> prior) = 0;
+
+  // The newest run of a person detector (PersonDetector, usually on another thread, so of an
+  // earlier frame; `detections.time_s` on update()'s clock): from the next update() on, a
+  // sample or E[S] at a detected person's head has person evidence, for detector_hold_s after
+  // that frame. Detections add evidence; their absence is judged only where the motion cue
+  // is available. Detections of another frame size are ignored.
+  virtual void setDetections(PersonDetections detections) = 0;
 
   // One frame (CV_8UC3 BGR; CV_8UC1 and CV_8UC4 are converted) captured at `time_s` (any
   // clock in seconds, increasing: the evidence timeout and the background's learning run on
