@@ -14,6 +14,7 @@
 #include "roomcast/common/protocol.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/person_detector.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
 
 namespace roomcast::worker {
@@ -140,6 +141,7 @@ void Worker::start() {
   tracking_thread_ = std::thread([this] { trackingLoop(); });
   if (uplink_) encoder_thread_ = std::thread([this] { encoderLoop(); });
   if (enroller_) enrolment_thread_ = std::thread([this] { enrolmentLoop(); });
+  detector_thread_ = std::thread([this] { detectorLoop(); });
   capture_thread_ = std::thread([this] { captureLoop(); });
 }
 
@@ -148,8 +150,10 @@ void Worker::requestStop() {
   // Taking each mutex once orders the store before a waiter's predicate check.
   { std::lock_guard lock(wait_mutex_); }
   { std::lock_guard lock(stop_mutex_); }
+  { std::lock_guard lock(detect_mutex_); }
   wait_cv_.notify_all();
   stop_cv_.notify_all();
+  detect_cv_.notify_all();
 }
 
 void Worker::wait() {
@@ -169,6 +173,7 @@ void Worker::stop() {
   if (tracking_thread_.joinable()) tracking_thread_.join();
   if (encoder_thread_.joinable()) encoder_thread_.join();
   if (enrolment_thread_.joinable()) enrolment_thread_.join();
+  if (detector_thread_.joinable()) detector_thread_.join();
   if (end_mono_us_.load() == 0) {
     end_mono_us_.store(monotonicUs());
     end_cpu_s_.store(processCpuSeconds());
@@ -409,7 +414,7 @@ void Worker::trackingLoop() {
       if (track_slot_.closed()) break;
       continue;
     }
-    processFrame(*frame);
+    processFrame(frame);
   }
   end_mono_us_.store(monotonicUs());
   end_cpu_s_.store(processCpuSeconds());
@@ -421,7 +426,8 @@ void Worker::trackingLoop() {
   wait_cv_.notify_all();
 }
 
-void Worker::processFrame(const Frame& frame) {
+void Worker::processFrame(const std::shared_ptr<const Frame>& shared) {
+  const Frame& frame = *shared;
   v1::Envelope env;
   v1::TrackReport* r = env.mutable_track_report();
   const bool active = tracker_ != nullptr;
@@ -431,7 +437,16 @@ void Worker::processFrame(const Frame& frame) {
     const double t_s = info_.live
                            ? frame.capture_mono_us * 1e-6
                            : static_cast<double>(frame.seq) / (info_.fps > 0 ? info_.fps : 30.0);
+    {
+      std::optional<tracking::PersonDetections> done;
+      {
+        std::lock_guard lock(detect_mutex_);
+        done.swap(detect_done_);
+      }
+      if (done) tracker_->setDetections(std::move(*done));
+    }
     const tracking::TrackResult result = tracker_->update(frame.bgr(), t_s);
+    postDetection(shared, result, t_s);
     tracking::fillReport(result, *r);
     while (r->hypotheses_size() > report_hypotheses_) r->mutable_hypotheses()->RemoveLast();
     update_ms_x1000_.add(static_cast<std::int64_t>(std::lround(result.update_ms * 1000.0)));
@@ -473,6 +488,65 @@ void Worker::processFrame(const Frame& frame) {
     latency_written_.add(monotonicUs() - frame.capture_mono_us);
   }
   ++frames_processed_;
+}
+
+// ---------------------------------------------------------------- detector thread
+
+// Hands this frame and the tracker's heads to the detector thread when it is due (at
+// detector_rate_hz on the frames' own clock) and the detector is idle; never waits.
+void Worker::postDetection(const std::shared_ptr<const Frame>& frame,
+                           const tracking::TrackResult& result, double time_s) {
+  const tracking::Tracker::Params& p = tracker_->params();
+  if (!(p.detector_rate_hz > 0) || !result.frame_ok) return;
+  const auto t_us = static_cast<std::int64_t>(std::llround(time_s * 1e6));
+  if (!detect_pacer_.due(t_us, p.detector_rate_hz)) return;
+  {
+    std::lock_guard lock(detect_mutex_);
+    if (detect_busy_) {
+      ++detector_skipped_busy_;
+      return;
+    }
+    detect_busy_ = true;
+    detect_job_ = DetectJob{frame, tracking::detectorHeads(result), time_s, p};
+  }
+  detect_cv_.notify_all();
+}
+
+void Worker::detectorLoop() {
+  std::unique_ptr<tracking::PersonDetector> detector;
+  tracking::Tracker::Params params;
+  for (;;) {
+    DetectJob job;
+    {
+      std::unique_lock lock(detect_mutex_);
+      detect_cv_.wait(lock, [&] { return stop_.load() || detect_job_.has_value(); });
+      if (stop_.load()) break;
+      job = std::move(*detect_job_);
+      detect_job_.reset();
+    }
+    if (!detector || !(job.params == params)) {
+      if (!detector)
+        spdlog::info(
+            "Person detector on {}: HOG around the tracked heads at {:.1f} Hz{}, evidence held "
+            "{:.1f} s",
+            options_.camera_id, job.params.detector_rate_hz,
+            job.params.detector_width_px > 0
+                ? fmt::format(" and the whole frame at {} px wide", job.params.detector_width_px)
+                : std::string(),
+            job.params.detector_hold_s);
+      params = job.params;
+      detector = std::make_unique<tracking::PersonDetector>(params);
+    }
+    tracking::PersonDetections d = detector->detect(job.frame->bgr(), job.heads, job.time_s);
+    job.frame.reset();  // the frame goes back to the source now, not with the next job
+    ++detector_runs_;
+    detector_found_ += d.found.size();
+    detect_ms_x1000_.add(static_cast<std::int64_t>(std::lround(d.detect_ms * 1000.0)));
+    std::lock_guard lock(detect_mutex_);
+    detect_done_ = std::move(d);
+    detect_busy_ = false;
+  }
+  cpu_detector_s_.store(threadCpuSeconds());
 }
 
 // ---------------------------------------------------------------- enrolment thread
@@ -692,11 +766,17 @@ std::string Worker::summaryJson() const {
               {"tracking_thread_s", cpu_tracking_s_.load()},
               {"encoder_thread_s", cpu_encoder_s_.load()},
               {"enrolment_thread_s", cpu_enrolment_s_.load()},
+              {"detector_thread_s", cpu_detector_s_.load()},
               {"network_thread_s", uplink_ ? uplink_->ioThreadCpuSeconds() : 0.0}};
   j["latency_capture_to_report_sent"] = lat(latency_sent_);
   j["latency_capture_to_report_written"] = lat(latency_written_);
   j["tracker_update_ms"] = {{"p50", update_ms_x1000_.percentileUs(50) / 1000.0},
                             {"p99", update_ms_x1000_.percentileUs(99) / 1000.0}};
+  j["person_detector"] = {{"runs", detector_runs_.load()},
+                          {"people_found", detector_found_.load()},
+                          {"skipped_busy", detector_skipped_busy_.load()},
+                          {"ms_p50", detect_ms_x1000_.percentileUs(50) / 1000.0},
+                          {"ms_p99", detect_ms_x1000_.percentileUs(99) / 1000.0}};
   if (uplink_) {
     const auto s = uplink_->stats();
     j["uplink"] = {{"connect_attempts", s.connect_attempts},

@@ -14,6 +14,10 @@
 //  - network: the Uplink's io_context thread (absent with --no-editor).
 //  - enrolment (only with auto_enrol_file and no models): tracking::AutoEnroller on the
 //    freshest frame; captured models are handed to the tracking thread and saved.
+//  - detector (with tracker.detector_rate_hz > 0): tracking::PersonDetector (HOG) around
+//    the heads the tracker holds, on a frame the tracking thread hands over at that rate when
+//    the detector is idle; the result goes back to the tracker before its next frame (person
+//    evidence for a person who has not moved). The tracking thread never waits for it.
 // Lifecycle: construct with an opened source, start(), then wait() returns when the source
 // ended (every frame processed), duration_s elapsed or requestStop() was called; stop()
 // joins everything (the destructor calls it). requestStop() may be called from any thread.
@@ -93,7 +97,7 @@ class Worker {
   void captureLoop();
   void trackingLoop();
   void encoderLoop();
-  void processFrame(const Frame& frame);
+  void processFrame(const std::shared_ptr<const Frame>& frame);
   void applyPending();
   void rebuildTracker(const tracking::Tracker::Params& params,
                       std::vector<tracking::TargetModel> models, const std::string& origin);
@@ -112,7 +116,8 @@ class Worker {
   SourceInfo info_;
   std::unique_ptr<Uplink> uplink_;
   LatestFrameSlot track_slot_, full_slot_;
-  std::thread capture_thread_, tracking_thread_, encoder_thread_, enrolment_thread_;
+  std::thread capture_thread_, tracking_thread_, encoder_thread_, enrolment_thread_,
+      detector_thread_;
   std::atomic<bool> stop_{false}, started_{false}, finished_{false};
   std::mutex wait_mutex_;
   std::condition_variable wait_cv_;
@@ -167,8 +172,29 @@ class Worker {
   std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0},
       head_crops_encoded_{0};
 
+  // Detector thread state: one job at a time, handed over by the tracking thread when the
+  // detector is idle and due; the result handed back.
+  struct DetectJob {
+    std::shared_ptr<const Frame> frame;
+    std::vector<tracking::Ellipse> heads;
+    double time_s = 0;
+    tracking::Tracker::Params params;
+  };
+  void detectorLoop();
+  void postDetection(const std::shared_ptr<const Frame>& frame, const tracking::TrackResult& result,
+                     double time_s);
+  std::mutex detect_mutex_;
+  std::condition_variable detect_cv_;
+  std::optional<DetectJob> detect_job_;
+  std::optional<tracking::PersonDetections> detect_done_;
+  bool detect_busy_ = false;  // a job is posted or running (detect_mutex_)
+  RatePacer detect_pacer_;    // tracking thread
+  std::atomic<std::uint64_t> detector_runs_{0}, detector_found_{0}, detector_skipped_busy_{0};
+  LatencyStats detect_ms_x1000_;
+
   LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
-  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0}, cpu_enrolment_s_{0};
+  std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0}, cpu_enrolment_s_{0},
+      cpu_detector_s_{0};
 };
 
 }  // namespace roomcast::worker
