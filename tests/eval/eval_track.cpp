@@ -27,10 +27,13 @@
 #include "roomcast/common/room_config.hpp"
 #include "roomcast/common/synthetic_scene.hpp"
 #include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/person_detector.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
 namespace fs = std::filesystem;
 using roomcast::tracking::Ellipse;
+using roomcast::tracking::PersonDetections;
+using roomcast::tracking::PersonDetector;
 using roomcast::tracking::TargetModel;
 using roomcast::tracking::Tracker;
 
@@ -62,21 +65,31 @@ class Subject {
   virtual nlohmann::json detail() const { return nullptr; }
 };
 
+// The person detector (detector_rate_hz > 0) runs as in the worker, but inline and so
+// deterministically: after the frame it is due on (at that rate on the tracker's clock, frames
+// kDefaultFramePeriodS apart), around the heads of that frame's result, and its detections are
+// handed to the tracker before the next frame (the worker's detector thread hands them over
+// a few frames later).
 class RoomcastSubject : public Subject {
  public:
   RoomcastSubject(const Tracker::Params& p, std::vector<TargetModel> models)
-      : tracker_(Tracker::create(p, std::move(models))) {}
+      : tracker_(Tracker::create(p, std::move(models))) {
+    if (p.detector_rate_hz > 0) detector_ = std::make_unique<PersonDetector>(p);
+  }
   void init(const cv::Mat& frame, const cv::Rect2d& box) override {
     const Ellipse e = ellipseOf(box);
     tracker_->initAround({e}, 0.1 * std::min(e.hx, e.hy));
-    tracker_->update(frame);
+    step(frame);
   }
   std::optional<cv::Rect2d> update(const cv::Mat& frame, bool& tracking) override {
-    const auto r = tracker_->update(frame);
+    const auto r = step(frame);
     tracking = r.status == roomcast::tracking::TrackStatus::Tracking;
     last_ = r;
     return boxOf(r.estimate.ellipse());
   }
+  // Person detector runs and their mean time (ms).
+  int detectorRuns() const { return detector_runs_; }
+  double detectorMs() const { return detector_runs_ ? detector_ms_ / detector_runs_ : 0.0; }
   nlohmann::json detail() const override {
     nlohmann::json rho = nlohmann::json::object();
     for (const auto& s : last_.scores) rho[s.view] = {s.rho, s.rho_smoothed, s.threshold};
@@ -89,6 +102,7 @@ class RoomcastSubject : public Subject {
             {"correlation_psr", last_.correlation_psr},
             {"best_view", last_.best_view},
             {"person_evidence", last_.person_evidence},
+            {"detector_evidence", last_.detector_evidence},
             {"evidence_age_s", last_.evidence_age_s},
             {"evidence_timed_out", last_.evidence_timed_out},
             {"rho", rho},
@@ -96,7 +110,24 @@ class RoomcastSubject : public Subject {
   }
 
  private:
+  roomcast::tracking::TrackResult step(const cv::Mat& frame) {
+    const double t = static_cast<double>(frames_++) * Tracker::kDefaultFramePeriodS;
+    roomcast::tracking::TrackResult r = tracker_->update(frame, t);
+    if (detector_ && t >= next_detection_s_) {
+      next_detection_s_ = t + 1.0 / tracker_->params().detector_rate_hz - 1e-9;
+      PersonDetections d = detector_->detect(frame, roomcast::tracking::detectorHeads(r), t);
+      detector_ms_ += d.detect_ms;
+      ++detector_runs_;
+      tracker_->setDetections(std::move(d));
+    }
+    return r;
+  }
+
   std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<PersonDetector> detector_;
+  std::int64_t frames_ = 0;
+  double next_detection_s_ = 0, detector_ms_ = 0;
+  int detector_runs_ = 0;
   roomcast::tracking::TrackResult last_;
 };
 

@@ -6,7 +6,12 @@
 // the socket; received: at the fake editor, same host clock), frames dropped and what was
 // sent. Optionally a third run with full frames on (the camera on air). With --tls every
 // editor run is repeated over TLS (a self-signed certificate, the worker pinning it), so the
-// cost of TLS is measured in the same run.
+// cost of TLS is measured in the same run. --size WxH and --fps F render the camera at another
+// size and rate (a copy of the room file beside it with those scene: keys, removed at the end):
+// the issue's goals are 640x480 at 30 fps and 1288x728 at 10 fps, with every cue and the
+// person detector on (the room file's tracker: section, as a worker gets it from the editor).
+// The CPU figures are the process's (getrusage of the child, every thread, OpenCV's pool
+// included) over its wall time; on a machine shared with other work they are upper bounds.
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -19,6 +24,7 @@
 #include <mutex>
 #include <thread>
 
+#include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
 
 #include "eval_enrolment.hpp"
@@ -53,7 +59,31 @@ struct Options {
   bool as_json = false;
   bool tls = false;
   std::string worker;
+  std::string size;  // WxH: render the camera at this size (scene.width_px, height_px)
+  double fps = 0;    // render at this rate (scene.fps); 0: the room file's
 };
+
+// A copy of the room file with the scene's size and rate replaced, beside it (its relative
+// paths resolve against its folder), or "" when nothing is replaced.
+std::string sceneVariant(const Options& o) {
+  if (o.size.empty() && !(o.fps > 0)) return "";
+  YAML::Node root = YAML::LoadFile(o.scene);
+  if (!o.size.empty()) {
+    int w = 0, h = 0;
+    if (std::sscanf(o.size.c_str(), "%dx%d", &w, &h) != 2 || w < 32 || h < 32)
+      throw std::runtime_error("--size " + o.size + ": expected WxH, e.g. 1288x728");
+    root["scene"]["width_px"] = w;
+    root["scene"]["height_px"] = h;
+  }
+  if (o.fps > 0) root["scene"]["fps"] = o.fps;
+  const std::filesystem::path src(o.scene);
+  const std::filesystem::path out =
+      src.parent_path() / (".roomcast-eval-worker-" + std::to_string(getpid()) + ".yaml");
+  std::ofstream f(out);
+  f << YAML::Dump(root) << "\n";
+  if (!f) throw std::runtime_error("cannot write " + out.string());
+  return out.string();
+}
 
 // Target models of the camera's person from ground truth (front, side and back frames of
 // the first ten scene seconds, as roomcast-enroll --groundtruth chooses them).
@@ -247,8 +277,18 @@ json summarise(const std::string& mode, const RunResult& r, const FakeEditor* ed
   j["cpu_percent_threads"] = {{"capture_render", 100.0 * capture_s / wall},
                               {"tracking", 100.0 * cpu.value("tracking_thread_s", 0.0) / wall},
                               {"encoder", 100.0 * cpu.value("encoder_thread_s", 0.0) / wall},
-                              {"network", 100.0 * cpu.value("network_thread_s", 0.0) / wall}};
+                              {"network", 100.0 * cpu.value("network_thread_s", 0.0) / wall},
+                              {"detector", 100.0 * cpu.value("detector_thread_s", 0.0) / wall}};
   j["tracker_update_ms_p50"] = s["tracker_update_ms"].value("p50", 0.0);
+  j["tracker_update_ms_p99"] = s["tracker_update_ms"].value("p99", 0.0);
+  if (s.contains("person_detector")) {
+    const json& d = s["person_detector"];
+    j["person_detector"] = {{"runs_per_s", d.value("runs", 0.0) / wall},
+                            {"people_found", d.value("people_found", 0)},
+                            {"skipped_busy", d.value("skipped_busy", 0)},
+                            {"ms_p50", d.value("ms_p50", 0.0)},
+                            {"ms_p99", d.value("ms_p99", 0.0)}};
+  }
   const json& lat =
       editor ? s["latency_capture_to_report_sent"] : s["latency_capture_to_report_written"];
   j["latency_p50_ms"] = lat.value("p50_us", 0.0) / 1000.0;
@@ -267,7 +307,24 @@ json summarise(const std::string& mode, const RunResult& r, const FakeEditor* ed
   return j;
 }
 
-int run(const Options& o) {
+int runWith(const Options& o);
+
+int run(Options o) {
+  const std::string variant = sceneVariant(o);
+  if (variant.empty()) return runWith(o);
+  const std::string asked = o.scene;
+  o.scene = variant;
+  try {
+    const int rc = runWith(o);
+    std::filesystem::remove(variant);
+    return rc;
+  } catch (...) {
+    std::filesystem::remove(variant);
+    throw;
+  }
+}
+
+int runWith(const Options& o) {
   const roomcast::RoomConfig room = roomcast::loadRoomConfig(o.scene);
   const auto params = roomcast::tracking::paramsFromSection(room.tracker);
   const auto models = enrol(room, o, params);
@@ -369,22 +426,27 @@ int run(const Options& o) {
     std::cout << "]}\n";
     return 0;
   }
-  std::printf("worker on synthetic %s (%s, seed %llu), %.0f s per run, %zu target models\n",
-              o.camera.c_str(), o.scene.c_str(), static_cast<unsigned long long>(o.seed), o.seconds,
-              models.size());
+  std::printf(
+      "worker on synthetic %s (%s, seed %llu), %dx%d at %.0f fps, %.0f s per run, %zu target "
+      "models, person detector %.1f Hz\n",
+      o.camera.c_str(), o.scene.c_str(), static_cast<unsigned long long>(o.seed),
+      room.scene.width_px, room.scene.height_px, room.scene.fps, o.seconds, models.size(),
+      params.detector_rate_hz);
   auto count = [](const json& r, const char* key) {
     return r.contains(key) ? std::to_string(r[key].get<std::uint64_t>()) : std::string("-");
   };
-  std::printf("%-22s %6s %8s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%", "cpu%-rnd",
-              "track%", "p50 ms", "p99 ms", "rx p50", "rx p99", "dropped", "frames", "thumbs",
-              "full", "crops");
+  std::printf("%-22s %6s %8s %7s %5s %7s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%",
+              "cpu%-rnd", "track%", "det%", "upd p50", "upd p99", "p50 ms", "p99 ms", "rx p50",
+              "rx p99", "dropped", "frames", "thumbs", "full", "crops");
   for (const auto& r : rows) {
     std::printf(
-        "%-22s %6.1f %8.1f %7.1f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s %6s\n",
+        "%-22s %6.1f %8.1f %7.1f %5.1f %7.2f %7.2f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s %6s\n",
         r["mode"].get<std::string>().c_str(), r["cpu_percent"].get<double>(),
         r["cpu_percent_without_renderer"].get<double>(),
-        r["cpu_percent_threads"]["tracking"].get<double>(), r["latency_p50_ms"].get<double>(),
-        r["latency_p99_ms"].get<double>(),
+        r["cpu_percent_threads"]["tracking"].get<double>(),
+        r["cpu_percent_threads"]["detector"].get<double>(),
+        r["tracker_update_ms_p50"].get<double>(), r["tracker_update_ms_p99"].get<double>(),
+        r["latency_p50_ms"].get<double>(), r["latency_p99_ms"].get<double>(),
         r.contains("received_latency_p50_ms")
             ? std::to_string(r["received_latency_p50_ms"].get<double>()).substr(0, 5).c_str()
             : "-",
@@ -402,7 +464,10 @@ int run(const Options& o) {
       "the synthetic scene (the camera's work); track%%: the tracking thread.\np50/p99: capture to "
       "report queued on the socket "
       "(no-editor: "
-      "to report line written); rx: capture to report received by the fake editor.\n");
+      "to report line written); rx: capture to report received by the fake editor.\n"
+      "det%%: the person detector's thread; upd: the tracker's update (ms, without the "
+      "detector).\nGoals (issue 27): cpu%%-rnd <= 25 (all cues and detectors), upd p99 <= 2 ms. "
+      "On a shared machine these are upper bounds.\n");
   return 0;
 }
 
@@ -423,6 +488,9 @@ const roomcast::eval::Registrar kWorker(
                    "also run with head crops on (head pose: headpose.crop_fps, crop_scale)");
       app.add_option("--worker", o->worker,
                      "path of roomcast-worker (default: beside roomcast-eval)");
+      app.add_option("--size", o->size,
+                     "render the camera at WxH (e.g. 1288x728) instead of the room's scene size");
+      app.add_option("--fps", o->fps, "render at this frame rate instead of the room's");
       app.add_flag("--json", o->as_json, "print one JSON object");
       app.add_flag("--tls", o->tls,
                    "repeat every editor run over TLS (self-signed certificate, pinned)");
