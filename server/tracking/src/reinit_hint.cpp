@@ -89,7 +89,13 @@ std::optional<ReinitHint> ReinitHint::point(cv::Point2d point, cv::Matx22d cov, 
 }
 
 bool ReinitHint::clipTo(cv::Size size) {
-  return !line_ || clipLine(a_, b_, c_, size, p0_, p1_);
+  if (line_) return clipLine(a_, b_, c_, size, p0_, p1_);
+  // The point's distance to the image rectangle, against its spread and the head's size.
+  const double dx = std::max({0.0, -point_.x, point_.x - (size.width - 1.0)});
+  const double dy = std::max({0.0, -point_.y, point_.y - (size.height - 1.0)});
+  const double xx = l11_ * l11_, yy = l21_ * l21_ + l22_ * l22_, xy = l11_ * l21_;
+  const double big = 0.5 * (xx + yy) + std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+  return std::hypot(dx, dy) <= 3 * std::sqrt(big) + std::max(axes_.width, axes_.height);
 }
 
 cv::Point2d ReinitHint::draw(cv::RNG& rng) const {

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <limits>
 
+#include "blob_scene.hpp"
 #include "roomcast/tracking/reinit_hint.hpp"
+#include "roomcast/tracking/tracker.hpp"
 
 using namespace roomcast::tracking;
 
@@ -91,4 +93,43 @@ TEST(ReinitHint, SaysWhetherABoxLiesOffIt) {
   // The larger axis: sigma 4, 3 sigma = 12 px, + 14.1.
   EXPECT_FALSE(point->misses({115, 90, 20, 20}));  // centre 25 px off
   EXPECT_TRUE(point->misses({118, 90, 20, 20}));   // centre 28 px off
+}
+
+// A point hint outside the image (a bad calibration, an editor bug, a wrong camera) is refused
+// when no sample drawn from it could be a head in the image; one just outside, within its
+// spread or the head's size, is kept.
+TEST(ReinitHint, APointOutsideTheImageIsRefused) {
+  const cv::Size size(640, 480);
+  auto far = ReinitHint::point({5000, -3000}, cv::Matx22d(100, 0, 0, 100), 0.5, {10, 12});
+  ASSERT_TRUE(far);
+  EXPECT_FALSE(far->clipTo(size));
+  auto inside = ReinitHint::point({320, 240}, cv::Matx22d(100, 0, 0, 100), 0.5, {10, 12});
+  EXPECT_TRUE(inside->clipTo(size));
+  // 40 px right of the image: 3 sigma (30) + the head's 12 reach back in.
+  auto near = ReinitHint::point({679, 240}, cv::Matx22d(100, 0, 0, 100), 0.5, {10, 12});
+  EXPECT_TRUE(near->clipTo(size));
+  auto beyond = ReinitHint::point({700, 240}, cv::Matx22d(100, 0, 0, 100), 0.5, {10, 12});
+  EXPECT_FALSE(beyond->clipTo(size));
+}
+
+// The tracker given such a hint ignores it (hint_applied false: no sample sent off the image)
+// and keeps its target.
+TEST(ReinitHint, ATrackerIgnoresAPointHintOutsideTheImage) {
+  blob::Scene scene;
+  Tracker::Params p;
+  p.motion_evidence_width_px = 0;  // the blob scene's head does not move enough for the cue
+  auto t = Tracker::create(p, {blob::model("front")});
+  t->initAround({blob::pathAt(0, scene.size)}, 2.0);
+  TrackResult r = t->update(scene.frame(0));
+  ASSERT_EQ(r.status, TrackStatus::Tracking);
+  ASSERT_TRUE(t->hintPoint({5000, -3000}, cv::Matx22d(100, 0, 0, 100), 0.8, {18, 23}));
+  r = t->update(scene.frame(1));
+  EXPECT_FALSE(r.hint_applied);
+  EXPECT_EQ(r.status, TrackStatus::Tracking);
+  const Ellipse truth = blob::pathAt(1, scene.size);
+  EXPECT_LT(std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y), 6.0);
+  int off_image = 0;
+  for (const auto& s : t->particles())
+    off_image += s.x < -100 || s.y < -100 || s.x > scene.size.width + 100 ? 1 : 0;
+  EXPECT_EQ(off_image, 0);
 }

@@ -29,7 +29,9 @@ class ReinitHint {
   cv::Size2d axes() const { return axes_; }      // expected head size; 0: the tracker's own
 
   // Prepares draw() for an image of `size`: a line is clipped to [0, w-1] x [0, h-1]. False
-  // when the line misses the image (nothing to draw); always true for a point.
+  // when the line misses the image, or the point lies outside it by more than 3 sigma (the
+  // covariance's larger axis) plus the head's half size (`axes`, else 0): no sample drawn
+  // there could be on a head in the image.
   bool clipTo(cv::Size size);
   // One position (after clipTo() returned true): uniform along the clipped line then Gaussian
   // across it (two draws from `rng`, in that order), or p + L z (two Gaussian draws).
