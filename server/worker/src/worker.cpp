@@ -15,6 +15,7 @@
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/tracking/person_detector.hpp"
+#include "roomcast/tracking/reinit_hint.hpp"
 #include "roomcast/worker/worker_protocol.hpp"
 
 namespace roomcast::worker {
@@ -388,6 +389,7 @@ void Worker::applyPending() {
   if (hint && tracker_) {
     const auto& h = *hint;
     const cv::Size2d axes(h.hx_px(), h.hy_px());
+    if (hintOutsideImage(h)) return;
     bool ok = false;
     if (h.kind() == v1::ReinitHint::KIND_LINE) {
       ok = tracker_->hintLine(h.line_a(), h.line_b(), h.line_c(), h.line_sigma_px(), h.fraction(),
@@ -403,6 +405,33 @@ void Worker::applyPending() {
       spdlog::debug("Tracker refused a reinit hint for {}", options_.camera_id);
     }
   }
+}
+
+// A well-formed hint that cannot reach this camera's image (a line that misses it, a point
+// further outside than its spread and the head's size: a wrong calibration, or a hint meant
+// for another camera) is refused here, logged (the first, then every hundredth) and counted;
+// the tracker would ignore it too.
+bool Worker::hintOutsideImage(const v1::ReinitHint& h) {
+  const cv::Size2d axes(h.hx_px(), h.hy_px());
+  std::optional<tracking::ReinitHint> checked =
+      h.kind() == v1::ReinitHint::KIND_LINE
+          ? tracking::ReinitHint::line(h.line_a(), h.line_b(), h.line_c(), h.line_sigma_px(),
+                                       h.fraction(), axes)
+          : tracking::ReinitHint::point(cv::Point2d(h.x_px(), h.y_px()),
+                                        cv::Matx22d(h.cov_xx(), h.cov_xy(), h.cov_xy(), h.cov_yy()),
+                                        h.fraction(), axes);
+  const cv::Size size(info_.width_px, info_.height_px);
+  if (!checked || size.width <= 0 || size.height <= 0 || checked->clipTo(size)) return false;
+  const std::uint64_t n = ++hints_outside_image_;
+  if (n % 100 == 1) {
+    const std::string where =
+        h.kind() == v1::ReinitHint::KIND_LINE
+            ? fmt::format("line {:.3g}x + {:.3g}y + {:.3g} = 0", h.line_a(), h.line_b(), h.line_c())
+            : fmt::format("point ({:.0f}, {:.0f})", h.x_px(), h.y_px());
+    spdlog::warn("Reinit hint for {} ({}) lies outside its {}x{} image; ignored ({} so far)",
+                 options_.camera_id, where, size.width, size.height, n);
+  }
+  return true;
 }
 
 void Worker::trackingLoop() {
@@ -445,7 +474,11 @@ void Worker::processFrame(const std::shared_ptr<const Frame>& shared) {
       }
       if (done) tracker_->setDetections(std::move(*done));
     }
+    // The update's CPU time beside its wall time (result.update_ms): on a loaded host the wall
+    // time's tail is other processes' (preemption), the CPU time is the tracker's own.
+    const double cpu0_s = threadCpuSeconds();
     const tracking::TrackResult result = tracker_->update(frame.bgr(), t_s);
+    update_cpu_us_.add(static_cast<std::int64_t>(std::lround((threadCpuSeconds() - cpu0_s) * 1e6)));
     postDetection(shared, result, t_s);
     tracking::fillReport(result, *r);
     while (r->hypotheses_size() > report_hypotheses_) r->mutable_hypotheses()->RemoveLast();
@@ -757,6 +790,7 @@ std::string Worker::summaryJson() const {
   j["full_frames_encoded"] = full_frames_encoded_.load();
   j["head_crops_encoded"] = head_crops_encoded_.load();
   j["hints_applied"] = hints_applied_.load();
+  j["hints_outside_image"] = hints_outside_image_.load();
   if (!options_.auto_enrol_file.empty()) {
     j["enrolment"] = {{"frames", enrolment_frames_.load()}, {"updates", views_enrolled_.load()}};
   }
@@ -771,7 +805,9 @@ std::string Worker::summaryJson() const {
   j["latency_capture_to_report_sent"] = lat(latency_sent_);
   j["latency_capture_to_report_written"] = lat(latency_written_);
   j["tracker_update_ms"] = {{"p50", update_ms_x1000_.percentileUs(50) / 1000.0},
-                            {"p99", update_ms_x1000_.percentileUs(99) / 1000.0}};
+                            {"p99", update_ms_x1000_.percentileUs(99) / 1000.0},
+                            {"cpu_p50", update_cpu_us_.percentileUs(50) / 1000.0},
+                            {"cpu_p99", update_cpu_us_.percentileUs(99) / 1000.0}};
   j["person_detector"] = {{"runs", detector_runs_.load()},
                           {"people_found", detector_found_.load()},
                           {"skipped_busy", detector_skipped_busy_.load()},

@@ -7,6 +7,8 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "roomcast/common/clock.hpp"
@@ -431,6 +433,37 @@ TEST(WorkerLoopback, ReinitHintReachesTheTracker) {
     return false;
   }));
   EXPECT_EQ(editor.connections(), 1);  // a good hint keeps the session
+  worker->stop();
+}
+
+// A well-formed hint far outside the camera's image (a wrong calibration, a hint meant for
+// another camera) is refused and counted; the session and the tracking go on.
+TEST(WorkerLoopback, AHintOutsideTheImageIsRefusedAndCounted) {
+  FakeEditor editor;
+  editor.listen();
+  auto worker = makeWorker(editor.port());
+  worker->start();
+  ASSERT_TRUE(editor.waitFor([&] { return editor.countLocked(v1::Envelope::kTrackReport) >= 5; }));
+  v1::Envelope hint;
+  auto* h = hint.mutable_reinit_hint();
+  h->set_camera_id("cam1");
+  h->set_kind(v1::ReinitHint::KIND_POINT);
+  h->set_x_px(5000);
+  h->set_y_px(-3000);
+  h->set_cov_xx(25);
+  h->set_cov_yy(25);
+  h->set_fraction(0.3f);
+  editor.send(hint);
+  ASSERT_TRUE(eventually([&] {
+    return nlohmann::json::parse(worker->summaryJson()).value("hints_outside_image", 0) == 1;
+  }));
+  const int reports = editor.count(v1::Envelope::kTrackReport);
+  ASSERT_TRUE(editor.waitFor(
+      [&] { return editor.countLocked(v1::Envelope::kTrackReport) >= reports + 5; }));
+  for (const auto& e : editor.received())
+    if (e.has_track_report()) EXPECT_FALSE(e.track_report().hint_applied());
+  EXPECT_EQ(nlohmann::json::parse(worker->summaryJson()).value("hints_applied", -1), 0);
+  EXPECT_EQ(editor.connections(), 1);
   worker->stop();
 }
 

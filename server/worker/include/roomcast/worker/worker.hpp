@@ -181,6 +181,8 @@ class Worker {
     tracking::Tracker::Params params;
   };
   void detectorLoop();
+  bool hintOutsideImage(const v1::ReinitHint& hint);
+  std::atomic<std::uint64_t> hints_outside_image_{0};
   void postDetection(const std::shared_ptr<const Frame>& frame, const tracking::TrackResult& result,
                      double time_s);
   std::mutex detect_mutex_;
@@ -192,7 +194,7 @@ class Worker {
   std::atomic<std::uint64_t> detector_runs_{0}, detector_found_{0}, detector_skipped_busy_{0};
   LatencyStats detect_ms_x1000_;
 
-  LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
+  LatencyStats latency_sent_, latency_written_, update_ms_x1000_, update_cpu_us_;
   std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0}, cpu_enrolment_s_{0},
       cpu_detector_s_{0};
 };
