@@ -281,6 +281,8 @@ json summarise(const std::string& mode, const RunResult& r, const FakeEditor* ed
                               {"detector", 100.0 * cpu.value("detector_thread_s", 0.0) / wall}};
   j["tracker_update_ms_p50"] = s["tracker_update_ms"].value("p50", 0.0);
   j["tracker_update_ms_p99"] = s["tracker_update_ms"].value("p99", 0.0);
+  j["tracker_update_cpu_ms_p50"] = s["tracker_update_ms"].value("cpu_p50", 0.0);
+  j["tracker_update_cpu_ms_p99"] = s["tracker_update_ms"].value("cpu_p99", 0.0);
   if (s.contains("person_detector")) {
     const json& d = s["person_detector"];
     j["person_detector"] = {{"runs_per_s", d.value("runs", 0.0) / wall},
@@ -435,18 +437,20 @@ int runWith(const Options& o) {
   auto count = [](const json& r, const char* key) {
     return r.contains(key) ? std::to_string(r[key].get<std::uint64_t>()) : std::string("-");
   };
-  std::printf("%-22s %6s %8s %7s %5s %7s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode", "cpu%",
-              "cpu%-rnd", "track%", "det%", "upd p50", "upd p99", "p50 ms", "p99 ms", "rx p50",
-              "rx p99", "dropped", "frames", "thumbs", "full", "crops");
+  std::printf("%-22s %6s %8s %7s %5s %7s %7s %7s %9s %9s %9s %9s %8s %7s %7s %6s %6s\n", "mode",
+              "cpu%", "cpu%-rnd", "track%", "det%", "upd p50", "upd p99", "cpu p99", "p50 ms",
+              "p99 ms", "rx p50", "rx p99", "dropped", "frames", "thumbs", "full", "crops");
   for (const auto& r : rows) {
     std::printf(
-        "%-22s %6.1f %8.1f %7.1f %5.1f %7.2f %7.2f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s %6s\n",
+        "%-22s %6.1f %8.1f %7.1f %5.1f %7.2f %7.2f %7.2f %9.2f %9.2f %9s %9s %8llu %7llu %7s %6s "
+        "%6s\n",
         r["mode"].get<std::string>().c_str(), r["cpu_percent"].get<double>(),
         r["cpu_percent_without_renderer"].get<double>(),
         r["cpu_percent_threads"]["tracking"].get<double>(),
         r["cpu_percent_threads"]["detector"].get<double>(),
         r["tracker_update_ms_p50"].get<double>(), r["tracker_update_ms_p99"].get<double>(),
-        r["latency_p50_ms"].get<double>(), r["latency_p99_ms"].get<double>(),
+        r["tracker_update_cpu_ms_p99"].get<double>(), r["latency_p50_ms"].get<double>(),
+        r["latency_p99_ms"].get<double>(),
         r.contains("received_latency_p50_ms")
             ? std::to_string(r["received_latency_p50_ms"].get<double>()).substr(0, 5).c_str()
             : "-",
@@ -466,7 +470,8 @@ int runWith(const Options& o) {
       "(no-editor: "
       "to report line written); rx: capture to report received by the fake editor.\n"
       "det%%: the person detector's thread; upd: the tracker's update (ms, without the "
-      "detector).\nGoals (issue 27): cpu%%-rnd <= 25 (all cues and detectors), upd p99 <= 2 ms. "
+      "detector; wall time), cpu p99: its CPU time (on a loaded host the wall time's tail is "
+      "preemption).\nGoals (issue 27): cpu%%-rnd <= 25 (all cues and detectors), upd p99 <= 2 ms. "
       "On a shared machine these are upper bounds.\n");
   return 0;
 }
