@@ -1,5 +1,8 @@
 #include "roomcast/editor/worker_ingest.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -10,6 +13,40 @@
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
+
+namespace {
+
+// A calibration's extrinsics that no camera of this room can have (a translation in mm read as
+// m, a rotation of another camera, a world frame of another room): "" when plausible, else why
+// not. With a bounded floor area: the camera centre within 10 m of it horizontally and between
+// -1 and 15 m high, and the floor area's centre at head height in front of the camera; without
+// one (a real room without epipolar.floor_area_m), the centre within 100 m of the origin.
+std::string absurdExtrinsics(const CameraModel& m, const cv::Vec4d& floor, const cv::Vec2d& head) {
+  const cv::Vec3d c = m.centre();
+  if (!std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
+    return "its camera centre is not finite";
+  const bool bounded = floor[2] - floor[0] < 1e6 && floor[3] - floor[1] < 1e6;
+  if (!bounded) {
+    if (cv::norm(c) > 100.0)
+      return fmt::format("its camera centre ({:.1f}, {:.1f}, {:.1f}) m is {:.0f} m from the origin",
+                         c[0], c[1], c[2], cv::norm(c));
+    return "";
+  }
+  const double dx = std::max({0.0, floor[0] - c[0], c[0] - floor[2]});
+  const double dy = std::max({0.0, floor[1] - c[1], c[1] - floor[3]});
+  if (std::hypot(dx, dy) > 10.0 || c[2] < -1.0 || c[2] > 15.0)
+    return fmt::format(
+        "its camera centre ({:.1f}, {:.1f}, {:.1f}) m is far outside the room (floor x "
+        "{:.1f}..{:.1f} "
+        "y {:.1f}..{:.1f} m)",
+        c[0], c[1], c[2], floor[0], floor[2], floor[1], floor[3]);
+  const cv::Vec3d middle(0.5 * (floor[0] + floor[2]), 0.5 * (floor[1] + floor[3]),
+                         0.5 * (head[0] + head[1]));
+  if ((m.R * middle + m.t)[2] <= 0) return "it looks away from the room (its middle is behind it)";
+  return "";
+}
+
+}  // namespace
 
 WorkerIngest::WorkerIngest(const RoomConfig& room, std::vector<v1::TargetModel> models,
                            CameraRegistry& registry, PeerTable& peers, Direction& direction,
@@ -39,6 +76,18 @@ void WorkerIngest::fitCalibration(const Peer& peer, const v1::WorkerHello& hello
       fmt::format("the frames of worker {} ({})", peer.address,
                   hello.source_uri().empty() ? "no source named" : hello.source_uri());
   const cv::Size size(static_cast<int>(hello.width_px()), static_cast<int>(hello.height_px()));
+  if (const std::string why =
+          absurdExtrinsics(room_model, floorArea(room_), room_.epipolar.head_height_m);
+      !why.empty()) {
+    const std::string message =
+        fmt::format("camera {}: calibration {} refused: {}", id, origin, why);
+    peers_.rejectValue(peer, "calibration", message);
+    spdlog::error("{}; {} tracks without epipolar geometry until the calibration is fixed", message,
+                  id);
+    calibration_yaml_[id].clear();
+    direction_.setCalibration(id, nullptr);
+    return;
+  }
   if (size.width <= 0 || size.height <= 0 || size == room_model.image_size) {
     calibration_yaml_[id] = cameraToYaml(room_model);
     direction_.setCalibration(id, &room_model);

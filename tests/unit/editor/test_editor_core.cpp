@@ -134,6 +134,38 @@ TEST(EditorCore, WorkerHelloSizeIsFittedToTheCalibration) {
   EXPECT_TRUE(q.closed.empty());
 }
 
+// A calibration whose extrinsics no camera of the room can have (its centre kilometres away:
+// a translation in mm read as m; or looking away from the room) is refused for its camera
+// alone: its worker gets no calibration, the refusal is counted, the session is kept, and the
+// other cameras get theirs.
+TEST(EditorCore, AbsurdExtrinsicsAreRefusedForThatCameraAlone) {
+  auto r = room();
+  for (auto& c : r.cameras) {
+    if (c.id == "cam3") c.pose->position_m = {7600, 3600, 2000};  // mm, read as m
+    if (c.id == "cam2")
+      c.pose->look_at_m = c.pose->position_m - (c.pose->look_at_m - c.pose->position_m);
+  }
+  EditorCore core(r, {frontModel()}, {});
+  FakePeer p2, p3, p1;
+  core.onConnect(1, p3.link(), "127.0.0.1:5000", fake::at(kT0));
+  core.onMessage(1, workerHello("cam3"), fake::at(kT0));
+  ASSERT_FALSE(p3.sent.empty());
+  ASSERT_TRUE(p3.sent[0].has_worker_config());
+  EXPECT_TRUE(p3.sent[0].worker_config().calibration_yaml().empty());
+  EXPECT_EQ(core.counters().rejected_values, 1u);
+  EXPECT_TRUE(p3.closed.empty());
+  core.onConnect(2, p2.link(), "127.0.0.1:5001", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  ASSERT_FALSE(p2.sent.empty());
+  EXPECT_TRUE(p2.sent[0].worker_config().calibration_yaml().empty());
+  EXPECT_EQ(core.counters().rejected_values, 2u);
+  core.onConnect(3, p1.link(), "127.0.0.1:5002", fake::at(kT0));
+  core.onMessage(3, workerHello("cam1"), fake::at(kT0));
+  ASSERT_FALSE(p1.sent.empty());
+  EXPECT_FALSE(p1.sent[0].worker_config().calibration_yaml().empty());
+  EXPECT_EQ(core.counters().rejected_values, 2u);
+}
+
 // Every tracker key of the room file reaches the worker: a field missing from the
 // WorkerConfig arrives as 0, and the worker would track without an appearance floor, search
 // samples, surround weighting or size range.
