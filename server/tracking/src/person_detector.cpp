@@ -16,7 +16,9 @@ namespace {
 constexpr double kWindowW = 64, kWindowH = 128;
 constexpr double kHeadX = 32, kHeadY = 23, kHeadW = 9, kHeadH = 12;
 // A region is resized so the window its head implies is this many times the detector's
-// window (OpenCV's pyramid only shrinks: levels of 1.1 then cover 0.8-1.4 x the implied size).
+// window (OpenCV's pyramid only shrinks: levels of 1.1 over the region, 1.5 windows high, then
+// cover 0.67-1.5 x the implied size). At 1.25 (0.8-1.2) vtest.avi's standing man, a little
+// smaller than his head implies, was missed on 9 of 12 runs; at 1.5 on 2 of 12.
 constexpr double kRegionUpscale = 1.5;
 constexpr double kPyramidStep = 1.1;
 // Larger regions are not blown up further than this (a head of 2 px is not worth it).

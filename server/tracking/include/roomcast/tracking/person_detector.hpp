@@ -6,8 +6,8 @@
 // chair. It is slow (about 80-120 ms for a whole 640x480 frame on one core), so it searches
 // only where the tracker's heads are: for each head ellipse the person window it implies (a
 // HOG window is 64x128 px with the head centre at about (32, 23) and the head about 9 px wide),
-// widened by half a window on each side, scaled so that window is 80 px wide and searched
-// over sizes 0.8-1.4 of it; and, when `detector_width_px` > 0, the whole frame downscaled to
+// widened by half a window on each side, scaled so that window is 96 px wide and searched
+// over sizes 0.67-1.5 of it; and, when `detector_width_px` > 0, the whole frame downscaled to
 // that width (people at least 128 px tall there). The tracker consumes the result through
 // Tracker::setDetections(); the worker runs detect() on its own thread at `detector_rate_hz`.
 //
