@@ -21,6 +21,7 @@
 #include "roomcast/tracking/correlation_filter.hpp"
 #include "roomcast/tracking/model_io.hpp"
 #include "roomcast/tracking/motion_evidence.hpp"
+#include "roomcast/tracking/person_detector.hpp"
 #include "roomcast/tracking/tracker.hpp"
 
 namespace {
@@ -197,6 +198,42 @@ BENCHMARK(BM_MotionEvidence)
     ->Args({320, 0, 1})
     ->Args({320, 1, 1})
     ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// One person detector run (PersonDetector::detect, OpenCV's HOG) on the 640x480 frames:
+// range(0) = heads searched around (the true head, then two more beside it), range(1) = the
+// whole-frame width (detector_width_px, 0 = no whole-frame search). OpenCV's thread pool is
+// used inside HOG: the CPU time is the benchmark's "CPU" column only for this thread, so the
+// real time is reported, with the pool limited to one thread (cv::setNumThreads(1)) so it is
+// the cost on one core.
+void BM_PersonDetector(benchmark::State& state) {
+  const Clip& c = clip();
+  Tracker::Params p = c.params;
+  p.detector_width_px = static_cast<int>(state.range(1));
+  PersonDetector det(p);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  std::size_t i = 0, found = 0;
+  for (auto _ : state) {
+    const auto& t = c.truth[i];
+    std::vector<Ellipse> heads;
+    for (int k = 0; k < state.range(0); ++k)
+      heads.push_back({t.x_px + 120.0 * k, t.y_px, t.hx_px, t.hy_px});
+    found += det.detect(c.frames[i], heads, 0.0).found.size();
+    i = i + 1 < c.frames.size() ? i + 1 : 0;
+  }
+  cv::setNumThreads(threads);
+  state.counters["found_per_run"] =
+      benchmark::Counter(static_cast<double>(found) / static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_PersonDetector)
+    ->ArgNames({"heads", "width_px"})
+    ->Args({1, 0})
+    ->Args({3, 0})
+    ->Args({0, 320})
+    ->Args({3, 320})
+    ->Args({0, 640})
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 void BM_CsrtUpdate(benchmark::State& state) {
