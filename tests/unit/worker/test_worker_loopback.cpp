@@ -436,6 +436,28 @@ TEST(WorkerLoopback, ReinitHintReachesTheTracker) {
   worker->stop();
 }
 
+// The person detector runs on its own thread at the tracker's detector_rate_hz (2 by default)
+// while reports keep coming at the camera's rate: the tracking thread hands it frames and never
+// waits for it.
+TEST(WorkerLoopback, ThePersonDetectorRunsBesideTheTracking) {
+  FakeEditor editor;
+  editor.listen();
+  auto worker = makeWorker(editor.port());
+  worker->start();
+  ASSERT_TRUE(editor.waitFor([&] { return editor.countLocked(v1::Envelope::kTrackReport) >= 5; }));
+  const auto runs = [&] {
+    return nlohmann::json::parse(worker->summaryJson())["person_detector"].value("runs", 0);
+  };
+  ASSERT_TRUE(eventually([&] { return runs() >= 2; }));
+  const int reports = editor.count(v1::Envelope::kTrackReport);
+  ASSERT_TRUE(editor.waitFor(
+      [&] { return editor.countLocked(v1::Envelope::kTrackReport) >= reports + 10; }));
+  worker->stop();
+  const auto stats = nlohmann::json::parse(worker->summaryJson());
+  EXPECT_GE(stats["person_detector"].value("runs", 0), 2);
+  EXPECT_GT(stats["cpu"].value("detector_thread_s", 0.0), 0.0);
+}
+
 // A well-formed hint far outside the camera's image (a wrong calibration, a hint meant for
 // another camera) is refused and counted; the session and the tracking go on.
 TEST(WorkerLoopback, AHintOutsideTheImageIsRefusedAndCounted) {
