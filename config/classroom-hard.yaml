@@ -141,6 +141,15 @@ epipolar:
                                 # the other, agreeing cameras put the head (a look-alike) is hinted too
   disagreement_fraction: 0.7    # ... moving this fraction of its samples there (0 sigmas = off)
 
+learning:                       # each camera learns its own models where the consensus places the head
+  enabled: true                 # (server/editor README, "Learnt models"); saved beside tracker.models
+  min_frames: 30                # samples of a view (front/side/back) before its model is used; [1, 100000]
+  min_span_s: 3                 # ... taken over at least this long; [0, 3600] s
+  sample_hz: 5                  # samples asked per camera and second, at most; [0.01, 100]
+  min_evidence: 0.2             # motion evidence a sample's head and body boxes need; [0, 1]
+  occluder_head_widths: 3       # another head this close in the image (centres): no sample; [0, 100]
+  walking_speed_m_s: 0.3        # faster: the person faces where he walks (else as a camera sees him)
+
 output:
   programme_fps: 30
   jpeg_quality: 80

@@ -16,6 +16,8 @@ set(ROOMCAST_ALL_LIBS roomcast_common roomcast_tracking roomcast_headpose roomca
 # with OpenCV and hand them over through the engine's adapter, so do the handheld's.
 set(ROOMCAST_UNIT_EXTRA_LIBS_motion roomcast_motion_opencv)
 set(ROOMCAST_UNIT_EXTRA_LIBS_handheld roomcast_motion_opencv)
+# test_model_learning runs the editor's ModelLearner on the worker's samples.
+set(ROOMCAST_UNIT_EXTRA_LIBS_worker roomcast_editor)
 
 set(ROOMCAST_TEST_ENV
   "ROOMCAST_BIN_DIR=${CMAKE_BINARY_DIR}/bin"

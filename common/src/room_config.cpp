@@ -157,6 +157,17 @@ void readTracker(const YamlSection& s, TrackerSection& t, const std::string& bas
   s.finish();
 }
 
+void readLearning(const YamlSection& s, LearningSection& l) {
+  l.enabled = s.getBool("enabled", l.enabled);
+  l.min_frames = static_cast<int>(s.getInt("min_frames", l.min_frames, 1, 100000));
+  l.min_span_s = s.getDouble("min_span_s", l.min_span_s, 0, 3600);
+  l.sample_hz = s.getDouble("sample_hz", l.sample_hz, 0.01, 100);
+  l.min_evidence = s.getDouble("min_evidence", l.min_evidence, 0, 1);
+  l.occluder_head_widths = s.getDouble("occluder_head_widths", l.occluder_head_widths, 0, 100);
+  l.walking_speed_m_s = s.getDouble("walking_speed_m_s", l.walking_speed_m_s, 0, 10);
+  s.finish();
+}
+
 void readEpipolar(const YamlSection& s, EpipolarSection& e) {
   e.enabled = s.getBool("enabled", e.enabled);
   e.hint_rate_hz = s.getDouble("hint_rate_hz", e.hint_rate_hz, 0.1, 1000);
@@ -317,6 +328,7 @@ RoomConfig parseRoomConfig(const std::string& yaml_text, const std::string& orig
   readDirector(root.child("director"), cfg.director);
   readTracker(root.child("tracker"), cfg.tracker, base_dir);
   readEpipolar(root.child("epipolar"), cfg.epipolar);
+  readLearning(root.child("learning"), cfg.learning);
   readHeadPose(root.child("headpose"), cfg.headpose);
   readOutput(root.child("output"), cfg.output);
   readRecording(root.child("recording"), cfg.recording, base_dir);

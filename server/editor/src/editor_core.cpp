@@ -120,6 +120,9 @@ void EditorCore::onMessage(PeerId id, const v1::Envelope& env, EditorTime now) {
     case B::kCameraStatus:
       if (!worker) break;
       return ingest_.onStatus(peer, env.camera_status());
+    case B::kModelSampleResult:
+      if (!worker) break;
+      return ingest_.onModelSampleResult(peer, env.model_sample_result(), now);
     case B::kMotionVector:
       if (!handheld) break;
       return handhelds_.onMotion(id, peer, env.motion_vector(), now);
@@ -187,6 +190,12 @@ void EditorCore::setCameraTargetModels(
     std::map<std::string, std::vector<v1::TargetModel>> per_camera) {
   std::lock_guard lock(mutex_);
   ingest_.setCameraTargetModels(std::move(per_camera));
+}
+
+void EditorCore::setLearntModels(
+    const std::map<std::string, std::vector<v1::TargetModel>>& learnt) {
+  std::lock_guard lock(mutex_);
+  ingest_.setLearntModels(learnt);
 }
 
 std::string EditorCore::pairingCode(EditorTime now) const {

@@ -262,6 +262,9 @@ struct Cand {
 
 }  // namespace
 
+// A head two cameras agree on this far from the winning set's is another one (a person).
+constexpr double kOtherHeadM = 0.35;
+
 Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>& moment) {
   Consensus c;
   std::int64_t t_us = 0;
@@ -317,6 +320,7 @@ Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>
     std::vector<const Cand*> set;
     bool continues = false;
   } best;
+  std::vector<cv::Vec3d> heads;  // every set that is one head (Consensus::other_heads_m)
   // Triangulates `set`, checks it is one head, and scores it.
   auto evaluate = [&](std::vector<const Cand*> set) {
     std::vector<CameraModel> cams;
@@ -341,6 +345,7 @@ Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>
       score += k->quality * (1.0 - 0.5 * d);
     }
     if (rmax > params_.max_radius_ratio * rmin) return;
+    heads.push_back(*X);
     score -= 0.5 * std::log(rmax / rmin);
     bool continues = false;
     if (predicted && cv::norm(*X - *predicted) <= gate) {
@@ -392,6 +397,12 @@ Consensus EpipolarCoordinator::findConsensus(const std::vector<TrackObservation>
   const bool competing =
       !best.set.empty() && !best.continues && predicted &&
       static_cast<double>(t_us - track_.lastUpdateUs()) * 1e-6 < params_.reacquire_after_s;
+  for (const cv::Vec3d& X : heads) {
+    if (!best.set.empty() && cv::norm(X - best.X) <= kOtherHeadM) continue;
+    const bool seen = std::any_of(c.other_heads_m.begin(), c.other_heads_m.end(),
+                                  [&](const cv::Vec3d& o) { return cv::norm(o - X) < 0.2; });
+    if (!seen) c.other_heads_m.push_back(X);
+  }
   agreeing_obs_.clear();
   if (best.set.empty() || competing) {
     // No camera of this moment places the head (the moments of unsynchronised cameras often
@@ -446,27 +457,58 @@ std::optional<v1::ReinitHint> EpipolarCoordinator::consensusHint(const CameraMod
   if (from.size() >= 2)
     if (auto hint = pointHint(target, from)) return hint;
   // One camera, or the target is one of two: the track's head, its uncertainty projected.
+  const auto head = headAt(target, 0.0);
+  if (!head) return std::nullopt;
+  const cv::Point2d p(head->x_px, head->y_px);
+  const double z = depth(target, consensus_.head_m), f = target.K(0, 0);
+  const double hx = head->hx_px, hy = head->hy_px;
+  const double sm = track_.positionSigma(consensus_.time_us) * f / z;
+  const double sp = params_.line_sigma_px + params_.calibration_error_px;
+  const double var = sm * sm + sp * sp;
+  if (p.x < -hx || p.y < -hy || p.x > target.image_size.width - 1 + hx ||
+      p.y > target.image_size.height - 1 + hy || !finite(var))
+    return std::nullopt;
+  return pointHintAt(target, p, var, 0.0, var, hx, hy, params_.line_sigma_px, params_.hint_fraction,
+                     consensus_.time_us, agreeing_obs_);
+}
+
+std::optional<HeadInImage> EpipolarCoordinator::headAt(const CameraModel& target,
+                                                       double frame_s) const {
+  if (!consensus_.valid) return std::nullopt;
   const auto p = target.project(consensus_.head_m);
   const double z = depth(target, consensus_.head_m);
   if (!p || z <= 0) return std::nullopt;
   const double f = target.K(0, 0);
   const double radius_m = 0.5 * (params_.head_radius_m[0] + params_.head_radius_m[1]);
-  double hx = radius_m * f / z, hy = radius_m * target.K(1, 1) / z;
+  HeadInImage h{p->x, p->y, radius_m * f / z, radius_m * target.K(1, 1) / z};
   for (const auto& o : agreeing_obs_)  // the size the agreeing trackers see, at this depth
     if (const CameraModel* c = camera(o.camera_id); c && o.hx_px > 0 && o.hy_px > 0) {
       const double zo = depth(*c, consensus_.head_m);
-      hx = o.hx_px * zo / c->K(0, 0) * f / z;
-      hy = o.hy_px * zo / c->K(1, 1) * target.K(1, 1) / z;
+      h.hx_px = o.hx_px * zo / c->K(0, 0) * f / z;
+      h.hy_px = o.hy_px * zo / c->K(1, 1) * target.K(1, 1) / z;
       break;
     }
-  const double sm = track_.positionSigma(consensus_.time_us) * f / z;
-  const double sp = params_.line_sigma_px + params_.calibration_error_px;
-  const double var = sm * sm + sp * sp;
-  if (p->x < -hx || p->y < -hy || p->x > target.image_size.width - 1 + hx ||
-      p->y > target.image_size.height - 1 + hy || !finite(var))
-    return std::nullopt;
-  return pointHintAt(target, *p, var, 0.0, var, hx, hy, params_.line_sigma_px,
-                     params_.hint_fraction, consensus_.time_us, agreeing_obs_);
+  if (frame_s > 0) {
+    if (const auto q = target.project(consensus_.head_m + track_.velocity() * frame_s)) {
+      h.vx_px = q->x - p->x;
+      h.vy_px = q->y - p->y;
+    }
+  }
+  return h;
+}
+
+std::optional<HeadInImage> EpipolarCoordinator::headIn(const std::string& id,
+                                                       double frame_s) const {
+  const CameraModel* target = camera(id);
+  if (!target) return std::nullopt;
+  return headAt(*target, frame_s);
+}
+
+std::optional<cv::Point2d> EpipolarCoordinator::project(const std::string& id,
+                                                        const cv::Vec3d& point_m) const {
+  const CameraModel* target = camera(id);
+  if (!target || depth(*target, point_m) <= 0) return std::nullopt;
+  return target->project(point_m);
 }
 
 Agreement EpipolarCoordinator::agreement(const std::string& camera, std::int64_t now_us,

@@ -102,6 +102,7 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
       r != coord.consensus().residual_px.end() &&
       coord.agreement(id, now.wall_us) != Agreement::Unknown)
     c["consensus_residual_px"] = std::round(r->second * 10) / 10;
+  c["learning"] = parts_.ingest.learner().stateJson(id);
   c["viewers"] = parts_.outputs.viewers ? parts_.outputs.viewers(id) : 0;
   const Peer* worker = parts_.peers.worker(id);
   c["full_frames"] = worker && worker->full_frames_sent.value_or(false);

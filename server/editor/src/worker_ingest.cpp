@@ -19,7 +19,8 @@ WorkerIngest::WorkerIngest(const RoomConfig& room, std::vector<v1::TargetModel> 
       registry_(registry),
       peers_(peers),
       direction_(direction),
-      outputs_(outputs) {
+      outputs_(outputs),
+      learner_(room.learning, models_) {
   for (const auto& c : room_.cameras) {
     CameraModel m = cameraModel(room_, c);  // throws naming the calibration file
     m.id = c.id;
@@ -63,9 +64,7 @@ v1::WorkerConfig WorkerIngest::workerConfig(const std::string& camera_id) const 
   cfg.set_camera_id(camera_id);
   cfg.set_calibration_yaml(calibration_yaml_.at(camera_id));
   *cfg.mutable_tracker() = trackerParams(room_.tracker);
-  const auto own = camera_target_models_.find(camera_id);
-  for (const auto& m : own != camera_target_models_.end() ? own->second : models_)
-    *cfg.add_models() = m;
+  for (const auto& m : modelsOf(camera_id)) *cfg.add_models() = m;
   cfg.set_thumbnail_width_px(static_cast<std::uint32_t>(room_.output.thumbnail_width_px));
   cfg.set_thumbnail_fps(static_cast<float>(room_.output.thumbnail_fps));
   cfg.set_jpeg_quality(static_cast<std::uint32_t>(room_.output.jpeg_quality));
@@ -83,8 +82,78 @@ v1::WorkerConfig WorkerIngest::workerConfig(const std::string& camera_id) const 
   return cfg;
 }
 
+const std::vector<v1::TargetModel>& WorkerIngest::modelsOf(const std::string& camera) const {
+  const auto own = camera_target_models_.find(camera);
+  return own != camera_target_models_.end() ? own->second : models_;
+}
+
+void WorkerIngest::setLearntModels(
+    const std::map<std::string, std::vector<v1::TargetModel>>& learnt) {
+  for (const auto& [camera, models] : learnt) {
+    if (!registry_.known(camera) || models.empty()) continue;
+    learner_.setLearnt(camera, models);
+    camera_target_models_[camera] = mergeModels(models_, learner_.learnt(camera));
+  }
+}
+
+void WorkerIngest::learnFrom(Peer& peer, const v1::TrackReport& report, EditorTime now) {
+  if (!room_.learning.enabled) return;
+  const EpipolarCoordinator& coord = direction_.coordinator();
+  const Consensus& c = coord.consensus();
+  const CameraModel* cam = coord.camera(peer.camera_id);
+  if (!cam || !c.valid) return;
+  const CameraEntry* e = registry_.entry(peer.camera_id);
+  ModelLearner::Moment m;
+  m.camera = peer.camera_id;
+  m.report = &report;
+  m.image = cv::Size(static_cast<int>(report.width_px()), static_cast<int>(report.height_px()));
+  if (m.image.width <= 0 || m.image.height <= 0) m.image = cam->image_size;
+  m.centre_m = cam->centre();
+  m.agreement = coord.agreement(peer.camera_id, now.wall_us);
+  const double fps = e && e->hello && e->hello->fps() > 0 ? e->hello->fps() : 30.0;
+  m.head = coord.headIn(peer.camera_id, 1.0 / fps);
+  for (const auto& o : c.other_heads_m)
+    if (auto p = coord.project(peer.camera_id, o)) m.other_heads_px.push_back(*p);
+  m.head_m = c.head_m;
+  m.velocity_m_s = coord.track().velocity();
+  for (const auto& id : c.agreeing) {
+    if (id == peer.camera_id) continue;
+    const CameraModel* other = coord.camera(id);
+    const CameraEntry* oe = registry_.entry(id);
+    if (!other || !oe || !oe->latest()) continue;
+    m.agreeing.push_back({other->centre(), oe->latest()->best_view(), frontRho(*oe->latest())});
+  }
+  m.now_us = now.wall_us;
+  auto sample = learner_.propose(m, c);
+  if (!sample) return;
+  v1::Envelope env;
+  *env.mutable_model_sample() = std::move(*sample);
+  peer.link.send(env, true);
+}
+
+void WorkerIngest::onModelSampleResult(Peer& peer, const v1::ModelSampleResult& result,
+                                       EditorTime now) {
+  if (!result.camera_id().empty() && result.camera_id() != peer.camera_id)
+    return peers_.rejectValue(peer, "model sample",
+                              "for another camera '" + result.camera_id() + "'");
+  std::string log;
+  auto model = learner_.onResult(peer.camera_id, result, now.wall_us, log);
+  if (!model) return;
+  std::vector<v1::TargetModel>& own = camera_target_models_[peer.camera_id];
+  own = mergeModels(models_, learner_.learnt(peer.camera_id));
+  v1::Envelope env;
+  *env.mutable_worker_config() = workerConfig(peer.camera_id);
+  peer.link.send(env, false);
+  spdlog::info("Camera {} {}: its worker now tracks with {} models{}", peer.camera_id, log,
+               own.size(), outputs_.learnt_models ? "; saving them" : "");
+  if (outputs_.learnt_models)
+    outputs_.learnt_models(peer.camera_id, learner_.learnt(peer.camera_id));
+}
+
 void WorkerIngest::setCameraTargetModels(
     std::map<std::string, std::vector<v1::TargetModel>> per_camera) {
+  // A camera's own models (enrolled in it) are what learning would give it: nothing to learn.
+  for (const auto& [camera, models] : per_camera) learner_.setLearnt(camera, models);
   camera_target_models_ = std::move(per_camera);
 }
 
@@ -130,6 +199,7 @@ void WorkerIngest::onReport(Peer& peer, const v1::TrackReport& report, EditorTim
     spdlog::debug("Camera {} is {} (front rho {:.3f})", peer.camera_id,
                   trackStatusName(report.status()), frontRho(report));
   direction_.onReport(report, now);
+  learnFrom(peer, report, now);
 }
 
 void WorkerIngest::onFrame(Peer& peer, const v1::Frame& frame, EditorTime now) {

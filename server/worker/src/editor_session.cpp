@@ -157,6 +157,20 @@ void EditorSession::onMessage(const v1::Envelope& e) {
       if (cb_.on_stream_control) cb_.on_stream_control(e.stream_control());
       return;
     }
+    case v1::Envelope::kModelSample: {
+      if (phase_ != Phase::Streaming)
+        return fail(v1::Error::ERROR_UNEXPECTED, "ModelSample before WorkerConfig");
+      const std::string problem = checkModelSample(e.model_sample());
+      if (!problem.empty()) return fail(v1::Error::ERROR_BAD_VALUE, problem);
+      if (!e.model_sample().camera_id().empty() &&
+          e.model_sample().camera_id() != params_.camera_id) {
+        spdlog::debug("Ignoring a ModelSample for camera {}",
+                      printable(e.model_sample().camera_id()));
+        return;
+      }
+      if (cb_.on_model_sample) cb_.on_model_sample(e.model_sample());
+      return;
+    }
     case v1::Envelope::kError:
       spdlog::warn("Editor {} reported an error: {} ({})", params_.editor,
                    printable(e.error().message(), kLogMessageBytes),

@@ -210,6 +210,7 @@ void Uplink::onConnected(MaybeTlsStream stream) {
   cb.on_config = handlers_.on_config;
   cb.on_hint = handlers_.on_hint;
   cb.on_stream_control = handlers_.on_stream_control;
+  cb.on_model_sample = handlers_.on_model_sample;
   session_ = std::make_unique<EditorSession>(std::move(sp), std::move(cb));
   conn->start([this, gen](const v1::Envelope& e) { onMessage(gen, e); },
               [this, gen](const std::string& why) { onClosed(gen, why); });
@@ -396,6 +397,10 @@ bool Uplink::sendFrame(const v1::Envelope& envelope) {
                                                    : ++stats_.thumbnails_sent;
   }
   return ok;
+}
+
+bool Uplink::sendSampleResult(const v1::Envelope& envelope) {
+  return ready_.load() && sendRaw(envelope, true);
 }
 
 bool Uplink::sendStatus(const v1::CameraStatus& status) {

@@ -51,6 +51,11 @@ Worker::Worker(WorkerOptions options, std::unique_ptr<CaptureSource> source)
       std::lock_guard lock(pending_mutex_);
       pending_hint_ = hint;  // the newest hint wins
     };
+    h.on_model_sample = [this](const v1::ModelSample& s) {
+      std::lock_guard lock(pending_mutex_);
+      if (pending_samples_.size() >= 8) pending_samples_.erase(pending_samples_.begin());
+      pending_samples_.push_back(s);  // answered on the next frame (answerModelSamples)
+    };
     h.on_stream_control = [this](const v1::StreamControl& c) {
       full_max_fps_.store(c.max_fps());
       if (c.jpeg_quality() > 0) full_quality_.store(static_cast<int>(c.jpeg_quality()));
@@ -455,6 +460,7 @@ void Worker::processFrame(const Frame& frame) {
   const std::int64_t editor_us = frame.capture_wall_us + offset.value_or(0);
   r->set_capture_time_us(editor_us);
 
+  if (active) answerModelSamples(frame);
   if (uplink_ && uplink_->ready()) {
     if (uplink_->sendReport(env)) latency_sent_.add(monotonicUs() - frame.capture_mono_us);
     // Both are cut and encoded here, not on the encoder thread: a head crop costs the tracking
@@ -473,6 +479,23 @@ void Worker::processFrame(const Frame& frame) {
     latency_written_.add(monotonicUs() - frame.capture_mono_us);
   }
   ++frames_processed_;
+}
+
+void Worker::answerModelSamples(const Frame& frame) {
+  std::vector<v1::ModelSample> samples;
+  {
+    std::lock_guard lock(pending_mutex_);
+    samples.swap(pending_samples_);
+  }
+  for (const auto& s : samples) {
+    v1::Envelope env;
+    v1::ModelSampleResult* r = env.mutable_model_sample_result();
+    *r = takeModelSample(s, frame.bgr(), frame.seq, *tracker_);
+    r->set_camera_id(options_.camera_id);
+    if (!r->refused().empty())
+      spdlog::debug("Model sample {} of {} refused: {}", s.id(), options_.camera_id, r->refused());
+    if (uplink_ && uplink_->sendSampleResult(env)) ++model_samples_answered_;
+  }
 }
 
 // ---------------------------------------------------------------- enrolment thread
@@ -683,6 +706,7 @@ std::string Worker::summaryJson() const {
   j["full_frames_encoded"] = full_frames_encoded_.load();
   j["head_crops_encoded"] = head_crops_encoded_.load();
   j["hints_applied"] = hints_applied_.load();
+  j["model_samples_answered"] = model_samples_answered_.load();
   if (!options_.auto_enrol_file.empty()) {
     j["enrolment"] = {{"frames", enrolment_frames_.load()}, {"updates", views_enrolled_.load()}};
   }

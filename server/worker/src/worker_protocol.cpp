@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "roomcast/common/camera.hpp"
@@ -117,6 +118,52 @@ ConfigGeometry geometryFromConfig(const v1::WorkerConfig& config, const std::str
   out.action = ConfigGeometry::Action::Set;
   out.prior.emplace(fit.camera, hg);
   return out;
+}
+
+std::string checkModelSample(const v1::ModelSample& s) {
+  for (double v : {double{s.x_px()}, double{s.y_px()}, double{s.hx_px()}, double{s.hy_px()},
+                   double{s.vx_px()}, double{s.vy_px()}})
+    if (!finite(v)) return "ModelSample has a NaN or infinite value";
+  if (s.hx_px() < 1 || s.hy_px() < 1) return "ModelSample half axes are below 1 px";
+  if (std::abs(s.vx_px()) > 1000 || std::abs(s.vy_px()) > 1000)
+    return "ModelSample motion is above 1000 px per frame";
+  if (s.view().empty() || s.view().size() > 32)
+    return "ModelSample.view must have 1 to 32 characters";
+  return "";
+}
+
+v1::ModelSampleResult takeModelSample(const v1::ModelSample& sample, const cv::Mat& bgr,
+                                      std::uint64_t frame_seq, const tracking::Tracker& tracker) {
+  constexpr std::uint64_t kMaxFramesLate = 3;
+  v1::ModelSampleResult r;
+  r.set_camera_id(sample.camera_id());
+  r.set_id(sample.id());
+  r.set_seq(frame_seq);
+  r.set_person_evidence(-1);
+  if (frame_seq < sample.seq() || frame_seq - sample.seq() > kMaxFramesLate) {
+    r.set_refused(fmt::format("frame {} is not within {} frames after the sample's frame {}",
+                              frame_seq, kMaxFramesLate, sample.seq()));
+    return r;
+  }
+  const double k = static_cast<double>(frame_seq - sample.seq());
+  const tracking::Ellipse e{sample.x_px() + k * sample.vx_px(), sample.y_px() + k * sample.vy_px(),
+                            sample.hx_px(), sample.hy_px()};
+  if (bgr.empty() || e.x - e.hx < 0 || e.y - e.hy < 0 || e.x + e.hx > bgr.cols - 1 ||
+      e.y + e.hy > bgr.rows - 1) {
+    r.set_refused(
+        fmt::format("the head ({:.0f},{:.0f} {:.0f}x{:.0f}) is not wholly inside the "
+                    "{}x{} frame {}",
+                    e.x, e.y, e.hx, e.hy, bgr.cols, bgr.rows, frame_seq));
+    return r;
+  }
+  tracking::TargetModel m;
+  if (!tracking::makeTargetModel(sample.view(), bgr, e, tracker.params().layout, m)) {
+    r.set_refused(fmt::format("no histogram at {:.0f},{:.0f} in frame {}", e.x, e.y, frame_seq));
+    return r;
+  }
+  *r.mutable_model() = tracking::toProto(m);
+  r.set_person_evidence(static_cast<float>(tracker.personEvidenceAt(e)));
+  return r;
 }
 
 std::string checkReinitHint(const v1::ReinitHint& h) {

@@ -427,6 +427,94 @@ TEST(EditorCore, LostCameraGetsAPointHintFromTwoTrackingCameras) {
   EXPECT_GE(core.counters().hints_sent, 1u);
 }
 
+// Enrol once, the room learns: cam1 and cam2 agree on the head, cam3 (its colours do not
+// match the enrolled model) is lost; its worker is asked for samples at the head's projection,
+// its answers make a model of its own, which it gets in a new WorkerConfig and which
+// /api/state and EditorOutputs::learnt_models show. A result for another camera is refused.
+// (Before the model learner, cam3 got no ModelSample and no second WorkerConfig.)
+TEST(EditorCore, ALostCameraLearnsItsOwnModelFromTheConsensus) {
+  auto r = room();
+  r.learning.min_frames = 3;
+  r.learning.min_span_s = 0.2;
+  r.learning.sample_hz = 10;
+  std::vector<std::pair<std::string, std::size_t>> saved;
+  roomcast::editor::EditorOutputs out;
+  out.learnt_models = [&](const std::string& cam, const std::vector<v1::TargetModel>& m) {
+    saved.emplace_back(cam, m.size());
+  };
+  EditorCore core(r, {frontModel()}, out);
+  FakePeer p[3];
+  const char* ids[3] = {"cam1", "cam2", "cam3"};
+  for (int i = 0; i < 3; ++i) {
+    core.onConnect(i + 1, p[i].link(), "a", fake::at(kT0));
+    core.onMessage(i + 1, workerHello(ids[i]), fake::at(kT0));
+  }
+  std::vector<roomcast::CameraModel> cams;
+  for (const auto& c : r.cameras) cams.push_back(roomcast::cameraModel(r, c));
+  std::int64_t t = kT0;
+  int answered = 0;
+  for (int k = 0; k < 40; ++k, t += kFrame) {
+    const cv::Vec3d head{3.0 + 0.02 * k, 1.9, 1.6};  // walking along x at 0.6 m/s
+    for (int i = 0; i < 2; ++i) {
+      const auto px = cams[i].project(head);
+      auto env = trackReport(ids[i], k, t + 1000 * i, v1::TRACK_STATUS_TRACKING, 0.8, px->x, px->y);
+      const double z = (cams[i].R * head + cams[i].t)[2];
+      env.mutable_track_report()->mutable_estimate()->set_hx_px(0.1 * cams[i].K(0, 0) / z);
+      env.mutable_track_report()->mutable_estimate()->set_hy_px(0.12 * cams[i].K(1, 1) / z);
+      core.onMessage(i + 1, env, fake::at(t + 2000));
+    }
+    core.onMessage(3, trackReport("cam3", k, t + 5000, v1::TRACK_STATUS_LOST, 0.2),
+                   fake::at(t + 6000));
+    // cam3's worker answers every sample it was asked for.
+    for (auto& e : p[2].sent) {
+      if (!e.has_model_sample()) continue;
+      const auto s = e.model_sample();
+      e.Clear();
+      const auto want = cams[2].project(head);
+      EXPECT_NEAR(s.x_px(), want->x, 3.0);
+      EXPECT_NEAR(s.y_px(), want->y, 3.0);
+      EXPECT_GT(s.vx_px() * s.vx_px() + s.vy_px() * s.vy_px(), 0.01);  // it walks
+      v1::Envelope res;
+      auto* m = res.mutable_model_sample_result();
+      m->set_camera_id("cam3");
+      m->set_id(s.id());
+      m->set_seq(s.seq());
+      *m->mutable_model() = frontModel();
+      m->mutable_model()->set_view(s.view());
+      m->mutable_model()->set_histogram(0, 0.5f);  // cam3's own colours
+      m->set_person_evidence(0.5f);
+      ++answered;
+      core.onMessage(3, res, fake::at(t + 7000));
+    }
+  }
+  EXPECT_GE(answered, 3);
+  // The new WorkerConfig of cam3 carries the learnt model; cam1 never got one.
+  const auto configs = p[2].all([](const v1::Envelope& e) { return e.has_worker_config(); });
+  ASSERT_EQ(configs.size(), 2u);
+  const auto& c = configs.back().worker_config();
+  ASSERT_GE(c.models_size(), 1);
+  bool own = false;
+  for (const auto& m : c.models()) own = own || m.histogram(0) > 0.1f;
+  EXPECT_TRUE(own);
+  EXPECT_EQ(p[0].all([](const v1::Envelope& e) { return e.has_worker_config(); }).size(), 1u);
+  // cam1, confirmed, is asked too, at its own estimate (it never answers here).
+  EXPECT_FALSE(p[0].all([](const v1::Envelope& e) { return e.has_model_sample(); }).empty());
+  ASSERT_EQ(saved.size(), 1u);
+  EXPECT_EQ(saved[0].first, "cam3");
+  const auto state = core.stateJson(fake::at(t));
+  for (const auto& cam : state["cameras"]) {
+    if (cam["id"] != "cam3") continue;
+    EXPECT_EQ(cam["learning"]["learnt"].size(), 1u) << cam["learning"].dump();
+    EXPECT_EQ(cam["learning"]["samples_answered"], 3) << cam["learning"].dump();
+  }
+  // A worker answering for another camera is refused and counted.
+  v1::Envelope wrong;
+  wrong.mutable_model_sample_result()->set_camera_id("cam1");
+  const auto before = core.counters().rejected_values;
+  core.onMessage(3, wrong, fake::at(t));
+  EXPECT_EQ(core.counters().rejected_values, before + 1);
+}
+
 TEST(EditorCore, DisconnectedOnAirCameraIsReplaced) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p2, p3;

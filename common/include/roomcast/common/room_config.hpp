@@ -89,6 +89,18 @@ struct DirectorSection {
   double degraded_hold_s = 10.0;   // degraded this recently: gives way to healthy cameras
 };
 
+// The room file's `learning:` section: per-camera models the editor learns from the frames
+// where its consensus places the head (server/editor README, "Learnt models").
+struct LearningSection {
+  bool enabled = true;
+  int min_frames = 30;                // samples of a view before its model is used
+  double min_span_s = 3.0;            // ... taken over at least this long
+  double sample_hz = 5.0;             // samples asked per camera and second, at most
+  double min_evidence = 0.2;          // person evidence (motion) the sample's ellipse needs
+  double occluder_head_widths = 3.0;  // another head this close (centres): no sample
+  double walking_speed_m_s = 0.3;     // faster: the person faces where the track goes
+};
+
 // The room file's `tracker:` section: one member per row of the tracker parameter table
 // (tracker_param_table.hpp: type, name and default; tracker_params.hpp reads and checks them).
 struct TrackerSection {
@@ -204,6 +216,7 @@ struct RoomConfig {
   DirectorSection director;
   TrackerSection tracker;
   EpipolarSection epipolar;
+  LearningSection learning;
   HeadPoseSection headpose;
   OutputSection output;
   RecordingSection recording;

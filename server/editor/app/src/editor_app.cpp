@@ -18,6 +18,8 @@
 #include "roomcast/common/clock.hpp"
 #include "roomcast/common/tls.hpp"
 #include "roomcast/input/pointer_injector.hpp"
+#include "roomcast/tracking/model_file.hpp"
+#include "roomcast/tracking/model_io.hpp"
 
 namespace roomcast::editor_app {
 
@@ -62,6 +64,9 @@ EditorApp::EditorApp(RoomConfig room, Options options)
     hub_.publish(http::thumbnailStream(cam), f.jpeg, f.capture_time_us);
   };
   out.viewers = [this](const std::string& cam) { return hub_.consumers(http::cameraStream(cam)); };
+  out.learnt_models = [this](const std::string& cam, const std::vector<v1::TargetModel>& learnt) {
+    saveLearntModels(cam, learnt);
+  };
   editor::EditorAuth auth;
   if (!options_.secret_file.empty()) {
     room_.editor.secret_file = options_.secret_file;
@@ -100,6 +105,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   core_ = std::make_unique<editor::EditorCore>(room_, models_.models, std::move(out), mouse_.get(),
                                                std::move(auth));
   if (!models_.per_camera.empty()) core_->setCameraTargetModels(models_.per_camera);
+  if (!models_.learnt.empty()) core_->setLearntModels(models_.learnt);
 
   // Viewers come and go on HTTP threads: hand the change to the io thread, where the core
   // turns it into StreamControl.
@@ -107,6 +113,29 @@ EditorApp::EditorApp(RoomConfig room, Options options)
     if (stream == http::kProgrammeStream) return;
     asio::post(io_, [this] { core_->viewersChanged(clock_()); });
   });
+}
+
+void EditorApp::saveLearntModels(const std::string& camera,
+                                 const std::vector<v1::TargetModel>& learnt) {
+  const std::string path = learntModelPath(models_.file, camera);
+  if (path.empty()) {
+    spdlog::info(
+        "Camera {}: its learnt models are not saved (the room names no tracker.models "
+        "file); it learns them again after a restart",
+        camera);
+    return;
+  }
+  std::vector<tracking::TargetModel> models;
+  for (const auto& m : learnt) {
+    tracking::TargetModel t;
+    if (tracking::fromProto(m, t)) models.push_back(std::move(t));
+  }
+  try {
+    tracking::saveModelFile(path, models);
+    spdlog::info("Camera {}: wrote its {} learnt models to {}", camera, models.size(), path);
+  } catch (const std::exception& e) {
+    spdlog::error("Camera {}: {}; its learnt models are used but not saved", camera, e.what());
+  }
 }
 
 void EditorApp::setUpTls() {

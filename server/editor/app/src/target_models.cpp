@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -65,6 +66,14 @@ std::vector<v1::TargetModel> enrolFromSyntheticScene(const RoomConfig& room, std
   return out;
 }
 
+std::string learntModelPath(const std::string& models_file, const std::string& camera) {
+  if (models_file.empty()) return "";
+  const std::filesystem::path p(models_file);
+  std::filesystem::path out = p;
+  out.replace_filename(p.stem().string() + "." + camera + ".learnt" + p.extension().string());
+  return out.string();
+}
+
 ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& override_file,
                               std::uint64_t enrol_seed) {
   ModelsLoaded loaded;
@@ -78,6 +87,19 @@ ModelsLoaded loadTargetModels(const RoomConfig& room, const std::string& overrid
     }
     for (const auto& m : models) loaded.models.push_back(tracking::toProto(m));
     loaded.origin = file;
+    loaded.file = file;
+    for (const auto& c : room.cameras) {
+      const std::string path = learntModelPath(file, c.id);
+      if (!std::filesystem::exists(path)) continue;
+      try {
+        auto& own = loaded.learnt[c.id];
+        for (const auto& m : tracking::loadModelFile(path)) own.push_back(tracking::toProto(m));
+        spdlog::info("Camera {} learnt models from {} ({} views)", c.id, path, own.size());
+      } catch (const std::exception& e) {
+        loaded.learnt.erase(c.id);
+        spdlog::warn("{}; camera {} learns its models again", e.what(), c.id);
+      }
+    }
     return loaded;
   }
   if (isSyntheticRoom(room)) {

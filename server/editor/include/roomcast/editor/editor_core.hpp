@@ -108,6 +108,9 @@ class EditorCore {
   // before workers connect.
   void setCameraTargetModels(
       std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera);
+  // Models each camera learnt before (its learnt-model file; ModelLearner): they join its
+  // models and are not learnt again. Call before workers connect, after setCameraTargetModels.
+  void setLearntModels(const std::map<std::string, std::vector<roomcast::v1::TargetModel>>& learnt);
   // The open pairing window's code ("" when pairing is closed or without a device store).
   std::string pairingCode(EditorTime now) const;
   // Opens a pairing window of editor.pairing_code_s and returns its code ("" without a device

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <roomcast/proto/roomcast.pb.h>
 
@@ -29,6 +30,10 @@ struct EditorOutputs {
   std::function<int(const std::string& camera)> viewers;
   // A cut was made (also logged and kept in the cut list).
   std::function<void(const Cut&)> cut;
+  // The model learner learnt a view of `camera`: its whole model set now (the app saves it to
+  // the camera's learnt-model file beside tracker.models).
+  std::function<void(const std::string& camera, const std::vector<roomcast::v1::TargetModel>&)>
+      learnt_models;
   // A report was accepted (its camera_id filled in). For evaluation tools.
   std::function<void(const roomcast::v1::TrackReport&)> report;
 };

@@ -85,6 +85,15 @@ struct Consensus {
   std::map<std::string, std::int64_t> judged_us;  // capture time of each camera's verdict
   double score = 0;                               // the winning set's weight
   bool continues_track = false;                   // its point continued the 3-D track
+  // Heads that other sets of two or more cameras agree on, more than 0.35 m from the winning
+  // set's (the other person; the model learner's occluders).
+  std::vector<cv::Vec3d> other_heads_m;
+};
+
+// Where the consensus puts the head in one camera's image.
+struct HeadInImage {
+  double x_px = 0, y_px = 0, hx_px = 0, hy_px = 0;
+  double vx_px = 0, vy_px = 0;  // its image motion per `frame_s` (the 3-D track's velocity)
 };
 
 // One camera's tracker estimate at one moment.
@@ -137,6 +146,12 @@ class EpipolarCoordinator {
   Agreement agreement(const std::string& camera, std::int64_t now_us,
                       std::int64_t max_age_us = 1'000'000) const;
   const HeadTrack& track() const { return track_; }
+  // The newest consensus's head projected into `camera` (its size as the agreeing cameras see
+  // it at that depth, else the middle of head_radius_m), moving by the track's velocity over
+  // `frame_s`; nullopt without a valid consensus, a calibration, or with the head behind the
+  // camera. Also the projection of any world point (`point_m`).
+  std::optional<HeadInImage> headIn(const std::string& camera, double frame_s) const;
+  std::optional<cv::Point2d> project(const std::string& camera, const cv::Vec3d& point_m) const;
   std::uint64_t hintsSent() const { return hints_sent_; }
   std::uint64_t consensusRounds() const { return rounds_; }
 
@@ -150,6 +165,7 @@ class EpipolarCoordinator {
   // The hint for `target` at the consensus's head (from the agreeing cameras' candidates,
   // or the track's projection when one camera placed it).
   std::optional<roomcast::v1::ReinitHint> consensusHint(const CameraModel& target) const;
+  std::optional<HeadInImage> headAt(const CameraModel& target, double frame_s) const;
   // Pixel tolerance for a candidate of head radius r_px in `cam` (see the params).
   double tolerancePx(double r_px) const;
 

@@ -5,7 +5,10 @@
 // when it has some), thumbnail and JPEG settings. TrackReports, Frames (thumbnail, full, head
 // crop) and CameraStatus are validated into the registry (bad values are rejected and counted,
 // the worker stays) and passed on: reports and full frames to the Direction, full frames and
-// thumbnails to their viewers (EditorOutputs), head crops to the head pose (Direction).
+// thumbnails to their viewers (EditorOutputs), head crops to the head pose (Direction). After
+// each report the ModelLearner may ask the camera's worker for a ModelSample where the
+// consensus places the head; the answers (ModelSampleResult) feed it, and a view it learnt
+// joins the camera's models: a new WorkerConfig to its worker, EditorOutputs::learnt_models.
 //
 // Lifecycle: constructed by the EditorCore; setCameraTargetModels() before workers connect.
 // Not thread-safe: the core calls it under its mutex on the network thread.
@@ -22,6 +25,7 @@
 #include "roomcast/editor/direction.hpp"
 #include "roomcast/editor/editor_outputs.hpp"
 #include "roomcast/editor/editor_time.hpp"
+#include "roomcast/editor/model_learner.hpp"
 #include "roomcast/editor/peer_table.hpp"
 
 namespace roomcast::editor {
@@ -42,6 +46,12 @@ class WorkerIngest {
   void onReport(Peer& peer, const roomcast::v1::TrackReport& report, EditorTime now);
   void onFrame(Peer& peer, const roomcast::v1::Frame& frame, EditorTime now);
   void onStatus(Peer& peer, const roomcast::v1::CameraStatus& status);
+  void onModelSampleResult(Peer& peer, const roomcast::v1::ModelSampleResult& result,
+                           EditorTime now);
+  // Models learnt before (camera -> its learnt views, from the learnt-model files): they
+  // join the camera's models and are not learnt again. Before workers connect.
+  void setLearntModels(const std::map<std::string, std::vector<roomcast::v1::TargetModel>>& learnt);
+  const ModelLearner& learner() const { return learner_; }
   // The worker left: its camera is offline until it reconnects.
   void onClose(const Peer& peer, const std::string& reason, EditorTime now);
 
@@ -58,6 +68,10 @@ class WorkerIngest {
   // (common's fitCalibrationToFrame: a centred crop within 2 % per axis, refused beyond):
   // what its WorkerConfig carries and what the epipolar geometry uses.
   void fitCalibration(const Peer& peer, const roomcast::v1::WorkerHello& hello);
+  // After a report: a ModelSample for its camera when the learner's guards hold.
+  void learnFrom(Peer& peer, const roomcast::v1::TrackReport& report, EditorTime now);
+  // The camera's models: its own, else the room's.
+  const std::vector<roomcast::v1::TargetModel>& modelsOf(const std::string& camera) const;
 
   std::map<std::string, CameraModel> calibration_;       // the room's, per camera
   std::map<std::string, std::string> calibration_yaml_;  // what the camera's worker is sent
@@ -66,6 +80,7 @@ class WorkerIngest {
   Direction& direction_;
   const EditorOutputs& outputs_;
   bool warned_no_models_ = false;
+  ModelLearner learner_;
 };
 
 }  // namespace roomcast::editor

@@ -3,8 +3,8 @@
 // "Session", "Versions", "Authentication"), without a socket, a timer or a thread: it starts
 // the handshake (AuthResponse with the room secret, else the hello), checks and answers what
 // the editor sends (the editor's proof bound to the TLS channel, its protocol version,
-// WorkerConfig, ReinitHint, StreamControl, ClockPing / ClockPong, Error) and hands what is
-// usable to its Callbacks. A message that fails a check (worker_protocol.hpp) ends the
+// WorkerConfig, ReinitHint, StreamControl, ModelSample, ClockPing / ClockPong, Error) and hands
+// what is usable to its Callbacks. A message that fails a check (worker_protocol.hpp) ends the
 // session through Callbacks::fail: the owner sends the Error and closes the connection.
 // The Uplink owns one per connection; tests and the fuzz target drive it directly.
 //
@@ -42,6 +42,7 @@ class EditorSession {
     std::function<void(const v1::WorkerConfig&)> on_config;
     std::function<void(const v1::ReinitHint&)> on_hint;
     std::function<void(const v1::StreamControl&)> on_stream_control;
+    std::function<void(const v1::ModelSample&)> on_model_sample;
   };
 
   EditorSession(Params params, Callbacks callbacks);

@@ -58,6 +58,7 @@ class Uplink {
     std::function<void(const v1::WorkerConfig&)> on_config;
     std::function<void(const v1::ReinitHint&)> on_hint;
     std::function<void(const v1::StreamControl&)> on_stream_control;
+    std::function<void(const v1::ModelSample&)> on_model_sample;
     std::function<void(bool up)> on_session;          // session streaming / ended
     std::function<v1::CameraStatus()> camera_status;  // snapshot for the periodic status
   };
@@ -86,6 +87,8 @@ class Uplink {
   // Each returns false (nothing sent) when not ready() or the connection refused it.
   bool sendReport(const v1::Envelope& envelope);
   bool sendFrame(const v1::Envelope& envelope);  // droppable for a slow editor
+  // A ModelSampleResult (droppable for a slow editor, as frames).
+  bool sendSampleResult(const v1::Envelope& envelope);
   // CameraStatus needs a streaming session but no clock.
   bool sendStatus(const v1::CameraStatus& status);
 

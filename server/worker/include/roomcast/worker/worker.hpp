@@ -8,7 +8,8 @@
 //    in CameraStatus.
 //  - tracking: owns the Tracker; per frame one TrackReport (to the editor when a session is
 //    up, and to --report-file always), a JPEG thumbnail a few times a second while an
-//    editor listens; applies WorkerConfig and ReinitHint between frames.
+//    editor listens; applies WorkerConfig and ReinitHint between frames; answers the
+//    editor's ModelSamples from the frame it just tracked.
 //  - encoder: full-resolution frames at up to StreamControl's rate, only while asked (the
 //    camera's own JPEG bytes for MJPEG sources, no re-encoding).
 //  - network: the Uplink's io_context thread (absent with --no-editor).
@@ -101,6 +102,8 @@ class Worker {
   // A full-resolution JPEG of the square around the tracked head (FRAME_KIND_HEAD_CROP).
   void sendHeadCrop(const Frame& frame, const v1::TrackReport& report,
                     std::int64_t editor_capture_us);
+  // The editor's ModelSamples, answered from this frame (takeModelSample) and sent back.
+  void answerModelSamples(const Frame& frame);
   void enrolmentLoop();
   void applyEnrolled();
   v1::CameraStatus cameraStatus() const;
@@ -134,6 +137,7 @@ class Worker {
   std::mutex pending_mutex_;
   std::optional<v1::WorkerConfig> pending_config_;
   std::optional<v1::ReinitHint> pending_hint_;
+  std::vector<v1::ModelSample> pending_samples_;  // at most 8, the oldest dropped
   std::atomic<bool> full_frames_{false};
   std::atomic<double> full_max_fps_{0};
   std::atomic<int> full_quality_{0};
@@ -165,7 +169,7 @@ class Worker {
   RatePacer thumbnail_pacer_, head_crop_pacer_;
   std::ofstream report_out_;
   std::atomic<std::uint64_t> thumbnails_encoded_{0}, full_frames_encoded_{0}, hints_applied_{0},
-      head_crops_encoded_{0};
+      head_crops_encoded_{0}, model_samples_answered_{0};
 
   LatencyStats latency_sent_, latency_written_, update_ms_x1000_;
   std::atomic<double> cpu_capture_s_{0}, cpu_tracking_s_{0}, cpu_encoder_s_{0}, cpu_enrolment_s_{0};

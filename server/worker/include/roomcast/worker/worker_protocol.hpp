@@ -23,6 +23,18 @@ std::string checkWorkerConfig(const v1::WorkerConfig& config, const std::string&
 // fraction outside (0, 1] are malformed.
 std::string checkReinitHint(const v1::ReinitHint& hint);
 std::string checkStreamControl(const v1::StreamControl& control);
+// "" for a usable ModelSample: finite values, half axes >= 1 px, motion within 1000 px per
+// frame, a view name of 1-32 characters.
+std::string checkModelSample(const v1::ModelSample& sample);
+
+// The answer to `sample` from frame `frame_seq` (BGR, full resolution) after `tracker`'s
+// update of that frame: the ellipse moved on by its motion since the sample's seq, refused
+// (ModelSampleResult.refused says why) when the frame is more than 3 frames after it or
+// before it, when the moved ellipse is not wholly inside the frame, or the histogram cannot
+// be made; otherwise its colour histogram in the tracker's layout and the tracker's motion
+// evidence there (the editor judges it).
+v1::ModelSampleResult takeModelSample(const v1::ModelSample& sample, const cv::Mat& bgr,
+                                      std::uint64_t frame_seq, const tracking::Tracker& tracker);
 
 // The tracker the config asks for; `error` when the models cannot be converted.
 bool trackerSetupFromConfig(const v1::WorkerConfig& config, tracking::Tracker::Params& params,

@@ -95,6 +95,9 @@ class EditorApp {
 
  private:
   void setUpTls();  // editor.tls: makes the certificate if asked, loads it (throws)
+  // EditorOutputs::learnt_models: the camera's learnt views to learntModelPath (logged).
+  void saveLearntModels(const std::string& camera,
+                        const std::vector<roomcast::v1::TargetModel>& learnt);
 
   RoomConfig room_;
   Options options_;

@@ -30,7 +30,16 @@ struct ModelsLoaded {
   // Camera id -> that camera's own models (synthetic enrolment); empty for a model file.
   std::map<std::string, std::vector<roomcast::v1::TargetModel>> per_camera;
   std::string origin;  // the file, "synthetic ground truth (seed S)", or "none"
+  std::string file;    // the model file ("" without one)
+  // Camera id -> the views that camera learnt (editor ModelLearner), from its learnt-model
+  // file beside the model file (learntModelPath) when it exists.
+  std::map<std::string, std::vector<roomcast::v1::TargetModel>> learnt;
 };
+
+// Where the models `camera` learnt are kept: beside the model file, its name with
+// ".<camera>.learnt" before the extension (models/person.yml -> models/person.cam2.learnt.yml);
+// "" without a model file.
+std::string learntModelPath(const std::string& models_file, const std::string& camera);
 
 // True when every camera is a synthetic one (a pose, no calibration file).
 bool isSyntheticRoom(const RoomConfig& room);
