@@ -17,7 +17,8 @@ add_library(roomcast_tracking STATIC
   src/motion_evidence.cpp
   src/model_io.cpp
   src/model_file.cpp
-  src/auto_enrolment.cpp)
+  src/auto_enrolment.cpp
+  src/person_finder.cpp)
 target_include_directories(roomcast_tracking PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_tracking PUBLIC roomcast_common ${OpenCV_LIBS})
 set_target_properties(roomcast_tracking PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -4,7 +4,9 @@
 //                   [--frame 40 --ellipse ... --view side ...] -o person.yml
 //   roomcast-enroll --groundtruth DIR/groundtruth.jsonl --camera cam2 -o person.yml
 //   roomcast-enroll --auto --video clip.avi -o person.yml   (front from a detected face,
-//                   side and back captured as the tracked person turns away)
+//                   side and back captured as the tracked person turns away; from a high
+//                   camera without a face large enough, from the one moving person the HOG
+//                   people detector finds, or why not)
 // Several entries with the same view are averaged into one model.
 #include <filesystem>
 #include <fstream>
@@ -22,6 +24,7 @@
 #include "roomcast/tracking/auto_enrolment.hpp"
 #include "roomcast/tracking/model_file.hpp"
 #include "roomcast/tracking/model_io.hpp"
+#include "roomcast/tracking/person_finder.hpp"
 
 namespace {
 
@@ -92,7 +95,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--auto", autom,
                "automatic: front model from a detected frontal face, side and back as the "
-               "tracked person turns away (needs --video)");
+               "tracked person turns away; without a face of 24 px (a high camera), the one "
+               "moving person the HOG people detector finds, or why not (needs --video)");
   app.add_option("--max-frames", max_frames, "--auto: read at most this many frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("-o,--output", out, "target-model file to write")->required();
@@ -132,6 +136,9 @@ int main(int argc, char** argv) {
       if (const double fps = cap.isOpened() ? cap.get(cv::CAP_PROP_FPS) : 0.0; fps > 0)
         enrol_params.fps = fps;  // the enroller's timings are in seconds of the clip
       roomcast::tracking::AutoEnroller enroller(enrol_params, tracker_params);
+      // A high camera's faces are too small: the one moving person, found alongside.
+      roomcast::tracking::PersonFinder finder;
+      std::vector<TargetModel> person;  // one model per sighting, at its frame
       std::size_t views = 0;
       cv::Mat img;
       while (max_frames == 0 || enroller.frames() < max_frames) {
@@ -141,7 +148,18 @@ int main(int argc, char** argv) {
         } else if (!cap.read(img)) {
           break;
         }
+        const long index = enroller.frames();
         enroller.feed(img);
+        if (!enroller.hasFront()) {
+          const std::size_t before = finder.sightings().size();
+          finder.feed(img, static_cast<double>(index) / enrol_params.fps);
+          if (finder.sightings().size() > before) {
+            TargetModel m;
+            if (roomcast::tracking::makeTargetModel("front", img, finder.sightings().back().head,
+                                                    layout, m))
+              person.push_back(std::move(m));
+          }
+        }
         for (; views < enroller.views().size(); ++views) {
           const auto& v = enroller.views()[views];
           spdlog::info(
@@ -152,9 +170,27 @@ int main(int argc, char** argv) {
         }
       }
       if (!enroller.hasFront()) {
-        std::cerr << "roomcast-enroll: no frontal face of at least 24 px in " << enroller.frames()
-                  << " frames of " << video << "\n";
-        return 1;
+        const auto found = finder.result();
+        if (!found.found || person.empty()) {
+          std::cerr << "roomcast-enroll: no frontal face of at least 24 px in " << enroller.frames()
+                    << " frames of " << video << ", and no person to enrol instead: " << found.why
+                    << "\n";
+          return 1;
+        }
+        // The person's orientation is unknown: the model is named front (the director's
+        // view); the editor's cameras learn their own views from it (learning:).
+        const std::vector<TargetModel> models{roomcast::tracking::averageModels(person)};
+        roomcast::tracking::saveModelFile(out, models);
+        std::string frames;
+        for (const auto& s : found.sightings)
+          frames += (frames.empty() ? "" : ", ") + std::to_string(s.frame);
+        spdlog::info(
+            "No frontal face of at least 24 px in {} frames; enrolled the one moving person the "
+            "people detector found in frames {} (head {:.0f},{:.0f} {:.0f}x{:.0f} in the last): "
+            "wrote 1 target model (front; {}) to {}",
+            enroller.frames(), frames, found.sightings.back().head.x, found.sightings.back().head.y,
+            found.sightings.back().head.hx, found.sightings.back().head.hy, layout.describe(), out);
+        return 0;
       }
       roomcast::tracking::saveModelFile(out, enroller.models());
       std::string names;
