@@ -5,6 +5,8 @@
 
 #include "roomcast/common/log.hpp"
 
+#include <nlohmann/json.hpp>
+
 namespace roomcast::editor {
 
 namespace v1 = roomcast::v1;
@@ -240,6 +242,35 @@ EditorCore::OperatorReply EditorCore::operatorRequest(std::string_view body, con
                  counters_.operator_refused);
   }
   reply.operator_ = reporter_.operatorJson();
+  return reply;
+}
+
+EditorCore::EnrolReply EditorCore::enrolRequest(std::string_view body, const std::string& who,
+                                                EditorTime now) {
+  std::lock_guard lock(mutex_);
+  EnrolReply reply;
+  const auto j = nlohmann::json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    reply = {400, "the body is not a JSON object"};
+  } else if (!j.contains("camera") || !j["camera"].is_string() || !j.contains("x") ||
+             !j["x"].is_number() || !j.contains("y") || !j["y"].is_number()) {
+    reply = {400, "the body needs \"camera\" (a string), \"x\" and \"y\" (numbers)"};
+  } else if (j.size() != 3) {
+    reply = {400, "the body has a key other than camera, x and y"};
+  } else {
+    int code = 400;
+    reply.message = ingest_.enrolAt(j["camera"].get<std::string>(), j["x"].get<double>(),
+                                    j["y"].get<double>(), who, now, code);
+    reply.status = code;
+    if (code == 200) reply.message = "asked the worker for the model";
+  }
+  if (reply.status == 200) {
+    ++counters_.enrolments;
+  } else {
+    ++counters_.enrol_refused;
+    spdlog::warn("Enrolment request from {} refused: {} ({} refused in all)", who, reply.message,
+                 counters_.enrol_refused);
+  }
   return reply;
 }
 

@@ -294,6 +294,9 @@ json StateReporter::stateJson(EditorTime now) const {
   state["operator"] = operatorJson();
   state["models"] = json::array();
   for (const auto& m : parts_.ingest.models()) state["models"].push_back(m.view());
+  state["enrolment"] = parts_.ingest.enrolmentJson();
+  state["enrolment"]["requests"] = counters_.enrolments;
+  state["enrolment"]["refused"] = counters_.enrol_refused;
   json cams = json::array();
   for (const auto& id : parts_.registry.ids()) cams.push_back(cameraJson(id, now));
   state["cameras"] = std::move(cams);

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+
 #include "roomcast/common/framing.hpp"
 #include "roomcast/common/log.hpp"
 #include "roomcast/common/tracker_params.hpp"
@@ -136,6 +138,7 @@ void WorkerIngest::onModelSampleResult(Peer& peer, const v1::ModelSampleResult& 
   if (!result.camera_id().empty() && result.camera_id() != peer.camera_id)
     return peers_.rejectValue(peer, "model sample",
                               "for another camera '" + result.camera_id() + "'");
+  if (enrolment_.id != 0 && result.id() == enrolment_.id) return finishEnrolment(peer, result);
   std::string log;
   auto model = learner_.onResult(peer.camera_id, result, now.wall_us, log);
   if (!model) return;
@@ -148,6 +151,101 @@ void WorkerIngest::onModelSampleResult(Peer& peer, const v1::ModelSampleResult& 
                own.size(), outputs_.learnt_models ? "; saving them" : "");
   if (outputs_.learnt_models)
     outputs_.learnt_models(peer.camera_id, learner_.learnt(peer.camera_id));
+}
+
+std::string WorkerIngest::enrolAt(const std::string& camera, double fx, double fy,
+                                  const std::string& who, EditorTime /*now*/, int& code) {
+  code = 400;
+  if (!registry_.known(camera)) {
+    code = 404;
+    return fmt::format("no camera '{}' in this room", printable(camera));
+  }
+  if (!(fx >= 0 && fx <= 1 && fy >= 0 && fy <= 1))
+    return fmt::format(
+        "the click ({}, {}) is outside the image (fractions of its width and "
+        "height, 0 to 1)",
+        fx, fy);
+  const CameraEntry* e = registry_.entry(camera);
+  const v1::TrackReport* r = e ? e->latest() : nullptr;
+  Peer* peer = peers_.openWorker(camera);
+  if (!peer || !r || r->width_px() == 0 || r->height_px() == 0) {
+    code = 409;
+    return fmt::format("camera {} is offline or has reported no frame yet", camera);
+  }
+  // The head's size: the enrolled one when there is one (the same lecturer, about the same
+  // distance), else 3 % of the image's width.
+  double hx = 0.03 * r->width_px(), hy = 1.25 * hx;
+  for (const auto& m : modelsOf(camera))
+    if (m.hx_px() > 0 && m.hy_px() > 0) {
+      hx = m.hx_px();
+      hy = m.hy_px();
+      break;
+    }
+  const double x = fx * (r->width_px() - 1), y = fy * (r->height_px() - 1);
+  if (x - hx < 0 || y - hy < 0 || x + hx > r->width_px() - 1 || y + hy > r->height_px() - 1)
+    return fmt::format(
+        "the head at {:.0f},{:.0f} ({:.0f}x{:.0f} px) reaches past the edge of {}'s {}x{} image", x,
+        y, hx, hy, camera, r->width_px(), r->height_px());
+  v1::ModelSample s;
+  s.set_camera_id(camera);
+  s.set_seq(r->seq());
+  s.set_x_px(static_cast<float>(x));
+  s.set_y_px(static_cast<float>(y));
+  s.set_hx_px(static_cast<float>(hx));
+  s.set_hy_px(static_cast<float>(hy));
+  s.set_view("front");
+  s.set_id(next_enrol_id_++);
+  v1::Envelope env;
+  *env.mutable_model_sample() = s;
+  if (!peer->link.send(env, false)) {
+    code = 409;
+    return fmt::format("camera {}'s worker connection refused the request", camera);
+  }
+  enrolment_ = {s.id(), camera, who, "waiting for the worker", x, y, false};
+  code = 200;
+  spdlog::info(
+      "Enrolment by {}: today's lecturer is the head at {:.0f},{:.0f} of {}; asked its "
+      "worker for the model",
+      who, x, y, camera);
+  return "";
+}
+
+void WorkerIngest::finishEnrolment(Peer& peer, const v1::ModelSampleResult& result) {
+  enrolment_.id = 0;
+  if (!result.refused().empty() || !result.has_model()) {
+    enrolment_.outcome = "the worker took no model: " + printable(result.refused(), 200);
+    spdlog::error("Enrolment by {} on {} failed: {}; the models stay as they were", enrolment_.who,
+                  peer.camera_id, enrolment_.outcome);
+    return;
+  }
+  v1::TargetModel front = result.model();
+  front.set_view("front");
+  models_ = {front};
+  learner_.reset(models_);
+  camera_target_models_.clear();
+  for (const auto& id : registry_.ids()) {
+    Peer* p = peers_.openWorker(id);
+    if (!p) continue;
+    v1::Envelope env;
+    *env.mutable_worker_config() = workerConfig(id);
+    p->link.send(env, false);
+  }
+  enrolment_.ok = true;
+  enrolment_.outcome = fmt::format(
+      "enrolled from {}'s frame {} (person evidence {:.2f}); every camera learns its own "
+      "models again",
+      peer.camera_id, result.seq(), result.person_evidence());
+  spdlog::info("Enrolment by {}: {}; new models sent to every worker{}", enrolment_.who,
+               enrolment_.outcome, outputs_.enrolled ? ", saving them" : "");
+  if (outputs_.enrolled) outputs_.enrolled(models_);
+}
+
+nlohmann::json WorkerIngest::enrolmentJson() const {
+  if (enrolment_.camera.empty()) return nlohmann::json::object();
+  return {{"camera", enrolment_.camera},         {"by", enrolment_.who},
+          {"x_px", std::round(enrolment_.x_px)}, {"y_px", std::round(enrolment_.y_px)},
+          {"pending", enrolment_.id != 0},       {"ok", enrolment_.ok},
+          {"outcome", enrolment_.outcome}};
 }
 
 void WorkerIngest::setCameraTargetModels(

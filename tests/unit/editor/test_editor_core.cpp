@@ -515,6 +515,75 @@ TEST(EditorCore, ALostCameraLearnsItsOwnModelFromTheConsensus) {
   EXPECT_EQ(core.counters().rejected_values, before + 1);
 }
 
+// Click-to-enrol (POST /api/enrol): refusals are counted and say why; a click inside cam2's
+// image asks its worker for the model there, and its answer becomes the room's front model for
+// every worker (today's lecturer), saved through EditorOutputs::enrolled.
+TEST(EditorCore, ClickToEnrolAsksTheWorkerAndReplacesTheLecturer) {
+  std::vector<std::vector<v1::TargetModel>> saved;
+  roomcast::editor::EditorOutputs out;
+  out.enrolled = [&](const std::vector<v1::TargetModel>& m) { saved.push_back(m); };
+  EditorCore core(room(), {frontModel()}, out);
+  FakePeer a, b;
+  core.onConnect(1, a.link(), "a", fake::at(kT0));
+  core.onMessage(1, workerHello("cam1"), fake::at(kT0));
+  core.onConnect(2, b.link(), "b", fake::at(kT0));
+  core.onMessage(2, workerHello("cam2"), fake::at(kT0));
+  const auto who = std::string("127.0.0.1:40000 (token)");
+  // Before any report cam2 has no frame size: 409.
+  EXPECT_EQ(core.enrolRequest(R"({"camera":"cam2","x":0.5,"y":0.4})", who, fake::at(kT0)).status,
+            409);
+  core.onMessage(2, trackReport("cam2", 1, kT0, v1::TRACK_STATUS_SEARCHING, 0.2),
+                 fake::at(kT0 + 1000));
+  EXPECT_EQ(core.enrolRequest("not json", who, fake::at(kT0)).status, 400);
+  EXPECT_EQ(core.enrolRequest(R"({"camera":"cam2","x":0.5})", who, fake::at(kT0)).status, 400);
+  EXPECT_EQ(
+      core.enrolRequest(R"({"camera":"cam2","x":0.5,"y":0.4,"z":1})", who, fake::at(kT0)).status,
+      400);
+  const auto unknown =
+      core.enrolRequest(R"({"camera":"cam9","x":0.5,"y":0.4})", who, fake::at(kT0));
+  EXPECT_EQ(unknown.status, 404);
+  EXPECT_NE(unknown.message.find("cam9"), std::string::npos);
+  const auto outside =
+      core.enrolRequest(R"({"camera":"cam2","x":1.4,"y":0.4})", who, fake::at(kT0));
+  EXPECT_EQ(outside.status, 400);
+  EXPECT_NE(outside.message.find("outside the image"), std::string::npos);
+  EXPECT_EQ(core.counters().enrol_refused, 6u);
+  EXPECT_TRUE(b.all([](const v1::Envelope& e) { return e.has_model_sample(); }).empty());
+
+  const auto ok = core.enrolRequest(R"({"camera":"cam2","x":0.5,"y":0.4})", who, fake::at(kT0));
+  ASSERT_EQ(ok.status, 200) << ok.message;
+  const auto asked = b.all([](const v1::Envelope& e) { return e.has_model_sample(); });
+  ASSERT_EQ(asked.size(), 1u);
+  const auto s = asked[0].model_sample();
+  EXPECT_NEAR(s.x_px(), 0.5 * 639, 0.5);
+  EXPECT_NEAR(s.y_px(), 0.4 * 479, 0.5);
+  EXPECT_EQ(s.view(), "front");
+  EXPECT_EQ(core.stateJson(fake::at(kT0))["enrolment"]["pending"], true);
+  v1::Envelope res;
+  auto* m = res.mutable_model_sample_result();
+  m->set_camera_id("cam2");
+  m->set_id(s.id());
+  m->set_seq(2);
+  *m->mutable_model() = frontModel();
+  m->mutable_model()->set_histogram(7, 0.25f);  // today's lecturer
+  m->set_person_evidence(0.4f);
+  core.onMessage(2, res, fake::at(kT0 + 2000));
+  for (FakePeer* p : {&a, &b}) {
+    const auto configs = p->all([](const v1::Envelope& e) { return e.has_worker_config(); });
+    ASSERT_EQ(configs.size(), 2u);
+    const auto& c = configs.back().worker_config();
+    ASSERT_EQ(c.models_size(), 1);
+    EXPECT_EQ(c.models(0).view(), "front");
+    EXPECT_FLOAT_EQ(c.models(0).histogram(7), 0.25f);
+  }
+  ASSERT_EQ(saved.size(), 1u);
+  EXPECT_FLOAT_EQ(saved[0].at(0).histogram(7), 0.25f);
+  const auto state = core.stateJson(fake::at(kT0));
+  EXPECT_EQ(state["enrolment"]["ok"], true) << state["enrolment"].dump();
+  EXPECT_EQ(state["enrolment"]["requests"], 1);
+  EXPECT_EQ(state["enrolment"]["refused"], 6);
+}
+
 TEST(EditorCore, DisconnectedOnAirCameraIsReplaced) {
   EditorCore core(room(), {frontModel()}, {});
   FakePeer p2, p3;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -64,6 +65,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
     hub_.publish(http::thumbnailStream(cam), f.jpeg, f.capture_time_us);
   };
   out.viewers = [this](const std::string& cam) { return hub_.consumers(http::cameraStream(cam)); };
+  out.enrolled = [this](const std::vector<v1::TargetModel>& models) { saveEnrolled(models); };
   out.learnt_models = [this](const std::string& cam, const std::vector<v1::TargetModel>& learnt) {
     saveLearntModels(cam, learnt);
   };
@@ -135,6 +137,32 @@ void EditorApp::saveLearntModels(const std::string& camera,
     spdlog::info("Camera {}: wrote its {} learnt models to {}", camera, models.size(), path);
   } catch (const std::exception& e) {
     spdlog::error("Camera {}: {}; its learnt models are used but not saved", camera, e.what());
+  }
+}
+
+void EditorApp::saveEnrolled(const std::vector<v1::TargetModel>& enrolled) {
+  if (models_.file.empty()) {
+    spdlog::info(
+        "The dashboard's enrolment is not saved (the room names no tracker.models "
+        "file); the room's models come back after a restart");
+    return;
+  }
+  std::vector<tracking::TargetModel> models;
+  for (const auto& m : enrolled) {
+    tracking::TargetModel t;
+    if (tracking::fromProto(m, t)) models.push_back(std::move(t));
+  }
+  try {
+    tracking::saveModelFile(models_.file, models);
+    // Yesterday's lecturer's learnt models go with him.
+    for (const auto& c : room_.cameras)
+      std::filesystem::remove(learntModelPath(models_.file, c.id));
+    spdlog::info(
+        "Wrote today's lecturer's {} target models to {} (the cameras' learnt models "
+        "removed)",
+        models.size(), models_.file);
+  } catch (const std::exception& e) {
+    spdlog::error("Enrolment: {}; the models are used but not saved", e.what());
   }
 }
 
@@ -246,6 +274,14 @@ std::string EditorApp::start() {
       reply.body = {
           {"ok", r.status == Status::Ok}, {"message", r.message}, {"operator", r.operator_}};
       if (r.status != Status::Ok) reply.body["error"] = r.message;
+      return reply;
+    };
+    callbacks.enrol_request = [this](const std::string& body, const std::string& who) {
+      const auto r = core_->enrolRequest(body, who, editor::EditorTime::now());
+      http::HttpCallbacks::ApiReply reply;
+      reply.status = r.status;
+      reply.body = {{"ok", r.status == 200}, {"message", r.message}};
+      if (r.status != 200) reply.body["error"] = r.message;
       return reply;
     };
     callbacks.metrics = [this](http::PrometheusText& text) {

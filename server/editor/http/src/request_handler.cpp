@@ -330,6 +330,7 @@ HttpReply RequestHandler::routeAuthenticated(const HttpRequest& request, const s
                                              bool metrics_only) const {
   if (metrics_only) return route(request.method, path);
   if (path == "/api/operator") return operatorReply(request);
+  if (path == "/api/enrol") return enrolReply(request);
   if (path == "/api/pairing/open") return pairingOpenReply(request);
   if (const auto parts = splitPath(path);
       parts.size() == 4 && parts[0] == "api" && parts[1] == "handhelds" && parts[3] == "revoke")
@@ -496,6 +497,30 @@ HttpReply RequestHandler::operatorReply(const HttpRequest& request) const {
         (request.peer.empty() ? std::string("?") : request.peer) + " (" + authName(request) + ")");
   } catch (const std::exception& e) {
     return textReply(500, std::string("500 operator request failed: ") + e.what() + "\n");
+  }
+  return textReply(answer.status, jsonText(answer.body), "application/json");
+}
+
+// POST /api/enrol: click-to-enrol, guarded as the operator's route (POST, X-Requested-With;
+// the token and the Origin were checked before).
+HttpReply RequestHandler::enrolReply(const HttpRequest& request) const {
+  if (request.method != "POST") {
+    HttpReply reply = textReply(405, "405 method not allowed: use POST\n");
+    reply.headers.emplace_back("Allow", "POST");
+    return reply;
+  }
+  if (request.requested_with != "roomcast")
+    return textReply(403,
+                     "403 forbidden: an enrolment request needs the header X-Requested-With: "
+                     "roomcast\n");
+  if (!callbacks_.enrol_request) return textReply(404, "404 this editor does not enrol\n");
+  HttpCallbacks::ApiReply answer;
+  try {
+    answer = callbacks_.enrol_request(
+        request.body,
+        (request.peer.empty() ? std::string("?") : request.peer) + " (" + authName(request) + ")");
+  } catch (const std::exception& e) {
+    return textReply(500, std::string("500 enrolment request failed: ") + e.what() + "\n");
   }
   return textReply(answer.status, jsonText(answer.body), "application/json");
 }

@@ -89,6 +89,16 @@ class EditorCore {
   };
   OperatorReply operatorRequest(std::string_view body, const std::string& who, EditorTime now);
 
+  // Click-to-enrol (POST /api/enrol, the dashboard's click on a camera image): body
+  // {"camera": ID, "x": FX, "y": FY}, the click as fractions of the image (0..1). Status 200
+  // (the worker was asked), 400 (not JSON, keys missing or unknown, outside the image), 404
+  // (unknown camera), 409 (camera offline); every refusal counted (counters().enrol_refused).
+  struct EnrolReply {
+    int status = 200;
+    std::string message;
+  };
+  EnrolReply enrolRequest(std::string_view body, const std::string& who, EditorTime now);
+
   // The /api/state document (see server/editor/README.md).
   nlohmann::json stateJson(EditorTime now) const;
 

@@ -26,6 +26,8 @@ struct EditorCounters {
   std::uint64_t flood_closed = 0;         // peers closed for exceeding editor.max_*_per_s
   std::uint64_t operator_actions = 0;     // operator commands applied (POST /api/operator)
   std::uint64_t operator_refused = 0;     // malformed, unknown camera, camera offline
+  std::uint64_t enrolments = 0;           // click-to-enrol requests sent to a worker
+  std::uint64_t enrol_refused = 0;        // malformed, unknown camera, offline, outside
 };
 
 }  // namespace roomcast::editor

@@ -34,6 +34,9 @@ struct EditorOutputs {
   // the camera's learnt-model file beside tracker.models).
   std::function<void(const std::string& camera, const std::vector<roomcast::v1::TargetModel>&)>
       learnt_models;
+  // Today's lecturer was enrolled from the dashboard (click-to-enrol): the room's new models
+  // (the app writes them to tracker.models and removes the cameras' learnt-model files).
+  std::function<void(const std::vector<roomcast::v1::TargetModel>&)> enrolled;
   // A report was accepted (its camera_id filled in). For evaluation tools.
   std::function<void(const roomcast::v1::TrackReport&)> report;
 };

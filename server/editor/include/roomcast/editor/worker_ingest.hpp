@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include <roomcast/proto/roomcast.pb.h>
 
 #include "roomcast/common/room_config.hpp"
@@ -52,6 +54,17 @@ class WorkerIngest {
   // join the camera's models and are not learnt again. Before workers connect.
   void setLearntModels(const std::map<std::string, std::vector<roomcast::v1::TargetModel>>& learnt);
   const ModelLearner& learner() const { return learner_; }
+
+  // Click-to-enrol (POST /api/enrol): the person whose head is at (fx, fy), fractions of the
+  // camera's image, is today's lecturer. The camera's worker is sent a ModelSample there (its
+  // full frame); its answer replaces the room's models by that front model, forgets what
+  // every camera learnt, sends every worker its new WorkerConfig and calls
+  // EditorOutputs::enrolled. Returns "" when the request went out, else why not with `code`
+  // 404 (unknown camera), 409 (offline, no frame size yet) or 400 (outside the image).
+  std::string enrolAt(const std::string& camera, double fx, double fy, const std::string& who,
+                      EditorTime now, int& code);
+  // /api/state "enrolment": the pending or last click-to-enrol and its outcome.
+  nlohmann::json enrolmentJson() const;
   // The worker left: its camera is offline until it reconnects.
   void onClose(const Peer& peer, const std::string& reason, EditorTime now);
 
@@ -81,6 +94,15 @@ class WorkerIngest {
   const EditorOutputs& outputs_;
   bool warned_no_models_ = false;
   ModelLearner learner_;
+  // The newest click-to-enrol: its ModelSample id (0: none pending) and how it went.
+  void finishEnrolment(Peer& peer, const roomcast::v1::ModelSampleResult& result);
+  struct Enrolment {
+    std::uint64_t id = 0;  // pending sample, 0 when none
+    std::string camera, who, outcome;
+    double x_px = 0, y_px = 0;
+    bool ok = false;
+  } enrolment_;
+  std::uint64_t next_enrol_id_ = 1ull << 62;  // apart from the learner's ids
 };
 
 }  // namespace roomcast::editor

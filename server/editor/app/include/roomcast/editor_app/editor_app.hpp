@@ -95,6 +95,8 @@ class EditorApp {
 
  private:
   void setUpTls();  // editor.tls: makes the certificate if asked, loads it (throws)
+  // EditorOutputs::enrolled: to tracker.models, the learnt-model files removed (logged).
+  void saveEnrolled(const std::vector<roomcast::v1::TargetModel>& enrolled);
   // EditorOutputs::learnt_models: the camera's learnt views to learntModelPath (logged).
   void saveLearntModels(const std::string& camera,
                         const std::vector<roomcast::v1::TargetModel>& learnt);

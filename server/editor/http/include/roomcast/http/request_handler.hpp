@@ -8,7 +8,7 @@
 //   /stream.mjpg  /snapshot.jpg the programme
 //   /cameras/ID/stream.mjpg  /cameras/ID/snapshot.jpg  /cameras/ID/thumbnail.jpg
 //   /api/state  /metrics
-//   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)
+//   POST /api/handhelds/ID/revoke   POST /api/operator (pin / wide / auto)   POST /api/enrol
 //   POST /api/pairing/open (a pairing window)
 // Unknown path: 404; a method other than GET/HEAD: 405; max_viewers reached: 503.
 // Access, in this order: a Host that names none of this editor's names or addresses: 421
@@ -51,6 +51,9 @@ struct HttpCallbacks {
     nlohmann::json body;
   };
   std::function<ApiReply(const std::string& body, const std::string& who)> operator_request;
+  // Click-to-enrol (POST /api/enrol, a shift-click on a camera image): the same contract as
+  // operator_request ({"camera", "x", "y"}; 200, or 400 / 404 / 409). Empty: 404.
+  std::function<ApiReply(const std::string& body, const std::string& who)> enrol_request;
   // Opens a pairing window (POST /api/pairing/open, the dashboard's button) for `who`: its
   // {open, code, expires_in_s}, null when the editor does not pair. Empty: the route is 404.
   std::function<nlohmann::json(const std::string& who)> open_pairing;
@@ -133,6 +136,7 @@ class RequestHandler {
                                bool metrics_only) const;
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
   HttpReply operatorReply(const HttpRequest& request) const;
+  HttpReply enrolReply(const HttpRequest& request) const;
   HttpReply pairingOpenReply(const HttpRequest& request) const;
   // How `request` authenticated: "token" or "loopback, no token configured".
   std::string authName(const HttpRequest& request) const;
