@@ -102,6 +102,7 @@ json StateReporter::cameraJson(const std::string& id, EditorTime now) const {
       r != coord.consensus().residual_px.end() &&
       coord.agreement(id, now.wall_us) != Agreement::Unknown)
     c["consensus_residual_px"] = std::round(r->second * 10) / 10;
+  c["learning"] = parts_.ingest.learner().stateJson(id);
   c["viewers"] = parts_.outputs.viewers ? parts_.outputs.viewers(id) : 0;
   const Peer* worker = parts_.peers.worker(id);
   c["full_frames"] = worker && worker->full_frames_sent.value_or(false);
@@ -293,6 +294,9 @@ json StateReporter::stateJson(EditorTime now) const {
   state["operator"] = operatorJson();
   state["models"] = json::array();
   for (const auto& m : parts_.ingest.models()) state["models"].push_back(m.view());
+  state["enrolment"] = parts_.ingest.enrolmentJson();
+  state["enrolment"]["requests"] = counters_.enrolments;
+  state["enrolment"]["refused"] = counters_.enrol_refused;
   json cams = json::array();
   for (const auto& id : parts_.registry.ids()) cams.push_back(cameraJson(id, now));
   state["cameras"] = std::move(cams);

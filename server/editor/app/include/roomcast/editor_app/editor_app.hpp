@@ -99,6 +99,11 @@ class EditorApp {
   // core like a TCP handheld's connection, each binary message one Envelope, decoded here and
   // handed to the core on the io thread (the same validation and authentication).
   http::WebSocketHandler openWebHandheld(http::WebSocketLink link, const std::string& peer);
+  // EditorOutputs::enrolled: to tracker.models, the learnt-model files removed (logged).
+  void saveEnrolled(const std::vector<roomcast::v1::TargetModel>& enrolled);
+  // EditorOutputs::learnt_models: the camera's learnt views to learntModelPath (logged).
+  void saveLearntModels(const std::string& camera,
+                        const std::vector<roomcast::v1::TargetModel>& learnt);
 
   RoomConfig room_;
   Options options_;
