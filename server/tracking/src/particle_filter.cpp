@@ -626,6 +626,14 @@ void ParticleFilter::scoreEvidence(TrackResult& result) {
       params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s;
 }
 
+// The larger of the two cues at `e`, as scoreEvidence() combines them for E[S]; -1 when
+// neither is available.
+double ParticleFilter::personEvidenceAt(const Ellipse& e) const {
+  const double motion = motion_.enabled() && motion_.available() ? motion_.evidence(e) : -1.0;
+  const double detector = detector_fresh_ ? detectionEvidence(detections_, e) : -1.0;
+  return std::max(motion, detector);
+}
+
 void ParticleFilter::setDetections(PersonDetections detections) {
   if (!std::isfinite(detections.time_s)) return;
   // Bounded: at most a few runs per second are fresh; older ones go in collectDetections().

@@ -50,9 +50,7 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   TrackResult update(const cv::Mat& frame, double time_s) override;
 
   TrackStatus status() const override { return status_; }
-  double personEvidenceAt(const Ellipse& e) const override {
-    return motion_.enabled() && motion_.available() ? motion_.evidence(e) : -1.0;
-  }
+  double personEvidenceAt(const Ellipse& e) const override;
   const std::vector<EllipseState>& particles() const override { return particles_; }
   const std::vector<double>& weights() const override { return weights_; }
 

@@ -159,8 +159,9 @@ class Tracker {
   static constexpr double kDefaultFramePeriodS = 1.0 / 30.0;
 
   virtual TrackStatus status() const = 0;
-  // The motion evidence of the last update() at `e` (frame px): the foreground fraction of its
-  // head and body boxes, [0, 1]; -1 when the cue is off or unavailable on that frame.
+  // The person evidence of the last update() at `e` (frame px), [0, 1]: the larger of the
+  // motion cue (the foreground fraction of its head and body boxes) and the person detector's
+  // fresh detections; -1 when neither is available on that frame.
   virtual double personEvidenceAt(const Ellipse& e) const = 0;
   // Samples and their weights after the last update (for drawing and tests).
   virtual const std::vector<EllipseState>& particles() const = 0;
