@@ -10,12 +10,14 @@
 include(GoogleTest)
 
 set(ROOMCAST_ALL_LIBS roomcast_common roomcast_tracking roomcast_headpose roomcast_worker
-    roomcast_editor roomcast_input roomcast_http roomcast_recording roomcast_editor_app
+    roomcast_editor roomcast_input roomcast_http roomcast_recording roomcast_output roomcast_editor_app
     roomcast_motion roomcast_motion_opencv roomcast_imu roomcast_handheld)
 # Beyond roomcast_<area>, what an area's unit tests use: the motion tests make their images
 # with OpenCV and hand them over through the engine's adapter, so do the handheld's.
 set(ROOMCAST_UNIT_EXTRA_LIBS_motion roomcast_motion_opencv)
 set(ROOMCAST_UNIT_EXTRA_LIBS_handheld roomcast_motion_opencv)
+# The output tests decode what the encoder made with libavcodec's own H.264 decoder.
+set(ROOMCAST_UNIT_EXTRA_LIBS_output PkgConfig::LIBAV)
 
 set(ROOMCAST_TEST_ENV
   "ROOMCAST_BIN_DIR=${CMAKE_BINARY_DIR}/bin"

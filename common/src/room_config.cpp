@@ -206,6 +206,25 @@ void readHeadPose(const YamlSection& s, HeadPoseSection& h) {
   s.finish();
 }
 
+void readH264(const YamlSection& s, H264Section& h) {
+  h.bitrate_kbps = static_cast<int>(s.getInt("bitrate_kbps", h.bitrate_kbps, 50, 100000));
+  h.keyint_s = s.getDouble("keyint_s", h.keyint_s, 0.2, 10);
+  h.preset = s.getChoice("preset", h.preset,
+                         {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"});
+  h.profile = s.getChoice("profile", h.profile, {"baseline", "main"});
+  h.width_px = static_cast<int>(s.getInt("width_px", h.width_px, 0, 7680));
+  h.height_px = static_cast<int>(s.getInt("height_px", h.height_px, 0, 4320));
+  if ((h.width_px == 0) != (h.height_px == 0))
+    s.fail(h.width_px == 0 ? "width_px" : "height_px",
+           "give both width_px and height_px, or neither (the programme's own size)");
+  for (const char* key : {"width_px", "height_px"}) {
+    const int v = std::string(key) == "width_px" ? h.width_px : h.height_px;
+    if (v != 0 && (v < 16 || v % 2 != 0))
+      s.fail(key, "must be even and at least 16 (H.264 in 4:2:0), got " + std::to_string(v));
+  }
+  s.finish();
+}
+
 void readOutput(const YamlSection& s, OutputSection& o) {
   o.programme_fps = s.getDouble("programme_fps", o.programme_fps, 1, 240);
   o.jpeg_quality = static_cast<int>(s.getInt("jpeg_quality", o.jpeg_quality, 1, 100));
@@ -216,6 +235,19 @@ void readOutput(const YamlSection& s, OutputSection& o) {
   o.reframe_zoom = s.getDouble("reframe_zoom", o.reframe_zoom, 1, 8);
   o.reframe_smoothing_s = s.getDouble("reframe_smoothing_s", o.reframe_smoothing_s, 0, 10);
   o.max_viewers = static_cast<int>(s.getInt("max_viewers", o.max_viewers, 1, 10000));
+  readH264(s.child("h264"), o.h264);
+  o.publish = s.getStrings("publish");
+  o.publish_retry_max_s = s.getDouble("publish_retry_max_s", o.publish_retry_max_s, 1, 3600);
+  for (const auto& url : o.publish) {
+    const auto colon = url.find("://");
+    const std::string scheme = colon == std::string::npos ? "" : url.substr(0, colon);
+    if (scheme != "rtmp" && scheme != "rtmps" && scheme != "rtsp" && scheme != "srt")
+      s.fail("publish", "'" + scheme + (colon == std::string::npos ? "" : "://") +
+                            "...' is not an rtmp://, rtmps://, rtsp:// or srt:// URL");
+    const std::string rest = url.substr(colon + 3);
+    if (rest.empty() || rest[0] == '/' || rest[0] == ':' || rest[0] == '?')
+      s.fail("publish", "a " + scheme + ":// URL without a host");
+  }
   s.finish();
 }
 

@@ -2,10 +2,12 @@
 #   roomcast_editor      ingest, director, epipolar coordinator, programme, sessions (library)
 #   http/                roomcast_http: dashboard, MJPEG streams, API, metrics
 #   recording/           roomcast_recording: the programme's recording in segments
+#   output/              roomcast_output: the programme in H.264, published to streaming servers
 #   input/               roomcast_input: the mouse service and pointer injectors
 #   app/                 roomcast_editor_app + the roomcast-editor program: wires them together
 add_subdirectory(http)
 add_subdirectory(recording)
+add_subdirectory(output)
 add_subdirectory(input)
 
 file(GLOB ROOMCAST_EDITOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

@@ -261,3 +261,38 @@ TEST(RoomConfig, PointerRateKeysAreChecked) {
                 .find("room.yaml:4: mouse.max_wheel_steps_per_s: value -3 out of range"),
             std::string::npos);
 }
+
+TEST(RoomConfig, OutputH264AndPublishAreChecked) {
+  const auto d = parseRoomConfig("cameras:\n  - id: a\n", "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(d.output.h264.bitrate_kbps, 1000);
+  EXPECT_EQ(d.output.h264.preset, "veryfast");
+  EXPECT_TRUE(d.output.publish.empty());
+  const auto r = parseRoomConfig(
+      "cameras:\n  - id: a\noutput:\n  h264:\n    bitrate_kbps: 2500\n    keyint_s: 2\n"
+      "    preset: ultrafast\n    profile: baseline\n    width_px: 1280\n    height_px: 720\n"
+      "  publish: [rtmp://127.0.0.1/live/key, 'srt://h:8890?streamid=x']\n",
+      "room.yaml", "/etc/roomcast");
+  EXPECT_EQ(r.output.h264.bitrate_kbps, 2500);
+  EXPECT_EQ(r.output.h264.keyint_s, 2);
+  EXPECT_EQ(r.output.h264.profile, "baseline");
+  EXPECT_EQ(r.output.h264.width_px, 1280);
+  EXPECT_EQ(r.output.publish.size(), 2u);
+  EXPECT_EQ(
+      errorOf("cameras:\n  - id: a\noutput:\n  h264:\n    width_px: 641\n    height_px: 480\n"),
+      "room.yaml:5: output.h264.width_px: must be even and at least 16 (H.264 in 4:2:0), got "
+      "641");
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\noutput:\n  h264:\n    height_px: 480\n"),
+            "room.yaml:5: output.h264.width_px: give both width_px and height_px, or neither (the "
+            "programme's own size)");
+  EXPECT_NE(errorOf("cameras:\n  - id: a\noutput:\n  h264:\n    preset: placebo\n")
+                .find("room.yaml:5: output.h264.preset:"),
+            std::string::npos);
+  EXPECT_NE(errorOf("cameras:\n  - id: a\noutput:\n  h264:\n    bitrat_kbps: 1\n")
+                .find("room.yaml:5: output.h264.bitrat_kbps: unknown key"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\noutput:\n  publish: [http://h/x]\n"),
+            "room.yaml:4: output.publish: 'http://...' is not an rtmp://, rtmps://, rtsp:// or "
+            "srt:// URL");
+  EXPECT_EQ(errorOf("cameras:\n  - id: a\noutput:\n  publish: ['rtmp:///live']\n"),
+            "room.yaml:4: output.publish: a rtmp:// URL without a host");
+}

@@ -130,6 +130,17 @@ struct HeadPoseSection {
   cv::Vec3d colour_centre_in_head_m{0.0, 0.011, -0.013};
 };
 
+// output.h264: the one H.264 encode of the programme (server/editor/output), made only when
+// something consumes it (output.publish, or recording.format mp4).
+struct H264Section {
+  int bitrate_kbps = 1000;          // x264's average bitrate (ABR with a 1 s VBV buffer)
+  double keyint_s = 1.0;            // a key frame every this many seconds (0.2..10)
+  std::string preset = "veryfast";  // x264 preset, ultrafast..medium
+  std::string profile = "main";     // "baseline" (constrained baseline) or "main"
+  int width_px = 0;                 // 0 (with height_px 0): the first programme frame's size
+  int height_px = 0;
+};
+
 struct OutputSection {
   double programme_fps = 30.0;
   int jpeg_quality = 80;
@@ -139,6 +150,10 @@ struct OutputSection {
   double reframe_zoom = 2.0;
   double reframe_smoothing_s = 0.5;
   int max_viewers = 64;
+  H264Section h264;
+  // Streaming servers the H.264 programme is published to (rtmp://, rtmps://, rtsp://, srt://).
+  std::vector<std::string> publish;
+  double publish_retry_max_s = 30.0;  // reconnect delays double from 1 s up to this
 };
 
 struct RecordingSection {
