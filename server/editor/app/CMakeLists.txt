@@ -4,7 +4,7 @@ file(GLOB ROOMCAST_EDITOR_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_D
 add_library(roomcast_editor_app STATIC ${ROOMCAST_EDITOR_APP_SOURCES})
 target_include_directories(roomcast_editor_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roomcast_editor_app PUBLIC roomcast_editor roomcast_http roomcast_recording
-                                                 roomcast_input
+                                                 roomcast_output roomcast_input
                                           PRIVATE roomcast_tracking)
 
 add_executable(roomcast-editor roomcast_editor.cpp)

@@ -86,8 +86,10 @@ std::optional<ProgrammeFrame> Programme::reframe(const Job& job) {
           ", the frame says " + std::to_string(job.size.width) + "x" +
           std::to_string(job.size.height);
   std::string jpeg;
+  cv::Mat cut;
   if (why.empty()) {
-    jpeg = encodeJpeg(Reframer::apply(image, job.crop, image.size()), output_.jpeg_quality);
+    cut = Reframer::apply(image, job.crop, image.size());
+    jpeg = encodeJpeg(cut, output_.jpeg_quality);
     if (jpeg.empty()) why = "the JPEG encoder failed";
   }
   if (!why.empty()) {
@@ -105,6 +107,7 @@ std::optional<ProgrammeFrame> Programme::reframe(const Job& job) {
   ProgrammeFrame out = job.frame;
   out.jpeg = std::make_shared<const std::string>(std::move(jpeg));
   out.reframed = true;
+  out.pixels = std::make_shared<const cv::Mat>(std::move(cut));
   return out;
 }
 

@@ -102,6 +102,26 @@ TEST(Programme, ReframingRunsOnItsOwnThreadNotTheCallers) {
   EXPECT_NEAR(p.latencyMsPercentile(50), 3.0, 1e-9);  // offered 2 ms after capture, out 1 ms on
 }
 
+TEST(Programme, ReframedFramesCarryThePixelsTheirJpegWasMadeFrom) {
+  // The H.264 encode takes these instead of decoding the programme's JPEG again.
+  Delivered d;
+  Programme p(output(true), kDefaultMaxImagePixels, d.deliver());
+  const JpegFrame f = frame(1, picture());
+  p.offer("cam1", f, kHead, f.capture_time_us + 2000);
+  ASSERT_TRUE(d.waitFor(1));
+  std::lock_guard lock(d.mutex);
+  ASSERT_TRUE(d.frames[0].pixels);
+  EXPECT_EQ(d.frames[0].pixels->size(), cv::Size(640, 480));
+  EXPECT_EQ(d.frames[0].pixels->type(), CV_8UC3);
+  // The JPEG is an encode of exactly these pixels.
+  cv::Mat diff;
+  cv::absdiff(decodeJpeg(*d.frames[0].jpeg), *d.frames[0].pixels, diff);
+  EXPECT_LT(cv::mean(diff)[0], 12.0);
+  // Passthrough frames carry none (nothing was decoded).
+  Programme q(output(false), kDefaultMaxImagePixels, d.deliver());
+  EXPECT_FALSE(q.offer("cam1", f, kHead, f.capture_time_us + 2000)->pixels);
+}
+
 TEST(Programme, AFrameDeclaringMoreThanMaxImagePixelsIsNotDecodedForReframing) {
   Delivered d;
   Programme p(output(true), kDefaultMaxImagePixels, d.deliver());

@@ -48,6 +48,7 @@ EditorApp::EditorApp(RoomConfig room, Options options)
   editor::EditorOutputs out;
   out.programme = [this](const editor::ProgrammeFrame& f) {
     hub_.publish(http::kProgrammeStream, f.jpeg, f.capture_time_us);
+    if (encoder_) encoder_->offer(f.jpeg, f.pixels, f.capture_time_us);  // queues, never blocks
     const std::int64_t out_us = clock_().wall_us;
     latency_.observe(static_cast<double>(out_us - f.capture_time_us) * 1e-6);
     programme_frames_.fetch_add(1);
@@ -184,6 +185,7 @@ std::string EditorApp::start() {
             {"accept_errors", cs.accept_errors},
             {"accept_backoffs", cs.accept_backoffs}};
       }
+      if (encoder_) state["h264"] = h264StateJson();
       if (recorder_) {
         const auto rs = recorder_->stats();
         state["recording"] = {{"recording", rs.recording},
@@ -221,6 +223,7 @@ std::string EditorApp::start() {
     };
     callbacks.metrics = [this](http::PrometheusText& text) {
       appendMetrics(text);
+      appendH264Metrics(text);
       if (recorder_) recorder_->appendMetrics(text);
     };
     http_ = std::make_unique<http::HttpServer>(ho, hub_, std::move(callbacks));
@@ -233,6 +236,7 @@ std::string EditorApp::start() {
     if (int rc = recorder_->start(); rc < 0)
       return fmt::format("recording.dir {}: {}", room_.recording.dir, std::strerror(-rc));
   }
+  startH264();
   server_->start();
   io_thread_ = std::thread([this] {
     auto guard = asio::make_work_guard(io_);
@@ -271,9 +275,109 @@ void EditorApp::stop() {
   // No programme frame after this (the reframe thread's last one would meet the members
   // destroyed before the core).
   if (core_) core_->stopProgramme();
+  if (encoder_) encoder_->stop();  // no packet after this: the publishers may go
+  for (auto& p : publishers_) p->stop();
   if (recorder_) recorder_->stop();
   if (http_) http_->stop();
   if (started_) spdlog::info("Editor for room {} stopped", room_.name);
+}
+
+void EditorApp::startH264() {
+  if (room_.output.publish.empty()) return;  // no consumer: nothing is encoded
+  auto eo = output::ProgrammeEncoder::optionsFrom(room_);
+  eo.wall_clock = [this] { return clock_().wall_us; };
+  encoder_ = std::make_unique<output::ProgrammeEncoder>(std::move(eo));
+  std::string urls;
+  for (const auto& url : room_.output.publish) {
+    output::Publisher::Options po;
+    po.url = url;
+    po.backoff.max_s = room_.output.publish_retry_max_s;
+    po.request_key_frame = [e = encoder_.get()] { e->requestKeyFrame(); };
+    publishers_.push_back(std::make_unique<output::Publisher>(std::move(po)));
+    encoder_->addSink(publishers_.back().get());
+    urls += (urls.empty() ? "" : ", ") + output::redactUrl(url);
+  }
+  for (auto& p : publishers_) p->start();
+  encoder_->start();
+  spdlog::info("The programme is encoded to H.264 ({} kbit/s, {} s key frames) for {}",
+               room_.output.h264.bitrate_kbps, room_.output.h264.keyint_s, urls);
+}
+
+nlohmann::json EditorApp::h264StateJson() const {
+  const auto s = encoder_->stats();
+  nlohmann::json publish = nlohmann::json::array();
+  for (const auto& p : publishers_) {
+    const auto ps = p->stats();
+    publish.push_back({{"url", ps.url},
+                       {"state", output::Publisher::stateName(ps.state)},
+                       {"connects", ps.connects},
+                       {"failures", ps.failures},
+                       {"packets", ps.packets},
+                       {"bytes", ps.bytes},
+                       {"dropped", ps.dropped},
+                       {"last_error", ps.last_error},
+                       {"retry_in_s", ps.retry_in_s},
+                       {"publishing_s", ps.publishing_s},
+                       {"latency_ms_p50", ps.latency_ms_p50},
+                       {"latency_ms_p99", ps.latency_ms_p99}});
+  }
+  return {{"open", s.open},
+          {"width", s.width},
+          {"height", s.height},
+          {"fps", room_.output.programme_fps},
+          {"bitrate_kbps", room_.output.h264.bitrate_kbps},
+          {"frames_in", s.frames_in},
+          {"frames_replaced", s.frames_replaced},
+          {"frames_encoded", s.frames_encoded},
+          {"frames_repeated", s.frames_repeated},
+          {"frames_scaled", s.frames_scaled},
+          {"ticks_dropped", s.ticks_dropped},
+          {"key_frames", s.key_frames},
+          {"bytes", s.bytes},
+          {"errors", s.errors},
+          {"last_error", s.last_error},
+          {"encode_ms_p50", s.encode_ms_p50},
+          {"encode_ms_p99", s.encode_ms_p99},
+          {"latency_ms_p50", s.latency_ms_p50},
+          {"latency_ms_p99", s.latency_ms_p99},
+          {"publish", std::move(publish)}};
+}
+
+void EditorApp::appendH264Metrics(http::PrometheusText& text) const {
+  if (!encoder_) return;
+  const auto s = encoder_->stats();
+  const char* frames_help =
+      "H.264 programme ticks: encoded (new and repeated), repeated (a gap), dropped (encoding "
+      "behind the clock)";
+  text.counter("roomcast_h264_frames_total", frames_help, static_cast<double>(s.frames_encoded),
+               {{"kind", "encoded"}});
+  text.counter("roomcast_h264_frames_total", frames_help, static_cast<double>(s.frames_repeated),
+               {{"kind", "repeated"}});
+  text.counter("roomcast_h264_frames_total", frames_help, static_cast<double>(s.ticks_dropped),
+               {{"kind", "dropped"}});
+  text.counter("roomcast_h264_bytes_total", "H.264 bytes encoded", static_cast<double>(s.bytes));
+  text.counter("roomcast_h264_errors_total", "Programme frames not decoded, encoder errors",
+               static_cast<double>(s.errors));
+  text.gauge("roomcast_h264_encode_ms_p99", "Convert + encode time per frame, 99th percentile",
+             s.encode_ms_p99);
+  for (const auto& p : publishers_) {
+    const auto ps = p->stats();
+    const http::Labels url{{"url", ps.url}};
+    text.gauge("roomcast_publish_up", "1 while publishing to the streaming server",
+               ps.state == output::Publisher::State::Publishing ? 1 : 0, url);
+    text.counter("roomcast_publish_bytes_total", "Bytes sent to the streaming server",
+                 static_cast<double>(ps.bytes), url);
+    text.counter("roomcast_publish_packets_total", "H.264 packets sent to the streaming server",
+                 static_cast<double>(ps.packets), url);
+    text.counter("roomcast_publish_dropped_total",
+                 "Packets not sent while connected (the network behind)",
+                 static_cast<double>(ps.dropped), url);
+    text.counter("roomcast_publish_connects_total", "Connections that started publishing",
+                 static_cast<double>(ps.connects), url);
+    text.counter("roomcast_publish_failures_total",
+                 "Failed connects and lost connections to the streaming server",
+                 static_cast<double>(ps.failures), url);
+  }
 }
 
 std::string EditorApp::openPairingWindow(const std::string& who) {

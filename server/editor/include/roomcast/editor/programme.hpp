@@ -43,6 +43,9 @@ struct ProgrammeFrame {
   std::uint64_t seq = 0;  // the camera's frame number
   std::int64_t capture_time_us = 0;
   bool reframed = false;
+  // Reframed frames: the pixels the JPEG was encoded from (BGR), so that the H.264 encode of
+  // the programme does not decode again what the reframe thread decoded. Null otherwise.
+  std::shared_ptr<const cv::Mat> pixels;
 };
 
 class Programme {

@@ -8,9 +8,10 @@
 // viewer counts turn into StreamControl for the workers.
 //
 // Threads: one io thread for the workers' and handhelds' sessions (the core runs there),
-// the HTTP server's own thread(s), the recorder's thread. Lifecycle: construct (stores the
-// room and options, loads the target models, the room secret and the paired handhelds:
-// throws std::runtime_error naming a bad model, key or devices file, or a non-loopback
+// the HTTP server's own thread(s), the recorder's thread; with output.publish the H.264
+// encoder's thread (roomcast_output: ProgrammeEncoder) and one thread per Publisher. Lifecycle:
+// construct (stores the room and options, loads the target models, the room secret and the paired
+// handhelds: throws std::runtime_error naming a bad model, key or devices file, or a non-loopback
 // editor.listen without a room secret), start() binds and starts the threads (returns "" or a
 // one-line error, e.g. "127.0.0.1:7700: Address already in use"), wait() blocks until stop() or a
 // signal, stop() closes every session and joins (safe twice; the destructor calls it).
@@ -37,6 +38,8 @@
 #include "roomcast/http/http_server.hpp"
 #include "roomcast/http/prometheus_text.hpp"
 #include "roomcast/input/mouse_service.hpp"
+#include "roomcast/output/programme_encoder.hpp"
+#include "roomcast/output/publisher.hpp"
 #include "roomcast/recording/recorder.hpp"
 
 namespace roomcast::editor_app {
@@ -94,7 +97,10 @@ class EditorApp {
   void appendMetrics(http::PrometheusText& text) const;
 
  private:
-  void setUpTls();  // editor.tls: makes the certificate if asked, loads it (throws)
+  void setUpTls();   // editor.tls: makes the certificate if asked, loads it (throws)
+  void startH264();  // output.publish: the encoder and its publishers
+  nlohmann::json h264StateJson() const;
+  void appendH264Metrics(http::PrometheusText& text) const;
 
   RoomConfig room_;
   Options options_;
@@ -111,6 +117,9 @@ class EditorApp {
   std::unique_ptr<editor::Server> server_;
   std::unique_ptr<http::HttpServer> http_;
   std::unique_ptr<recording::Recorder> recorder_;
+  // The H.264 programme (output.publish): one encode, one publisher per URL.
+  std::unique_ptr<output::ProgrammeEncoder> encoder_;
+  std::vector<std::unique_ptr<output::Publisher>> publishers_;
   http::Histogram latency_{http::Histogram::latencyBoundsS()};
   std::atomic<std::uint64_t> programme_frames_{0};
   std::thread io_thread_;
