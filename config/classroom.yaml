@@ -157,6 +157,20 @@ output:
   reframe_zoom: 2.0
   reframe_smoothing_s: 0.5
   max_viewers: 64
+  # The programme in H.264 (libx264: zero latency, no B-frames), encoded once and only when
+  # something takes it: `publish` below. server/editor/output/README.md.
+  h264:
+    bitrate_kbps: 1000          # 640x480x30: ~1/11 of the MJPEG programme's bytes
+    keyint_s: 1.0               # a key frame every second (0.2-10)
+    preset: superfast           # ultrafast, superfast, veryfast, faster, fast, medium
+    profile: main               # main, or baseline (constrained baseline, for old decoders)
+    width_px: 0                 # 0 and 0: the programme's own size; else both, even
+    height_px: 0
+  # Streaming servers that fan the programme out (MediaMTX, nginx-rtmp, SRS; deploy/README.md):
+  # rtmp://HOST/APP/KEY, rtsp://[USER:PASS@]HOST:8554/PATH, srt://HOST:8890?streamid=...
+  # Stream keys and passwords are redacted in the log, /api/state and /metrics.
+  publish: []
+  publish_retry_max_s: 30       # reconnect after 1 s, doubling up to this
 
 recording:
   enabled: false

@@ -55,8 +55,10 @@ start_nginx() {
 }
 start_nginx
 
-make_room -e "s|^  max_viewers: 64|  max_viewers: 64\n  h264:\n    bitrate_kbps: 800\n    keyint_s: 1\n  publish_retry_max_s: 2\n  publish: [rtmp://127.0.0.1:$RTMP_PORT/live/$KEY, rtmp://127.0.0.1:$REFUSED_PORT/live/$KEY]|"
-grep -q "publish: \[rtmp" "$TMP/room.yaml" || fail "could not add output.publish to the room"
+make_room -e "s|^    bitrate_kbps: 1000 .*|    bitrate_kbps: 800|" -e "s|^  publish_retry_max_s: 30 .*|  publish_retry_max_s: 2|" \
+  -e "s|^  publish: \[\]|  publish: [rtmp://127.0.0.1:$RTMP_PORT/live/$KEY, rtmp://127.0.0.1:$REFUSED_PORT/live/$KEY]|"
+grep -q "publish: \[rtmp" "$TMP/room.yaml" && grep -q "^  publish_retry_max_s: 2$" "$TMP/room.yaml" ||
+  fail "could not set output.publish in the room"
 start_editor
 "$BIN/roomcast-worker" --editor 127.0.0.1:$P1 --camera cam1 \
   --source "synthetic:$TMP/room.yaml?camera=cam1&seed=3" </dev/null >"$TMP/worker.log" 2>&1 &
