@@ -142,12 +142,12 @@ bool Publisher::publishOnce(const StreamInfo& info, std::uint64_t generation) {
   if (mo.format == "rtsp") mo.options.emplace_back("rtsp_transport", "tcp");
   std::uint64_t failures = 0;
   if (std::string err = muxer.open(options_.url, info, mo); !err.empty()) {
+    if (cancelled()) return false;  // stopped while connecting: not a failure
     {
       std::lock_guard lock(mutex_);
       failures = ++stats_.failures;
       stats_.last_error = err;
     }
-    if (cancelled()) return false;
     if (backoff_.attempts() == 0)
       spdlog::warn(
           "Publishing the programme to {} failed: {}; retrying with back-off up to {:.0f} s",
