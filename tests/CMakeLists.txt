@@ -86,7 +86,8 @@ set_tests_properties(motion.package PROPERTIES TIMEOUT 600 LABELS unit)
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 add_executable(roomcast-eval ${ROOMCAST_EVAL_SOURCES})
 target_include_directories(roomcast-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/eval)
-target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11 nlohmann_json::nlohmann_json
+                                            PkgConfig::LIBAV)
 install(TARGETS roomcast-eval RUNTIME DESTINATION bin)
 
 if(ROOMCAST_BUILD_BENCH)

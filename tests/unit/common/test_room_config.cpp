@@ -265,7 +265,7 @@ TEST(RoomConfig, PointerRateKeysAreChecked) {
 TEST(RoomConfig, OutputH264AndPublishAreChecked) {
   const auto d = parseRoomConfig("cameras:\n  - id: a\n", "room.yaml", "/etc/roomcast");
   EXPECT_EQ(d.output.h264.bitrate_kbps, 1000);
-  EXPECT_EQ(d.output.h264.preset, "veryfast");
+  EXPECT_EQ(d.output.h264.preset, "superfast");
   EXPECT_TRUE(d.output.publish.empty());
   const auto r = parseRoomConfig(
       "cameras:\n  - id: a\noutput:\n  h264:\n    bitrate_kbps: 2500\n    keyint_s: 2\n"

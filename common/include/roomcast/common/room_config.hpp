@@ -133,11 +133,11 @@ struct HeadPoseSection {
 // output.h264: the one H.264 encode of the programme (server/editor/output), made only when
 // something consumes it (output.publish, or recording.format mp4).
 struct H264Section {
-  int bitrate_kbps = 1000;          // x264's average bitrate (ABR with a 1 s VBV buffer)
-  double keyint_s = 1.0;            // a key frame every this many seconds (0.2..10)
-  std::string preset = "veryfast";  // x264 preset, ultrafast..medium
-  std::string profile = "main";     // "baseline" (constrained baseline) or "main"
-  int width_px = 0;                 // 0 (with height_px 0): the first programme frame's size
+  int bitrate_kbps = 1000;           // x264's average bitrate (ABR with a 1 s VBV buffer)
+  double keyint_s = 1.0;             // a key frame every this many seconds (0.2..10)
+  std::string preset = "superfast";  // x264 preset, ultrafast..medium
+  std::string profile = "main";      // "baseline" (constrained baseline) or "main"
+  int width_px = 0;                  // 0 (with height_px 0): the first programme frame's size
   int height_px = 0;
 };
 

@@ -50,7 +50,7 @@ class H264Encoder {
     double fps = 30.0;
     int bitrate_kbps = 1000;
     double keyint_s = 1.0;
-    std::string preset = "veryfast";
+    std::string preset = "superfast";
     std::string profile = "main";  // or "baseline" (x264's is constrained baseline)
   };
 
