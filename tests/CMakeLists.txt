@@ -10,7 +10,7 @@
 include(GoogleTest)
 
 set(ROOMCAST_ALL_LIBS roomcast_common roomcast_tracking roomcast_headpose roomcast_worker
-    roomcast_editor roomcast_input roomcast_http roomcast_recording roomcast_editor_app
+    roomcast_editor roomcast_input roomcast_http roomcast_recording roomcast_output roomcast_editor_app
     roomcast_motion roomcast_motion_opencv roomcast_imu roomcast_handheld)
 # Beyond roomcast_<area>, what an area's unit tests use: the motion tests make their images
 # with OpenCV and hand them over through the engine's adapter, so do the handheld's.
@@ -18,6 +18,8 @@ set(ROOMCAST_UNIT_EXTRA_LIBS_motion roomcast_motion_opencv)
 set(ROOMCAST_UNIT_EXTRA_LIBS_handheld roomcast_motion_opencv)
 # test_model_learning runs the editor's ModelLearner on the worker's samples.
 set(ROOMCAST_UNIT_EXTRA_LIBS_worker roomcast_editor)
+# The output tests decode what the encoder made with libavcodec's own H.264 decoder.
+set(ROOMCAST_UNIT_EXTRA_LIBS_output PkgConfig::LIBAV)
 
 set(ROOMCAST_TEST_ENV
   "ROOMCAST_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
@@ -99,7 +101,8 @@ endif()
 file(GLOB ROOMCAST_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 add_executable(roomcast-eval ${ROOMCAST_EVAL_SOURCES})
 target_include_directories(roomcast-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/eval)
-target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(roomcast-eval PRIVATE ${ROOMCAST_ALL_LIBS} CLI11::CLI11 nlohmann_json::nlohmann_json
+                                            PkgConfig::LIBAV)
 install(TARGETS roomcast-eval RUNTIME DESTINATION bin)
 
 if(ROOMCAST_BUILD_BENCH)
