@@ -20,6 +20,7 @@
 #include <opencv2/tracking.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "../unit/tracking/walk_clip.hpp"
 #include "eval_enrolment.hpp"
 #include "eval_registry.hpp"
 #include "eval_stats.hpp"
@@ -369,6 +370,9 @@ bool applyParam(Tracker::Params& p, const std::string& kv, std::string& err) {
   return false;
 }
 
+// OTB sequences and the walking clips are 30 fps (the lock figures' seconds).
+constexpr double kOtbFps = 30.0;
+
 // ---------------------------------------------------------------- synthetic classroom
 
 int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool json,
@@ -435,6 +439,48 @@ int runScene(const std::string& config, std::uint64_t seed, int max_frames, bool
   return 0;
 }
 
+// ---------------------------------------------------------------- walking clips
+
+// The walking clips of tests/unit/tracking/walk_clip.hpp (issue 27 item 5): a head walking
+// at `speed` box widths per frame, hidden for a second (occlusion) or walking out of the
+// image for about two seconds and back (leave). Enrolled from frame 0; 30 fps.
+int runWalk(const std::string& kind, double speed, int stand, bool chair_face, int seed, bool json,
+            const Tracker::Params& params, const std::vector<std::string>& names,
+            std::ostream* per_frame) {
+  walk::Clip clip;
+  clip.kind = kind == "leave" ? walk::Kind::Leave : walk::Kind::Occlusion;
+  clip.speed_widths = speed;
+  clip.stand_frames = stand;
+  clip.chair_like_face = chair_face;
+  clip.seed = seed;
+  const cv::Mat bg = clip.background();
+  cv::RNG rng(seed);
+  const int frames = clip.frameCount();
+  std::vector<Truth> gt;
+  for (int i = 0; i < frames; ++i) {
+    const Ellipse e = clip.head(i);
+    gt.push_back({boxOf(e), clip.visible(i)});
+  }
+  const auto scores = runSequence(
+      frames, 0, [&](int i, cv::Mat& out) { out = clip.frame(i, bg, rng); }, gt, params,
+      {clip.model()}, names, kOtbFps, per_frame, kind);
+  if (json) {
+    nlohmann::json out;
+    out["walk"] = kind;
+    out["speed_widths_per_frame"] = speed;
+    out["seed"] = seed;
+    out["frames"] = frames;
+    out["trackers"] = toJson(scores);
+    std::cout << out.dump() << "\n";
+  } else {
+    std::ostringstream title;
+    title << "walk " << kind << " at " << speed << " box widths/frame (seed " << seed << ", "
+          << frames << " frames)";
+    printTable(title.str(), scores, names);
+  }
+  return 0;
+}
+
 // ---------------------------------------------------------------- OTB and frame folders
 
 std::vector<fs::path> imagesIn(const fs::path& dir) {
@@ -468,9 +514,6 @@ cv::Mat readColour(const fs::path& p) {
   if (img.empty()) throw std::runtime_error(p.string() + ": cannot read image");
   return img;
 }
-
-// OTB sequences are 30 fps (the lock figures' seconds).
-constexpr double kOtbFps = 30.0;
 
 int runOtb(const fs::path& dir, bool json, const Tracker::Params& params,
            const std::vector<std::string>& names, std::ostream* per_frame) {
@@ -559,6 +602,10 @@ roomcast::eval::Registrar registrar(
       auto json = std::make_shared<bool>(false);
       auto only = std::make_shared<std::vector<std::string>>();
       auto per_frame = std::make_shared<std::string>();
+      auto walk_kind = std::make_shared<std::string>();
+      auto walk_speed = std::make_shared<double>(0.3);
+      auto walk_stand = std::make_shared<int>(0);
+      auto walk_chair = std::make_shared<bool>(false);
       auto overrides = std::make_shared<std::vector<std::string>>();
       auto* o_scene = app.add_option("--scene", *scene, "room file of the synthetic classroom")
                           ->check(CLI::ExistingFile);
@@ -585,8 +632,25 @@ roomcast::eval::Registrar registrar(
                      "NAME=VALUE: a key of the room file's tracker: section "
                      "(docs/tracker-parameters.md) over the room file's or the defaults "
                      "(repeatable; e.g. background_weighting=1, seed=2)");
-      o_scene->excludes(o_otb)->excludes(o_folder);
-      o_otb->excludes(o_folder);
+      auto* o_walk =
+          app.add_option("--walk", *walk_kind,
+                         "a walking clip (tests/unit/tracking/walk_clip.hpp): occlusion (walks, "
+                         "hidden 1 s, walks on) or leave (walks out at the edge ~2 s and back); "
+                         "--seed is the clip's")
+              ->check(CLI::IsMember({"occlusion", "leave"}));
+      app.add_option("--walk-speed", *walk_speed, "the walking clip's speed, head-box widths/frame")
+          ->check(CLI::Range(0.01, 2.0))
+          ->capture_default_str();
+      app.add_option("--walk-stand", *walk_stand,
+                     "frames the walking clip's person stands before he walks")
+          ->check(CLI::Range(0, 3000))
+          ->capture_default_str();
+      app.add_flag("--walk-chair-face", *walk_chair,
+                   "the walking clip's static chair has a cushion of the face's colour (a "
+                   "look-alike at rho ~0.9)");
+      o_scene->excludes(o_otb)->excludes(o_folder)->excludes(o_walk);
+      o_otb->excludes(o_folder)->excludes(o_walk);
+      o_folder->excludes(o_walk);
       return [=]() -> int {
         std::vector<std::string> names = only->empty() ? kNames : *only;
         for (const auto& n : names)
@@ -615,6 +679,9 @@ roomcast::eval::Registrar registrar(
         std::ostream* out = rows.is_open() ? &rows : nullptr;
         if (!scene->empty()) return runScene(*scene, *seed, *frames, *json, names, out, *overrides);
         if (!otb->empty()) return runOtb(*otb, *json, params, names, out);
+        if (!walk_kind->empty())
+          return runWalk(*walk_kind, *walk_speed, *walk_stand, *walk_chair, static_cast<int>(*seed),
+                         *json, params, names, out);
         if (!folder->empty()) {
           if (box->size() != 4) {
             std::cerr << "roomcast-eval track: --frames-dir needs --box x,y,w,h\n";
@@ -622,7 +689,7 @@ roomcast::eval::Registrar registrar(
           }
           return runFolder(*folder, *box, *json, params, names);
         }
-        std::cerr << "roomcast-eval track: give --scene, --otb or --frames-dir\n";
+        std::cerr << "roomcast-eval track: give --scene, --otb, --walk or --frames-dir\n";
         return 2;
       };
     });
