@@ -127,6 +127,9 @@ tracker:
   evidence_global_fraction: 0.5      # more of the image foreground: the camera moved, cue unavailable; [0, 1]
   evidence_camera_shift_px: 2        # ... or the image shifted more than this (0 = not checked); [0, 10000] px
   evidence_body_heights: 2           # the body box below the head that evidence also counts; [0, 20] head heights
+  search_speed_widths: 0             # std of a search sample's velocity (0: noise_velocity_px); [0, 5] box widths/frame
+  exit_visible_fraction: 0.5         # a lock with less of its box in the image lets go: the target left (0 = off); [0, 1]
+  evidence_timed_out_floor: 0.01     # evidence_weight_floor while E[S] has no evidence past the timeout; [0, 1]
   seed: 24301                        # random seed (the same seed and frames, the same track); [0, 4294967295]
   # models: person.yml          # target models (roomcast-enroll); the demo enrols from ground truth
 

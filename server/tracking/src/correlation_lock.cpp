@@ -25,6 +25,7 @@ CorrelationLock::CorrelationLock(const Tracker::Params& params)
 
 void CorrelationLock::unlock() {
   locked_ = false;
+  exited_ = false;
   support_ = 0;
   takeover_ = 0;
   filter_.clear();
@@ -57,6 +58,14 @@ bool CorrelationLock::follow(const cv::Mat& bgr, std::int64_t frame_index) {
   det_ = filter_.detect(bgr, box_, frame_index % params_.correlation_scale_every == 0);
   if (!det_.ok || det_.psr < params_.correlation_min_psr) {
     unlock();
+    return false;
+  }
+  // A box mostly outside the image holds a target that is leaving it: what the filter still
+  // matches there is the edge's background (and, once he is out, whatever stays).
+  const cv::Rect2d in = det_.box & cv::Rect2d(0, 0, bgr.cols, bgr.rows);
+  if (det_.box.area() > 0 && in.area() < params_.exit_visible_fraction * det_.box.area()) {
+    unlock();
+    exited_ = true;
     return false;
   }
   velocity_ = {det_.box.x + det_.box.width / 2 - (box_.x + box_.width / 2),

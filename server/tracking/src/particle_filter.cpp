@@ -59,6 +59,8 @@ void ParticleFilter::reset() {
   lock_.reset();
   evidence_age_s_ = 0;  // the background model is the camera's: kept
   spread_next_ = false;
+  exited_ = false;
+  have_last_box_ = false;
   background_.resetStatistics(models_.size());
   background_.resetHistogram(models_);
 }
@@ -161,7 +163,12 @@ TrackResult ParticleFilter::update(const cv::Mat& frame, double time_s) {
     }
     for (int i = 0; i < n; ++i)
       if (!fresh_[i]) propagate(particles_[i]);
-    if (lock_.locked() && lock_.follow(*bgr, frame_index_)) drawAtLock();
+    if (lock_.locked()) {
+      if (lock_.follow(*bgr, frame_index_))
+        drawAtLock();
+      else if (lock_.exited())
+        exited_ = true;
+    }
   }
   hint_.reset();
 
@@ -288,6 +295,13 @@ void ParticleFilter::drawSearch(EllipseState& s) {
     const double scale = std::exp(rng_.uniform(std::log(lo), std::log(hi)));
     s.hx = axes.width * scale;
     s.hy = axes.height * scale;
+  }
+  if (params_.search_speed_widths > 0) {
+    // Walking speeds for the search samples (off by default: at 0.3 widths/frame they made
+    // reacquisition after an occlusion worse; docs/notes/tracking.md).
+    const double v = std::max(params_.noise_velocity_px, params_.search_speed_widths * 2 * s.hx);
+    s.vx = rng_.gaussian(v);
+    s.vy = rng_.gaussian(v);
   }
   if (!proposal_.ready() || rng_.uniform(0.0, 1.0) >= params_.search_proposal_fraction) return;
   const cv::Point2d p = proposal_.draw(rng_);
@@ -481,7 +495,14 @@ void ParticleFilter::measure() {
   const double lambda =
       template_.anyTemplate() && status_ == TrackStatus::Tracking ? params_.template_weight : 0.0;
   const cv::Mat& bins = tiles_.bins();
-  const double floor = params_.evidence_weight_floor;
+  // Once E[S] has had no evidence past the timeout, what it holds is known not to be the
+  // person: a sample without evidence then weighs evidence_timed_out_floor, so a person who
+  // comes back (with evidence, if a little less like the model) takes the samples at once.
+  const bool timed_out =
+      params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s;
+  const double floor =
+      timed_out ? std::min(params_.evidence_weight_floor, params_.evidence_timed_out_floor)
+                : params_.evidence_weight_floor;
   const bool use_evidence = motion_.available() && floor < 1.0;
   for (int i = 0; i < n; ++i) {
     const double visible = hist_.compute(bins, particles_[i].ellipse(), ring);
@@ -601,7 +622,42 @@ void ParticleFilter::updateMotion(const cv::Mat& bgr, double time_s) {
 void ParticleFilter::scoreEvidence(TrackResult& result) {
   const bool impossible = geometry_ && geometry_->distanceM(estimate_.ellipse()) >
                                            3.0 * geometry_->geometry().softness_m;
-  if (impossible) {
+  // The target left the image: E[S] mostly outside it (the lock let go there, or the colour
+  // filter's estimate sits on the edge).
+  const Ellipse e = estimate_.ellipse();
+  const cv::Rect2d box(e.x - e.hx, e.y - e.hy, 2 * e.hx, 2 * e.hy);
+  const double inside =
+      box.area() > 0 ? (box & cv::Rect2d(0, 0, size_.width, size_.height)).area() / box.area()
+                     : 0.0;
+  // The samples' centres are kept inside the image, so a colour estimate whose centre lies on
+  // the border (within 1 px) followed a target that went further.
+  const bool on_border =
+      e.x <= 1 || e.y <= 1 || e.x >= size_.width - 2.0 || e.y >= size_.height - 2.0;
+  const bool leaving =
+      params_.exit_visible_fraction > 0 && (inside < params_.exit_visible_fraction || on_border);
+  // ... or it jumped away from a box that touched the border: the colour filter let a target
+  // that walked out go for the best thing left in view.
+  const bool jumped =
+      have_last_box_ && last_inside_ < 0.999 &&
+      std::hypot(e.x - last_box_.x, e.y - last_box_.y) > 2.0 * std::max(last_box_.hx, last_box_.hy);
+  if ((leaving || (jumped && params_.exit_visible_fraction > 0)) &&
+      status_ == TrackStatus::Tracking)
+    exited_ = true;
+  last_box_ = e;
+  last_inside_ = inside;
+  have_last_box_ = true;
+  // Back: E[S] wholly in view (not the edge he left by, whose body box still has evidence)
+  // with evidence; or, without the motion cue, nothing to judge with once it is inside.
+  const bool back = inside >= 0.95 && !on_border;
+  if (exited_ && back &&
+      (!motion_.available() || motion_.evidence(e) >= params_.evidence_min_fraction))
+    exited_ = false;
+  if (exited_) {
+    // Whatever E[S] holds now (the edge, a look-alike the samples went to) is no lock until it
+    // shows evidence: timed out at once, so the status is searching and the search spreads.
+    result.person_evidence = motion_.available() ? motion_.evidence(e) : -1;
+    evidence_age_s_ = std::max(evidence_age_s_ + dt_s_, params_.evidence_timeout_s + dt_s_);
+  } else if (impossible) {
     result.person_evidence = motion_.available() ? motion_.evidence(estimate_.ellipse()) : -1;
     evidence_age_s_ += dt_s_;
   } else if (!motion_.available()) {
@@ -617,7 +673,7 @@ void ParticleFilter::scoreEvidence(TrackResult& result) {
   }
   result.evidence_age_s = evidence_age_s_;
   result.evidence_timed_out =
-      params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s;
+      (params_.evidence_timeout_s > 0 && evidence_age_s_ > params_.evidence_timeout_s) || exited_;
 }
 
 void ParticleFilter::updateStatus(TrackResult& result) {

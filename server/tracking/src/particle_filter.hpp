@@ -131,6 +131,12 @@ class ParticleFilter final : public Tracker, private CorrelationLock::Evidence {
   double time_s_ = 0, dt_s_ = 0;
   bool have_time_ = false, spread_next_ = false;
   double evidence_age_s_ = 0;
+  // The target left the image (E[S] or the lock's box mostly outside it while tracking): until
+  // E[S] is back inside with evidence it is timed out (TrackResult::evidence_timed_out).
+  bool exited_ = false;
+  Ellipse last_box_;  // last frame's E[S], and the fraction of its box inside the image
+  double last_inside_ = 1.0;
+  bool have_last_box_ = false;
   std::vector<double> evidence_factor_;
 
   std::vector<double> smoothed_;

@@ -189,6 +189,12 @@
     "... or the image shifted more than this (0 = not checked)")                                   \
   X(evidence_body_heights, double, 2.0, between(0, 20), "head heights", 69,                        \
     "the body box below the head that evidence also counts")                                       \
+  X(search_speed_widths, double, 0.0, between(0, 5), "box widths/frame", 80,                       \
+    "std of a search sample's velocity (0: noise_velocity_px)")                                    \
+  X(exit_visible_fraction, double, 0.5, between(0, 1), "", 81,                                     \
+    "a lock with less of its box in the image lets go: the target left (0 = off)")                 \
+  X(evidence_timed_out_floor, double, 0.01, between(0, 1), "", 82,                                 \
+    "evidence_weight_floor while E[S] has no evidence past the timeout")                           \
   X(seed, std::uint64_t, 0x5eed, between(0, 4294967295), "", 38,                                   \
     "random seed (the same seed and frames, the same track)")
 

@@ -79,8 +79,11 @@ class CorrelationLock {
   void forget(bool reference);
 
   // While locked: the target around the last box on `bgr` (three scales on every
-  // correlation_scale_every-th frame). False when the lock let go (no clear peak).
+  // correlation_scale_every-th frame). False when the lock let go: no clear peak, or less than
+  // exit_visible_fraction of the box inside the image (exited() is then true).
   bool follow(const cv::Mat& bgr, std::int64_t frame_index);
+  // The last follow() let go because the target was leaving the image.
+  bool exited() const { return exited_; }
   // E[S] while locked: the box, its motion and scale change.
   void writeEstimate(EllipseState& s) const;
   // The lock's decisions after the frame's estimate (see the class comment).
@@ -98,6 +101,7 @@ class CorrelationLock {
   CorrelationFilter filter_;
   bool locked_ = false;
   bool lock_on_init_ = false;  // lock on init_ on the next learn()
+  bool exited_ = false;        // the last follow() let go at the image's edge
   Ellipse init_;
   int support_ = 0;                // frames in a row the colour filter has found the target
   int takeover_ = 0;               // frames in a row a cluster elsewhere took the weight
