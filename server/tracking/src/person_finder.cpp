@@ -21,20 +21,12 @@ std::string frameList(const std::vector<std::pair<long, int>>& frames) {
   return s;
 }
 
-// The detector's whole-frame pass at max_width_px (no heads to search around).
-Tracker::Params detectorParams(const PersonFinderParams& p) {
-  Tracker::Params d;
-  d.detector_width_px = p.max_width_px;
-  d.detector_min_score = p.min_score;
-  return d;
-}
-
 }  // namespace
 
 PersonFinder::PersonFinder(PersonFinderParams params)
-    : params_(params),
-      detector_(detectorParams(params)),
-      mog_(cv::createBackgroundSubtractorMOG2(500, 16, false)) {}
+    : params_(params), mog_(cv::createBackgroundSubtractorMOG2(500, 16, false)) {
+  hog_.setSVMDetector(cv::HOGDescriptor::getDefaultPeopleDetector());
+}
 
 void PersonFinder::feed(const cv::Mat& bgr, double t_s) {
   if (bgr.empty() || bgr.channels() != 3) return;
@@ -51,12 +43,23 @@ void PersonFinder::feed(const cv::Mat& bgr, double t_s) {
   if (t_s < next_check_s_) return;
   next_check_s_ = t_s + params_.detect_every_s;
   ++checked_;
-  const PersonDetections found = detector_.detect(bgr, {}, t_s);
+  const double hs = std::min(1.0, static_cast<double>(params_.max_width_px) / bgr.cols);
+  cv::Mat search;
+  if (hs < 1.0)
+    cv::resize(bgr, search, cv::Size(), hs, hs, cv::INTER_AREA);
+  else
+    search = bgr;
+  std::vector<cv::Rect> found;
+  std::vector<double> weights;
+  hog_.detectMultiScale(search, found, weights, params_.hit_threshold, cv::Size(8, 8),
+                        cv::Size(16, 16), 1.05, 2.0);
   std::vector<PersonSighting> moving;
   const cv::Rect image(0, 0, bgr.cols, bgr.rows);
-  for (const PersonDetection& d : found.found) {
+  for (const cv::Rect& r : found) {
     ++detections_;
-    const cv::Rect body = cv::Rect(d.box) & image;
+    const cv::Rect body = cv::Rect(cvRound(r.x / hs), cvRound(r.y / hs), cvRound(r.width / hs),
+                                   cvRound(r.height / hs)) &
+                          image;
     if (body.area() <= 0) continue;
     // Its foreground fraction in the background model's image.
     const cv::Rect m =
@@ -73,7 +76,9 @@ void PersonFinder::feed(const cv::Mat& bgr, double t_s) {
     s.frame = frame;
     s.body = body;
     s.motion = motion;
-    s.head = impliedHead(d);
+    const double hy = params_.head_hy_of_box * body.height;
+    s.head = {body.x + 0.5 * body.width, body.y + params_.head_centre_of_box * body.height,
+              params_.head_aspect * hy, hy};
     moving.push_back(s);
   }
   if (moving.size() == 1)

@@ -1,10 +1,12 @@
 #pragma once
 // PersonFinder: finds the one person to enrol in a camera mounted high on a wall, where faces
 // are too small for the face detector (roomcast-enroll --auto's fallback). A person is a
-// detection of the tracker's PersonDetector (OpenCV's HOG people detector, no download) over
-// the whole frame whose body box moves against a background model of the fixed camera (MOG2,
-// learnt over the first learn_s seconds): a coat on a hook or a poster may look like a person,
-// it does not move. The head is the one the detection implies (impliedHead()).
+// detection of OpenCV's HOG people detector (cv::HOGDescriptor::getDefaultPeopleDetector, no
+// download) whose body box moves against a background model of the fixed camera (MOG2, learnt
+// over the first learn_s seconds): a coat on a hook or a poster may look like a person, it
+// does not move. The head is taken at the top of the body box: the detector's 64x128 window
+// holds the person between about 1/8 and 7/8 of its height, so the head's ellipse is centred
+// head_centre_of_box down the box, head_hy_of_box of its height tall.
 //
 // Every detect_every_s one frame is searched (frames downscaled to at most max_width_px);
 // a checked frame with exactly one moving person is a sighting, one with several is noted
@@ -19,10 +21,10 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/objdetect.hpp>
 #include <opencv2/video/background_segm.hpp>
 
 #include "roomcast/tracking/color_histogram.hpp"
-#include "roomcast/tracking/person_detector.hpp"
 
 namespace roomcast::tracking {
 
@@ -30,9 +32,12 @@ struct PersonFinderParams {
   double learn_s = 2.0;              // background learnt this long before detections count
   double detect_every_s = 0.5;       // one frame searched per this long
   int max_width_px = 800;            // frames wider than this are downscaled for HOG
-  double min_score = 0.0;            // HOG SVM margin a detection needs
+  double hit_threshold = 0.0;        // HOG SVM margin a detection needs
   double min_motion_fraction = 0.1;  // foreground fraction of the body box: moving
   int min_sightings = 3;             // sightings of one person before it is enrolled
+  double head_centre_of_box = 0.17;  // head centre below the box top, box heights
+  double head_hy_of_box = 0.06;      // head half height, box heights
+  double head_aspect = 0.8;          // head half width / half height
 };
 
 // A checked frame with exactly one moving person.
@@ -65,7 +70,7 @@ class PersonFinder {
 
  private:
   PersonFinderParams params_;
-  PersonDetector detector_;
+  cv::HOGDescriptor hog_;
   cv::Ptr<cv::BackgroundSubtractorMOG2> mog_;
   cv::Mat small_, grey_, fg_;
   double first_s_ = 0, next_check_s_ = 0;
