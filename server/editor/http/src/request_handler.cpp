@@ -565,56 +565,46 @@ std::string RequestHandler::authName(const HttpRequest&) const {
   return options_.token.empty() ? "loopback, no token configured" : "token";
 }
 
-// POST /api/operator: pin a camera, the wide shot, back to automatic. Guarded like the
-// revoke: POST only, the X-Requested-With header, the token off loopback (checked first).
-HttpReply RequestHandler::operatorReply(const HttpRequest& request) const {
+// A command the dashboard POSTs (the token and the Origin were checked before): POST only and
+// the X-Requested-With header, then `handler` with the body and who sent it. `refused` counts a
+// request refused here; `what` names the command in the replies.
+HttpReply RequestHandler::commandReply(const HttpRequest& request, const std::string& what,
+                                       const HttpCallbacks::ApiHandler& handler,
+                                       const std::string& missing,
+                                       const std::function<void()>& refused) const {
   if (request.method != "POST") {
-    stats_->countOperatorRefused();
+    if (refused) refused();
     HttpReply reply =
         textReply(405, "405 method not allowed: use POST (the state is in /api/state)\n");
     reply.headers.emplace_back("Allow", "POST");
     return reply;
   }
   if (request.requested_with != "roomcast") {
-    stats_->countOperatorRefused();
-    return textReply(403,
-                     "403 forbidden: an operator request needs the header X-Requested-With: "
-                     "roomcast\n");
+    if (refused) refused();
+    return textReply(403, "403 forbidden: an " + what +
+                              " request needs the header X-Requested-With: roomcast\n");
   }
-  if (!callbacks_.operator_request) return textReply(404, "404 this editor has no director\n");
+  if (!handler) return textReply(404, "404 " + missing + "\n");
   HttpCallbacks::ApiReply answer;
   try {
-    answer = callbacks_.operator_request(
-        request.body,
-        (request.peer.empty() ? std::string("?") : request.peer) + " (" + authName(request) + ")");
+    answer = handler(request.body, (request.peer.empty() ? std::string("?") : request.peer) + " (" +
+                                       authName(request) + ")");
   } catch (const std::exception& e) {
-    return textReply(500, std::string("500 operator request failed: ") + e.what() + "\n");
+    return textReply(500, "500 " + what + " request failed: " + e.what() + "\n");
   }
   return textReply(answer.status, jsonText(answer.body), "application/json");
 }
 
-// POST /api/enrol: click-to-enrol, guarded as the operator's route (POST, X-Requested-With;
-// the token and the Origin were checked before).
+// POST /api/operator: pin a camera, the wide shot, back to automatic.
+HttpReply RequestHandler::operatorReply(const HttpRequest& request) const {
+  return commandReply(request, "operator", callbacks_.operator_request,
+                      "this editor has no director", [this] { stats_->countOperatorRefused(); });
+}
+
+// POST /api/enrol: click-to-enrol.
 HttpReply RequestHandler::enrolReply(const HttpRequest& request) const {
-  if (request.method != "POST") {
-    HttpReply reply = textReply(405, "405 method not allowed: use POST\n");
-    reply.headers.emplace_back("Allow", "POST");
-    return reply;
-  }
-  if (request.requested_with != "roomcast")
-    return textReply(403,
-                     "403 forbidden: an enrolment request needs the header X-Requested-With: "
-                     "roomcast\n");
-  if (!callbacks_.enrol_request) return textReply(404, "404 this editor does not enrol\n");
-  HttpCallbacks::ApiReply answer;
-  try {
-    answer = callbacks_.enrol_request(
-        request.body,
-        (request.peer.empty() ? std::string("?") : request.peer) + " (" + authName(request) + ")");
-  } catch (const std::exception& e) {
-    return textReply(500, std::string("500 enrolment request failed: ") + e.what() + "\n");
-  }
-  return textReply(answer.status, jsonText(answer.body), "application/json");
+  return commandReply(request, "enrolment", callbacks_.enrol_request, "this editor does not enrol",
+                      {});
 }
 
 HttpReply RequestHandler::jpegReply(const std::string& stream, bool head) const {

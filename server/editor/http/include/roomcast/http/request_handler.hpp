@@ -66,10 +66,11 @@ struct HttpCallbacks {
     int status = 200;
     nlohmann::json body;
   };
-  std::function<ApiReply(const std::string& body, const std::string& who)> operator_request;
+  using ApiHandler = std::function<ApiReply(const std::string& body, const std::string& who)>;
+  ApiHandler operator_request;
   // Click-to-enrol (POST /api/enrol, a shift-click on a camera image): the same contract as
   // operator_request ({"camera", "x", "y"}; 200, or 400 / 404 / 409). Empty: 404.
-  std::function<ApiReply(const std::string& body, const std::string& who)> enrol_request;
+  ApiHandler enrol_request;
   // Opens a pairing window (POST /api/pairing/open, the dashboard's button) for `who`: its
   // {open, code, expires_in_s}, null when the editor does not pair. Empty: the route is 404.
   std::function<nlohmann::json(const std::string& who)> open_pairing;
@@ -158,6 +159,9 @@ class RequestHandler {
   HttpReply routeAuthenticated(const HttpRequest& request, const std::string& path,
                                bool metrics_only) const;
   HttpReply revokeReply(const HttpRequest& request, const std::string& id) const;
+  HttpReply commandReply(const HttpRequest& request, const std::string& what,
+                         const HttpCallbacks::ApiHandler& handler, const std::string& missing,
+                         const std::function<void()>& refused) const;
   HttpReply operatorReply(const HttpRequest& request) const;
   HttpReply enrolReply(const HttpRequest& request) const;
   HttpReply pairingOpenReply(const HttpRequest& request) const;
