@@ -117,7 +117,10 @@ grep -q "^roomcast_publish_up{url=\"rtmp://127.0.0.1:$RTMP_PORT/live/\*\*\*\"} 1
   fail "/metrics: $(grep publish_up "$TMP/metrics.txt")"
 grep -q '^roomcast_h264_frames_total{kind="encoded"} [1-9]' "$TMP/metrics.txt" || fail "/metrics counts no H.264 frames"
 state >"$TMP/state.json"
-curl -sf "http://127.0.0.1:$P2/" | grep -q 'id="h264bar"' || fail "the dashboard has no line for the publishers"
+# Read whole first: grep -q stops at the first match, and under pipefail curl's broken pipe
+# would fail the line once the page is larger than a pipe's buffer.
+curl -sf "http://127.0.0.1:$P2/" -o "$TMP/dashboard.html" || fail "no dashboard"
+grep -q 'id="h264bar"' "$TMP/dashboard.html" || fail "the dashboard has no line for the publishers"
 for f in "$TMP/editor.log" "$TMP/state.json" "$TMP/metrics.txt"; do
   grep -q "$KEY" "$f" && fail "the stream key is in $(basename "$f")"
 done
