@@ -4,9 +4,10 @@
 // revoke callbacks, the state document), then responseHead(). The first byte picks the
 // peer (loopback or not) and whether a token is configured. Nothing may crash or leak, and
 // the access rules must hold on every input: a request without the token never gets a 2xx
-// (with a token configured), a refused reply is never marked authenticated, the pairing
-// code never appears in a reply to an unauthenticated request, every head carries the
-// security headers, and a refused reply's head says Connection: close.
+// (with a token configured) but for the phone page's static files, a refused reply is never
+// marked authenticated, the pairing code never appears in a reply to an unauthenticated
+// request, every head carries the security headers, and a refused reply's head says
+// Connection: close.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -107,12 +108,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       request.target.find("token=" + kToken) != std::string::npos ||
       request.cookie.find(RequestHandler::cookieName(8080) + "=" + kToken) != std::string::npos;
   const bool may_pass = with_token ? has_token : loopback;
+  // The phone page's static files are public (a phone that scanned the pairing code has no
+  // token; its WebSocket authenticates as a handheld): the one 2xx without the token.
+  const std::string path = request.target.substr(0, request.target.find('?'));
+  const bool phone_page = path == "/handheld" || path.rfind("/handheld/", 0) == 0;
   if (!may_pass) {
     check(!reply.authenticated);
     check(reply.kind == HttpReply::Kind::Response);
     check(reply.body.find(kPairingCode) == std::string::npos);
     // Only /metrics may answer 2xx without the token (metrics_public is off here).
-    check(reply.status >= 400);
+    check(reply.status >= 400 || phone_page);
   }
   if (reply.kind == HttpReply::Kind::Response) {
     const std::string head = responseHead(reply, parser.get().version() == 10 ? 0 : 1,
