@@ -95,6 +95,8 @@ if(ROOMCAST_WASM)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/wasm/compare.sh $<TARGET_FILE:motion_replay>
                    ${ROOMCAST_MOTION_WASM_JS} ${CMAKE_BINARY_DIR}/motion-wasm)
   set_tests_properties(motion.wasm_equal PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS unit)
+  # A unit test: what the sanitizer build's unit tests (roomcast_unit_tests) need too.
+  add_dependencies(roomcast_unit_tests motion_replay roomcast_motion_wasm)
 endif()
 
 # roomcast-eval: accuracy and figure tools, one subcommand per eval/*.cpp.
